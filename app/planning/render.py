@@ -1,0 +1,68 @@
+"""Say plans, facts and diagnostics in plain words, using the domain's glossary."""
+
+from __future__ import annotations
+
+import re
+
+from app.planning.glossary import Glossary, fill
+
+_ATOM = re.compile(r"^\(\s*(not\s*\(\s*)?([^\s()]+)((?:\s+[^\s()]+)*)\s*\)?\s*\)$")
+_COPULA = re.compile(r"\b(is|are|has|have|can|was|were)\b")
+
+
+def split_atom(text: str) -> tuple[str, tuple[str, ...], bool]:
+    """Split ``"(on b1 b2)"`` or ``"(not (on b1 b2))"`` into name, args and negation."""
+    match = _ATOM.match(text.strip().lower())
+    if not match:
+        parts = text.strip("() ").split()
+        return (parts[0] if parts else "", tuple(parts[1:]), False)
+    return match.group(2), tuple(match.group(3).split()), bool(match.group(1))
+
+
+def _negate(sentence: str) -> str:
+    match = _COPULA.search(sentence)
+    if match is None:
+        return f"it is not the case that {sentence}"
+    return sentence[: match.end()] + " not" + sentence[match.end():]
+
+
+def say_fact(glossary: Glossary, predicate: str, args: tuple[str, ...], negated: bool = False) -> str:
+    """Render a fact: ``on(b1, b2)`` → "b1 is on top of b2"; negated → "b1 is not on top of b2"."""
+    gloss = glossary.predicates.get(predicate)
+    if gloss is None:
+        text = "(" + " ".join((predicate, *args)) + ")"
+        return f"not {text}" if negated else text
+    if negated:
+        if gloss.negated_templates:
+            return fill(gloss.negated_templates[0], args)
+        return _negate(fill(gloss.templates[0], args))
+    return fill(gloss.templates[0], args)
+
+
+def say_literal(glossary: Glossary, literal: str) -> str:
+    """Render a literal in PDDL notation, e.g. ``"(not (holding b1))"``."""
+    name, args, negated = split_atom(literal)
+    return say_fact(glossary, name, args, negated)
+
+
+def say_step(glossary: Glossary, step: str) -> str:
+    """Render a plan step: ``"(unstack b1 b2)"`` → "unstack b1 from b2"."""
+    name, args, _ = split_atom(step)
+    gloss = glossary.actions.get(name)
+    if gloss is None:
+        return " ".join((name, *args))
+    return fill(gloss.template, args)
+
+
+def say_plan(glossary: Glossary, steps: tuple[str, ...] | list[str]) -> list[str]:
+    return [say_step(glossary, s) for s in steps]
+
+
+def say_failure(glossary: Glossary, step_number: int, unsatisfied: tuple[str, ...]) -> str:
+    """Render a validator failure: "step 3 fails: b1 is not clear"."""
+    # The unsatisfied literal is the precondition that does not hold; say what is the case.
+    reasons = []
+    for literal in unsatisfied:
+        name, args, negated = split_atom(literal)
+        reasons.append(say_fact(glossary, name, args, negated=not negated))
+    return f"step {step_number} fails: " + ("; ".join(reasons) or "its preconditions do not hold")
