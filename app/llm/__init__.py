@@ -1,0 +1,20 @@
+"""OpenAI-compatible LLM client: structured output with fallbacks, retries, call records."""
+
+from app.llm.client import LLMClient, LLMConfig
+from app.llm.errors import JSONExtractionError, LLMCallError, LLMError, LLMTransientError
+from app.llm.json_repair import extract_json
+from app.llm.records import LLMCallRecord, ResponseFormat
+from app.llm.tokens import estimate_tokens
+
+__all__ = [
+    "JSONExtractionError",
+    "LLMCallError",
+    "LLMCallRecord",
+    "LLMClient",
+    "LLMConfig",
+    "LLMError",
+    "LLMTransientError",
+    "ResponseFormat",
+    "estimate_tokens",
+    "extract_json",
+]

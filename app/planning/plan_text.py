@@ -82,7 +82,7 @@ def _parse_item(item: str, number: int) -> PlanStep:
     match = _STEP.fullmatch(text) or _BARE_STEP.fullmatch(text)
     if match is None or not _is_ascii(text):
         raise PlanSyntaxError(
-            f"line {number}: {_quote(item)} is not a ground action like '(pick-up b1)' "
+            f"step {number}: {_quote(item)} is not a ground action like '(pick-up b1)' "
             "or 'pick-up b1'; give exactly one action per list item"
         )
     return _step(match.group(1) if match.re is _STEP else match.group(0))
@@ -93,7 +93,7 @@ def parse_plan(text_or_steps: str | Sequence[str]) -> tuple[PlanStep, ...]:
 
     Text: one ``(name arg ...)`` a line; ``;`` starts a comment; blank lines are skipped. A list:
     one step an item, with or without parentheses. Raises ``PlanSyntaxError`` naming the line
-    (or, for a list, the 1-based item) that is not a ground action.
+    (or, for a list, the 1-based step) that is not a ground action.
     """
     if isinstance(text_or_steps, str):
         return _parse_text(text_or_steps)
@@ -101,7 +101,7 @@ def parse_plan(text_or_steps: str | Sequence[str]) -> tuple[PlanStep, ...]:
     for number, item in enumerate(text_or_steps, start=1):
         if not isinstance(item, str):
             raise PlanSyntaxError(
-                f"line {number}: expected a step string, got {type(item).__name__}"
+                f"step {number}: expected a step string, got {type(item).__name__}"
             )
         steps.append(_parse_item(item, number))
     return tuple(steps)

@@ -1,0 +1,113 @@
+"""The one place where errors become HTTP: RFC 9457 problem details with a stable ``code``."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from app.planning.errors import PlanningError
+
+PROBLEM_JSON = "application/problem+json"
+TYPE_BASE = "https://duplex.dev/problems/"
+
+# Planning-core errors are the client's input being wrong; each code keeps its own status.
+_PLANNING_STATUS = {
+    "unknown_domain": 404,
+    "planner_unavailable": 503,
+}
+
+
+class APIError(Exception):
+    """An error raised by the service layer with its HTTP mapping."""
+
+    status = 400
+    code = "bad_request"
+    title = "Bad request"
+
+    def __init__(self, detail: str, *, headers: dict[str, str] | None = None,
+                 extra: dict[str, Any] | None = None) -> None:
+        super().__init__(detail)
+        self.detail = detail
+        self.headers = headers or {}
+        self.extra = extra or {}
+
+
+class NotFound(APIError):
+    status, code, title = 404, "not_found", "Not found"
+
+
+class Unauthorized(APIError):
+    status, code, title = 401, "unauthorized", "Unauthorized"
+
+
+class Forbidden(APIError):
+    status, code, title = 403, "forbidden", "Forbidden"
+
+
+class Conflict(APIError):
+    status, code, title = 409, "conflict", "Conflict"
+
+
+class PayloadTooLarge(APIError):
+    status, code, title = 413, "payload_too_large", "Payload too large"
+
+
+class RateLimited(APIError):
+    status, code, title = 429, "rate_limited", "Too many requests"
+
+
+class Unavailable(APIError):
+    status, code, title = 503, "unavailable", "Service unavailable"
+
+
+def problem(status: int, code: str, title: str, detail: str, *, instance: str | None = None,
+            headers: dict[str, str] | None = None, **extra: Any) -> JSONResponse:
+    body: dict[str, Any] = {"type": TYPE_BASE + code, "title": title, "status": status,
+                            "detail": detail, "code": code}
+    if instance:
+        body["instance"] = instance
+    body.update(extra)
+    return JSONResponse(body, status_code=status, media_type=PROBLEM_JSON, headers=headers)
+
+
+def install(app: FastAPI) -> None:
+    """Register the handlers that turn every error into a problem-details body."""
+
+    @app.exception_handler(APIError)
+    async def _api(request: Request, exc: APIError) -> JSONResponse:
+        return problem(exc.status, exc.code, exc.title, exc.detail, instance=request.url.path,
+                       headers=exc.headers, **exc.extra)
+
+    @app.exception_handler(PlanningError)
+    async def _planning(request: Request, exc: PlanningError) -> JSONResponse:
+        status = _PLANNING_STATUS.get(exc.code, 422)
+        return problem(status, exc.code, "Invalid planning input", str(exc),
+                       instance=request.url.path)
+
+    @app.exception_handler(RequestValidationError)
+    async def _validation(request: Request, exc: RequestValidationError) -> JSONResponse:
+        errors = [
+            {"loc": [str(x) for x in e.get("loc", ())], "msg": str(e.get("msg", "")),
+             "type": str(e.get("type", ""))}
+            for e in exc.errors()
+        ]
+        return problem(422, "validation_error", "Invalid request",
+                       "the request body or parameters do not match the API schema",
+                       instance=request.url.path, errors=errors[:50])
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+        code = {404: "not_found", 405: "method_not_allowed", 413: "payload_too_large"}.get(
+            exc.status_code, "http_error")
+        return problem(exc.status_code, code, str(exc.detail), str(exc.detail),
+                       instance=request.url.path, headers=getattr(exc, "headers", None))
+
+    @app.exception_handler(Exception)
+    async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
+        return problem(500, "internal_error", "Internal error",
+                       "an unexpected error occurred; it has been logged",
+                       instance=request.url.path)

@@ -1,0 +1,75 @@
+"""Service settings, read from the environment (``DUPLEX_`` prefix; ``DATABASE_URL`` and
+``REDIS_URL`` without it, as container platforms set them)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from pydantic import AliasChoices, Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+from app.llm.client import LLMConfig
+
+BUILTIN_DOMAINS_DIR = Path(__file__).resolve().parents[1] / "domains"
+
+
+class Settings(BaseSettings):
+    model_config = SettingsConfigDict(env_prefix="DUPLEX_", extra="ignore", frozen=True)
+
+    database_url: str = Field(
+        default="sqlite+aiosqlite:///./duplex.db",
+        validation_alias=AliasChoices("DATABASE_URL", "DUPLEX_DATABASE_URL"),
+    )
+    redis_url: str | None = Field(
+        default=None, validation_alias=AliasChoices("REDIS_URL", "DUPLEX_REDIS_URL")
+    )
+    domains_dir: Path = BUILTIN_DOMAINS_DIR
+
+    fast_llm_base_url: str | None = None
+    fast_llm_model: str = "default"
+    fast_llm_api_key: str | None = None
+    slow_llm_base_url: str | None = None
+    slow_llm_model: str = "default"
+    slow_llm_api_key: str | None = None
+    llm_timeout_s: float = Field(default=60.0, gt=0, le=600)
+    llm_max_retries: int = Field(default=3, ge=0, le=10)
+
+    max_repair_rounds: int = Field(default=4, ge=0, le=20)
+    fast_planner_time_limit_s: float = Field(default=10.0, gt=0, le=600)
+    """The fast path runs inside an HTTP request: its planner budget is short."""
+    max_request_planner_time_limit_s: float = Field(default=30.0, gt=0, le=600)
+    slow_planner_time_limit_s: float = Field(default=500.0, gt=0, le=3600)
+    """The paper's planning budget, for the slow system."""
+    planner_memory_limit_mb: int = Field(default=2048, ge=64, le=65536)
+    planner_concurrency: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1, le=256)
+
+    max_body_bytes: int = Field(default=2_000_000, ge=1024)
+    max_task_chars: int = Field(default=20_000, ge=100)
+    max_wait_s: float = Field(default=60.0, ge=0, le=600)
+    rate_limit_per_minute: int = Field(default=600, ge=1)
+    worker_concurrency: int = Field(default=2, ge=1, le=64)
+    job_lease_s: float = Field(default=120.0, gt=0)
+    sweep_interval_s: float = Field(default=30.0, gt=0)
+    webhook_secret: str | None = None
+    log_level: str = "INFO"
+
+    def fast_llm(self) -> LLMConfig | None:
+        """The fast model's client config, or None when the offline extractor is used."""
+        if not self.fast_llm_base_url:
+            return None
+        return LLMConfig(
+            base_url=self.fast_llm_base_url, model=self.fast_llm_model,
+            api_key=self.fast_llm_api_key, timeout_s=self.llm_timeout_s,
+            max_retries=self.llm_max_retries,
+        )
+
+    def slow_llm(self) -> LLMConfig | None:
+        """The slow model's client config, or None when only deterministic repairs run."""
+        if not self.slow_llm_base_url:
+            return None
+        return LLMConfig(
+            base_url=self.slow_llm_base_url, model=self.slow_llm_model,
+            api_key=self.slow_llm_api_key, timeout_s=self.llm_timeout_s,
+            max_retries=self.llm_max_retries,
+        )

@@ -1,0 +1,286 @@
+"""ORM models: the service's tables, portable between SQLite and PostgreSQL.
+
+A job's history is append-only: attempts, LLM calls, diagnostics, problem revisions and webhook
+deliveries are inserted, never updated. Only the ``jobs`` row changes (its status, lease and
+result), and every change bumps ``jobs.version`` (the ETag) and ``updated_at``.
+
+Portable choices: ids are 32-char hex strings made in Python (no database sequence or UUID type);
+JSON is ``sqlalchemy.JSON`` (JSON on PostgreSQL, text on SQLite); timestamps are aware UTC
+(``UTCDateTime``); enumerations are strings guarded by CHECK constraints.
+"""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any
+from uuid import uuid4
+
+from sqlalchemy import (
+    JSON,
+    Boolean,
+    CheckConstraint,
+    Float,
+    ForeignKey,
+    Index,
+    Integer,
+    MetaData,
+    String,
+    Text,
+    UniqueConstraint,
+    false,
+)
+from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
+
+from app.db.enums import AttemptOutcome, JobStatus, System, check_in
+from app.db.types import StrEnumType, UTCDateTime, utcnow
+
+# Named constraints: alembic needs names to alter constraints in SQLite batch mode, and the
+# same names on both backends keep autogenerate comparisons exact.
+NAMING_CONVENTION = {
+    "ix": "ix_%(column_0_label)s",
+    "uq": "uq_%(table_name)s_%(column_0_N_name)s",
+    "ck": "ck_%(table_name)s_%(constraint_name)s",
+    "fk": "fk_%(table_name)s_%(column_0_name)s_%(referred_table_name)s",
+    "pk": "pk_%(table_name)s",
+}
+
+ID_LENGTH = 32
+"""uuid4().hex"""
+TENANT_LENGTH = 128
+DOMAIN_ID_LENGTH = 128
+SHA256_HEX_LENGTH = 64
+
+# SQL NULL for a Python None (sqlalchemy.JSON would otherwise store the JSON literal 'null',
+# and "IS NULL" would not find it).
+JSONValue = JSON(none_as_null=True)
+
+
+def new_id() -> str:
+    """Return a fresh 32-char hex id."""
+    return uuid4().hex
+
+
+class Base(DeclarativeBase):
+    metadata = MetaData(naming_convention=NAMING_CONVENTION)
+    type_annotation_map = {datetime: UTCDateTime(), dict[str, Any]: JSONValue}
+
+
+def _id_column() -> Mapped[str]:
+    return mapped_column(String(ID_LENGTH), primary_key=True, default=new_id)
+
+
+def _created_at() -> Mapped[datetime]:
+    return mapped_column(UTCDateTime(), default=utcnow)
+
+
+def _job_fk() -> Mapped[str]:
+    return mapped_column(String(ID_LENGTH), ForeignKey("jobs.id", ondelete="CASCADE"), index=True)
+
+
+def _attempt_fk() -> Mapped[str | None]:
+    return mapped_column(
+        String(ID_LENGTH), ForeignKey("attempts.id", ondelete="CASCADE"), index=True
+    )
+
+
+class ApiKey(Base):
+    __tablename__ = "api_keys"
+
+    id: Mapped[str] = _id_column()
+    tenant: Mapped[str] = mapped_column(String(TENANT_LENGTH), index=True)
+    name: Mapped[str] = mapped_column(String(200))
+    key_hash: Mapped[str] = mapped_column(String(SHA256_HEX_LENGTH), unique=True)
+    """sha256 hex of the secret; the secret itself is shown once and never stored."""
+    prefix: Mapped[str] = mapped_column(String(8))
+    """The secret's first 8 characters, to tell keys apart in listings."""
+    is_admin: Mapped[bool] = mapped_column(Boolean, default=False, server_default=false())
+    created_at: Mapped[datetime] = _created_at()
+    revoked_at: Mapped[datetime | None]
+
+
+class Job(Base):
+    __tablename__ = "jobs"
+    __table_args__ = (
+        UniqueConstraint("tenant", "idempotency_key"),
+        Index("ix_jobs_tenant_status_created_at", "tenant", "status", "created_at"),
+        Index("ix_jobs_tenant_domain_id", "tenant", "domain_id"),
+        # The keyset pagination order of GET /v1/jobs without filters.
+        Index("ix_jobs_tenant_created_at_id", "tenant", "created_at", "id"),
+        # The sweeper's scan: queued jobs and running ones whose lease ran out.
+        Index("ix_jobs_status_lease_expires_at", "status", "lease_expires_at"),
+        CheckConstraint(check_in("status", JobStatus), name="status"),
+        CheckConstraint(f"system IS NULL OR {check_in('system', System)}", name="system"),
+        CheckConstraint("rounds_used >= 0", name="rounds_used"),
+        CheckConstraint("version >= 1", name="version"),
+    )
+
+    id: Mapped[str] = _id_column()
+    tenant: Mapped[str] = mapped_column(String(TENANT_LENGTH))
+    domain_id: Mapped[str] = mapped_column(String(DOMAIN_ID_LENGTH))
+    task: Mapped[str] = mapped_column(Text)
+    observation: Mapped[Any | None] = mapped_column(JSONValue)
+    """Text or structured facts, as the client sent them."""
+    options: Mapped[dict[str, Any]] = mapped_column(JSONValue, default=dict)
+    status: Mapped[JobStatus] = mapped_column(StrEnumType(JobStatus), default=JobStatus.QUEUED)
+    system: Mapped[System | None] = mapped_column(StrEnumType(System))
+    """Which system solved the job (or produced its last attempt); None before any attempt."""
+    failure_reason: Mapped[str | None] = mapped_column(String(64))
+    failure_message: Mapped[str | None] = mapped_column(Text)
+    plan: Mapped[list[str] | None] = mapped_column(JSONValue)
+    plan_words: Mapped[list[str] | None] = mapped_column(JSONValue)
+    plan_cost: Mapped[float | None] = mapped_column(Float)
+    planner_config: Mapped[str | None] = mapped_column(String(64))
+    rounds_used: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
+    idempotency_key: Mapped[str | None] = mapped_column(String(255))
+    webhook_url: Mapped[str | None] = mapped_column(Text)
+    webhook_secret: Mapped[str | None] = mapped_column(Text)
+    """Kept in clear: the worker needs it to HMAC-sign the delivery."""
+    lease_owner: Mapped[str | None] = mapped_column(String(128))
+    lease_expires_at: Mapped[datetime | None]
+    cancel_requested: Mapped[bool] = mapped_column(Boolean, default=False, server_default=false())
+    version: Mapped[int] = mapped_column(Integer, default=1, server_default="1")
+    """Bumped on every change of this row; the job's ETag."""
+    created_at: Mapped[datetime] = _created_at()
+    updated_at: Mapped[datetime] = _created_at()
+    started_at: Mapped[datetime | None]
+    finished_at: Mapped[datetime | None]
+
+
+class ProblemRevision(Base):
+    __tablename__ = "problem_revisions"
+    __table_args__ = (
+        UniqueConstraint("job_id", "seq"),
+        Index("ix_problem_revisions_job_id_sha256", "job_id", "sha256"),
+    )
+
+    id: Mapped[str] = _id_column()
+    job_id: Mapped[str] = _job_fk()
+    seq: Mapped[int] = mapped_column(Integer)
+    parent_id: Mapped[str | None] = mapped_column(
+        String(ID_LENGTH), ForeignKey("problem_revisions.id", ondelete="CASCADE")
+    )
+    source: Mapped[str] = mapped_column(String(64))
+    """"mapper", "deterministic_repair", "repair_round_N", ..."""
+    round: Mapped[int] = mapped_column(Integer, default=0)
+    pddl: Mapped[str] = mapped_column(Text)
+    sha256: Mapped[str] = mapped_column(String(SHA256_HEX_LENGTH))
+    """Of ``pddl``: a repeated revision means the repair loop makes no progress."""
+    created_at: Mapped[datetime] = _created_at()
+
+
+class Attempt(Base):
+    __tablename__ = "attempts"
+    __table_args__ = (
+        UniqueConstraint("job_id", "seq"),
+        CheckConstraint(check_in("system", System), name="system"),
+        CheckConstraint(check_in("outcome", AttemptOutcome), name="outcome"),
+    )
+
+    id: Mapped[str] = _id_column()
+    job_id: Mapped[str] = _job_fk()
+    seq: Mapped[int] = mapped_column(Integer)
+    """1, 2, ... within the job, in the order the attempts were made."""
+    system: Mapped[System] = mapped_column(StrEnumType(System))
+    round: Mapped[int] = mapped_column(Integer, default=0)
+    """0 for the fast system, 1.. for the slow system's rounds."""
+    kind: Mapped[str] = mapped_column(String(32))
+    """"fast", "replan", "deterministic_repair", "llm_repair", ..."""
+    extractor: Mapped[str | None] = mapped_column(String(32))
+    """"rules", "llm", "oracle", ..."""
+    model: Mapped[str | None] = mapped_column(String(200))
+    extraction: Mapped[Any | None] = mapped_column(JSONValue)
+    checked_extraction: Mapped[Any | None] = mapped_column(JSONValue)
+    planner_outcome: Mapped[str | None] = mapped_column(String(32))
+    planner_output: Mapped[dict[str, Any] | None]
+    """stdout, stderr, message, exit code, times."""
+    plan: Mapped[list[str] | None] = mapped_column(JSONValue)
+    validation: Mapped[dict[str, Any] | None]
+    outcome: Mapped[AttemptOutcome] = mapped_column(StrEnumType(AttemptOutcome))
+    failure_reason: Mapped[str | None] = mapped_column(String(64))
+    revision_id: Mapped[str | None] = mapped_column(
+        String(ID_LENGTH), ForeignKey("problem_revisions.id", ondelete="SET NULL"), index=True
+    )
+    started_at: Mapped[datetime] = _created_at()
+    finished_at: Mapped[datetime] = _created_at()
+    timings: Mapped[dict[str, Any] | None]
+
+    revision: Mapped[ProblemRevision | None] = relationship(lazy="raise")
+    llm_calls: Mapped[list[LlmCall]] = relationship(
+        lazy="raise", order_by=lambda: [LlmCall.created_at, LlmCall.id], viewonly=True
+    )
+    diagnostics: Mapped[list[DiagnosticRow]] = relationship(
+        lazy="raise",
+        order_by=lambda: [DiagnosticRow.created_at, DiagnosticRow.seq],
+        viewonly=True,
+    )
+
+
+class LlmCall(Base):
+    __tablename__ = "llm_calls"
+
+    id: Mapped[str] = _id_column()
+    job_id: Mapped[str] = _job_fk()
+    attempt_id: Mapped[str | None] = _attempt_fk()
+    purpose: Mapped[str] = mapped_column(String(32))
+    """"extract", "repair", ..."""
+    model: Mapped[str] = mapped_column(String(200))
+    base_url: Mapped[str] = mapped_column(Text)
+    messages: Mapped[Any] = mapped_column(JSONValue)
+    response_format: Mapped[str | None] = mapped_column(String(32))
+    """The structured-output mode used: "json_schema", "json_object" or "text"."""
+    raw_response: Mapped[str | None] = mapped_column(Text)
+    parsed: Mapped[Any | None] = mapped_column(JSONValue)
+    parse_error: Mapped[str | None] = mapped_column(Text)
+    prompt_tokens: Mapped[int | None] = mapped_column(Integer)
+    completion_tokens: Mapped[int | None] = mapped_column(Integer)
+    latency_s: Mapped[float | None] = mapped_column(Float)
+    retries: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
+    status_code: Mapped[int | None] = mapped_column(Integer)
+    error: Mapped[str | None] = mapped_column(Text)
+    created_at: Mapped[datetime] = _created_at()
+
+
+class DiagnosticRow(Base):
+    """One ``app.planning.diagnostics.Diagnostic`` as stored (the name avoids the clash)."""
+
+    __tablename__ = "diagnostics"
+
+    id: Mapped[str] = _id_column()
+    job_id: Mapped[str] = _job_fk()
+    attempt_id: Mapped[str | None] = _attempt_fk()
+    seq: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
+    """Order within one ``add_diagnostics`` batch (they share ``created_at``)."""
+    level: Mapped[int] = mapped_column(Integer)
+    code: Mapped[str] = mapped_column(String(64))
+    severity: Mapped[str] = mapped_column(String(16))
+    message: Mapped[str] = mapped_column(Text)
+    subject: Mapped[Any | None] = mapped_column(JSONValue)
+    created_at: Mapped[datetime] = _created_at()
+
+
+class Domain(Base):
+    """A domain registered through the API (built-ins live in ``domains/``, not here)."""
+
+    __tablename__ = "domains"
+
+    id: Mapped[str] = mapped_column(String(DOMAIN_ID_LENGTH), primary_key=True)
+    tenant: Mapped[str | None] = mapped_column(String(TENANT_LENGTH), index=True)
+    """None: visible to every tenant."""
+    title: Mapped[str] = mapped_column(String(200))
+    pddl: Mapped[str] = mapped_column(Text)
+    yaml: Mapped[str] = mapped_column(Text)
+    created_at: Mapped[datetime] = _created_at()
+    created_by: Mapped[str | None] = mapped_column(String(TENANT_LENGTH))
+
+
+class WebhookDelivery(Base):
+    __tablename__ = "webhook_deliveries"
+
+    id: Mapped[str] = _id_column()
+    job_id: Mapped[str] = _job_fk()
+    url: Mapped[str] = mapped_column(Text)
+    attempt_no: Mapped[int] = mapped_column(Integer)
+    status_code: Mapped[int | None] = mapped_column(Integer)
+    error: Mapped[str | None] = mapped_column(Text)
+    payload_sha256: Mapped[str] = mapped_column(String(SHA256_HEX_LENGTH))
+    created_at: Mapped[datetime] = _created_at()

@@ -1,0 +1,83 @@
+"""Engines and session factories for SQLite (embedded default) and PostgreSQL (production).
+
+No module-level engine: the process's resources object owns the one it makes, and disposes of it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sqlalchemy import event
+from sqlalchemy.engine import make_url
+from sqlalchemy.ext.asyncio import (
+    AsyncEngine,
+    AsyncSession,
+    async_sessionmaker,
+    create_async_engine,
+)
+from sqlalchemy.pool import ConnectionPoolEntry, StaticPool
+
+DEFAULT_DATABASE_URL = "sqlite+aiosqlite:///./duplex.db"
+
+SQLITE_BUSY_TIMEOUT_MS = 30_000
+"""How long a SQLite writer waits for another's lock before "database is locked": the API and
+in-process workers share one file, and their transactions are short, so waiting beats failing."""
+
+POSTGRES_POOL_SIZE = 10
+POSTGRES_MAX_OVERFLOW = 10
+POSTGRES_POOL_RECYCLE_S = 1800
+"""Recycle connections before typical server/proxy idle cut-offs drop them under us."""
+
+
+def is_sqlite(database_url: str) -> bool:
+    return make_url(database_url).get_backend_name() == "sqlite"
+
+
+def _is_memory_sqlite(database_url: str) -> bool:
+    database = make_url(database_url).database
+    return database in (None, "", ":memory:") or "mode=memory" in database
+
+
+def make_engine(database_url: str, *, echo: bool = False) -> AsyncEngine:
+    """Return an async engine for ``database_url`` (``sqlite+aiosqlite`` or
+    ``postgresql+asyncpg``), with the connection settings each backend needs."""
+    if not is_sqlite(database_url):
+        return create_async_engine(
+            database_url,
+            echo=echo,
+            pool_pre_ping=True,  # a restarted server or dropped connection costs one retry
+            pool_size=POSTGRES_POOL_SIZE,
+            max_overflow=POSTGRES_MAX_OVERFLOW,
+            pool_recycle=POSTGRES_POOL_RECYCLE_S,
+        )
+    kwargs: dict[str, Any] = {
+        # sqlite3's own busy handler (seconds); the PRAGMA below sets the same for clarity.
+        "connect_args": {"timeout": SQLITE_BUSY_TIMEOUT_MS / 1000},
+    }
+    if _is_memory_sqlite(database_url):
+        # Each new connection to :memory: is a new empty database: share one connection.
+        kwargs["poolclass"] = StaticPool
+    engine = create_async_engine(database_url, echo=echo, **kwargs)
+    event.listen(engine.sync_engine, "connect", _sqlite_on_connect)
+    return engine
+
+
+def _sqlite_on_connect(dbapi_connection: Any, connection_record: ConnectionPoolEntry) -> None:
+    """Turn on foreign keys (off by default in SQLite), WAL (readers never block the writer)
+    and a busy timeout, on every new connection."""
+    cursor = dbapi_connection.cursor()
+    try:
+        cursor.execute("PRAGMA foreign_keys=ON")
+        cursor.execute(f"PRAGMA busy_timeout={SQLITE_BUSY_TIMEOUT_MS}")
+        cursor.execute("PRAGMA journal_mode=WAL")
+        # Safe with WAL (a power cut may lose the last commits, never corrupts the file) and
+        # avoids an fsync per commit.
+        cursor.execute("PRAGMA synchronous=NORMAL")
+    finally:
+        cursor.close()
+
+
+def make_sessionmaker(engine: AsyncEngine) -> async_sessionmaker[AsyncSession]:
+    """Return the session factory for ``engine``. Objects stay readable after commit
+    (``expire_on_commit=False``), since async code cannot lazy-load them again."""
+    return async_sessionmaker(engine, expire_on_commit=False)

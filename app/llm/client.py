@@ -1,0 +1,389 @@
+"""One async client for OpenAI-compatible chat-completions servers (OpenAI, vLLM, Ollama,
+llama.cpp server, LM Studio).
+
+Structured output degrades gracefully: JSON Schema where the server supports it, else
+``json_object``, else plain text with the schema in the prompt; the mode that works is remembered
+in the client, so only the first call to a server pays for the fallback. Transient faults (429,
+5xx, timeouts, dropped connections) are retried with backoff; nothing raises for HTTP or parse
+problems, the returned ``LLMCallRecord`` says what happened.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import random
+import re
+import time
+from collections.abc import Awaitable, Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from typing import Any
+
+import httpx
+
+from app.llm.errors import JSONExtractionError
+from app.llm.json_repair import extract_json
+from app.llm.records import LLMCallRecord, ResponseFormat
+from app.llm.retry import backoff_delay, is_transient_status, retry_after_delay
+from app.llm.tokens import estimate_tokens
+
+# Callers import the whole public API from here as well as from ``app.llm``.
+__all__ = [
+    "LLMCallRecord",
+    "LLMClient",
+    "LLMConfig",
+    "ResponseFormat",
+    "estimate_tokens",
+    "extract_json",
+]
+
+Sleep = Callable[[float], Awaitable[None]]
+Messages = Sequence[Mapping[str, str]]
+
+# Most capable first; a rejection moves one step down.
+_MODES: tuple[ResponseFormat, ...] = ("json_schema", "json_object", "text")
+
+# Words a server's 400/422 uses when it is the response_format it rejects (OpenAI, vLLM,
+# llama.cpp, Ollama and LM Studio phrasings).
+_FORMAT_WORDS = re.compile(
+    r"response_format|json_schema|json_object|structured|guided", re.IGNORECASE
+)
+
+# OpenAI accepts only these characters (64 at most) in a json_schema name.
+_SCHEMA_NAME_BAD = re.compile(r"[^A-Za-z0-9_-]")
+
+# An error body is kept in the record up to this length: enough to read the server's reason.
+_ERROR_BODY_CHARS = 500
+
+_SCHEMA_INSTRUCTION = (
+    "Answer with one JSON object and nothing else: no prose, no code fences. "
+    "It must conform to this JSON Schema:\n"
+)
+_JSON_INSTRUCTION = "Answer with one JSON object and nothing else: no prose, no code fences."
+
+
+@dataclass(frozen=True)
+class LLMConfig:
+    base_url: str
+    """Up to the version, e.g. ``http://host:8000/v1``; ``/chat/completions`` is appended."""
+    model: str
+    api_key: str | None = None
+    timeout_s: float = 60.0
+    """Per attempt, whole request and response included."""
+    max_retries: int = 3
+    temperature: float = 0.0
+    max_tokens: int | None = None
+
+    def __post_init__(self) -> None:
+        if not self.base_url.strip():
+            raise ValueError("LLMConfig.base_url is empty")
+        if not self.model.strip():
+            raise ValueError("LLMConfig.model is empty")
+        if self.timeout_s <= 0:
+            raise ValueError(f"LLMConfig.timeout_s must be positive, not {self.timeout_s}")
+        if self.max_retries < 0:
+            raise ValueError(f"LLMConfig.max_retries must be >= 0, not {self.max_retries}")
+
+
+@dataclass(frozen=True)
+class _Answer:
+    """The outcome of one HTTP attempt."""
+
+    status_code: int | None
+    content: str | None = None
+    error: str | None = None
+    transient: bool = False
+    retry_after_s: float | None = None
+    prompt_tokens: int | None = None
+    completion_tokens: int | None = None
+    finish_reason: str | None = None
+    body_text: str = ""
+
+
+@dataclass
+class _FormatMemory:
+    """What one server+model is known to accept (mutable, held by one client)."""
+
+    start: int = 0
+    """Index into _MODES of the first mode to try: the modes above it were rejected."""
+    confirmed: set[ResponseFormat] = field(default_factory=set)
+    """Modes that have produced an answer; a plain 400 in one of them is not a rejection."""
+
+
+class LLMClient:
+    """Chat-completions calls against one configured server and model.
+
+    ``http`` is shared and owned by the caller (one per process); this client never closes it.
+    """
+
+    def __init__(
+        self,
+        config: LLMConfig,
+        http: httpx.AsyncClient,
+        *,
+        sleep: Sleep = asyncio.sleep,
+        rng: random.Random | None = None,
+    ) -> None:
+        self._config = config
+        self._http = http
+        self._sleep = sleep
+        self._rng = rng if rng is not None else random.Random()
+        self._url = config.base_url.rstrip("/") + "/chat/completions"
+        # Keyed by server and model although one client has one config: the key is what the
+        # knowledge is about, and it keeps working if configs are ever swapped per call.
+        self._formats: dict[tuple[str, str], _FormatMemory] = {}
+
+    @property
+    def config(self) -> LLMConfig:
+        return self._config
+
+    def known_format(self) -> ResponseFormat:
+        """Return the structured-output mode the next schema call will try first."""
+        return _MODES[self._memory().start]
+
+    async def complete_json(
+        self,
+        messages: Messages,
+        *,
+        schema: dict[str, Any] | None,
+        schema_name: str = "extraction",
+    ) -> LLMCallRecord:
+        """Ask for a JSON answer (conforming to ``schema`` where given) and parse it tolerantly.
+
+        Never raises for HTTP or parse problems: see the record's ``error`` and ``parse_error``.
+        """
+        started_at = datetime.now(UTC)
+        clock = time.perf_counter()
+        memory = self._memory()
+        first = max(memory.start, 0 if schema is not None else 1)
+        index = first
+        retries = 0
+        while True:
+            mode = _MODES[index]
+            sent = _with_instruction(messages, mode, schema)
+            payload = self._payload(sent, _response_format(mode, schema, schema_name))
+            answer, used = await self._post_with_retries(payload)
+            retries += used
+            if index + 1 < len(_MODES) and _rejects_format(answer, mode, memory):
+                index += 1
+                continue
+            break
+        if answer.error is None:
+            memory.confirmed.add(mode)
+            if index > first:
+                memory.start = index
+        return self._record(
+            sent, mode, answer, retries=retries, started_at=started_at, clock=clock, parse=True
+        )
+
+    async def complete_text(self, messages: Messages) -> LLMCallRecord:
+        """Ask for a plain-text answer (a plan, PDDL); ``parsed`` stays None."""
+        started_at = datetime.now(UTC)
+        clock = time.perf_counter()
+        sent = tuple(dict(message) for message in messages)
+        answer, retries = await self._post_with_retries(self._payload(sent, None))
+        return self._record(
+            sent, "text", answer, retries=retries, started_at=started_at, clock=clock, parse=False
+        )
+
+    def _memory(self) -> _FormatMemory:
+        key = (self._config.base_url, self._config.model)
+        return self._formats.setdefault(key, _FormatMemory())
+
+    def _payload(
+        self, messages: tuple[dict[str, str], ...], response_format: dict[str, Any] | None
+    ) -> dict[str, Any]:
+        payload: dict[str, Any] = {
+            "model": self._config.model,
+            "messages": list(messages),
+            "temperature": self._config.temperature,
+            "stream": False,
+        }
+        if self._config.max_tokens is not None:
+            payload["max_tokens"] = self._config.max_tokens
+        if response_format is not None:
+            payload["response_format"] = response_format
+        return payload
+
+    async def _post_with_retries(self, payload: dict[str, Any]) -> tuple[_Answer, int]:
+        retries = 0
+        while True:
+            answer = await self._post_once(payload)
+            if not answer.transient or retries >= self._config.max_retries:
+                return answer, retries
+            delay = answer.retry_after_s
+            if delay is None:
+                delay = backoff_delay(retries, self._rng)
+            await self._sleep(delay)
+            retries += 1
+
+    async def _post_once(self, payload: dict[str, Any]) -> _Answer:
+        timeout_s = self._config.timeout_s
+        headers = {"Accept": "application/json"}
+        if self._config.api_key:
+            headers["Authorization"] = f"Bearer {self._config.api_key}"
+        try:
+            # httpx's timeout bounds each phase (connect, each read); the outer one bounds the
+            # whole attempt, so a server trickling bytes cannot stretch it.
+            async with asyncio.timeout(timeout_s):
+                response = await self._http.post(
+                    self._url, json=payload, headers=headers, timeout=timeout_s
+                )
+        except (httpx.TimeoutException, TimeoutError):
+            return _Answer(None, error=f"timeout after {timeout_s:g} s", transient=True)
+        except (httpx.UnsupportedProtocol, httpx.LocalProtocolError, httpx.InvalidURL) as exc:
+            return _Answer(None, error=f"bad request to {self._url}: {exc}")
+        except httpx.TransportError as exc:
+            return _Answer(None, error=f"connection error: {_describe(exc)}", transient=True)
+        return _read_response(response)
+
+    def _record(
+        self,
+        sent: tuple[dict[str, str], ...],
+        mode: ResponseFormat,
+        answer: _Answer,
+        *,
+        retries: int,
+        started_at: datetime,
+        clock: float,
+        parse: bool,
+    ) -> LLMCallRecord:
+        parsed: Any | None = None
+        parse_error: str | None = None
+        if parse and answer.error is None and answer.content is not None:
+            try:
+                parsed = extract_json(answer.content)
+            except JSONExtractionError as exc:
+                parse_error = exc.reason
+                if answer.finish_reason == "length":
+                    parse_error += " (the answer hit max_tokens: finish_reason=length)"
+        return LLMCallRecord(
+            model=self._config.model,
+            base_url=self._config.base_url,
+            messages=sent,
+            response_format=mode,
+            raw_response=answer.content,
+            parsed=parsed,
+            parse_error=parse_error,
+            prompt_tokens=answer.prompt_tokens,
+            completion_tokens=answer.completion_tokens,
+            latency_s=time.perf_counter() - clock,
+            retries=retries,
+            status_code=answer.status_code,
+            error=answer.error,
+            started_at=started_at,
+            transient=answer.transient,
+            finish_reason=answer.finish_reason,
+        )
+
+
+def _response_format(
+    mode: ResponseFormat, schema: dict[str, Any] | None, schema_name: str
+) -> dict[str, Any] | None:
+    if mode == "json_schema":
+        name = _SCHEMA_NAME_BAD.sub("_", schema_name)[:64] or "extraction"
+        return {
+            "type": "json_schema",
+            "json_schema": {"name": name, "schema": schema, "strict": True},
+        }
+    if mode == "json_object":
+        return {"type": "json_object"}
+    return None
+
+
+def _with_instruction(
+    messages: Messages, mode: ResponseFormat, schema: dict[str, Any] | None
+) -> tuple[dict[str, str], ...]:
+    """Return the messages to send: with json_schema as given, else with the schema in the prompt.
+
+    json_object only guarantees syntax (and OpenAI wants the word JSON in the prompt), so it gets
+    the instruction too. It goes into the first system message, or a new one in front: several
+    chat templates refuse a system message anywhere but first.
+    """
+    sent = [dict(message) for message in messages]
+    if mode == "json_schema":
+        return tuple(sent)
+    if schema is None:
+        instruction = _JSON_INSTRUCTION
+    else:
+        instruction = _SCHEMA_INSTRUCTION + json.dumps(schema, indent=1, sort_keys=True)
+    if sent and sent[0].get("role") == "system":
+        sent[0]["content"] = f"{sent[0].get('content', '')}\n\n{instruction}".lstrip()
+    else:
+        sent.insert(0, {"role": "system", "content": instruction})
+    return tuple(sent)
+
+
+def _rejects_format(answer: _Answer, mode: ResponseFormat, memory: _FormatMemory) -> bool:
+    """Return whether an answer says the server does not support this response_format."""
+    if answer.status_code not in (400, 422) or mode == "text":
+        return False
+    if _FORMAT_WORDS.search(answer.body_text):
+        return True
+    # Some servers answer an unknown response_format with a bare 400; until json_schema has
+    # worked once, a 400 to it is taken as that.
+    return answer.status_code == 400 and mode == "json_schema" and mode not in memory.confirmed
+
+
+def _read_response(response: httpx.Response) -> _Answer:
+    status = response.status_code
+    text = response.text
+    if status >= 400 or status < 200:
+        transient = is_transient_status(status)
+        return _Answer(
+            status,
+            error=f"HTTP {status}: {_excerpt(text)}",
+            transient=transient,
+            retry_after_s=retry_after_delay(response.headers) if transient else None,
+            body_text=text,
+        )
+    try:
+        body = response.json()
+    except ValueError:
+        return _Answer(status, error=f"response is not JSON: {_excerpt(text)}", body_text=text)
+    return _read_completion(status, body, text)
+
+
+def _read_completion(status: int, body: Any, text: str) -> _Answer:
+    usage = body.get("usage") if isinstance(body, dict) else None
+    prompt_tokens = _int_or_none(usage.get("prompt_tokens")) if isinstance(usage, dict) else None
+    completion_tokens = (
+        _int_or_none(usage.get("completion_tokens")) if isinstance(usage, dict) else None
+    )
+    choices = body.get("choices") if isinstance(body, dict) else None
+    if not isinstance(choices, list) or not choices or not isinstance(choices[0], dict):
+        reason = body.get("error") if isinstance(body, dict) and "error" in body else "no choices"
+        return _Answer(status, error=f"no answer in the response: {_excerpt(str(reason))}")
+    choice = choices[0]
+    finish_reason = choice.get("finish_reason")
+    message = choice.get("message")
+    content = message.get("content") if isinstance(message, dict) else None
+    error: str | None = None
+    if not isinstance(content, str):
+        refusal = message.get("refusal") if isinstance(message, dict) else None
+        error = f"model refused: {refusal}" if refusal else "the answer has no message content"
+        content = None
+    return _Answer(
+        status,
+        content=content,
+        error=error,
+        prompt_tokens=prompt_tokens,
+        completion_tokens=completion_tokens,
+        finish_reason=finish_reason if isinstance(finish_reason, str) else None,
+        body_text=text,
+    )
+
+
+def _int_or_none(value: Any) -> int | None:
+    return value if isinstance(value, int) and not isinstance(value, bool) else None
+
+
+def _excerpt(text: str) -> str:
+    text = text.strip()
+    return text if len(text) <= _ERROR_BODY_CHARS else text[:_ERROR_BODY_CHARS] + "…"
+
+
+def _describe(exc: Exception) -> str:
+    detail = str(exc)
+    return f"{type(exc).__name__}: {detail}" if detail else type(exc).__name__

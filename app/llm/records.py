@@ -1,0 +1,72 @@
+"""The record every LLM call returns: what was sent, what came back exactly, and what it cost.
+
+Records are stored as they are (``to_json``) so a dashboard or an engineer can replay a call.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from datetime import datetime
+from typing import Any, Literal
+
+from app.llm.errors import LLMCallError, LLMTransientError
+
+ResponseFormat = Literal["json_schema", "json_object", "text"]
+
+
+@dataclass(frozen=True)
+class LLMCallRecord:
+    model: str
+    base_url: str
+    messages: tuple[dict[str, str], ...]
+    """The messages of the final attempt as sent (schema instruction included where added)."""
+    response_format: ResponseFormat
+    """The structured-output mode of the final attempt."""
+    raw_response: str | None
+    """The message content exactly as returned; None when no answer came."""
+    parsed: Any | None
+    parse_error: str | None
+    prompt_tokens: int | None
+    completion_tokens: int | None
+    latency_s: float
+    """Wall time of the whole call: every attempt, fallback and backoff included."""
+    retries: int
+    """Attempts repeated after a transient fault (format fallbacks are not retries)."""
+    status_code: int | None
+    """HTTP status of the final attempt; None when no response came (timeout, connection)."""
+    error: str | None
+    started_at: datetime
+    transient: bool = False
+    """Whether the final failure was a fault that may clear (429, 5xx, timeout, connection)."""
+    finish_reason: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        """Whether an answer came and, for JSON calls, parsed."""
+        return self.error is None and self.parse_error is None
+
+    def raise_for_error(self) -> None:
+        """Raise LLMTransientError or LLMCallError if the call failed; parse errors do not."""
+        if self.error is None:
+            return
+        raise LLMTransientError(self) if self.transient else LLMCallError(self)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "model": self.model,
+            "base_url": self.base_url,
+            "messages": [dict(message) for message in self.messages],
+            "response_format": self.response_format,
+            "raw_response": self.raw_response,
+            "parsed": self.parsed,
+            "parse_error": self.parse_error,
+            "prompt_tokens": self.prompt_tokens,
+            "completion_tokens": self.completion_tokens,
+            "latency_s": self.latency_s,
+            "retries": self.retries,
+            "status_code": self.status_code,
+            "error": self.error,
+            "transient": self.transient,
+            "finish_reason": self.finish_reason,
+            "started_at": self.started_at.isoformat(),
+        }

@@ -1,0 +1,109 @@
+"""Check → map → solve → validate one extraction: the step both systems share.
+
+Synchronous (it waits on the planner subprocess); the async callers run it in a worker thread
+under the planner semaphore.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, replace
+from typing import Any
+
+from app.pipeline.records import Attempt, FailureReason
+from app.planning.check import check_extraction
+from app.planning.diagnose import diagnose_unsolved
+from app.planning.diagnostics import Diagnostic, Severity
+from app.planning.domain_spec import DomainSpec
+from app.planning.errors import ExtractionFormatError, PlanningError
+from app.planning.mapper import to_problem_pddl
+from app.planning.pddl import parse_task
+from app.planning.render import say_failure, say_plan
+from app.planning.solve import Outcome, SolverLimits, solve
+from app.planning.validate import validate_texts
+
+_OUTCOME_FAILURE = {
+    Outcome.UNSOLVABLE: FailureReason.UNSOLVABLE,
+    Outcome.TIMEOUT: FailureReason.PLANNER_TIMEOUT,
+    Outcome.MEMOUT: FailureReason.PLANNER_MEMOUT,
+    Outcome.INVALID_INPUT: FailureReason.PLANNER_ERROR,
+    Outcome.ERROR: FailureReason.PLANNER_ERROR,
+    Outcome.CANCELLED: FailureReason.CANCELLED,
+}
+
+
+@dataclass(frozen=True)
+class PlannerBudget:
+    config: str | None = None
+    """None: the domain's own planner config."""
+    limits: SolverLimits = SolverLimits()
+
+
+def evaluate_extraction(
+    spec: DomainSpec,
+    attempt: Attempt,
+    raw: Any,
+    *,
+    budget: PlannerBudget,
+    cancel: threading.Event | None = None,
+) -> Attempt:
+    """Run Level 1, the mapper, the planner and the validator on ``raw``; return the attempt
+    filled in with every step's record and, on failure, the typed reason."""
+    timings = dict(attempt.timings)
+    started = time.perf_counter()
+    try:
+        checked = check_extraction(spec.model, raw)
+    except ExtractionFormatError as exc:
+        return replace(
+            attempt, raw_extraction=raw, failure_reason=FailureReason.EXTRACTION_ERROR,
+            failure_message=str(exc),
+            diagnostics=(*attempt.diagnostics, Diagnostic(1, "extraction_format", str(exc))),
+        )
+    diagnostics = (*attempt.diagnostics, *checked.diagnostics)
+    timings["check_s"] = time.perf_counter() - started
+    attempt = replace(attempt, raw_extraction=raw, extraction=checked.extraction,
+                      diagnostics=diagnostics, timings=timings)
+    if not checked.ok:
+        errors = [d.message for d in checked.diagnostics if d.severity is Severity.ERROR]
+        return replace(attempt, failure_reason=FailureReason.INVALID_EXTRACTION,
+                       failure_message="; ".join(errors[:5]))
+    problem = to_problem_pddl(spec.model, checked.extraction)
+    attempt = replace(attempt, problem_pddl=problem)
+    if cancel is not None and cancel.is_set():
+        return replace(attempt, failure_reason=FailureReason.CANCELLED, failure_message="cancelled")
+    config = budget.config or spec.planner_config
+    result = solve(spec.pddl_text, problem, config=config, limits=budget.limits, cancel=cancel)
+    timings["planner_s"] = result.planner_time_s
+    attempt = replace(attempt, solve=result, timings=timings)
+    if result.outcome is not Outcome.SOLVED:
+        return replace(
+            attempt,
+            failure_reason=_OUTCOME_FAILURE.get(result.outcome, FailureReason.PLANNER_ERROR),
+            failure_message=result.message,
+            diagnostics=(*attempt.diagnostics, *_planner_diagnostics(spec, problem, result.outcome)),
+        )
+    started = time.perf_counter()
+    verdict = validate_texts(spec.pddl_text, problem, list(result.plan))
+    timings["validate_s"] = time.perf_counter() - started
+    attempt = replace(attempt, validation=verdict, timings=timings)
+    if not verdict.valid:
+        message = verdict.reason
+        if verdict.failed_step is not None:
+            message = say_failure(spec.glossary, verdict.failed_step, verdict.unsatisfied)
+        return replace(
+            attempt, failure_reason=FailureReason.INVALID_PLAN, failure_message=message,
+            diagnostics=(*attempt.diagnostics,
+                         Diagnostic(0, "invalid_plan", message, subject=verdict.unsatisfied)),
+        )
+    return replace(attempt, plan=result.plan, plan_words=tuple(say_plan(spec.glossary, result.plan)))
+
+
+def _planner_diagnostics(spec: DomainSpec, problem: str, outcome: Outcome) -> tuple[Diagnostic, ...]:
+    if outcome not in (Outcome.UNSOLVABLE, Outcome.TIMEOUT, Outcome.MEMOUT):
+        return ()
+    try:
+        return diagnose_unsolved(parse_task(spec.pddl_text, problem))
+    except PlanningError as exc:
+        return (Diagnostic(3, "diagnosis_failed", f"could not analyse the problem: {exc}",
+                           Severity.WARNING),)

@@ -1,0 +1,112 @@
+"""The fast system: extract (small LLM or the offline rules) → Level 1 → map → solve → validate.
+
+Runs inside an HTTP request, so its planner budget is short. The result is one ``Attempt``
+holding every step's record; on failure it carries the typed reason and the diagnostics that
+the slow system starts from.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+import time
+from dataclasses import dataclass, replace
+from typing import Any
+
+from app.llm.client import LLMClient
+from app.pipeline.evaluate import PlannerBudget, evaluate_extraction
+from app.pipeline.observation import Observation, read_observation
+from app.pipeline.prompts import extraction_messages
+from app.pipeline.records import Attempt, FailureReason, System
+from app.planning.diagnostics import Diagnostic
+from app.planning.domain_spec import DomainSpec
+from app.planning.errors import PlanningError
+from app.planning.extraction import Extraction
+from app.planning.rules_extractor import extract_with_rules
+from app.planning.schema import extraction_schema
+
+
+@dataclass(frozen=True)
+class FastContext:
+    llm: LLMClient | None
+    """None: the offline rule-based extractor."""
+    planner_slots: asyncio.Semaphore
+    """Bounds concurrent planner runs to the cores."""
+
+
+async def run_planner_step(
+    ctx_slots: asyncio.Semaphore, spec: DomainSpec, attempt: Attempt, raw: Any, *,
+    budget: PlannerBudget, cancel: threading.Event | None,
+) -> Attempt:
+    """Evaluate an extraction in a worker thread under the planner semaphore."""
+    async with ctx_slots:
+        return await asyncio.to_thread(
+            evaluate_extraction, spec, attempt, raw, budget=budget, cancel=cancel
+        )
+
+
+def _with_known(raw: Any, known: Extraction | None) -> Any:
+    if known is None:
+        return raw
+    if isinstance(raw, Extraction):
+        return known.merged(raw)
+    if isinstance(raw, dict):
+        merged = dict(raw)
+        for key in ("objects", "init"):
+            items = raw.get(key)
+            base = known.to_json()[key]
+            merged[key] = base + (items if isinstance(items, list) else [])
+        merged.setdefault("goal", [])
+        return merged
+    return raw
+
+
+async def extract(
+    ctx: FastContext, spec: DomainSpec, task: str, observation: Observation,
+) -> tuple[Attempt, Any]:
+    """Run the fast extractor. Returns the attempt so far and the raw extraction (or None)."""
+    started = time.perf_counter()
+    if ctx.llm is None:
+        text = task if not observation.text else f"{task}\n{observation.text}"
+        result = extract_with_rules(spec, text)
+        attempt = Attempt(
+            system=System.FAST, round=0, kind="fast", extractor="rules",
+            diagnostics=result.diagnostics,
+            timings={"extract_s": time.perf_counter() - started},
+        )
+        return attempt, _with_known(result.extraction, observation.facts)
+    messages = extraction_messages(
+        spec, task, observation_text=observation.text, known=observation.facts
+    )
+    record = await ctx.llm.complete_json(messages, schema=extraction_schema(spec.model))
+    attempt = Attempt(
+        system=System.FAST, round=0, kind="fast", extractor="llm", model=record.model,
+        llm_calls=(record,), timings={"extract_s": time.perf_counter() - started},
+    )
+    if record.parsed is None:
+        reason = record.error or record.parse_error or "the model returned no JSON"
+        return replace(
+            attempt, failure_reason=FailureReason.EXTRACTION_ERROR, failure_message=reason,
+            diagnostics=(Diagnostic(1, "llm_no_extraction", reason),),
+        ), None
+    return attempt, _with_known(record.parsed, observation.facts)
+
+
+async def run_fast(
+    ctx: FastContext, spec: DomainSpec, task: str, observation: Any = None, *,
+    budget: PlannerBudget, cancel: threading.Event | None = None,
+) -> Attempt:
+    """The whole fast path for one task."""
+    try:
+        known = read_observation(spec, observation)
+    except PlanningError as exc:
+        return Attempt(
+            system=System.FAST, round=0, kind="fast", extractor="observation",
+            failure_reason=FailureReason.EXTRACTION_ERROR, failure_message=str(exc),
+            diagnostics=(Diagnostic(1, "invalid_observation", str(exc)),),
+        )
+    attempt, raw = await extract(ctx, spec, task, known)
+    if attempt.failure_reason is not None:
+        return attempt
+    return await run_planner_step(ctx.planner_slots, spec, attempt, raw, budget=budget,
+                                  cancel=cancel)

@@ -1,0 +1,116 @@
+"""Prompts for the fast extractor, the slow repairer and the two baselines.
+
+Kept compact on purpose: the schema's text rendering with glossary meanings, one worked example,
+the task. The JSON Schema itself travels as ``response_format`` when the server supports it.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+
+from app.planning.diagnostics import Diagnostic
+from app.planning.domain_spec import DomainSpec
+from app.planning.extraction import Extraction
+from app.planning.schema import schema_text
+
+Message = dict[str, str]
+
+EXTRACT_SYSTEM = (
+    "You read a planning task and extract facts; you never plan. Answer with ONE JSON object "
+    '{"objects": [{"name", "type"}], "init": [{"predicate", "args"}], "goal": [{"predicate", '
+    '"args", "negated"?}]} using only the types and predicates below. "init" lists every fact '
+    "true at the start (closed world: omit false facts); \"goal\" lists the facts that must hold "
+    "at the end. Names: lower case, letters, digits, - and _."
+)
+
+
+def _compact(extraction: Extraction) -> str:
+    return json.dumps(extraction.to_json(), separators=(",", ":"))
+
+
+def extraction_messages(
+    spec: DomainSpec, task: str, *, observation_text: str | None = None,
+    known: Extraction | None = None,
+) -> list[Message]:
+    """Messages for the fast extractor."""
+    system = (
+        f"{EXTRACT_SYSTEM}\n\nDomain '{spec.id}': {spec.description}\n"
+        f"{schema_text(spec.model, spec.glossary)}\n\n"
+        f"Example task:\n{spec.example_task.strip()}\nExample answer:\n"
+        f"{_compact(spec.example_extraction)}"
+    )
+    user = f"Task:\n{task.strip()}"
+    if observation_text:
+        user += f"\n\nObservation:\n{observation_text.strip()}"
+    if known is not None and (known.objects or known.init):
+        user += (
+            "\n\nAlready known (do not repeat these; add only what the task adds):\n"
+            + _compact(known)
+        )
+    return [{"role": "system", "content": system}, {"role": "user", "content": user}]
+
+
+REPAIR_SYSTEM = (
+    "You repair a fact extraction for a classical planner. The planner or the checker found the "
+    "problems listed under Diagnostics. Revise the extraction so it states the task faithfully. "
+    'Answer with ONE JSON object {"analysis": "<one or two sentences>", "extraction": {the '
+    "whole revised extraction: objects, init, goal}} using only the types and predicates below."
+)
+
+
+def repair_messages(
+    spec: DomainSpec, task: str, *, observation_text: str | None, extraction: Extraction | None,
+    problem_pddl: str | None, diagnostics: Sequence[str],
+) -> list[Message]:
+    """Messages for the slow repairer: the task, the current state of things, what went wrong."""
+    system = f"{REPAIR_SYSTEM}\n\nDomain '{spec.id}': {spec.description}\n" + schema_text(
+        spec.model, spec.glossary
+    )
+    parts = [f"Task:\n{task.strip()}"]
+    if observation_text:
+        parts.append(f"Observation:\n{observation_text.strip()}")
+    parts.append("Current extraction:\n" + (_compact(extraction) if extraction else "(none)"))
+    if problem_pddl:
+        parts.append(f"Current problem PDDL:\n{problem_pddl.strip()}")
+    parts.append("Diagnostics:\n" + ("\n".join(f"- {d}" for d in diagnostics) or "- (none)"))
+    return [{"role": "system", "content": system}, {"role": "user", "content": "\n\n".join(parts)}]
+
+
+def diagnostics_in_words(diagnostics: Sequence[Diagnostic], limit: int = 20) -> list[str]:
+    """One line per diagnostic, errors first, bounded for the prompt."""
+    order = {"error": 0, "warning": 1, "info": 2}
+    ranked = sorted(diagnostics, key=lambda d: order.get(str(d.severity), 3))
+    lines = [f"[{d.code}] {d.message}" for d in ranked[:limit]]
+    if len(ranked) > limit:
+        lines.append(f"... and {len(ranked) - limit} more")
+    return lines
+
+
+def llm_plan_messages(spec: DomainSpec, task: str) -> list[Message]:
+    """The LLM-as-planner baseline: the model writes the plan itself."""
+    actions = "\n".join(
+        f"- {a.name}: {a.meaning} (written as ({a.name} " + " ".join(
+            f"?{i}" for i in range(spec.model.actions[a.name].arity)) + "))"
+        for a in spec.glossary.actions.values()
+    )
+    system = (
+        "You are a planner. Given a domain and a task, write a plan: one action per line in PDDL "
+        "notation, e.g. (action arg1 arg2), and nothing else.\n\n"
+        f"Domain '{spec.id}': {spec.description}\nActions:\n{actions}\n\nDomain PDDL:\n"
+        f"{spec.pddl_text.strip()}"
+    )
+    return [{"role": "system", "content": system}, {"role": "user", "content": task.strip()}]
+
+
+def llm_pddl_messages(spec: DomainSpec, task: str, example_problem: str) -> list[Message]:
+    """The LLM+P baseline: the model writes the whole problem PDDL from one worked example."""
+    system = (
+        "You translate a planning task into a PDDL problem for the given domain. Answer with the "
+        "problem PDDL only.\n\nDomain PDDL:\n" + spec.pddl_text.strip()
+    )
+    user = (
+        f"Example task:\n{spec.example_task.strip()}\nExample problem PDDL:\n{example_problem}\n\n"
+        f"Task:\n{task.strip()}\nProblem PDDL:"
+    )
+    return [{"role": "system", "content": system}, {"role": "user", "content": user}]

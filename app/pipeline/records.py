@@ -1,0 +1,90 @@
+"""What one attempt produced, step by step: the unit the service stores and shows."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from enum import StrEnum
+from types import MappingProxyType
+from typing import Any
+
+from app.llm.client import LLMCallRecord
+from app.planning.diagnostics import Diagnostic
+from app.planning.extraction import Extraction
+from app.planning.solve import SolveResult
+from app.planning.validate import ValidationResult
+
+
+class FailureReason(StrEnum):
+    EXTRACTION_ERROR = "extraction_error"
+    """No extraction could be had (LLM unreachable, answer not JSON, rules found nothing)."""
+    INVALID_EXTRACTION = "invalid_extraction"
+    """Level 1 left errors (unknown predicates, untyped objects, empty goal...)."""
+    UNSOLVABLE = "unsolvable"
+    PLANNER_TIMEOUT = "planner_timeout"
+    PLANNER_MEMOUT = "planner_memout"
+    PLANNER_ERROR = "planner_error"
+    INVALID_PLAN = "invalid_plan"
+    CANCELLED = "cancelled"
+    SLOW_MODEL_REQUIRED = "slow_model_required"
+    NO_PROGRESS = "no_progress"
+    ROUNDS_EXHAUSTED = "rounds_exhausted"
+    SLOW_LLM_ERROR = "slow_llm_error"
+
+
+class System(StrEnum):
+    FAST = "fast"
+    SLOW = "slow"
+
+
+@dataclass(frozen=True)
+class Attempt:
+    system: System
+    round: int
+    kind: str
+    """fast | replan | deterministic_repair | llm_repair"""
+    extractor: str
+    """rules | llm | oracle | observation | repair"""
+    model: str | None = None
+    llm_calls: tuple[LLMCallRecord, ...] = ()
+    raw_extraction: Any = None
+    extraction: Extraction | None = None
+    problem_pddl: str | None = None
+    solve: SolveResult | None = None
+    validation: ValidationResult | None = None
+    diagnostics: tuple[Diagnostic, ...] = ()
+    failure_reason: FailureReason | None = None
+    failure_message: str = ""
+    plan: tuple[str, ...] = ()
+    plan_words: tuple[str, ...] = ()
+    timings: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
+
+    @property
+    def succeeded(self) -> bool:
+        return self.failure_reason is None and self.validation is not None and self.validation.valid
+
+    def summary(self) -> dict[str, Any]:
+        """A JSON-able summary (what the CLI prints with --json)."""
+        return {
+            "system": str(self.system),
+            "round": self.round,
+            "kind": self.kind,
+            "extractor": self.extractor,
+            "model": self.model,
+            "succeeded": self.succeeded,
+            "failure_reason": str(self.failure_reason) if self.failure_reason else None,
+            "failure_message": self.failure_message,
+            "extraction": self.extraction.to_json() if self.extraction else None,
+            "problem_pddl": self.problem_pddl,
+            "planner": None if self.solve is None else {
+                "outcome": str(self.solve.outcome), "config": self.solve.config,
+                "planner_time_s": round(self.solve.planner_time_s, 4),
+                "message": self.solve.message, "cost": self.solve.cost,
+            },
+            "validation": None if self.validation is None else self.validation.to_json(),
+            "plan": list(self.plan),
+            "plan_words": list(self.plan_words),
+            "diagnostics": [d.to_json() for d in self.diagnostics],
+            "llm_calls": [c.to_json() for c in self.llm_calls],
+            "timings": {k: round(v, 4) for k, v in self.timings.items()},
+        }

@@ -1,0 +1,564 @@
+"""The offline rule-based extractor: plainly worded task text → extraction JSON, no LLM.
+
+It is the service's embedded default when no fast LLM is configured, a real baseline driven only
+by the domain's glossary and schema, so it works for any domain whose glossary is written the way
+its tasks are worded. The steps:
+
+1. split the text into sentences and mark the goal part (``text_split``);
+2. read each sentence as object declarations (``rules_declarations``) or as facts by matching the
+   predicate templates (``template_match``); a sentence no reading covers whole is split at its
+   commas and "and"s into clauses that are read one by one;
+3. gather the objects: declared ones, and every name a fact mentions; type them from
+   declarations, predicate signatures and their names (``rules_types``); a count alone never
+   invents names;
+4. settle sentences that several predicates' templates read alike ("robot1 is in room1":
+   ``at-robby`` or ``at``) by the argument types, surest first;
+5. name implied parts ("each robot has a left gripper ...") as the worked example does
+   (``rules_parts``), then expand quantified slots ("the robots' grippers") over the objects.
+
+A sentence it cannot place is reported as a diagnostic, never guessed at. The output order is the
+text's order, so the same text always gives the same extraction.
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from functools import cache
+
+from app.planning.diagnostics import Diagnostic, Severity
+from app.planning.domain_spec import DomainSpec
+from app.planning.extraction import Extraction, Fact, ObjectDecl
+from app.planning.pddl import ArgTypes, DomainModel
+from app.planning.rules_declarations import (
+    CountDecl,
+    Declaration,
+    NameList,
+    PartsDecl,
+    TypeDecl,
+    read_declaration,
+)
+from app.planning.rules_parts import PartNaming, learn_part_naming
+from app.planning.rules_types import (
+    ROOT,
+    TypeEvidence,
+    depth,
+    fits,
+    infer_type,
+    overlaps,
+)
+from app.planning.rules_vocab import Vocabulary, vocabulary
+from app.planning.template_match import (
+    CompiledTemplate,
+    TemplateMatch,
+    compile_templates,
+    match_clause,
+    normalise_clause,
+    split_items,
+)
+from app.planning.text_split import Sentence, read_sentences
+
+# Where a sentence may be cut into clauses when no reading covers it whole.
+_CLAUSE_CUT = re.compile(r"\s*,\s*and\s+|\s*,\s*|\s+and\s+|\s+but\s+|\s+while\s+|\s*:\s+")
+# Beyond this many cut points a sentence is not split (the search is quadratic in them).
+MAX_CUTS = 40
+_SINGLE_WORD = re.compile(r"^[a-z][a-z0-9_\-]*$")
+_QUANTIFIED = re.compile(r"^(?:(all|each|every|both)\s+(?:of\s+)?)?(?:(?:the|a|an)\s+)?(.+)$")
+
+
+@dataclass(frozen=True)
+class RulesResult:
+    extraction: Extraction
+    diagnostics: tuple[Diagnostic, ...]
+
+
+@dataclass(frozen=True)
+class _Item:
+    """One list item of a slot: an object name, or a type noun standing for its objects."""
+
+    name: str | None = None
+    type_name: str | None = None
+    every: bool = False
+    """For a type noun: all its objects ("the robots"), else the only one ("the robot")."""
+    word: str = ""
+    """The noun as written, for a type noun."""
+
+
+@dataclass(frozen=True)
+class _Reading:
+    """A clause read as facts: one alternative per predicate whose templates matched best."""
+
+    sentence: Sentence
+    alternatives: tuple[tuple[TemplateMatch, ...], ...]
+
+
+_Piece = _Reading | Declaration
+_Slots = tuple[tuple[_Item, ...], ...]
+"""Per argument of one template match, the items its slot lists."""
+
+
+def _d(code: str, message: str, severity: Severity, *subject: str) -> Diagnostic:
+    return Diagnostic(level=1, code=code, message=message, severity=severity, subject=subject)
+
+
+def _segment(text: str, recognise: Callable[[str], list[_Piece] | None]) -> list[_Piece] | None:
+    """Read ``text`` whole, else as the fewest-cut sequence of clauses that all read."""
+    cuts = list(_CLAUSE_CUT.finditer(text))
+    if len(cuts) > MAX_CUTS:
+        return recognise(text)
+    starts = [0] + [c.end() for c in cuts]
+    ends = [c.start() for c in cuts] + [len(text)]
+
+    @cache
+    def from_piece(i: int) -> tuple[_Piece, ...] | None:
+        # Longest first clause first: a whole reading beats any split of it.
+        for j in range(len(starts) - 1, i - 1, -1):
+            head = recognise(text[starts[i]:ends[j]])
+            if head is None:
+                continue
+            if j == len(starts) - 1:
+                return tuple(head)
+            rest = from_piece(j + 1)
+            if rest is not None:
+                return tuple(head) + rest
+        return None
+
+    found = from_piece(0)
+    return None if found is None else list(found)
+
+
+class _Reader:
+    """Reads the sentences of one task; holds the compiled glossary while it does."""
+
+    def __init__(self, vocab: Vocabulary, templates: tuple[CompiledTemplate, ...]) -> None:
+        self.vocab = vocab
+        self.templates = templates
+
+    def recognise(self, sentence: Sentence, clause: str) -> list[_Piece] | None:
+        declared = read_declaration(clause, self.vocab)
+        if declared is not None:
+            return list(declared)
+        matches = match_clause(self.templates, clause)
+        if not matches:
+            return None
+        groups: dict[str, list[TemplateMatch]] = {}
+        for match in matches:
+            groups.setdefault(match.predicate, []).append(match)
+        return [_Reading(sentence, tuple(tuple(g) for g in groups.values()))]
+
+    def read(self, sentence: Sentence) -> list[_Piece] | None:
+        clause = normalise_clause(sentence.body)
+        if not clause:
+            return []
+        return _segment(clause, lambda c: self.recognise(sentence, c))
+
+
+class _Objects:
+    """The task's objects in first-mention order, with what the text says about their types."""
+
+    def __init__(self, vocab: Vocabulary) -> None:
+        self.vocab = vocab
+        self.order: list[str] = []
+        self.declared: dict[str, str] = {}
+        self.counts: dict[str, int] = {}
+        self.count_nouns: dict[str, str] = {}
+
+    def mention(self, name: str) -> None:
+        if name not in self.order and name not in self.vocab.constants:
+            self.order.append(name)
+
+    def declare(self, decl: Declaration, diagnostics: list[Diagnostic]) -> None:
+        if isinstance(decl, CountDecl):
+            if decl.type_name is not None:
+                self.counts[decl.type_name] = self.counts.get(decl.type_name, 0) + decl.count
+                self.count_nouns[decl.type_name] = decl.noun
+            for name in decl.names:
+                self._typed(name, decl.type_name, diagnostics)
+        elif isinstance(decl, TypeDecl):
+            for name in decl.names:
+                self._typed(name, decl.type_name, diagnostics)
+        elif isinstance(decl, NameList):
+            for name in decl.names:
+                self.mention(name)
+
+    def _typed(self, name: str, type_name: str | None, diagnostics: list[Diagnostic]) -> None:
+        self.mention(name)
+        if type_name is None:
+            return
+        previous = self.declared.setdefault(name, type_name)
+        if previous != type_name:
+            diagnostics.append(
+                _d("type_conflict", f"'{name}' is declared both a {previous} and a {type_name}; "
+                   f"kept {previous}", Severity.WARNING, name)
+            )
+
+    def item(self, text: str) -> _Item:
+        match = _QUANTIFIED.match(text)
+        quantifier, word = (match.group(1), match.group(2)) if match else (None, text)
+        word = word.strip()
+        if word in self.vocab.constants or word in self.declared:
+            return _Item(name=word)
+        noun = self.vocab.nouns.get(word)
+        if noun is not None:
+            return _Item(
+                type_name=noun.type_name, every=bool(quantifier) or noun.plural, word=word
+            )
+        return _Item(name=word)
+
+
+def _slot_items(objects: _Objects, match: TemplateMatch) -> _Slots:
+    return tuple(tuple(objects.item(i) for i in split_items(slot)) for slot in match.slots)
+
+
+class _Typing:
+    """Type evidence that grows as ambiguous readings are settled."""
+
+    def __init__(self, model: DomainModel, objects: _Objects) -> None:
+        self.model = model
+        self.objects = objects
+        self.constraints: dict[str, list[ArgTypes]] = {}
+        self.hints = {
+            n: h for n in objects.order if (h := objects.vocab.type_hint(n)) is not None
+        }
+
+    def add(self, predicate: str, slots: _Slots) -> None:
+        signature = self.model.predicates[predicate].arg_types
+        for allowed, items in zip(signature, slots, strict=True):
+            for item in items:
+                if item.name is not None and item.name not in self.objects.vocab.constants:
+                    self.constraints.setdefault(item.name, []).append(allowed)
+
+    def evidence(self) -> TypeEvidence:
+        return TypeEvidence(
+            self.objects.declared,
+            {n: tuple(c) for n, c in self.constraints.items()},
+            self.hints,
+        )
+
+    def known(self, name: str) -> str | None:
+        if name in self.objects.vocab.constants:
+            return self.model.constants.get(name)
+        verdict = infer_type(self.model, name, self.evidence())
+        return verdict.type_name if verdict.evidence and not verdict.conflict else None
+
+    def closed(self, allowed: ArgTypes) -> bool:
+        """Tell whether every object of these types is already known (their count is reached)."""
+        for type_name in allowed:
+            if type_name == ROOT or type_name not in self.objects.counts:
+                return False
+            known = [
+                n for n in self.objects.order
+                if (t := self.known(n)) is not None and fits(self.model, t, (type_name,))
+            ]
+            if len(known) < self.objects.counts[type_name]:
+                return False
+        return True
+
+    def rank(self, predicate: str, slots: _Slots) -> tuple[int, int] | None:
+        """Score a reading: None when the types rule it out, else (known fit, -unknown demand).
+
+        A reading is preferred when objects of known type fill more specific argument types, and
+        when objects of unknown type are asked to be of less specific ones.
+        """
+        signature = self.model.predicates[predicate].arg_types
+        known_score = unknown_score = 0
+        for allowed, items in zip(signature, slots, strict=True):
+            specific = max(depth(self.model, t) for t in allowed)
+            for item in items:
+                if item.type_name is not None:
+                    if not overlaps(self.model, item.type_name, allowed):
+                        return None
+                    known_score += specific
+                    continue
+                assert item.name is not None
+                known = self.known(item.name)
+                if known is not None:
+                    if not fits(self.model, known, allowed):
+                        return None
+                    known_score += specific
+                elif self.closed(allowed):
+                    return None
+                else:
+                    unknown_score += specific
+        return known_score, -unknown_score
+
+
+@dataclass(frozen=True)
+class _Chosen:
+    sentence: Sentence
+    matches: tuple[TemplateMatch, ...]
+    slots: tuple[_Slots, ...]
+    """Per match, per argument, the slot's items."""
+
+
+def _settle(
+    readings: list[_Reading], objects: _Objects, typing: _Typing, diagnostics: list[Diagnostic]
+) -> list[_Chosen]:
+    """Choose one predicate per reading, surest first; report the readings types cannot settle."""
+    chosen: dict[int, _Chosen] = {}
+    pending: dict[int, list[tuple[tuple[TemplateMatch, ...], tuple[_Slots, ...]]]] = {}
+    for index, reading in enumerate(readings):
+        options = [
+            (alt, tuple(_slot_items(objects, m) for m in alt)) for alt in reading.alternatives
+        ]
+        if len(options) == 1:
+            chosen[index] = _Chosen(reading.sentence, options[0][0], options[0][1])
+            for slots in options[0][1]:
+                typing.add(options[0][0][0].predicate, slots)
+        else:
+            pending[index] = options
+    while pending:
+        progress = False
+        # First the readings that only one predicate fits; then the best-ranked one, if unique.
+        for strict in (True, False):
+            for index in sorted(pending):
+                options = pending[index]
+                ranks = [typing.rank(alt[0].predicate, slots[0]) for alt, slots in options]
+                viable = [(r, o) for r, o in zip(ranks, options, strict=True) if r is not None]
+                pick = None
+                if len(viable) == 1:
+                    pick = viable[0][1]
+                elif not strict and viable:
+                    best = max(r for r, _ in viable)
+                    top = [o for r, o in viable if r == best]
+                    pick = top[0] if len(top) == 1 else None
+                if pick is None:
+                    continue
+                chosen[index] = _Chosen(readings[index].sentence, pick[0], pick[1])
+                for slots in pick[1]:
+                    typing.add(pick[0][0].predicate, slots)
+                del pending[index]
+                progress = True
+                break
+            if progress:
+                break
+        if not progress:
+            for index in sorted(pending):
+                sentence = readings[index].sentence
+                names = sorted({alt[0].predicate for alt, _ in pending[index]})
+                diagnostics.append(
+                    _d("ambiguous_sentence", f"'{sentence.text}' reads as any of "
+                       f"{', '.join(names)}; the argument types do not tell which",
+                       Severity.WARNING, sentence.text)
+                )
+            break
+    return [chosen[i] for i in sorted(chosen)]
+
+
+def _name_parts(
+    parts_decls: list[PartsDecl], namings: tuple[PartNaming, ...], objects: _Objects,
+    types: Mapping[str, str], model: DomainModel, diagnostics: list[Diagnostic],
+) -> dict[str, list[str]]:
+    """Create the implied parts of every owner; return owner → its parts."""
+    parts: dict[str, list[str]] = {}
+    for decl in parts_decls:
+        naming = next(
+            (n for n in namings
+             if n.owner_type == decl.owner_type and n.part_type == decl.part_type), None,
+        )
+        owners = [n for n in objects.order if fits(model, types.get(n, ROOT), (decl.owner_type,))]
+        for owner in owners:
+            for modifier in decl.modifiers:
+                pattern = None if naming is None else naming.patterns.get(modifier)
+                name = None if pattern is None else pattern.name(owner)
+                if name is None:
+                    diagnostics.append(
+                        _d("unnamed_parts", f"the text says each {decl.owner_type} has a "
+                           f"{modifier} {decl.part_type}, but the domain's example shows no "
+                           f"naming for it (owner '{owner}')", Severity.WARNING, owner)
+                    )
+                    continue
+                objects.declared.setdefault(name, decl.part_type)
+                objects.mention(name)
+                if name not in parts.setdefault(owner, []):
+                    parts[owner].append(name)
+    return parts
+
+
+def _name_by_nouns(
+    chosen: list[_Chosen], objects: _Objects, types: dict[str, str], model: DomainModel
+) -> None:
+    """Let "the boot" name the one object of its type when the text names none otherwise.
+
+    A text with a single thing of a kind often calls it by its noun alone ("The boot is closed",
+    "connected to loadarea"); that noun is then the object's name.
+    """
+    for reading in chosen:
+        for slots in reading.slots:
+            for items in slots:
+                for item in items:
+                    if item.type_name is None or item.every or not _SINGLE_WORD.match(item.word):
+                        continue
+                    if any(fits(model, t, (item.type_name,)) for t in types.values()):
+                        continue
+                    if any(fits(model, t, (item.type_name,)) for t in model.constants.values()):
+                        continue
+                    objects.declared.setdefault(item.word, item.type_name)
+                    objects.mention(item.word)
+                    types[item.word] = item.type_name
+
+
+def _expand(
+    chosen: _Chosen, objects: list[str], types: Mapping[str, str], model: DomainModel,
+    parts: Mapping[str, list[str]], diagnostics: list[Diagnostic],
+) -> list[Fact]:
+    """Ground a chosen reading into facts: lists give one fact each, type nouns range over."""
+    facts: list[Fact] = []
+    for match, slots in zip(chosen.matches, chosen.slots, strict=True):
+        signature = model.predicates[match.predicate].arg_types
+        choices: list[list[tuple[str, bool]]] = []
+        for allowed, items in zip(signature, slots, strict=True):
+            options: list[tuple[str, bool]] = []
+            for item in items:
+                if item.name is not None:
+                    options.append((item.name, False))
+                    continue
+                assert item.type_name is not None
+                members = [
+                    o for o in objects
+                    if fits(model, types[o], (item.type_name,)) and fits(model, types[o], allowed)
+                ]
+                if not item.every and len(members) != 1:
+                    diagnostics.append(
+                        _d("unresolved_reference", f"'{chosen.sentence.text}': 'the "
+                           f"{item.type_name}' should name one object but {len(members)} "
+                           "fit", Severity.WARNING, chosen.sentence.text)
+                    )
+                    return []
+                options.extend((o, True) for o in members)
+            choices.append(options)
+        for combo in itertools.product(*choices):
+            if _pairs_with_owner(combo, parts):
+                facts.append(Fact(match.predicate, tuple(n for n, _ in combo), match.negated))
+    return facts
+
+
+def _pairs_with_owner(combo: tuple[tuple[str, bool], ...], parts: Mapping[str, list[str]]) -> bool:
+    """A part a type noun ranges over goes with its own owner only ("the robots' grippers")."""
+    for owner, _ in combo:
+        mine = parts.get(owner)
+        if mine is None:
+            continue
+        all_parts = {p for ps in parts.values() for p in ps}
+        for name, quantified in combo:
+            if quantified and name in all_parts and name not in mine:
+                return False
+    return True
+
+
+def _names_in(text: str, known: set[str]) -> list[str]:
+    return [w for w in re.findall(r"[a-z0-9][a-z0-9_\-]*", text.lower()) if w in known]
+
+
+def extract_with_rules(spec: DomainSpec, text: str) -> RulesResult:
+    """Read a plainly worded task into an extraction, with a diagnostic per unplaced sentence."""
+    vocab = vocabulary(spec)
+    reader = _Reader(vocab, compile_templates(spec, vocab))
+    diagnostics: list[Diagnostic] = []
+    objects = _Objects(vocab)
+    readings: list[_Reading] = []
+    parts_decls: list[PartsDecl] = []
+    unread_cues: list[Sentence] = []
+    sentences = read_sentences(text)
+    for sentence in sentences:
+        pieces = reader.read(sentence)
+        if pieces is None:
+            if sentence.cue:
+                unread_cues.append(sentence)
+            else:
+                diagnostics.append(
+                    _d("unplaced_sentence", f"could not read '{sentence.text}' as facts or "
+                       "objects of this domain", Severity.WARNING, sentence.text)
+                )
+            continue
+        for piece in pieces:
+            if isinstance(piece, _Reading):
+                readings.append(piece)
+                for alternative in piece.alternatives:
+                    for match in alternative:
+                        for items in _slot_items(objects, match):
+                            for item in items:
+                                if item.name is not None:
+                                    objects.mention(item.name)
+            elif isinstance(piece, PartsDecl):
+                parts_decls.append(piece)
+            else:
+                if isinstance(piece, CountDecl) and piece.type_name is None:
+                    diagnostics.append(
+                        _d("unknown_noun", f"'{piece.noun}' is not a type noun of this domain; "
+                           f"its count ({piece.count}) is not used", Severity.INFO, piece.noun)
+                    )
+                objects.declare(piece, diagnostics)
+    known_names = set(objects.order)
+    for sentence in unread_cues:
+        # A cue sentence's wording ("Your goal is to move the blocks") states nothing; it is only
+        # unplaced when it names objects of the task.
+        if _names_in(sentence.body, known_names):
+            diagnostics.append(
+                _d("unplaced_sentence", f"could not read the goal in '{sentence.text}'",
+                   Severity.WARNING, sentence.text)
+            )
+    model = spec.model
+    typing = _Typing(model, objects)
+    chosen = _settle(readings, objects, typing, diagnostics)
+    evidence = typing.evidence()
+    types: dict[str, str] = {}
+    for name in objects.order:
+        verdict = infer_type(model, name, evidence)
+        types[name] = verdict.type_name
+        if verdict.conflict:
+            diagnostics.append(
+                _d("type_conflict", f"'{name}' fills argument positions no single type fits; "
+                   f"typed {verdict.type_name}", Severity.WARNING, name)
+            )
+    parts = _name_parts(
+        parts_decls, learn_part_naming(spec, vocab), objects, types, model, diagnostics
+    )
+    _name_by_nouns(chosen, objects, types, model)
+    for name in objects.order:
+        types.setdefault(name, objects.declared.get(name, ROOT))
+    all_objects = list(objects.order)
+    in_scope = all_objects + sorted(c for c in model.constants if c not in types)
+    init: list[Fact] = []
+    goal: list[Fact] = []
+    for reading in chosen:
+        for fact in _expand(reading, in_scope, {**types, **_constant_types(model)}, model,
+                            parts, diagnostics):
+            target = goal if reading.sentence.goal else init
+            if fact.negated and not reading.sentence.goal:
+                diagnostics.append(
+                    _d("negated_initial_fact", f"{fact} in the initial state is implied by the "
+                       "closed world and is dropped", Severity.INFO, str(fact))
+                )
+                continue
+            if fact not in target:
+                target.append(fact)
+    diagnostics.extend(_count_checks(objects, types, model))
+    extraction = Extraction(
+        objects=tuple(ObjectDecl(n, types[n]) for n in all_objects),
+        init=tuple(init),
+        goal=tuple(goal),
+    )
+    return RulesResult(extraction, tuple(diagnostics))
+
+
+def _constant_types(model: DomainModel) -> dict[str, str]:
+    return dict(model.constants)
+
+
+def _count_checks(
+    objects: _Objects, types: Mapping[str, str], model: DomainModel
+) -> list[Diagnostic]:
+    found: list[Diagnostic] = []
+    for type_name, count in objects.counts.items():
+        named = [n for n in objects.order if fits(model, types[n], (type_name,))]
+        if len(named) != count:
+            noun = objects.count_nouns[type_name]
+            found.append(
+                _d("count_mismatch", f"the text counts {count} {noun} but names {len(named)}"
+                   + (f" ({', '.join(named)})" if named else "")
+                   + "; unnamed objects are not invented", Severity.WARNING, *named)
+            )
+    return found

@@ -1,0 +1,248 @@
+"""Glossary templates compiled to regular expressions that read facts out of a clause.
+
+A template such as ``"{0} is on top of {1}"`` becomes a case-insensitive pattern where each slot
+captures object names and the literal words are matched loosely:
+
+- the copula (``is``, ``are``, ``has been``) also matches its goal and plural variants ("should
+  be", "must be", "needs to be", "are"), and its negation ("is not", "should not be") gives a
+  negated fact, so "b1 should not be on b2" needs no template of its own;
+- articles (``the``, ``a``, ``an``) are optional everywhere;
+- a possessive ``'s`` after a slot also matches the plural possessive ("the robots' grippers");
+- a slot captures a name ("b1"), a list of names ("b1, b2 and b3": one fact each), or a type noun
+  with an optional quantifier ("the robots", "each robot", "all blocks"), which the extractor
+  expands over the objects of that type.
+
+A match's score is the number of literal letters its template has: when several templates match
+one clause, the most literal one wins ("b1 is on the table" is ``on-table``, not ``on`` a "table").
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+from app.planning.domain_spec import DomainSpec
+from app.planning.rules_vocab import ITEM, STOP_WORDS, Vocabulary
+
+_COPULA = (
+    "is", "are", "was", "were", "be", "been", "has been", "have been", "is being", "are being",
+    "is still", "are still", "is now", "are now", "remains", "remain", "stays", "stay",
+    "should be", "should all be", "should both be", "should have been", "should remain",
+    "should stay", "must be", "must have been", "must remain", "must stay", "needs to be",
+    "need to be", "has to be", "have to be", "ought to be", "will be", "shall be", "are all",
+    "are both",
+)
+_NEGATED_COPULA = (
+    "is not", "are not", "isn't", "aren't", "was not", "were not", "has not been",
+    "have not been", "hasn't been", "haven't been", "is no longer", "are no longer",
+    "should not be", "shouldn't be", "should not have been", "should never be",
+    "should no longer be", "must not be", "mustn't be", "must not have been", "must never be",
+    "must no longer be", "cannot be", "can't be", "will not be", "won't be", "is never",
+    "are never",
+)
+_TEMPLATE_COPULA = ("has been", "have been", "is", "are", "was", "were")
+_TEMPLATE_NEGATED = (
+    "has not been", "have not been", "is not", "are not", "isn't", "aren't", "is no longer",
+    "are no longer", "was not", "were not",
+)
+_ARTICLES = frozenset({"the", "a", "an"})
+_SLOT_TOKEN = re.compile(r"\{(\d+)\}")
+_SEPARATOR = r"(?:\s*,\s*(?:and\s+)?|\s+and\s+)"
+_QUANTIFIER = r"(?:(?:all|each|every|both)\s+(?:of\s+)?)?(?:(?:the|a|an)\s+)?"
+
+
+def _alternatives(phrases: tuple[str, ...]) -> str:
+    ordered = sorted(phrases, key=lambda p: (-len(p), p))
+    return "(?:" + "|".join(r"\s+".join(re.escape(w) for w in p.split()) for p in ordered) + ")"
+
+
+COPULA_RE = _alternatives(_COPULA)
+NEGATED_COPULA_RE = _alternatives(_NEGATED_COPULA)
+
+
+def normalise_clause(text: str) -> str:
+    """Lower-case, unify apostrophes and spaces, drop end punctuation: what templates see."""
+    text = text.replace("\u2019", "'").replace("\u2018", "'").lower()
+    text = re.sub(r"\s+", " ", text).strip()
+    return re.sub(r"[\s.!?,;:]+$", "", text)
+
+
+def slot_pattern(vocab: Vocabulary) -> str:
+    """The pattern one slot captures: names or nouns, optionally quantified, as a list."""
+    multi = "".join(r"\s+".join(re.escape(w) for w in n.split()) + "|" for n in vocab.multiword)
+    item = f"{_QUANTIFIER}(?:{multi}{ITEM})"
+    return f"{item}(?:{_SEPARATOR}{item})*"
+
+
+def split_items(slot_text: str) -> list[str]:
+    """Split a captured slot into its list items ("b1, b2 and b3" → three items)."""
+    return [p.strip() for p in re.split(_SEPARATOR, slot_text) if p.strip()]
+
+
+@dataclass(frozen=True)
+class CompiledTemplate:
+    predicate: str
+    template: str
+    negated: bool
+    pattern: re.Pattern[str]
+    score: int
+    slots: tuple[int, ...]
+    """The argument index each capture group fills, in order of appearance."""
+
+
+@dataclass(frozen=True)
+class TemplateMatch:
+    predicate: str
+    negated: bool
+    slots: tuple[str, ...]
+    """The captured text of each argument, by argument index."""
+    score: int
+    template: str
+
+
+@dataclass(frozen=True)
+class _Piece:
+    pattern: str
+    tight: bool = False
+    """No white space before it (a possessive sticks to its slot)."""
+    optional: bool = False
+    """An optional article: it carries its own trailing white space."""
+
+
+def _literal(words: list[str], negate: bool) -> tuple[list[_Piece], int]:
+    """Compile literal words into pieces; return them and their score (letters matched)."""
+    pieces: list[_Piece] = []
+    score = 0
+    i = 0
+    while i < len(words):
+        size, replacement = _copula_at(words, i, negate)
+        if size:
+            pieces.append(_Piece(replacement))
+            i += size
+            continue
+        word = words[i]
+        if word in _ARTICLES:
+            pieces.append(_Piece(r"(?:(?:the|a|an)\s+)?", optional=True))
+        elif word == "'s":
+            pieces.append(_Piece(r"(?:'s|')", tight=True))
+            score += 1
+        else:
+            pieces.append(_Piece(re.escape(word)))
+            score += sum(ch.isalpha() for ch in word)
+        i += 1
+    return pieces, score
+
+
+def _copula_at(words: list[str], i: int, negate: bool) -> tuple[int, str]:
+    """Return the length of the copula phrase at ``words[i]`` (0 if none) and its pattern."""
+    for phrases, pattern in (
+        (_TEMPLATE_NEGATED, NEGATED_COPULA_RE),
+        (_TEMPLATE_COPULA, NEGATED_COPULA_RE if negate else COPULA_RE),
+    ):
+        for phrase in sorted(phrases, key=lambda p: -len(p.split())):
+            size = len(phrase.split())
+            if words[i:i + size] == phrase.split():
+                return size, pattern
+    return 0, ""
+
+
+def _join(pieces: list[_Piece]) -> str:
+    regex = ""
+    previous: _Piece | None = None
+    for piece in pieces:
+        if previous is not None and not piece.tight and not previous.optional:
+            regex += r"\s+"
+        regex += piece.pattern
+        previous = piece
+    return regex
+
+
+def _compile(
+    predicate: str, template: str, slot: str, *, negated: bool, auto_negate: bool
+) -> CompiledTemplate:
+    text = normalise_clause(template)
+    # Separate a possessive from its slot so it is read as a word of its own.
+    text = re.sub(r"(\{\d+\})'s\b", r"\1 's", text)
+    pieces: list[_Piece] = []
+    score = 0
+    slots: list[int] = []
+    for index, part in enumerate(_SLOT_TOKEN.split(text)):
+        if index % 2 == 1:
+            pieces.append(_Piece(f"({slot})"))
+            slots.append(int(part))
+        else:
+            literal, literal_score = _literal(part.split(), auto_negate)
+            pieces.extend(literal)
+            score += literal_score
+    pattern = re.compile("^" + _join(pieces) + "$")
+    # Scores count letters twice so that a template written out beats an automatic negation of
+    # the same words ("{0} is not inflated" of `not-inflated` over a negated `inflated`).
+    score = 2 * score - (1 if auto_negate else 0)
+    return CompiledTemplate(predicate, template, negated, pattern, score, tuple(slots))
+
+
+def _has_copula(template: str) -> bool:
+    words = normalise_clause(template).split()
+    return any(w in {"is", "are", "was", "were"} for w in words) or "has been" in " ".join(words)
+
+
+def _is_negative(template: str) -> bool:
+    text = " " + normalise_clause(template) + " "
+    return any(f" {p} " in text for p in _TEMPLATE_NEGATED)
+
+
+def compile_templates(spec: DomainSpec, vocab: Vocabulary) -> tuple[CompiledTemplate, ...]:
+    """Compile every predicate template (and its automatic negation) of a domain's glossary."""
+    slot = slot_pattern(vocab)
+    compiled: list[CompiledTemplate] = []
+    for name in sorted(spec.glossary.predicates):
+        gloss = spec.glossary.predicates[name]
+        for template in gloss.templates:
+            compiled.append(_compile(name, template, slot, negated=False, auto_negate=False))
+            if _has_copula(template) and not _is_negative(template):
+                compiled.append(_compile(name, template, slot, negated=True, auto_negate=True))
+        for template in gloss.negated_templates:
+            compiled.append(_compile(name, template, slot, negated=True, auto_negate=False))
+    return tuple(compiled)
+
+
+def _slot_ok(text: str) -> bool:
+    for item in split_items(text):
+        words = item.split()
+        head = words[-1] if words else ""
+        if not head or head in STOP_WORDS or head.isdigit():
+            return False
+    return True
+
+
+def match_clause(templates: tuple[CompiledTemplate, ...], clause: str) -> list[TemplateMatch]:
+    """Return the best-scoring template matches of a normalised clause (maybe several)."""
+    found: list[TemplateMatch] = []
+    for compiled in templates:
+        m = compiled.pattern.match(clause)
+        if m is None:
+            continue
+        captured = [m.group(i + 1) for i in range(len(compiled.slots))]
+        if not all(_slot_ok(c) for c in captured):
+            continue
+        by_arg = [""] * len(compiled.slots)
+        for position, arg in enumerate(compiled.slots):
+            by_arg[arg] = captured[position]
+        found.append(
+            TemplateMatch(compiled.predicate, compiled.negated, tuple(by_arg), compiled.score,
+                          compiled.template)
+        )
+    if not found:
+        return []
+    best = max(f.score for f in found)
+    return [f for f in found if f.score == best]
+
+
+__all__ = [
+    "CompiledTemplate",
+    "TemplateMatch",
+    "compile_templates",
+    "match_clause",
+    "normalise_clause",
+    "split_items",
+]

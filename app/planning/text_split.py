@@ -1,0 +1,75 @@
+"""Split a task text into sentences and tell which of them state the goal.
+
+The rule-based extractor reads one sentence at a time. Sentences end at ``.``, ``!`` or ``?``
+followed by white space, at ``;`` and at line breaks (task texts list facts one a line or
+separated by semicolons: "tile_1-1 is white; tile_1-2 is black"). The goal part starts at a
+generic cue phrase ("Your goal is ...", "Goal:", "I want ...", "Make sure ..."): every sentence
+after it is a goal sentence. Before any cue, a sentence worded as an obligation ("b1 should be on
+b2", "must be", "needs to be") is a goal sentence too.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+# A dot ends a sentence only before white space or the end: names and numbers such as "1.5" or
+# "tile_1.2" keep theirs.
+_SENTENCE_END = re.compile(r"(?<=[.!?])\s+|[;\n\r]+")
+_TRAILING = re.compile(r"[\s.!?,;:]+$")
+
+# Cue phrases that open the goal part. Matched at the start of a sentence (after an optional
+# "now"/"then"); what follows the cue is the first goal clause, if any.
+_GOAL_CUE = re.compile(
+    r"^(?:(?:now|then|so)\s*,?\s+)?(?:"
+    r"(?:your|the|our|my)\s+(?:final\s+)?(?:goal|objective|target|task)s?"
+    r"(?:\s+state)?\s+(?:is|are|will\s+be)\b\s*:?"
+    r"|(?:final\s+)?goals?(?:\s+state)?\s*:"
+    r"|in\s+the\s+goal(?:\s+state)?\s*,?"
+    r"|(?:i|we)\s+(?:want|need|would\s+like|'d\s+like)\b"
+    r"|make\s+sure\b|ensure\b"
+    r"|(?:at|in)\s+the\s+end\s*,?"
+    r"|(?:finally|eventually)\s*,?"
+    r")\s*",
+    re.IGNORECASE,
+)
+# Words after a cue that only introduce the goal clause ("... is that b1 is clear").
+_CUE_FILLER = re.compile(r"^(?:that|to\s+have|to\s+get|to\s+make|to\s+see|:)\s+", re.IGNORECASE)
+# Obligation wording marks a goal sentence even before any cue.
+_OBLIGATION = re.compile(
+    r"\b(?:should|must|shall|needs?\s+to|has\s+to|have\s+to|ought\s+to)\b", re.IGNORECASE
+)
+
+
+@dataclass(frozen=True)
+class Sentence:
+    index: int
+    """Position in the text, from 0: the order facts are reported in."""
+    text: str
+    """The sentence as written, without its final punctuation."""
+    body: str
+    """What states facts: the text, less the goal cue phrase when it has one."""
+    goal: bool
+    cue: bool
+    """The sentence opens the goal part; its body may be empty or mere wording ("to move")."""
+
+
+def split_sentences(text: str) -> list[str]:
+    """Return the text's sentences, without final punctuation; empty ones are dropped."""
+    parts = (_TRAILING.sub("", p.strip()) for p in _SENTENCE_END.split(text))
+    return [p for p in parts if p]
+
+
+def read_sentences(text: str) -> tuple[Sentence, ...]:
+    """Split ``text`` and mark each sentence as initial state or goal."""
+    sentences: list[Sentence] = []
+    in_goal = False
+    for index, raw in enumerate(split_sentences(text)):
+        cue = _GOAL_CUE.match(raw)
+        body = raw
+        if cue is not None and cue.end() > 0:
+            body = _CUE_FILLER.sub("", raw[cue.end():].strip()).strip()
+            in_goal = True
+        goal = in_goal or bool(_OBLIGATION.search(raw))
+        sentences.append(Sentence(index, raw, body, goal, cue is not None and cue.end() > 0))
+    return tuple(sentences)

@@ -1,0 +1,60 @@
+"""Resolve what a client names as a domain (an id or PDDL text) and prepare its problem text.
+
+Shared by the CLI and the HTTP API, so both follow the same rule: when the client chose the
+domain by id, the problem's ``(:domain ...)`` is rewritten to it with a warning diagnostic; when
+it sent both texts, a mismatch is a clear error naming both names.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from app.planning.diagnostics import Diagnostic, Severity
+from app.planning.domain_spec import DEFAULT_CONFIG, DomainSpec
+from app.planning.errors import DomainMismatchError, PlanningError
+from app.planning.pddl import parse_domain, problem_domain_name, rename_problem_domain
+
+
+class UnknownDomainError(PlanningError):
+    """No domain with that id (or alias) is known."""
+
+    code = "unknown_domain"
+
+
+@dataclass(frozen=True)
+class PreparedProblem:
+    domain_text: str
+    problem_text: str
+    default_config: str
+    diagnostics: tuple[Diagnostic, ...]
+    domain_id: str | None
+
+
+def prepare(
+    *, spec: DomainSpec | None, domain_text: str | None, problem_text: str,
+) -> PreparedProblem:
+    """Return the texts to hand to the planner, for a domain chosen by id (``spec``, already
+    resolved by the caller) or sent as text. Raises ``UnknownDomainError``,
+    ``DomainMismatchError`` or ``PDDLParseError``."""
+    if domain_text is not None:
+        model = parse_domain(domain_text)
+        declared = problem_domain_name(problem_text)
+        if declared is not None and declared != model.name:
+            raise DomainMismatchError(
+                f"the problem declares (:domain {declared}) but the domain is named "
+                f"'{model.name}'; make them agree"
+            )
+        return PreparedProblem(domain_text, problem_text, DEFAULT_CONFIG, (), None)
+    if spec is None:
+        raise UnknownDomainError("name a known domain id or send the domain PDDL")
+    name = spec.model.name
+    diagnostics: tuple[Diagnostic, ...] = ()
+    declared = problem_domain_name(problem_text)
+    if declared is not None and declared != name:
+        problem_text = rename_problem_domain(problem_text, name)
+        diagnostics = (
+            Diagnostic(0, "domain_name_rewritten",
+                       f"the problem's (:domain {declared}) was rewritten to (:domain {name})",
+                       Severity.WARNING, (declared, name)),
+        )
+    return PreparedProblem(spec.pddl_text, problem_text, spec.planner_config, diagnostics, spec.id)
