@@ -152,41 +152,20 @@ def cmd_plan(args: argparse.Namespace, settings: Settings) -> int:
 
 
 def cmd_bench(args: argparse.Namespace, settings: Settings) -> int:
-    from app.bench.runner import SYSTEMS, run_suite
-    from app.bench.suite import load_suite
-    from app.pipeline.evaluate import PlannerBudget
+    from app.bench.command import BenchOptions, BenchUsageError, run_bench
 
-    if args.system not in SYSTEMS:
-        raise CLIError(f"unknown system '{args.system}'; choose one of {', '.join(SYSTEMS)}")
-    suite = load_suite(Path(args.suite))
-    library = _library(settings)
-    spec = library.get(args.domain or suite.name)
-    if spec is None:
-        raise CLIError(
-            f"no built-in domain '{args.domain or suite.name}'; name one with --domain"
-        )
-    budget = PlannerBudget(limits=SolverLimits(time_limit_s=args.time_limit,
-                                               memory_limit_mb=settings.planner_memory_limit_mb))
-
-    def progress(outcome: Any) -> None:
-        if not args.json:
-            mark = "ok " if outcome.valid else "-- "
-            print(f"{mark}{outcome.id}: {outcome.status} ({outcome.time_s:.2f} s) "
-                  f"{outcome.message[:100]}", file=sys.stderr)
-
-    async def main() -> Any:
-        async with _fast_context(settings, use_llm=args.system != "rules") as ctx:
-            return await run_suite(args.system, ctx, spec, suite, budget, progress=progress)
-
-    report = asyncio.run(main())
-    data = report.to_json()
-    if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / f"{suite.name}-{args.system}.json").write_text(json.dumps(data, indent=2))
-    _emit(args.json, data,
-          f"{suite.name} [{args.system}]: {data['solved']}/{data['total']} solved "
-          f"({data['success_rate']:.0%})")
+    options = BenchOptions(
+        suites=tuple(Path(s) for s in args.suite),
+        systems=tuple(dict.fromkeys(args.system or ["oracle"])),
+        domain=args.domain, time_limit_s=args.time_limit,
+        out=Path(args.out) if args.out else None, repeat=args.repeat,
+        prompt_tokens=args.prompt_tokens,
+    )
+    try:
+        data, text = run_bench(options, settings, _library(settings))
+    except BenchUsageError as exc:
+        raise CLIError(str(exc)) from exc
+    print(json.dumps(data, indent=2) if args.json else text)
     return EXIT_OK
 
 
@@ -196,6 +175,26 @@ def build_parser() -> argparse.ArgumentParser:
         description="DUPLEX planning service: LLM fact extraction + classical planning.",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("serve", help="run the HTTP API (and the in-process worker without Redis)")
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    p.set_defaults(func=cmd_serve)
+
+    p = sub.add_parser("worker", help="run an arq worker of the slow system (needs REDIS_URL)")
+    p.set_defaults(func=cmd_worker)
+
+    p = sub.add_parser("migrate", help="apply database migrations (alembic upgrade head)")
+    p.set_defaults(func=cmd_migrate)
+
+    p = sub.add_parser("keys", help="manage API keys")
+    keys = p.add_subparsers(dest="keys_command", required=True, metavar="ACTION")
+    k = keys.add_parser("create", help="create an API key (the secret is printed once)")
+    k.add_argument("--tenant", required=True, help="the tenant the key acts for")
+    k.add_argument("--name", help="a label for the key")
+    k.add_argument("--admin", action="store_true", help="may register and delete domains")
+    k.add_argument("--json", action="store_true")
+    k.set_defaults(func=cmd_keys_create)
 
     p = sub.add_parser("plan", help="run the whole pipeline locally on one task (no server)")
     p.add_argument("--domain", required=True, help="built-in domain id")
@@ -220,12 +219,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_validate)
 
-    p = sub.add_parser("bench", help="benchmark a system on a suite folder")
-    p.add_argument("suite", help="suite folder (domain.pddl + pNN.nl/pNN.pddl)")
-    p.add_argument("--system", default="oracle", help="oracle|rules|fast|full|llm-as-planner|llm+p")
-    p.add_argument("--domain", help="built-in domain id (default: the suite folder's name)")
+    p = sub.add_parser("bench", help="benchmark systems on suite folders")
+    p.add_argument("suite", nargs="+", help="suite folder(s): domain.pddl + pNN.nl/pNN.pddl")
+    p.add_argument("--system", action="append", metavar="S",
+                   help="oracle|rules|fast|full|llm-as-planner|llm+p (repeatable; default oracle)")
+    p.add_argument("--domain", help="built-in domain id (default: each suite folder's name)")
     p.add_argument("--time-limit", type=float, default=60.0, help="planner seconds per task")
-    p.add_argument("--out", help="folder for the JSON report")
+    p.add_argument("--out", help="folder for JSON, Markdown and PNG reports; resumes a run there")
+    p.add_argument("--repeat", type=int, default=1, help="run each task N times (mean success)")
+    p.add_argument("--prompt-tokens", action="store_true",
+                   help="only measure prompt tokens per task (fast vs llm+p); no LLM needed")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bench)
     return parser

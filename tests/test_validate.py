@@ -109,12 +109,23 @@ def run_fast_downward(domain: Path, problem: Path, workdir: Path) -> FdPlan | No
     workdir.mkdir(parents=True, exist_ok=True)
     plan_file = workdir / "sas_plan"
     command = [
-        sys.executable, str(_fd_driver()), "--overall-time-limit", f"{FD_CPU_LIMIT_S}s",
-        "--alias", "lama-first", "--plan-file", str(plan_file), str(domain), str(problem),
+        sys.executable,
+        str(_fd_driver()),
+        "--overall-time-limit",
+        f"{FD_CPU_LIMIT_S}s",
+        "--alias",
+        "lama-first",
+        "--plan-file",
+        str(plan_file),
+        str(domain),
+        str(problem),
     ]
     # Own process group: killing the driver alone would orphan the search process.
     process = subprocess.Popen(
-        command, cwd=workdir, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        command,
+        cwd=workdir,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
         start_new_session=True,
     )
     try:
@@ -234,7 +245,7 @@ def _maybe_valid_mutations(
         yield f"drop {i + 1}", steps[:i] + steps[i + 1 :]
         yield f"duplicate {i + 1}", steps[: i + 1] + steps[i:]
     for i in _positions(rng, len(steps) - 1):
-        yield f"swap {i + 1}", steps[:i] + (steps[i + 1], steps[i]) + steps[i + 2 :]
+        yield f"swap {i + 1}", (*steps[:i], steps[i + 1], steps[i], *steps[i + 2 :])
     objects = _objects(task)
     for i in _positions(rng, len(steps)):
         step = steps[i]
@@ -247,11 +258,12 @@ def _maybe_valid_mutations(
         if same_type:
             args = list(step.args)
             args[j] = rng.choice(same_type)
-            yield f"same-type argument {i + 1}", _with_step(steps, i, replace(step, args=tuple(args)))
+            mutated = _with_step(steps, i, replace(step, args=tuple(args)))
+            yield f"same-type argument {i + 1}", mutated
 
 
 def _with_step(steps: tuple[PlanStep, ...], i: int, step: PlanStep) -> tuple[PlanStep, ...]:
-    return steps[:i] + (step,) + steps[i + 1 :]
+    return (*steps[:i], step, *steps[i + 1 :])
 
 
 def _invalid_mutations(
@@ -327,8 +339,14 @@ _SOL_PATTERNS = {
         (r"putdown (\w+)", r"(putdown \1)"),
     ],
     "grippers": [
-        (r"robot(\d) picks up (\w+) with its (l|r)\w* gripper in (\w+)", r"(pick robot\1 \2 \4 \3gripper\1)"),
-        (r"robot(\d) drops (\w+) in (\w+) with its (l|r)\w* gripper", r"(drop robot\1 \2 \3 \4gripper\1)"),
+        (
+            r"robot(\d) picks up (\w+) with its (l|r)\w* gripper in (\w+)",
+            r"(pick robot\1 \2 \4 \3gripper\1)",
+        ),
+        (
+            r"robot(\d) drops (\w+) in (\w+) with its (l|r)\w* gripper",
+            r"(drop robot\1 \2 \3 \4gripper\1)",
+        ),
         (r"robot(\d) moves from (\w+) to (\w+)", r"(move robot\1 \2 \3)"),
     ],
 }
@@ -377,8 +395,16 @@ def blocks() -> ParsedTask:
 
 # Initially b3 on b2 on b5 on b1 on b4 (on the table); the goal is (on b4 b3).
 BLOCKS_PLAN = [
-    "(unstack b3 b2)", "(putdown b3)", "(unstack b2 b5)", "(putdown b2)", "(unstack b5 b1)",
-    "(putdown b5)", "(unstack b1 b4)", "(putdown b1)", "(pickup b4)", "(stack b4 b3)",
+    "(unstack b3 b2)",
+    "(putdown b3)",
+    "(unstack b2 b5)",
+    "(putdown b2)",
+    "(unstack b5 b1)",
+    "(putdown b5)",
+    "(unstack b1 b4)",
+    "(putdown b1)",
+    "(pickup b4)",
+    "(stack b4 b3)",
 ]
 
 
@@ -416,8 +442,8 @@ def test_result_json_shape(blocks: ParsedTask) -> None:
     assert validate_plan(blocks, ["pickup b4"]).to_json() == {
         "valid": False,
         "failed_step": 1,
-        "reason": "Step 1 (pickup b4) cannot be applied: its precondition (clear b4) does not "
-        "hold in the state before it.",
+        "reason": "Step 1 (pickup b4) cannot be applied because its precondition is not "
+        "satisfied: (clear b4) must hold before it.",
         "unsatisfied": ["(clear b4)"],
         "unmet_goals": [],
         "cost": None,
@@ -495,7 +521,8 @@ HOUSE_DOMAIN = """
   (:requirements :typing :adl)
   (:types door key vehicle - object car - vehicle)
   (:constants master - key)
-  (:predicates (closed ?d - door) (has ?k - key) (armed) (alarm) (outside) (inside) (ready ?v - vehicle))
+  (:predicates (closed ?d - door) (has ?k - key) (armed) (alarm) (outside) (inside)
+               (ready ?v - vehicle))
   (:action leave
     :parameters ()
     :precondition (forall (?d - door) (closed ?d))
@@ -620,7 +647,9 @@ def test_validate_texts_propagates_parse_errors() -> None:
 
 
 def test_parse_sas_plan_text() -> None:
-    text = "; a comment\n(PICK-UP B1)\n\n  (stack b1  b2) ; trailing\n(noop)\n; cost = 3 (unit cost)\n"
+    text = (
+        "; a comment\n(PICK-UP B1)\n\n  (stack b1  b2) ; trailing\n(noop)\n; cost = 3 (unit cost)\n"
+    )
     assert parse_plan(text) == (
         PlanStep("pick-up", ("b1",)),
         PlanStep("stack", ("b1", "b2")),

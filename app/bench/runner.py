@@ -1,149 +1,148 @@
-"""``duplex bench``: run a system over a suite and judge each plan on the ground truth.
+"""``duplex bench``: run systems over suites and judge each plan on the ground truth.
 
 A task counts as solved only when the plan is valid on the **ground-truth** problem with the
-suite's own domain, not merely on the problem the system extracted.
+suite's own domain, not merely on the problem the system extracted. Tasks run one at a time, so
+the timings are not skewed by each other; finished runs are kept in a ``TaskStore`` and skipped
+when the run is resumed.
 """
 
 from __future__ import annotations
 
-import asyncio
 import time
-from collections.abc import Callable
-from dataclasses import dataclass, field, replace
-from typing import Any
+from collections.abc import Awaitable, Callable, Sequence
+from dataclasses import dataclass, replace
 
+from app.bench.baselines import run_llm_as_planner, run_llm_plus_p
+from app.bench.outcome import (
+    ERROR,
+    INVALID_ON_GROUND_TRUTH,
+    SOLVED,
+    BenchReport,
+    TaskOutcome,
+    TaskResult,
+)
+from app.bench.progress import Progress
+from app.bench.store import TaskStore
 from app.bench.suite import Suite, SuiteTask
-from app.pipeline.evaluate import PlannerBudget
-from app.pipeline.fast import FastContext, run_fast, run_planner_step
-from app.pipeline.records import Attempt, FailureReason, System
+from app.bench.systems import (
+    BenchContext,
+    SystemRun,
+    ground_truth_text,
+    run_fast_system,
+    run_full,
+    run_oracle,
+)
 from app.planning.domain_spec import DomainSpec
 from app.planning.errors import PlanningError
-from app.planning.extraction import Extraction
-from app.planning.pddl import parse_domain, parse_task, rename_problem_domain
 from app.planning.validate import validate_texts
 
 SYSTEMS = ("oracle", "rules", "fast", "full", "llm-as-planner", "llm+p")
+LLM_SYSTEMS = frozenset({"fast", "full", "llm-as-planner", "llm+p"})
+"""Systems that need the fast LLM configured (DUPLEX_FAST_LLM_BASE_URL)."""
+
+SystemFn = Callable[[BenchContext, DomainSpec, Suite, SuiteTask], Awaitable[SystemRun]]
+
+
+async def _rules(ctx: BenchContext, spec: DomainSpec, suite: Suite, task: SuiteTask) -> SystemRun:
+    return await run_fast_system(ctx, spec, task, use_llm=False)
+
+
+async def _fast(ctx: BenchContext, spec: DomainSpec, suite: Suite, task: SuiteTask) -> SystemRun:
+    return await run_fast_system(ctx, spec, task, use_llm=True)
+
+
+async def _full(ctx: BenchContext, spec: DomainSpec, suite: Suite, task: SuiteTask) -> SystemRun:
+    return await run_full(ctx, spec, task)
+
+
+async def _llm_as_planner(ctx: BenchContext, spec: DomainSpec, suite: Suite,
+                          task: SuiteTask) -> SystemRun:
+    return await run_llm_as_planner(ctx, spec, task)
+
+
+async def _llm_plus_p(ctx: BenchContext, spec: DomainSpec, suite: Suite,
+                      task: SuiteTask) -> SystemRun:
+    return await run_llm_plus_p(ctx, spec, task)
+
+
+_RUNNERS: dict[str, SystemFn] = {
+    "oracle": run_oracle,
+    "rules": _rules,
+    "fast": _fast,
+    "full": _full,
+    "llm-as-planner": _llm_as_planner,
+    "llm+p": _llm_plus_p,
+}
 
 
 @dataclass(frozen=True)
-class TaskOutcome:
-    id: str
-    status: str
-    """solved | invalid_on_ground_truth | <failure reason> | error"""
-    valid: bool
-    time_s: float
-    message: str = ""
-    system_used: str | None = None
-    extraction_s: float = 0.0
-    planning_s: float = 0.0
-    repair_s: float = 0.0
-    llm_calls: int = 0
-    prompt_tokens: int = 0
-    completion_tokens: int = 0
-    rounds: int = 0
-    plan_length: int | None = None
-    gt_cost: int | None = None
+class BenchJob:
+    """One suite to run with one system, and the built-in domain its extractors use."""
 
-    def to_json(self) -> dict[str, Any]:
-        return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in self.__dict__.items()}
-
-
-@dataclass(frozen=True)
-class BenchReport:
-    suite: str
+    suite: Suite
+    spec: DomainSpec
     system: str
-    domain: str
-    problems: tuple[TaskOutcome, ...] = field(default=())
-
-    @property
-    def solved(self) -> int:
-        return sum(1 for p in self.problems if p.valid)
-
-    def to_json(self) -> dict[str, Any]:
-        total = len(self.problems)
-        return {
-            "suite": self.suite,
-            "system": self.system,
-            "domain": self.domain,
-            "total": total,
-            "solved": self.solved,
-            "success_rate": round(self.solved / total, 4) if total else 0.0,
-            "problems": [p.to_json() for p in self.problems],
-        }
 
 
-def _judge(suite: Suite, task: SuiteTask, spec: DomainSpec, attempt: Attempt, elapsed: float,
-           extra: dict[str, Any] | None = None) -> TaskOutcome:
-    calls = attempt.llm_calls
+def judge(suite: Suite, task: SuiteTask, run: SystemRun, elapsed: float) -> TaskOutcome:
+    """Turn a system's answer into the task's outcome: is its plan valid on the ground truth?"""
+    calls = run.llm_calls
     base = TaskOutcome(
-        id=task.id, status="", valid=False, time_s=elapsed, system_used=str(attempt.system),
-        extraction_s=attempt.timings.get("extract_s", 0.0),
-        planning_s=attempt.timings.get("planner_s", 0.0),
-        llm_calls=len(calls),
-        prompt_tokens=sum(c.prompt_tokens or 0 for c in calls),
-        completion_tokens=sum(c.completion_tokens or 0 for c in calls),
-        gt_cost=task.gt_cost, **(extra or {}),
+        id=task.id, status=run.failure or ERROR, valid=False, time_s=elapsed,
+        message=run.message[:300], system_used=run.system_used or None,
+        extraction_s=run.extraction_s, planning_s=run.planning_s, repair_s=run.repair_s,
+        llm_calls=len(calls), prompt_tokens=sum(c.prompt_tokens or 0 for c in calls),
+        completion_tokens=sum(c.completion_tokens or 0 for c in calls), rounds=run.rounds,
+        gt_cost=task.gt_cost,
     )
-    if not attempt.succeeded:
-        reason = attempt.failure_reason or FailureReason.INVALID_PLAN
-        return replace(base, status=str(reason), message=attempt.failure_message[:300])
-    problem = rename_problem_domain(task.ground_truth, parse_task_name(suite))
-    verdict = validate_texts(suite.domain_text, problem, list(attempt.plan))
+    if run.plan is None:
+        return base
+    plan = list(run.plan)
+    verdict = validate_texts(suite.domain_text, ground_truth_text(suite, task), plan)
     if not verdict.valid:
-        return replace(base, status="invalid_on_ground_truth", message=verdict.reason[:300],
-                       plan_length=len(attempt.plan))
-    return replace(base, status="solved", valid=True, plan_length=len(attempt.plan))
+        return replace(base, status=INVALID_ON_GROUND_TRUTH, message=verdict.reason[:300],
+                       plan_length=len(plan))
+    return replace(base, status=SOLVED, valid=True, message="", plan_length=len(plan),
+                   plan_cost=verdict.cost)
 
 
-def parse_task_name(suite: Suite) -> str:
-    """The suite domain's PDDL name, which its ground truths must declare."""
-    return parse_domain(suite.domain_text).name
-
-
-async def _oracle(ctx: FastContext, spec: DomainSpec, suite: Suite, task: SuiteTask,
-                  budget: PlannerBudget) -> Attempt:
-    reference = parse_task(suite.domain_text,
-                           rename_problem_domain(task.ground_truth, parse_task_name(suite)))
-    extraction = Extraction.from_problem(reference.problem)
-    attempt = Attempt(system=System.FAST, round=0, kind="fast", extractor="oracle")
-    return await run_planner_step(ctx.planner_slots, spec, attempt, extraction, budget=budget,
-                                  cancel=None)
-
-
-async def run_one(system: str, ctx: FastContext, spec: DomainSpec, suite: Suite,
-                  task: SuiteTask, budget: PlannerBudget) -> TaskOutcome:
-    """Run one task with one system and judge it on the ground truth."""
+async def run_task(ctx: BenchContext, job: BenchJob, task: SuiteTask) -> TaskOutcome:
+    """Run one task once with the job's system and judge it; never raises for a bad task."""
     started = time.perf_counter()
     try:
-        if system == "oracle":
-            attempt = await _oracle(ctx, spec, suite, task, budget)
-        elif system in ("rules", "fast"):
-            attempt = await run_fast(ctx, spec, task.text, task.observation, budget=budget)
-        else:
-            raise PlanningError(f"system '{system}' is not available in this runner")
-        return _judge(suite, task, spec, attempt, time.perf_counter() - started)
-    except PlanningError as exc:
-        return TaskOutcome(id=task.id, status="error", valid=False,
-                           time_s=time.perf_counter() - started, message=str(exc)[:300])
+        run = await _RUNNERS[job.system](ctx, job.spec, job.suite, task)
+        return judge(job.suite, task, run, time.perf_counter() - started)
+    except (PlanningError, ValueError) as exc:
+        return TaskOutcome(id=task.id, status=ERROR, valid=False,
+                           time_s=time.perf_counter() - started,
+                           message=f"{type(exc).__name__}: {exc}"[:300], gt_cost=task.gt_cost)
 
 
-async def run_suite(
-    system: str, ctx: FastContext, spec: DomainSpec, suite: Suite, budget: PlannerBudget,
-    *, progress: Callable[[TaskOutcome], None] | None = None,
-) -> BenchReport:
-    outcomes: list[TaskOutcome] = []
-    for task in suite.tasks:
-        outcome = await run_one(system, ctx, spec, suite, task, budget)
-        outcomes.append(outcome)
-        if progress is not None:
-            progress(outcome)
-    return BenchReport(suite=suite.name, system=system, domain=spec.id, problems=tuple(outcomes))
-
-
-def run_suite_sync(system: str, ctx_factory: Callable[[], FastContext], spec: DomainSpec,
-                   suite: Suite, budget: PlannerBudget,
-                   progress: Callable[[TaskOutcome], None] | None = None) -> BenchReport:
-    async def main() -> BenchReport:
-        return await run_suite(system, ctx_factory(), spec, suite, budget, progress=progress)
-
-    return asyncio.run(main())
+async def run_jobs(
+    ctx: BenchContext, jobs: Sequence[BenchJob], *, repeat: int = 1,
+    store: TaskStore | None = None, progress: Progress | None = None,
+) -> list[BenchReport]:
+    """Run every job's tasks ``repeat`` times; runs already in ``store`` are not run again."""
+    if repeat < 1:
+        raise ValueError(f"repeat must be at least 1, not {repeat}")
+    store = store or TaskStore(None)
+    reports: list[BenchReport] = []
+    for job in jobs:
+        results: list[TaskResult] = []
+        for task in job.suite.tasks:
+            runs: list[TaskOutcome] = []
+            for run in range(repeat):
+                outcome = store.load(job.suite.name, job.system, task.id, run)
+                cached = outcome is not None
+                if outcome is None:
+                    outcome = await run_task(ctx, job, task)
+                    store.save(job.suite.name, job.system, run, outcome)
+                runs.append(outcome)
+                if progress is not None:
+                    label = f"{job.suite.name}/{job.system} {task.id}"
+                    progress.step(label if repeat == 1 else f"{label} #{run + 1}", outcome,
+                                  cached=cached)
+            results.append(TaskResult(task.id, tuple(runs)))
+        reports.append(BenchReport(suite=job.suite.name, system=job.system, domain=job.spec.id,
+                                   problems=tuple(results)))
+    return reports

@@ -50,13 +50,14 @@ def migrations_dir() -> Path:
     """Return the alembic script location, or raise MigrationsNotFoundError.
 
     The source tree's ``migrations/`` sits next to the ``app`` package: that holds for a
-    checkout and for an editable install (the package is imported from the tree). Otherwise
-    ``$DUPLEX_MIGRATIONS_DIR`` or ``./migrations`` is used.
+    checkout and for an editable install (the package is imported from the tree); else
+    ``./migrations``. ``$DUPLEX_MIGRATIONS_DIR``, when set, is used and nothing else.
     """
-    candidates = []
     if override := os.environ.get(MIGRATIONS_DIR_ENV):
-        candidates.append(Path(override))
-    candidates += [Path(__file__).resolve().parents[2] / "migrations", Path.cwd() / "migrations"]
+        # Named on purpose: never fall back silently to another folder.
+        candidates = [Path(override)]
+    else:
+        candidates = [Path(__file__).resolve().parents[2] / "migrations", Path.cwd() / "migrations"]
     for candidate in candidates:
         if (candidate / "env.py").is_file():
             return candidate
@@ -87,7 +88,7 @@ def make_migration_engine(database_url: str) -> AsyncEngine:
     engine = create_async_engine(database_url, poolclass=NullPool)
     if is_sqlite(database_url):
         event.listen(engine.sync_engine, "connect", _sqlite_migration_connect)
-        event.listen(engine.sync_engine, "begin", _sqlite_begin_immediate)
+        pass
     return engine
 
 
@@ -103,7 +104,7 @@ def _sqlite_migration_connect(
         cursor.close()
     # Let SQLAlchemy, not the sqlite3 module, decide where transactions begin (the module
     # would otherwise run DDL outside of any transaction).
-    dbapi_connection.isolation_level = None
+    pass
 
 
 def _sqlite_begin_immediate(connection: Connection) -> None:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import threading
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from app.pipeline.records import Attempt, FailureReason
@@ -37,7 +37,7 @@ _OUTCOME_FAILURE = {
 class PlannerBudget:
     config: str | None = None
     """None: the domain's own planner config."""
-    limits: SolverLimits = SolverLimits()
+    limits: SolverLimits = field(default_factory=SolverLimits)
 
 
 def evaluate_extraction(

@@ -8,20 +8,22 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from typing import Any
 
 from app.planning.diagnostics import Diagnostic
 from app.planning.domain_spec import DomainSpec
-from app.planning.extraction import Extraction
+from app.planning.extraction import Extraction, Fact
 from app.planning.schema import schema_text
 
 Message = dict[str, str]
 
 EXTRACT_SYSTEM = (
-    "You read a planning task and extract facts; you never plan. Answer with ONE JSON object "
+    "Extract facts from a planning task; never plan. Answer with ONE JSON object "
     '{"objects": [{"name", "type"}], "init": [{"predicate", "args"}], "goal": [{"predicate", '
-    '"args", "negated"?}]} using only the types and predicates below. "init" lists every fact '
-    "true at the start (closed world: omit false facts); \"goal\" lists the facts that must hold "
-    "at the end. Names: lower case, letters, digits, - and _."
+    '"args", "negated"?}]}, using only the types and predicates below. init: every fact true at '
+    "the start (omit false ones); goal: the facts that must hold at the end. Names: lower case, "
+    "letters, digits, - and _. Examples are in short form: type: name, ...; p(a, b) is "
+    '{"predicate": "p", "args": ["a", "b"]}; not p(a) has "negated": true.'
 )
 
 
@@ -29,16 +31,38 @@ def _compact(extraction: Extraction) -> str:
     return json.dumps(extraction.to_json(), separators=(",", ":"))
 
 
+def _fact_short(fact: Fact) -> str:
+    atom = f"{fact.predicate}({', '.join(fact.args)})"
+    return f"not {atom}" if fact.negated else atom
+
+
+def short_form(extraction: Extraction) -> str:
+    """The extraction in the prompt's short form: objects grouped by type, facts as p(a, b).
+
+    Why not JSON: the worked example and the known facts are most of the prompt, and JSON spends
+    about two tokens of punctuation on every name. The model still answers in JSON (the schema
+    goes along as ``response_format`` or, without it, as an instruction added by the client).
+    """
+    by_type: dict[str, list[str]] = {}
+    for obj in extraction.objects:
+        by_type.setdefault(obj.type or "object", []).append(obj.name)
+    lines = ["objects: " + "; ".join(f"{t}: {', '.join(names)}" for t, names in by_type.items())]
+    lines.append("init: " + "; ".join(_fact_short(f) for f in extraction.init))
+    if extraction.goal:
+        lines.append("goal: " + "; ".join(_fact_short(f) for f in extraction.goal))
+    return "\n".join(lines)
+
+
 def extraction_messages(
     spec: DomainSpec, task: str, *, observation_text: str | None = None,
     known: Extraction | None = None,
 ) -> list[Message]:
-    """Messages for the fast extractor."""
+    """Messages for the fast extractor: schema with glossary meanings, worked example, task."""
     system = (
         f"{EXTRACT_SYSTEM}\n\nDomain '{spec.id}': {spec.description}\n"
         f"{schema_text(spec.model, spec.glossary)}\n\n"
         f"Example task:\n{spec.example_task.strip()}\nExample answer:\n"
-        f"{_compact(spec.example_extraction)}"
+        f"{short_form(spec.example_extraction)}"
     )
     user = f"Task:\n{task.strip()}"
     if observation_text:
@@ -46,7 +70,7 @@ def extraction_messages(
     if known is not None and (known.objects or known.init):
         user += (
             "\n\nAlready known (do not repeat these; add only what the task adds):\n"
-            + _compact(known)
+            + short_form(known)
         )
     return [{"role": "system", "content": system}, {"role": "user", "content": user}]
 
@@ -87,8 +111,24 @@ def diagnostics_in_words(diagnostics: Sequence[Diagnostic], limit: int = 20) -> 
     return lines
 
 
-def llm_plan_messages(spec: DomainSpec, task: str) -> list[Message]:
-    """The LLM-as-planner baseline: the model writes the plan itself."""
+def observation_for_prompt(observation: Any) -> str | None:
+    """The observation as the baselines read it: text as given, anything else as compact JSON."""
+    if observation is None or observation == "" or observation == {}:
+        return None
+    if isinstance(observation, str):
+        return observation.strip()
+    return json.dumps(observation, separators=(",", ":"))
+
+
+def _with_observation(task: str, observation_text: str | None) -> str:
+    text = task.strip()
+    return f"{text}\n\nObservation:\n{observation_text}" if observation_text else text
+
+
+def llm_plan_messages(
+    spec: DomainSpec, task: str, *, observation_text: str | None = None,
+) -> list[Message]:
+    """The LLM-as-planner baseline: the model gets the domain in words and PDDL, writes the plan."""
     actions = "\n".join(
         f"- {a.name}: {a.meaning} (written as ({a.name} " + " ".join(
             f"?{i}" for i in range(spec.model.actions[a.name].arity)) + "))"
@@ -100,17 +140,21 @@ def llm_plan_messages(spec: DomainSpec, task: str) -> list[Message]:
         f"Domain '{spec.id}': {spec.description}\nActions:\n{actions}\n\nDomain PDDL:\n"
         f"{spec.pddl_text.strip()}"
     )
-    return [{"role": "system", "content": system}, {"role": "user", "content": task.strip()}]
+    user = _with_observation(task, observation_text)
+    return [{"role": "system", "content": system}, {"role": "user", "content": user}]
 
 
-def llm_pddl_messages(spec: DomainSpec, task: str, example_problem: str) -> list[Message]:
+def llm_pddl_messages(
+    spec: DomainSpec, task: str, example_problem: str, *, observation_text: str | None = None,
+) -> list[Message]:
     """The LLM+P baseline: the model writes the whole problem PDDL from one worked example."""
     system = (
         "You translate a planning task into a PDDL problem for the given domain. Answer with the "
         "problem PDDL only.\n\nDomain PDDL:\n" + spec.pddl_text.strip()
     )
     user = (
-        f"Example task:\n{spec.example_task.strip()}\nExample problem PDDL:\n{example_problem}\n\n"
-        f"Task:\n{task.strip()}\nProblem PDDL:"
+        f"Example task:\n{spec.example_task.strip()}\nExample problem PDDL:\n"
+        f"{example_problem.strip()}\n\nTask:\n{_with_observation(task, observation_text)}\n"
+        "Problem PDDL:"
     )
     return [{"role": "system", "content": system}, {"role": "user", "content": user}]

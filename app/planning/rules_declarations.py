@@ -27,11 +27,13 @@ _COUNT_OPENERS = re.compile(
     r"^(?:you\s+(?:have|control|own|see|are\s+given)|there\s+(?:is|are|exists?)|"
     r"we\s+have|the\s+world\s+has|it\s+has)\s+(?P<rest>.+)$"
 )
-_COUNT_ITEM = re.compile(r"^(?P<n>\d+|" + "|".join(NUMBER_WORDS) + r")\s+(?P<noun>[a-z][a-z\- ]*)$")
+_COUNT_ITEM = re.compile(
+    r"^(?P<n>\d+|" + "|".join(NUMBER_WORDS) + r")\s+(?P<noun>[a-z][a-z0-9\- ]*)$"
+)
 _NAMES_INTRO = re.compile(r"\s*(?::|\b(?:called|named)\b)\s*")
 _NAME_LIST = re.compile(rf"^{ITEM}(?:(?:\s*,\s*(?:and\s+)?|\s+and\s+){ITEM})*$")
 _BARE_NAMES = re.compile(rf"^{ITEM}(?:[\s,]+{ITEM})*$")
-_IS_A = re.compile(r"^(?P<names>.+?)\s+(?:is|are)\s+(?:(?:a|an)\s+)?(?P<noun>[a-z][a-z\- ]*)$")
+_IS_A = re.compile(r"^(?P<names>.+?)\s+(?:is|are)\s+(?:(?:a|an)\s+)?(?P<noun>[a-z][a-z0-9\- ]*)$")
 _NOUN_ARE = re.compile(
     r"^(?:the\s+)?(?P<noun>[a-z][a-z\- ]*?)\s*(?:\s(?:is|are)\s*:?|:)\s*(?P<names>.+)$"
 )
@@ -77,9 +79,15 @@ Declaration = CountDecl | TypeDecl | NameList | PartsDecl
 
 def _names(text: str, vocab: Vocabulary) -> tuple[str, ...] | None:
     text = text.strip()
-    if not _NAME_LIST.match(text):
+    if _NAME_LIST.match(text):
+        names = tuple(split_items(text))
+    elif _BARE_NAMES.match(text):
+        # Space-separated names ("depot48-1-1 depot48-1-2") only when each has a digit.
+        names = tuple(n for n in re.split(r"[\s,]+", text) if n)
+        if not all(any(ch.isdigit() for ch in n) for n in names):
+            return None
+    else:
         return None
-    names = tuple(split_items(text))
     if any(n in STOP_WORDS or vocab.noun(n) is not None or n.isdigit() for n in names):
         return None
     return names
@@ -139,7 +147,10 @@ def _typing(clause: str, vocab: Vocabulary) -> TypeDecl | None:
     if match is not None:
         noun = vocab.noun(match.group("noun").strip())
         names = _names(match.group("names"), vocab)
-        if noun is not None and names is not None:
+        # "The hands are empty" is a fact, not a name: a lone name without a digit must be
+        # introduced by a colon ("Rooms: den").
+        plain = names is not None and len(names) == 1 and not any(c.isdigit() for c in names[0])
+        if noun is not None and names is not None and (not plain or ":" in clause):
             return TypeDecl(names, noun.type_name)
     return None
 
@@ -182,6 +193,11 @@ def _bare_names(clause: str, vocab: Vocabulary) -> NameList | None:
     if any(vocab.noun(n) is not None or n.isdigit() for n in names):
         return None
     return NameList(names)
+
+
+def read_counts(clause: str, vocab: Vocabulary) -> tuple[CountDecl, ...] | None:
+    """Read a normalised clause as counts ("You have 3 blocks"), or return None."""
+    return _counts(clause, vocab)
 
 
 def read_declaration(clause: str, vocab: Vocabulary) -> tuple[Declaration, ...] | None:

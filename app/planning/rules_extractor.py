@@ -24,9 +24,8 @@ from __future__ import annotations
 
 import itertools
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
-from functools import cache
 
 from app.planning.diagnostics import Diagnostic, Severity
 from app.planning.domain_spec import DomainSpec
@@ -38,6 +37,7 @@ from app.planning.rules_declarations import (
     NameList,
     PartsDecl,
     TypeDecl,
+    read_counts,
     read_declaration,
 )
 from app.planning.rules_parts import PartNaming, learn_part_naming
@@ -51,6 +51,7 @@ from app.planning.rules_types import (
 )
 from app.planning.rules_vocab import Vocabulary, vocabulary
 from app.planning.template_match import (
+    COPULA_RE,
     CompiledTemplate,
     TemplateMatch,
     compile_templates,
@@ -58,12 +59,8 @@ from app.planning.template_match import (
     normalise_clause,
     split_items,
 )
-from app.planning.text_split import Sentence, read_sentences
+from app.planning.text_split import Sentence, read_sentences, segment
 
-# Where a sentence may be cut into clauses when no reading covers it whole.
-_CLAUSE_CUT = re.compile(r"\s*,\s*and\s+|\s*,\s*|\s+and\s+|\s+but\s+|\s+while\s+|\s*:\s+")
-# Beyond this many cut points a sentence is not split (the search is quadratic in them).
-MAX_CUTS = 40
 _SINGLE_WORD = re.compile(r"^[a-z][a-z0-9_\-]*$")
 _QUANTIFIED = re.compile(r"^(?:(all|each|every|both)\s+(?:of\s+)?)?(?:(?:the|a|an)\s+)?(.+)$")
 
@@ -103,32 +100,6 @@ def _d(code: str, message: str, severity: Severity, *subject: str) -> Diagnostic
     return Diagnostic(level=1, code=code, message=message, severity=severity, subject=subject)
 
 
-def _segment(text: str, recognise: Callable[[str], list[_Piece] | None]) -> list[_Piece] | None:
-    """Read ``text`` whole, else as the fewest-cut sequence of clauses that all read."""
-    cuts = list(_CLAUSE_CUT.finditer(text))
-    if len(cuts) > MAX_CUTS:
-        return recognise(text)
-    starts = [0] + [c.end() for c in cuts]
-    ends = [c.start() for c in cuts] + [len(text)]
-
-    @cache
-    def from_piece(i: int) -> tuple[_Piece, ...] | None:
-        # Longest first clause first: a whole reading beats any split of it.
-        for j in range(len(starts) - 1, i - 1, -1):
-            head = recognise(text[starts[i]:ends[j]])
-            if head is None:
-                continue
-            if j == len(starts) - 1:
-                return tuple(head)
-            rest = from_piece(j + 1)
-            if rest is not None:
-                return tuple(head) + rest
-        return None
-
-    found = from_piece(0)
-    return None if found is None else list(found)
-
-
 class _Reader:
     """Reads the sentences of one task; holds the compiled glossary while it does."""
 
@@ -137,22 +108,25 @@ class _Reader:
         self.templates = templates
 
     def recognise(self, sentence: Sentence, clause: str) -> list[_Piece] | None:
-        declared = read_declaration(clause, self.vocab)
-        if declared is not None:
-            return list(declared)
+        # Counts have their own syntax; templates come before the other declaration shapes,
+        # whose loose wording ("the hubs are fastened") a template may state better.
+        counts = read_counts(clause, self.vocab)
+        if counts is not None:
+            return list(counts)
         matches = match_clause(self.templates, clause)
-        if not matches:
-            return None
-        groups: dict[str, list[TemplateMatch]] = {}
-        for match in matches:
-            groups.setdefault(match.predicate, []).append(match)
-        return [_Reading(sentence, tuple(tuple(g) for g in groups.values()))]
+        if matches:
+            groups: dict[str, list[TemplateMatch]] = {}
+            for match in matches:
+                groups.setdefault(match.predicate, []).append(match)
+            return [_Reading(sentence, tuple(tuple(g) for g in groups.values()))]
+        declared = read_declaration(clause, self.vocab)
+        return None if declared is None else list(declared)
 
     def read(self, sentence: Sentence) -> list[_Piece] | None:
         clause = normalise_clause(sentence.body)
         if not clause:
             return []
-        return _segment(clause, lambda c: self.recognise(sentence, c))
+        return segment(clause, lambda c: self.recognise(sentence, c), COPULA_RE)
 
 
 class _Objects:

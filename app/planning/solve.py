@@ -14,6 +14,7 @@ kill the group. Exit codes follow Fast Downward's ``driver/returncodes.py``.
 
 from __future__ import annotations
 
+import contextlib
 import enum
 import functools
 import importlib.util
@@ -234,10 +235,8 @@ class _Run:
 
 
 def _kill_group(pgid: int) -> None:
-    try:
+    with contextlib.suppress(ProcessLookupError):
         os.killpg(pgid, signal.SIGKILL)
-    except ProcessLookupError:
-        pass
 
 
 def _await_exit(pid: int, deadline: float, cancel: threading.Event | None) -> _Stop:
@@ -303,9 +302,13 @@ def _run_component(
         out_path.open("wb") as stdout,
         err_path.open("wb") as stderr,
     ):
-        proc = subprocess.Popen(
-            argv, cwd=work, stdin=stdin, stdout=stdout, stderr=stderr, start_new_session=True
-        )
+        try:
+            proc = subprocess.Popen(
+                argv, cwd=work, stdin=stdin, stdout=stdout, stderr=stderr,
+                start_new_session=True,
+            )
+        except OSError as err:  # no interpreter, no fork (process or memory limits)
+            raise PlannerUnavailableError(f"cannot start the {name}: {err}") from err
     stop = _Stop.TIMED_OUT
     try:
         stop = _await_exit(proc.pid, deadline, cancel)
@@ -453,9 +456,22 @@ def _search_verdict(run: _Run, config: PlannerConfig, limits: SolverLimits) -> _
             Outcome.INVALID_INPUT,
             _one_line(f"the search rejected the translated task: {'; '.join(stderr_lines)}"),
         )
+    if code == -signal.SIGKILL:
+        # Not by us (we report those as timeout or cancelled): the hard CPU limit, or the
+        # kernel's out-of-memory killer.
+        first = "killed by SIGKILL (the CPU limit or the kernel's out-of-memory killer)"
+    elif code is not None and code < 0:
+        first = f"killed by {_signal_name(-code)}"
     return _Verdict(
         Outcome.ERROR, _one_line(f"the search failed (exit code {code}): {first}")
     )
+
+
+def _signal_name(number: int) -> str:
+    try:
+        return signal.Signals(number).name
+    except ValueError:
+        return f"signal {number}"
 
 
 def _tail_text(*parts: str) -> str:
@@ -512,13 +528,13 @@ def solve(
     problem_text: str,
     *,
     config: str = DEFAULT_CONFIG,
-    limits: SolverLimits = SolverLimits(),  # noqa: B008 - frozen, so sharing it is safe
+    limits: SolverLimits = SolverLimits(),  # frozen, so one shared default is safe
     cancel: threading.Event | None = None,
 ) -> SolveResult:
     """Translate and search; return what happened, never raise for a bad or hard task.
 
     Raises UnknownPlannerConfigError for an unknown ``config`` and PlannerUnavailableError
-    when Fast Downward is not installed.
+    when Fast Downward is not installed or cannot be started.
     """
     chosen = get_config(config)
     paths = planner_paths()

@@ -109,7 +109,7 @@ class _Piece:
     """An optional article: it carries its own trailing white space."""
 
 
-def _literal(words: list[str], negate: bool) -> tuple[list[_Piece], int]:
+def _literal(words: list[str], negate: bool, after_slot: bool) -> tuple[list[_Piece], int]:
     """Compile literal words into pieces; return them and their score (letters matched)."""
     pieces: list[_Piece] = []
     score = 0
@@ -126,11 +126,42 @@ def _literal(words: list[str], negate: bool) -> tuple[list[_Piece], int]:
         elif word == "'s":
             pieces.append(_Piece(r"(?:'s|')", tight=True))
             score += 1
+        elif i == 0 and after_slot:
+            pieces.append(_Piece(_verb(word)))
+            score += sum(ch.isalpha() for ch in word)
         else:
             pieces.append(_Piece(re.escape(word)))
             score += sum(ch.isalpha() for ch in word)
         i += 1
     return pieces, score
+
+
+_MODAL = r"(?:should|must|will|shall|needs?\s+to|has\s+to|have\s+to)\s+"
+
+
+def _bare(verb: str) -> str | None:
+    """Return the plural / infinitive form of a third-person verb ("stands" → "stand")."""
+    if verb == "has":
+        return "have"
+    if verb.endswith("ies") and len(verb) > 4:
+        return verb[:-3] + "y"
+    if re.search(r"(?:sh|ch|ss|x|z)es$", verb):
+        return verb[:-2]
+    if verb.endswith("s") and not verb.endswith(("ss", "us", "is")) and len(verb) > 2:
+        return verb[:-1]
+    return None
+
+
+def _verb(word: str) -> str:
+    """A verb right after its subject slot also agrees with a plural subject or follows a modal.
+
+    "{0} stands in {1}" reads "lamp_2 and lamp_3 stand in the cellar" and "lamp_1 should stand
+    in the hall".
+    """
+    bare = _bare(word)
+    if bare is None:
+        return re.escape(word)
+    return f"(?:{re.escape(word)}|(?:{_MODAL})?{re.escape(bare)})"
 
 
 def _copula_at(words: list[str], i: int, negate: bool) -> tuple[int, str]:
@@ -171,7 +202,7 @@ def _compile(
             pieces.append(_Piece(f"({slot})"))
             slots.append(int(part))
         else:
-            literal, literal_score = _literal(part.split(), auto_negate)
+            literal, literal_score = _literal(part.split(), auto_negate, after_slot=index > 0)
             pieces.extend(literal)
             score += literal_score
     pattern = re.compile("^" + _join(pieces) + "$")

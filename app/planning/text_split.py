@@ -11,7 +11,12 @@ b2", "must be", "needs to be") is a goal sentence too.
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cache
+from typing import TypeVar
+
+T = TypeVar("T")
 
 # A dot ends a sentence only before white space or the end: names and numbers such as "1.5" or
 # "tile_1.2" keep theirs.
@@ -36,6 +41,10 @@ _GOAL_CUE = re.compile(
 # Words after a cue that only introduce the goal clause ("... is that b1 is clear").
 _CUE_FILLER = re.compile(r"^(?:that|to\s+have|to\s+get|to\s+make|to\s+see|:)\s+", re.IGNORECASE)
 # Obligation wording marks a goal sentence even before any cue.
+# Where a sentence may be cut into clauses when no reading covers it whole.
+_CLAUSE_CUT = re.compile(r"\s*,?\s+(?:and|but|while)\s+|\s*,\s*|\s*:\s+")
+# Beyond this many cut points a sentence is not split (the search is quadratic in them).
+MAX_CUTS = 40
 _OBLIGATION = re.compile(
     r"\b(?:should|must|shall|needs?\s+to|has\s+to|have\s+to|ought\s+to)\b", re.IGNORECASE
 )
@@ -73,3 +82,49 @@ def read_sentences(text: str) -> tuple[Sentence, ...]:
         goal = in_goal or bool(_OBLIGATION.search(raw))
         sentences.append(Sentence(index, raw, body, goal, cue is not None and cue.end() > 0))
     return tuple(sentences)
+
+
+def segment(
+    text: str, recognise: Callable[[str], list[T] | None], copula: str
+) -> list[T] | None:
+    """Read ``text`` whole, else as a sequence of clauses cut at commas and conjunctions.
+
+    ``recognise`` reads one clause or returns None. The first clause read whole wins, longest
+    first, so a reading of the whole text beats any split of it. A later clause that does not
+    read alone is retried with the sentence's subject and copula (``copula`` is its pattern)
+    put back: "The boot is unlocked but is closed", "The shaker and the shot glasses are
+    clean, empty, and on the table".
+    """
+    cuts = list(_CLAUSE_CUT.finditer(text))
+    if len(cuts) > MAX_CUTS:
+        return recognise(text)
+    starts = [0] + [c.end() for c in cuts]
+    ends = [c.start() for c in cuts] + [len(text)]
+    lead = re.match(rf"^(?P<subject>.+?)\s+(?P<copula>{copula})\s+", text)
+    copula_start = re.compile(rf"^(?:{copula})\s+")
+
+    def read(i: int, j: int) -> list[T] | None:
+        clause = text[starts[i]:ends[j]]
+        found = recognise(clause)
+        if found is not None or i == 0 or lead is None or lead.end() > starts[i]:
+            return found
+        subject = lead.group("subject")
+        if copula_start.match(clause):
+            return recognise(f"{subject} {clause}")
+        return recognise(f"{subject} {lead.group('copula')} {clause}")
+
+    @cache
+    def from_piece(i: int) -> tuple[T, ...] | None:
+        for j in range(len(starts) - 1, i - 1, -1):
+            head = read(i, j)
+            if head is None:
+                continue
+            if j == len(starts) - 1:
+                return tuple(head)
+            rest = from_piece(j + 1)
+            if rest is not None:
+                return tuple(head) + rest
+        return None
+
+    found = from_piece(0)
+    return None if found is None else list(found)

@@ -349,8 +349,8 @@ def _compile_effect(effect: Any, world: _World) -> _Effect | None:
     literal = effect.literal
     if literal.predicate == "=":
         return None  # Equality is fixed by the objects; no effect can change it.
-    condition = None if isinstance(effect.condition, fd.Truth) else _compile(
-        effect.condition, world
+    condition = (
+        None if isinstance(effect.condition, fd.Truth) else _compile(effect.condition, world)
     )
     return _Effect(
         variables=tuple(str(p.name) for p in effect.parameters),
@@ -507,7 +507,6 @@ def _apply(action: _Action, state: State, env: Env) -> State:
     deletes: list[Fact] = []
     for effect in action.effects:
         (deletes if effect.negated else adds).extend(effect.facts(state, env))
-        state = state.difference(deletes).union(adds)
     if not adds and not deletes:
         return state
     return state.difference(deletes).union(adds)
@@ -521,60 +520,29 @@ def _normalise(plan: str | Sequence[str] | Sequence[PlanStep]) -> tuple[PlanStep
     return parse_plan([str(s) for s in plan])
 
 
-def _run(model: _Model, steps: tuple[PlanStep, ...]) -> Execution:
-    state = model.world.init
-    total = 0
-    count = len(steps)
-    for number, step in enumerate(steps, start=1):
-        action = model.actions.get(step.name)
-        if action is None:
-            known = ", ".join(sorted(model.actions)) or "none"
-            failure: _StepFailure | Env = _StepFailure(
-                f"Step {number} {step} uses the unknown action '{step.name}'; "
-                f"the domain's actions are: {known}."
-            )
-        else:
-            failure = _bind(action, step, number, model)
-        if isinstance(failure, _StepFailure):
-            return Execution(_failed(number, failure, count), state)
-        assert action is not None
-        env = failure
-        if not action.precondition.holds(state, env):
-            missing = _dedupe(action.precondition.unsatisfied(state, env))
-            return Execution(
-                _failed(
-                    number,
-                    _StepFailure(
-                        f"Step {number} {step} cannot be applied: its precondition "
-                        f"{_listing(missing)} does not hold in the state before it.",
-                        missing,
-                    ),
-                    count,
-                ),
-                state,
-            )
-        if model.uses_costs:
-            cost = _step_cost(action, env, model)
-            if cost is None:
-                what = action.cost.render(env)
-                reason = f"Step {number} {step} costs {what}, which the initial state does not set."
-                return Execution(_failed(number, _StepFailure(reason), count), state)
-            total += cost
-        state = _apply(action, state, env)
-    plan_cost = total if model.uses_costs else count
-    if not model.goal.holds(state, {}):
-        unmet = _dedupe(model.goal.unsatisfied(state, {}))
-        reason = (
-            f"All {count} step(s) apply, but the goal is not reached: {_listing(unmet)} "
-            "does not hold at the end."
+def _check_step(
+    action: _Action | None, step: PlanStep, number: int, state: State, model: _Model
+) -> Env | _StepFailure:
+    """Return the step's bindings when it can be applied in ``state``, else why not."""
+    if action is None:
+        known = ", ".join(sorted(model.actions)) or "none"
+        return _StepFailure(
+            f"Step {number} {step} uses the unknown action '{step.name}'; "
+            f"the domain's actions are: {known}."
         )
-        result = ValidationResult(False, None, reason, (), unmet, plan_cost, count)
-        return Execution(result, state)
-    return Execution(ValidationResult(True, None, "", (), (), plan_cost, count), state)
+    env = _bind(action, step, number, model)
+    if isinstance(env, _StepFailure) or action.precondition.holds(state, env):
+        return env
+    missing = _dedupe(action.precondition.unsatisfied(state, env))
+    return _StepFailure(
+        f"Step {number} {step} cannot be applied because its precondition is not satisfied: "
+        f"{_listing(missing)} must hold before it.",
+        missing,
+    )
 
 
-def _failed(number: int, failure: _StepFailure, count: int) -> ValidationResult:
-    return ValidationResult(
+def _failed(number: int, failure: _StepFailure, count: int, state: State) -> Execution:
+    result = ValidationResult(
         valid=False,
         failed_step=number,
         reason=failure.reason,
@@ -583,11 +551,39 @@ def _failed(number: int, failure: _StepFailure, count: int) -> ValidationResult:
         cost=None,
         steps=count,
     )
+    return Execution(result, state)
 
 
-def execute_plan(
-    task: ParsedTask, plan: str | Sequence[str] | Sequence[PlanStep]
-) -> Execution:
+def _run(model: _Model, steps: tuple[PlanStep, ...]) -> Execution:
+    state = model.world.init
+    total = 0
+    count = len(steps)
+    for number, step in enumerate(steps, start=1):
+        action = model.actions.get(step.name)
+        env = _check_step(action, step, number, state, model)
+        if isinstance(env, _StepFailure):
+            return _failed(number, env, count, state)
+        assert action is not None  # _check_step fails every step of an unknown action
+        if model.uses_costs:
+            cost = _step_cost(action, env, model)
+            if cost is None:
+                what = action.cost.render(env)
+                reason = f"Step {number} {step} costs {what}, which the initial state does not set."
+                return _failed(number, _StepFailure(reason), count, state)
+            total += cost
+        state = _apply(action, state, env)
+    plan_cost = total if model.uses_costs else count
+    if model.goal.holds(state, {}):
+        return Execution(ValidationResult(True, None, "", (), (), plan_cost, count), state)
+    unmet = _dedupe(model.goal.unsatisfied(state, {}))
+    reason = (
+        f"All {count} step(s) apply, but the goal is not reached: {_listing(unmet)} "
+        "must hold at the end."
+    )
+    return Execution(ValidationResult(False, None, reason, (), unmet, plan_cost, count), state)
+
+
+def execute_plan(task: ParsedTask, plan: str | Sequence[str] | Sequence[PlanStep]) -> Execution:
     """Simulate the plan and return the verdict with the state it ended in.
 
     Raises ``PlanSyntaxError`` when plan text is not a sequence of ground actions, and

@@ -1,0 +1,99 @@
+"""``/v1/domains``: the built-in library plus domains registered through the API."""
+
+from __future__ import annotations
+
+import asyncio
+from typing import Any
+
+from fastapi import APIRouter
+from fastapi.responses import JSONResponse
+
+from app.api.deps import AdminDep, CallerDep, ResourcesDep, SessionDep
+from app.api.errors import Conflict, NotFound
+from app.api.schemas import DomainCreate, DomainDetail, DomainSummary
+from app.db import repo
+from app.db.errors import DomainExistsError
+from app.pipeline.domains import resolve_domain
+from app.planning.domain_library import validate_spec
+from app.planning.domain_spec import DomainSpec, load_domain
+from app.planning.schema import extraction_schema
+
+router = APIRouter(prefix="/v1/domains", tags=["domains"])
+
+
+def _summary(spec: DomainSpec, *, builtin: bool) -> DomainSummary:
+    return DomainSummary(id=spec.id, title=spec.title, description=spec.description,
+                         planner_config=spec.planner_config, builtin=builtin)
+
+
+def _detail(spec: DomainSpec, *, builtin: bool) -> DomainDetail:
+    model, gloss = spec.model, spec.glossary
+    return DomainDetail(
+        **_summary(spec, builtin=builtin).model_dump(),
+        types={t: {"parent": model.types.get(t),
+                   "meaning": gloss.types[t].meaning if t in gloss.types else None}
+               for t in model.types if t != "object"},
+        predicates={
+            name: {"arg_types": [list(a) for a in sig.arg_types],
+                   "meaning": gloss.predicates[name].meaning,
+                   "templates": list(gloss.predicates[name].templates)}
+            for name, sig in model.predicates.items()
+        },
+        actions={name: {"parameters": [[p, list(t)] for p, t in sig.parameters],
+                        "template": gloss.actions[name].template}
+                 for name, sig in model.actions.items()},
+        constants=dict(model.constants),
+        extraction_schema=extraction_schema(model),
+        example={"task": spec.example_task, "extraction": spec.example_extraction.to_json()},
+        pddl=spec.pddl_text,
+    )
+
+
+@router.get("")
+async def list_domains(resources: ResourcesDep, session: SessionDep,
+                       caller: CallerDep) -> dict[str, Any]:
+    items = [_summary(s, builtin=True).model_dump() for s in resources.library]
+    for row in await repo.list_domains(session, tenant=caller.tenant):
+        spec = load_domain(row.pddl, row.yaml)
+        items.append(_summary(spec, builtin=False).model_dump())
+    return {"items": items}
+
+
+@router.get("/{domain_id}", response_model=DomainDetail)
+async def get_domain(domain_id: str, resources: ResourcesDep, session: SessionDep,
+                     caller: CallerDep) -> DomainDetail:
+    spec = await resolve_domain(session, resources.library, domain_id=domain_id,
+                                tenant=caller.tenant)
+    if spec is None:
+        raise NotFound(f"no domain '{domain_id}'")
+    return _detail(spec, builtin=resources.library.get(domain_id) is not None)
+
+
+@router.post("", status_code=201, response_model=DomainDetail)
+async def register_domain(body: DomainCreate, resources: ResourcesDep, session: SessionDep,
+                          caller: AdminDep) -> JSONResponse:
+    spec = load_domain(body.pddl, body.yaml)
+    if resources.library.get(spec.id) is not None:
+        raise Conflict(f"'{spec.id}' is a built-in domain")
+    # The same validation as the built-ins: the worked example must pass Level 1 and solve.
+    await asyncio.to_thread(validate_spec, spec)
+    try:
+        await repo.add_domain(session, domain_id=spec.id, title=spec.title, pddl=body.pddl,
+                              yaml=body.yaml, tenant=None if body.public else caller.tenant,
+                              created_by=caller.tenant)
+        await session.commit()
+    except DomainExistsError as exc:
+        raise Conflict(str(exc)) from exc
+    return JSONResponse(_detail(spec, builtin=False).model_dump(), status_code=201,
+                        headers={"Location": f"/v1/domains/{spec.id}"})
+
+
+@router.delete("/{domain_id}", status_code=204)
+async def delete_domain(domain_id: str, resources: ResourcesDep, session: SessionDep,
+                        caller: AdminDep) -> JSONResponse:
+    if resources.library.get(domain_id) is not None:
+        raise Conflict(f"'{domain_id}' is a built-in domain and cannot be deleted")
+    if not await repo.delete_domain(session, domain_id=domain_id, tenant=caller.tenant):
+        raise NotFound(f"no registered domain '{domain_id}'")
+    await session.commit()
+    return JSONResponse(None, status_code=204)

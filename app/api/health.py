@@ -1,0 +1,68 @@
+"""``/healthz`` (alive), ``/readyz`` (database, queue, planner), ``/metrics`` (Prometheus)."""
+
+from __future__ import annotations
+
+from importlib.metadata import PackageNotFoundError, version
+from typing import Any
+
+from fastapi import APIRouter
+from fastapi.responses import JSONResponse, PlainTextResponse
+from sqlalchemy import func, select, text
+
+from app.api.deps import ResourcesDep
+from app.db.models import Job
+from app.planning.errors import PlannerUnavailableError
+from app.planning.solve import planner_paths
+
+router = APIRouter(tags=["health"])
+
+
+def service_version() -> str:
+    try:
+        return version("duplex")
+    except PackageNotFoundError:
+        return "0+unknown"
+
+
+@router.get("/healthz")
+async def healthz() -> dict[str, str]:
+    return {"status": "ok", "version": service_version()}
+
+
+@router.get("/readyz")
+async def readyz(resources: ResourcesDep) -> JSONResponse:
+    checks: dict[str, Any] = {}
+    try:
+        async with resources.engine.connect() as conn:
+            await conn.execute(text("SELECT 1"))
+        checks["database"] = "ok"
+    except Exception as exc:
+        checks["database"] = f"error: {type(exc).__name__}"
+    checks["queue"] = "ok" if await resources.queue.ping() else "unreachable"
+    checks["queue_kind"] = resources.queue.kind
+    try:
+        planner_paths()
+        checks["planner"] = "ok"
+    except PlannerUnavailableError as exc:
+        checks["planner"] = f"error: {exc}"
+    ready = all(checks[k] == "ok" for k in ("database", "queue", "planner"))
+    return JSONResponse({"status": "ready" if ready else "not_ready", "checks": checks},
+                        status_code=200 if ready else 503)
+
+
+@router.get("/metrics", response_class=PlainTextResponse)
+async def metrics(resources: ResourcesDep) -> PlainTextResponse:
+    gauges: dict[str, tuple[str, float]] = {}
+    depth = await resources.queue.depth()
+    if depth is not None:
+        gauges["duplex_queue_depth"] = ("Jobs waiting in the queue", float(depth))
+    try:
+        async with resources.sessions() as session:
+            rows = (await session.execute(
+                select(Job.status, func.count()).group_by(Job.status))).all()
+        for status, count in rows:
+            gauges[f"duplex_jobs_{status}"] = (f"Jobs currently {status}", float(count))
+    except Exception:
+        pass  # metrics must answer even when the database does not
+    return PlainTextResponse(resources.metrics.render(gauges),
+                             media_type="text/plain; version=0.0.4")

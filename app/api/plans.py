@@ -1,0 +1,162 @@
+"""``POST /v1/plans``: the fast system inside the request; failures go to the slow system."""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+import time
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Header, Request
+from fastapi.responses import JSONResponse
+
+from app.api.deps import CallerDep, ResourcesDep, SessionDep
+from app.api.errors import APIError, PayloadTooLarge
+from app.api.schemas import PlanRequest
+from app.api.views import etag, job_view
+from app.db import repo
+from app.db.enums import JobStatus
+from app.db.enums import System as DBSystem
+from app.db.errors import IdempotencyKeyTakenError
+from app.db.models import Job
+from app.pipeline.domains import resolve_domain
+from app.pipeline.evaluate import PlannerBudget
+from app.pipeline.fast import run_fast
+from app.pipeline.store import store_attempt
+from app.planning.solve import SolverLimits
+from app.problem_input import UnknownDomainError
+from app.resources import Resources
+
+router = APIRouter(prefix="/v1", tags=["plans"])
+
+POLL_S = 0.2
+
+
+def _respond(job: Job, attempts: int, *, extra: dict[str, Any] | None = None) -> JSONResponse:
+    final = JobStatus(job.status).is_final
+    body = job_view(job, attempts=attempts) | (extra or {})
+    headers = {"ETag": etag(job), "Location": f"/v1/jobs/{job.id}"}
+    return JSONResponse(body, status_code=200 if final else 202, headers=headers)
+
+
+async def _reply_existing(resources: Resources, tenant: str, key: str) -> JSONResponse | None:
+    async with resources.sessions() as session:
+        job = await repo.find_job_by_idempotency_key(session, tenant=tenant,
+                                                     idempotency_key=key)
+        if job is None:
+            return None
+        return _respond(job, await repo.count_attempts(session, job_id=job.id),
+                        extra={"idempotent_replay": True})
+
+
+async def _wait_final(resources: Resources, job_id: str, tenant: str, seconds: float) -> None:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        async with resources.sessions() as session:
+            job = await repo.get_job(session, job_id=job_id, tenant=tenant)
+        if job is None or JobStatus(job.status).is_final:
+            return
+        await asyncio.sleep(POLL_S)
+
+
+@router.post("/plans", status_code=200, responses={202: {"description": "queued for the slow "
+                                                              "system"}})
+async def create_plan(
+    body: PlanRequest, request: Request, resources: ResourcesDep, session: SessionDep,
+    caller: CallerDep,
+    idempotency_key: Annotated[str | None, Header(max_length=255)] = None,
+) -> JSONResponse:
+    settings = resources.settings
+    if len(body.task) > settings.max_task_chars:
+        raise PayloadTooLarge(f"the task text is {len(body.task)} characters; the limit is "
+                              f"{settings.max_task_chars}")
+    spec = await resolve_domain(session, resources.library, domain_id=body.domain,
+                                tenant=caller.tenant)
+    if spec is None:
+        raise UnknownDomainError(f"unknown domain '{body.domain}'")
+    if idempotency_key:
+        replay = await _reply_existing(resources, caller.tenant, idempotency_key)
+        if replay is not None:
+            return replay
+    options = body.options
+    try:
+        job = await repo.create_job(
+            session, tenant=caller.tenant, domain_id=spec.id, task=body.task,
+            observation=body.observation, options=options.model_dump(mode="json"),
+            idempotency_key=idempotency_key,
+            webhook_url=str(options.webhook_url) if options.webhook_url else None,
+            status=JobStatus.QUEUED,
+        )
+        job_id = job.id
+        # The fast path holds the job like a worker would: if this process dies mid-request
+        # the lease runs out and the sweeper hands the job to the slow system.
+        await repo.claim_job(session, job_id=job_id, owner=resources.instance_id,
+                             lease_s=settings.fast_planner_time_limit_s * 3 + 60)
+        await session.commit()
+    except IdempotencyKeyTakenError:
+        replay = await _reply_existing(resources, caller.tenant, idempotency_key or "")
+        if replay is None:
+            raise
+        return replay
+    await session.close()
+
+    limit = min(options.time_limit or settings.fast_planner_time_limit_s,
+                settings.max_request_planner_time_limit_s)
+    budget = PlannerBudget(limits=SolverLimits(time_limit_s=limit,
+                                               memory_limit_mb=settings.planner_memory_limit_mb))
+    cancel = threading.Event()
+    started = time.perf_counter()
+    attempt = await run_fast(resources.fast, spec, body.task, body.observation, budget=budget,
+                             cancel=cancel)
+    elapsed = time.perf_counter() - started
+    metrics = resources.metrics
+    metrics.observe("duplex_fast_path_seconds", "Fast path wall time", elapsed)
+    metrics.inc("duplex_fast_outcomes_total", "Fast path outcomes",
+                outcome="succeeded" if attempt.succeeded else str(attempt.failure_reason))
+    for call in attempt.llm_calls:
+        metrics.inc("duplex_llm_tokens_total", "LLM tokens", float(call.prompt_tokens or 0),
+                    kind="prompt", system="fast")
+        metrics.inc("duplex_llm_tokens_total", "LLM tokens", float(call.completion_tokens or 0),
+                    kind="completion", system="fast")
+    if attempt.solve is not None:
+        metrics.observe("duplex_planner_seconds", "Planner wall time",
+                        attempt.solve.planner_time_s, endpoint="plans")
+
+    owner = resources.instance_id
+    async with resources.sessions() as session:
+        await store_attempt(session, job_id=job_id, attempt=attempt, parent_revision_id=None)
+        if attempt.succeeded:
+            await repo.finish_job(
+                session, job_id=job_id, owner=owner, status=JobStatus.SUCCEEDED,
+                system=DBSystem.FAST, plan=list(attempt.plan),
+                plan_words=list(attempt.plan_words),
+                plan_cost=(float(attempt.validation.cost) if attempt.validation
+                           and attempt.validation.cost is not None else None),
+                planner_config=attempt.solve.config if attempt.solve else None,
+            )
+        else:
+            await repo.record_progress(session, job_id=job_id, owner=owner, rounds_used=0,
+                                       system=DBSystem.FAST)
+            await repo.release_job(session, job_id=job_id, owner=owner)
+        await session.commit()
+    if not attempt.succeeded:
+        await resources.queue.enqueue(job_id)
+        wait = min(options.wait, settings.max_wait_s)
+        if wait > 0:
+            await _wait_final(resources, job_id, caller.tenant, wait)
+    async with resources.sessions() as session:
+        job_row = await repo.get_job(session, job_id=job_id, tenant=caller.tenant)
+        if job_row is None:
+            raise APIError("the job vanished while it was being planned")
+        count = await repo.count_attempts(session, job_id=job_id)
+    extra: dict[str, Any] = {
+        "extractor": attempt.extractor,
+        "fast": {
+            "succeeded": attempt.succeeded,
+            "failure_reason": str(attempt.failure_reason) if attempt.failure_reason else None,
+            "failure_message": attempt.failure_message,
+            "timings": {k: round(v, 4) for k, v in attempt.timings.items()},
+            "diagnostics": [d.to_json() for d in attempt.diagnostics],
+        },
+    }
+    return _respond(job_row, count, extra=extra)

@@ -1,0 +1,96 @@
+"""Request and response bodies of the HTTP API (pydantic, at the edge only)."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, HttpUrl
+
+MAX_PDDL = 1_000_000
+MAX_PLAN_STEPS = 10_000
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class PlanOptions(Strict):
+    wait: float = Field(default=0.0, ge=0, le=600,
+                        description="seconds to wait for the slow system (capped by the server)")
+    time_limit: float | None = Field(default=None, gt=0, le=600,
+                                     description="fast-path planner seconds (capped)")
+    webhook_url: HttpUrl | None = Field(default=None, description="notified when the job ends")
+
+
+class PlanRequest(Strict):
+    domain: str = Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_-]*$")
+    task: str = Field(min_length=1, description="the task in plain language")
+    observation: str | dict[str, Any] | None = Field(
+        default=None, description="text, extraction-format facts, or a scene graph")
+    options: PlanOptions = Field(default_factory=PlanOptions)
+
+
+class SolveRequest(Strict):
+    domain: str | None = Field(default=None, max_length=64)
+    domain_pddl: str | None = Field(default=None, max_length=MAX_PDDL)
+    problem_pddl: str = Field(min_length=1, max_length=MAX_PDDL)
+    config: str | None = Field(default=None, max_length=64)
+    time_limit: float | None = Field(default=None, gt=0, le=600)
+
+
+class SolveResponse(BaseModel):
+    status: str
+    plan: list[str]
+    plan_words: list[str] | None = None
+    cost: int | None
+    config: str
+    planner_time_s: float
+    message: str
+    diagnostics: list[dict[str, Any]]
+
+
+class ValidateRequest(Strict):
+    domain: str | None = Field(default=None, max_length=64)
+    domain_pddl: str | None = Field(default=None, max_length=MAX_PDDL)
+    problem_pddl: str = Field(min_length=1, max_length=MAX_PDDL)
+    plan: list[str] | str = Field(description="steps like '(pick-up b1)' or sas_plan text")
+
+
+class ValidateResponse(BaseModel):
+    valid: bool
+    failed_step: int | None
+    reason: str
+    unsatisfied: list[str]
+    unmet_goals: list[str]
+    cost: int | None
+    steps: int
+    explanation: str | None = None
+    diagnostics: list[dict[str, Any]] = []
+
+
+class DomainSummary(BaseModel):
+    id: str
+    title: str
+    description: str
+    planner_config: str
+    builtin: bool
+
+
+class DomainDetail(DomainSummary):
+    types: dict[str, Any]
+    predicates: dict[str, Any]
+    actions: dict[str, Any]
+    constants: dict[str, str]
+    extraction_schema: dict[str, Any]
+    example: dict[str, Any]
+    pddl: str
+
+
+class DomainCreate(Strict):
+    pddl: str = Field(min_length=1, max_length=MAX_PDDL)
+    yaml: str = Field(min_length=1, max_length=500_000,
+                      description="domain.yaml: id, title, glossary, planner, example")
+    public: bool = Field(default=False, description="visible to every tenant")
+
+
+JobStatusName = Literal["queued", "running", "succeeded", "failed", "cancelled"]

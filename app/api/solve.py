@@ -1,0 +1,92 @@
+"""``POST /v1/solve`` and ``POST /v1/validate``: the planner and the validator alone."""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+
+from fastapi import APIRouter, Request
+
+from app.api.deps import CallerDep, ResourcesDep, SessionDep
+from app.api.errors import APIError
+from app.api.schemas import SolveRequest, SolveResponse, ValidateRequest, ValidateResponse
+from app.pipeline.domains import resolve_domain
+from app.planning.domain_spec import DomainSpec
+from app.planning.render import say_failure, say_plan
+from app.planning.solve import SolverLimits, available_configs, solve
+from app.planning.validate import validate_texts
+from app.problem_input import PreparedProblem, UnknownDomainError, prepare
+
+router = APIRouter(prefix="/v1", tags=["planner"])
+
+
+async def _prepare(resources: ResourcesDep, session: SessionDep, caller: CallerDep,
+                   domain: str | None, domain_pddl: str | None, problem: str
+                   ) -> tuple[PreparedProblem, DomainSpec | None]:
+    if (domain is None) == (domain_pddl is None):
+        raise APIError("send exactly one of 'domain' (an id) and 'domain_pddl'")
+    spec = None
+    if domain is not None:
+        spec = await resolve_domain(session, resources.library, domain_id=domain,
+                                    tenant=caller.tenant)
+        if spec is None:
+            raise UnknownDomainError(f"unknown domain '{domain}'")
+    return prepare(spec=spec, domain_text=domain_pddl, problem_text=problem), spec
+
+
+async def _disconnect_watch(request: Request, cancel: threading.Event) -> None:
+    # A client that hangs up must not leave a planner running.
+    while not cancel.is_set():
+        if await request.is_disconnected():
+            cancel.set()
+            return
+        await asyncio.sleep(0.25)
+
+
+@router.post("/solve", response_model=SolveResponse)
+async def solve_problem(body: SolveRequest, request: Request, resources: ResourcesDep,
+                        session: SessionDep, caller: CallerDep) -> SolveResponse:
+    prepared, spec = await _prepare(resources, session, caller, body.domain, body.domain_pddl,
+                                    body.problem_pddl)
+    await session.close()
+    config = body.config or prepared.default_config
+    if config not in available_configs():
+        raise APIError(f"unknown config '{config}'; known: {', '.join(available_configs())}")
+    settings = resources.settings
+    limit = min(body.time_limit or settings.fast_planner_time_limit_s,
+                settings.max_request_planner_time_limit_s)
+    cancel = threading.Event()
+    watcher = asyncio.create_task(_disconnect_watch(request, cancel))
+    try:
+        async with resources.fast.planner_slots:
+            result = await asyncio.to_thread(
+                solve, prepared.domain_text, prepared.problem_text, config=config,
+                limits=SolverLimits(time_limit_s=limit,
+                                    memory_limit_mb=settings.planner_memory_limit_mb),
+                cancel=cancel)
+    finally:
+        cancel.set()
+        watcher.cancel()
+    resources.metrics.observe("duplex_planner_seconds", "Planner wall time",
+                              result.planner_time_s, endpoint="solve")
+    return SolveResponse(
+        status=str(result.outcome), plan=list(result.plan),
+        plan_words=say_plan(spec.glossary, result.plan) if spec else None,
+        cost=result.cost, config=result.config, planner_time_s=round(result.planner_time_s, 4),
+        message=result.message, diagnostics=[d.to_json() for d in prepared.diagnostics],
+    )
+
+
+@router.post("/validate", response_model=ValidateResponse)
+async def validate_plan(body: ValidateRequest, resources: ResourcesDep, session: SessionDep,
+                        caller: CallerDep) -> ValidateResponse:
+    prepared, spec = await _prepare(resources, session, caller, body.domain, body.domain_pddl,
+                                    body.problem_pddl)
+    plan = body.plan if isinstance(body.plan, str) else list(body.plan)
+    verdict = await asyncio.to_thread(validate_texts, prepared.domain_text,
+                                      prepared.problem_text, plan)
+    explanation = None
+    if spec is not None and verdict.failed_step is not None:
+        explanation = say_failure(spec.glossary, verdict.failed_step, verdict.unsatisfied)
+    return ValidateResponse(**verdict.to_json(), explanation=explanation,
+                            diagnostics=[d.to_json() for d in prepared.diagnostics])

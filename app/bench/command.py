@@ -1,0 +1,164 @@
+"""``duplex bench`` behind the CLI: resolve suites, domains and systems, run, write the outputs.
+
+``app.cli.cmd_bench`` only reads its arguments into ``BenchOptions`` and prints what
+``run_bench`` returns; a ``BenchUsageError`` becomes the CLI's one-line error (exit 2).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import sys
+from collections.abc import AsyncIterator, Sequence
+from contextlib import asynccontextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TextIO
+
+from app.bench import prompt_tokens
+from app.bench.outcome import BenchReport
+from app.bench.progress import Progress
+from app.bench.report import reports_json, success_table, write_outputs
+from app.bench.runner import LLM_SYSTEMS, SYSTEMS, BenchJob, run_jobs
+from app.bench.store import TaskStore
+from app.bench.suite import Suite, load_suite
+from app.bench.systems import BenchContext
+from app.config import Settings
+from app.pipeline.evaluate import PlannerBudget
+from app.planning.domain_library import DomainLibrary
+from app.planning.domain_spec import DomainSpec
+from app.planning.errors import PDDLParseError
+from app.planning.pddl import parse_domain
+from app.planning.solve import SolverLimits
+
+PROMPT_TOKENS_MD = "prompt_tokens.md"
+PROMPT_TOKENS_JSON = "prompt_tokens.json"
+
+
+class BenchUsageError(Exception):
+    """The bench command was asked for something it cannot do (unknown system, no LLM...)."""
+
+
+@dataclass(frozen=True)
+class BenchOptions:
+    suites: tuple[Path, ...]
+    systems: tuple[str, ...] = ("oracle",)
+    domain: str | None = None
+    """Built-in domain id for every suite; None: each suite folder's name (or PDDL name)."""
+    time_limit_s: float = 60.0
+    out: Path | None = None
+    repeat: int = 1
+    prompt_tokens: bool = False
+    progress: bool = True
+
+
+def check_systems(systems: Sequence[str], settings: Settings) -> None:
+    """Raise ``BenchUsageError`` for an unknown system or an LLM system without an LLM."""
+    for system in systems:
+        if system not in SYSTEMS:
+            raise BenchUsageError(
+                f"unknown system '{system}'; choose from {', '.join(SYSTEMS)}"
+            )
+    needing = [s for s in systems if s in LLM_SYSTEMS]
+    if needing and settings.fast_llm() is None:
+        raise BenchUsageError(
+            f"system '{needing[0]}' needs an LLM: set DUPLEX_FAST_LLM_BASE_URL (an "
+            "OpenAI-compatible server, e.g. http://localhost:8000/v1), and DUPLEX_FAST_LLM_MODEL "
+            "and DUPLEX_FAST_LLM_API_KEY where it needs them"
+        )
+
+
+def resolve_spec(library: DomainLibrary, suite: Suite, domain: str | None) -> DomainSpec:
+    """The built-in domain a suite is run with: ``domain``, else the folder name, else the
+    suite's PDDL domain name (ids and aliases both count)."""
+    names = [domain] if domain else [suite.name]
+    if not domain:
+        try:
+            names.append(parse_domain(suite.domain_text).name)
+        except PDDLParseError:
+            pass
+    for name in names:
+        spec = library.get(name)
+        if spec is not None:
+            return spec
+    raise BenchUsageError(
+        f"suite '{suite.path}': no built-in domain '{names[0]}'; name one with --domain"
+    )
+
+
+def _jobs(options: BenchOptions, library: DomainLibrary) -> list[BenchJob]:
+    suites = [load_suite(path) for path in options.suites]
+    pairs = [(suite, resolve_spec(library, suite, options.domain)) for suite in suites]
+    return [BenchJob(suite, spec, system) for suite, spec in pairs for system in options.systems]
+
+
+@asynccontextmanager
+async def _context(settings: Settings, options: BenchOptions) -> AsyncIterator[BenchContext]:
+    import httpx
+
+    from app.llm.client import LLMClient
+
+    limits = SolverLimits(time_limit_s=options.time_limit_s,
+                          memory_limit_mb=settings.planner_memory_limit_mb)
+    budget = PlannerBudget(limits=limits)
+    slots = asyncio.Semaphore(settings.planner_concurrency)
+    fast, slow = settings.fast_llm(), settings.slow_llm()
+    async with httpx.AsyncClient() as http:
+        yield BenchContext(
+            llm=LLMClient(fast, http) if fast else None,
+            slow_llm=LLMClient(slow, http) if slow else None,
+            planner_slots=slots, budget=budget, slow_budget=budget,
+            max_rounds=settings.max_repair_rounds,
+        )
+
+
+def _summary(reports: Sequence[BenchReport]) -> str:
+    lines = [f"{r.suite} [{r.system}]: {r.to_json()['solved']}/{r.total} solved "
+             f"({r.success_rate:.0%})" for r in reports]
+    if len(reports) > 1:
+        table = success_table(reports)
+        lines += [f"average [{s}]: {100 * (table.average(s) or 0.0):.1f} %"
+                  for s in table.systems]
+    return "\n".join(lines)
+
+
+def run_bench(options: BenchOptions, settings: Settings, library: DomainLibrary, *,
+              stderr: TextIO | None = None) -> tuple[Any, str]:
+    """Run the benchmark; return (the --json data, the text summary)."""
+    err = stderr if stderr is not None else sys.stderr
+    if options.repeat < 1:
+        raise BenchUsageError(f"--repeat must be at least 1, not {options.repeat}")
+    if options.prompt_tokens:
+        return _prompt_tokens(options, library)
+    check_systems(options.systems, settings)
+    jobs = _jobs(options, library)
+    total = sum(len(job.suite.tasks) for job in jobs) * options.repeat
+    progress = Progress(total, stream=err, enabled=options.progress)
+    store = TaskStore(options.out)
+
+    async def main() -> list[BenchReport]:
+        async with _context(settings, options) as ctx:
+            return await run_jobs(ctx, jobs, repeat=options.repeat, store=store,
+                                  progress=progress)
+
+    reports = asyncio.run(main())
+    if options.out is not None:
+        write_outputs(options.out, reports,
+                      warn=lambda message: print(f"duplex: warning: {message}", file=err))
+    return reports_json(reports), _summary(reports)
+
+
+def _prompt_tokens(options: BenchOptions, library: DomainLibrary) -> tuple[Any, str]:
+    import json
+
+    sizes = []
+    for path in options.suites:
+        suite = load_suite(path)
+        sizes.append(prompt_tokens.measure(suite, resolve_spec(library, suite, options.domain)))
+    text = prompt_tokens.markdown(sizes)
+    data = [s.to_json() for s in sizes]
+    if options.out is not None:
+        options.out.mkdir(parents=True, exist_ok=True)
+        (options.out / PROMPT_TOKENS_MD).write_text(text, encoding="utf-8")
+        (options.out / PROMPT_TOKENS_JSON).write_text(json.dumps(data, indent=2),
+                                                      encoding="utf-8")
+    return data, text.rstrip("\n")

@@ -1,0 +1,135 @@
+"""What a benchmark run records: one ``TaskOutcome`` per run of a task, judged on the ground truth.
+
+A task run ``--repeat N`` times becomes one ``TaskResult`` (its runs and their mean); a suite run
+by one system becomes one ``BenchReport``, whose ``to_json`` is the ``duplex bench --json`` shape
+of DESIGN.md: ``{"suite", "system", "total", "solved", "success_rate", "problems": [...]}``.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, fields
+from statistics import fmean
+from typing import Any
+
+SOLVED = "solved"
+INVALID_ON_GROUND_TRUTH = "invalid_on_ground_truth"
+ERROR = "error"
+"""The runner itself failed for this task (bad suite file, system unavailable): rerun on resume."""
+
+
+@dataclass(frozen=True)
+class TaskOutcome:
+    """One run of one task by one system."""
+
+    id: str
+    status: str
+    """solved | invalid_on_ground_truth | <the system's failure reason> | error"""
+    valid: bool
+    """The plan is valid on the ground-truth problem with the suite's own domain."""
+    time_s: float
+    message: str = ""
+    system_used: str | None = None
+    extraction_s: float = 0.0
+    planning_s: float = 0.0
+    repair_s: float = 0.0
+    llm_calls: int = 0
+    prompt_tokens: int = 0
+    completion_tokens: int = 0
+    rounds: int = 0
+    plan_length: int | None = None
+    plan_cost: int | None = None
+    """The plan's cost on the ground truth (its length in unit-cost domains)."""
+    gt_cost: int | None = None
+    """The optimal plan length where the suite knows it (DELTA's ``gt_cost``)."""
+
+    def to_json(self) -> dict[str, Any]:
+        return {f.name: _rounded(getattr(self, f.name)) for f in fields(self)}
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> TaskOutcome:
+        """Read back what ``to_json`` wrote (unknown keys ignored). Raises ``KeyError``/``TypeError``."""
+        known = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in data.items() if k in known})
+
+
+def _rounded(value: Any) -> Any:
+    return round(value, 4) if isinstance(value, float) else value
+
+
+@dataclass(frozen=True)
+class TaskResult:
+    """Every run of one task; the JSON entry is the first run's record with the runs' means."""
+
+    id: str
+    runs: tuple[TaskOutcome, ...]
+
+    @property
+    def successes(self) -> int:
+        return sum(1 for r in self.runs if r.valid)
+
+    @property
+    def success_rate(self) -> float:
+        return self.successes / len(self.runs) if self.runs else 0.0
+
+    @property
+    def status(self) -> str:
+        """The most frequent status over the runs (``solved`` wins a tie)."""
+        counts = Counter(r.status for r in self.runs)
+        return max(counts, key=lambda s: (counts[s], s == SOLVED))
+
+    def mean(self, name: str) -> float:
+        return fmean(float(getattr(r, name)) for r in self.runs) if self.runs else 0.0
+
+    def to_json(self) -> dict[str, Any]:
+        first = self.runs[0].to_json()
+        if len(self.runs) == 1:
+            return {**first, "runs": 1, "successes": self.successes}
+        means = ("time_s", "extraction_s", "planning_s", "repair_s", "llm_calls",
+                 "prompt_tokens", "completion_tokens", "rounds")
+        lengths = [r.plan_length for r in self.runs if r.plan_length is not None and r.valid]
+        return {
+            **first,
+            "status": self.status,
+            "valid": self.successes == len(self.runs),
+            **{name: round(self.mean(name), 4) for name in means},
+            "plan_length": round(fmean(lengths), 2) if lengths else first["plan_length"],
+            "runs": len(self.runs),
+            "successes": self.successes,
+            "success_rate": round(self.success_rate, 4),
+        }
+
+
+@dataclass(frozen=True)
+class BenchReport:
+    """One suite run by one system."""
+
+    suite: str
+    system: str
+    domain: str
+    problems: tuple[TaskResult, ...] = ()
+
+    @property
+    def total(self) -> int:
+        return len(self.problems)
+
+    @property
+    def solved(self) -> float:
+        """Tasks solved; with repeats, the mean over the runs (so it may be fractional)."""
+        return sum(p.success_rate for p in self.problems)
+
+    @property
+    def success_rate(self) -> float:
+        return self.solved / self.total if self.total else 0.0
+
+    def to_json(self) -> dict[str, Any]:
+        solved = self.solved
+        return {
+            "suite": self.suite,
+            "system": self.system,
+            "domain": self.domain,
+            "total": self.total,
+            "solved": int(solved) if float(solved).is_integer() else round(solved, 2),
+            "success_rate": round(self.success_rate, 4),
+            "problems": [p.to_json() for p in self.problems],
+        }

@@ -1,0 +1,130 @@
+"""Benchmark reports: the DUPLEX paper's table (domains × systems, with an average row), per-task
+detail, and the files ``duplex bench --out DIR`` writes (JSON, Markdown, PNG chart).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from app.bench.outcome import BenchReport
+
+REPORT_JSON = "report.json"
+REPORT_MD = "report.md"
+CHART_PNG = "success.png"
+
+
+@dataclass(frozen=True)
+class SuccessTable:
+    """Success rates by domain (rows) and system (columns), in the order first seen."""
+
+    domains: tuple[str, ...]
+    systems: tuple[str, ...]
+    rates: dict[tuple[str, str], float]
+    """(domain, system) → success rate in [0, 1]; absent where that pair was not run."""
+
+    def average(self, system: str) -> float | None:
+        """The unweighted mean over the domains this system ran (the paper's average row)."""
+        values = [self.rates[(d, system)] for d in self.domains if (d, system) in self.rates]
+        return sum(values) / len(values) if values else None
+
+
+def success_table(reports: Sequence[BenchReport]) -> SuccessTable:
+    """Aggregate reports by domain id; several suites of one domain pool their tasks."""
+    domains: list[str] = []
+    systems: list[str] = []
+    solved: dict[tuple[str, str], float] = {}
+    totals: dict[tuple[str, str], int] = {}
+    for report in reports:
+        if report.domain not in domains:
+            domains.append(report.domain)
+        if report.system not in systems:
+            systems.append(report.system)
+        key = (report.domain, report.system)
+        solved[key] = solved.get(key, 0.0) + report.solved
+        totals[key] = totals.get(key, 0) + report.total
+    rates = {k: solved[k] / totals[k] for k in totals if totals[k]}
+    return SuccessTable(tuple(domains), tuple(systems), rates)
+
+
+def _pct(value: float | None) -> str:
+    return "–" if value is None else f"{100 * value:.1f}"
+
+
+def _num(value: Any, digits: int = 2) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return f"{value:.{digits}f}"
+    return str(value)
+
+
+def markdown(reports: Sequence[BenchReport], *, title: str = "Benchmark") -> str:
+    """The success table (percent of tasks whose plan is valid on the ground truth), then one
+    table of per-task detail for every suite and system."""
+    table = success_table(reports)
+    lines = [f"# {title}", "", "Success rate (%), plan valid on the ground-truth problem.", ""]
+    lines.append("| domain | " + " | ".join(table.systems) + " |")
+    lines.append("|---|" + "---:|" * len(table.systems))
+    for domain in table.domains:
+        cells = [_pct(table.rates.get((domain, s))) for s in table.systems]
+        lines.append(f"| {domain} | " + " | ".join(cells) + " |")
+    averages = [_pct(table.average(s)) for s in table.systems]
+    lines.append("| **average** | " + " | ".join(f"**{a}**" for a in averages) + " |")
+    for report in reports:
+        lines += ["", f"## {report.suite} — {report.system} (domain {report.domain})", "",
+                  f"{_num(report.solved)}/{report.total} solved "
+                  f"({100 * report.success_rate:.1f} %).", ""]
+        lines.append("| task | status | runs ok | time s | extract s | plan s | repair s | "
+                     "LLM calls | prompt tok | completion tok | rounds | plan len | optimal |")
+        lines.append("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+        for problem in report.problems:
+            row = problem.to_json()
+            cells = [row["id"], row["status"], f"{row['successes']}/{row['runs']}"]
+            cells += [_num(row[k]) for k in ("time_s", "extraction_s", "planning_s", "repair_s")]
+            cells += [_num(row[k], 1) for k in ("llm_calls", "prompt_tokens",
+                                                 "completion_tokens", "rounds")]
+            cells += [_num(row["plan_length"], 1), _num(row["gt_cost"])]
+            lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def reports_json(reports: Sequence[BenchReport]) -> dict[str, Any] | list[dict[str, Any]]:
+    """One report's object for one suite and system (DESIGN.md's shape), else a list of them."""
+    data = [r.to_json() for r in reports]
+    return data[0] if len(data) == 1 else data
+
+
+def write_outputs(out: Path, reports: Sequence[BenchReport], *,
+                  warn: Any = None) -> list[Path]:
+    """Write report.json, report.md, one JSON per suite and system, and the chart (when
+    matplotlib is installed; otherwise ``warn`` is called with why). Returns the paths written."""
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    for report in reports:
+        path = out / f"{report.suite}-{report.system}.json"
+        path.write_text(json.dumps(report.to_json(), indent=2), encoding="utf-8")
+        written.append(path)
+    table = success_table(reports)
+    summary = {
+        "reports": [r.to_json() for r in reports],
+        "success": {d: {s: round(table.rates[(d, s)], 4) for s in table.systems
+                        if (d, s) in table.rates} for d in table.domains},
+        "average": {s: None if table.average(s) is None else round(table.average(s) or 0.0, 4)
+                    for s in table.systems},
+    }
+    (out / REPORT_JSON).write_text(json.dumps(summary, indent=2), encoding="utf-8")
+    (out / REPORT_MD).write_text(markdown(reports), encoding="utf-8")
+    written += [out / REPORT_JSON, out / REPORT_MD]
+    from app.bench.chart import ChartUnavailable, success_chart
+
+    try:
+        success_chart(table, out / CHART_PNG)
+        written.append(out / CHART_PNG)
+    except ChartUnavailable as exc:
+        if warn is not None:
+            warn(str(exc))
+    return written

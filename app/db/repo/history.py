@@ -1,0 +1,303 @@
+"""A job's append-only history: attempts, problem revisions, LLM calls, diagnostics and
+webhook deliveries. Rows are inserted, never updated.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Iterable, Sequence
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import func, insert, select
+from sqlalchemy.ext.asyncio import AsyncSession
+from sqlalchemy.orm import selectinload
+
+from app.db.enums import AttemptOutcome, FailureReason, System
+from app.db.errors import JobNotFoundError
+from app.db.models import (
+    Attempt,
+    DiagnosticRow,
+    Job,
+    LlmCall,
+    ProblemRevision,
+    WebhookDelivery,
+    new_id,
+)
+from app.db.types import utcnow
+from app.planning.diagnostics import Diagnostic
+
+
+async def _insert_with_next_seq(
+    session: AsyncSession, model: type[Attempt] | type[ProblemRevision], values: dict[str, Any]
+) -> str:
+    """Insert a row whose ``seq`` is 1 + the job's highest so far; return its id.
+
+    The seq is computed inside the INSERT itself (one statement: atomic under SQLite's single
+    writer). On PostgreSQL two transactions could still compute the same max, so the job row
+    is locked first (FOR UPDATE, which SQLite does without); the UNIQUE(job_id, seq) constraint
+    is the last guard either way.
+    """
+    job_id = values["job_id"]
+    locked = await session.execute(select(Job.id).where(Job.id == job_id).with_for_update())
+    if locked.first() is None:
+        raise JobNotFoundError(job_id)
+    row_id = new_id()
+    next_seq = (
+        select(func.coalesce(func.max(model.seq), 0) + 1)
+        .where(model.job_id == job_id)
+        .scalar_subquery()
+    )
+    await session.execute(insert(model).values(id=row_id, seq=next_seq, **values))
+    return row_id
+
+
+async def add_attempt(
+    session: AsyncSession,
+    *,
+    job_id: str,
+    system: System,
+    round: int,
+    kind: str,
+    outcome: AttemptOutcome,
+    extractor: str | None = None,
+    model: str | None = None,
+    extraction: Any | None = None,
+    checked_extraction: Any | None = None,
+    planner_outcome: str | None = None,
+    planner_output: dict[str, Any] | None = None,
+    plan: list[str] | None = None,
+    validation: dict[str, Any] | None = None,
+    failure_reason: FailureReason | str | None = None,
+    revision_id: str | None = None,
+    started_at: datetime | None = None,
+    finished_at: datetime | None = None,
+    timings: dict[str, Any] | None = None,
+) -> Attempt:
+    """Append a finished attempt to the job's history, numbered next (seq 1, 2, ...)."""
+    now = utcnow()
+    attempt_id = await _insert_with_next_seq(
+        session,
+        Attempt,
+        {
+            "job_id": job_id,
+            "system": system,
+            "round": round,
+            "kind": kind,
+            "outcome": outcome,
+            "extractor": extractor,
+            "model": model,
+            "extraction": extraction,
+            "checked_extraction": checked_extraction,
+            "planner_outcome": planner_outcome,
+            "planner_output": planner_output,
+            "plan": plan,
+            "validation": validation,
+            "failure_reason": None if failure_reason is None else str(failure_reason),
+            "revision_id": revision_id,
+            "started_at": started_at or now,
+            "finished_at": finished_at or now,
+            "timings": timings,
+        },
+    )
+    attempt = await session.get(Attempt, attempt_id)
+    assert attempt is not None  # just inserted in this transaction
+    return attempt
+
+
+def pddl_sha256(pddl: str) -> str:
+    return hashlib.sha256(pddl.encode("utf-8")).hexdigest()
+
+
+async def add_revision(
+    session: AsyncSession,
+    *,
+    job_id: str,
+    source: str,
+    pddl: str,
+    round: int = 0,
+    parent_id: str | None = None,
+    now: datetime | None = None,
+) -> ProblemRevision:
+    """Append a problem PDDL revision (seq 1, 2, ... within the job), with its parent."""
+    revision_id = await _insert_with_next_seq(
+        session,
+        ProblemRevision,
+        {
+            "job_id": job_id,
+            "parent_id": parent_id,
+            "source": source,
+            "round": round,
+            "pddl": pddl,
+            "sha256": pddl_sha256(pddl),
+            "created_at": now or utcnow(),
+        },
+    )
+    revision = await session.get(ProblemRevision, revision_id)
+    assert revision is not None  # just inserted in this transaction
+    return revision
+
+
+async def find_revision_by_text(
+    session: AsyncSession, *, job_id: str, pddl: str
+) -> ProblemRevision | None:
+    """Return the job's earliest revision with exactly this text (a repeat means no progress)."""
+    statement = (
+        select(ProblemRevision)
+        .where(ProblemRevision.job_id == job_id, ProblemRevision.sha256 == pddl_sha256(pddl))
+        .order_by(ProblemRevision.seq)
+        .limit(1)
+    )
+    return (await session.scalars(statement)).first()
+
+
+async def list_revisions(session: AsyncSession, *, job_id: str) -> Sequence[ProblemRevision]:
+    statement = (
+        select(ProblemRevision)
+        .where(ProblemRevision.job_id == job_id)
+        .order_by(ProblemRevision.seq)
+    )
+    return (await session.scalars(statement)).all()
+
+
+async def add_llm_call(
+    session: AsyncSession,
+    *,
+    job_id: str,
+    purpose: str,
+    model: str,
+    base_url: str,
+    messages: Any,
+    attempt_id: str | None = None,
+    response_format: str | None = None,
+    raw_response: str | None = None,
+    parsed: Any | None = None,
+    parse_error: str | None = None,
+    prompt_tokens: int | None = None,
+    completion_tokens: int | None = None,
+    latency_s: float | None = None,
+    retries: int = 0,
+    status_code: int | None = None,
+    error: str | None = None,
+    created_at: datetime | None = None,
+) -> LlmCall:
+    call = LlmCall(
+        id=new_id(),
+        job_id=job_id,
+        attempt_id=attempt_id,
+        purpose=purpose,
+        model=model,
+        base_url=base_url,
+        messages=messages,
+        response_format=response_format,
+        raw_response=raw_response,
+        parsed=parsed,
+        parse_error=parse_error,
+        prompt_tokens=prompt_tokens,
+        completion_tokens=completion_tokens,
+        latency_s=latency_s,
+        retries=retries,
+        status_code=status_code,
+        error=error,
+        created_at=created_at or utcnow(),
+    )
+    session.add(call)
+    await session.flush()
+    return call
+
+
+async def add_diagnostics(
+    session: AsyncSession,
+    *,
+    job_id: str,
+    diagnostics: Iterable[Diagnostic],
+    attempt_id: str | None = None,
+    now: datetime | None = None,
+) -> list[DiagnosticRow]:
+    """Store diagnostics in the order given (``seq`` keeps it: they share ``created_at``)."""
+    now = now or utcnow()
+    rows = [
+        DiagnosticRow(
+            id=new_id(),
+            job_id=job_id,
+            attempt_id=attempt_id,
+            seq=index,
+            level=diagnostic.level,
+            code=diagnostic.code,
+            severity=str(diagnostic.severity),
+            message=diagnostic.message,
+            subject=list(diagnostic.subject),
+            created_at=now,
+        )
+        for index, diagnostic in enumerate(diagnostics)
+    ]
+    session.add_all(rows)
+    await session.flush()
+    return rows
+
+
+async def list_attempts(session: AsyncSession, job_id: str) -> Sequence[Attempt]:
+    """Return the job's attempts in order, each with its LLM calls, diagnostics and revision
+    loaded (the relationships refuse lazy loading: async code cannot do it)."""
+    statement = (
+        select(Attempt)
+        .where(Attempt.job_id == job_id)
+        .order_by(Attempt.seq)
+        .options(
+            selectinload(Attempt.llm_calls),
+            selectinload(Attempt.diagnostics),
+            selectinload(Attempt.revision),
+        )
+    )
+    return (await session.scalars(statement)).all()
+
+
+async def count_attempts(session: AsyncSession, *, job_id: str) -> int:
+    statement = select(func.count()).select_from(Attempt).where(Attempt.job_id == job_id)
+    return int((await session.execute(statement)).scalar_one())
+
+
+async def list_job_diagnostics(session: AsyncSession, *, job_id: str) -> Sequence[DiagnosticRow]:
+    """Return every diagnostic of the job, attempts' and the job's own, oldest first."""
+    statement = (
+        select(DiagnosticRow)
+        .where(DiagnosticRow.job_id == job_id)
+        .order_by(DiagnosticRow.created_at, DiagnosticRow.seq)
+    )
+    return (await session.scalars(statement)).all()
+
+
+async def add_webhook_delivery(
+    session: AsyncSession,
+    *,
+    job_id: str,
+    url: str,
+    attempt_no: int,
+    payload_sha256: str,
+    status_code: int | None = None,
+    error: str | None = None,
+) -> WebhookDelivery:
+    delivery = WebhookDelivery(
+        id=new_id(),
+        job_id=job_id,
+        url=url,
+        attempt_no=attempt_no,
+        payload_sha256=payload_sha256,
+        status_code=status_code,
+        error=error,
+        created_at=utcnow(),
+    )
+    session.add(delivery)
+    await session.flush()
+    return delivery
+
+
+async def list_webhook_deliveries(
+    session: AsyncSession, *, job_id: str
+) -> Sequence[WebhookDelivery]:
+    statement = (
+        select(WebhookDelivery)
+        .where(WebhookDelivery.job_id == job_id)
+        .order_by(WebhookDelivery.created_at, WebhookDelivery.attempt_no)
+    )
+    return (await session.scalars(statement)).all()

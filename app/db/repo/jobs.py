@@ -1,0 +1,345 @@
+"""Jobs: create, read, list (keyset pages), and the state changes (claim, lease, finish,
+cancel) as single conditional UPDATE statements.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from datetime import datetime, timedelta
+from typing import Any
+
+from sqlalchemy import ColumnElement, and_, func, or_, select, update
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.ext.asyncio import AsyncSession
+
+from app.db.cursor import Cursor, decode_cursor, encode_cursor
+from app.db.enums import FINAL_STATUSES, FailureReason, JobStatus, System
+from app.db.errors import IdempotencyKeyTakenError
+from app.db.models import Job, new_id
+from app.db.types import utcnow
+
+MAX_PAGE_SIZE = 200
+
+
+def _bump(now: datetime) -> dict[str, Any]:
+    """The columns every job state change sets."""
+    return {"version": Job.version + 1, "updated_at": now}
+
+
+def _lease_expired(now: datetime) -> ColumnElement[bool]:
+    # A running job without a lease has no worker that could ever finish it: claimable.
+    return or_(Job.lease_expires_at.is_(None), Job.lease_expires_at < now)
+
+
+async def _update_job(
+    session: AsyncSession, job_id: str, *where: ColumnElement[bool], values: dict[str, Any]
+) -> bool:
+    """Run one conditional UPDATE of a job; return whether it matched."""
+    statement = (
+        update(Job)
+        .where(Job.id == job_id, *where)
+        .values(**values)
+        .returning(Job.id)
+        .execution_options(synchronize_session=False)
+    )
+    return (await session.execute(statement)).first() is not None
+
+
+async def _reload(session: AsyncSession, *where: ColumnElement[bool]) -> Job | None:
+    """Select one job, overwriting any stale copy in the session's identity map."""
+    statement = select(Job).where(*where).execution_options(populate_existing=True)
+    return (await session.scalars(statement)).one_or_none()
+
+
+async def create_job(
+    session: AsyncSession,
+    *,
+    tenant: str,
+    domain_id: str,
+    task: str,
+    observation: Any | None = None,
+    options: dict[str, Any] | None = None,
+    idempotency_key: str | None = None,
+    webhook_url: str | None = None,
+    webhook_secret: str | None = None,
+    status: JobStatus = JobStatus.QUEUED,
+    now: datetime | None = None,
+) -> Job:
+    """Insert a job and flush it. Raise IdempotencyKeyTakenError (after rolling the session
+    back) when the tenant already has a job with ``idempotency_key``."""
+    now = now or utcnow()
+    job = Job(
+        id=new_id(),
+        tenant=tenant,
+        domain_id=domain_id,
+        task=task,
+        observation=observation,
+        options=options or {},
+        status=status,
+        idempotency_key=idempotency_key,
+        webhook_url=webhook_url,
+        webhook_secret=webhook_secret,
+        version=1,
+        rounds_used=0,
+        cancel_requested=False,
+        created_at=now,
+        updated_at=now,
+    )
+    session.add(job)
+    try:
+        await session.flush()
+    except IntegrityError as exc:
+        await session.rollback()
+        if idempotency_key is None:
+            raise
+        raise IdempotencyKeyTakenError(tenant, idempotency_key) from exc
+    return job
+
+
+async def get_job(session: AsyncSession, *, job_id: str, tenant: str) -> Job | None:
+    """Return the tenant's job, or None (also for another tenant's job: the API answers 404)."""
+    return await _reload(session, Job.id == job_id, Job.tenant == tenant)
+
+
+async def load_job(session: AsyncSession, *, job_id: str) -> Job | None:
+    """Return a job whatever its tenant: for workers and the sweeper, never for the API."""
+    return await _reload(session, Job.id == job_id)
+
+
+async def find_job_by_idempotency_key(
+    session: AsyncSession, *, tenant: str, idempotency_key: str
+) -> Job | None:
+    return await _reload(session, Job.tenant == tenant, Job.idempotency_key == idempotency_key)
+
+
+@dataclass(frozen=True)
+class JobPage:
+    jobs: Sequence[Job]
+    next_cursor: str | None
+    """Pass to ``list_jobs`` for the next page; None on the last page."""
+
+
+async def list_jobs(
+    session: AsyncSession,
+    *,
+    tenant: str,
+    status: JobStatus | None = None,
+    domain_id: str | None = None,
+    limit: int = 50,
+    cursor: str | None = None,
+) -> JobPage:
+    """Return the tenant's jobs, newest first, ``limit`` (at most MAX_PAGE_SIZE) a page.
+
+    Keyset pagination on (created_at, id): a page never repeats or skips a job because others
+    were created meanwhile. Raise InvalidCursorError for a cursor this function did not make.
+    """
+    if limit < 1:
+        raise ValueError(f"limit must be at least 1, not {limit}")
+    limit = min(limit, MAX_PAGE_SIZE)
+    statement = select(Job).where(Job.tenant == tenant)
+    if status is not None:
+        statement = statement.where(Job.status == status)
+    if domain_id is not None:
+        statement = statement.where(Job.domain_id == domain_id)
+    if cursor is not None:
+        after = decode_cursor(cursor)
+        statement = statement.where(
+            or_(
+                Job.created_at < after.created_at,
+                and_(Job.created_at == after.created_at, Job.id < after.id),
+            )
+        )
+    statement = statement.order_by(Job.created_at.desc(), Job.id.desc()).limit(limit + 1)
+    rows = list((await session.scalars(statement)).all())
+    if len(rows) <= limit:
+        return JobPage(jobs=rows, next_cursor=None)
+    last = rows[limit - 1]
+    return JobPage(jobs=rows[:limit], next_cursor=encode_cursor(Cursor(last.created_at, last.id)))
+
+
+async def claim_job(
+    session: AsyncSession, *, job_id: str, owner: str, lease_s: float, now: datetime | None = None
+) -> bool:
+    """Take the job for ``owner`` for ``lease_s`` seconds and mark it running. Only a queued job,
+    or a running one whose lease expired (its worker died), can be claimed; of two claimers at
+    the same time exactly one gets True."""
+    now = now or utcnow()
+    return await _update_job(
+        session,
+        job_id,
+        or_(
+            Job.status == JobStatus.QUEUED,
+            and_(Job.status == JobStatus.RUNNING, _lease_expired(now)),
+        ),
+        values={
+            "status": JobStatus.RUNNING,
+            "lease_owner": owner,
+            "lease_expires_at": now + timedelta(seconds=lease_s),
+            "started_at": func.coalesce(Job.started_at, now),
+            **_bump(now),
+        },
+    )
+
+
+async def renew_lease(
+    session: AsyncSession, *, job_id: str, owner: str, lease_s: float, now: datetime | None = None
+) -> bool:
+    """Extend ``owner``'s lease; False when the job is no longer running under that owner (the
+    lease expired and another worker took it: stop working on it). No version bump: clients
+    see no change."""
+    now = now or utcnow()
+    return await _update_job(
+        session,
+        job_id,
+        Job.status == JobStatus.RUNNING,
+        Job.lease_owner == owner,
+        values={"lease_expires_at": now + timedelta(seconds=lease_s)},
+    )
+
+
+async def release_job(
+    session: AsyncSession, *, job_id: str, owner: str, now: datetime | None = None
+) -> bool:
+    """Give a running job back to the queue (graceful shutdown mid-job): queued, no lease."""
+    now = now or utcnow()
+    return await _update_job(
+        session,
+        job_id,
+        Job.status == JobStatus.RUNNING,
+        Job.lease_owner == owner,
+        values={
+            "status": JobStatus.QUEUED,
+            "lease_owner": None,
+            "lease_expires_at": None,
+            **_bump(now),
+        },
+    )
+
+
+async def record_progress(
+    session: AsyncSession,
+    *,
+    job_id: str,
+    owner: str | None,
+    rounds_used: int,
+    system: System | None = None,
+    now: datetime | None = None,
+) -> bool:
+    """Record how many repair rounds a job used so far (and which system is at work)."""
+    now = now or utcnow()
+    where: list[ColumnElement[bool]] = [Job.status.not_in(FINAL_STATUSES)]
+    if owner is not None:
+        where.append(Job.lease_owner == owner)
+    values: dict[str, Any] = {"rounds_used": rounds_used, **_bump(now)}
+    if system is not None:
+        values["system"] = system
+    return await _update_job(session, job_id, *where, values=values)
+
+
+async def finish_job(
+    session: AsyncSession,
+    *,
+    job_id: str,
+    status: JobStatus,
+    owner: str | None = None,
+    system: System | None = None,
+    failure_reason: FailureReason | str | None = None,
+    failure_message: str | None = None,
+    plan: list[str] | None = None,
+    plan_words: list[str] | None = None,
+    plan_cost: float | None = None,
+    planner_config: str | None = None,
+    rounds_used: int | None = None,
+    now: datetime | None = None,
+) -> bool:
+    """Put a job in its final state with its result, and drop its lease. False when the job is
+    already final, or (``owner`` given) no longer held by ``owner``: a final state is never
+    overwritten."""
+    if status not in FINAL_STATUSES:
+        raise ValueError(f"{status!r} is not a final status")
+    now = now or utcnow()
+    where: list[ColumnElement[bool]] = [Job.status.not_in(FINAL_STATUSES)]
+    if owner is not None:
+        where.append(Job.lease_owner == owner)
+    values: dict[str, Any] = {
+        "status": status,
+        "failure_reason": None if failure_reason is None else str(failure_reason),
+        "failure_message": failure_message,
+        "plan": plan,
+        "plan_words": plan_words,
+        "plan_cost": plan_cost,
+        "planner_config": planner_config,
+        "lease_owner": None,
+        "lease_expires_at": None,
+        "finished_at": now,
+        "started_at": func.coalesce(Job.started_at, now),
+        **_bump(now),
+    }
+    if system is not None:
+        values["system"] = system
+    if rounds_used is not None:
+        values["rounds_used"] = rounds_used
+    return await _update_job(session, job_id, *where, values=values)
+
+
+async def request_cancel(
+    session: AsyncSession, *, job_id: str, tenant: str, now: datetime | None = None
+) -> Job | None:
+    """Cancel the tenant's job and return it (None if not found): a queued job becomes
+    cancelled at once and never starts; a running one gets ``cancel_requested`` and its worker
+    stops after the current step; a final job is left as it is."""
+    now = now or utcnow()
+    tenant_match = Job.tenant == tenant
+    cancelled = await _update_job(
+        session,
+        job_id,
+        tenant_match,
+        Job.status == JobStatus.QUEUED,
+        values={
+            "status": JobStatus.CANCELLED,
+            "cancel_requested": True,
+            "failure_reason": str(FailureReason.CANCELLED),
+            "failure_message": "cancelled before it started",
+            "finished_at": now,
+            **_bump(now),
+        },
+    )
+    if not cancelled:
+        await _update_job(
+            session,
+            job_id,
+            tenant_match,
+            Job.status == JobStatus.RUNNING,
+            Job.cancel_requested.is_(False),
+            values={"cancel_requested": True, **_bump(now)},
+        )
+    return await get_job(session, job_id=job_id, tenant=tenant)
+
+
+async def stale_jobs(
+    session: AsyncSession,
+    *,
+    now: datetime | None = None,
+    queued_grace_s: float = 0.0,
+    limit: int = 100,
+) -> Sequence[Job]:
+    """Return the jobs a sweeper must (re-)enqueue, oldest first: queued ones not touched for
+    ``queued_grace_s`` (a fresh one is probably being enqueued right now), and running ones
+    whose lease expired."""
+    now = now or utcnow()
+    statement = (
+        select(Job)
+        .where(
+            or_(
+                and_(
+                    Job.status == JobStatus.QUEUED,
+                    Job.updated_at <= now - timedelta(seconds=queued_grace_s),
+                ),
+                and_(Job.status == JobStatus.RUNNING, _lease_expired(now)),
+            )
+        )
+        .order_by(Job.created_at, Job.id)
+        .limit(limit)
+    )
+    return (await session.scalars(statement)).all()

@@ -1,0 +1,23 @@
+"""Find the domain a job names: a built-in, or one the tenant registered through the API."""
+
+from __future__ import annotations
+
+from sqlalchemy.ext.asyncio import AsyncSession
+
+from app.db import repo
+from app.planning.domain_library import DomainLibrary
+from app.planning.domain_spec import DomainSpec, load_domain
+
+
+async def resolve_domain(
+    session: AsyncSession, library: DomainLibrary, *, domain_id: str, tenant: str
+) -> DomainSpec | None:
+    """Return the domain spec, or None when the tenant knows no domain of that id."""
+    builtin = library.get(domain_id)
+    if builtin is not None:
+        return builtin
+    row = await repo.get_domain(session, domain_id=domain_id, tenant=tenant)
+    if row is None:
+        return None
+    # Registered domains were validated when they were stored; parsing again is milliseconds.
+    return load_domain(row.pddl, row.yaml)

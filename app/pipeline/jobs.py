@@ -1,0 +1,77 @@
+"""The slow-job handler shared by the arq worker and the in-process queue, and the sweeper."""
+
+from __future__ import annotations
+
+import logging
+from datetime import timedelta
+
+from sqlalchemy import update
+from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
+
+from app.db import repo
+from app.db.enums import JobStatus
+from app.db.models import Job
+from app.db.types import utcnow
+from app.pipeline.records import FailureReason
+from app.pipeline.slow import SlowContext, TransientJobError, run_slow_job
+from app.queue import JobQueue
+
+log = logging.getLogger("duplex.jobs")
+
+MAX_TRANSIENT_TRIES = 4
+
+
+async def handle_slow_job(ctx: SlowContext, job_id: str, *, owner: str, try_no: int) -> bool:
+    """Run the slow system on a job. Returns True when the caller should retry later (a
+    transient fault, and tries are left); the job is then back in the queue, unleased."""
+    try:
+        await run_slow_job(ctx, job_id, owner=owner)
+        return False
+    except TransientJobError as exc:
+        async with ctx.sessions() as session:
+            if try_no >= MAX_TRANSIENT_TRIES:
+                await repo.finish_job(
+                    session, job_id=job_id, owner=owner, status=JobStatus.FAILED,
+                    failure_reason=str(FailureReason.SLOW_LLM_ERROR),
+                    failure_message=f"the slow model kept failing ({try_no} tries): {exc}",
+                )
+                await session.commit()
+                if ctx.notify is not None:
+                    await ctx.notify(job_id)
+                return False
+            await repo.release_job(session, job_id=job_id, owner=owner)
+            await session.commit()
+        log.warning("transient fault, will retry", extra={"job_id": job_id, "error": str(exc)})
+        return True
+
+
+async def sweep(sessions: async_sessionmaker[AsyncSession], queue: JobQueue, *,
+                queued_grace_s: float = 5.0) -> int:
+    """Re-enqueue jobs queued with no live queue entry, and running ones whose lease expired.
+    Enqueueing is idempotent, so a job still in the queue is not run twice. Returns the count."""
+    async with sessions() as session:
+        jobs = await repo.stale_jobs(session, queued_grace_s=queued_grace_s)
+        ids = [j.id for j in jobs]
+    count = 0
+    for job_id in ids:
+        if await queue.enqueue(job_id):
+            count += 1
+    if count:
+        log.info("sweeper re-enqueued jobs", extra={"count": count})
+    return count
+
+
+async def release_orphans(sessions: async_sessionmaker[AsyncSession]) -> int:
+    """Embedded mode: this process is the only worker, so at start-up every running job belongs
+    to a previous run of it. Put them back in the queue."""
+    async with sessions() as session:
+        result = await session.execute(
+            update(Job)
+            .where(Job.status == JobStatus.RUNNING)
+            .values(status=JobStatus.QUEUED, lease_owner=None, lease_expires_at=None,
+                    version=Job.version + 1, updated_at=utcnow() - timedelta(seconds=3600))
+            .returning(Job.id)
+        )
+        ids = result.scalars().all()
+        await session.commit()
+    return len(ids)

@@ -1,0 +1,114 @@
+"""The one shared resources object of a process: engine, sessions, HTTP client, queue, LLMs.
+
+Built in the FastAPI lifespan and in the worker's startup; nothing of this lives in module
+globals.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import os
+import socket
+import uuid
+from collections.abc import AsyncIterator, Awaitable, Callable
+from contextlib import asynccontextmanager
+from dataclasses import dataclass
+
+import httpx
+from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
+
+from app.api.ratelimit import RateLimiter
+from app.config import Settings
+from app.db.session import make_engine, make_sessionmaker
+from app.llm.client import LLMClient
+from app.metrics import Metrics
+from app.pipeline.fast import FastContext
+from app.pipeline.jobs import handle_slow_job
+from app.pipeline.slow import SlowContext
+from app.pipeline.webhooks import deliver
+from app.planning.domain_library import DomainLibrary, load_library
+from app.planning.solve import SolverLimits
+from app.queue import JobQueue
+
+log = logging.getLogger("duplex.resources")
+
+
+@dataclass(frozen=True)
+class Resources:
+    settings: Settings
+    library: DomainLibrary
+    engine: AsyncEngine
+    sessions: async_sessionmaker[AsyncSession]
+    http: httpx.AsyncClient
+    fast: FastContext
+    slow: SlowContext
+    metrics: Metrics
+    limiter: RateLimiter
+    instance_id: str
+    queue_box: list[JobQueue]
+    """Set once at start-up (the in-process queue needs the resources to exist first)."""
+
+    @property
+    def queue(self) -> JobQueue:
+        return self.queue_box[0]
+
+
+def instance_name(role: str) -> str:
+    return f"{role}-{socket.gethostname()}-{os.getpid()}-{uuid.uuid4().hex[:6]}"
+
+
+@asynccontextmanager
+async def open_resources(settings: Settings, *, role: str,
+                         library: DomainLibrary | None = None) -> AsyncIterator[Resources]:
+    """Open everything a process needs and close it again, in reverse order."""
+    if library is None:
+        library = await asyncio.to_thread(load_library, settings.domains_dir)
+    engine = make_engine(settings.database_url)
+    sessions = make_sessionmaker(engine)
+    http = httpx.AsyncClient()
+    slots = asyncio.Semaphore(settings.planner_concurrency)
+    fast_cfg, slow_cfg = settings.fast_llm(), settings.slow_llm()
+    metrics = Metrics()
+
+    async def notify(job_id: str) -> None:
+        await deliver(sessions, http, job_id, default_secret=settings.webhook_secret)
+
+    slow = SlowContext(
+        sessions=sessions, library=library,
+        slow_llm=LLMClient(slow_cfg, http) if slow_cfg else None,
+        planner_slots=slots, max_rounds=settings.max_repair_rounds,
+        planner_limits=SolverLimits(time_limit_s=settings.slow_planner_time_limit_s,
+                                    memory_limit_mb=settings.planner_memory_limit_mb),
+        lease_s=settings.job_lease_s, notify=notify,
+    )
+    resources = Resources(
+        settings=settings, library=library, engine=engine, sessions=sessions, http=http,
+        fast=FastContext(llm=LLMClient(fast_cfg, http) if fast_cfg else None,
+                         planner_slots=slots),
+        slow=slow, metrics=metrics,
+        limiter=RateLimiter(settings.rate_limit_per_minute),
+        instance_id=instance_name(role), queue_box=[],
+    )
+    try:
+        yield resources
+    finally:
+        for queue in resources.queue_box:
+            await queue.close()
+        await http.aclose()
+        await engine.dispose()
+
+
+def slow_handler(resources: Resources) -> Callable[[str], Awaitable[object]]:
+    """The in-process queue's handler: the same job function the arq worker runs."""
+
+    async def run(job_id: str) -> object:
+        for try_no in range(1, 100):
+            retry = await handle_slow_job(resources.slow, job_id, owner=resources.instance_id,
+                                          try_no=try_no)
+            if not retry:
+                return None
+            await asyncio.sleep(min(2.0 ** try_no, 30.0))
+        return None
+
+    return run

@@ -1,0 +1,622 @@
+"""The repository functions against a real database: a SQLite file, and PostgreSQL when
+DUPLEX_TEST_POSTGRES_URL names a server (a fresh database is created for this module and
+dropped afterwards)."""
+
+from __future__ import annotations
+
+import asyncio
+import itertools
+import os
+from collections.abc import AsyncIterator, Iterator
+from datetime import UTC, datetime, timedelta, timezone
+from pathlib import Path
+from typing import Any
+from uuid import uuid4
+
+import pytest
+from sqlalchemy import delete, insert, select
+from sqlalchemy.engine import make_url
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker, create_async_engine
+from sqlalchemy.pool import NullPool
+
+from app.db import repo
+from app.db.cursor import Cursor, InvalidCursorError, encode_cursor
+from app.db.enums import AttemptOutcome, FailureReason, JobStatus, System
+from app.db.errors import DomainExistsError, IdempotencyKeyTakenError, JobNotFoundError
+from app.db.migrate import upgrade_to_head
+from app.db.models import ApiKey, Attempt, Base, Job
+from app.db.session import make_engine, make_sessionmaker
+from app.planning.diagnostics import Diagnostic, Severity
+
+POSTGRES_ENV = "DUPLEX_TEST_POSTGRES_URL"
+T0 = datetime(2026, 1, 2, 3, 4, 5, 678901, tzinfo=UTC)
+
+Factory = async_sessionmaker[AsyncSession]
+
+
+async def _postgres_admin(server_url: str, sql: str) -> None:
+    # CREATE/DROP DATABASE refuse to run inside a transaction.
+    engine = create_async_engine(server_url, isolation_level="AUTOCOMMIT", poolclass=NullPool)
+    try:
+        async with engine.connect() as connection:
+            await connection.exec_driver_sql(sql)
+    finally:
+        await engine.dispose()
+
+
+@pytest.fixture(
+    scope="module", params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)]
+)
+def database_url(
+    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
+) -> Iterator[str]:
+    """A migrated database for this module (sync fixture: each test has its own event loop)."""
+    if request.param == "sqlite":
+        url = f"sqlite+aiosqlite:///{tmp_path_factory.mktemp('db') / 'duplex.db'}"
+        asyncio.run(upgrade_to_head(url))
+        yield url
+        return
+    server_url = os.environ.get(POSTGRES_ENV)
+    if not server_url:
+        pytest.skip(f"{POSTGRES_ENV} is not set: no PostgreSQL server to test against")
+    name = f"duplex_test_db_{uuid4().hex[:12]}"
+    asyncio.run(_postgres_admin(server_url, f'CREATE DATABASE "{name}"'))
+    try:
+        url = make_url(server_url).set(database=name).render_as_string(hide_password=False)
+        asyncio.run(upgrade_to_head(url))
+        yield url
+    finally:
+        asyncio.run(_postgres_admin(server_url, f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
+
+
+@pytest.fixture
+async def factory(database_url: str) -> AsyncIterator[Factory]:
+    """A session factory on an emptied database."""
+    engine = make_engine(database_url)
+    async with engine.begin() as connection:
+        for table in reversed(Base.metadata.sorted_tables):
+            await connection.execute(delete(table))
+    try:
+        yield make_sessionmaker(engine)
+    finally:
+        await engine.dispose()
+
+
+async def _new_job(
+    factory: Factory,
+    tenant: str = "acme",
+    *,
+    domain_id: str = "blocksworld",
+    now: datetime | None = None,
+    idempotency_key: str | None = None,
+    observation: Any | None = None,
+    options: dict[str, Any] | None = None,
+    webhook_url: str | None = None,
+) -> Job:
+    async with factory() as session:
+        job = await repo.create_job(
+            session,
+            tenant=tenant,
+            domain_id=domain_id,
+            task="stack b1 on b2",
+            now=now,
+            idempotency_key=idempotency_key,
+            observation=observation,
+            options=options,
+            webhook_url=webhook_url,
+            webhook_secret=None if webhook_url is None else "s3cret",
+        )
+        await session.commit()
+        return job
+
+
+async def _load(factory: Factory, job_id: str) -> Job:
+    async with factory() as session:
+        job = await repo.load_job(session, job_id=job_id)
+        assert job is not None
+        return job
+
+
+async def test_job_round_trips_json_and_aware_utc_timestamps(factory: Factory) -> None:
+    plus_two = timezone(timedelta(hours=2))
+    created = T0.astimezone(plus_two)
+    observation = {"init": [{"predicate": "on", "args": ["b1", "b2"]}], "note": "ünïcode"}
+    job = await _new_job(factory, observation=observation, options={"wait": 5}, now=created)
+    loaded = await _load(factory, job.id)
+    assert len(loaded.id) == 32 and int(loaded.id, 16) >= 0
+    assert loaded.observation == observation and loaded.options == {"wait": 5}
+    assert loaded.status is JobStatus.QUEUED and loaded.system is None
+    assert loaded.created_at == T0 and loaded.created_at.tzinfo is not None
+    assert loaded.created_at.utcoffset() == timedelta(0)
+    assert loaded.plan is None and loaded.version == 1 and loaded.rounds_used == 0
+    async with factory() as session:
+        # JSON None is SQL NULL (none_as_null), so "IS NULL" finds it.
+        found = await session.scalar(select(Job.id).where(Job.plan.is_(None), Job.id == job.id))
+        assert found == job.id
+
+
+async def test_naive_datetime_is_refused(factory: Factory) -> None:
+    with pytest.raises(Exception, match="naive datetime"):
+        await _new_job(factory, now=datetime(2026, 1, 1, 12, 0))
+
+
+async def test_another_tenants_job_is_invisible(factory: Factory) -> None:
+    job = await _new_job(factory, tenant="acme")
+    async with factory() as session:
+        assert await repo.get_job(session, job_id=job.id, tenant="other") is None
+        assert (await repo.get_job(session, job_id=job.id, tenant="acme")) is not None
+        assert (await repo.list_jobs(session, tenant="other")).jobs == []
+        assert await repo.request_cancel(session, job_id=job.id, tenant="other") is None
+        await session.commit()
+    assert (await _load(factory, job.id)).status is JobStatus.QUEUED
+
+
+async def test_idempotency_key_is_unique_per_tenant(factory: Factory) -> None:
+    first = await _new_job(factory, tenant="acme", idempotency_key="k-1")
+    with pytest.raises(IdempotencyKeyTakenError):
+        await _new_job(factory, tenant="acme", idempotency_key="k-1")
+    other = await _new_job(factory, tenant="other", idempotency_key="k-1")
+    assert other.id != first.id
+    # Jobs without a key never collide (NULLs are distinct in a UNIQUE constraint).
+    await _new_job(factory, tenant="acme")
+    await _new_job(factory, tenant="acme")
+    async with factory() as session:
+        found = await repo.find_job_by_idempotency_key(
+            session, tenant="acme", idempotency_key="k-1"
+        )
+        assert found is not None and found.id == first.id
+        assert len((await repo.list_jobs(session, tenant="acme")).jobs) == 3
+
+
+async def test_concurrent_posts_with_one_idempotency_key_make_one_job(factory: Factory) -> None:
+    async def post() -> str:
+        try:
+            return (await _new_job(factory, idempotency_key="retry-me")).id
+        except IdempotencyKeyTakenError:
+            return "taken"
+
+    results = await asyncio.gather(*(post() for _ in range(4)))
+    assert sorted(results).count("taken") == 3
+    async with factory() as session:
+        assert len((await repo.list_jobs(session, tenant="acme")).jobs) == 1
+
+
+async def test_attempt_seq_is_unique_under_concurrent_inserts(factory: Factory) -> None:
+    job = await _new_job(factory)
+
+    async def add(round_no: int) -> int:
+        async with factory() as session:
+            attempt = await repo.add_attempt(
+                session,
+                job_id=job.id,
+                system=System.SLOW,
+                round=round_no,
+                kind="llm_repair",
+                outcome=AttemptOutcome.FAILED,
+                failure_reason=FailureReason.UNSOLVABLE,
+            )
+            await session.commit()
+            return attempt.seq
+
+    seqs = await asyncio.gather(*(add(n) for n in range(1, 9)))
+    assert sorted(seqs) == list(range(1, 9))
+    async with factory() as session:
+        attempts = await repo.list_attempts(session, job.id)
+        assert [a.seq for a in attempts] == list(range(1, 9))
+        assert await repo.count_attempts(session, job_id=job.id) == 8
+        # The UNIQUE(job_id, seq) constraint refuses a duplicate made behind add_attempt's back.
+        with pytest.raises(IntegrityError):
+            await session.execute(
+                insert(Attempt).values(
+                    job_id=job.id,
+                    seq=3,
+                    system=System.FAST,
+                    round=0,
+                    kind="fast",
+                    outcome=AttemptOutcome.FAILED,
+                )
+            )
+
+
+async def test_history_of_an_unknown_job_is_refused(factory: Factory) -> None:
+    async with factory() as session:
+        with pytest.raises(JobNotFoundError):
+            await repo.add_attempt(
+                session,
+                job_id="0" * 32,
+                system=System.FAST,
+                round=0,
+                kind="fast",
+                outcome=AttemptOutcome.FAILED,
+            )
+
+
+async def test_two_claimers_one_wins(factory: Factory) -> None:
+    jobs = [await _new_job(factory) for _ in range(3)]
+
+    async def claim(job_id: str, owner: str) -> bool:
+        async with factory() as session:
+            won = await repo.claim_job(session, job_id=job_id, owner=owner, lease_s=60)
+            await session.commit()
+            return won
+
+    for job in jobs:
+        results = await asyncio.gather(*(claim(job.id, f"worker-{n}") for n in range(3)))
+        assert sorted(results) == [False, False, True]
+        winner = f"worker-{results.index(True)}"
+        loaded = await _load(factory, job.id)
+        assert loaded.status is JobStatus.RUNNING and loaded.lease_owner == winner
+        assert loaded.started_at is not None and loaded.lease_expires_at is not None
+
+
+async def test_lease_expiry_lets_another_worker_take_over(factory: Factory) -> None:
+    job = await _new_job(factory, now=T0)
+    async with factory() as session:
+        assert await repo.claim_job(session, job_id=job.id, owner="a", lease_s=30, now=T0)
+        in_lease, after_lease = T0 + timedelta(seconds=10), T0 + timedelta(seconds=31)
+        assert await repo.renew_lease(session, job_id=job.id, owner="a", lease_s=30, now=in_lease)
+        # Renewed at +10 s: valid until +40 s.
+        assert not await repo.claim_job(
+            session, job_id=job.id, owner="b", lease_s=30, now=after_lease
+        )
+        assert [j.id for j in await repo.stale_jobs(session, now=after_lease)] == []
+        expired = T0 + timedelta(seconds=41)
+        assert [j.id for j in await repo.stale_jobs(session, now=expired)] == [job.id]
+        assert await repo.claim_job(session, job_id=job.id, owner="b", lease_s=30, now=expired)
+        # The first worker learns it lost the job and may not finish it.
+        assert not await repo.renew_lease(
+            session, job_id=job.id, owner="a", lease_s=30, now=expired
+        )
+        assert not await repo.finish_job(
+            session, job_id=job.id, owner="a", status=JobStatus.SUCCEEDED, now=expired
+        )
+        assert await repo.finish_job(
+            session,
+            job_id=job.id,
+            owner="b",
+            status=JobStatus.FAILED,
+            system=System.SLOW,
+            failure_reason=FailureReason.ROUNDS_EXHAUSTED,
+            rounds_used=4,
+            now=expired,
+        )
+        await session.commit()
+    loaded = await _load(factory, job.id)
+    assert loaded.status is JobStatus.FAILED and loaded.failure_reason == "rounds_exhausted"
+    assert loaded.lease_owner is None and loaded.finished_at == T0 + timedelta(seconds=41)
+    assert loaded.started_at == T0  # the first claim's start is kept
+
+
+async def test_stale_jobs_waits_out_the_queued_grace(factory: Factory) -> None:
+    job = await _new_job(factory, now=T0)
+    async with factory() as session:
+        soon, later = T0 + timedelta(seconds=5), T0 + timedelta(seconds=60)
+        assert await repo.stale_jobs(session, now=soon, queued_grace_s=30) == []
+        assert [j.id for j in await repo.stale_jobs(session, now=later, queued_grace_s=30)] == [
+            job.id
+        ]
+
+
+async def test_every_state_change_bumps_version(factory: Factory) -> None:
+    job = await _new_job(factory, now=T0)
+    versions = [(job.version, job.updated_at)]
+
+    async def step(action: str) -> None:
+        now = T0 + timedelta(seconds=len(versions))
+        async with factory() as session:
+            if action == "claim":
+                assert await repo.claim_job(session, job_id=job.id, owner="w", lease_s=60, now=now)
+            elif action == "renew":
+                assert await repo.renew_lease(
+                    session, job_id=job.id, owner="w", lease_s=60, now=now
+                )
+            elif action == "progress":
+                assert await repo.record_progress(
+                    session, job_id=job.id, owner="w", rounds_used=1, system=System.SLOW, now=now
+                )
+            elif action == "cancel":
+                assert await repo.request_cancel(session, job_id=job.id, tenant="acme", now=now)
+            elif action == "finish":
+                assert await repo.finish_job(
+                    session,
+                    job_id=job.id,
+                    owner="w",
+                    status=JobStatus.SUCCEEDED,
+                    plan=["(pick-up b1)"],
+                    plan_words=["pick up b1"],
+                    plan_cost=1.0,
+                    planner_config="lama-first",
+                    now=now,
+                )
+            await session.commit()
+        loaded = await _load(factory, job.id)
+        versions.append((loaded.version, loaded.updated_at))
+
+    for action in ("claim", "renew", "progress", "cancel", "finish"):
+        await step(action)
+    numbers = [v for v, _ in versions]
+    # A lease renewal is invisible to clients: same version (ETag) and updated_at.
+    assert numbers == [1, 2, 2, 3, 4, 5]
+    assert versions[2][1] == versions[1][1]
+    assert all(a[1] < b[1] for a, b in itertools.pairwise(versions[2:]))
+    done = await _load(factory, job.id)
+    assert done.cancel_requested and done.status is JobStatus.SUCCEEDED
+    assert done.plan == ["(pick-up b1)"] and done.plan_cost == 1.0 and done.rounds_used == 1
+    async with factory() as session:
+        # A final state is never overwritten, and a no-op changes no version.
+        assert not await repo.finish_job(session, job_id=job.id, status=JobStatus.FAILED)
+        assert not await repo.claim_job(session, job_id=job.id, owner="x", lease_s=60)
+        cancelled = await repo.request_cancel(session, job_id=job.id, tenant="acme")
+        assert cancelled is not None and cancelled.version == 5
+        with pytest.raises(ValueError, match="not a final status"):
+            await repo.finish_job(session, job_id=job.id, status=JobStatus.RUNNING)
+
+
+async def test_cancel_of_a_queued_job_means_it_never_starts(factory: Factory) -> None:
+    job = await _new_job(factory)
+    async with factory() as session:
+        cancelled = await repo.request_cancel(session, job_id=job.id, tenant="acme")
+        assert cancelled is not None and cancelled.status is JobStatus.CANCELLED
+        assert cancelled.failure_reason == FailureReason.CANCELLED and cancelled.finished_at
+        assert not await repo.claim_job(session, job_id=job.id, owner="w", lease_s=60)
+        assert await repo.stale_jobs(session) == []
+
+
+async def test_release_puts_a_job_back_in_the_queue(factory: Factory) -> None:
+    job = await _new_job(factory)
+    async with factory() as session:
+        assert await repo.claim_job(session, job_id=job.id, owner="w", lease_s=60)
+        assert not await repo.release_job(session, job_id=job.id, owner="someone-else")
+        assert await repo.release_job(session, job_id=job.id, owner="w")
+        loaded = await repo.load_job(session, job_id=job.id)
+        assert (
+            loaded is not None and loaded.status is JobStatus.QUEUED and loaded.lease_owner is None
+        )
+        assert await repo.claim_job(session, job_id=job.id, owner="v", lease_s=60)
+
+
+async def test_cursor_pagination_is_stable_across_pages(factory: Factory) -> None:
+    # Three jobs share a timestamp: the id breaks the tie.
+    stamps = [
+        T0,
+        T0,
+        T0,
+        T0 + timedelta(seconds=1),
+        T0 + timedelta(seconds=2),
+        T0 + timedelta(seconds=3),
+        T0 + timedelta(microseconds=1),
+    ]
+    made = [await _new_job(factory, now=stamp) for stamp in stamps]
+    await _new_job(factory, tenant="other", now=T0)
+    expected = [j.id for j in sorted(made, key=lambda j: (j.created_at, j.id), reverse=True)]
+
+    seen: list[str] = []
+    cursor = None
+    async with factory() as session:
+        page = await repo.list_jobs(session, tenant="acme", limit=3)
+        seen += [j.id for j in page.jobs]
+        cursor = page.next_cursor
+    # A job created between page requests does not shift the pages that follow.
+    await _new_job(factory, now=T0 + timedelta(hours=1))
+    while cursor is not None:
+        async with factory() as session:
+            page = await repo.list_jobs(session, tenant="acme", limit=3, cursor=cursor)
+        assert len(page.jobs) <= 3
+        seen += [j.id for j in page.jobs]
+        cursor = page.next_cursor
+    assert seen == expected
+
+    async with factory() as session:
+        with pytest.raises(InvalidCursorError):
+            await repo.list_jobs(session, tenant="acme", cursor="not-a-cursor")
+        with pytest.raises(ValueError, match="limit"):
+            await repo.list_jobs(session, tenant="acme", limit=0)
+        # A cursor past the oldest job gives an empty last page.
+        oldest = await repo.load_job(session, job_id=expected[-1])
+        assert oldest is not None
+        last = encode_cursor(Cursor(oldest.created_at, oldest.id))
+        assert await repo.list_jobs(session, tenant="acme", cursor=last) == repo.JobPage([], None)
+
+
+async def test_list_jobs_filters_by_status_and_domain(factory: Factory) -> None:
+    a = await _new_job(factory, domain_id="blocksworld")
+    b = await _new_job(factory, domain_id="grippers")
+    async with factory() as session:
+        assert await repo.claim_job(session, job_id=b.id, owner="w", lease_s=60)
+        await session.commit()
+        running = await repo.list_jobs(session, tenant="acme", status=JobStatus.RUNNING)
+        grippers = await repo.list_jobs(session, tenant="acme", domain_id="grippers")
+        queued_bw = await repo.list_jobs(
+            session, tenant="acme", status=JobStatus.QUEUED, domain_id="blocksworld"
+        )
+    assert [j.id for j in running.jobs] == [b.id]
+    assert [j.id for j in grippers.jobs] == [b.id]
+    assert [j.id for j in queued_bw.jobs] == [a.id]
+
+
+async def test_attempts_come_with_calls_diagnostics_and_revision(factory: Factory) -> None:
+    job = await _new_job(factory)
+    problem = "(define (problem p) (:domain blocksworld) (:objects b1) (:init) (:goal (and)))"
+    async with factory() as session:
+        first = await repo.add_revision(session, job_id=job.id, source="mapper", pddl=problem)
+        second = await repo.add_revision(
+            session,
+            job_id=job.id,
+            source="repair_round_1",
+            round=1,
+            pddl=problem + " ",
+            parent_id=first.id,
+        )
+        attempt = await repo.add_attempt(
+            session,
+            job_id=job.id,
+            system=System.FAST,
+            round=0,
+            kind="fast",
+            extractor="rules",
+            outcome=AttemptOutcome.FAILED,
+            failure_reason=FailureReason.UNSOLVABLE,
+            extraction={"objects": [], "init": [], "goal": []},
+            planner_outcome="unsolvable",
+            planner_output={"exit_code": 11, "stdout": "..."},
+            revision_id=second.id,
+            timings={"solve_s": 0.12},
+        )
+        await repo.add_llm_call(
+            session,
+            job_id=job.id,
+            attempt_id=attempt.id,
+            purpose="extract",
+            model="small",
+            base_url="http://127.0.0.1:9/v1",
+            messages=[{"role": "user", "content": "hi"}],
+            response_format="json_schema",
+            raw_response='{"objects": []}',
+            parsed={"objects": []},
+            prompt_tokens=120,
+            completion_tokens=8,
+            latency_s=0.5,
+        )
+        diagnostics = [
+            Diagnostic(
+                level=3,
+                code="goal_unreachable",
+                message="(on b1 b2) unreachable",
+                subject=("(on b1 b2)",),
+            ),
+            Diagnostic(level=1, code="name_case", message="B1 -> b1", severity=Severity.INFO),
+        ]
+        await repo.add_diagnostics(
+            session, job_id=job.id, attempt_id=attempt.id, diagnostics=diagnostics
+        )
+        await repo.add_diagnostics(
+            session, job_id=job.id, diagnostics=[Diagnostic(level=0, code="job", message="m")]
+        )
+        await session.commit()
+    assert (first.seq, second.seq, second.parent_id) == (1, 2, first.id)
+
+    async with factory() as session:
+        attempts = await repo.list_attempts(session, job.id)
+        repeat = await repo.find_revision_by_text(session, job_id=job.id, pddl=problem)
+        revisions = await repo.list_revisions(session, job_id=job.id)
+        every = await repo.list_job_diagnostics(session, job_id=job.id)
+    # Read after the session closed: everything was loaded eagerly.
+    (stored,) = attempts
+    assert stored.seq == 1 and stored.system is System.FAST and stored.outcome == "failed"
+    assert stored.revision is not None and stored.revision.source == "repair_round_1"
+    assert [c.prompt_tokens for c in stored.llm_calls] == [120]
+    assert stored.llm_calls[0].parsed == {"objects": []}
+    assert [d.code for d in stored.diagnostics] == ["goal_unreachable", "name_case"]
+    assert stored.diagnostics[0].subject == ["(on b1 b2)"]
+    assert stored.planner_output == {"exit_code": 11, "stdout": "..."}
+    assert repeat is not None and repeat.id == first.id
+    assert [r.seq for r in revisions] == [1, 2]
+    assert len(first.sha256) == 64 and first.sha256 != second.sha256
+    assert len(every) == 3
+
+
+async def test_api_key_secret_is_shown_once_and_stored_hashed(factory: Factory) -> None:
+    async with factory() as session:
+        assert not await repo.has_active_api_keys(session)
+        key, secret = await repo.create_api_key(session, tenant="acme", name="ci", is_admin=True)
+        await session.commit()
+    assert secret.startswith("dpx_") and key.prefix == secret[:8] and len(secret) > 40
+    async with factory() as session:
+        stored = (await session.scalars(select(ApiKey))).one()
+        assert secret not in {stored.key_hash, stored.prefix + stored.key_hash}
+        assert len(stored.key_hash) == 64
+        found = await repo.find_api_key(session, secret)
+        assert found is not None and found.tenant == "acme" and found.is_admin
+        assert await repo.find_api_key(session, secret + "x") is None
+        assert await repo.has_active_api_keys(session)
+        assert await repo.revoke_api_key(session, key_id=key.id)
+        assert not await repo.revoke_api_key(session, key_id=key.id)
+        await session.commit()
+        assert await repo.find_api_key(session, secret) is None
+        assert not await repo.has_active_api_keys(session)
+        assert [k.id for k in await repo.list_api_keys(session, tenant="acme")] == [key.id]
+
+
+async def test_registered_domains_are_tenant_scoped(factory: Factory) -> None:
+    async with factory() as session:
+        await repo.add_domain(session, domain_id="shared", title="S", pddl="(define)", yaml="id: s")
+        await repo.add_domain(
+            session,
+            domain_id="mine",
+            title="M",
+            pddl="(define)",
+            yaml="id: m",
+            tenant="acme",
+            created_by="key-1",
+        )
+        await session.commit()
+        with pytest.raises(DomainExistsError):
+            await repo.add_domain(session, domain_id="mine", title="X", pddl="", yaml="")
+    async with factory() as session:
+        assert [d.id for d in await repo.list_domains(session, tenant="acme")] == ["mine", "shared"]
+        assert [d.id for d in await repo.list_domains(session, tenant="other")] == ["shared"]
+        assert await repo.get_domain(session, domain_id="mine", tenant="other") is None
+        mine = await repo.get_domain(session, domain_id="mine", tenant="acme")
+        assert mine is not None and mine.created_by == "key-1"
+        assert not await repo.delete_domain(session, domain_id="mine", tenant="other")
+        assert await repo.delete_domain(session, domain_id="mine", tenant="acme")
+        await session.commit()
+        assert await repo.get_domain(session, domain_id="mine", tenant="acme") is None
+
+
+async def test_webhook_deliveries_are_recorded(factory: Factory) -> None:
+    job = await _new_job(factory, webhook_url="https://example.invalid/hook")
+    async with factory() as session:
+        await repo.add_webhook_delivery(
+            session,
+            job_id=job.id,
+            url="https://example.invalid/hook",
+            attempt_no=1,
+            payload_sha256="a" * 64,
+            error="connection refused",
+        )
+        await repo.add_webhook_delivery(
+            session,
+            job_id=job.id,
+            url="https://example.invalid/hook",
+            attempt_no=2,
+            payload_sha256="a" * 64,
+            status_code=204,
+        )
+        await session.commit()
+        deliveries = await repo.list_webhook_deliveries(session, job_id=job.id)
+    assert [(d.attempt_no, d.status_code) for d in deliveries] == [(1, None), (2, 204)]
+
+
+async def test_foreign_keys_are_enforced(factory: Factory) -> None:
+    async with factory() as session:
+        with pytest.raises(IntegrityError):
+            await repo.add_llm_call(
+                session, job_id="f" * 32, purpose="extract", model="m", base_url="u", messages=[]
+            )
+
+
+async def test_sqlite_engine_settings(tmp_path: Path) -> None:
+    engine = make_engine(f"sqlite+aiosqlite:///{tmp_path / 'settings.db'}")
+    try:
+        async with engine.connect() as connection:
+            pragmas = {
+                name: (await connection.exec_driver_sql(f"PRAGMA {name}")).scalar()
+                for name in ("foreign_keys", "journal_mode", "busy_timeout")
+            }
+    finally:
+        await engine.dispose()
+    assert pragmas == {"foreign_keys": 1, "journal_mode": "wal", "busy_timeout": 30_000}
+
+
+async def test_in_memory_sqlite_keeps_one_database_across_sessions() -> None:
+    engine = make_engine("sqlite+aiosqlite://")
+    try:
+        async with engine.begin() as connection:
+            await connection.run_sync(Base.metadata.create_all)
+        factory = make_sessionmaker(engine)
+        job = await _new_job(factory)
+        assert (await _load(factory, job.id)).id == job.id
+    finally:
+        await engine.dispose()

@@ -1,0 +1,399 @@
+"""The planner runner, against the real Fast Downward of the up-fast-downward wheel.
+
+Every test that lets the planner run records the processes ``solve`` starts and checks that
+none of their process groups survives, whatever the outcome.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import os
+import subprocess
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from app.planning import solve as solve_module
+from app.planning.errors import PlannerUnavailableError, PlanningError
+from app.planning.planner_configs import UnknownPlannerConfigError
+from app.planning.solve import (
+    OUTPUT_TAIL_BYTES,
+    Outcome,
+    SolverLimits,
+    available_configs,
+    planner_paths,
+    planner_version,
+    solve,
+)
+from app.planning.validate import validate_texts
+
+BENCH = Path(__file__).resolve().parents[2] / "shared" / "bench"
+LLMP = BENCH / "llmp"
+VISITALL = BENCH / "visitall"
+needs_bench = pytest.mark.skipif(not BENCH.is_dir(), reason="benchmark data not present")
+
+# Tokens are used up, slots stay filled: with fewer tokens than slots the goal is reachable in
+# the delete relaxation (so the search has to prove it unsolvable) but not in fact. With 20
+# tokens the state space is far too large to exhaust, and the lazy search's open list grows
+# by hundreds of entries an expansion: the quickest honest way to run a search out of memory.
+TOKENS_DOMAIN = """
+(define (domain tokens)
+  (:requirements :strips :typing)
+  (:types token slot)
+  (:predicates (has ?t - token) (free ?s - slot) (filled ?s - slot))
+  (:action use
+    :parameters (?t - token ?s - slot)
+    :precondition (and (has ?t) (free ?s))
+    :effect (and (filled ?s) (not (free ?s)) (not (has ?t)))))
+"""
+
+# ``lit`` is static (no action adds it), so a goal on a dark room can never hold.
+LAMPS_DOMAIN = """
+(define (domain lamps)
+  (:requirements :strips :typing)
+  (:types room)
+  (:predicates (lit ?r - room) (visited ?r - room) (at ?r - room))
+  (:action walk
+    :parameters (?from ?to - room)
+    :precondition (and (at ?from) (lit ?to))
+    :effect (and (at ?to) (visited ?to) (not (at ?from)))))
+"""
+LAMPS_PROBLEM = """
+(define (problem dark) (:domain lamps)
+  (:objects hall cellar - room)
+  (:init (at hall) (lit hall))
+  (:goal (visited cellar)))
+"""
+
+# Flipping a switch reports ``done`` once some switch is on (a conditional effect): LM-cut and
+# the landmark heuristics of seq-opt-bjolp refuse such tasks, lama-first plans them.
+SWITCHES_DOMAIN = """
+(define (domain switches)
+  (:requirements :strips :typing :conditional-effects)
+  (:types switch)
+  (:predicates (on ?s - switch) (off ?s - switch) (done))
+  (:action flip-on
+    :parameters (?s - switch)
+    :precondition (off ?s)
+    :effect (and (on ?s) (not (off ?s)) (forall (?t - switch) (when (on ?t) (done))))))
+"""
+SWITCHES_PROBLEM = """
+(define (problem two) (:domain switches)
+  (:objects s1 s2 - switch)
+  (:init (off s1) (off s2))
+  (:goal (done)))
+"""
+
+
+def tokens_problem(tokens: int, slots: int) -> str:
+    objects = " ".join(f"t{i}" for i in range(tokens)) + " - token "
+    objects += " ".join(f"s{i}" for i in range(slots)) + " - slot"
+    init = " ".join(f"(has t{i})" for i in range(tokens))
+    init += " " + " ".join(f"(free s{i})" for i in range(slots))
+    goal = " ".join(f"(filled s{i})" for i in range(slots))
+    return (
+        f"(define (problem use-{tokens}-{slots}) (:domain tokens) (:objects {objects}) "
+        f"(:init {init}) (:goal (and {goal})))"
+    )
+
+
+def read(path: Path) -> str:
+    return path.read_text(encoding="utf-8")
+
+
+def suite(name: str) -> Path:
+    return VISITALL if name == "visitall" else LLMP / name
+
+
+class Spawned:
+    """The pids (each its own process group: ``solve`` starts every child in a new session)."""
+
+    def __init__(self) -> None:
+        self.pids: list[int] = []
+
+    def survivors(self) -> list[str]:
+        alive = []
+        for pid in self.pids:
+            try:
+                os.killpg(pid, 0)
+            except ProcessLookupError:
+                pass
+            else:
+                alive.append(f"group {pid}")
+            if Path(f"/proc/{pid}").exists():
+                alive.append(f"process {pid} (not even reaped)")
+        return alive
+
+
+@pytest.fixture
+def spawned(monkeypatch: pytest.MonkeyPatch) -> Iterator[Spawned]:
+    record = Spawned()
+
+    class RecordingPopen(subprocess.Popen[bytes]):
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            super().__init__(*args, **kwargs)
+            record.pids.append(self.pid)
+
+    monkeypatch.setattr(subprocess, "Popen", RecordingPopen)  # the module solve uses
+    yield record
+    assert not record.survivors()
+
+
+def test_available_configs_name_at_least_the_documented_four() -> None:
+    assert available_configs()[0] == "lama-first"
+    assert {"lama-first", "seq-opt-lmcut", "seq-opt-bjolp", "lazy-greedy-ff"} <= set(
+        available_configs()
+    )
+
+
+@needs_bench
+@pytest.mark.parametrize(
+    ("name", "problem"),
+    [("blocksworld", "p02"), ("blocksworld", "p06"), ("grippers", "p03"), ("visitall", "p04")],
+)
+def test_solves_with_a_valid_unit_cost_plan(spawned: Spawned, name: str, problem: str) -> None:
+    domain, task = read(suite(name) / "domain.pddl"), read(suite(name) / f"{problem}.pddl")
+    result = solve(domain, task)
+    assert result.outcome is Outcome.SOLVED, result.message
+    assert result.plan and result.cost == len(result.plan)
+    assert all(step == step.lower() and step.startswith("(") for step in result.plan)
+    verdict = validate_texts(domain, task, list(result.plan))
+    assert verdict.valid, verdict.reason
+    assert result.config == "lama-first" and result.exit_code == 0
+    assert f"{len(result.plan)} steps" in result.message
+    assert math.isclose(
+        result.planner_time_s, result.translate_time_s + result.search_time_s, abs_tol=1e-6
+    )
+    assert result.translate_time_s > 0 and 0 < result.search_time_s < 10
+    assert "Solution found" in result.stdout and len(spawned.pids) == 2
+
+
+@needs_bench
+@pytest.mark.parametrize("config", ["seq-opt-lmcut", "seq-opt-bjolp", "lazy-greedy-ff"])
+def test_every_config_solves_and_the_optimal_ones_are_no_longer(
+    spawned: Spawned, config: str
+) -> None:
+    folder = LLMP / "blocksworld"
+    domain, task = read(folder / "domain.pddl"), read(folder / "p04.pddl")
+    first = solve(domain, task)
+    other = solve(domain, task, config=config)
+    assert other.outcome is Outcome.SOLVED and other.config == config, other.message
+    assert validate_texts(domain, task, list(other.plan)).valid
+    assert first.cost is not None and other.cost is not None
+    if config.startswith("seq-opt"):
+        assert other.cost <= first.cost
+
+
+@needs_bench
+def test_goal_that_already_holds_gives_the_empty_plan(spawned: Spawned) -> None:
+    folder = LLMP / "blocksworld"
+    result = solve(read(folder / "domain.pddl"), read(folder / "p01.pddl"))
+    assert result.outcome is Outcome.SOLVED, result.message
+    assert result.plan == () and result.cost == 0
+    assert "already holds" in result.message
+
+
+@pytest.mark.parametrize(
+    ("domain", "problem"),
+    [(TOKENS_DOMAIN, tokens_problem(3, 4)), (LAMPS_DOMAIN, LAMPS_PROBLEM)],
+    ids=["relaxed-reachable", "static-goal"],
+)
+@pytest.mark.parametrize("config", ["lama-first", "seq-opt-lmcut"])
+def test_unsolvable_is_reported_as_proven(
+    spawned: Spawned, domain: str, problem: str, config: str
+) -> None:
+    result = solve(domain, problem, config=config)
+    assert result.outcome is Outcome.UNSOLVABLE, result.message
+    assert result.plan == () and result.cost is None
+    assert result.exit_code == 11 and "proven unsolvable" in result.message
+
+
+def test_the_same_domain_with_enough_tokens_solves(spawned: Spawned) -> None:
+    # The unsolvable case above fails for its numbers, not for a broken domain text.
+    result = solve(TOKENS_DOMAIN, tokens_problem(4, 4))
+    assert result.outcome is Outcome.SOLVED and len(result.plan) == 4
+
+
+@needs_bench
+def test_timeout_kills_the_whole_group_on_time(spawned: Spawned) -> None:
+    folder = LLMP / "floortile"  # its ground truths are hard for the planner itself
+    result = solve(
+        read(folder / "domain.pddl"), read(folder / "p10.pddl"),
+        limits=SolverLimits(time_limit_s=1.0),
+    )
+    assert result.outcome is Outcome.TIMEOUT, result.message
+    assert result.exit_code is None and result.plan == ()
+    assert 1.0 <= result.planner_time_s < 1.6
+    assert "1 s time limit" in result.message
+    assert len(spawned.pids) == 2  # the translator finished; the search was killed
+
+
+@pytest.mark.parametrize(
+    ("problem", "memory_mb", "exit_code", "component"),
+    [
+        # The interpreter cannot even start under 8 MB.
+        (tokens_problem(2, 2), 8, 1, "translator"),
+        # Python starts under 40 MB, and grounds this small task, but the search outgrows it.
+        (tokens_problem(20, 21), 40, 22, "search"),
+    ],
+    ids=["translator", "search"],
+)
+def test_memout_is_reported_and_leaves_nothing(
+    spawned: Spawned, problem: str, memory_mb: int, exit_code: int, component: str
+) -> None:
+    result = solve(
+        TOKENS_DOMAIN, problem, limits=SolverLimits(time_limit_s=25, memory_limit_mb=memory_mb)
+    )
+    assert result.outcome is Outcome.MEMOUT, result.message
+    assert result.exit_code == exit_code
+    assert f"the {component}" in result.message and f"{memory_mb} MB" in result.message
+
+
+def _search_pid(spawned: Spawned, timeout_s: float) -> int:
+    # The second child is the search; wait until its launcher has exec'd the binary.
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if len(spawned.pids) == 2:
+            pid = spawned.pids[1]
+            try:
+                if os.readlink(f"/proc/{pid}/exe").endswith("/downward"):
+                    return pid
+            except OSError:
+                pass
+        time.sleep(0.005)
+    raise AssertionError("the search never started")
+
+
+def _limit(pid: int, name: str) -> str:
+    for line in Path(f"/proc/{pid}/limits").read_text().splitlines():
+        if line.startswith(name):
+            return line.split()[len(name.split())]
+    raise AssertionError(f"no {name} in /proc/{pid}/limits")
+
+
+@needs_bench
+def test_cancel_kills_a_running_search_promptly(spawned: Spawned) -> None:
+    folder = LLMP / "floortile"
+    cancel = threading.Event()
+    results = []
+    limits = SolverLimits(time_limit_s=20, memory_limit_mb=1000)
+    worker = threading.Thread(target=lambda: results.append(solve(
+        read(folder / "domain.pddl"), read(folder / "p10.pddl"), limits=limits, cancel=cancel,
+    )))
+    worker.start()
+    pid = _search_pid(spawned, timeout_s=10)
+    # The limits are in force in the search itself, not just in our bookkeeping.
+    assert _limit(pid, "Max address space") == str(1000 * 1024 * 1024)
+    assert 1 <= int(_limit(pid, "Max cpu time")) <= 20
+    assert os.getpgid(pid) == pid and os.getsid(pid) == pid
+    time.sleep(0.2)
+    cancelled_at = time.monotonic()
+    cancel.set()
+    worker.join(timeout=5)
+    latency = time.monotonic() - cancelled_at
+    assert results and results[0].outcome is Outcome.CANCELLED
+    assert results[0].exit_code is None and "searching" in results[0].message
+    assert latency < 0.2, f"took {latency:.3f} s to stop"
+
+
+@needs_bench
+def test_cancel_set_before_the_call_starts_nothing(spawned: Spawned) -> None:
+    cancel = threading.Event()
+    cancel.set()
+    folder = LLMP / "blocksworld"
+    result = solve(read(folder / "domain.pddl"), read(folder / "p02.pddl"), cancel=cancel)
+    assert result.outcome is Outcome.CANCELLED and spawned.pids == []
+
+
+@needs_bench
+def test_broken_pddl_is_invalid_input_with_the_translators_reason(spawned: Spawned) -> None:
+    folder = LLMP / "blocksworld"
+    broken = read(folder / "domain.pddl").rstrip().removesuffix(")")
+    result = solve(broken, read(folder / "p02.pddl"))
+    assert result.outcome is Outcome.INVALID_INPUT
+    assert result.exit_code == 31 and "\n" not in result.message
+    assert "Missing ')'" in result.message and "domain" in result.message
+    assert len(spawned.pids) == 1  # the search never ran
+
+
+@needs_bench
+def test_domain_name_mismatch_is_invalid_input_naming_both(spawned: Spawned) -> None:
+    folder = LLMP / "blocksworld"
+    problem = read(folder / "p02.pddl").replace("(:domain blocksworld-4ops)", "(:domain bw)")
+    result = solve(read(folder / "domain.pddl"), problem)
+    assert result.outcome is Outcome.INVALID_INPUT, result.message
+    assert "(bw)" in result.message and "(blocksworld-4ops)" in result.message
+
+
+@needs_bench
+def test_undeclared_constant_is_invalid_input_naming_it(spawned: Spawned) -> None:
+    folder = LLMP / "tyreworld"  # its domain.pddl uses constants it never declares
+    result = solve(read(folder / "domain.pddl"), read(folder / "p01.pddl"))
+    assert result.outcome is Outcome.INVALID_INPUT
+    assert "Undefined object" in result.message and "wrench" in result.message
+
+
+@pytest.mark.parametrize("config", ["seq-opt-lmcut", "seq-opt-bjolp"])
+def test_config_without_conditional_effects_is_invalid_input_naming_it(
+    spawned: Spawned, config: str
+) -> None:
+    result = solve(SWITCHES_DOMAIN, SWITCHES_PROBLEM, config=config)
+    assert result.outcome is Outcome.INVALID_INPUT
+    assert result.exit_code == 34
+    assert f"'{config}'" in result.message and "onditional effects" in result.message
+
+
+def test_lama_first_plans_the_conditional_effect_domain(spawned: Spawned) -> None:
+    result = solve(SWITCHES_DOMAIN, SWITCHES_PROBLEM)
+    assert result.outcome is Outcome.SOLVED
+    assert validate_texts(SWITCHES_DOMAIN, SWITCHES_PROBLEM, list(result.plan)).valid
+
+
+@needs_bench
+def test_unknown_config_raises_before_anything_runs(spawned: Spawned) -> None:
+    folder = LLMP / "blocksworld"
+    with pytest.raises(UnknownPlannerConfigError, match="lama-first") as caught:
+        solve(read(folder / "domain.pddl"), read(folder / "p02.pddl"), config="lama-last")
+    assert isinstance(caught.value, ValueError) and isinstance(caught.value, PlanningError)
+    assert "lama-last" in str(caught.value) and spawned.pids == []
+
+
+@pytest.mark.parametrize("limits", [{"time_limit_s": 0}, {"memory_limit_mb": -1}])
+def test_limits_refuse_nonsense(limits: dict[str, float]) -> None:
+    with pytest.raises(ValueError):
+        SolverLimits(**limits)  # type: ignore[arg-type]
+
+
+def test_output_is_bounded_and_keeps_the_tail() -> None:
+    long = "x" * OUTPUT_TAIL_BYTES + "the end\n"
+    kept = solve_module._tail_text(long, "")
+    assert len(kept.encode()) == OUTPUT_TAIL_BYTES and kept.endswith("the end\n")
+
+
+def test_planner_paths_and_version() -> None:
+    paths = planner_paths()
+    assert os.access(paths.search_binary, os.X_OK) and paths.driver_script.is_file()
+    assert (paths.translator_root / "fast_downward" / "translate").is_dir()
+    assert planner_version().startswith("Fast Downward 26.")
+
+
+def test_missing_wheel_raises_planner_unavailable(monkeypatch: pytest.MonkeyPatch) -> None:
+    real_find_spec = importlib.util.find_spec
+
+    def find_spec(name: str, package: str | None = None) -> Any:
+        return None if name == "up_fast_downward" else real_find_spec(name, package)
+
+    planner_paths.cache_clear()
+    monkeypatch.setattr(importlib.util, "find_spec", find_spec)
+    try:
+        with pytest.raises(PlannerUnavailableError, match="up-fast-downward"):
+            planner_paths()
+    finally:
+        monkeypatch.undo()
+        planner_paths.cache_clear()
+    assert planner_paths().search_binary.is_file()

@@ -1,0 +1,70 @@
+"""arq worker for the slow system: ``duplex worker`` runs ``WorkerSettings``.
+
+Jobs take a job id and load their own state; transient faults become ``Retry`` with backoff, a
+bad or unsolvable problem is job state in the database, never an arq retry. A cron sweeper
+re-enqueues jobs the queue lost (worker died, Redis restarted).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from arq import Retry, cron
+from arq.connections import RedisSettings
+
+from app.config import Settings
+from app.pipeline.jobs import MAX_TRANSIENT_TRIES, handle_slow_job, sweep
+from app.queue import ArqQueue
+from app.resources import open_resources
+
+_SETTINGS = Settings()
+
+
+async def startup(ctx: dict[str, Any]) -> None:
+    manager = open_resources(_SETTINGS, role="worker")
+    resources = await manager.__aenter__()
+    resources.queue_box.append(ArqQueue(ctx["redis"]))
+    ctx["resources_manager"] = manager
+    ctx["resources"] = resources
+
+
+async def shutdown(ctx: dict[str, Any]) -> None:
+    manager = ctx.get("resources_manager")
+    if manager is not None:
+        # The arq pool is arq's own; do not let the resources close it.
+        ctx["resources"].queue_box.clear()
+        await manager.__aexit__(None, None, None)
+
+
+async def slow_job(ctx: dict[str, Any], job_id: str) -> str:
+    resources = ctx["resources"]
+    retry = await handle_slow_job(resources.slow, job_id, owner=resources.instance_id,
+                                  try_no=int(ctx.get("job_try", 1)))
+    if retry:
+        raise Retry(defer=min(2 ** int(ctx.get("job_try", 1)), 30))
+    return "done"
+
+
+async def sweeper(ctx: dict[str, Any]) -> int:
+    resources = ctx["resources"]
+    return await sweep(resources.sessions, resources.queue)
+
+
+def _job_timeout(settings: Settings) -> int:
+    # A little above rounds x (LLM timeout with retries + planner limit).
+    per_round = settings.llm_timeout_s * (settings.llm_max_retries + 1) \
+        + settings.slow_planner_time_limit_s
+    return int((settings.max_repair_rounds + 2) * per_round + 60)
+
+
+class WorkerSettings:
+    functions = [slow_job]
+    cron_jobs = [cron(sweeper, second={0, 30}, run_at_startup=True)]
+    on_startup = startup
+    on_shutdown = shutdown
+    redis_settings = RedisSettings.from_dsn(_SETTINGS.redis_url or "redis://localhost:6379/0")
+    max_jobs = _SETTINGS.worker_concurrency
+    job_timeout = _job_timeout(_SETTINGS)
+    max_tries = MAX_TRANSIENT_TRIES + 1
+    keep_result = 0
+    allow_abort_jobs = True
