@@ -169,6 +169,117 @@ def cmd_bench(args: argparse.Namespace, settings: Settings) -> int:
     return EXIT_OK
 
 
+def _is_loopback(host: str) -> bool:
+    import ipaddress
+
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+async def _prepare_database(settings: Settings) -> bool:
+    """Migrate the embedded SQLite default; refuse an out-of-date shared database. Returns
+    whether any API key is defined."""
+    from app.db.migrate import schema_status, upgrade_to_head
+    from app.db.session import is_sqlite
+
+    status = await schema_status(settings.database_url)
+    if not status.up_to_date:
+        if not is_sqlite(settings.database_url):
+            raise CLIError(f"the database schema is at {status.current or 'nothing'}, the code "
+                           f"needs {status.head}: run 'duplex migrate' first")
+        await upgrade_to_head(settings.database_url)
+    return await _has_keys(settings)
+
+
+async def _has_keys(settings: Settings) -> bool:
+    from app.db import repo
+    from app.db.session import make_engine, make_sessionmaker
+
+    engine = make_engine(settings.database_url)
+    try:
+        async with make_sessionmaker(engine)() as session:
+            return await repo.has_active_api_keys(session)
+    finally:
+        await engine.dispose()
+
+
+def cmd_serve(args: argparse.Namespace, settings: Settings) -> int:
+    import uvicorn
+
+    from app.logging_setup import configure_logging
+    from app.main import create_app
+
+    configure_logging(settings.log_level)
+    if not asyncio.run(_prepare_database(settings)):
+        if not _is_loopback(args.host):
+            raise CLIError(
+                f"refusing to bind {args.host} with no API keys defined: create one with "
+                "'duplex keys create --tenant NAME --admin', or bind 127.0.0.1"
+            )
+        print("duplex: no API keys defined: serving without authentication, on loopback only",
+              file=sys.stderr)
+    mode = "arq workers via Redis" if settings.redis_url else "in-process worker"
+    print(f"duplex: serving on http://{args.host}:{args.port} (API docs at /docs; "
+          f"slow system: {mode})", file=sys.stderr, flush=True)
+    uvicorn.run(create_app(settings), host=args.host, port=args.port, log_config=None,
+                timeout_graceful_shutdown=30)
+    return EXIT_OK
+
+
+def cmd_worker(args: argparse.Namespace, settings: Settings) -> int:
+    if not settings.redis_url:
+        raise CLIError("'duplex worker' needs REDIS_URL; without it 'duplex serve' runs the slow "
+                       "system in-process")
+    from arq.worker import run_worker
+
+    from app.logging_setup import configure_logging
+    from workers.settings import WorkerSettings
+
+    configure_logging(settings.log_level)
+    run_worker(WorkerSettings)  # type: ignore[arg-type]
+    return EXIT_OK
+
+
+def cmd_migrate(args: argparse.Namespace, settings: Settings) -> int:
+    from app.db.migrate import schema_status, upgrade_to_head
+
+    async def main() -> str:
+        await upgrade_to_head(settings.database_url)
+        status = await schema_status(settings.database_url)
+        return status.current or "none"
+
+    print(f"duplex: database at revision {asyncio.run(main())}")
+    return EXIT_OK
+
+
+def cmd_keys_create(args: argparse.Namespace, settings: Settings) -> int:
+    from app.db import repo
+    from app.db.session import make_engine, make_sessionmaker
+
+    async def main() -> tuple[str, str]:
+        await _prepare_database(settings)
+        engine = make_engine(settings.database_url)
+        try:
+            async with make_sessionmaker(engine)() as session:
+                row, secret = await repo.create_api_key(
+                    session, tenant=args.tenant, name=args.name or args.tenant,
+                    is_admin=args.admin)
+                await session.commit()
+                return row.id, secret
+        finally:
+            await engine.dispose()
+
+    key_id, secret = asyncio.run(main())
+    _emit(args.json, {"id": key_id, "tenant": args.tenant, "admin": args.admin, "key": secret},
+          f"API key for tenant '{args.tenant}'{' (admin)' if args.admin else ''}, shown once:\n"
+          f"{secret}")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="duplex",

@@ -9,7 +9,7 @@ from __future__ import annotations
 import asyncio
 import sys
 from collections.abc import AsyncIterator, Sequence
-from contextlib import asynccontextmanager
+from contextlib import asynccontextmanager, suppress
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
@@ -72,10 +72,8 @@ def resolve_spec(library: DomainLibrary, suite: Suite, domain: str | None) -> Do
     suite's PDDL domain name (ids and aliases both count)."""
     names = [domain] if domain else [suite.name]
     if not domain:
-        try:
+        with suppress(PDDLParseError):  # a broken domain.pddl fails later, with its reason
             names.append(parse_domain(suite.domain_text).name)
-        except PDDLParseError:
-            pass
     for name in names:
         spec = library.get(name)
         if spec is not None:

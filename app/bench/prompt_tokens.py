@@ -82,7 +82,7 @@ def markdown(sizes: Sequence[PromptSizes]) -> str:
              "|---|---|---:|---:|---:|---:|---:|"]
     for size in sizes:
         fast, plus = size.mean("fast"), size.mean("llm+p")
-        ratio = f"{fast / plus:.2f}" if plus else "–"
+        ratio = f"{fast / plus:.2f}" if plus else "-"
         lines.append(f"| {size.suite} | {size.domain} | {len(size.tokens['fast'])} | {fast:.0f} | "
                      f"{plus:.0f} | {size.mean('llm-as-planner'):.0f} | {ratio} |")
     return "\n".join(lines) + "\n"

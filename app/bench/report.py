@@ -1,11 +1,11 @@
-"""Benchmark reports: the DUPLEX paper's table (domains × systems, with an average row), per-task
+"""Benchmark reports: the DUPLEX paper's table (domains x systems, with an average row), per-task
 detail, and the files ``duplex bench --out DIR`` writes (JSON, Markdown, PNG chart).
 """
 
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -51,7 +51,7 @@ def success_table(reports: Sequence[BenchReport]) -> SuccessTable:
 
 
 def _pct(value: float | None) -> str:
-    return "–" if value is None else f"{100 * value:.1f}"
+    return "-" if value is None else f"{100 * value:.1f}"
 
 
 def _num(value: Any, digits: int = 2) -> str:
@@ -99,7 +99,7 @@ def reports_json(reports: Sequence[BenchReport]) -> dict[str, Any] | list[dict[s
 
 
 def write_outputs(out: Path, reports: Sequence[BenchReport], *,
-                  warn: Any = None) -> list[Path]:
+                  warn: Callable[[str], None] | None = None) -> list[Path]:
     """Write report.json, report.md, one JSON per suite and system, and the chart (when
     matplotlib is installed; otherwise ``warn`` is called with why). Returns the paths written."""
     out.mkdir(parents=True, exist_ok=True)
