@@ -10,7 +10,7 @@ from contextlib import asynccontextmanager
 
 from fastapi import FastAPI, Request, Response
 
-from app.api import domains, health, jobs, plans, solve
+from app.api import dashboard, domains, health, jobs, plans, solve
 from app.api.errors import install as install_errors
 from app.api.errors import problem
 from app.config import Settings
@@ -117,6 +117,6 @@ def create_app(settings: Settings | None = None, *,
                                    "duration_ms": round(elapsed * 1000, 2)})
         return response
 
-    for module in (plans, jobs, solve, domains, health):
+    for module in (plans, jobs, solve, domains, health, dashboard):
         app.include_router(module.router)
     return app

@@ -53,10 +53,10 @@ COPY alembic.ini /app/alembic.ini
 WORKDIR /data
 USER duplex
 
-# Fail the build, not the first request, when the planner or the built-in domains are not where
-# the service looks for them: as the service user, solve and validate every domain's worked
-# example with the real Fast Downward (a few seconds).
-RUN python -c "from app.config import Settings; from app.planning.domain_library import load_library; from app.planning.solve import planner_paths; print(planner_paths().search_binary); print(len(load_library(Settings().domains_dir, validate=True)), 'domains solve')"
+# Fail the build, not the first request: import the API and the worker (a dependency missing
+# from pyproject.toml shows here), and, as the service user, solve and validate every built-in
+# domain's worked example with the real Fast Downward (a few seconds).
+RUN python -c "import app.main, workers.settings; from app.config import Settings; from app.planning.domain_library import load_library; from app.planning.solve import planner_paths; print(planner_paths().search_binary); print(len(load_library(Settings().domains_dir, validate=True)), 'domains solve')"
 
 EXPOSE 8000
 # No curl in the slim image: the standard library makes the request. urlopen raises on a
@@ -65,4 +65,4 @@ HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \
     CMD ["python", "-c", "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8000/healthz', timeout=4)"]
 
 # Binding 0.0.0.0 needs at least one API key in the database (see docker/README.md).
-CMD ["duplex", "serve", "--host", "0.0.0.0", "--port", "8000"]
+CMD ["duplex", "serve", "--host", "0.0.0.0", "--prt", "8000"]

@@ -13,6 +13,7 @@ import ast
 import configparser
 import contextlib
 import importlib
+import importlib.util
 import io
 import json
 import posixpath
@@ -300,8 +301,12 @@ def test_python_run_by_the_build_imports_names_that_exist(instructions: list[Ins
     assert snippets
     for snippet in snippets:
         for module, name in imported_names(snippet):
-            target = importlib.import_module(module)
-            assert name is None or hasattr(target, name), f"{module} has no {name}"
+            if name is None:
+                # Found, not imported: importing the whole app is the build's job, not this
+                # test's, and would tie it to every module's import time.
+                assert importlib.util.find_spec(module) is not None, f"no module {module}"
+            else:
+                assert hasattr(importlib.import_module(module), name), f"{module} has no {name}"
 
 
 def imported_names(code: str) -> Iterator[tuple[str, str | None]]:

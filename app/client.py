@@ -1,0 +1,245 @@
+"""Python client for the DUPLEX API, sync and async, over httpx.
+
+    from app.client import DuplexClient
+    with DuplexClient("http://127.0.0.1:8000", api_key="dpx_...") as duplex:
+        job = duplex.plan("blocksworld", "You have 3 blocks. ...", wait=60)
+        print(job["status"], job["plan_words"])
+
+``plan(..., wait=S)`` returns as soon as the fast system answers; when it queued the job for the
+slow system, the client polls the job (with ``If-None-Match``, so unchanged polls cost a 304)
+until it is final or ``wait`` seconds have passed.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from types import TracebackType
+from typing import Any
+
+import httpx
+
+FINAL = frozenset({"succeeded", "failed", "cancelled"})
+POLL_S = 0.5
+
+
+class DuplexError(Exception):
+    """The API answered with an error (a problem-details body)."""
+
+    def __init__(self, status: int, problem: dict[str, Any]) -> None:
+        self.status = status
+        self.problem = problem
+        self.code = str(problem.get("code", "error"))
+        super().__init__(f"{status} {self.code}: {problem.get('detail', '')}")
+
+
+def _check(response: httpx.Response) -> Any:
+    if response.status_code >= 400:
+        try:
+            body = response.json()
+        except ValueError:
+            body = {"detail": response.text[:500]}
+        raise DuplexError(response.status_code, body if isinstance(body, dict) else {})
+    if response.status_code == 204:
+        return None
+    return response.json()
+
+
+def _headers(api_key: str | None) -> dict[str, str]:
+    return {"Authorization": f"Bearer {api_key}"} if api_key else {}
+
+
+def _plan_body(domain: str, task: str, observation: Any, time_limit: float | None,
+               webhook_url: str | None) -> dict[str, Any]:
+    options: dict[str, Any] = {}
+    if time_limit is not None:
+        options["time_limit"] = time_limit
+    if webhook_url is not None:
+        options["webhook_url"] = webhook_url
+    body: dict[str, Any] = {"domain": domain, "task": task, "options": options}
+    if observation is not None:
+        body["observation"] = observation
+    return body
+
+
+def _problem_body(domain: str | None, domain_pddl: str | None, problem_pddl: str
+                  ) -> dict[str, Any]:
+    body: dict[str, Any] = {"problem_pddl": problem_pddl}
+    if domain_pddl is not None:
+        body["domain_pddl"] = domain_pddl
+    else:
+        body["domain"] = domain
+    return body
+
+
+class DuplexClient:
+    """Synchronous client."""
+
+    def __init__(self, base_url: str, api_key: str | None = None, *, timeout: float = 120.0,
+                 transport: httpx.BaseTransport | None = None) -> None:
+        self._http = httpx.Client(base_url=base_url, headers=_headers(api_key), timeout=timeout,
+                                  transport=transport)
+
+    def __enter__(self) -> DuplexClient:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+    def close(self) -> None:
+        self._http.close()
+
+    def plan(self, domain: str, task: str, *, observation: Any = None, wait: float = 0.0,
+             time_limit: float | None = None, webhook_url: str | None = None,
+             idempotency_key: str | None = None) -> dict[str, Any]:
+        headers = {"Idempotency-Key": idempotency_key} if idempotency_key else {}
+        job: dict[str, Any] = _check(self._http.post(
+            "/v1/plans", json=_plan_body(domain, task, observation, time_limit, webhook_url),
+            headers=headers))
+        if job["status"] in FINAL or wait <= 0:
+            return job
+        return self.wait(job["id"], timeout=wait)
+
+    def wait(self, job_id: str, *, timeout: float) -> dict[str, Any]:
+        """Poll the job until it is final or ``timeout`` passes; return its last state."""
+        deadline = time.monotonic() + timeout
+        job: dict[str, Any]
+        job, tag = self._get_job(job_id, None)
+        while job["status"] not in FINAL and time.monotonic() < deadline:
+            time.sleep(POLL_S)
+            fresh, tag = self._get_job(job_id, tag)
+            job = fresh or job
+        return job
+
+    def _get_job(self, job_id: str, etag: str | None) -> tuple[Any, str | None]:
+        headers = {"If-None-Match": etag} if etag else {}
+        response = self._http.get(f"/v1/jobs/{job_id}", headers=headers)
+        if response.status_code == 304:
+            return None, etag
+        return _check(response), response.headers.get("ETag")
+
+    def get_job(self, job_id: str) -> dict[str, Any]:
+        job, _ = self._get_job(job_id, None)
+        result: dict[str, Any] = job
+        return result
+
+    def attempts(self, job_id: str) -> list[dict[str, Any]]:
+        items: list[dict[str, Any]] = _check(self._http.get(f"/v1/jobs/{job_id}/attempts"))["items"]
+        return items
+
+    def cancel(self, job_id: str) -> dict[str, Any]:
+        result: dict[str, Any] = _check(self._http.delete(f"/v1/jobs/{job_id}"))
+        return result
+
+    def solve(self, problem_pddl: str, *, domain: str | None = None,
+              domain_pddl: str | None = None, config: str | None = None,
+              time_limit: float | None = None) -> dict[str, Any]:
+        body = _problem_body(domain, domain_pddl, problem_pddl)
+        if config:
+            body["config"] = config
+        if time_limit:
+            body["time_limit"] = time_limit
+        result: dict[str, Any] = _check(self._http.post("/v1/solve", json=body))
+        return result
+
+    def validate(self, problem_pddl: str, plan: list[str] | str, *, domain: str | None = None,
+                 domain_pddl: str | None = None) -> dict[str, Any]:
+        body = {**_problem_body(domain, domain_pddl, problem_pddl), "plan": plan}
+        result: dict[str, Any] = _check(self._http.post("/v1/validate", json=body))
+        return result
+
+    def domains(self) -> list[dict[str, Any]]:
+        items: list[dict[str, Any]] = _check(self._http.get("/v1/domains"))["items"]
+        return items
+
+    def domain(self, domain_id: str) -> dict[str, Any]:
+        result: dict[str, Any] = _check(self._http.get(f"/v1/domains/{domain_id}"))
+        return result
+
+
+class AsyncDuplexClient:
+    """Asynchronous client, same methods as ``DuplexClient``."""
+
+    def __init__(self, base_url: str, api_key: str | None = None, *, timeout: float = 120.0,
+                 transport: httpx.AsyncBaseTransport | None = None) -> None:
+        self._http = httpx.AsyncClient(base_url=base_url, headers=_headers(api_key),
+                                       timeout=timeout, transport=transport)
+
+    async def __aenter__(self) -> AsyncDuplexClient:
+        return self
+
+    async def __aexit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                        tb: TracebackType | None) -> None:
+        await self.close()
+
+    async def close(self) -> None:
+        await self._http.aclose()
+
+    async def plan(self, domain: str, task: str, *, observation: Any = None, wait: float = 0.0,
+                   time_limit: float | None = None, webhook_url: str | None = None,
+                   idempotency_key: str | None = None) -> dict[str, Any]:
+        headers = {"Idempotency-Key": idempotency_key} if idempotency_key else {}
+        job: dict[str, Any] = _check(await self._http.post(
+            "/v1/plans", json=_plan_body(domain, task, observation, time_limit, webhook_url),
+            headers=headers))
+        if job["status"] in FINAL or wait <= 0:
+            return job
+        return await self.wait(job["id"], timeout=wait)
+
+    async def wait(self, job_id: str, *, timeout: float) -> dict[str, Any]:
+        deadline = time.monotonic() + timeout
+        job: dict[str, Any]
+        job, tag = await self._get_job(job_id, None)
+        while job["status"] not in FINAL and time.monotonic() < deadline:
+            await asyncio.sleep(POLL_S)
+            fresh, tag = await self._get_job(job_id, tag)
+            job = fresh or job
+        return job
+
+    async def _get_job(self, job_id: str, etag: str | None) -> tuple[Any, str | None]:
+        headers = {"If-None-Match": etag} if etag else {}
+        response = await self._http.get(f"/v1/jobs/{job_id}", headers=headers)
+        if response.status_code == 304:
+            return None, etag
+        return _check(response), response.headers.get("ETag")
+
+    async def get_job(self, job_id: str) -> dict[str, Any]:
+        job, _ = await self._get_job(job_id, None)
+        result: dict[str, Any] = job
+        return result
+
+    async def attempts(self, job_id: str) -> list[dict[str, Any]]:
+        body = _check(await self._http.get(f"/v1/jobs/{job_id}/attempts"))
+        items: list[dict[str, Any]] = body["items"]
+        return items
+
+    async def cancel(self, job_id: str) -> dict[str, Any]:
+        result: dict[str, Any] = _check(await self._http.delete(f"/v1/jobs/{job_id}"))
+        return result
+
+    async def solve(self, problem_pddl: str, *, domain: str | None = None,
+                    domain_pddl: str | None = None, config: str | None = None,
+                    time_limit: float | None = None) -> dict[str, Any]:
+        body = _problem_body(domain, domain_pddl, problem_pddl)
+        if config:
+            body["config"] = config
+        if time_limit:
+            body["time_limit"] = time_limit
+        result: dict[str, Any] = _check(await self._http.post("/v1/solve", json=body))
+        return result
+
+    async def validate(self, problem_pddl: str, plan: list[str] | str, *,
+                       domain: str | None = None, domain_pddl: str | None = None
+                       ) -> dict[str, Any]:
+        body = {**_problem_body(domain, domain_pddl, problem_pddl), "plan": plan}
+        result: dict[str, Any] = _check(await self._http.post("/v1/validate", json=body))
+        return result
+
+    async def domains(self) -> list[dict[str, Any]]:
+        items: list[dict[str, Any]] = _check(await self._http.get("/v1/domains"))["items"]
+        return items
+
+    async def domain(self, domain_id: str) -> dict[str, Any]:
+        result: dict[str, Any] = _check(await self._http.get(f"/v1/domains/{domain_id}"))
+        return result
