@@ -12,10 +12,11 @@ from fastapi import FastAPI, Request, Response
 
 from app.api import dashboard, domains, health, jobs, plans, solve
 from app.api.errors import install as install_errors
-from app.api.errors import problem
+from app.api.limits import BodyLimitMiddleware
 from app.config import Settings
 from app.db.migrate import schema_status, upgrade_to_head
 from app.db.session import is_sqlite
+from app.logging_setup import request_id_var
 from app.pipeline.jobs import release_orphans, sweep
 from app.planning.domain_library import DomainLibrary
 from app.queue import ArqQueue, InProcessQueue
@@ -89,16 +90,14 @@ def create_app(settings: Settings | None = None, *,
         lifespan=lifespan,
     )
     install_errors(app)
+    # Added first, so it runs inside request_context: a 413 gets a request id and is counted.
+    app.add_middleware(BodyLimitMiddleware, max_body_bytes=settings.max_body_bytes)
 
     @app.middleware("http")
     async def request_context(request: Request,
                               call_next: Callable[[Request], Awaitable[Response]]) -> Response:
         request_id = request.headers.get("x-request-id") or uuid.uuid4().hex
-        length = request.headers.get("content-length")
-        if length and length.isdigit() and int(length) > settings.max_body_bytes:
-            return problem(413, "payload_too_large", "Payload too large",
-                           f"the body is {length} bytes; the limit is {settings.max_body_bytes}",
-                           headers={"X-Request-ID": request_id})
+        request_id_var.set(request_id[:64])
         started = time.perf_counter()
         response = await call_next(request)
         elapsed = time.perf_counter() - started

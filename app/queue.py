@@ -21,8 +21,13 @@ SLOW_JOB_FUNCTION = "slow_job"
 class JobQueue(Protocol):
     kind: str
 
-    async def enqueue(self, job_id: str) -> bool:
-        """Queue the job; False when the queue cannot be reached (the sweeper retries)."""
+    async def enqueue(self, job_id: str, *, key: str | None = None) -> bool:
+        """Queue the job; False when the queue cannot be reached (the sweeper retries).
+
+        ``key`` (default: the job id) makes the enqueue idempotent: a second enqueue with the
+        same key while the first is still queued or running is a no-op. The sweeper passes a
+        key per job version, so a job whose entry is stuck with a dead worker gets a new one.
+        """
 
     async def ping(self) -> bool: ...
 
@@ -47,10 +52,12 @@ class ArqQueue:
         pool = await create_pool(settings)
         return cls(pool)
 
-    async def enqueue(self, job_id: str) -> bool:
+    async def enqueue(self, job_id: str, *, key: str | None = None) -> bool:
         try:
-            # _job_id makes the enqueue idempotent: a job already queued is not queued twice.
-            await self._pool.enqueue_job(SLOW_JOB_FUNCTION, job_id, _job_id=job_id)  # type: ignore[attr-defined]
+            # _job_id makes the enqueue idempotent: a key already queued is not queued twice
+            # (arq answers None then, which is still "queued").
+            await self._pool.enqueue_job(SLOW_JOB_FUNCTION, job_id,  # type: ignore[attr-defined]
+                                         _job_id=key or job_id)
             return True
         except (OSError, ConnectionError) as exc:
             log.warning("enqueue failed, the sweeper will retry", extra={"job_id": job_id,
@@ -90,7 +97,8 @@ class InProcessQueue:
         self._tasks: dict[str, asyncio.Task[None]] = {}
         self._closing = False
 
-    async def enqueue(self, job_id: str) -> bool:
+    async def enqueue(self, job_id: str, *, key: str | None = None) -> bool:
+        # One process, one task per job: the job id alone is the idempotency key here.
         if self._closing:
             return False
         if job_id in self._tasks and not self._tasks[job_id].done():

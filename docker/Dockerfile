@@ -1,6 +1,6 @@
 # One image for every DUPLEX process: the API (default CMD), the arq worker (`duplex worker`)
 # and the one-shot migration (`duplex migrate`). Build from the repository root:
-#   docker build -f docker/Dockerfile -t duplex .
+#   docker build -f docker/Dockerfile -t duplex:local .
 # The planner comes with the Python dependencies: the up-fast-downward wheel ships a compiled
 # Fast Downward. Its only Linux wheel is manylinux x86_64, so the image is linux/amd64 (on an
 # arm64 host, build and run it with --platform linux/amd64).
@@ -65,4 +65,4 @@ HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \
     CMD ["python", "-c", "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8000/healthz', timeout=4)"]
 
 # Binding 0.0.0.0 needs at least one API key in the database (see docker/README.md).
-CMD ["duplex", "serve", "--host", "0.0.0.0", "--prt", "8000"]
+CMD ["duplex", "serve", "--host", "0.0.0.0", "--port", "8000"]

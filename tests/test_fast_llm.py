@@ -253,7 +253,7 @@ async def test_what_level1_cannot_fix_is_reported_with_the_rest_repaired(
     spec = _spec(library, "blocksworld")
     suite = _suite("llmp/blocksworld", ("p03",))
     task = suite.tasks[0]
-    answer = _synonyms(_upper_names(answer_for(spec, suite, task)))
+    answer = _upper_names(_synonyms(answer_for(spec, suite, task)))
     answer["init"].append({"predicate": "levitating", "args": ["b1"]})
     fake_llm.queue(Reply.json(answer))
     attempt = await fast(client, spec, task.text)

@@ -1,23 +1,38 @@
 """arq worker for the slow system: ``duplex worker`` runs ``WorkerSettings``.
 
 Jobs take a job id and load their own state; transient faults become ``Retry`` with backoff, a
-bad or unsolvable problem is job state in the database, never an arq retry. A cron sweeper
-re-enqueues jobs the queue lost (worker died, Redis restarted).
+bad or unsolvable problem is job state in the database, never an arq retry. A sweeper loop
+re-enqueues jobs the queue lost (worker died, Redis restarted), every ``DUPLEX_SWEEP_INTERVAL_S``.
 """
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
+import logging
 from typing import Any
 
-from arq import Retry, cron
+from arq import Retry
 from arq.connections import RedisSettings
 
 from app.config import Settings
 from app.pipeline.jobs import MAX_TRANSIENT_TRIES, handle_slow_job, sweep
 from app.queue import ArqQueue
-from app.resources import open_resources
+from app.resources import Resources, open_resources
 
 _SETTINGS = Settings()
+log = logging.getLogger("duplex.worker")
+
+
+async def _sweep_forever(resources: Resources) -> None:
+    # A loop rather than an arq cron job: a cron fires on fixed wall-clock seconds, and the
+    # interval is configuration (tests and small deployments sweep every second or two).
+    while True:
+        try:
+            await sweep(resources.sessions, resources.queue)
+        except Exception:  # Redis or the database gone for a moment: try again next time
+            log.exception("sweep failed")
+        await asyncio.sleep(resources.settings.sweep_interval_s)
 
 
 async def startup(ctx: dict[str, Any]) -> None:
@@ -26,9 +41,15 @@ async def startup(ctx: dict[str, Any]) -> None:
     resources.queue_box.append(ArqQueue(ctx["redis"]))
     ctx["resources_manager"] = manager
     ctx["resources"] = resources
+    ctx["sweeper"] = asyncio.create_task(_sweep_forever(resources), name="sweeper")
 
 
 async def shutdown(ctx: dict[str, Any]) -> None:
+    sweeper: asyncio.Task[None] | None = ctx.get("sweeper")
+    if sweeper is not None:
+        sweeper.cancel()
+        with contextlib.suppress(asyncio.CancelledError):
+            await sweeper
     manager = ctx.get("resources_manager")
     if manager is not None:
         # The arq pool is arq's own; do not let the resources close it.
@@ -45,11 +66,6 @@ async def slow_job(ctx: dict[str, Any], job_id: str) -> str:
     return "done"
 
 
-async def sweeper(ctx: dict[str, Any]) -> int:
-    resources = ctx["resources"]
-    return await sweep(resources.sessions, resources.queue)
-
-
 def _job_timeout(settings: Settings) -> int:
     # A little above rounds x (LLM timeout with retries + planner limit).
     per_round = settings.llm_timeout_s * (settings.llm_max_retries + 1) \
@@ -59,7 +75,6 @@ def _job_timeout(settings: Settings) -> int:
 
 class WorkerSettings:
     functions = [slow_job]
-    cron_jobs = [cron(sweeper, second={0, 30}, run_at_startup=True)]
     on_startup = startup
     on_shutdown = shutdown
     redis_settings = RedisSettings.from_dsn(_SETTINGS.redis_url or "redis://localhost:6379/0")

@@ -6,7 +6,7 @@ import asyncio
 from typing import Any
 
 from fastapi import APIRouter
-from fastapi.responses import JSONResponse
+from fastapi.responses import JSONResponse, Response
 
 from app.api.deps import AdminDep, CallerDep, ResourcesDep, SessionDep
 from app.api.errors import Conflict, NotFound
@@ -90,10 +90,11 @@ async def register_domain(body: DomainCreate, resources: ResourcesDep, session: 
 
 @router.delete("/{domain_id}", status_code=204)
 async def delete_domain(domain_id: str, resources: ResourcesDep, session: SessionDep,
-                        caller: AdminDep) -> JSONResponse:
+                        caller: AdminDep) -> Response:
     if resources.library.get(domain_id) is not None:
         raise Conflict(f"'{domain_id}' is a built-in domain and cannot be deleted")
     if not await repo.delete_domain(session, domain_id=domain_id, tenant=caller.tenant):
         raise NotFound(f"no registered domain '{domain_id}'")
     await session.commit()
-    return JSONResponse(None, status_code=204)
+    # No body at all: a 204 with one ("null") breaks the HTTP/1.1 connection it is sent on.
+    return Response(status_code=204)

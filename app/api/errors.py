@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from http import HTTPStatus
 from typing import Any
 
 from fastapi import FastAPI, Request
@@ -103,7 +104,15 @@ def install(app: FastAPI) -> None:
     async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
         code = {404: "not_found", 405: "method_not_allowed", 413: "payload_too_large"}.get(
             exc.status_code, "http_error")
-        return problem(exc.status_code, code, str(exc.detail), str(exc.detail),
+        try:
+            title = HTTPStatus(exc.status_code).phrase
+        except ValueError:
+            title = "HTTP error"
+        detail = str(exc.detail)
+        if detail == title and exc.status_code in (404, 405):
+            # Starlette's detail repeats the title; say what was asked for instead.
+            detail = f"no route for {request.method} {request.url.path}"
+        return problem(exc.status_code, code, title, detail,
                        instance=request.url.path, headers=getattr(exc, "headers", None))
 
     @app.exception_handler(Exception)

@@ -48,12 +48,19 @@ async def list_jobs(
     return {"items": [job_view(j) for j in page.jobs], "next_cursor": page.next_cursor}
 
 
+def _matches(if_none_match: str, tag: str) -> bool:
+    """RFC 9110 If-None-Match: weak comparison, so ``"x"`` matches ``W/"x"``; ``*`` matches."""
+    opaque = tag.removeprefix("W/")
+    return any(t.strip() == "*" or t.strip().removeprefix("W/") == opaque
+               for t in if_none_match.split(","))
+
+
 @router.get("/{job_id}")
 async def get_job(job_id: str, session: SessionDep, caller: CallerDep,
                   if_none_match: Annotated[str | None, Header()] = None) -> Response:
     job = await _job_or_404(session, job_id, caller.tenant)
     tag = etag(job)
-    if if_none_match and tag in [t.strip() for t in if_none_match.split(",")]:
+    if if_none_match and _matches(if_none_match, tag):
         return Response(status_code=304, headers={"ETag": tag})
     count = await repo.count_attempts(session, job_id=job.id)
     return JSONResponse(job_view(job, attempts=count), headers={"ETag": tag})

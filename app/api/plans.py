@@ -19,6 +19,7 @@ from app.db.enums import JobStatus
 from app.db.enums import System as DBSystem
 from app.db.errors import IdempotencyKeyTakenError
 from app.db.models import Job
+from app.logging_setup import job_id_var
 from app.pipeline.domains import resolve_domain
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import run_fast
@@ -88,6 +89,7 @@ async def create_plan(
             status=JobStatus.QUEUED,
         )
         job_id = job.id
+        job_id_var.set(job_id)
         # The fast path holds the job like a worker would: if this process dies mid-request
         # the lease runs out and the sweeper hands the job to the slow system.
         await repo.claim_job(session, job_id=job_id, owner=resources.instance_id,

@@ -47,7 +47,7 @@ def success_chart(table: SuccessTable, path: Path) -> None:
         ax.set_ylabel("success rate (%)")
         ax.set_ylim(0, 105)
         ax.set_title("Plans valid on the ground truth, by domain and system")
-        ax.legend(fontsize="small")
+        ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.0, 1.0))
         fig.tight_layout()
         fig.savefig(path, dpi=120)
     finally:

@@ -76,7 +76,7 @@ def markdown(reports: Sequence[BenchReport], *, title: str = "Benchmark") -> str
     lines.append("| **average** | " + " | ".join(f"**{a}**" for a in averages) + " |")
     for report in reports:
         lines += ["", f"## {report.suite} — {report.system} (domain {report.domain})", "",
-                  f"{_num(report.solved)}/{report.total} solved "
+                  f"{report.to_json()['solved']}/{report.total} solved "
                   f"({100 * report.success_rate:.1f} %).", ""]
         lines.append("| task | status | runs ok | time s | extract s | plan s | repair s | "
                      "LLM calls | prompt tok | completion tok | rounds | plan len | optimal |")

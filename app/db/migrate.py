@@ -88,7 +88,7 @@ def make_migration_engine(database_url: str) -> AsyncEngine:
     engine = create_async_engine(database_url, poolclass=NullPool)
     if is_sqlite(database_url):
         event.listen(engine.sync_engine, "connect", _sqlite_migration_connect)
-        pass
+        event.listen(engine.sync_engine, "begin", _sqlite_begin_immediate)
     return engine
 
 
@@ -104,7 +104,7 @@ def _sqlite_migration_connect(
         cursor.close()
     # Let SQLAlchemy, not the sqlite3 module, decide where transactions begin (the module
     # would otherwise run DDL outside of any transaction).
-    pass
+    dbapi_connection.isolation_level = None
 
 
 def _sqlite_begin_immediate(connection: Connection) -> None:

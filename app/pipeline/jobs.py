@@ -12,6 +12,7 @@ from app.db import repo
 from app.db.enums import JobStatus
 from app.db.models import Job
 from app.db.types import utcnow
+from app.logging_setup import job_id_var
 from app.pipeline.records import FailureReason
 from app.pipeline.slow import SlowContext, TransientJobError, run_slow_job
 from app.queue import JobQueue
@@ -24,6 +25,7 @@ MAX_TRANSIENT_TRIES = 4
 async def handle_slow_job(ctx: SlowContext, job_id: str, *, owner: str, try_no: int) -> bool:
     """Run the slow system on a job. Returns True when the caller should retry later (a
     transient fault, and tries are left); the job is then back in the queue, unleased."""
+    job_id_var.set(job_id)
     try:
         await run_slow_job(ctx, job_id, owner=owner)
         return False
@@ -51,10 +53,13 @@ async def sweep(sessions: async_sessionmaker[AsyncSession], queue: JobQueue, *,
     Enqueueing is idempotent, so a job still in the queue is not run twice. Returns the count."""
     async with sessions() as session:
         jobs = await repo.stale_jobs(session, queued_grace_s=queued_grace_s)
-        ids = [j.id for j in jobs]
+        found = [(j.id, j.version) for j in jobs]
     count = 0
-    for job_id in ids:
-        if await queue.enqueue(job_id):
+    for job_id, version in found:
+        # A key per job version: the entry of a worker killed mid-job stays "in progress" in
+        # arq until its job timeout, and re-enqueueing under the same key would be a no-op.
+        # Two live entries for one job are harmless: the database lease lets one run it.
+        if await queue.enqueue(job_id, key=f"{job_id}:v{version}"):
             count += 1
     if count:
         log.info("sweeper re-enqueued jobs", extra={"count": count})

@@ -15,7 +15,6 @@ from typing import Any
 from app.planning.domain_spec import DomainSpec
 from app.planning.errors import ExtractionFormatError
 from app.planning.extraction import Extraction
-from app.planning.scene_graph import is_scene_graph, scene_graph_facts
 
 
 @dataclass(frozen=True)
@@ -37,6 +36,8 @@ def read_observation(spec: DomainSpec, observation: Any) -> Observation:
             {"objects": observation.get("objects", []), "init": observation.get("init", [])}
         )
         return Observation(facts=facts, kind="facts")
+    from app.planning.scene_graph import is_scene_graph, scene_graph_facts
+
     if is_scene_graph(observation):
         if spec.scene_graph is None:
             raise ExtractionFormatError(

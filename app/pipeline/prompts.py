@@ -18,12 +18,11 @@ from app.planning.schema import schema_text
 Message = dict[str, str]
 
 EXTRACT_SYSTEM = (
-    "Extract facts from a planning task; never plan. Answer with ONE JSON object "
-    '{"objects": [{"name", "type"}], "init": [{"predicate", "args"}], "goal": [{"predicate", '
-    '"args", "negated"?}]}, using only the types and predicates below. init: every fact true at '
-    "the start (omit false ones); goal: the facts that must hold at the end. Names: lower case, "
-    "letters, digits, - and _. Examples are in short form: type: name, ...; p(a, b) is "
-    '{"predicate": "p", "args": ["a", "b"]}; not p(a) has "negated": true.'
+    'Extract facts from a planning task; never plan. Answer with one JSON object {"objects", '
+    '"init", "goal"} using only the types and predicates below. init: every fact true at the '
+    "start (omit false ones); goal: what must hold at the end. Names: lower case, letters, "
+    'digits, - and _. Short form below: "type: a" is {"name": "a", "type": "type"}; p(a, b) is '
+    '{"predicate": "p", "args": ["a", "b"]}; not p(a) adds "negated": true.'
 )
 
 

@@ -16,6 +16,7 @@ an earlier one (no progress), or when it is cancelled.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import threading
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, replace
@@ -46,6 +47,10 @@ from app.planning.solve import SolverLimits
 
 class TransientJobError(Exception):
     """A fault worth retrying later (LLM 429/5xx/timeout, database gone): the queue retries."""
+
+
+class _LeaseLostError(Exception):
+    """Another worker holds the job now: this one's round must not be stored."""
 
 
 @dataclass(frozen=True)
@@ -153,7 +158,12 @@ async def _llm_round(ctx: SlowContext, state: _State, attempt: Attempt) -> tuple
                                               schema_name="repair")
     attempt = replace(attempt, llm_calls=(record,), model=record.model)
     if record.transient and record.parsed is None:
-        raise TransientJobError(record.error or "slow LLM unavailable")
+        # Stored like any round (the call is part of the history, and the round count bounds
+        # a model that keeps timing out); the caller then defers the next round.
+        reason = record.error or "the slow model is unavailable"
+        return replace(attempt, failure_reason=FailureReason.SLOW_LLM_ERROR,
+                       failure_message=reason,
+                       diagnostics=(Diagnostic(2, "repair_llm_unavailable", reason),)), None
     parsed = record.parsed
     if not isinstance(parsed, dict) or not isinstance(parsed.get("extraction"), dict):
         reason = record.error or record.parse_error or (
@@ -247,13 +257,25 @@ async def run_slow_job(ctx: SlowContext, job_id: str, *, owner: str) -> str | No
         try:
             attempt = await run_round(ctx, state, kind, cancel)
         finally:
-            watcher.cancel()
             cancel.set()
+            watcher.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await watcher
         if lost.is_set():
             return None  # another worker owns the job now; our round is discarded
-        final = await _store_round(ctx, state, attempt, owner)
+        try:
+            final = await _store_round(ctx, state, attempt, owner)
+        except _LeaseLostError:
+            return None
         if final is not None:
             return await _finished(ctx, job_id, final)
+        if _unavailable(attempt) and state.slow_rounds + 1 < ctx.max_rounds:
+            raise TransientJobError(attempt.failure_message)
+
+
+def _unavailable(attempt: Attempt) -> bool:
+    """True when the round failed only because the slow LLM could not be reached in time."""
+    return any(call.transient and call.parsed is None for call in attempt.llm_calls)
 
 
 def _stop_reason(ctx: SlowContext, state: _State) -> tuple[FailureReason, str] | None:
@@ -278,6 +300,12 @@ async def _store_round(ctx: SlowContext, state: _State, attempt: Attempt, owner:
                        ) -> JobStatus | None:
     job_id = state.job.id
     async with ctx.sessions() as session:
+        # Checked in the transaction that writes the round: the lease may have run out since
+        # the watcher last renewed it, and a round of a job another worker took over is dropped.
+        # The UPDATE holds the job row until commit, so no claim can slip in between.
+        if not await repo.renew_lease(session, job_id=job_id, owner=owner, lease_s=ctx.lease_s):
+            await session.rollback()
+            raise _LeaseLostError(job_id)
         repeated = (
             attempt.problem_pddl is not None
             and repo.pddl_sha256(attempt.problem_pddl) in state.revisions

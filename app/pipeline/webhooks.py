@@ -44,9 +44,11 @@ async def deliver(sessions: async_sessionmaker[AsyncSession], http: httpx.AsyncC
     if job is None or not job.webhook_url:
         return False
     body = json.dumps(job_payload(job), separators=(",", ":"), sort_keys=True).encode()
-    secret = job.webhook_secret or default_secret or ""
-    headers = {"Content-Type": "application/json", SIGNATURE_HEADER: sign(secret, body),
-               "X-Duplex-Job": job.id}
+    secret = job.webhook_secret or default_secret
+    headers = {"Content-Type": "application/json", "X-Duplex-Job": job.id}
+    if secret:
+        # No secret, no signature: an HMAC under an empty key would look verifiable and is not.
+        headers[SIGNATURE_HEADER] = sign(secret, body)
     for attempt_no in range(1, MAX_DELIVERIES + 1):
         status: int | None = None
         error: str | None = None

@@ -1,0 +1,206 @@
+"""Helpers for the HTTP API tests (test_api*.py): servers, keys, problem bodies, SSE.
+
+No tests here. The API tests run real ``duplex serve`` processes (see conftest.start_server) and
+talk to them over HTTP with httpx; several servers start at once because a start-up costs a few
+seconds of CPU (the domain library solves every worked example).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+import warnings
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+from conftest import BENCH, POSTGRES_URL, ROOT, Server, fresh_postgres_database, start_server
+
+BLOCKS = BENCH / "llmp" / "blocksworld"
+P02_TASK = (BLOCKS / "p02.nl").read_text()
+P02_PROBLEM = (BLOCKS / "p02.pddl").read_text()
+BENCH_DOMAIN = (BLOCKS / "domain.pddl").read_text()
+"""The benchmark's own domain text: named ``blocksworld-4ops``, unlike the built-in."""
+
+# The offline rule-based extractor reads the state but not this goal phrasing: the fast path
+# ends with an empty goal (invalid_extraction) and the job goes to the slow system.
+UNREAD_GOAL_TASK = (
+    "You have 3 blocks. b1 is on the table. b2 is on the table. b3 is on top of b1. "
+    "b2 is clear. b3 is clear. Your arm is empty. Your goal is to have b1 resting upon b2."
+)
+UNREAD_GOAL_EXTRACTION: dict[str, Any] = {
+    "objects": [{"name": n, "type": "object"} for n in ("b1", "b2", "b3")],
+    "init": [
+        {"predicate": "on-table", "args": ["b1"]},
+        {"predicate": "on-table", "args": ["b2"]},
+        {"predicate": "on", "args": ["b3", "b1"]},
+        {"predicate": "clear", "args": ["b2"]},
+        {"predicate": "clear", "args": ["b3"]},
+        {"predicate": "arm-empty", "args": []},
+    ],
+    "goal": [{"predicate": "on", "args": ["b1", "b2"]}],
+}
+
+PROBLEM_KEYS = {"type", "title", "status", "detail", "code"}
+FINAL = {"succeeded", "failed", "cancelled"}
+
+
+def backend_params() -> list[Any]:
+    """Module-scoped backends: SQLite always, PostgreSQL when the test script started one."""
+    return ["sqlite", pytest.param("postgres", marks=pytest.mark.skipif(
+        not POSTGRES_URL, reason="no PostgreSQL here (DUPLEX_TEST_POSTGRES_URL unset)"))]
+
+
+def _cli(database_url: str, *args: str) -> subprocess.Popen[str]:
+    import os
+
+    return subprocess.Popen([sys.executable, "-m", "app.cli", *args], cwd=ROOT, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            env={**os.environ, "DATABASE_URL": database_url})
+
+
+def _finish(proc: subprocess.Popen[str]) -> str:
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    return out
+
+
+def new_databases(backend: str, folders: list[Path], *, migrate: bool = True) -> list[str]:
+    """Fresh databases of the given backend, one per folder, migrated (in parallel) with
+    ``duplex migrate`` if asked. The embedded SQLite default also migrates itself."""
+    urls = []
+    for folder in folders:
+        folder.mkdir(parents=True, exist_ok=True)
+        urls.append(fresh_postgres_database() if backend == "postgres"
+                    else f"sqlite+aiosqlite:///{folder / 'duplex.db'}")
+    if migrate:
+        for proc in [_cli(url, "migrate") for url in urls]:
+            _finish(proc)
+    return urls
+
+
+def new_database(backend: str, folder: Path, *, migrate: bool = True) -> str:
+    (url,) = new_databases(backend, [folder], migrate=migrate)
+    return url
+
+
+def create_keys(database_url: str, *specs: tuple[str, bool]) -> list[str]:
+    """Create API keys with ``duplex keys create`` (in parallel, on a migrated database);
+    return their secrets."""
+    procs = [_cli(database_url, "keys", "create", "--tenant", tenant, "--json",
+                  *(["--admin"] if admin else []))
+             for tenant, admin in specs]
+    secrets = []
+    for (tenant, admin), proc in zip(specs, procs, strict=True):
+        data = json.loads(_finish(proc))
+        assert data["tenant"] == tenant and data["admin"] is admin
+        assert data["key"].startswith("dpx_")
+        secrets.append(str(data["key"]))
+    return secrets
+
+
+def launch(folder: Path, database_url: str, env: dict[str, str] | None = None, *,
+           host: str = "127.0.0.1") -> Server:
+    """Start a server process without waiting for it (see wait_up)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    with warnings.catch_warnings():
+        # conftest.start_server leaves its log file object to the garbage collector (the child
+        # has its own descriptor): not a leak worth failing on.
+        warnings.simplefilter("ignore", ResourceWarning)
+        return start_server(folder, database_url=database_url, env=env, host=host,
+                            expect_up=False)
+
+
+def wait_up(server: Server, timeout_s: float = 90.0) -> Server:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if server.process.poll() is not None:
+            raise RuntimeError(f"server exited: {server.log.read_text()[-3000:]}")
+        try:
+            if httpx.get(server.url + "/healthz", timeout=1).status_code == 200:
+                return server
+        except httpx.HTTPError:
+            pass
+        time.sleep(0.1)
+    server.stop()
+    raise RuntimeError(f"server did not start: {server.log.read_text()[-3000:]}")
+
+
+def restart(server: Server, folder: Path) -> Server:
+    """Stop the process and start a new one on the same database and settings."""
+    server.stop()
+    assert server.process.returncode is not None
+    return wait_up(launch(folder, server.env["DATABASE_URL"], server.env))
+
+
+def assert_problem(response: httpx.Response, status: int, code: str | None = None
+                   ) -> dict[str, Any]:
+    """Every 4xx/5xx is an RFC 9457 problem: its media type and its five members."""
+    assert response.status_code == status, response.text
+    assert response.headers["content-type"].startswith("application/problem+json")
+    body: dict[str, Any] = response.json()
+    assert set(body) >= PROBLEM_KEYS, body
+    assert body["status"] == status
+    assert body["type"].endswith("/" + body["code"])
+    assert body["title"] and body["detail"]
+    if code is not None:
+        assert body["code"] == code, body
+    return body
+
+
+def wait_final(client: httpx.Client, job_id: str, timeout_s: float = 30.0) -> dict[str, Any]:
+    deadline = time.monotonic() + timeout_s
+    while True:
+        body: dict[str, Any] = client.get(f"/v1/jobs/{job_id}").raise_for_status().json()
+        if body["status"] in FINAL:
+            return body
+        assert time.monotonic() < deadline, f"job still {body['status']}: {body}"
+        time.sleep(0.1)
+
+
+def wait_status(client: httpx.Client, job_id: str, status: str, timeout_s: float = 15.0
+                ) -> dict[str, Any]:
+    deadline = time.monotonic() + timeout_s
+    while True:
+        body: dict[str, Any] = client.get(f"/v1/jobs/{job_id}").raise_for_status().json()
+        if body["status"] == status:
+            return body
+        assert body["status"] not in FINAL, body
+        assert time.monotonic() < deadline, f"job still {body['status']}: {body}"
+        time.sleep(0.05)
+
+
+@dataclass(frozen=True)
+class Event:
+    event: str
+    data: dict[str, Any]
+    id: str | None
+
+
+def sse_events(client: httpx.Client, path: str, timeout_s: float = 30.0) -> Iterator[Event]:
+    """Read a server-sent event stream to its end (the server closes it)."""
+    with client.stream("GET", path, timeout=timeout_s) as response:
+        assert response.status_code == 200, response.read()
+        assert response.headers["content-type"].startswith("text/event-stream")
+        fields: dict[str, str] = {}
+        data: list[str] = []
+        for line in response.iter_lines():
+            if line == "":
+                if data:
+                    yield Event(fields.get("event", "message"), json.loads("\n".join(data)),
+                                fields.get("id"))
+                fields, data = {}, []
+                continue
+            if line.startswith(":"):
+                continue
+            name, _, value = line.partition(":")
+            value = value[1:] if value.startswith(" ") else value
+            if name == "data":
+                data.append(value)
+            else:
+                fields[name] = value
