@@ -14,7 +14,6 @@ from pathlib import Path
 
 import httpx
 import pytest
-
 from fake_llm import fake_llm  # noqa: F401  (the scripted OpenAI-compatible server fixture)
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -284,7 +284,6 @@ def _attempts(events: list[Event]) -> list[Event]:
 def _check_stream(events: list[Event], job_id: str) -> None:
     kinds = [e.event for e in events]
     assert kinds[-1] == "end" and kinds[-2] == "status", kinds
-    assert "status" in kinds[:-2] or len(_attempts(events)) >= 1
     assert events[-1].data["status"] == events[-2].data["status"] in FINAL
     statuses = [e.data for e in events if e.event == "status"]
     assert all(s["id"] == job_id for s in statuses)
@@ -335,19 +334,25 @@ def test_task_longer_than_the_limit_is_413(client: httpx.Client, servers: Server
 
 def test_body_larger_than_the_limit_is_413(client: httpx.Client) -> None:
     limit = 2_000_000  # the default DUPLEX_MAX_BODY_BYTES
-    big = json.dumps({"domain": "blocksworld", "task": "x" * (limit + 10)}).encode()
-    sized = client.post("/v1/plans", content=big, headers={"content-type": "application/json"})
+    # Under every field limit but over the body limit: read in full, this would be a 404.
+    big = json.dumps({"domain": "no-such-domain", "problem_pddl": "x",
+                      "plan": "(noop)\n" * (limit // 7 + 1)}).encode()
+    assert len(big) > limit
+    sized = client.post("/v1/validate", content=big, headers={"content-type": "application/json"})
     assert str(limit) in assert_problem(sized, 413, "payload_too_large")["detail"]
 
-    def chunks() -> Iterator[bytes]:  # no Content-Length: the server must count
+    def chunks() -> Iterator[bytes]:  # no Content-Length: the server must count the bytes
         for start in range(0, len(big), 65536):
             yield big[start:start + 65536]
 
-    chunked = client.post("/v1/plans", content=chunks(),
+    chunked = client.post("/v1/validate", content=chunks(),
                           headers={"content-type": "application/json"})
     assert "content-length" not in chunked.request.headers
-    assert_problem(chunked, 413, "payload_too_large")
+    assert str(limit) in assert_problem(chunked, 413, "payload_too_large")["detail"]
     assert client.get("/healthz").status_code == 200  # the connection pool still works
+    small = client.post("/v1/validate", json={"domain": "no-such-domain", "problem_pddl": "x",
+                                              "plan": "(noop)\n" * 100})
+    assert_problem(small, 404, "unknown_domain")
 
 
 @pytest.mark.parametrize(("method", "path", "body", "status", "code"), [

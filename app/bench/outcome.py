@@ -34,9 +34,18 @@ class TaskOutcome:
     planning_s: float = 0.0
     repair_s: float = 0.0
     llm_calls: int = 0
+    """Every LLM call of the run, both systems' (so too the tokens)."""
     prompt_tokens: int = 0
     completion_tokens: int = 0
     rounds: int = 0
+    slow_llm_calls: int = 0
+    """The slow system's part of ``llm_calls`` (``full`` only; so too its tokens)."""
+    slow_prompt_tokens: int = 0
+    slow_completion_tokens: int = 0
+    fast_status: str | None = None
+    """``full`` only: ``ok`` when the fast attempt validated a plan, else its failure reason."""
+    job_id: str | None = None
+    """``full`` only: the slow job in the bench database (``--out DIR``), to replay it."""
     plan_length: int | None = None
     plan_cost: int | None = None
     """The plan's cost on the ground truth (its length in unit-cost domains)."""
@@ -86,7 +95,8 @@ class TaskResult:
         if len(self.runs) == 1:
             return {**first, "runs": 1, "successes": self.successes}
         means = ("time_s", "extraction_s", "planning_s", "repair_s", "llm_calls",
-                 "prompt_tokens", "completion_tokens", "rounds")
+                 "prompt_tokens", "completion_tokens", "rounds", "slow_llm_calls",
+                 "slow_prompt_tokens", "slow_completion_tokens")
         lengths = [r.plan_length for r in self.runs if r.plan_length is not None and r.valid]
         return {
             **first,

@@ -13,6 +13,7 @@ from collections.abc import Awaitable, Callable, Sequence
 from dataclasses import dataclass, replace
 
 from app.bench.baselines import run_llm_as_planner, run_llm_plus_p
+from app.bench.full import run_full
 from app.bench.outcome import (
     ERROR,
     INVALID_ON_GROUND_TRUTH,
@@ -29,7 +30,6 @@ from app.bench.systems import (
     SystemRun,
     ground_truth_text,
     run_fast_system,
-    run_full,
     run_oracle,
 )
 from app.planning.domain_spec import DomainSpec
@@ -86,14 +86,16 @@ class BenchJob:
 
 def judge(suite: Suite, task: SuiteTask, run: SystemRun, elapsed: float) -> TaskOutcome:
     """Turn a system's answer into the task's outcome: is its plan valid on the ground truth?"""
-    calls = run.llm_calls
+    usage, slow = run.usage, run.slow_usage
     base = TaskOutcome(
         id=task.id, status=run.failure or ERROR, valid=False, time_s=elapsed,
         message=run.message[:300], system_used=run.system_used or None,
         extraction_s=run.extraction_s, planning_s=run.planning_s, repair_s=run.repair_s,
-        llm_calls=len(calls), prompt_tokens=sum(c.prompt_tokens or 0 for c in calls),
-        completion_tokens=sum(c.completion_tokens or 0 for c in calls), rounds=run.rounds,
-        gt_cost=task.gt_cost,
+        llm_calls=usage.calls, prompt_tokens=usage.prompt_tokens,
+        completion_tokens=usage.completion_tokens, rounds=run.rounds,
+        slow_llm_calls=slow.calls, slow_prompt_tokens=slow.prompt_tokens,
+        slow_completion_tokens=slow.completion_tokens, fast_status=run.fast_status,
+        job_id=run.job_id, gt_cost=task.gt_cost,
     )
     if run.plan is None:
         return base

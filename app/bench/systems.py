@@ -1,19 +1,18 @@
 """The systems a benchmark compares, each reduced to one ``SystemRun``: a plan or why not.
 
 ``oracle`` (the ground truth's own facts through our pipeline: the ceiling any extractor can
-reach), ``rules`` (the offline extractor), ``fast`` (the small LLM), ``full`` (fast, then the
-slow system on failure). The two LLM baselines live in ``app.bench.baselines``. The plan is
-judged on the ground truth by the runner, never here.
+reach), ``rules`` (the offline extractor), ``fast`` (the small LLM). ``full`` (fast, then the
+slow system on failure) lives in ``app.bench.full``, the two LLM baselines in
+``app.bench.baselines``. The plan is judged on the ground truth by the runner, never here.
 """
 
 from __future__ import annotations
 
 import asyncio
-import importlib
-from collections.abc import Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Any
 
+from app.bench.slow_db import SlowStore
 from app.bench.suite import Suite, SuiteTask
 from app.llm.client import LLMClient
 from app.llm.records import LLMCallRecord
@@ -23,8 +22,6 @@ from app.pipeline.records import Attempt, FailureReason, System
 from app.planning.domain_spec import DomainSpec
 from app.planning.extraction import Extraction
 from app.planning.pddl import parse_domain, parse_task, rename_problem_domain
-
-SLOW_UNAVAILABLE = "slow system not available"
 
 
 @dataclass(frozen=True)
@@ -39,10 +36,37 @@ class BenchContext:
     budget: PlannerBudget
     """The planner budget of the fast path and the baselines."""
     slow_budget: PlannerBudget
+    """The slow system's planner budget (DUPLEX_SLOW_PLANNER_TIME_LIMIT_S), for ``full``."""
     max_rounds: int = 4
+    """The slow system's repair rounds (DUPLEX_MAX_REPAIR_ROUNDS)."""
+    slow_store: SlowStore | None = None
+    """The bench-private database ``full`` runs its slow jobs in; None when ``full`` is not run."""
 
     def fast_context(self, *, use_llm: bool) -> FastContext:
         return FastContext(llm=self.llm if use_llm else None, planner_slots=self.planner_slots)
+
+
+@dataclass(frozen=True)
+class LLMUsage:
+    """LLM calls and the tokens the server reported for them."""
+
+    calls: int = 0
+    prompt_tokens: int = 0
+    completion_tokens: int = 0
+
+    @classmethod
+    def of(cls, tokens: Iterable[tuple[int | None, int | None]]) -> LLMUsage:
+        """Sum (prompt, completion) token pairs, one a call (None: the server said nothing)."""
+        pairs = list(tokens)
+        return cls(len(pairs), sum(p or 0 for p, _ in pairs), sum(c or 0 for _, c in pairs))
+
+    @classmethod
+    def of_records(cls, records: Iterable[LLMCallRecord]) -> LLMUsage:
+        return cls.of((r.prompt_tokens, r.completion_tokens) for r in records)
+
+    def __add__(self, other: LLMUsage) -> LLMUsage:
+        return LLMUsage(self.calls + other.calls, self.prompt_tokens + other.prompt_tokens,
+                        self.completion_tokens + other.completion_tokens)
 
 
 @dataclass(frozen=True)
@@ -57,6 +81,9 @@ class SystemRun:
     system_used: str = ""
     """Which part produced the final answer: fast, slow, oracle, llm-as-planner, llm+p."""
     llm_calls: tuple[LLMCallRecord, ...] = ()
+    """The calls made in this process: every call, except the slow system's (``slow_usage``)."""
+    slow_usage: LLMUsage = LLMUsage()
+    """The slow system's calls (``full`` only), read back from its job's history."""
     extraction_s: float = 0.0
     """Time the LLM (or the rules) spent turning the task into facts or PDDL."""
     planning_s: float = 0.0
@@ -65,6 +92,15 @@ class SystemRun:
     """Wall time of the slow system's rounds (``full`` only)."""
     rounds: int = 0
     """Repair rounds the slow system used."""
+    fast_status: str | None = None
+    """``full`` only: ``ok`` when the fast attempt validated its plan, else its failure reason."""
+    job_id: str | None = None
+    """``full`` only: the slow job in the bench database, when the fast attempt failed."""
+
+    @property
+    def usage(self) -> LLMUsage:
+        """Every LLM call of the run, both systems'."""
+        return LLMUsage.of_records(self.llm_calls) + self.slow_usage
 
 
 def from_attempt(attempt: Attempt, *, system_used: str | None = None) -> SystemRun:
@@ -102,72 +138,3 @@ async def run_fast_system(ctx: BenchContext, spec: DomainSpec, task: SuiteTask, 
     attempt = await run_fast(ctx.fast_context(use_llm=use_llm), spec, task.text,
                              task.observation, budget=ctx.budget)
     return from_attempt(attempt)
-
-
-async def run_full(ctx: BenchContext, spec: DomainSpec, task: SuiteTask) -> SystemRun:
-    """Fast, then the slow system on failure (``app.pipeline.slow``, see ``_slow_entry``)."""
-    first = await run_fast(ctx.fast_context(use_llm=True), spec, task.text, task.observation,
-                           budget=ctx.budget)
-    fast = from_attempt(first)
-    if first.succeeded:
-        return fast
-    entry = _slow_entry()
-    if entry is None:
-        return SystemRun(plan=None, failure="error", message=SLOW_UNAVAILABLE,
-                         system_used="fast", llm_calls=fast.llm_calls,
-                         extraction_s=fast.extraction_s, planning_s=fast.planning_s)
-    run_slow, slow_context = entry
-    loop = asyncio.get_running_loop()
-    started = loop.time()
-    try:
-        context = slow_context(llm=ctx.slow_llm, planner_slots=ctx.planner_slots,
-                               max_rounds=ctx.max_rounds)
-        result = await run_slow(context, spec, task.text, task.observation, first,
-                                budget=ctx.slow_budget)
-    except TypeError as exc:  # the slow module exists but speaks another interface
-        return SystemRun(plan=None, failure="error", message=f"{SLOW_UNAVAILABLE}: {exc}",
-                         system_used="fast")
-    repair_s = loop.time() - started
-    attempts = _attempts_of(result)
-    if not attempts:
-        return SystemRun(plan=None, failure=str(FailureReason.NO_PROGRESS),
-                         message="the slow system made no attempt", system_used="slow",
-                         llm_calls=fast.llm_calls, extraction_s=fast.extraction_s,
-                         planning_s=fast.planning_s, repair_s=repair_s)
-    last = attempts[-1]
-    slow = from_attempt(last, system_used="slow")
-    calls = fast.llm_calls + tuple(c for a in attempts for c in a.llm_calls)
-    return SystemRun(
-        plan=slow.plan, failure=slow.failure, message=slow.message, system_used="slow",
-        llm_calls=calls, extraction_s=fast.extraction_s,
-        planning_s=fast.planning_s + sum(a.timings.get("planner_s", 0.0) for a in attempts),
-        repair_s=repair_s, rounds=max(a.round for a in attempts),
-    )
-
-
-def _slow_entry() -> tuple[Any, Any] | None:
-    """``(run_slow, SlowContext)`` from ``app.pipeline.slow``, or None while it lacks them.
-
-    The interface ``full`` expects: ``SlowContext(llm=LLMClient | None, planner_slots=Semaphore,
-    max_rounds=int)`` and ``async run_slow(ctx, spec, task_text, observation, first_attempt, *,
-    budget=PlannerBudget)`` returning the slow system's attempts (a sequence of ``Attempt``, or an
-    object with ``.attempts``), the last one being its answer.
-    """
-    try:
-        module = importlib.import_module("app.pipeline.slow")
-    except ImportError:
-        return None
-    run_slow = getattr(module, "run_slow", None)
-    slow_context = getattr(module, "SlowContext", None)
-    if not callable(run_slow) or not callable(slow_context):
-        return None
-    return run_slow, slow_context
-
-
-def _attempts_of(result: Any) -> Sequence[Attempt]:
-    if isinstance(result, Attempt):
-        return (result,)
-    attempts = getattr(result, "attempts", result)
-    if isinstance(attempts, Sequence):
-        return tuple(a for a in attempts if isinstance(a, Attempt))
-    return ()
