@@ -4,6 +4,10 @@ from __future__ import annotations
 
 from enum import StrEnum
 
+from app.outcomes import FailureReason, System
+
+__all__ = ["FINAL_STATUSES", "AttemptOutcome", "FailureReason", "JobStatus", "System", "check_in"]
+
 
 class JobStatus(StrEnum):
     QUEUED = "queued"
@@ -21,32 +25,9 @@ class JobStatus(StrEnum):
 FINAL_STATUSES = frozenset({JobStatus.SUCCEEDED, JobStatus.FAILED, JobStatus.CANCELLED})
 
 
-class System(StrEnum):
-    """Which half of DUPLEX produced an attempt (or solved a job)."""
-
-    FAST = "fast"
-    SLOW = "slow"
-
-
 class AttemptOutcome(StrEnum):
     SUCCEEDED = "succeeded"
     FAILED = "failed"
-
-
-class FailureReason(StrEnum):
-    """Typed reasons a job or an attempt failed (stored as plain strings, so the pipeline may
-    record a reason not listed here without a migration)."""
-
-    EXTRACTION_ERROR = "extraction_error"
-    INVALID_EXTRACTION = "invalid_extraction"
-    UNSOLVABLE = "unsolvable"
-    PLANNER_TIMEOUT = "planner_timeout"
-    INVALID_PLAN = "invalid_plan"
-    SLOW_MODEL_REQUIRED = "slow_model_required"
-    NO_PROGRESS = "no_progress"
-    ROUNDS_EXHAUSTED = "rounds_exhausted"
-    SLOW_LLM_ERROR = "slow_llm_error"
-    CANCELLED = "cancelled"
 
 
 def check_in(column: str, enum_cls: type[StrEnum]) -> str:

@@ -4,37 +4,17 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from enum import StrEnum
 from types import MappingProxyType
 from typing import Any
 
 from app.llm.client import LLMCallRecord
+from app.outcomes import FailureReason, System
 from app.planning.diagnostics import Diagnostic
 from app.planning.extraction import Extraction
 from app.planning.solve import SolveResult
 from app.planning.validate import ValidationResult
 
-
-class FailureReason(StrEnum):
-    EXTRACTION_ERROR = "extraction_error"
-    """No extraction could be had (LLM unreachable, answer not JSON, rules found nothing)."""
-    INVALID_EXTRACTION = "invalid_extraction"
-    """Level 1 left errors (unknown predicates, untyped objects, empty goal...)."""
-    UNSOLVABLE = "unsolvable"
-    PLANNER_TIMEOUT = "planner_timeout"
-    PLANNER_MEMOUT = "planner_memout"
-    PLANNER_ERROR = "planner_error"
-    INVALID_PLAN = "invalid_plan"
-    CANCELLED = "cancelled"
-    SLOW_MODEL_REQUIRED = "slow_model_required"
-    NO_PROGRESS = "no_progress"
-    ROUNDS_EXHAUSTED = "rounds_exhausted"
-    SLOW_LLM_ERROR = "slow_llm_error"
-
-
-class System(StrEnum):
-    FAST = "fast"
-    SLOW = "slow"
+__all__ = ["Attempt", "FailureReason", "System"]
 
 
 @dataclass(frozen=True)

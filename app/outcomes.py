@@ -1,0 +1,31 @@
+"""The closed sets of outcomes the pipeline reports and the database stores."""
+
+from __future__ import annotations
+
+from enum import StrEnum
+
+
+class System(StrEnum):
+    """Which half of DUPLEX produced an attempt (or solved a job)."""
+
+    FAST = "fast"
+    SLOW = "slow"
+
+
+class FailureReason(StrEnum):
+    """Typed reasons a job or an attempt failed."""
+
+    EXTRACTION_ERROR = "extraction_error"
+    """No extraction could be had (LLM unreachable, answer not JSON, rules found nothing)."""
+    INVALID_EXTRACTION = "invalid_extraction"
+    """Level 1 left errors (unknown predicates, untyped objects, empty goal...)."""
+    UNSOLVABLE = "unsolvable"
+    PLANNER_TIMEOUT = "planner_timeout"
+    PLANNER_MEMOUT = "planner_memout"
+    PLANNER_ERROR = "planner_error"
+    INVALID_PLAN = "invalid_plan"
+    CANCELLED = "cancelled"
+    SLOW_MODEL_REQUIRED = "slow_model_required"
+    NO_PROGRESS = "no_progress"
+    ROUNDS_EXHAUSTED = "rounds_exhausted"
+    SLOW_LLM_ERROR = "slow_llm_error"
