@@ -87,10 +87,11 @@ def start_server(tmp: Path, *, database_url: str, env: dict[str, str] | None = N
     if "REDIS_URL" not in (env or {}):
         full_env.pop("REDIS_URL", None)
     log = tmp / f"server-{port}.log"
-    process = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", "serve", "--host", host, "--port", str(port)],
-        cwd=ROOT, env=full_env, stdout=log.open("wb"), stderr=subprocess.STDOUT,
-    )
+    with log.open("wb") as log_file:  # the child keeps its own copy of the descriptor
+        process = subprocess.Popen(
+            [sys.executable, "-m", "app.cli", "serve", "--host", host, "--port", str(port)],
+            cwd=ROOT, env=full_env, stdout=log_file, stderr=subprocess.STDOUT,
+        )
     server = Server(f"http://127.0.0.1:{port}", process, full_env, log)
     if not expect_up:
         return server

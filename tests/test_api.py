@@ -9,6 +9,7 @@ test_api_security.py.
 from __future__ import annotations
 
 import json
+import os
 import threading
 import time
 import uuid
@@ -457,14 +458,15 @@ def test_validate_valid_and_invalid_plans(client: httpx.Client) -> None:
 
 def test_domains_list_and_detail(client: httpx.Client) -> None:
     items = client.get("/v1/domains").json()["items"]
-    on_disk = sorted(p.parent.name for p in (ROOT / "domains").glob("*/domain.yaml"))
+    folder = Path(os.environ.get("DUPLEX_DOMAINS_DIR") or ROOT / "domains")  # as the server
+    on_disk = sorted(p.parent.name for p in folder.glob("*/domain.yaml"))
     assert sorted(d["id"] for d in items) == on_disk
     assert all(d["builtin"] is True and d["title"] and d["planner_config"] for d in items)
 
     detail = client.get("/v1/domains/blocksworld")
     assert detail.status_code == 200
     body = detail.json()
-    assert body["pddl"] == (ROOT / "domains" / "blocksworld" / "domain.pddl").read_text()
+    assert body["pddl"] == (folder / "blocksworld" / "domain.pddl").read_text()
     assert set(body["predicates"]) == {"on", "on-table", "clear", "holding", "arm-empty"}
     assert body["predicates"]["on"]["arg_types"] == [["object"], ["object"]]
     assert set(body["actions"]) == {"pickup", "putdown", "stack", "unstack"}

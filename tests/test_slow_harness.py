@@ -252,10 +252,23 @@ class Service:
         self.server.stop()
 
 
+def blocksworld_only(tmp: Path) -> Path:
+    """A domains folder holding just the built-in blocksworld (a link, not a copy): these tests
+    need no other domain, and the service starts faster when it validates only one."""
+    folder = tmp / "domains"
+    if not folder.exists():
+        folder.mkdir(parents=True)
+        (folder / "blocksworld").symlink_to(ROOT / "domains" / "blocksworld",
+                                            target_is_directory=True)
+    return folder
+
+
 def service_env(*, mark: str, database_url: str, redis_url: str | None,
                 slow_url: str | None, fast_url: str | None, **extra: str) -> dict[str, str]:
+    database_path = Path(database_url.removeprefix("sqlite+aiosqlite:///"))
     env = {
         "DATABASE_URL": database_url,
+        "DUPLEX_DOMAINS_DIR": str(blocksworld_only(database_path.parent)),
         "DUPLEX_TEST_MARK": mark,
         "DUPLEX_SWEEP_INTERVAL_S": "1",
         "DUPLEX_JOB_LEASE_S": "3",

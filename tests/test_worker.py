@@ -4,6 +4,7 @@ LLMs are scripted fakes over HTTP."""
 
 from __future__ import annotations
 
+import time
 import uuid
 from collections.abc import Iterator
 from pathlib import Path
@@ -15,6 +16,7 @@ from test_slow_harness import (
     GOOD_EXTRACTION,
     MISSING_ARM_EMPTY,
     attempts,
+    blocksworld_only,
     db_rows,
     marked_processes,
     post_plan,
@@ -125,6 +127,8 @@ def test_redis_down_fast_path_still_answers_and_queued_jobs_complete_later(
                 for job_id in queued_ids:
                     assert client.get(f"/v1/jobs/{job_id}").json()["status"] == "queued"
                 assert not any(bad in r.last_user_message for r in slow.requests)
+                time.sleep(1.5)  # several of the worker's queue polls fail meanwhile
+                assert service.workers[0].process.poll() is None, service.workers[0].output()
 
                 redis.start()  # the same port: the sweeper finds the queued jobs, enqueues them
                 for job_id in queued_ids:
@@ -143,7 +147,6 @@ async def test_a_worker_that_loses_its_lease_mid_round_stores_nothing(
 
     import httpx
 
-    from app.config import BUILTIN_DOMAINS_DIR
     from app.db import repo
     from app.db.migrate import upgrade_to_head
     from app.db.session import make_engine, make_sessionmaker
@@ -158,7 +161,7 @@ async def test_a_worker_that_loses_its_lease_mid_round_stores_nothing(
     database = tmp_path / "lease.db"
     url = f"sqlite+aiosqlite:///{database}"
     await upgrade_to_head(url)
-    library = await asyncio.to_thread(load_library, BUILTIN_DOMAINS_DIR, validate=False)
+    library = await asyncio.to_thread(load_library, blocksworld_only(tmp_path))
     spec = library.get("blocksworld")
     assert spec is not None
     engine = make_engine(url)

@@ -14,6 +14,10 @@ from typing import Any
 
 from arq import Retry
 from arq.connections import RedisSettings
+from redis.asyncio.retry import Retry as RedisRetry
+from redis.backoff import ExponentialBackoff
+from redis.exceptions import ConnectionError as RedisConnectionError
+from redis.exceptions import TimeoutError as RedisTimeoutError
 
 from app.config import Settings
 from app.pipeline.jobs import MAX_TRANSIENT_TRIES, handle_slow_job, sweep
@@ -22,6 +26,9 @@ from app.resources import Resources, open_resources
 
 _SETTINGS = Settings()
 log = logging.getLogger("duplex.worker")
+
+REDIS_RETRY_CAP_S = 5.0
+"""Longest wait between two tries to reach Redis again: how soon a worker notices it is back."""
 
 
 async def _sweep_forever(resources: Resources) -> None:
@@ -66,6 +73,20 @@ async def slow_job(ctx: dict[str, Any], job_id: str) -> str:
     return "done"
 
 
+def _redis_settings(settings: Settings) -> RedisSettings:
+    """Redis for a worker: while Redis is away, every command waits and retries (backoff capped
+    at a few seconds) instead of failing. Without this arq's poll loop dies on the first refused
+    connection and a Redis restart takes every worker down with it; with it the workers carry
+    on where they were, and the sweeper re-enqueues what the API could not queue meanwhile."""
+    redis_settings = RedisSettings.from_dsn(settings.redis_url or "redis://localhost:6379/0")
+    # OSError too: a refused connect surfaces as one inside redis-py's connect retry.
+    errors: tuple[type[Exception], ...] = (RedisConnectionError, RedisTimeoutError, OSError)
+    redis_settings.retry = RedisRetry(ExponentialBackoff(cap=REDIS_RETRY_CAP_S, base=0.1),
+                                      retries=-1, supported_errors=errors)  # type: ignore[arg-type]
+    redis_settings.retry_on_error = list(errors)
+    return redis_settings
+
+
 def _job_timeout(settings: Settings) -> int:
     # A little above rounds x (LLM timeout with retries + planner limit).
     per_round = settings.llm_timeout_s * (settings.llm_max_retries + 1) \
@@ -77,7 +98,7 @@ class WorkerSettings:
     functions = [slow_job]
     on_startup = startup
     on_shutdown = shutdown
-    redis_settings = RedisSettings.from_dsn(_SETTINGS.redis_url or "redis://localhost:6379/0")
+    redis_settings = _redis_settings(_SETTINGS)
     max_jobs = _SETTINGS.worker_concurrency
     job_timeout = _job_timeout(_SETTINGS)
     max_tries = MAX_TRANSIENT_TRIES + 1

@@ -102,8 +102,8 @@ def install(app: FastAPI) -> None:
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
-        code = {404: "not_found", 405: "method_not_allowed", 413: "payload_too_large"}.get(
-            exc.status_code, "http_error")
+        code = {400: "invalid_body", 404: "not_found", 405: "method_not_allowed",
+                413: "payload_too_large"}.get(exc.status_code, "http_error")
         try:
             title = HTTPStatus(exc.status_code).phrase
         except ValueError:
@@ -112,6 +112,11 @@ def install(app: FastAPI) -> None:
         if detail == title and exc.status_code in (404, 405):
             # Starlette's detail repeats the title; say what was asked for instead.
             detail = f"no route for {request.method} {request.url.path}"
+        elif exc.status_code == 400 and detail == "There was an error parsing the body":
+            # FastAPI's words for a body it could not read at all; its cause says why.
+            detail = ("the JSON body is nested too deeply to parse"
+                      if isinstance(exc.__cause__, RecursionError)
+                      else "the request body could not be decoded: send UTF-8 JSON")
         return problem(exc.status_code, code, title, detail,
                        instance=request.url.path, headers=getattr(exc, "headers", None))
 

@@ -4,10 +4,31 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, HttpUrl
+from pydantic import BaseModel, ConfigDict, Field, HttpUrl, field_validator
 
 MAX_PDDL = 1_000_000
 MAX_PLAN_STEPS = 10_000
+# Nesting a free-form observation may have. A scene graph is about five levels deep; JSON nested
+# close to the parser's own limit (~1000) parses, but then overflows the stack where it is
+# serialised again (the database's JSON column), which was a 500 instead of a 422.
+MAX_OBSERVATION_DEPTH = 32
+
+
+def json_depth(value: Any, limit: int) -> int:
+    """Return how deeply ``value`` nests lists and dicts, counting no further than ``limit + 1``
+    (iterative, so a deep value cannot overflow the stack here either)."""
+    deepest = 0
+    stack: list[tuple[Any, int]] = [(value, 1)]
+    while stack:
+        item, depth = stack.pop()
+        if not isinstance(item, dict | list):
+            continue
+        deepest = max(deepest, depth)
+        if deepest > limit:
+            return deepest
+        children = item.values() if isinstance(item, dict) else item
+        stack.extend((child, depth + 1) for child in children)
+    return deepest
 
 
 class Strict(BaseModel):
@@ -26,8 +47,16 @@ class PlanRequest(Strict):
     domain: str = Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_-]*$")
     task: str = Field(min_length=1, description="the task in plain language")
     observation: str | dict[str, Any] | None = Field(
-        default=None, description="text, extraction-format facts, or a scene graph")
+        default=None, description="text, extraction-format facts, or a scene graph "
+        f"(at most {MAX_OBSERVATION_DEPTH} levels of nesting)")
     options: PlanOptions = Field(default_factory=PlanOptions)
+
+    @field_validator("observation")
+    @classmethod
+    def _shallow(cls, value: str | dict[str, Any] | None) -> str | dict[str, Any] | None:
+        if json_depth(value, MAX_OBSERVATION_DEPTH) > MAX_OBSERVATION_DEPTH:
+            raise ValueError(f"the observation nests more than {MAX_OBSERVATION_DEPTH} levels")
+        return value
 
 
 class SolveRequest(Strict):

@@ -9,16 +9,17 @@ from __future__ import annotations
 import asyncio
 import sys
 from collections.abc import AsyncIterator, Sequence
-from contextlib import asynccontextmanager, suppress
+from contextlib import AsyncExitStack, asynccontextmanager, suppress
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
 from app.bench import prompt_tokens
-from app.bench.outcome import BenchReport
+from app.bench.outcome import FULL, BenchReport
 from app.bench.progress import Progress
 from app.bench.report import reports_json, success_table, write_outputs
 from app.bench.runner import LLM_SYSTEMS, SYSTEMS, BenchJob, run_jobs
+from app.bench.slow_db import open_slow_store
 from app.bench.store import TaskStore
 from app.bench.suite import Suite, load_suite
 from app.bench.systems import BenchContext
@@ -90,28 +91,45 @@ def _jobs(options: BenchOptions, library: DomainLibrary) -> list[BenchJob]:
 
 
 @asynccontextmanager
-async def _context(settings: Settings, options: BenchOptions) -> AsyncIterator[BenchContext]:
+async def _context(settings: Settings, options: BenchOptions,
+                   library: DomainLibrary) -> AsyncIterator[BenchContext]:
     import httpx
 
     from app.llm.client import LLMClient
 
-    limits = SolverLimits(time_limit_s=options.time_limit_s,
-                          memory_limit_mb=settings.planner_memory_limit_mb)
-    budget = PlannerBudget(limits=limits)
+    memory = settings.planner_memory_limit_mb
+    budget = PlannerBudget(limits=SolverLimits(time_limit_s=options.time_limit_s,
+                                               memory_limit_mb=memory))
+    # The slow system plans with its own (the paper's) budget, as in the service.
+    slow_budget = PlannerBudget(limits=SolverLimits(
+        time_limit_s=settings.slow_planner_time_limit_s, memory_limit_mb=memory))
     slots = asyncio.Semaphore(settings.planner_concurrency)
     fast, slow = settings.fast_llm(), settings.slow_llm()
-    async with httpx.AsyncClient() as http:
+    async with AsyncExitStack() as stack:
+        http = await stack.enter_async_context(httpx.AsyncClient())
+        store = None
+        if FULL in options.systems:  # only full needs the database
+            store = await stack.enter_async_context(
+                open_slow_store(options.out, library, lease_s=settings.job_lease_s))
         yield BenchContext(
             llm=LLMClient(fast, http) if fast else None,
             slow_llm=LLMClient(slow, http) if slow else None,
-            planner_slots=slots, budget=budget, slow_budget=budget,
-            max_rounds=settings.max_repair_rounds,
+            planner_slots=slots, budget=budget, slow_budget=slow_budget,
+            max_rounds=settings.max_repair_rounds, slow_store=store,
         )
 
 
+def _summary_line(report: BenchReport) -> str:
+    data = report.to_json()
+    line = (f"{report.suite} [{report.system}]: {data['solved']}/{report.total} solved "
+            f"({report.success_rate:.0%})")
+    if "fast_solved" in data:
+        line += f"; fast alone {data['fast_solved']}/{report.total}"
+    return line
+
+
 def _summary(reports: Sequence[BenchReport]) -> str:
-    lines = [f"{r.suite} [{r.system}]: {r.to_json()['solved']}/{r.total} solved "
-             f"({r.success_rate:.0%})" for r in reports]
+    lines = [_summary_line(r) for r in reports]
     if len(reports) > 1:
         table = success_table(reports)
         lines += [f"average [{s}]: {100 * (table.average(s) or 0.0):.1f} %"
@@ -134,7 +152,7 @@ def run_bench(options: BenchOptions, settings: Settings, library: DomainLibrary,
     store = TaskStore(options.out)
 
     async def main() -> list[BenchReport]:
-        async with _context(settings, options) as ctx:
+        async with _context(settings, options, library) as ctx:
             return await run_jobs(ctx, jobs, repeat=options.repeat, store=store,
                                   progress=progress)
 

@@ -16,6 +16,8 @@ SOLVED = "solved"
 INVALID_ON_GROUND_TRUTH = "invalid_on_ground_truth"
 ERROR = "error"
 """The runner itself failed for this task (bad suite file, system unavailable): rerun on resume."""
+FULL = "full"
+"""The system whose report also tells how the fast half did alone (the paper compares them)."""
 
 
 @dataclass(frozen=True)
@@ -82,6 +84,13 @@ class TaskResult:
         return self.successes / len(self.runs) if self.runs else 0.0
 
     @property
+    def fast_success_rate(self) -> float:
+        """Of ``full``'s runs, those the fast half solved alone: a plan valid on the ground
+        truth, answered before any repair (the same fast attempt, so the comparison is paired)."""
+        fast = sum(1 for r in self.runs if r.valid and r.system_used == "fast")
+        return fast / len(self.runs) if self.runs else 0.0
+
+    @property
     def status(self) -> str:
         """The most frequent status over the runs (``solved`` wins a tie)."""
         counts = Counter(r.status for r in self.runs)
@@ -132,14 +141,28 @@ class BenchReport:
     def success_rate(self) -> float:
         return self.solved / self.total if self.total else 0.0
 
+    @property
+    def fast_solved(self) -> float | None:
+        """``full`` only: the tasks its fast half solved alone (None for any other system)."""
+        if self.system != FULL:
+            return None
+        return sum(p.fast_success_rate for p in self.problems)
+
     def to_json(self) -> dict[str, Any]:
-        solved = self.solved
-        return {
+        data = {
             "suite": self.suite,
             "system": self.system,
             "domain": self.domain,
             "total": self.total,
-            "solved": int(solved) if float(solved).is_integer() else round(solved, 2),
+            "solved": _count(self.solved),
             "success_rate": round(self.success_rate, 4),
-            "problems": [p.to_json() for p in self.problems],
         }
+        fast = self.fast_solved
+        if fast is not None:
+            data["fast_solved"] = _count(fast)
+            data["fast_success_rate"] = round(fast / self.total, 4) if self.total else 0.0
+        return {**data, "problems": [p.to_json() for p in self.problems]}
+
+
+def _count(solved: float) -> int | float:
+    return int(solved) if float(solved).is_integer() else round(solved, 2)

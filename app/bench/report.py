@@ -12,6 +12,9 @@ from typing import Any
 
 from app.bench.outcome import BenchReport
 
+FAST_ALONE = "full (fast alone)"
+"""The column of ``full``'s tasks its fast half solved before any repair: fast-only vs full."""
+
 REPORT_JSON = "report.json"
 REPORT_MD = "report.md"
 CHART_PNG = "success.png"
@@ -41,11 +44,16 @@ def success_table(reports: Sequence[BenchReport]) -> SuccessTable:
     for report in reports:
         if report.domain not in domains:
             domains.append(report.domain)
-        if report.system not in systems:
-            systems.append(report.system)
-        key = (report.domain, report.system)
-        solved[key] = solved.get(key, 0.0) + report.solved
-        totals[key] = totals.get(key, 0) + report.total
+        columns = [(report.system, report.solved)]
+        fast = report.fast_solved
+        if fast is not None:
+            columns.insert(0, (FAST_ALONE, fast))
+        for system, count in columns:
+            if system not in systems:
+                systems.append(system)
+            key = (report.domain, system)
+            solved[key] = solved.get(key, 0.0) + count
+            totals[key] = totals.get(key, 0) + report.total
     rates = {k: solved[k] / totals[k] for k in totals if totals[k]}
     return SuccessTable(tuple(domains), tuple(systems), rates)
 
@@ -76,20 +84,40 @@ def markdown(reports: Sequence[BenchReport], *, title: str = "Benchmark") -> str
     lines.append("| **average** | " + " | ".join(f"**{a}**" for a in averages) + " |")
     for report in reports:
         lines += ["", f"## {report.suite} — {report.system} (domain {report.domain})", "",
-                  f"{report.to_json()['solved']}/{report.total} solved "
-                  f"({100 * report.success_rate:.1f} %).", ""]
-        lines.append("| task | status | runs ok | time s | extract s | plan s | repair s | "
-                     "LLM calls | prompt tok | completion tok | rounds | plan len | optimal |")
-        lines.append("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+                  _solved_line(report), ""]
+        full = report.fast_solved is not None
+        headers = ["task", "status"] + (["answer by", "fast"] if full else [])
+        headers += ["runs ok", "time s", "extract s", "plan s", "repair s", "LLM calls",
+                    "prompt tok", "completion tok"]
+        headers += ["slow LLM calls", "slow tok"] if full else []
+        headers += ["rounds", "plan len", "optimal"]
+        lines.append("| " + " | ".join(headers) + " |")
+        lines.append("|---|---|" + "---|" * (2 if full else 0)
+                     + "---:|" * (len(headers) - (4 if full else 2)))
         for problem in report.problems:
             row = problem.to_json()
-            cells = [row["id"], row["status"], f"{row['successes']}/{row['runs']}"]
+            cells = [row["id"], row["status"]]
+            if full:
+                cells += [row["system_used"] or "", row["fast_status"] or ""]
+            cells.append(f"{row['successes']}/{row['runs']}")
             cells += [_num(row[k]) for k in ("time_s", "extraction_s", "planning_s", "repair_s")]
             cells += [_num(row[k], 1) for k in ("llm_calls", "prompt_tokens",
-                                                 "completion_tokens", "rounds")]
-            cells += [_num(row["plan_length"], 1), _num(row["gt_cost"])]
+                                                 "completion_tokens")]
+            if full:
+                cells += [_num(row["slow_llm_calls"], 1),
+                          _num(row["slow_prompt_tokens"] + row["slow_completion_tokens"], 1)]
+            cells += [_num(row["rounds"], 1), _num(row["plan_length"], 1), _num(row["gt_cost"])]
             lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _solved_line(report: BenchReport) -> str:
+    data = report.to_json()
+    line = f"{data['solved']}/{report.total} solved ({100 * report.success_rate:.1f} %)"
+    if "fast_solved" in data:
+        line += (f"; the fast half alone: {data['fast_solved']}/{report.total} "
+                 f"({100 * data['fast_success_rate']:.1f} %)")
+    return line + "."
 
 
 def reports_json(reports: Sequence[BenchReport]) -> dict[str, Any] | list[dict[str, Any]]:

@@ -117,6 +117,9 @@ class _Checker:
         self.types = _Vocabulary(model.types)
         self.constants = set(model.constants)
         self.namer = SafeNamer(reserved=set(self.constants))
+        # A name is reported once, not once per fact that uses it: an extraction with thousands
+        # of facts about one badly named object would otherwise bury every other diagnostic.
+        self._reported_names: set[str] = set()
 
     def note(self, code: str, message: str, severity: Severity, *subject: str) -> None:
         self.diagnostics.append(_d(code, message, severity, *subject))
@@ -145,6 +148,9 @@ class _Checker:
         if key in self.constants:
             return key
         safe = self.namer.name(raw)
+        if raw in self._reported_names:
+            return safe
+        self._reported_names.add(raw)
         if raw != safe and key == safe:
             self.note("name_normalised", f"'{raw}' read as '{safe}'", Severity.INFO, safe)
         elif key != safe:
