@@ -6,7 +6,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from pydantic import AliasChoices, Field
+from pydantic import AliasChoices, Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from app.llm.client import LLMConfig
@@ -25,6 +25,8 @@ class Settings(BaseSettings):
         default=None, validation_alias=AliasChoices("REDIS_URL", "DUPLEX_REDIS_URL")
     )
     domains_dir: Path = BUILTIN_DOMAINS_DIR
+    cache_dir: Path | None = Field(default_factory=lambda: Path.home() / ".cache" / "duplex")
+    """Remembers validated domains across restarts; empty to disable."""
 
     fast_llm_base_url: str | None = None
     fast_llm_model: str = "default"
@@ -53,6 +55,11 @@ class Settings(BaseSettings):
     sweep_interval_s: float = Field(default=30.0, gt=0)
     webhook_secret: str | None = None
     log_level: str = "INFO"
+
+    @field_validator("cache_dir", mode="before")
+    @classmethod
+    def _empty_means_off(cls, value: object) -> object:
+        return None if value == "" else value
 
     def fast_llm(self) -> LLMConfig | None:
         """The fast model's client config, or None when the offline extractor is used."""

@@ -63,7 +63,8 @@ async def open_resources(settings: Settings, *, role: str,
                          library: DomainLibrary | None = None) -> AsyncIterator[Resources]:
     """Open everything a process needs and close it again, in reverse order."""
     if library is None:
-        library = await asyncio.to_thread(load_library, settings.domains_dir)
+        library = await asyncio.to_thread(load_library, settings.domains_dir,
+                                          cache_dir=settings.cache_dir)
     engine = make_engine(settings.database_url)
     sessions = make_sessionmaker(engine)
     http = httpx.AsyncClient()

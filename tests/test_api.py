@@ -227,6 +227,9 @@ def test_idempotency_key_gives_one_job(client: httpx.Client, servers: Servers) -
     assert first.status_code == again.status_code == 200
     assert again.json()["id"] == first.json()["id"]
     assert again.json()["idempotent_replay"] is True and "idempotent_replay" not in first.json()
+    # The same key with another task is a client error, not a replay of someone else's plan.
+    reused = _plan(client, P02_TASK, headers={"Idempotency-Key": "k-" + task[-12:]})
+    assert first.json()["id"] in assert_problem(reused, 422, "idempotency_key_reused")["detail"]
 
     # Two retries racing each other still make one job.
     racing_task = _tagged(UNREAD_GOAL_TASK)
@@ -308,6 +311,7 @@ def test_cancel_a_final_job_leaves_it_unchanged(client: httpx.Client) -> None:
 
 
 def test_list_jobs_filters_and_pages(client: httpx.Client) -> None:
+    failed_id = _plan(client, _tagged(UNREAD_GOAL_TASK), options={"wait": 20}).json()["id"]
     ids = [_plan(client, _tagged(P02_TASK)).json()["id"] for _ in range(3)]
     first = client.get("/v1/jobs", params={"limit": 2}).json()
     assert [j["id"] for j in first["items"]] == ids[::-1][:2]  # newest first
@@ -315,7 +319,8 @@ def test_list_jobs_filters_and_pages(client: httpx.Client) -> None:
     second = client.get("/v1/jobs", params={"limit": 2, "cursor": first["next_cursor"]}).json()
     assert second["items"][0]["id"] == ids[0]
     failed = client.get("/v1/jobs", params={"status": "failed", "limit": 200}).json()["items"]
-    assert failed and all(j["status"] == "failed" for j in failed)
+    assert failed_id in {j["id"] for j in failed}
+    assert all(j["status"] == "failed" for j in failed)
     assert not set(ids) & {j["id"] for j in failed}
     other = client.get("/v1/jobs", params={"domain": "grippers"}).json()
     assert other == {"items": [], "next_cursor": None}

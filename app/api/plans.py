@@ -40,12 +40,25 @@ def _respond(job: Job, attempts: int, *, extra: dict[str, Any] | None = None) ->
     return JSONResponse(body, status_code=200 if final else 202, headers=headers)
 
 
-async def _reply_existing(resources: Resources, tenant: str, key: str) -> JSONResponse | None:
+class IdempotencyKeyReused(APIError):
+    """The key names an earlier request with another body (the Idempotency-Key draft's 422):
+    answering with that request's job would hand the client a plan for a task it did not send."""
+
+    status, code, title = 422, "idempotency_key_reused", "Idempotency key reused"
+
+
+async def _reply_existing(resources: Resources, tenant: str, key: str, *, domain_id: str,
+                          body: PlanRequest) -> JSONResponse | None:
     async with resources.sessions() as session:
         job = await repo.find_job_by_idempotency_key(session, tenant=tenant,
                                                      idempotency_key=key)
         if job is None:
             return None
+        if (job.domain_id, job.task, job.observation) != (domain_id, body.task,
+                                                          body.observation):
+            raise IdempotencyKeyReused(
+                f"Idempotency-Key '{key}' was first sent with another domain, task or "
+                f"observation (job {job.id}); use a new key for a new request")
         return _respond(job, await repo.count_attempts(session, job_id=job.id),
                         extra={"idempotent_replay": True})
 
@@ -76,7 +89,8 @@ async def create_plan(
     if spec is None:
         raise UnknownDomainError(f"unknown domain '{body.domain}'")
     if idempotency_key:
-        replay = await _reply_existing(resources, caller.tenant, idempotency_key)
+        replay = await _reply_existing(resources, caller.tenant, idempotency_key,
+                                       domain_id=spec.id, body=body)
         if replay is not None:
             return replay
     options = body.options
@@ -96,7 +110,8 @@ async def create_plan(
                              lease_s=settings.fast_planner_time_limit_s * 3 + 60)
         await session.commit()
     except IdempotencyKeyTakenError:
-        replay = await _reply_existing(resources, caller.tenant, idempotency_key or "")
+        replay = await _reply_existing(resources, caller.tenant, idempotency_key or "",
+                                       domain_id=spec.id, body=body)
         if replay is None:
             raise
         return replay

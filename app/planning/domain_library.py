@@ -17,7 +17,7 @@ from types import MappingProxyType
 from app.planning.check import check_extraction
 from app.planning.domain_spec import DomainSpec, DomainSpecError, load_domain, load_domain_dir
 from app.planning.mapper import to_problem_pddl
-from app.planning.solve import Outcome, SolverLimits, solve
+from app.planning.solve import Outcome, SolverLimits, planner_version, solve
 from app.planning.validate import validate_texts
 
 EXAMPLE_TIME_LIMIT_S = 30.0
@@ -79,15 +79,40 @@ class DomainLibrary:
         return len(self.builtin)
 
 
-def load_library(folder: Path, *, validate: bool = True) -> DomainLibrary:
-    """Load and validate every ``folder/<id>/`` domain. Raises on the first bad one."""
+def _stamp(spec: DomainSpec) -> str:
+    """What a validation depends on: the two texts and the planner build."""
+    text = "\0".join((spec.pddl_text, spec.yaml_text, planner_version()))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _validate_with_cache(spec: DomainSpec, cache_dir: Path | None) -> None:
+    # Solving every worked example costs seconds at each start; a domain whose texts and
+    # planner are unchanged since its last successful validation need not be solved again.
+    marker = cache_dir / f"domain-{spec.id}-{_stamp(spec)}.ok" if cache_dir else None
+    if marker is not None and marker.is_file():
+        return
+    validate_spec(spec)
+    if marker is not None:
+        try:
+            marker.parent.mkdir(parents=True, exist_ok=True)
+            marker.write_text(spec.id + "\n", encoding="utf-8")
+        except OSError:
+            pass  # a read-only cache only costs the next start its time
+
+
+def load_library(folder: Path, *, validate: bool = True,
+                 cache_dir: Path | None = None) -> DomainLibrary:
+    """Load and validate every ``folder/<id>/`` domain. Raises on the first bad one.
+
+    ``cache_dir`` remembers domains already validated (by the hash of their texts and the
+    planner version), so restarts skip re-solving unchanged worked examples."""
     specs: dict[str, DomainSpec] = {}
     if not folder.is_dir():
         raise DomainSpecError(f"domains folder {folder} does not exist")
     for child in sorted(p for p in folder.iterdir() if (p / "domain.yaml").is_file()):
         spec = load_domain_dir(child)
         if validate:
-            validate_spec(spec)
+            _validate_with_cache(spec, cache_dir)
         specs[spec.id] = spec
     if not specs:
         raise DomainSpecError(f"no domains found in {folder}")

@@ -19,6 +19,7 @@ from app.planning.errors import ExtractionFormatError, PDDLParseError
 from app.planning.extraction import Extraction
 from app.planning.glossary import Glossary, GlossaryError, parse_glossary, template_slots
 from app.planning.pddl import DomainModel, parse_domain
+from app.planning.planner_configs import CONFIGS
 
 DOMAIN_ID = re.compile(r"^[a-z][a-z0-9_-]{0,63}$")
 DEFAULT_CONFIG = "lama-first"
@@ -123,8 +124,10 @@ def load_domain(pddl_text: str, yaml_text: str, *, expected_id: str | None = Non
     if not isinstance(planner, Mapping):
         raise DomainSpecError("domain.yaml: 'planner' must be a mapping")
     config = planner.get("config", DEFAULT_CONFIG)
-    if not isinstance(config, str) or not config:
-        raise DomainSpecError("domain.yaml: planner.config must be a configuration name")
+    if not isinstance(config, str) or config not in CONFIGS:
+        raise DomainSpecError(
+            f"domain.yaml: planner.config {config!r} is not one of {', '.join(CONFIGS)}"
+        )
     example = data.get("example")
     if not isinstance(example, Mapping):
         raise DomainSpecError("domain.yaml: 'example' with 'task' and 'extraction' is required")
