@@ -53,7 +53,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from app.config import BUILTIN_DOMAINS_DIR  # noqa: E402  (after the path insert)
-from app.planning.domain_library import load_library  # noqa: E402
+from app.planning.domain_spec import load_domain_dir  # noqa: E402
 from app.planning.extraction import Extraction  # noqa: E402
 from app.planning.pddl import parse_task  # noqa: E402
 from app.planning.solve import Outcome, SolverLimits, solve  # noqa: E402
@@ -502,13 +502,10 @@ async def run_scenario(url: str, scenario: str, items: Sequence[Item], args: arg
 
 def raw_planner(items: Sequence[Item], duration_s: float, threads: int) -> dict[str, Any]:
     """``solve`` alone on the same problems, as the service prepares them, from ``threads``."""
-    library = load_library(BUILTIN_DOMAINS_DIR, validate=False)
-    prepared = []
-    for item in items:
-        spec = library.get(item.domain_id)
-        if spec is None:
-            raise ValueError(f"no built-in domain '{item.domain_id}'")
-        prepared.append(prepare(spec=spec, domain_text=None, problem_text=item.problem_pddl))
+    # Only the domains in use, as the server under test has them (see ``domains_subset``).
+    specs = {d: load_domain_dir(BUILTIN_DOMAINS_DIR / d) for d in {i.domain_id for i in items}}
+    prepared = [prepare(spec=specs[i.domain_id], domain_text=None, problem_text=i.problem_pddl)
+                for i in items]
     order = itertools.count()
     deadline = time.monotonic() + duration_s
     times: list[float] = []

@@ -44,6 +44,9 @@ BURST, CONCURRENCY = 20, 5
 LATENCY_BOUND_S = (LLM_TIMEOUT_S * (LLM_MAX_RETRIES + 1)
                    + max(RETRY_AFTER_S, BACKOFF_BASE_S) + 5.0)
 
+LONG_RETRY_AFTER_S = 12
+"""A Retry-After far beyond the per-call timeout."""
+
 # fault → the fast path's expected ending: True planned (200), False queued (202).
 FAULTS: dict[str, bool] = {
     "slow": False,
@@ -86,6 +89,10 @@ class FaultScript:
             "flaky500": Reply.error(503, "warming up") if first else good,
             "flaky429": storm if first else good,
             "good": good,
+            # Not in the burst (see the xfail tests at the end).
+            "retrylong": Reply.error(429, "slow down", retry_after=str(LONG_RETRY_AFTER_S)),
+            "deep": Reply.text('{"objects": ' + "[" * 950 + "]" * 950 + "}"),
+            "deeper": Reply.text("[" * 5000 + "]" * 5000),
         }
         return answers[fault]
 
@@ -218,3 +225,25 @@ def test_the_planner_process_check_sees_a_running_planner(setup: Setup) -> None:
     assert seen, "no planner process seen while one ran"
     assert result["response"].json()["status"] == "timeout", result["response"].text
     assert planner_processes(setup.tmp) == []
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "app/llm/client.py honours Retry-After up to RETRY_AFTER_CAP_S (30 s) even on the fast path, "
+    "whose per-call timeout is 1 s here: the HTTP request sleeps the whole Retry-After"))
+def test_a_long_retry_after_does_not_hold_the_request(setup: Setup) -> None:
+    outcome = _send(setup.server, "retrylong", 0)
+    assert outcome.status == 202, outcome
+    assert outcome.body["fast"]["failure_reason"] == "extraction_error", outcome
+    assert outcome.latency_s < LATENCY_BOUND_S, outcome.latency_s
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "JSON from the model nested ~950 deep parses but overflows the stack where the attempt is "
+    "stored (500); ~5000 deep makes app/llm/json_repair.extract_json raise RecursionError, which "
+    "nothing catches (the connection is reset). Bound the depth where the answer is parsed."))
+@pytest.mark.parametrize("fault", ["deep", "deeper"])
+def test_an_llm_answer_nested_too_deeply_is_an_extraction_error(setup: Setup, fault: str
+                                                                ) -> None:
+    outcome = _send(setup.server, fault, 0)
+    assert outcome.status == 202, outcome
+    assert outcome.body["fast"]["failure_reason"] == "extraction_error", outcome

@@ -67,6 +67,12 @@ _CONFIG_LIST = (
         summary="A* with landmark cost partitioning (optimal; refuses conditional effects)",
     ),
     PlannerConfig(
+        name="seq-opt-ipdb",
+        search="astar(ipdb())",
+        optimal=True,
+        summary="A* with the iPDB pattern-database heuristic (optimal)",
+    ),
+    PlannerConfig(
         name="lazy-greedy-ff",
         search="let(hff,ff(),lazy_greedy([hff],preferred=[hff]))",
         optimal=False,

@@ -46,15 +46,20 @@ type and predicate each part of the graph becomes::
       facts:                       # optional: constant facts, as in the extraction JSON
         - {predicate: ..., args: [...]}
 
-An item's ``state`` is one value, a comma-separated list of values ("closed, off"), or a JSON
-list. Graph names are normalised as ``app.planning.names.normalise`` does (case, spaces); two
-graph names that become one are an error, not a merge.
+An item without ``accessible`` is taken as out of reach. A room listed as its own neighbour
+adds no fact. An item's ``state`` is one value, a comma-separated list of values ("closed,
+off"), or a JSON list. Graph names are normalised as ``app.planning.names.normalise`` does
+(case, spaces); two graph names that become one are an error, not a merge. Objects a goal
+names that no graph shows (the PC ``my_pc`` to be assembled) are for the goal's extraction
+to declare.
 
-Pruning: the full graph lists every item of the house, most of them irrelevant to a goal, and
-each one enlarges the optimal planner's search. Passing ``relevant`` (the object names a goal
-mentions) keeps only those items, items matched by a ``keep: true`` rule (tools such as a mop
-or a rubbish bin that a goal needs without naming), and the content of every container kept.
-Rooms are always kept: any of them may lie on the way.
+Pruning: the full graph lists every item of the house (about 45 in DELTA's scenes), most of
+them irrelevant to a goal, and each one enlarges the optimal planner's search: with all of
+them, DELTA's tasks mostly do not solve optimally within 40 s; pruned, they take seconds.
+Passing ``relevant`` (the object names a goal mentions) keeps only those items, items matched
+by a ``keep: true`` rule (tools such as a mop or a rubbish bin that a goal needs without
+naming), and the content of every container kept. Rooms are always kept: any of them may lie
+on the way.
 
 A malformed graph or spec raises ``SceneGraphError`` naming the offending part.
 """
@@ -64,6 +69,7 @@ from __future__ import annotations
 import re
 from collections.abc import Collection, Iterator, Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 from app.planning.errors import PlanningError
@@ -142,20 +148,12 @@ class GraphItem:
 
 
 def is_scene_graph(observation: Any) -> bool:
-    """Tell whether ``observation`` has the shape of a scene graph (a mapping of rooms).
+    """Tell whether ``observation`` has the shape of a scene graph: ``rooms``, a mapping.
 
-    Only the shape is looked at: ``rooms`` maps names to mappings with ``items`` or
-    ``neighbor``. Whether it is well-formed is ``scene_graph_facts``'s concern.
+    Only the outline is looked at, so that a graph with a malformed room is still taken for
+    a graph and ``scene_graph_facts`` can say what is wrong with it.
     """
-    if not isinstance(observation, Mapping):
-        return False
-    rooms = observation.get("rooms")
-    if not isinstance(rooms, Mapping) or not rooms:
-        return False
-    return all(
-        isinstance(room, Mapping) and ("items" in room or "neighbor" in room)
-        for room in rooms.values()
-    )
+    return isinstance(observation, Mapping) and isinstance(observation.get("rooms"), Mapping)
 
 
 def scene_graph_facts(
@@ -168,11 +166,11 @@ def scene_graph_facts(
     """
     checked = parse_spec(spec)
     rooms, neighbors = _rooms(graph)
-    items = _items(graph, set(rooms))
+    items = _items(graph)
+    _check_distinct(checked, rooms, items)
     if relevant is not None:
         items = _prune(items, checked.item_rules, {normalise(n) for n in relevant})
     agent_room, agent_states = _agent(graph, checked, set(rooms))
-    _check_distinct(checked, rooms, items)
 
     objects = [ObjectDecl(checked.agent_name, checked.agent_type)]
     objects += [ObjectDecl(room, checked.room_type) for room in rooms]
@@ -222,10 +220,12 @@ def parse_spec(spec: Mapping[str, Any]) -> SceneGraphSpec:
         agent_at=_name(agent.get("at"), "scene_graph.agent.at"),
         default_room=default_room,
         agent_facts=_names(agent.get("facts"), "scene_graph.agent.facts"),
-        agent_states={
-            normalise(str(state)): _names(preds, f"scene_graph.agent.states.{state}")
-            for state, preds in raw_states.items()
-        },
+        agent_states=MappingProxyType(
+            {
+                normalise(str(state)): _names(preds, f"scene_graph.agent.states.{state}")
+                for state, preds in raw_states.items()
+            }
+        ),
         item_type=_name(items.get("type"), "scene_graph.items.type"),
         item_at=_name(items.get("at"), "scene_graph.items.at"),
         item_inside=None if inside is None else _name(inside, "scene_graph.items.inside"),
@@ -338,30 +338,34 @@ def _rooms(graph: Mapping[str, Any]) -> tuple[list[str], list[tuple[str, str]]]:
     """Return the room names and the (room, neighbour) pairs, in the graph's order."""
     if not is_scene_graph(graph):
         raise SceneGraphError(
-            "the observation is not a scene graph: it needs 'rooms', a non-empty mapping of "
-            "room names to objects with 'items' and 'neighbor'"
+            "the observation is not a scene graph: it needs 'rooms', a mapping of room names "
+            "to objects with 'items' and 'neighbor'"
         )
     raw_rooms: Mapping[str, Any] = graph["rooms"]
-    rooms = _distinct((str(r) for r in raw_rooms), "room")
+    if not raw_rooms:
+        raise SceneGraphError("the scene graph has no rooms")
+    rooms = _distinct([str(r) for r in raw_rooms], "room")
     known = set(rooms)
-    pairs: list[tuple[str, str]] = []
-    for raw_name, room in raw_rooms.items():
-        name = normalise(str(raw_name))
+    pairs: dict[tuple[str, str], None] = {}
+    for name, room in zip(rooms, raw_rooms.values(), strict=True):
+        if not isinstance(room, Mapping):
+            raise SceneGraphError(f"room '{name}' must be an object with 'items' and 'neighbor'")
         listed = room.get("neighbor") or []
         if not isinstance(listed, list):
             raise SceneGraphError(f"room '{name}': 'neighbor' must be a list of room names")
         for other in listed:
-            other_name = normalise(_graph_name(other, f"room '{name}' neighbour"))
+            other_name = normalise(_graph_name(other, f"a neighbour of room '{name}'"))
             if other_name not in known:
                 raise SceneGraphError(
-                    f"room '{name}' lists neighbour '{other_name}', which is not a room of the graph"
+                    f"room '{name}' lists neighbour '{other_name}', which is not a room of the "
+                    "graph"
                 )
-            if other_name != name and (name, other_name) not in pairs:
-                pairs.append((name, other_name))
-    return rooms, pairs
+            if other_name != name:
+                pairs[(name, other_name)] = None
+    return rooms, list(pairs)
 
 
-def _items(graph: Mapping[str, Any], rooms: set[str]) -> list[GraphItem]:
+def _items(graph: Mapping[str, Any]) -> list[GraphItem]:
     items: list[GraphItem] = []
     for raw_name, room in graph["rooms"].items():
         name = normalise(str(raw_name))
@@ -369,7 +373,7 @@ def _items(graph: Mapping[str, Any], rooms: set[str]) -> list[GraphItem]:
         if not isinstance(raw_items, Mapping):
             raise SceneGraphError(f"room '{name}': 'items' must map item names to objects")
         items.extend(_walk_items(raw_items, name, None, 0))
-    _distinct((i.name for i in items), "item")
+    _distinct([i.name for i in items], "item")
     return items
 
 
@@ -460,7 +464,7 @@ def _check_distinct(spec: SceneGraphSpec, rooms: list[str], items: list[GraphIte
         seen[name] = what
 
 
-def _distinct(names: Iterator[str] | Any, what: str) -> list[str]:
+def _distinct(names: list[str], what: str) -> list[str]:
     result: list[str] = []
     for raw in names:
         name = normalise(_graph_name(raw, f"a {what}"))
