@@ -49,9 +49,20 @@ class Resources:
     queue_box: list[JobQueue]
     """Set once at start-up (the in-process queue needs the resources to exist first)."""
 
+    background: set[asyncio.Future[None]]
+    """Fire-and-forget work (webhook deliveries) kept referenced until it ends."""
+
     @property
     def queue(self) -> JobQueue:
         return self.queue_box[0]
+
+    def spawn(self, work: Awaitable[None] | None) -> None:
+        """Run ``work`` in the background; it is awaited (not lost) at shutdown."""
+        if work is None:
+            return
+        task = asyncio.ensure_future(work)
+        self.background.add(task)
+        task.add_done_callback(self.background.discard)
 
 
 def instance_name(role: str) -> str:
@@ -89,11 +100,13 @@ async def open_resources(settings: Settings, *, role: str,
                          planner_slots=slots),
         slow=slow, metrics=metrics,
         limiter=RateLimiter(settings.rate_limit_per_minute),
-        instance_id=instance_name(role), queue_box=[],
+        instance_id=instance_name(role), queue_box=[], background=set(),
     )
     try:
         yield resources
     finally:
+        if resources.background:
+            await asyncio.wait(resources.background, timeout=30)
         for queue in resources.queue_box:
             await queue.close()
         await http.aclose()

@@ -218,7 +218,7 @@ def test_names_that_try_to_inject_pddl_are_rewritten_and_never_reach_the_problem
     names = set(parsed.problem.objects)
     assert len(names) == len(objects) and all(SAFE_NAME.match(n) for n in names), names
     assert {a.predicate for a in parsed.problem.init} == {"arm-empty", "on-table", "clear"}
-    assert [str(g) for g in parsed.problem.goal] == ["(on b2 b1)"], parsed.problem.goal
+    assert [str(g) for g in parsed.problem.goal or ()] == ["(on b2 b1)"], parsed.problem.goal
 
 
 def test_unicode_task_text_and_names(client: httpx.Client) -> None:
@@ -300,8 +300,9 @@ def test_a_megabyte_of_pddl_gets_an_answer_within_its_bounds(client: httpx.Clien
 
 
 def test_a_planner_timeout_is_a_clear_status(client: httpx.Client) -> None:
+    # The floortile ground truth p10: lama-first finds no plan in 15 s.
     body = {"domain_pddl": (FLOORTILE / "domain.pddl").read_text(),
-            "problem_pddl": (FLOORTILE / "p01.pddl").read_text(), "time_limit": 1}
+            "problem_pddl": (FLOORTILE / "p10.pddl").read_text(), "time_limit": 1}
     started = time.monotonic()
     response = client.post("/v1/solve", json=body)
     assert response.status_code == 200, response.text

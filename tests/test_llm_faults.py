@@ -204,10 +204,10 @@ def test_a_burst_under_llm_faults_never_5xx_never_hangs(setup: Setup) -> None:
 
 def test_the_planner_process_check_sees_a_running_planner(setup: Setup) -> None:
     # The check above would pass vacuously if it could not see planner processes at all: catch
-    # one while it runs (a hard floortile problem with a 4 s limit), then see it gone.
+    # one while it runs (floortile p10, unsolved in 15 s, with a 4 s limit), then see it gone.
     floortile = BENCH / "llmp" / "floortile"
     body = {"domain_pddl": (floortile / "domain.pddl").read_text(),
-            "problem_pddl": (floortile / "p01.pddl").read_text(), "time_limit": 4}
+            "problem_pddl": (floortile / "p10.pddl").read_text(), "time_limit": 4}
     result: dict[str, Any] = {}
 
     def solve() -> None:

@@ -74,12 +74,18 @@ async def get_attempts(job_id: str, session: SessionDep, caller: CallerDep) -> d
 
 
 @router.delete("/{job_id}")
-async def cancel_job(job_id: str, session: SessionDep, caller: CallerDep) -> JSONResponse:
+async def cancel_job(job_id: str, session: SessionDep, caller: CallerDep,
+                     resources: ResourcesDep) -> JSONResponse:
+    before = await repo.get_job(session, job_id=job_id, tenant=caller.tenant)
+    was_final = before is not None and JobStatus(before.status).is_final
     job = await repo.request_cancel(session, job_id=job_id, tenant=caller.tenant)
     await session.commit()
     if job is None:
         raise NotFound(f"no job '{job_id}'")
     final = JobStatus(job.status).is_final
+    if final and not was_final and job.webhook_url and resources.slow.notify is not None:
+        # A queued job cancelled here never reaches a worker: notify from the API.
+        resources.spawn(resources.slow.notify(job.id))
     return JSONResponse(job_view(job), status_code=200 if final else 202,
                         headers={"ETag": etag(job)})
 

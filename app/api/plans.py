@@ -156,7 +156,10 @@ async def create_plan(
                                        system=DBSystem.FAST)
             await repo.release_job(session, job_id=job_id, owner=owner)
         await session.commit()
-    if not attempt.succeeded:
+    if attempt.succeeded:
+        if options.webhook_url is not None:
+            resources.spawn(resources.slow.notify(job_id) if resources.slow.notify else None)
+    else:
         await resources.queue.enqueue(job_id)
         wait = min(options.wait, settings.max_wait_s)
         if wait > 0:

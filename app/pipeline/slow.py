@@ -131,9 +131,13 @@ def _next_kind(ctx: SlowContext, state: _State) -> str | None:
         "replan" not in state.kinds_done
     ):
         return "replan"
-    if "deterministic_repair" not in state.kinds_done and last.get("failure_reason") == str(
-        FailureReason.INVALID_EXTRACTION
-    ) and last.get("extraction"):
+    checked = last.get("extraction") or {}
+    if (
+        "deterministic_repair" not in state.kinds_done
+        and last.get("failure_reason") == str(FailureReason.INVALID_EXTRACTION)
+        # Level 1 already dropped what it could not fix; with goals left, the rest may solve.
+        and isinstance(checked, dict) and checked.get("goal")
+    ):
         return "deterministic_repair"
     if ctx.slow_llm is None:
         return None
@@ -198,8 +202,9 @@ async def run_round(ctx: SlowContext, state: _State, kind: str, cancel: threadin
 
 
 async def _watch_lease(ctx: SlowContext, job_id: str, owner: str, cancel: threading.Event,
-                       lost: asyncio.Event) -> None:
-    """Renew the lease while a round runs; stop the planner when the job is cancelled."""
+                       lost: asyncio.Event, round_task: asyncio.Future[Attempt]) -> None:
+    """Renew the lease while a round runs; when the job is cancelled (or the lease is lost),
+    stop the round at once: the planner is killed and a pending LLM call abandoned."""
     interval = min(max(ctx.lease_s / 3, 0.2), 1.0)  # cancel must act within about a second
     while not cancel.is_set():
         await asyncio.sleep(interval)
@@ -209,9 +214,15 @@ async def _watch_lease(ctx: SlowContext, job_id: str, owner: str, cancel: thread
             await session.commit()
         if not held:
             lost.set()
+        if not held or (job is not None and job.cancel_requested):
             cancel.set()
-        elif job is not None and job.cancel_requested:
-            cancel.set()
+            round_task.cancel()
+
+
+async def _release(ctx: SlowContext, job_id: str, owner: str) -> None:
+    async with ctx.sessions() as session:
+        await repo.release_job(session, job_id=job_id, owner=owner)
+        await session.commit()
 
 
 async def run_slow_job(ctx: SlowContext, job_id: str, *, owner: str) -> str | None:
@@ -253,9 +264,19 @@ async def run_slow_job(ctx: SlowContext, job_id: str, *, owner: str) -> str | No
         kind = _next_kind(ctx, state)
         assert kind is not None  # _stop_reason covers the no-LLM case
         cancel, lost = threading.Event(), asyncio.Event()
-        watcher = asyncio.create_task(_watch_lease(ctx, job_id, owner, cancel, lost))
+        round_task = asyncio.ensure_future(run_round(ctx, state, kind, cancel))
+        watcher = asyncio.create_task(_watch_lease(ctx, job_id, owner, cancel, lost, round_task))
+        attempt: Attempt | None = None
         try:
-            attempt = await run_round(ctx, state, kind, cancel)
+            attempt = await round_task
+        except asyncio.CancelledError:
+            current = asyncio.current_task()
+            if current is not None and current.cancelling():
+                # This worker is shutting down: hand the job back so it resumes at once
+                # elsewhere instead of waiting for the lease to run out.
+                round_task.cancel()
+                await asyncio.shield(_release(ctx, job_id, owner))
+                raise
         finally:
             cancel.set()
             watcher.cancel()
@@ -263,6 +284,8 @@ async def run_slow_job(ctx: SlowContext, job_id: str, *, owner: str) -> str | No
                 await watcher
         if lost.is_set():
             return None  # another worker owns the job now; our round is discarded
+        if attempt is None:
+            continue  # the client cancelled mid-round: the next pass records it
         try:
             final = await _store_round(ctx, state, attempt, owner)
         except _LeaseLostError:

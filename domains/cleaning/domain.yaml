@@ -101,11 +101,11 @@ actions:
     template: "{0} charges at {1} in the {2}"
 
 example:
-  task: |
-    The robot is in the kitchen. The kitchen is next to the hall and the hall is next to the
+  task: >
+    The robot is in the kitchen. The kitchen is next to the hall. The hall is next to the
     kitchen. The banana_peel lies in the hall. The bin lies in the kitchen. The banana_peel
-    can be picked up and the banana_peel is accessible. The bin is a rubbish bin. The battery
-    of the robot is full. Your goal is that the banana_peel is disposed.
+    can be picked up. The banana_peel is accessible. The bin is a rubbish bin. The robot has a
+    full battery. Your goal is that the banana_peel is disposed.
   extraction:
     objects:
       - {name: robot, type: agent}

@@ -66,11 +66,11 @@ actions:
     template: "{0} places {1} on {2} in the {3}"
 
 example:
-  task: |
-    The robot is in the kitchen. The kitchen is next to the dining_room and the dining_room
-    is next to the kitchen. The fork lies in the kitchen. The table lies in the dining_room.
-    The fork can be picked up and the fork is accessible. The table is a dining table.
-    Your goal is that the fork is on the table.
+  task: >
+    The robot is in the kitchen. The kitchen is next to the dining_room. The dining_room is
+    next to the kitchen. The fork lies in the kitchen. The table lies in the dining_room. The
+    fork can be picked up. The fork is accessible. The table is a dining table. Your goal is
+    that the fork is on the table.
   extraction:
     objects:
       - {name: robot, type: agent}

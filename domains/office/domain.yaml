@@ -81,11 +81,11 @@ actions:
     template: "{0} unloads {2} from {1} in the {3}"
 
 example:
-  task: |
-    The robot is in the study. The study is next to the hall and the hall is next to the
-    study. The locker stands in the hall. The paper is inside the locker. The locker is
-    loadable. The paper can be picked up. Your goal is that the locker lies in the study and
-    the paper is inside the locker.
+  task: >
+    The robot is in the study. The study is next to the hall. The hall is next to the study.
+    The locker stands in the hall. The paper is inside the locker. The locker is a container.
+    The paper can be picked up. Your goal is that the locker stands in the study and the paper
+    is inside the locker.
   extraction:
     objects:
       - {name: robot, type: agent}

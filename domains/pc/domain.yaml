@@ -86,12 +86,17 @@ actions:
     template: "{0} assembles {8} in the {1} from {2}, {3}, {4}, {5}, {6} and {7}"
 
 example:
-  task: |
-    The robot is in the study. The study is next to the hall and the hall is next to the
-    study. The mainboard, the cpu, the ram, the ssd and the psu lie in the study. The gpu
-    lies in the hall. Each of them can be picked up and is accessible. The mainboard is a
-    mainboard, the cpu is a cpu, the ram is a ram module, the ssd is an ssd, the gpu is a gpu
-    and the psu is a psu. Your goal is that my_pc is assembled.
+  task: >
+    The robot is in the study. The study is next to the hall. The hall is next to the study.
+    The mainboard lies in the study. The cpu lies in the study. The ram lies in the study.
+    The ssd lies in the study. The psu lies in the study. The gpu lies in the hall.
+    The mainboard can be picked up. The cpu can be picked up. The ram can be picked up.
+    The ssd can be picked up. The gpu can be picked up. The psu can be picked up.
+    The mainboard is accessible. The cpu is accessible. The ram is accessible.
+    The ssd is accessible. The gpu is accessible. The psu is accessible.
+    The mainboard is a mainboard. The cpu is a cpu. The ram is a ram module.
+    The ssd is an ssd. The gpu is a gpu. The psu is a psu.
+    Your goal is that my_pc is assembled.
   extraction:
     objects:
       - {name: robot, type: agent}
