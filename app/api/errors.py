@@ -8,11 +8,14 @@ from typing import Any
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from sqlalchemy.exc import DataError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.planning.errors import PlanningError
 
 PROBLEM_JSON = "application/problem+json"
+# PostgreSQL's words for a NUL character in a text or JSON value it was given.
+_NUL_MARKERS = ('invalid byte sequence for encoding "UTF8": 0x00', "\\u0000 cannot be converted")
 TYPE_BASE = "https://duplex.dev/problems/"
 
 # Planning-core errors are the client's input being wrong; each code keeps its own status.
@@ -119,6 +122,17 @@ def install(app: FastAPI) -> None:
                       else "the request body could not be decoded: send UTF-8 JSON")
         return problem(exc.status_code, code, title, detail,
                        instance=request.url.path, headers=getattr(exc, "headers", None))
+
+    @app.exception_handler(DataError)
+    async def _data(request: Request, exc: DataError) -> JSONResponse:
+        # A NUL in a path or query parameter reaches PostgreSQL as it is (bodies are checked by
+        # the schemas): the client's input, not a server fault. Any other data error is one,
+        # re-raised so the server-error path answers 500 and logs it.
+        if any(marker in str(exc) for marker in _NUL_MARKERS):
+            return problem(422, "invalid_character", "Invalid character",
+                           "the request contains a NUL character (U+0000), which cannot be "
+                           "stored or looked up", instance=request.url.path)
+        raise exc
 
     @app.exception_handler(Exception)
     async def _unexpected(request: Request, exc: Exception) -> JSONResponse:

@@ -14,6 +14,31 @@ MAX_PLAN_STEPS = 10_000
 MAX_OBSERVATION_DEPTH = 32
 
 
+def has_nul(value: Any) -> bool:
+    """Tell whether a NUL character (U+0000) is anywhere in ``value``'s strings or keys.
+
+    PostgreSQL cannot store one in text or JSON: refused here with a 422 rather than failing
+    the INSERT with a 500. Iterative, like ``json_depth``."""
+    stack = [value]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, str):
+            if "\x00" in item:
+                return True
+        elif isinstance(item, dict):
+            stack.extend(item.keys())
+            stack.extend(item.values())
+        elif isinstance(item, list):
+            stack.extend(item)
+    return False
+
+
+def _no_nul(value: Any) -> Any:
+    if has_nul(value):
+        raise ValueError("NUL characters (U+0000) are not accepted")
+    return value
+
+
 def json_depth(value: Any, limit: int) -> int:
     """Return how deeply ``value`` nests lists and dicts, counting no further than ``limit + 1``
     (iterative, so a deep value cannot overflow the stack here either)."""
@@ -57,6 +82,9 @@ class PlanRequest(Strict):
         if json_depth(value, MAX_OBSERVATION_DEPTH) > MAX_OBSERVATION_DEPTH:
             raise ValueError(f"the observation nests more than {MAX_OBSERVATION_DEPTH} levels")
         return value
+
+    # The task and the observation are stored with the job.
+    _storable = field_validator("task", "observation")(_no_nul)
 
 
 class SolveRequest(Strict):
@@ -120,6 +148,9 @@ class DomainCreate(Strict):
     yaml: str = Field(min_length=1, max_length=500_000,
                       description="domain.yaml: id, title, glossary, planner, example")
     public: bool = Field(default=False, description="visible to every tenant")
+
+    # Both texts are stored with the domain.
+    _storable = field_validator("pddl", "yaml")(_no_nul)
 
 
 JobStatusName = Literal["queued", "running", "succeeded", "failed", "cancelled"]

@@ -15,13 +15,12 @@ from typing import Any
 
 from app.llm.client import LLMClient
 from app.pipeline.evaluate import PlannerBudget, evaluate_extraction
-from app.pipeline.observation import Observation, read_observation
+from app.pipeline.observation import Observation, read_observation, with_observation
 from app.pipeline.prompts import extraction_messages
 from app.pipeline.records import Attempt, FailureReason, System
 from app.planning.diagnostics import Diagnostic
 from app.planning.domain_spec import DomainSpec
 from app.planning.errors import PlanningError
-from app.planning.extraction import Extraction
 from app.planning.rules_extractor import extract_with_rules
 from app.planning.schema import extraction_schema
 
@@ -45,22 +44,6 @@ async def run_planner_step(
         )
 
 
-def _with_known(raw: Any, known: Extraction | None) -> Any:
-    if known is None:
-        return raw
-    if isinstance(raw, Extraction):
-        return known.merged(raw)
-    if isinstance(raw, dict):
-        merged = dict(raw)
-        for key in ("objects", "init"):
-            items = raw.get(key)
-            base = known.to_json()[key]
-            merged[key] = base + (items if isinstance(items, list) else [])
-        merged.setdefault("goal", [])
-        return merged
-    return raw
-
-
 async def extract(
     ctx: FastContext, spec: DomainSpec, task: str, observation: Observation,
 ) -> tuple[Attempt, Any]:
@@ -74,7 +57,7 @@ async def extract(
             diagnostics=result.diagnostics,
             timings={"extract_s": time.perf_counter() - started},
         )
-        return attempt, _with_known(result.extraction, observation.facts)
+        return attempt, with_observation(result.extraction, observation)
     messages = extraction_messages(
         spec, task, observation_text=observation.text, known=observation.facts
     )
@@ -89,7 +72,7 @@ async def extract(
             attempt, failure_reason=FailureReason.EXTRACTION_ERROR, failure_message=reason,
             diagnostics=(Diagnostic(1, "llm_no_extraction", reason),),
         ), None
-    return attempt, _with_known(record.parsed, observation.facts)
+    return attempt, with_observation(record.parsed, observation)
 
 
 async def run_fast(

@@ -32,7 +32,7 @@ from app.llm.client import LLMClient
 from app.pipeline.domains import resolve_domain
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import run_planner_step
-from app.pipeline.observation import Observation, read_observation
+from app.pipeline.observation import Observation, read_observation, with_observation
 from app.pipeline.prompts import diagnostics_in_words, repair_messages
 from app.pipeline.records import Attempt, FailureReason, System
 from app.pipeline.store import store_attempt
@@ -175,12 +175,7 @@ async def _llm_round(ctx: SlowContext, state: _State, attempt: Attempt) -> tuple
         return replace(attempt, failure_reason=FailureReason.SLOW_LLM_ERROR,
                        failure_message=reason,
                        diagnostics=(Diagnostic(2, "repair_unusable", reason),)), None
-    raw = parsed["extraction"]
-    if state.observation.facts is not None:
-        known = state.observation.facts.to_json()
-        raw = {**raw, "objects": known["objects"] + list(raw.get("objects") or []),
-               "init": known["init"] + list(raw.get("init") or [])}
-    return attempt, raw
+    return attempt, with_observation(parsed["extraction"], state.observation)
 
 
 async def run_round(ctx: SlowContext, state: _State, kind: str, cancel: threading.Event) -> Attempt:
