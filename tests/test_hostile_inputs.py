@@ -14,6 +14,7 @@ import re
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import httpx
@@ -24,7 +25,9 @@ from test_api_support import (
     P02_TASK,
     UNREAD_GOAL_TASK,
     assert_problem,
+    backend_params,
     launch,
+    new_database,
     wait_final,
     wait_up,
 )
@@ -252,6 +255,51 @@ def test_a_task_with_no_goal_is_a_typed_invalid_extraction(client: httpx.Client)
     fast = _attempts(client, job["id"])[0]
     assert fast["failure_reason"] == "invalid_extraction", fast
     assert "goal" in (fast["failure_message"] or ""), fast
+
+
+@pytest.fixture(params=backend_params())
+def any_backend(request: pytest.FixtureRequest, setup: Setup,
+                tmp_path: Path) -> Iterator[httpx.Client]:
+    """A client of the module's SQLite server, or of a fresh one on PostgreSQL."""
+    if request.param == "sqlite":
+        with setup.server.client() as c:
+            yield c
+        return
+    server = wait_up(launch(tmp_path, new_database("postgres", tmp_path)))
+    try:
+        with server.client() as c:
+            yield c
+    finally:
+        server.stop()
+
+
+def test_nul_characters_are_a_422_on_every_backend(any_backend: httpx.Client) -> None:
+    # PostgreSQL stores no U+0000 in text or JSON: bodies are refused by the schema, ids and
+    # filters by the error mapping (these were 500s on PostgreSQL).
+    client = any_backend
+    for body in ({"domain": "blocksworld", "task": "b1 is on the table\x00"},
+                 {"domain": "blocksworld", "task": "x", "observation": {"k\x00": 1}},
+                 {"domain": "blocksworld", "task": "x",
+                  "observation": {"objects": [{"name": "b\x001"}]}}):
+        problem = assert_problem(client.post("/v1/plans", json=body), 422, "validation_error")
+        assert "NUL" in problem["errors"][0]["msg"], problem
+    upload = {"pddl": BLOCKS_DOMAIN + "\n; \x00\n",
+              "yaml": BLOCKS_YAML.replace("id: blocksworld", "id: nul-bw", 1)}
+    assert_problem(client.post("/v1/domains", json=upload), 422, "validation_error")
+    # SQLite stores and compares NUL like any character: nothing matches (404, an empty list).
+    for method, path, found in (("GET", "/v1/jobs/%00", 404), ("GET", "/v1/jobs/%00/attempts", 404),
+                                ("GET", "/v1/jobs/%00/events", 404), ("DELETE", "/v1/jobs/%00", 404),
+                                ("GET", "/v1/domains/%00", 404), ("GET", "/v1/jobs?domain=%00", 200)):
+        response = client.request(method, path)
+        assert response.status_code in (found, 422), (path, response.text)
+        if response.status_code == 422:
+            assert_problem(response, 422, "invalid_character")
+        elif found == 200:
+            assert response.json()["items"] == []
+    solve = client.post("/v1/solve", json={"domain": "b\x00", "problem_pddl": P02_PROBLEM})
+    assert solve.status_code in (404, 422), solve.text
+    assert_problem(solve, solve.status_code)
+    assert client.get("/healthz").status_code == 200
 
 
 # --- domains and PDDL -------------------------------------------------------------------------

@@ -20,6 +20,7 @@ from app.planning.extraction import Extraction
 from app.planning.glossary import Glossary, GlossaryError, parse_glossary, template_slots
 from app.planning.pddl import DomainModel, parse_domain
 from app.planning.planner_configs import CONFIGS
+from app.planning.scene_graph import SceneGraphError, parse_spec, spec_predicates
 
 DOMAIN_ID = re.compile(r"^[a-z][a-z0-9_-]{0,63}$")
 DEFAULT_CONFIG = "lama-first"
@@ -93,6 +94,22 @@ def _same_names(section: str, in_pddl: set[str], in_yaml: set[str]) -> None:
         )
 
 
+def _check_scene_graph(model: DomainModel, section: Any) -> None:
+    if not isinstance(section, Mapping):
+        raise DomainSpecError("domain.yaml: 'scene_graph' must be a mapping")
+    try:
+        arities = spec_predicates(parse_spec(section))
+    except SceneGraphError as exc:
+        raise DomainSpecError(f"domain.yaml: scene_graph: {exc}") from exc
+    for name, arity in sorted(arities.items()):
+        sig = model.predicates.get(name)
+        if sig is None or sig.arity != arity:
+            raise DomainSpecError(
+                f"domain.yaml: scene_graph uses predicate '{name}' with {arity} argument(s), "
+                "which the PDDL does not declare so"
+            )
+
+
 def load_domain(pddl_text: str, yaml_text: str, *, expected_id: str | None = None) -> DomainSpec:
     """Read a domain from its two texts. Raises ``DomainSpecError`` or ``PDDLParseError``."""
     if len(yaml_text) > MAX_YAML_CHARS:
@@ -136,8 +153,8 @@ def load_domain(pddl_text: str, yaml_text: str, *, expected_id: str | None = Non
     except ExtractionFormatError as exc:
         raise DomainSpecError(f"domain.yaml: example.extraction: {exc}") from exc
     scene_graph = data.get("scene_graph")
-    if scene_graph is not None and not isinstance(scene_graph, Mapping):
-        raise DomainSpecError("domain.yaml: 'scene_graph' must be a mapping")
+    if scene_graph is not None:
+        _check_scene_graph(model, scene_graph)
     aliases = data.get("aliases") or []
     if not isinstance(aliases, list) or not all(isinstance(a, str) for a in aliases):
         raise DomainSpecError("domain.yaml: 'aliases' must be a list of names")

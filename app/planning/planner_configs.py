@@ -68,8 +68,10 @@ _CONFIG_LIST = (
     ),
     PlannerConfig(
         name="seq-opt-ipdb",
-        search="astar(ipdb())",
+        search="astar(ipdb(pdb_max_size=200000,collection_max_size=2000000))",
         optimal=True,
+        # Smaller pattern databases than the defaults: built in a fraction of the time on the
+        # household domains, same optimal plans (DELTA gt_cost on all 8 tasks).
         summary="A* with the iPDB pattern-database heuristic (optimal)",
     ),
     PlannerConfig(
