@@ -12,7 +12,6 @@ import fake_llm as fake_llm_server
 import pytest
 from fake_llm import FakeLLM, Reply
 
-from app.bench.systems import SLOW_UNAVAILABLE, _slow_entry
 from app.cli import main
 from app.planning.extraction import Extraction
 from app.planning.pddl import parse_domain, parse_task, rename_problem_domain
@@ -267,8 +266,7 @@ def test_full_is_fast_when_fast_succeeds_and_says_when_slow_is_missing(
     assert p01["status"] == p02["status"] == "solved"
     assert p01["system_used"] == p02["system_used"] == "fast"
     assert p03["status"] != "solved"
-    if _slow_entry() is None:
-        assert p03["status"] == "error" and p03["message"] == SLOW_UNAVAILABLE
+    assert p03["status"] == "slow_model_required"
 
 
 def test_prompt_tokens_fast_is_smaller_than_llm_plus_p_on_every_shared_suite(

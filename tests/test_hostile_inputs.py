@@ -285,7 +285,8 @@ def test_nul_characters_are_a_422_on_every_backend(any_backend: httpx.Client) ->
         assert "NUL" in problem["errors"][0]["msg"], problem
     upload = {"pddl": BLOCKS_DOMAIN + "\n; \x00\n",
               "yaml": BLOCKS_YAML.replace("id: blocksworld", "id: nul-bw", 1)}
-    assert_problem(client.post("/v1/domains", json=upload), 422, "validation_error")
+    problem = assert_problem(client.post("/v1/domains", json=upload), 422, "validation_error")
+    assert "NUL" in problem["errors"][0]["msg"], problem
     # SQLite stores and compares NUL like any character: nothing matches (404, an empty list).
     for method, path, found in (("GET", "/v1/jobs/%00", 404), ("GET", "/v1/jobs/%00/attempts", 404),
                                 ("GET", "/v1/jobs/%00/events", 404), ("DELETE", "/v1/jobs/%00", 404),
@@ -296,9 +297,11 @@ def test_nul_characters_are_a_422_on_every_backend(any_backend: httpx.Client) ->
             assert_problem(response, 422, "invalid_character")
         elif found == 200:
             assert response.json()["items"] == []
-    solve = client.post("/v1/solve", json={"domain": "b\x00", "problem_pddl": P02_PROBLEM})
-    assert solve.status_code in (404, 422), solve.text
-    assert_problem(solve, solve.status_code)
+    for path, extra in (("/v1/solve", {}), ("/v1/validate", {"plan": []})):
+        response = client.post(path, json={"domain": "b\x00", "problem_pddl": P02_PROBLEM,
+                                           **extra})
+        problem = assert_problem(response, 422, "validation_error")
+        assert "NUL" in problem["errors"][0]["msg"], problem
     assert client.get("/healthz").status_code == 200
 
 

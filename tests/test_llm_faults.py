@@ -239,8 +239,8 @@ def test_a_long_retry_after_does_not_hold_the_request(setup: Setup) -> None:
 
 @pytest.mark.xfail(strict=True, reason=(
     "JSON from the model nested ~950 deep parses but overflows the stack where the attempt is "
-    "stored (500); ~5000 deep makes app/llm/json_repair.extract_json raise RecursionError, which "
-    "nothing catches (the connection is reset). Bound the depth where the answer is parsed."))
+    "stored; ~5000 deep makes app/llm/json_repair.extract_json raise RecursionError, which "
+    "nothing catches. Both are 500s: bound the depth where the answer is parsed."))
 @pytest.mark.parametrize("fault", ["deep", "deeper"])
 def test_an_llm_answer_nested_too_deeply_is_an_extraction_error(setup: Setup, fault: str
                                                                 ) -> None:

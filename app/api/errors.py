@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from http import HTTPStatus
 from typing import Any
+from urllib.parse import unquote
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -126,9 +127,11 @@ def install(app: FastAPI) -> None:
     @app.exception_handler(DataError)
     async def _data(request: Request, exc: DataError) -> JSONResponse:
         # A NUL in a path or query parameter reaches PostgreSQL as it is (bodies are checked by
-        # the schemas): the client's input, not a server fault. Any other data error is one,
-        # re-raised so the server-error path answers 500 and logs it.
-        if any(marker in str(exc) for marker in _NUL_MARKERS):
+        # the schemas): the client's input, not a server fault. Any other data error is one
+        # (a NUL the model wrote, say), re-raised so the server-error path answers 500 and
+        # logs it.
+        sent = unquote(request.url.path) + unquote(request.url.query)
+        if "\x00" in sent and any(marker in str(exc) for marker in _NUL_MARKERS):
             return problem(422, "invalid_character", "Invalid character",
                            "the request contains a NUL character (U+0000), which cannot be "
                            "stored or looked up", instance=request.url.path)

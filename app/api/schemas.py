@@ -94,6 +94,9 @@ class SolveRequest(Strict):
     config: str | None = Field(default=None, max_length=64)
     time_limit: float | None = Field(default=None, gt=0, le=600)
 
+    # The domain id is looked up in the database.
+    _storable = field_validator("domain")(_no_nul)
+
 
 class SolveResponse(BaseModel):
     status: str
@@ -111,6 +114,9 @@ class ValidateRequest(Strict):
     domain_pddl: str | None = Field(default=None, max_length=MAX_PDDL)
     problem_pddl: str = Field(min_length=1, max_length=MAX_PDDL)
     plan: list[str] | str = Field(description="steps like '(pick-up b1)' or sas_plan text")
+
+    # The domain id is looked up in the database.
+    _storable = field_validator("domain")(_no_nul)
 
 
 class ValidateResponse(BaseModel):

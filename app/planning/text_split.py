@@ -31,7 +31,7 @@ _GOAL_CUE = re.compile(
     r"(?:\s+state)?\s+(?:is|are|will\s+be)\b\s*:?"
     r"|(?:final\s+)?goals?(?:\s+state)?\s*:"
     r"|in\s+the\s+goal(?:\s+state)?\s*,?"
-    r"|(?:i|we)\s+(?:want|need|would\s+like|'d\s+like)\b"
+    r"|(?:i|we)(?:\s+(?:want|need|would\s+like|wish\s+for)|\s*['\u2019]d\s+like)\b"
     r"|make\s+sure\b|ensure\b"
     r"|(?:at|in)\s+the\s+end\s*,?"
     r"|(?:finally|eventually)\s*,?"
@@ -39,7 +39,9 @@ _GOAL_CUE = re.compile(
     re.IGNORECASE,
 )
 # Words after a cue that only introduce the goal clause ("... is that b1 is clear").
-_CUE_FILLER = re.compile(r"^(?:that|to\s+have|to\s+get|to\s+make|to\s+see|:)\s+", re.IGNORECASE)
+_CUE_FILLER = re.compile(
+    r"^(?:that|to\s+have|to\s+get|to\s+make|to\s+see|to\s+end\s+up\s+with|:)\s+", re.IGNORECASE
+)
 # Obligation wording marks a goal sentence even before any cue.
 # Where a sentence may be cut into clauses when no reading covers it whole.
 _CLAUSE_CUT = re.compile(r"\s*,?\s+(?:and|but|while)\s+|\s*,\s*|\s*:\s+")
