@@ -250,9 +250,11 @@ async def run_slow_job(ctx: SlowContext, job_id: str, *, owner: str) -> str | No
             stop = _stop_reason(ctx, state)
             if stop is not None:
                 reason, message = stop
+                # The slow system decided this job's end, even with no round to run.
                 await repo.finish_job(session, job_id=job_id, owner=owner,
-                                      status=JobStatus.FAILED, failure_reason=str(reason),
-                                      failure_message=message, rounds_used=state.slow_rounds)
+                                      status=JobStatus.FAILED, system=DBSystem.SLOW,
+                                      failure_reason=str(reason), failure_message=message,
+                                      rounds_used=state.slow_rounds)
                 await session.commit()
                 return await _finished(ctx, job_id, JobStatus.FAILED)
             await session.commit()

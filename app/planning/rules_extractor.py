@@ -113,7 +113,7 @@ class _Reader:
         counts = read_counts(clause, self.vocab)
         if counts is not None:
             return list(counts)
-        matches = match_clause(self.templates, clause)
+        matches = match_clause(self.templates, clause, implied=sentence.cue)
         if matches:
             groups: dict[str, list[TemplateMatch]] = {}
             for match in matches:

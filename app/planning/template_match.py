@@ -12,6 +12,10 @@ captures object names and the literal words are matched loosely:
   with an optional quantifier ("the robots", "each robot", "all blocks"), which the extractor
   expands over the objects of that type.
 
+A goal clause right after a cue phrase may leave its copula out ("I want b1 on top of b2", "Your
+goal is to have the balls in room2"): each template with a copula also compiles to an *implied*
+variant without it (and one with a bare "not" for its negation), which only such clauses try.
+
 A match's score is the number of literal letters its template has: when several templates match
 one clause, the most literal one wins ("b1 is on the table" is ``on-table``, not ``on`` a "table").
 """
@@ -30,7 +34,7 @@ _COPULA = (
     "should be", "should all be", "should both be", "should have been", "should remain",
     "should stay", "must be", "must have been", "must remain", "must stay", "needs to be",
     "need to be", "has to be", "have to be", "ought to be", "will be", "shall be", "are all",
-    "are both",
+    "are both", "to be", "to stay", "to remain",
 )
 _NEGATED_COPULA = (
     "is not", "are not", "isn't", "aren't", "was not", "were not", "has not been",
@@ -38,7 +42,7 @@ _NEGATED_COPULA = (
     "should not be", "shouldn't be", "should not have been", "should never be",
     "should no longer be", "must not be", "mustn't be", "must not have been", "must never be",
     "must no longer be", "cannot be", "can't be", "will not be", "won't be", "is never",
-    "are never",
+    "are never", "not to be",
 )
 _TEMPLATE_COPULA = ("has been", "have been", "is", "are", "was", "were")
 _TEMPLATE_NEGATED = (
@@ -88,6 +92,8 @@ class CompiledTemplate:
     score: int
     slots: tuple[int, ...]
     """The argument index each capture group fills, in order of appearance."""
+    implied: bool = False
+    """The template with its copula left out: only tried on a clause right after a goal cue."""
 
 
 @dataclass(frozen=True)
@@ -189,7 +195,8 @@ def _join(pieces: list[_Piece]) -> str:
 
 
 def _compile(
-    predicate: str, template: str, slot: str, *, negated: bool, auto_negate: bool
+    predicate: str, template: str, slot: str, *, negated: bool, auto_negate: bool,
+    implied: bool = False,
 ) -> CompiledTemplate:
     text = normalise_clause(template)
     # Separate a possessive from its slot so it is read as a word of its own.
@@ -208,8 +215,9 @@ def _compile(
     pattern = re.compile("^" + _join(pieces) + "$")
     # Scores count letters twice so that a template written out beats an automatic negation of
     # the same words ("{0} is not inflated" of `not-inflated` over a negated `inflated`).
-    score = 2 * score - (1 if auto_negate else 0)
-    return CompiledTemplate(predicate, template, negated, pattern, score, tuple(slots))
+    # An implied variant ranks below every written-out reading.
+    score = 2 * score - (1 if auto_negate else 0) - (2 if implied else 0)
+    return CompiledTemplate(predicate, template, negated, pattern, score, tuple(slots), implied)
 
 
 def _has_copula(template: str) -> bool:
@@ -222,6 +230,26 @@ def _is_negative(template: str) -> bool:
     return any(f" {p} " in text for p in _TEMPLATE_NEGATED)
 
 
+def _without_copula(template: str) -> tuple[str, str] | None:
+    """Return the template with its first copula left out, and with a bare "not" in its place.
+
+    None when it has no copula, or when nothing but slots would be left ("{0} is {1}" would read
+    any two names as a fact).
+    """
+    words = normalise_clause(template).split()
+    for i in range(len(words)):
+        for phrase in sorted(_TEMPLATE_COPULA, key=lambda p: -len(p.split())):
+            size = len(phrase.split())
+            if words[i:i + size] != phrase.split():
+                continue
+            before, after = words[:i], words[i + size:]
+            rest = " ".join(before + after)
+            if not any(ch.isalpha() for ch in _SLOT_TOKEN.sub("", rest)):
+                return None
+            return rest, " ".join([*before, "not", *after])
+    return None
+
+
 def compile_templates(spec: DomainSpec, vocab: Vocabulary) -> tuple[CompiledTemplate, ...]:
     """Compile every predicate template (and its automatic negation) of a domain's glossary."""
     slot = slot_pattern(vocab)
@@ -232,6 +260,12 @@ def compile_templates(spec: DomainSpec, vocab: Vocabulary) -> tuple[CompiledTemp
             compiled.append(_compile(name, template, slot, negated=False, auto_negate=False))
             if _has_copula(template) and not _is_negative(template):
                 compiled.append(_compile(name, template, slot, negated=True, auto_negate=True))
+                implied = _without_copula(template)
+                if implied is not None:
+                    compiled.append(_compile(name, implied[0], slot, negated=False,
+                                             auto_negate=False, implied=True))
+                    compiled.append(_compile(name, implied[1], slot, negated=True,
+                                             auto_negate=False, implied=True))
         for template in gloss.negated_templates:
             compiled.append(_compile(name, template, slot, negated=True, auto_negate=False))
     return tuple(compiled)
@@ -246,10 +280,17 @@ def _slot_ok(text: str) -> bool:
     return True
 
 
-def match_clause(templates: tuple[CompiledTemplate, ...], clause: str) -> list[TemplateMatch]:
-    """Return the best-scoring template matches of a normalised clause (maybe several)."""
+def match_clause(
+    templates: tuple[CompiledTemplate, ...], clause: str, *, implied: bool = False
+) -> list[TemplateMatch]:
+    """Return the best-scoring template matches of a normalised clause (maybe several).
+
+    ``implied`` lets the copula-less variants read it: for a goal clause right after a cue.
+    """
     found: list[TemplateMatch] = []
     for compiled in templates:
+        if compiled.implied and not implied:
+            continue
         m = compiled.pattern.match(clause)
         if m is None:
             continue
