@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import httpx
 from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
 
+from app.api.keycache import KeyCache
 from app.api.ratelimit import RateLimiter
 from app.config import Settings
 from app.db.session import make_engine, make_sessionmaker
@@ -45,6 +46,7 @@ class Resources:
     slow: SlowContext
     metrics: Metrics
     limiter: RateLimiter
+    keys: KeyCache
     instance_id: str
     queue_box: list[JobQueue]
     """Set once at start-up (the in-process queue needs the resources to exist first)."""
@@ -99,7 +101,7 @@ async def open_resources(settings: Settings, *, role: str,
         fast=FastContext(llm=LLMClient(fast_cfg, http) if fast_cfg else None,
                          planner_slots=slots),
         slow=slow, metrics=metrics,
-        limiter=RateLimiter(settings.rate_limit_per_minute),
+        limiter=RateLimiter(settings.rate_limit_per_minute), keys=KeyCache(),
         instance_id=instance_name(role), queue_box=[], background=set(),
     )
     try:

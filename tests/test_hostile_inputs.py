@@ -5,6 +5,7 @@ so the edges are cheap to reach: task texts up to 2,000 characters, bodies up to
 of memory for each planner component (enough for the small tasks here, not for a huge
 grounding), a 5 s cap on a request's planner time. Two jobs are planned before anything hostile
 is sent; the last test checks that they are still there, unchanged, and that the server answers.
+The NUL-character test also runs on PostgreSQL (a server of its own) where one is available.
 """
 
 from __future__ import annotations
@@ -378,7 +379,7 @@ def test_planner_timeout_on_the_fast_path_is_a_typed_failure(client: httpx.Clien
 @pytest.mark.xfail(strict=True, reason=(
     "after a planner timeout, app/pipeline/evaluate.py runs diagnose_unsolved in the API process "
     "with no time or memory bound: it grounds the very task the planner was just stopped from "
-    "grounding (400 blocks, time_limit 0.5: the request takes ~25 s)"))
+    "grounding (400 blocks, time_limit 0.5: the request took 11-25 s here)"))
 def test_the_fast_path_answers_within_its_planner_budget(client: httpx.Client) -> None:
     # Nearly the extraction's object limit (500), from the observation: grounding the
     # 160,000 stack actions alone takes longer than the request's planner budget.

@@ -10,6 +10,7 @@ from fastapi import Depends, Request
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.api.errors import Forbidden, RateLimited, Unauthorized
+from app.api.keycache import CachedKey
 from app.db import repo
 from app.resources import Resources
 
@@ -43,18 +44,28 @@ async def get_caller(request: Request, resources: ResourcesDep, session: Session
     """Identify the caller by its Bearer key. With no keys defined at all the server runs open,
     which ``duplex serve`` only allows on loopback."""
     header = request.headers.get("authorization", "")
+    cache = resources.keys
     if header:
         scheme, _, secret = header.partition(" ")
-        if scheme.lower() != "bearer" or not secret.strip():
+        secret = secret.strip()
+        if scheme.lower() != "bearer" or not secret:
             raise Unauthorized("use 'Authorization: Bearer <api key>'",
                                headers={"WWW-Authenticate": "Bearer"})
-        key = await repo.find_api_key(session, secret.strip())
-        if key is None:
+        known, cached = cache.get_key(secret)
+        if not known:
+            row = await repo.find_api_key(session, secret)
+            cached = None if row is None else CachedKey(row.id, row.tenant, row.is_admin)
+            cache.put_key(secret, cached)
+        if cached is None:
             raise Unauthorized("unknown or revoked API key", headers={"WWW-Authenticate": "Bearer"})
-        caller = Caller(tenant=key.tenant, is_admin=key.is_admin, key_id=key.id)
-    elif await repo.has_active_api_keys(session):
-        raise Unauthorized("an API key is required", headers={"WWW-Authenticate": "Bearer"})
+        caller = Caller(tenant=cached.tenant, is_admin=cached.is_admin, key_id=cached.key_id)
     else:
+        any_keys = cache.any_keys()
+        if any_keys is None:
+            any_keys = await repo.has_active_api_keys(session)
+            cache.put_any_keys(any_keys)
+        if any_keys:
+            raise Unauthorized("an API key is required", headers={"WWW-Authenticate": "Bearer"})
         caller = Caller(tenant=ANONYMOUS_TENANT, is_admin=True, key_id=None)
     wait = resources.limiter.take(caller.key_id or f"anon:{request.client.host if request.client else ''}")
     if wait is not None:

@@ -38,8 +38,9 @@ async def store_attempt(
     revision_id: str | None = None
     is_new = False
     if attempt.problem_pddl is not None:
-        existing = await repo.find_revision_by_text(session, job_id=job_id,
-                                                    pddl=attempt.problem_pddl)
+        # With no parent the job has no revision yet: nothing to compare against.
+        existing = None if parent_revision_id is None else await repo.find_revision_by_text(
+            session, job_id=job_id, pddl=attempt.problem_pddl)
         if existing is not None:
             revision_id = existing.id
         else:

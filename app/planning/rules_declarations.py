@@ -43,6 +43,7 @@ _PARTS = re.compile(
 )
 _PART_ITEM = re.compile(r"^(?:a|an|one)\s+(?P<phrase>[a-z][a-z\- ]*)$")
 # Trailing detail of a counted noun: "1 shaker with 3 levels", "3 dispensers for 3 ingredients".
+# A detail that is itself a count of a known noun is kept as one more count.
 _NOUN_DETAIL = re.compile(r"\s+(?:with|for|of|in|on)\s+.*$")
 
 
@@ -93,14 +94,23 @@ def _names(text: str, vocab: Vocabulary) -> tuple[str, ...] | None:
     return names
 
 
-def _count_item(text: str, vocab: Vocabulary) -> CountDecl | None:
+def _count_item(text: str, vocab: Vocabulary) -> tuple[CountDecl, ...] | None:
     head, _, names_text = _split_names(text)
     match = _COUNT_ITEM.match(head.strip())
     if match is None:
         return None
     number = match.group("n")
     count = int(number) if number.isdigit() else NUMBER_WORDS[number]
-    noun_phrase = _NOUN_DETAIL.sub("", match.group("noun").strip())
+    noun_phrase = match.group("noun").strip()
+    detail = _NOUN_DETAIL.search(noun_phrase)
+    extra: tuple[CountDecl, ...] = ()
+    if detail is not None:
+        # "1 shaker with 3 levels": the detail counts objects of its own.
+        inner = _COUNT_ITEM.match(re.sub(r"^\s+\w+\s+", "", detail.group(0)))
+        inner_decl = None if inner is None else _count_item(inner.group(0), vocab)
+        if inner_decl is not None and inner_decl[0].type_name is not None:
+            extra = inner_decl
+        noun_phrase = noun_phrase[:detail.start()]
     names: tuple[str, ...] = ()
     if names_text:
         listed = _names(names_text, vocab)
@@ -108,7 +118,8 @@ def _count_item(text: str, vocab: Vocabulary) -> CountDecl | None:
             return None
         names = listed
     found = vocab.noun(noun_phrase)
-    return CountDecl(noun_phrase, None if found is None else found.type_name, count, names)
+    decl = CountDecl(noun_phrase, None if found is None else found.type_name, count, names)
+    return (decl, *extra)
 
 
 def _split_names(text: str) -> tuple[str, str, str]:
@@ -129,10 +140,10 @@ def _counts(clause: str, vocab: Vocabulary) -> tuple[CountDecl, ...] | None:
     decls: list[CountDecl] = []
     for position, item in enumerate(items):
         text = item if position < len(items) - 1 or not names_text else f"{item}: {names_text}"
-        decl = _count_item(text, vocab)
-        if decl is None:
+        found = _count_item(text, vocab)
+        if found is None:
             return None
-        decls.append(decl)
+        decls.extend(found)
     return tuple(decls) if decls else None
 
 

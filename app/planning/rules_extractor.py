@@ -13,8 +13,11 @@ its tasks are worded. The steps:
    invents names;
 4. settle sentences that several predicates' templates read alike ("robot1 is in room1":
    ``at-robby`` or ``at``) by the argument types, surest first;
-5. name implied parts ("each robot has a left gripper ...") as the worked example does
-   (``rules_parts``), then expand quantified slots ("the robots' grippers") over the objects.
+5. name objects the text only counts ("2 hubs") and implied parts ("each robot has a left
+   gripper ...") as the worked example does (``rules_naming``, ``rules_parts``); a counted noun
+   phrase with a modifier the glossary reads as a fact ("2 intact tyres") states it;
+6. expand quantified slots over the objects ("the robots' grippers"); two slots that range over
+   as many objects each pair them up in order ("The nuts are tight on the hubs").
 
 A sentence it cannot place is reported as a diagnostic, never guessed at. The output order is the
 text's order, so the same text always gives the same extraction.
@@ -24,8 +27,8 @@ from __future__ import annotations
 
 import itertools
 import re
-from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 
 from app.planning.diagnostics import Diagnostic, Severity
 from app.planning.domain_spec import DomainSpec
@@ -40,6 +43,7 @@ from app.planning.rules_declarations import (
     read_counts,
     read_declaration,
 )
+from app.planning.rules_naming import Counted, learn_count_naming, phrase_key, placeholder
 from app.planning.rules_parts import PartNaming, learn_part_naming
 from app.planning.rules_types import (
     ROOT,
@@ -80,7 +84,7 @@ class _Item:
     every: bool = False
     """For a type noun: all its objects ("the robots"), else the only one ("the robot")."""
     word: str = ""
-    """The noun as written, for a type noun."""
+    """The noun as written (in its singular form), for a type noun."""
 
 
 @dataclass(frozen=True)
@@ -92,6 +96,8 @@ class _Reading:
 
 
 _Piece = _Reading | Declaration
+_Namer = Callable[[str, int], str | None]
+"""(noun phrase key, index from 1) → the name of a counted object the text does not name."""
 _Slots = tuple[tuple[_Item, ...], ...]
 """Per argument of one template match, the items its slot lists."""
 
@@ -138,14 +144,20 @@ class _Objects:
         self.declared: dict[str, str] = {}
         self.counts: dict[str, int] = {}
         self.count_nouns: dict[str, str] = {}
+        self.counted: list[tuple[CountDecl, Sentence]] = []
+        self.members: dict[str, tuple[str, ...]] = {}
+        """Noun phrase key → the objects created for its count: what that phrase ranges over."""
 
     def mention(self, name: str) -> None:
         if name not in self.order and name not in self.vocab.constants:
             self.order.append(name)
 
-    def declare(self, decl: Declaration, diagnostics: list[Diagnostic]) -> None:
+    def declare(
+        self, decl: Declaration, sentence: Sentence, diagnostics: list[Diagnostic]
+    ) -> None:
         if isinstance(decl, CountDecl):
             if decl.type_name is not None:
+                self.counted.append((decl, sentence))
                 self.counts[decl.type_name] = self.counts.get(decl.type_name, 0) + decl.count
                 self.count_nouns[decl.type_name] = decl.noun
             for name in decl.names:
@@ -177,7 +189,8 @@ class _Objects:
         noun = self.vocab.nouns.get(word)
         if noun is not None:
             return _Item(
-                type_name=noun.type_name, every=bool(quantifier) or noun.plural, word=word
+                type_name=noun.type_name, every=bool(quantifier) or noun.plural,
+                word=phrase_key(word, self.vocab),
             )
         return _Item(name=word)
 
@@ -376,7 +389,8 @@ def _name_by_nouns(
 
 def _expand(
     chosen: _Chosen, objects: list[str], types: Mapping[str, str], model: DomainModel,
-    parts: Mapping[str, list[str]], diagnostics: list[Diagnostic],
+    parts: Mapping[str, list[str]], members_of: Mapping[str, tuple[str, ...]],
+    diagnostics: list[Diagnostic],
 ) -> list[Fact]:
     """Ground a chosen reading into facts: lists give one fact each, type nouns range over."""
     facts: list[Fact] = []
@@ -390,8 +404,10 @@ def _expand(
                     options.append((item.name, False))
                     continue
                 assert item.type_name is not None
+                # A counted phrase ("the intact tyres") ranges over the objects counted under it.
+                pool = members_of.get(item.word, objects)
                 members = [
-                    o for o in objects
+                    o for o in pool
                     if fits(model, types[o], (item.type_name,)) and fits(model, types[o], allowed)
                 ]
                 if not item.every and len(members) != 1:
@@ -403,10 +419,35 @@ def _expand(
                     return []
                 options.extend((o, True) for o in members)
             choices.append(options)
-        for combo in itertools.product(*choices):
+        for combo in _combinations(slots, choices):
             if _pairs_with_owner(combo, parts):
                 facts.append(Fact(match.predicate, tuple(n for n, _ in combo), match.negated))
     return facts
+
+
+def _combinations(
+    slots: _Slots, choices: list[list[tuple[str, bool]]]
+) -> list[tuple[tuple[str, bool], ...]]:
+    """Every combination of the slots' options; plural nouns of equal size pair up in order.
+
+    "The nuts are tight on the hubs" says each nut is on its own hub, not on every hub: slots
+    that each hold one plural type noun ranging over the same number (more than one) of objects
+    are read respectively, the i-th with the i-th.
+    """
+    ranging = [
+        i for i, items in enumerate(slots)
+        if len(items) == 1 and items[0].type_name is not None and items[0].every
+    ]
+    sizes = {len(choices[i]) for i in ranging}
+    if len(ranging) < 2 or len(sizes) != 1 or sizes == {1}:
+        return list(itertools.product(*choices))
+    others = [i for i in range(len(choices)) if i not in ranging]
+    found: list[tuple[tuple[str, bool], ...]] = []
+    for k in range(len(choices[ranging[0]])):
+        for rest in itertools.product(*(choices[i] for i in others)):
+            fixed = {i: choices[i][k] for i in ranging} | dict(zip(others, rest, strict=True))
+            found.append(tuple(fixed[i] for i in range(len(choices))))
+    return found
 
 
 def _pairs_with_owner(combo: tuple[tuple[str, bool], ...], parts: Mapping[str, list[str]]) -> bool:
