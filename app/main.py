@@ -3,20 +3,18 @@
 from __future__ import annotations
 
 import logging
-import time
-import uuid
-from collections.abc import AsyncIterator, Awaitable, Callable
+from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
-from fastapi import FastAPI, Request, Response
+from fastapi import FastAPI
 
 from app.api import dashboard, domains, health, jobs, plans, solve
+from app.api.context import RequestContextMiddleware
 from app.api.errors import install as install_errors
 from app.api.limits import BodyLimitMiddleware
 from app.config import Settings
 from app.db.migrate import schema_status, upgrade_to_head
 from app.db.session import is_sqlite
-from app.logging_setup import request_id_var
 from app.pipeline.jobs import release_orphans, sweep
 from app.planning.domain_library import DomainLibrary
 from app.queue import ArqQueue, InProcessQueue
@@ -90,31 +88,10 @@ def create_app(settings: Settings | None = None, *,
         lifespan=lifespan,
     )
     install_errors(app)
-    # Added first, so it runs inside request_context: a 413 gets a request id and is counted.
     app.add_middleware(BodyLimitMiddleware, max_body_bytes=settings.max_body_bytes)
 
-    @app.middleware("http")
-    async def request_context(request: Request,
-                              call_next: Callable[[Request], Awaitable[Response]]) -> Response:
-        request_id = request.headers.get("x-request-id") or uuid.uuid4().hex
-        request_id_var.set(request_id[:64])
-        started = time.perf_counter()
-        response = await call_next(request)
-        elapsed = time.perf_counter() - started
-        response.headers["X-Request-ID"] = request_id
-        resources: Resources | None = getattr(request.app.state, "resources", None)
-        route = request.scope.get("route")
-        path = getattr(route, "path", "unmatched")
-        if resources is not None:
-            resources.metrics.inc("duplex_http_requests_total", "HTTP requests",
-                                  method=request.method, path=path,
-                                  status=str(response.status_code))
-            resources.metrics.observe("duplex_http_request_seconds", "HTTP latency", elapsed,
-                                      method=request.method, path=path)
-        log.info("request", extra={"request_id": request_id, "method": request.method,
-                                   "path": request.url.path, "status": response.status_code,
-                                   "duration_ms": round(elapsed * 1000, 2)})
-        return response
+    # Outermost: every response, the body limit's 413 included, gets a request id and is counted.
+    app.add_middleware(RequestContextMiddleware)
 
     for module in (plans, jobs, solve, domains, health, dashboard):
         app.include_router(module.router)

@@ -298,7 +298,9 @@ def test_nul_characters_are_a_422_on_every_backend(any_backend: httpx.Client) ->
             assert_problem(response, 422, "invalid_character")
         elif found == 200:
             assert response.json()["items"] == []
-    for path, extra in (("/v1/solve", {}), ("/v1/validate", {"plan": []})):
+    extras: tuple[tuple[str, dict[str, Any]], ...] = (("/v1/solve", {}),
+                                                      ("/v1/validate", {"plan": []}))
+    for path, extra in extras:
         response = client.post(path, json={"domain": "b\x00", "problem_pddl": P02_PROBLEM,
                                            **extra})
         problem = assert_problem(response, 422, "validation_error")

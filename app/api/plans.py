@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import asyncio
-import threading
 import time
 from typing import Annotated, Any
 
@@ -11,6 +10,7 @@ from fastapi import APIRouter, Header, Request
 from fastapi.responses import JSONResponse
 
 from app.api.deps import CallerDep, ResourcesDep, SessionDep
+from app.api.disconnect import cancel_on_disconnect
 from app.api.errors import APIError, PayloadTooLarge
 from app.api.schemas import PlanRequest
 from app.api.views import etag, job_view
@@ -23,6 +23,7 @@ from app.logging_setup import job_id_var
 from app.pipeline.domains import resolve_domain
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import run_fast
+from app.pipeline.records import FailureReason
 from app.pipeline.store import store_attempt
 from app.planning.solve import SolverLimits
 from app.problem_input import UnknownDomainError
@@ -121,10 +122,10 @@ async def create_plan(
                 settings.max_request_planner_time_limit_s)
     budget = PlannerBudget(limits=SolverLimits(time_limit_s=limit,
                                                memory_limit_mb=settings.planner_memory_limit_mb))
-    cancel = threading.Event()
     started = time.perf_counter()
-    attempt = await run_fast(resources.fast, spec, body.task, body.observation, budget=budget,
-                             cancel=cancel)
+    async with cancel_on_disconnect(request) as cancel:
+        attempt = await run_fast(resources.fast, spec, body.task, body.observation,
+                                 budget=budget, cancel=cancel)
     elapsed = time.perf_counter() - started
     metrics = resources.metrics
     metrics.observe("duplex_fast_path_seconds", "Fast path wall time", elapsed)
@@ -140,6 +141,7 @@ async def create_plan(
                         attempt.solve.planner_time_s, endpoint="plans")
 
     owner = resources.instance_id
+    hung_up = attempt.failure_reason is FailureReason.CANCELLED
     async with resources.sessions() as session:
         await store_attempt(session, job_id=job_id, attempt=attempt, parent_revision_id=None)
         if attempt.succeeded:
@@ -151,12 +153,18 @@ async def create_plan(
                            and attempt.validation.cost is not None else None),
                 planner_config=attempt.solve.config if attempt.solve else None,
             )
+        elif hung_up:
+            await repo.finish_job(
+                session, job_id=job_id, owner=owner, status=JobStatus.CANCELLED,
+                system=DBSystem.FAST, failure_reason=str(FailureReason.CANCELLED),
+                failure_message="the client disconnected before the fast path finished",
+            )
         else:
             await repo.record_progress(session, job_id=job_id, owner=owner, rounds_used=0,
                                        system=DBSystem.FAST)
             await repo.release_job(session, job_id=job_id, owner=owner)
         await session.commit()
-    if attempt.succeeded:
+    if attempt.succeeded or hung_up:
         if options.webhook_url is not None:
             resources.spawn(resources.slow.notify(job_id) if resources.slow.notify else None)
     else:

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import asyncio
-import threading
 
 from fastapi import APIRouter, Request
 
 from app.api.deps import CallerDep, ResourcesDep, SessionDep
+from app.api.disconnect import cancel_on_disconnect
 from app.api.errors import APIError
 from app.api.schemas import SolveRequest, SolveResponse, ValidateRequest, ValidateResponse
 from app.pipeline.domains import resolve_domain
@@ -34,15 +34,6 @@ async def _prepare(resources: ResourcesDep, session: SessionDep, caller: CallerD
     return prepare(spec=spec, domain_text=domain_pddl, problem_text=problem), spec
 
 
-async def _disconnect_watch(request: Request, cancel: threading.Event) -> None:
-    # A client that hangs up must not leave a planner running.
-    while not cancel.is_set():
-        if await request.is_disconnected():
-            cancel.set()
-            return
-        await asyncio.sleep(0.25)
-
-
 @router.post("/solve", response_model=SolveResponse)
 async def solve_problem(body: SolveRequest, request: Request, resources: ResourcesDep,
                         session: SessionDep, caller: CallerDep) -> SolveResponse:
@@ -55,18 +46,12 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
     settings = resources.settings
     limit = min(body.time_limit or settings.fast_planner_time_limit_s,
                 settings.max_request_planner_time_limit_s)
-    cancel = threading.Event()
-    watcher = asyncio.create_task(_disconnect_watch(request, cancel))
-    try:
-        async with resources.fast.planner_slots:
-            result = await asyncio.to_thread(
-                solve, prepared.domain_text, prepared.problem_text, config=config,
-                limits=SolverLimits(time_limit_s=limit,
-                                    memory_limit_mb=settings.planner_memory_limit_mb),
-                cancel=cancel)
-    finally:
-        cancel.set()
-        watcher.cancel()
+    async with cancel_on_disconnect(request) as cancel, resources.fast.planner_slots:
+        result = await asyncio.to_thread(
+            solve, prepared.domain_text, prepared.problem_text, config=config,
+            limits=SolverLimits(time_limit_s=limit,
+                                memory_limit_mb=settings.planner_memory_limit_mb),
+            cancel=cancel)
     resources.metrics.observe("duplex_planner_seconds", "Planner wall time",
                               result.planner_time_s, endpoint="solve")
     return SolveResponse(

@@ -60,6 +60,8 @@ class CountDecl:
 class TypeDecl:
     names: tuple[str, ...]
     type_name: str
+    noun: str = ""
+    """The noun phrase as written ("depot storeareas")."""
 
 
 @dataclass(frozen=True)
@@ -153,16 +155,19 @@ def _typing(clause: str, vocab: Vocabulary) -> TypeDecl | None:
         noun = vocab.nouns.get(match.group("noun").strip())
         names = _names(match.group("names"), vocab)
         if noun is not None and names is not None:
-            return TypeDecl(names, noun.type_name)
+            return TypeDecl(names, noun.type_name, match.group("noun").strip())
     match = _NOUN_ARE.match(clause)
     if match is not None:
-        noun = vocab.noun(match.group("noun").strip())
+        phrase = match.group("noun").strip()
+        # "The shaker and shot glasses are clean, empty": a list of nouns is a subject, not a
+        # noun introducing names.
+        noun = None if re.search(r"\band\b", phrase) else vocab.noun(phrase)
         names = _names(match.group("names"), vocab)
         # "The hands are empty" is a fact, not a name: a lone name without a digit must be
         # introduced by a colon ("Rooms: den").
         plain = names is not None and len(names) == 1 and not any(c.isdigit() for c in names[0])
         if noun is not None and names is not None and (not plain or ":" in clause):
-            return TypeDecl(names, noun.type_name)
+            return TypeDecl(names, noun.type_name, phrase)
     return None
 
 

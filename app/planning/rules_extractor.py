@@ -28,7 +28,7 @@ from __future__ import annotations
 import itertools
 import re
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from app.planning.diagnostics import Diagnostic, Severity
 from app.planning.domain_spec import DomainSpec
@@ -59,6 +59,7 @@ from app.planning.template_match import (
     CompiledTemplate,
     TemplateMatch,
     compile_templates,
+    has_or,
     match_clause,
     normalise_clause,
     split_items,
@@ -120,6 +121,8 @@ class _Reader:
         if counts is not None:
             return list(counts)
         matches = match_clause(self.templates, clause, implied=sentence.cue)
+        if sentence.goal:
+            matches = [m for m in matches if not has_or(m)]
         if matches:
             groups: dict[str, list[TemplateMatch]] = {}
             for match in matches:
@@ -162,12 +165,26 @@ class _Objects:
                 self.count_nouns[decl.type_name] = decl.noun
             for name in decl.names:
                 self._typed(name, decl.type_name, diagnostics)
+            self._group(decl.noun, decl.names)
         elif isinstance(decl, TypeDecl):
             for name in decl.names:
                 self._typed(name, decl.type_name, diagnostics)
+            self._group(decl.noun, decl.names)
         elif isinstance(decl, NameList):
             for name in decl.names:
                 self.mention(name)
+
+    def _group(self, noun: str, names: tuple[str, ...]) -> None:
+        """Let a noun with a modifier range over the objects declared under it only.
+
+        "Depot storeareas are: d1, d2" then "All depot storeareas are in depot48" means d1 and
+        d2, not every store area.
+        """
+        key = phrase_key(noun, self.vocab)
+        if not names or " " not in key or self.vocab.nouns.get(key) is None:
+            return
+        known = self.members.get(key, ())
+        self.members[key] = known + tuple(n for n in names if n not in known)
 
     def _typed(self, name: str, type_name: str | None, diagnostics: list[Diagnostic]) -> None:
         self.mention(name)
@@ -471,6 +488,28 @@ def extract_with_rules(spec: DomainSpec, text: str) -> RulesResult:
     """Read a plainly worded task into an extraction, with a diagnostic per unplaced sentence."""
     vocab = vocabulary(spec)
     reader = _Reader(vocab, compile_templates(spec, vocab))
+    # The worked example, read with stand-ins for what it only counts, shows how such objects
+    # are named in this domain's tasks.
+    example = _run(spec, reader, spec.example_task, placeholder)
+    naming = learn_count_naming(spec.example_extraction, example.result.extraction,
+                                example.counted)
+
+    def namer(key: str, index: int) -> str | None:
+        pattern = naming.get(key)
+        return None if pattern is None else pattern.name(index)
+
+    return _run(spec, reader, text, namer).result
+
+
+@dataclass(frozen=True)
+class _Run:
+    result: RulesResult
+    counted: Mapping[str, Counted] = field(default_factory=dict)
+    """The objects created for counts the text does not name, by noun phrase key."""
+
+
+def _run(spec: DomainSpec, reader: _Reader, text: str, namer: _Namer) -> _Run:
+    vocab = reader.vocab
     diagnostics: list[Diagnostic] = []
     objects = _Objects(vocab)
     readings: list[_Reading] = []
@@ -500,12 +539,13 @@ def extract_with_rules(spec: DomainSpec, text: str) -> RulesResult:
             elif isinstance(piece, PartsDecl):
                 parts_decls.append(piece)
             else:
-                if isinstance(piece, CountDecl) and piece.type_name is None:
+                if (isinstance(piece, CountDecl) and piece.type_name is None
+                        and piece.noun not in vocab.constants):
                     diagnostics.append(
                         _d("unknown_noun", f"'{piece.noun}' is not a type noun of this domain; "
                            f"its count ({piece.count}) is not used", Severity.INFO, piece.noun)
                     )
-                objects.declare(piece, diagnostics)
+                objects.declare(piece, sentence, diagnostics)
     known_names = set(objects.order)
     for sentence in unread_cues:
         # A cue sentence's wording ("Your goal is to move the blocks") states nothing; it is only
@@ -528,6 +568,8 @@ def extract_with_rules(spec: DomainSpec, text: str) -> RulesResult:
                 _d("type_conflict", f"'{name}' fills argument positions no single type fits; "
                    f"typed {verdict.type_name}", Severity.WARNING, name)
             )
+    counted = _name_counted(objects, types, model, namer)
+    chosen = _merge(chosen, _modifier_facts(reader, objects, counted))
     parts = _name_parts(
         parts_decls, learn_part_naming(spec, vocab), objects, types, model, diagnostics
     )
@@ -540,7 +582,7 @@ def extract_with_rules(spec: DomainSpec, text: str) -> RulesResult:
     goal: list[Fact] = []
     for reading in chosen:
         for fact in _expand(reading, in_scope, {**types, **_constant_types(model)}, model,
-                            parts, diagnostics):
+                            parts, objects.members, diagnostics):
             target = goal if reading.sentence.goal else init
             if fact.negated and not reading.sentence.goal:
                 diagnostics.append(
@@ -556,7 +598,67 @@ def extract_with_rules(spec: DomainSpec, text: str) -> RulesResult:
         init=tuple(init),
         goal=tuple(goal),
     )
-    return RulesResult(extraction, tuple(diagnostics))
+    return _Run(RulesResult(extraction, tuple(diagnostics)), counted)
+
+
+def _name_counted(
+    objects: _Objects, types: dict[str, str], model: DomainModel, namer: _Namer
+) -> dict[str, Counted]:
+    """Create the objects of counts whose type the text names no object of, where ``namer``
+    knows how; return them by noun phrase key."""
+    named = set(types.values())
+    created: dict[str, Counted] = {}
+    for decl, _ in objects.counted:
+        assert decl.type_name is not None
+        key = phrase_key(decl.noun, objects.vocab)
+        if decl.names or key in created or any(fits(model, t, (decl.type_name,)) for t in named):
+            continue
+        names = [namer(key, i) for i in range(1, decl.count + 1)]
+        if not names or any(n is None or n in types for n in names):
+            continue
+        ready = tuple(n for n in names if n is not None)
+        for name in ready:
+            objects.declared[name] = decl.type_name
+            objects.mention(name)
+            types[name] = decl.type_name
+        objects.members[key] = ready
+        created[key] = Counted(decl.type_name, ready)
+    return created
+
+
+def _modifier_facts(
+    reader: _Reader, objects: _Objects, counted: Mapping[str, Counted]
+) -> list[_Chosen]:
+    """Read a counted phrase's modifier as a fact of its objects: "2 intact tyres" are intact.
+
+    The modifier is what precedes a noun of the same type ("intact" + "tyres"); it counts only
+    when "<object> is <modifier>" reads as exactly one predicate's fact.
+    """
+    found: list[_Chosen] = []
+    for decl, sentence in objects.counted:
+        key = phrase_key(decl.noun, objects.vocab)
+        members = decl.names or (counted[key].names if key in counted else ())
+        words = decl.noun.split()
+        modifier = next(
+            (" ".join(words[:cut]) for cut in range(1, len(words))
+             if (tail := objects.vocab.nouns.get(" ".join(words[cut:]))) is not None
+             and tail.type_name == decl.type_name),
+            None,
+        )
+        if modifier is None or not members:
+            continue
+        for member in members:
+            matches = match_clause(reader.templates, f"{member} is {modifier}")
+            if len({m.predicate for m in matches}) != 1 or any(m.negated for m in matches):
+                continue
+            plain = replace(sentence, goal=False)
+            found.append(_Chosen(plain, (matches[0],), (_slot_items(objects, matches[0]),)))
+    return found
+
+
+def _merge(chosen: list[_Chosen], more: list[_Chosen]) -> list[_Chosen]:
+    """Put facts read from declarations among the others in text order."""
+    return sorted([*chosen, *more], key=lambda c: c.sentence.index)
 
 
 def _constant_types(model: DomainModel) -> dict[str, str]:

@@ -51,7 +51,10 @@ _TEMPLATE_NEGATED = (
 )
 _ARTICLES = frozenset({"the", "a", "an"})
 _SLOT_TOKEN = re.compile(r"\{(\d+)\}")
-_SEPARATOR = r"(?:\s*,\s*(?:and\s+)?|\s+and\s+)"
+# "or" lists too: "robot1 can paint in white or black" states both facts of a state; in a goal
+# an "or" is a choice no extraction can express, so goal clauses refuse it (``has_or``).
+_SEPARATOR = r"(?:\s*,\s*(?:(?:and|or)\s+)?|\s+(?:and|or)\s+)"
+_OR = re.compile(r"(?:^|[\s,])or\s")
 _QUANTIFIER = r"(?:(?:all|each|every|both)\s+(?:of\s+)?)?(?:(?:the|a|an)\s+)?"
 
 
@@ -76,6 +79,11 @@ def slot_pattern(vocab: Vocabulary) -> str:
     multi = "".join(r"\s+".join(re.escape(w) for w in n.split()) + "|" for n in vocab.multiword)
     item = f"{_QUANTIFIER}(?:{multi}{ITEM})"
     return f"{item}(?:{_SEPARATOR}{item})*"
+
+
+def has_or(match: TemplateMatch) -> bool:
+    """Tell whether a slot of the match lists alternatives ("white or black")."""
+    return any(_OR.search(slot) for slot in match.slots)
 
 
 def split_items(slot_text: str) -> list[str]:
@@ -314,6 +322,7 @@ __all__ = [
     "CompiledTemplate",
     "TemplateMatch",
     "compile_templates",
+    "has_or",
     "match_clause",
     "normalise_clause",
     "split_items",

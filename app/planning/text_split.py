@@ -40,7 +40,8 @@ _GOAL_CUE = re.compile(
 )
 # Words after a cue that only introduce the goal clause ("... is that b1 is clear").
 _CUE_FILLER = re.compile(
-    r"^(?:that|to\s+have|to\s+get|to\s+make|to\s+see|to\s+end\s+up\s+with|:)\s+", re.IGNORECASE
+    r"^(?:that|to\s+have|to\s+get|to\s+make|to\s+see|to\s+end\s+up\s+with|to|:)\s+",
+    re.IGNORECASE,
 )
 # Obligation wording marks a goal sentence even before any cue.
 # Where a sentence may be cut into clauses when no reading covers it whole.

@@ -52,7 +52,13 @@ predicates:
     templates: ["your {0} hand is holding {1}", "the {0} hand holds {1}", "{0} is holding {1}"]
   handempty:
     meaning: "hand {0} holds nothing"
-    templates: ["your {0} hand is empty", "the {0} hand is empty", "{0} hand is empty"]
+    # "Your left and right hands are empty" lists the hands by name before the plural noun.
+    templates:
+      - "your {0} hand is empty"
+      - "the {0} hand is empty"
+      - "{0} hand is empty"
+      - "your {0} hands are empty"
+      - "the {0} hands are empty"
   empty:
     meaning: "{0} holds no drink"
     templates: ["{0} is empty", "{0} are empty"]

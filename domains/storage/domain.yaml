@@ -51,7 +51,8 @@ predicates:
     meaning: "store area or crate {0} belongs to place {1}"
     # "is in" is also how the texts place a hoist in an area (`at`); the argument types
     # (a hoist and an area there) tell the two apart.
-    templates: ["{0} is in {1}", "{0} are in {1}"]
+    # "move all crates to depot48" is how goals are worded: where the crates end up.
+    templates: ["{0} is in {1}", "{0} are in {1}", "move {0} to {1}"]
   available:
     meaning: "hoist {0} is free to lift a crate"
     templates: ["{0} is available", "{0} are available"]
@@ -66,7 +67,15 @@ predicates:
     templates: ["{0} is on {1}"]
   connected:
     meaning: "a hoist can pass from area {0} to area {1}"
-    templates: ["{0} and {1} are connected", "{0} is connected to {1}", "{0} are connected to {1}"]
+    # Connections are symmetric in the tasks: each phrase is listed with its slots in both
+    # orders (every matching template contributes its fact).
+    templates:
+      - "{0} and {1} are connected"
+      - "{1} and {0} are connected"
+      - "{0} is connected to {1}"
+      - "{1} is connected to {0}"
+      - "{0} are connected to {1}"
+      - "{1} are connected to {0}"
   compatible:
     meaning: "crates {0} and {1} may be stacked (part of the IPC vocabulary; no action uses it)"
     templates: ["{0} is compatible with {1}"]

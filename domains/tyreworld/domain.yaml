@@ -82,7 +82,15 @@ predicates:
     templates: ["{0} is free", "{0} has no wheel on it"]
   "on":
     meaning: "wheel {0} is mounted on hub {1}"
-    templates: ["{0} is on {1}", "{0} are on {1}"]
+    # The goal wording of tyre-changing tasks: "replace the flat tyres with intact tyres on the
+    # hubs" says where the new wheels end up.
+    templates:
+      - "{0} is on {1}"
+      - "{0} are on {1}"
+      - "replace the flat tyres with {0} on {1}"
+      - "replace the flat tyre with {0} on {1}"
+      - "replace the flat tyres on {1} with {0}"
+      - "replace the flat tyre on {1} with {0}"
   intact:
     meaning: "tyre {0} is intact (not flat)"
     templates: ["{0} is intact"]
