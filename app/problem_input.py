@@ -12,7 +12,12 @@ from dataclasses import dataclass
 from app.planning.diagnostics import Diagnostic, Severity
 from app.planning.domain_spec import DEFAULT_CONFIG, DomainSpec
 from app.planning.errors import DomainMismatchError, PlanningError
-from app.planning.pddl import parse_domain, problem_domain_name, rename_problem_domain
+from app.planning.pddl import (
+    parse_domain,
+    parse_task,
+    problem_domain_name,
+    rename_problem_domain,
+)
 
 
 class UnknownDomainError(PlanningError):
@@ -44,6 +49,7 @@ def prepare(
                 f"the problem declares (:domain {declared}) but the domain is named "
                 f"'{model.name}'; make them agree"
             )
+        parse_task(domain_text, problem_text)
         return PreparedProblem(domain_text, problem_text, DEFAULT_CONFIG, (), None)
     if spec is None:
         raise UnknownDomainError("name a known domain id or send the domain PDDL")
@@ -57,4 +63,7 @@ def prepare(
                        f"the problem's (:domain {declared}) was rewritten to (:domain {name})",
                        Severity.WARNING, (declared, name)),
         )
+    # Parse before the planner sees it: malformed or hostile text is the client's error (422),
+    # not a planner failure.
+    parse_task(spec.pddl_text, problem_text)
     return PreparedProblem(spec.pddl_text, problem_text, spec.planner_config, diagnostics, spec.id)

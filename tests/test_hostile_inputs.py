@@ -378,10 +378,6 @@ def test_planner_timeout_on_the_fast_path_is_a_typed_failure(client: httpx.Clien
     client.delete(f"/v1/jobs/{response.json()['id']}")  # no need for the slow system's re-plan
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "after a planner timeout, app/pipeline/evaluate.py runs diagnose_unsolved in the API process "
-    "with no time or memory bound: it grounds the very task the planner was just stopped from "
-    "grounding (400 blocks, time_limit 0.5: the request took 11-25 s here)"))
 def test_the_fast_path_answers_within_its_planner_budget(client: httpx.Client) -> None:
     # Nearly the extraction's object limit (500), from the observation: grounding the
     # 160,000 stack actions alone takes longer than the request's planner budget.

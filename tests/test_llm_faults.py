@@ -89,7 +89,7 @@ class FaultScript:
             "flaky500": Reply.error(503, "warming up") if first else good,
             "flaky429": storm if first else good,
             "good": good,
-            # Not in the burst (see the xfail tests at the end).
+            # Not in the burst: these have tests of their own at the end.
             "retrylong": Reply.error(429, "slow down", retry_after=str(LONG_RETRY_AFTER_S)),
             "deep": Reply.text('{"objects": ' + "[" * 950 + "]" * 950 + "}"),
             "deeper": Reply.text("[" * 5000 + "]" * 5000),
@@ -227,9 +227,6 @@ def test_the_planner_process_check_sees_a_running_planner(setup: Setup) -> None:
     assert planner_processes(setup.tmp) == []
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "app/llm/client.py honours Retry-After up to RETRY_AFTER_CAP_S (30 s) even on the fast path, "
-    "whose per-call timeout is 1 s here: the HTTP request sleeps the whole Retry-After"))
 def test_a_long_retry_after_does_not_hold_the_request(setup: Setup) -> None:
     outcome = _send(setup.server, "retrylong", 0)
     assert outcome.status == 202, outcome
@@ -237,10 +234,6 @@ def test_a_long_retry_after_does_not_hold_the_request(setup: Setup) -> None:
     assert outcome.latency_s < LATENCY_BOUND_S, outcome.latency_s
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "JSON from the model nested ~950 deep parses but overflows the stack where the attempt is "
-    "stored; ~5000 deep makes app/llm/json_repair.extract_json raise RecursionError, which "
-    "nothing catches. Both are 500s: bound the depth where the answer is parsed."))
 @pytest.mark.parametrize("fault", ["deep", "deeper"])
 def test_an_llm_answer_nested_too_deeply_is_an_extraction_error(setup: Setup, fault: str
                                                                 ) -> None:

@@ -3,7 +3,9 @@
 Success on a shared task is the strongest check there is: the extracted objects, initial facts
 and goal facts equal the ground truth's. The one allowance is an object the text only counts and
 never names ("There are 2 rooms" where room2 is mentioned nowhere): the extractor must not invent
-it, and it is harmless, as no fact of the ground truth mentions it.
+it, and it is harmless, as no fact of the ground truth mentions it. (Where a text names no object
+of a counted kind at all and the domain's worked example shows how such objects are named, as in
+tyreworld, the extractor names them that way.)
 """
 
 from __future__ import annotations
@@ -27,7 +29,10 @@ SUITES = {
     "blocksworld": BENCH / "llmp" / "blocksworld",
     "grippers": BENCH / "llmp" / "grippers",
     "visitall": BENCH / "visitall",
+    "tyreworld": BENCH / "llmp" / "tyreworld",
 }
+# Ground truths that re-declare domain constants have a copy without them (bench README).
+_TRUTHS = {"tyreworld": "gt_without_constants"}
 TARGET_RATE = 0.9
 
 
@@ -64,7 +69,7 @@ def test_shared_tasks_match_the_ground_truth(domain: str) -> None:
     outcome: dict[str, bool] = {}
     for nl in sorted(SUITES[domain].glob("p[0-9][0-9].nl")):
         result = extract_with_rules(spec, nl.read_text(encoding="utf-8"))
-        truth = _ground_truth(spec, nl.with_suffix(".pddl"))
+        truth = _ground_truth(spec, nl.parent / _TRUTHS.get(domain, ".") / f"{nl.stem}.pddl")
         outcome[nl.stem] = _matches_truth(result.extraction, truth)
     assert len(outcome) == 10
     rate = sum(outcome.values()) / len(outcome)
@@ -383,3 +388,154 @@ def test_a_new_domain_needs_only_its_glossary() -> None:
         ],
     }
     assert _warnings(result) == []
+
+
+# --- goal clauses without a copula, "or" lists, group statements --------------------------------
+
+@pytest.mark.parametrize(
+    ("cue", "expected"),
+    [
+        ("Your goal is to have red on top of blue.", {Fact("on", ("red", "blue"))}),
+        ("I want red on top of blue and green on the table.",
+         {Fact("on", ("red", "blue")), Fact("on-table", ("green",))}),
+        ("I'd like blue on top of green, red not on the table, and red to be clear.",
+         {Fact("on", ("blue", "green")), Fact("on-table", ("red",), negated=True),
+          Fact("clear", ("red",))}),
+        ("We would like green clear.", {Fact("clear", ("green",))}),
+    ],
+)
+def test_goal_clause_after_a_cue_may_leave_out_the_copula(cue: str, expected: set[Fact]) -> None:
+    text = (
+        "red is on the table. blue is on the table. green is on top of red. "
+        f"blue is clear. green is clear. The arm is empty. {cue}"
+    )
+    result = extract_with_rules(_spec("blocksworld"), text)
+    assert set(result.extraction.goal) == expected
+    assert _warnings(result) == []
+
+
+def test_a_clause_without_copula_and_without_cue_is_not_read() -> None:
+    text = "red is on the table. blue on top of red. Your goal is that blue is clear."
+    result = extract_with_rules(_spec("blocksworld"), text)
+    assert [d.subject for d in result.diagnostics if d.code == "unplaced_sentence"] == [
+        ("blue on top of red",)
+    ]
+    assert set(result.extraction.init) == {Fact("on-table", ("red",))}
+
+
+def test_or_lists_state_each_fact_but_a_goal_choice_is_not_guessed() -> None:
+    text = (
+        "You have 2 robots. robot1 is at tile_0-1. robot2 is at tile_0-2. "
+        "Each robot can paint in color red, green or blue. "
+        "Your goal is that tile_0-1 is red or green."
+    )
+    result = extract_with_rules(_spec("floortile"), text)
+    available = {f for f in result.extraction.init if f.predicate == "available-color"}
+    assert available == {Fact("available-color", (c,)) for c in ("red", "green", "blue")}
+    assert result.extraction.goal == ()
+    assert [d.code for d in result.diagnostics] == ["unplaced_sentence"]
+
+
+def test_group_statements_and_counts_named_as_the_worked_example_does() -> None:
+    # The text counts a shaker, its levels and dispensers without naming them; barman's worked
+    # example names them shaker1, l0, l1, ... and dispenser1, ...: the count is named that way.
+    text = (
+        "You have 1 shaker with 2 levels and 2 dispensers. "
+        "There are 2 shot glasses: glass_a and glass_b. "
+        "The shaker and shot glasses are clean, empty, and on the table. "
+        "Your left and right hands are empty."
+    )
+    result = extract_with_rules(_spec("barman"), text)
+    vessels = ("shaker1", "glass_a", "glass_b")
+    assert set(result.extraction.objects) == {
+        ObjectDecl("glass_a", "shot"), ObjectDecl("glass_b", "shot"),
+        ObjectDecl("left", "hand"), ObjectDecl("right", "hand"),
+        ObjectDecl("shaker1", "shaker"), ObjectDecl("l0", "level"), ObjectDecl("l1", "level"),
+        ObjectDecl("dispenser1", "dispenser"), ObjectDecl("dispenser2", "dispenser"),
+    }
+    assert set(result.extraction.init) == {
+        Fact(p, (v,)) for p in ("clean", "empty", "ontable") for v in vessels
+    } | {Fact("handempty", ("left",)), Fact("handempty", ("right",))}
+    assert _warnings(result) == []
+
+
+@pytest.mark.parametrize("hubs", [2, 3, 6])
+def test_unseen_tyreworld_tasks_pair_plural_nouns_in_order(hubs: int) -> None:
+    text = (
+        f"There are {hubs} hubs, {hubs} nuts, {hubs} flat tyres and {hubs} intact tyres, and "
+        "you have a boot. The intact tyres, the pump and the jack are in the boot. "
+        "The wrench is in the boot. The boot is closed. The boot is unlocked. "
+        "The nuts are tight on the hubs. The flat tyres are on the hubs. "
+        "The hubs are fastened. The hubs are on the ground. "
+        "I want the intact tyres on the hubs and the flat tyres in the boot."
+    )
+    result = extract_with_rules(_spec("tyreworld"), text)
+    n = range(1, hubs + 1)
+    hub = [f"the-hub{i}" for i in n]
+    assert set(result.extraction.objects) == (
+        {ObjectDecl(h, "hub") for h in hub} | {ObjectDecl(f"nuts{i}", "nut") for i in n}
+        | {ObjectDecl(f"{w}{i}", "wheel") for w in "wr" for i in n}
+        | {ObjectDecl("boot", "container")}
+    )
+    init = set(result.extraction.init)
+    # Each nut on its own hub, not on every hub; "intact tyres" are intact, flat ones are not.
+    assert {f for f in init if f.predicate == "tight"} == {
+        Fact("tight", (f"nuts{i}", f"the-hub{i}")) for i in n
+    }
+    assert {f for f in init if f.predicate == "on"} == {
+        Fact("on", (f"w{i}", f"the-hub{i}")) for i in n
+    }
+    assert {f for f in init if f.predicate == "intact"} == {Fact("intact", (f"r{i}",)) for i in n}
+    assert {Fact("in", (t, "boot")) for t in ("jack", "pump", "wrench")} <= init
+    assert set(result.extraction.goal) == {
+        Fact("on", (f"r{i}", f"the-hub{i}")) for i in n
+    } | {Fact("in", (f"w{i}", "boot")) for i in n}
+    assert _warnings(result) == []
+
+
+def test_a_modified_noun_ranges_over_the_objects_declared_under_it() -> None:
+    text = (
+        "Depot storeareas are: depot7-1-1, depot7-1-2. Container storeareas are: cont-0-0. "
+        "All depot storeareas are in depot7. All container storeareas are in container3. "
+        "crate4 is on cont-0-0. hoist2 is in depot7-1-2. Your goal is to move all crates to depot7."
+    )
+    result = extract_with_rules(_spec("storage"), text)
+    within = {f for f in result.extraction.init if f.predicate == "in"}
+    assert within == {
+        Fact("in", ("depot7-1-1", "depot7")), Fact("in", ("depot7-1-2", "depot7")),
+        Fact("in", ("cont-0-0", "container3")),
+    }
+    assert result.extraction.goal == (Fact("in", ("crate4", "depot7")),)
+
+
+LAMPS_COUNTED_YAML = LAMPS_YAML.replace(
+    'task: "There is 1 lamp: l1. l1 stands in hall. hall is dark. Your goal is that l1 is lit."',
+    'task: "You have 2 lamps. The lamps stand in hall. hall is dark. The lamps should be lit."',
+).replace(
+    """    objects: [{name: l1, type: lamp}, {name: hall, type: room}]
+    init: [{predicate: stands-in, args: [l1, hall]}, {predicate: dark, args: [hall]}]
+    goal: [{predicate: lit, args: [l1]}]""",
+    """    objects: [{name: lamp_0, type: lamp}, {name: lamp_1, type: lamp}, {name: hall, type: room}]
+    init: [{predicate: stands-in, args: [lamp_0, hall]}, {predicate: stands-in, args: [lamp_1, hall]},
+           {predicate: dark, args: [hall]}]
+    goal: [{predicate: lit, args: [lamp_0]}, {predicate: lit, args: [lamp_1]}]""",
+)
+
+
+def test_counted_objects_follow_the_worked_examples_naming_with_its_offset() -> None:
+    spec = load_domain(LAMPS_PDDL, LAMPS_COUNTED_YAML)
+    text = "You have 3 lamps. The lamps stand in the cellar. Your goal is to have the lamps lit."
+    result = extract_with_rules(spec, text)
+    lamps = ("lamp_0", "lamp_1", "lamp_2")
+    assert set(result.extraction.objects) == {ObjectDecl(n, "lamp") for n in lamps} | {
+        ObjectDecl("cellar", "room")
+    }
+    assert set(result.extraction.init) == {Fact("stands-in", (n, "cellar")) for n in lamps}
+    assert set(result.extraction.goal) == {Fact("lit", (n,)) for n in lamps}
+    assert _warnings(result) == []
+    # With names of its own the text keeps them; with the plain example, nothing is invented.
+    named = extract_with_rules(spec, "You have 1 lamp. l9 is a lamp. l9 stands in hall.")
+    assert [o.name for o in named.extraction.objects] == ["l9", "hall"]
+    plain = extract_with_rules(load_domain(LAMPS_PDDL, LAMPS_YAML), text)
+    assert not any(o.type == "lamp" for o in plain.extraction.objects)
+    assert "count_mismatch" in _warnings(plain)

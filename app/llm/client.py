@@ -16,7 +16,7 @@ import random
 import re
 import time
 from collections.abc import Awaitable, Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from typing import Any
 
@@ -213,6 +213,12 @@ class LLMClient:
             if not answer.transient or retries >= self._config.max_retries:
                 return answer, retries
             delay = answer.retry_after_s
+            if delay is not None and delay > self._config.timeout_s:
+                # Waiting longer than a whole call may take would hold the caller (an HTTP
+                # request, on the fast path) past its budget: give up now, as a transient fault.
+                return replace(answer, error=f"{answer.error}; the server asks to retry after "
+                               f"{delay:.0f} s, longer than the call's {self._config.timeout_s:g} s "
+                               "budget"), retries
             if delay is None:
                 delay = backoff_delay(retries, self._rng)
             await self._sleep(delay)

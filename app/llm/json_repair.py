@@ -29,11 +29,40 @@ _CLOSERS = frozenset(_OPENERS.values())
 _MAX_CANDIDATES = 64
 
 
+MAX_DEPTH = 64
+"""Deeper JSON is refused: an extraction is 4 levels deep, and parsing or storing a value nested
+thousands deep overflows the stack."""
+
+
+def _depth(text: str) -> int:
+    """The deepest bracket nesting outside strings (a cheap bound, checked before parsing)."""
+    depth = best = 0
+    in_string = escaped = False
+    for ch in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            best = max(best, depth)
+        elif ch in "]}":
+            depth = max(depth - 1, 0)
+    return best
+
+
 def extract_json(text: str) -> Any:
     """Return the one JSON value in ``text``; raise JSONExtractionError (a ValueError) if none."""
     body = _strip_reasoning(text).strip().lstrip("\ufeff").strip()
     if not body:
         raise JSONExtractionError("empty response")
+    if _depth(body) > MAX_DEPTH:
+        raise JSONExtractionError(f"the answer nests deeper than {MAX_DEPTH} levels")
     reasons: list[str] = []
     try:
         return _loads_lenient(body)

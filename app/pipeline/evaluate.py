@@ -100,7 +100,15 @@ def evaluate_extraction(
 
 
 def _planner_diagnostics(spec: DomainSpec, problem: str, outcome: Outcome) -> tuple[Diagnostic, ...]:
-    if outcome not in (Outcome.UNSOLVABLE, Outcome.TIMEOUT, Outcome.MEMOUT):
+    if outcome in (Outcome.TIMEOUT, Outcome.MEMOUT):
+        # The analysis grounds the task as the planner does: after the planner ran out of time
+        # or memory it would too, with no bound of its own. Say what happened instead; the
+        # slow system first re-plans with its full budget.
+        what = "time" if outcome is Outcome.TIMEOUT else "memory"
+        return (Diagnostic(3, f"planner_{outcome}", f"the planner ran out of {what} before it "
+                           "finished: the problem may be solvable with a larger budget",
+                           Severity.WARNING),)
+    if outcome is not Outcome.UNSOLVABLE:
         return ()
     try:
         return diagnose_unsolved(parse_task(spec.pddl_text, problem))
