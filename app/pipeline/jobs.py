@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import logging
 from datetime import timedelta
 
 from sqlalchemy import update
+from sqlalchemy.exc import DBAPIError, InterfaceError, OperationalError
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
 from app.db import repo
@@ -45,6 +47,18 @@ async def handle_slow_job(ctx: SlowContext, job_id: str, *, owner: str, try_no: 
             await session.commit()
         log.warning("transient fault, will retry", extra={"job_id": job_id, "error": str(exc)})
         return True
+    except DBAPIError as exc:
+        if not exc.connection_invalidated and not isinstance(exc, OperationalError | InterfaceError):
+            raise
+        # The database went away mid-job. Nothing half-written stays (each round is one
+        # transaction); try to hand the job back, else its lease runs out and the sweeper does.
+        log.warning("database connection lost, will retry",
+                    extra={"job_id": job_id, "error": type(exc).__name__})
+        with contextlib.suppress(DBAPIError, OSError):
+            async with ctx.sessions() as session:
+                await repo.release_job(session, job_id=job_id, owner=owner)
+                await session.commit()
+        return try_no < MAX_TRANSIENT_TRIES
 
 
 async def sweep(sessions: async_sessionmaker[AsyncSession], queue: JobQueue, *,
