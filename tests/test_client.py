@@ -19,30 +19,21 @@ from typing import Any
 
 import httpx
 import pytest
-from conftest import ROOT, Server, start_server
+from conftest import Server, start_server
 from fake_llm import FakeLLM, Reply
+from test_slow_harness import (
+    GOOD_EXTRACTION,
+    MISSING_ARM_EMPTY,
+    blocksworld_only,
+    repair_answer,
+    task_text,
+)
 
 from app.client import AsyncDuplexClient, DuplexClient, DuplexError
 
 # conftest.start_server leaves its log file handle to the garbage collector (reported to the lead).
 pytestmark = pytest.mark.filterwarnings(
     r"ignore:unclosed file <_io.BufferedWriter name='.*/server-\d+\.log'>:ResourceWarning")
-
-GOOD: dict[str, Any] = {
-    "objects": [{"name": "b1", "type": "object"}, {"name": "b2", "type": "object"}],
-    "init": [
-        {"predicate": "on", "args": ["b1", "b2"]},
-        {"predicate": "on-table", "args": ["b2"]},
-        {"predicate": "clear", "args": ["b1"]},
-        {"predicate": "arm-empty", "args": []},
-    ],
-    "goal": [{"predicate": "on", "args": ["b2", "b1"]}],
-}
-"""What the task says, whole."""
-
-NO_ARM_EMPTY: dict[str, Any] = {
-    **GOOD, "init": [f for f in GOOD["init"] if f["predicate"] != "arm-empty"]}
-"""Without (arm-empty) no action can fire: the fast path fails, the slow system must repair."""
 
 SLOW_DELAY_S = 1.6
 """How long the slow model thinks: a few of the client's 0.5 s polls fall inside it."""
@@ -51,11 +42,6 @@ PROBLEM = """(define (problem two) (:domain blocksworld)
   (:objects b1 b2)
   (:init (on b1 b2) (on-table b2) (clear b1) (arm-empty))
   (:goal (on b2 b1)))"""
-
-
-def _task(marker: str) -> str:
-    return (f"Job {marker}. Block b1 is on top of block b2, and b2 is on the table; the arm is "
-            "empty. Put b2 on top of b1.")
 
 
 @dataclass(frozen=True)
@@ -133,16 +119,15 @@ def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Service]:
     tmp: Path = tmp_path_factory.mktemp("client")
     # Blocksworld alone: the server starts faster, and the other built-in domains' state
     # (checked at start-up) is not what these tests are about.
-    (tmp / "domains").mkdir()
-    (tmp / "domains" / "blocksworld").symlink_to(ROOT / "domains" / "blocksworld")
+    domains = blocksworld_only(tmp)
     with FakeLLM() as fast, FakeLLM() as slow:
-        fast.set_default(Reply.json(NO_ARM_EMPTY))
-        slow.set_default(Reply.json({"analysis": "the arm-empty fact was missing",
-                                     "extraction": GOOD}, delay_s=SLOW_DELAY_S))
+        # Without (arm-empty) no action can fire: the fast path fails, the slow system repairs.
+        fast.set_default(Reply.json(MISSING_ARM_EMPTY))
+        slow.set_default(Reply.json(repair_answer(GOOD_EXTRACTION), delay_s=SLOW_DELAY_S))
         server = start_server(tmp, database_url=f"sqlite+aiosqlite:///{tmp / 'duplex.db'}", env={
             "DUPLEX_FAST_LLM_BASE_URL": fast.url, "DUPLEX_FAST_LLM_MODEL": "small",
             "DUPLEX_SLOW_LLM_BASE_URL": slow.url, "DUPLEX_SLOW_LLM_MODEL": "large",
-            "DUPLEX_MAX_REPAIR_ROUNDS": "1", "DUPLEX_DOMAINS_DIR": str(tmp / "domains"),
+            "DUPLEX_MAX_REPAIR_ROUNDS": "1", "DUPLEX_DOMAINS_DIR": str(domains),
         })
         try:
             yield Service(server, fast, slow)
@@ -168,8 +153,8 @@ def _marker() -> str:
 
 async def test_plan_answered_by_the_fast_system(duplex: Duplex, service: Service) -> None:
     marker = _marker()
-    service.fast.when(marker, Reply.json(GOOD))
-    job = await duplex.call("plan", "blocksworld", _task(marker))
+    service.fast.when(marker, Reply.json(GOOD_EXTRACTION))
+    job = await duplex.call("plan", "blocksworld", task_text(marker))
     assert (job["status"], job["system"]) == ("succeeded", "fast"), job
     assert job["plan"][-1] == "(stack b2 b1)"
     assert len(job["plan_words"]) == len(job["plan"])
@@ -184,7 +169,7 @@ async def test_plan_answered_by_the_fast_system(duplex: Duplex, service: Service
 
 
 async def test_plan_with_wait_follows_the_slow_system(duplex: Duplex, service: Service) -> None:
-    job = await duplex.call("plan", "blocksworld", _task(_marker()), wait=30)
+    job = await duplex.call("plan", "blocksworld", task_text(_marker()), wait=30)
     assert (job["status"], job["system"]) == ("succeeded", "slow"), job
     assert job["plan"][-1] == "(stack b2 b1)"
 
@@ -213,7 +198,7 @@ async def test_plan_with_wait_follows_the_slow_system(duplex: Duplex, service: S
 
 
 async def test_plan_without_wait_returns_the_queued_job(duplex: Duplex) -> None:
-    job = await duplex.call("plan", "blocksworld", _task(_marker()),
+    job = await duplex.call("plan", "blocksworld", task_text(_marker()),
                             idempotency_key=f"k-{uuid.uuid4().hex}")
     assert job["status"] in ("queued", "running"), job
     final = await duplex.call("wait", job["id"], timeout=30)
@@ -222,14 +207,14 @@ async def test_plan_without_wait_returns_the_queued_job(duplex: Duplex) -> None:
 
 async def test_idempotency_key_replays_the_same_job(duplex: Duplex, service: Service) -> None:
     marker, key = _marker(), f"k-{uuid.uuid4().hex}"
-    service.fast.when(marker, Reply.json(GOOD))
-    first = await duplex.call("plan", "blocksworld", _task(marker), idempotency_key=key)
-    again = await duplex.call("plan", "blocksworld", _task(marker), idempotency_key=key)
+    service.fast.when(marker, Reply.json(GOOD_EXTRACTION))
+    first = await duplex.call("plan", "blocksworld", task_text(marker), idempotency_key=key)
+    again = await duplex.call("plan", "blocksworld", task_text(marker), idempotency_key=key)
     assert again["id"] == first["id"] and again.get("idempotent_replay") is True
 
 
 async def test_cancel_stops_a_running_job(duplex: Duplex) -> None:
-    job = await duplex.call("plan", "blocksworld", _task(_marker()))
+    job = await duplex.call("plan", "blocksworld", task_text(_marker()))
     assert job["status"] in ("queued", "running"), job
     asked = await duplex.call("cancel", job["id"])
     assert asked["id"] == job["id"] and asked["cancel_requested"] is True

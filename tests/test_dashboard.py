@@ -19,6 +19,13 @@ import httpx
 import pytest
 from conftest import ROOT, Server, start_server
 from fake_llm import FakeLLM, Reply
+from test_slow_harness import (
+    GOOD_EXTRACTION,
+    MISSING_ARM_EMPTY,
+    TASK,
+    blocksworld_only,
+    repair_answer,
+)
 
 sync_api = pytest.importorskip(
     "playwright.sync_api", reason="the Python package 'playwright' is not installed "
@@ -34,21 +41,6 @@ pytestmark = [
     pytest.mark.skipif(not CHROMIUM.exists(), reason="no /usr/bin/chromium: install Debian's "
                        "'chromium' package (apt-get install -y chromium)"),
 ]
-
-GOOD: dict[str, Any] = {
-    "objects": [{"name": "b1", "type": "object"}, {"name": "b2", "type": "object"}],
-    "init": [
-        {"predicate": "on", "args": ["b1", "b2"]},
-        {"predicate": "on-table", "args": ["b2"]},
-        {"predicate": "clear", "args": ["b1"]},
-        {"predicate": "arm-empty", "args": []},
-    ],
-    "goal": [{"predicate": "on", "args": ["b2", "b1"]}],
-}
-NO_ARM_EMPTY: dict[str, Any] = {
-    **GOOD, "init": [f for f in GOOD["init"] if f["predicate"] != "arm-empty"]}
-TASK = ("Block b1 is on top of block b2, and b2 is on the table; the arm is empty. "
-        "Put b2 on top of b1.")
 
 WAIT_MS = 20_000
 
@@ -66,21 +58,20 @@ class Service:
 def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Service]:
     tmp = tmp_path_factory.mktemp("dashboard")
     # Blocksworld alone: a faster start, independent of the other domains' start-up checks.
-    (tmp / "domains").mkdir()
-    (tmp / "domains" / "blocksworld").symlink_to(ROOT / "domains" / "blocksworld")
+    domains = blocksworld_only(tmp)
     release = threading.Event()
 
     def repair(request: dict[str, Any]) -> Reply:
         release.wait(WAIT_MS / 1000)
-        return Reply.json({"analysis": "the arm-empty fact was missing", "extraction": GOOD})
+        return Reply.json(repair_answer(GOOD_EXTRACTION))
 
     with FakeLLM() as fast, FakeLLM() as slow:
-        fast.set_default(Reply.json(NO_ARM_EMPTY))
+        fast.set_default(Reply.json(MISSING_ARM_EMPTY))
         slow.set_default(repair)
         server = start_server(tmp, database_url=f"sqlite+aiosqlite:///{tmp / 'duplex.db'}", env={
             "DUPLEX_FAST_LLM_BASE_URL": fast.url, "DUPLEX_FAST_LLM_MODEL": "small-model",
             "DUPLEX_SLOW_LLM_BASE_URL": slow.url, "DUPLEX_SLOW_LLM_MODEL": "large-model",
-            "DUPLEX_DOMAINS_DIR": str(tmp / "domains"),
+            "DUPLEX_DOMAINS_DIR": str(domains),
         })
         try:
             yield Service(server, fast, slow, release)

@@ -7,70 +7,21 @@ plans Fast Downward finds on our domain are valid on the benchmark's own domain.
 
 from __future__ import annotations
 
-import importlib.util
-import os
 import re
-import signal
-import subprocess
-import sys
-import tempfile
-from pathlib import Path
 
 import pytest
+from domain_checks import ROOT, builtin_domain, solve
 
-from app.planning.domain_spec import DomainSpec, load_domain_dir
 from app.planning.glossary import template_slots
 from app.planning.mapper import to_problem_pddl
 from app.planning.pddl import DomainModel, parse_domain, parse_task, rename_problem_domain
 from app.planning.validate import validate_texts
 
-ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT.parent / "shared" / "bench" / "llmp"
 DOMAINS = ("barman", "floortile", "storage", "termes", "tyreworld")
 PROBLEMS = tuple(f"p{i:02d}" for i in range(1, 11))
 
-# Per-solve budgets. floortile p01 takes about 3 s with lama-first; the others well under 1 s.
-SOLVE_LIMIT_S = 30
-
 pytestmark = pytest.mark.skipif(not BENCH.is_dir(), reason="benchmark data not present")
-
-
-def _driver() -> Path:
-    spec = importlib.util.find_spec("up_fast_downward")
-    assert spec is not None and spec.submodule_search_locations is not None
-    return Path(next(iter(spec.submodule_search_locations))) / "downward" / "fast-downward.py"
-
-
-def _solve(domain_text: str, problem_text: str) -> list[str] | None:
-    """Run the FD driver with lama-first; return the plan's steps, or None when none was found."""
-    with tempfile.TemporaryDirectory() as tmp:
-        work = Path(tmp)
-        (work / "domain.pddl").write_text(domain_text, encoding="utf-8")
-        (work / "problem.pddl").write_text(problem_text, encoding="utf-8")
-        command = [
-            sys.executable, str(_driver()), "--overall-time-limit", f"{SOLVE_LIMIT_S}s",
-            "--alias", "lama-first", "--plan-file", "plan", "domain.pddl", "problem.pddl",
-        ]
-        # Own process group: on timeout the search process must die with the driver.
-        proc = subprocess.Popen(
-            command, cwd=work, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-            start_new_session=True,
-        )
-        try:
-            proc.wait(timeout=SOLVE_LIMIT_S + 15)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-            return None
-        plans = sorted(work.glob("plan*"))
-        if proc.returncode != 0 or not plans:
-            return None
-        text = plans[-1].read_text(encoding="utf-8")
-        return [line.strip() for line in text.splitlines() if line.startswith("(")]
-
-
-def _ours(domain: str) -> DomainSpec:
-    return load_domain_dir(ROOT / "domains" / domain)
 
 
 def _bench_domain_text(domain: str) -> str:
@@ -97,7 +48,7 @@ def _signature(model: DomainModel) -> tuple[object, ...]:
 
 @pytest.mark.parametrize("domain", DOMAINS)
 def test_loads_and_matches_benchmark_vocabulary(domain: str) -> None:
-    spec = _ours(domain)
+    spec = builtin_domain(domain)
     bench = parse_domain(_bench_domain_text(domain))
     assert spec.id == spec.model.name == domain
     assert _signature(spec.model) == _signature(bench)
@@ -107,8 +58,8 @@ def test_loads_and_matches_benchmark_vocabulary(domain: str) -> None:
 
 
 @pytest.mark.parametrize("domain", DOMAINS)
-def test_every_ground_truth_parses_against_ours(domain: str) -> None:
-    spec = _ours(domain)
+def test_every_ground_truth_parses_againstbuiltin_domain(domain: str) -> None:
+    spec = builtin_domain(domain)
     for problem in PROBLEMS:
         text = rename_problem_domain(_ground_truth(domain, problem), domain)
         task = parse_task(spec.pddl_text, text)
@@ -118,7 +69,7 @@ def test_every_ground_truth_parses_against_ours(domain: str) -> None:
 
 
 def test_tyreworld_tools_are_constants() -> None:
-    spec = _ours("tyreworld")
+    spec = builtin_domain("tyreworld")
     assert dict(spec.model.constants) == {"wrench": "tool", "jack": "tool", "pump": "tool"}
     task = parse_task(spec.pddl_text, rename_problem_domain(_ground_truth("tyreworld", "p01"),
                                                             "tyreworld"))
@@ -127,7 +78,7 @@ def test_tyreworld_tools_are_constants() -> None:
 
 @pytest.mark.parametrize("domain", DOMAINS)
 def test_worked_example_uses_declared_vocabulary(domain: str) -> None:
-    spec = _ours(domain)
+    spec = builtin_domain(domain)
     model = spec.model
     example = spec.example_extraction
     types = {o.name: o.type for o in example.objects}
@@ -144,18 +95,18 @@ def test_worked_example_uses_declared_vocabulary(domain: str) -> None:
 
 @pytest.mark.parametrize("domain", DOMAINS)
 def test_worked_example_solves_to_a_valid_plan(domain: str) -> None:
-    spec = _ours(domain)
+    spec = builtin_domain(domain)
     problem = to_problem_pddl(spec.model, spec.example_extraction, problem_name="example")
-    plan = _solve(spec.pddl_text, problem)
+    plan = solve(spec.pddl_text, problem)
     assert plan, f"{domain}: the worked example does not solve"
     assert validate_texts(spec.pddl_text, problem, plan).valid
 
 
 @pytest.mark.parametrize("domain", DOMAINS)
 def test_plan_on_ours_is_valid_on_the_benchmark_domain(domain: str) -> None:
-    spec = _ours(domain)
+    spec = builtin_domain(domain)
     ground_truth = _ground_truth(domain, "p01")
-    plan = _solve(spec.pddl_text, rename_problem_domain(ground_truth, domain))
+    plan = solve(spec.pddl_text, rename_problem_domain(ground_truth, domain))
     assert plan, f"{domain} p01 does not solve on our domain"
     bench_text = _bench_domain_text(domain)
     bench_name = parse_domain(bench_text).name
@@ -207,7 +158,7 @@ def _template_regex(template: str) -> re.Pattern[str]:
 
 @pytest.mark.parametrize("domain", DOMAINS)
 def test_templates_read_the_benchmark_phrasings(domain: str) -> None:
-    spec = _ours(domain)
+    spec = builtin_domain(domain)
     texts = " ".join(
         " ".join(p.read_text(encoding="utf-8").split()).lower()
         for p in (BENCH / domain).glob("p*.nl")

@@ -1,5 +1,7 @@
 """Shared pieces of the slow-system tests (no tests here): a private Redis, `duplex worker`
 processes, blocksworld extractions, and reading a job's history straight from the database.
+The blocksworld case (task, extractions, repair answer, a domains folder holding only
+blocksworld) also serves the other tests that run the service with scripted LLMs.
 
 Real things throughout: a redis-server process, arq workers as `python -m app.cli worker`
 subprocesses, `duplex serve`, Fast Downward; only the LLMs are the scripted fake over HTTP.
@@ -16,6 +18,7 @@ import sys
 import time
 import uuid
 from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -65,9 +68,14 @@ STILL_BROKEN: dict[str, Any] = {
 """A different problem from the fast one that is just as unsolvable."""
 
 
+TASK = ("Block b1 is on top of block b2, and b2 is on the table; the arm is empty. "
+        "Put b2 on top of b1.")
+"""The task these extractions answer."""
+
+
 def task_text(marker: str) -> str:
-    return (f"Job {marker}. Block b1 is on top of block b2, and b2 is on the table; the arm is "
-            "empty. Put b2 on top of b1.")
+    """The task, told apart by a marker that the scripted LLMs match on."""
+    return f"Job {marker}. {TASK}"
 
 
 def repair_answer(extraction: dict[str, Any]) -> dict[str, Any]:
@@ -301,6 +309,20 @@ def start_service(tmp: Path, env: dict[str, str], *, workers: int = 1) -> Servic
         service.stop()
         raise
     return service
+
+
+@contextmanager
+def running_service(tmp: Path, *, database: str, mark: str, redis_url: str | None,
+                    slow_url: str | None, fast_url: str | None, **extra: str) -> Iterator[Service]:
+    """A service (see service_env) on a fresh SQLite file ``tmp / database``, stopped when the
+    block ends."""
+    env = service_env(mark=mark, database_url=f"sqlite+aiosqlite:///{tmp / database}",
+                      redis_url=redis_url, slow_url=slow_url, fast_url=fast_url, **extra)
+    service = start_service(tmp, env)
+    try:
+        yield service
+    finally:
+        service.stop()
 
 
 def post_plan(client: httpx.Client, marker: str, **options: Any) -> httpx.Response:

@@ -31,8 +31,7 @@ from test_slow_harness import (
     post_plan,
     redis_url_for_tests,
     repair_answer,
-    service_env,
-    start_service,
+    running_service,
     wait_final,
     wait_for,
 )
@@ -62,17 +61,12 @@ def service(tmp_path_factory: pytest.TempPathFactory, fakes: tuple[FakeLLM, Fake
     tmp = tmp_path_factory.mktemp("slow")
     fast, slow = fakes
     for redis_url in redis_url_for_tests(tmp / "redis"):
-        env = service_env(
-            mark=mark, database_url=f"sqlite+aiosqlite:///{tmp / 'duplex.db'}",
-            redis_url=redis_url, slow_url=slow.url, fast_url=fast.url,
-            DUPLEX_MAX_REPAIR_ROUNDS=str(MAX_ROUNDS), DUPLEX_LLM_TIMEOUT_S="1",
-            DUPLEX_WEBHOOK_SECRET=WEBHOOK_SECRET,
-        )
-        svc = start_service(tmp, env)
-        try:
+        with running_service(
+            tmp, database="duplex.db", mark=mark, redis_url=redis_url, slow_url=slow.url,
+            fast_url=fast.url, DUPLEX_MAX_REPAIR_ROUNDS=str(MAX_ROUNDS),
+            DUPLEX_LLM_TIMEOUT_S="1", DUPLEX_WEBHOOK_SECRET=WEBHOOK_SECRET,
+        ) as svc:
             yield svc
-        finally:
-            svc.stop()
         # Every planner the service started has ended with it.
         wait_for(lambda: not marked_processes(mark), 10, "planner processes remain")
 
@@ -258,18 +252,16 @@ def test_in_process_mode_runs_the_same_job_with_the_same_records(
     fast, slow = fakes
     marker = _marker()
     slow.when(marker, Reply.json(repair_answer(GOOD_EXTRACTION)))
-    env = service_env(mark=mark, database_url=f"sqlite+aiosqlite:///{tmp_path / 'embedded.db'}",
-                      redis_url=None, slow_url=slow.url, fast_url=fast.url,
-                      DUPLEX_MAX_REPAIR_ROUNDS=str(MAX_ROUNDS))
-    embedded = start_service(tmp_path, env)
-    try:
-        with embedded.client() as client:
-            response = post_plan(client, marker)
-            assert response.status_code == 202
-            job = wait_final(client, response.json()["id"])
-            in_process = attempts(client, job["id"])
-    finally:
-        embedded.stop()
+    with (
+        running_service(tmp_path, database="embedded.db", mark=mark, redis_url=None,
+                        slow_url=slow.url, fast_url=fast.url,
+                        DUPLEX_MAX_REPAIR_ROUNDS=str(MAX_ROUNDS)) as embedded,
+        embedded.client() as client,
+    ):
+        response = post_plan(client, marker)
+        assert response.status_code == 202
+        job = wait_final(client, response.json()["id"])
+        in_process = attempts(client, job["id"])
     with service.client() as client:
         response = post_plan(client, marker)
         assert response.status_code == 202
@@ -285,17 +277,12 @@ def test_without_a_slow_model_the_job_fails_slow_model_required(
     tmp_path: Path, fakes: tuple[FakeLLM, FakeLLM], mark: str,
 ) -> None:
     fast, _ = fakes
-    env = service_env(mark=mark, database_url=f"sqlite+aiosqlite:///{tmp_path / 'noslow.db'}",
-                      redis_url=None, slow_url=None, fast_url=fast.url)
-    embedded = start_service(tmp_path, env)
-    try:
-        with embedded.client() as client:
-            response = post_plan(client, _marker(), wait=10)
-            body = response.json()
-            job = wait_final(client, body["id"]) if response.status_code == 202 else body
-            history = attempts(client, job["id"])
-    finally:
-        embedded.stop()
+    with running_service(tmp_path, database="noslow.db", mark=mark, redis_url=None,
+                         slow_url=None, fast_url=fast.url) as embedded, embedded.client() as client:
+        response = post_plan(client, _marker(), wait=10)
+        body = response.json()
+        job = wait_final(client, body["id"]) if response.status_code == 202 else body
+        history = attempts(client, job["id"])
     assert job["status"] == "failed" and job["failure_reason"] == "slow_model_required", job
     assert "DUPLEX_SLOW_LLM_BASE_URL" in job["failure_message"]
     assert [a["system"] for a in history] == ["fast"]

@@ -23,8 +23,7 @@ from test_slow_harness import (
     private_redis,
     redis_url_for_tests,
     repair_answer,
-    service_env,
-    start_service,
+    running_service,
     wait_final,
     wait_for,
 )
@@ -60,26 +59,24 @@ def test_worker_killed_mid_round_the_job_completes_once(
     # Slow enough that the kill lands while the round waits for the model.
     slow.when(marker, Reply.json(repair_answer(GOOD_EXTRACTION), delay_s=2.5))
     for redis_url in redis_url_for_tests(tmp_path / "redis"):
-        env = service_env(mark=mark, database_url=f"sqlite+aiosqlite:///{tmp_path / 'k.db'}",
-                          redis_url=redis_url, slow_url=slow.url, fast_url=fast.url,
-                          DUPLEX_JOB_LEASE_S="3", DUPLEX_LLM_TIMEOUT_S="20")
-        service = start_service(tmp_path, env)
-        try:
-            with service.client() as client:
-                response = post_plan(client, marker)
-                assert response.status_code == 202, response.text
-                job_id = response.json()["id"]
-                wait_for(lambda: any(marker in r.last_user_message for r in slow.requests), 20,
-                         "the worker never asked the slow model")
-                service.workers[0].kill()
-                mid = client.get(f"/v1/jobs/{job_id}").json()
-                assert mid["status"] == "running" and mid["attempts"] == 1, mid
+        with (
+            running_service(tmp_path, database="k.db", mark=mark, redis_url=redis_url,
+                            slow_url=slow.url, fast_url=fast.url, DUPLEX_JOB_LEASE_S="3",
+                            DUPLEX_LLM_TIMEOUT_S="20") as service,
+            service.client() as client,
+        ):
+            response = post_plan(client, marker)
+            assert response.status_code == 202, response.text
+            job_id = response.json()["id"]
+            wait_for(lambda: any(marker in r.last_user_message for r in slow.requests), 20,
+                     "the worker never asked the slow model")
+            service.workers[0].kill()
+            mid = client.get(f"/v1/jobs/{job_id}").json()
+            assert mid["status"] == "running" and mid["attempts"] == 1, mid
 
-                service.add_worker()  # takes over once the dead worker's lease runs out
-                job = wait_final(client, job_id)
-                history = attempts(client, job_id)
-        finally:
-            service.stop()
+            service.add_worker()  # takes over once the dead worker's lease runs out
+            job = wait_final(client, job_id)
+            history = attempts(client, job_id)
 
     assert job["status"] == "succeeded" and job["system"] == "slow", job
     assert len([r for r in slow.requests if marker in r.last_user_message]) == 2
@@ -110,32 +107,30 @@ def test_redis_down_fast_path_still_answers_and_queued_jobs_complete_later(
     slow.set_default(Reply.json(repair_answer(GOOD_EXTRACTION)))
     # Always a Redis of our own: this test stops it.
     for redis in private_redis(tmp_path / "redis"):
-        env = service_env(mark=mark, database_url=f"sqlite+aiosqlite:///{tmp_path / 'r.db'}",
-                          redis_url=redis.url, slow_url=slow.url, fast_url=fast.url)
-        service = start_service(tmp_path, env)
-        try:
-            with service.client() as client:
-                redis.stop()
-                ok = post_plan(client, good)
-                assert ok.status_code == 200, ok.text
-                assert ok.json()["status"] == "succeeded" and ok.json()["system"] == "fast"
-                queued_ids = []
-                for n in range(2):
-                    response = post_plan(client, f"{bad}-{n}")
-                    assert response.status_code == 202, response.text
-                    queued_ids.append(response.json()["id"])
-                for job_id in queued_ids:
-                    assert client.get(f"/v1/jobs/{job_id}").json()["status"] == "queued"
-                assert not any(bad in r.last_user_message for r in slow.requests)
-                time.sleep(1.5)  # several of the worker's queue polls fail meanwhile
-                assert service.workers[0].process.poll() is None, service.workers[0].output()
+        with (
+            running_service(tmp_path, database="r.db", mark=mark, redis_url=redis.url,
+                            slow_url=slow.url, fast_url=fast.url) as service,
+            service.client() as client,
+        ):
+            redis.stop()
+            ok = post_plan(client, good)
+            assert ok.status_code == 200, ok.text
+            assert ok.json()["status"] == "succeeded" and ok.json()["system"] == "fast"
+            queued_ids = []
+            for n in range(2):
+                response = post_plan(client, f"{bad}-{n}")
+                assert response.status_code == 202, response.text
+                queued_ids.append(response.json()["id"])
+            for job_id in queued_ids:
+                assert client.get(f"/v1/jobs/{job_id}").json()["status"] == "queued"
+            assert not any(bad in r.last_user_message for r in slow.requests)
+            time.sleep(1.5)  # several of the worker's queue polls fail meanwhile
+            assert service.workers[0].process.poll() is None, service.workers[0].output()
 
-                redis.start()  # the same port: the sweeper finds the queued jobs, enqueues them
-                for job_id in queued_ids:
-                    job = wait_final(client, job_id)
-                    assert job["status"] == "succeeded" and job["system"] == "slow", job
-        finally:
-            service.stop()
+            redis.start()  # the same port: the sweeper finds the queued jobs, enqueues them
+            for job_id in queued_ids:
+                job = wait_final(client, job_id)
+                assert job["status"] == "succeeded" and job["system"] == "slow", job
 
 
 async def test_a_worker_that_loses_its_lease_mid_round_stores_nothing(

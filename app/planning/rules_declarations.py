@@ -4,6 +4,7 @@ Recognised shapes (case-insensitive; the nouns are the glossary's, so they are d
 
 - counts: "You have 3 blocks", "There are 2 rooms and 2 balls", "You control 2 robots", with
   optional names: "There are 6 places: place_0, place_1, ...", "3 blocks called b1, b2 and b3";
+  a detail that counts another known noun counts it too ("1 shaker with 3 levels");
 - typings: "b1 is a block", "b1 and b2 are blocks", "The blocks are b1 and b2", "Rooms: r1, r2";
 - a bare list of names, one line of a grid listing ("tile_0-1 tile_0-2 tile_0-3"): each item must
   contain a digit, so ordinary words are never taken for names;

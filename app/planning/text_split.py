@@ -5,7 +5,9 @@ followed by white space, at ``;`` and at line breaks (task texts list facts one 
 separated by semicolons: "tile_1-1 is white; tile_1-2 is black"). The goal part starts at a
 generic cue phrase ("Your goal is ...", "Goal:", "I want ...", "Make sure ..."): every sentence
 after it is a goal sentence. Before any cue, a sentence worded as an obligation ("b1 should be on
-b2", "must be", "needs to be") is a goal sentence too.
+b2", "must be", "needs to be") is a goal sentence too. The clause right after a cue may leave its
+copula out ("I want b1 on top of b2"): its sentence is marked ``cue`` so that the templates'
+copula-less variants read it.
 """
 
 from __future__ import annotations
