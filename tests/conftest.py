@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import os
 import socket
 import subprocess
@@ -9,12 +10,16 @@ import sys
 import time
 import uuid
 from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import httpx
 import pytest
 from fake_llm import fake_llm  # noqa: F401  (the scripted OpenAI-compatible server fixture)
+from sqlalchemy.engine import make_url
+from sqlalchemy.ext.asyncio import create_async_engine
+from sqlalchemy.pool import NullPool
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT.parent / "shared" / "bench"
@@ -36,26 +41,37 @@ def database_urls(tmp: Path) -> dict[str, str]:
     return urls
 
 
-def fresh_postgres_database() -> str:
-    """Create a new empty database on the test PostgreSQL and return its URL."""
-    import asyncio
-
-    import asyncpg
-
+async def _postgres_admin(sql: str) -> None:
     assert POSTGRES_URL
-    name = f"t_{uuid.uuid4().hex[:12]}"
-    dsn = POSTGRES_URL.replace("postgresql+asyncpg://", "postgresql://")
+    # CREATE/DROP DATABASE refuse to run inside a transaction.
+    engine = create_async_engine(POSTGRES_URL, isolation_level="AUTOCOMMIT", poolclass=NullPool)
+    try:
+        async with engine.connect() as connection:
+            await connection.exec_driver_sql(sql)
+    finally:
+        await engine.dispose()
 
-    async def create() -> None:
-        conn = await asyncpg.connect(dsn)
-        try:
-            await conn.execute(f'CREATE DATABASE "{name}"')
-        finally:
-            await conn.close()
 
-    asyncio.run(create())
-    base, _, _ = POSTGRES_URL.rpartition("/")
-    return f"{base}/{name}"
+def fresh_postgres_database(prefix: str = "t") -> str:
+    """Create a new empty database on the test PostgreSQL and return its URL."""
+    assert POSTGRES_URL
+    name = f"{prefix}_{uuid.uuid4().hex[:12]}"
+    asyncio.run(_postgres_admin(f'CREATE DATABASE "{name}"'))
+    return make_url(POSTGRES_URL).set(database=name).render_as_string(hide_password=False)
+
+
+@contextmanager
+def scratch_postgres_database(prefix: str) -> Iterator[str]:
+    """A fresh database on the test PostgreSQL, dropped when the block ends; skips the test
+    where no PostgreSQL was given."""
+    if not POSTGRES_URL:
+        pytest.skip("DUPLEX_TEST_POSTGRES_URL is not set: no PostgreSQL server to test against")
+    url = fresh_postgres_database(prefix)
+    try:
+        yield url
+    finally:
+        name = make_url(url).database
+        asyncio.run(_postgres_admin(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
 
 
 @dataclass
@@ -78,9 +94,10 @@ class Server:
                 self.process.wait()
 
 
-def start_server(tmp: Path, *, database_url: str, env: dict[str, str] | None = None,
-                 host: str = "127.0.0.1", expect_up: bool = True) -> Server:
-    """Start ``duplex serve`` as a real process and wait until /healthz answers."""
+def launch_server(tmp: Path, *, database_url: str, env: dict[str, str] | None = None,
+                  host: str = "127.0.0.1") -> Server:
+    """Start ``duplex serve`` as a real process without waiting for it (see wait_up): several
+    servers can then start at once."""
     port = free_port()
     full_env = {**os.environ, "DATABASE_URL": database_url, "DUPLEX_SWEEP_INTERVAL_S": "1",
                 **(env or {})}
@@ -92,21 +109,29 @@ def start_server(tmp: Path, *, database_url: str, env: dict[str, str] | None = N
             [sys.executable, "-m", "app.cli", "serve", "--host", host, "--port", str(port)],
             cwd=ROOT, env=full_env, stdout=log_file, stderr=subprocess.STDOUT,
         )
-    server = Server(f"http://127.0.0.1:{port}", process, full_env, log)
-    if not expect_up:
-        return server
-    deadline = time.monotonic() + 90
+    return Server(f"http://127.0.0.1:{port}", process, full_env, log)
+
+
+def wait_up(server: Server, timeout_s: float = 90.0) -> Server:
+    """Wait until the server's /healthz answers; stop it and fail if it exits or never does."""
+    deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        if process.poll() is not None:
-            raise RuntimeError(f"server exited: {log.read_text()[-3000:]}")
+        if server.process.poll() is not None:
+            raise RuntimeError(f"server exited: {server.log.read_text()[-3000:]}")
         try:
             if httpx.get(server.url + "/healthz", timeout=1).status_code == 200:
                 return server
         except httpx.HTTPError:
             pass
-        time.sleep(0.2)
+        time.sleep(0.1)
     server.stop()
-    raise RuntimeError(f"server did not start: {log.read_text()[-3000:]}")
+    raise RuntimeError(f"server did not start: {server.log.read_text()[-3000:]}")
+
+
+def start_server(tmp: Path, *, database_url: str, env: dict[str, str] | None = None,
+                 host: str = "127.0.0.1") -> Server:
+    """Start ``duplex serve`` as a real process and wait until /healthz answers."""
+    return wait_up(launch_server(tmp, database_url=database_url, env=env, host=host))
 
 
 @pytest.fixture(params=["sqlite", "postgres"])

@@ -1,6 +1,6 @@
 """Helpers for the HTTP API tests (test_api*.py): servers, keys, problem bodies, SSE.
 
-No tests here. The API tests run real ``duplex serve`` processes (see conftest.start_server) and
+No tests here. The API tests run real ``duplex serve`` processes (see conftest.launch_server) and
 talk to them over HTTP with httpx; several servers start at once because a start-up costs a few
 seconds of CPU (the domain library solves every worked example).
 """
@@ -11,7 +11,6 @@ import json
 import subprocess
 import sys
 import time
-import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,7 +18,15 @@ from typing import Any
 
 import httpx
 import pytest
-from conftest import BENCH, POSTGRES_URL, ROOT, Server, fresh_postgres_database, start_server
+from conftest import (
+    BENCH,
+    POSTGRES_URL,
+    ROOT,
+    Server,
+    fresh_postgres_database,
+    launch_server,
+    wait_up,
+)
 
 BLOCKS = BENCH / "llmp" / "blocksworld"
 P02_TASK = (BLOCKS / "p02.nl").read_text()
@@ -106,29 +113,9 @@ def create_keys(database_url: str, *specs: tuple[str, bool]) -> list[str]:
 
 def launch(folder: Path, database_url: str, env: dict[str, str] | None = None, *,
            host: str = "127.0.0.1") -> Server:
-    """Start a server process without waiting for it (see wait_up)."""
+    """Start a server process in ``folder`` without waiting for it (see wait_up)."""
     folder.mkdir(parents=True, exist_ok=True)
-    with warnings.catch_warnings():
-        # conftest.start_server leaves its log file object to the garbage collector (the child
-        # has its own descriptor): not a leak worth failing on.
-        warnings.simplefilter("ignore", ResourceWarning)
-        return start_server(folder, database_url=database_url, env=env, host=host,
-                            expect_up=False)
-
-
-def wait_up(server: Server, timeout_s: float = 90.0) -> Server:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if server.process.poll() is not None:
-            raise RuntimeError(f"server exited: {server.log.read_text()[-3000:]}")
-        try:
-            if httpx.get(server.url + "/healthz", timeout=1).status_code == 200:
-                return server
-        except httpx.HTTPError:
-            pass
-        time.sleep(0.1)
-    server.stop()
-    raise RuntimeError(f"server did not start: {server.log.read_text()[-3000:]}")
+    return launch_server(folder, database_url=database_url, env=env, host=host)
 
 
 def restart(server: Server, folder: Path) -> Server:

@@ -6,19 +6,16 @@ from __future__ import annotations
 
 import asyncio
 import itertools
-import os
 from collections.abc import AsyncIterator, Iterator
 from datetime import UTC, datetime, timedelta, timezone
 from pathlib import Path
 from typing import Any
-from uuid import uuid4
 
 import pytest
+from conftest import scratch_postgres_database
 from sqlalchemy import delete, insert, select
-from sqlalchemy.engine import make_url
 from sqlalchemy.exc import IntegrityError
-from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker, create_async_engine
-from sqlalchemy.pool import NullPool
+from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
 from app.db import repo
 from app.db.cursor import Cursor, InvalidCursorError, encode_cursor
@@ -29,20 +26,9 @@ from app.db.models import ApiKey, Attempt, Base, Job
 from app.db.session import make_engine, make_sessionmaker
 from app.planning.diagnostics import Diagnostic, Severity
 
-POSTGRES_ENV = "DUPLEX_TEST_POSTGRES_URL"
 T0 = datetime(2026, 1, 2, 3, 4, 5, 678901, tzinfo=UTC)
 
 Factory = async_sessionmaker[AsyncSession]
-
-
-async def _postgres_admin(server_url: str, sql: str) -> None:
-    # CREATE/DROP DATABASE refuse to run inside a transaction.
-    engine = create_async_engine(server_url, isolation_level="AUTOCOMMIT", poolclass=NullPool)
-    try:
-        async with engine.connect() as connection:
-            await connection.exec_driver_sql(sql)
-    finally:
-        await engine.dispose()
 
 
 @pytest.fixture(
@@ -57,17 +43,9 @@ def database_url(
         asyncio.run(upgrade_to_head(url))
         yield url
         return
-    server_url = os.environ.get(POSTGRES_ENV)
-    if not server_url:
-        pytest.skip(f"{POSTGRES_ENV} is not set: no PostgreSQL server to test against")
-    name = f"duplex_test_db_{uuid4().hex[:12]}"
-    asyncio.run(_postgres_admin(server_url, f'CREATE DATABASE "{name}"'))
-    try:
-        url = make_url(server_url).set(database=name).render_as_string(hide_password=False)
+    with scratch_postgres_database("duplex_test_db") as url:
         asyncio.run(upgrade_to_head(url))
         yield url
-    finally:
-        asyncio.run(_postgres_admin(server_url, f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
 
 
 @pytest.fixture

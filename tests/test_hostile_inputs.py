@@ -389,7 +389,9 @@ def test_the_fast_path_answers_within_its_planner_budget(client: httpx.Client) -
     elapsed = time.monotonic() - started
     client.delete(f"/v1/jobs/{response.json()['id']}")
     assert response.status_code == 202, response.text
-    assert response.json()["fast"]["failure_reason"] == "planner_timeout", response.text
+    # Out of time or (the module's small memory limit) out of memory: either way the budget.
+    assert response.json()["fast"]["failure_reason"] in ("planner_timeout", "planner_memout"), (
+        response.text[:500])
     # The budget, plus checking and mapping 800 facts, plus a busy machine.
     assert elapsed < limit + 5.0, elapsed
 

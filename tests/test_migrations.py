@@ -10,13 +10,12 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
-from uuid import uuid4
 
 import pytest
 from alembic.autogenerate import compare_metadata
 from alembic.runtime.migration import MigrationContext
+from conftest import scratch_postgres_database
 from sqlalchemy import Connection, inspect
-from sqlalchemy.engine import make_url
 from sqlalchemy.ext.asyncio import create_async_engine
 from sqlalchemy.pool import NullPool
 
@@ -30,7 +29,6 @@ from app.db.migrate import (
 )
 from app.db.models import Base
 
-POSTGRES_ENV = "DUPLEX_TEST_POSTGRES_URL"
 REPO = Path(__file__).resolve().parents[1]
 TABLES = {
     "api_keys",
@@ -44,31 +42,14 @@ TABLES = {
 }
 
 
-async def _postgres_admin(server_url: str, sql: str) -> None:
-    # CREATE/DROP DATABASE refuse to run inside a transaction.
-    engine = create_async_engine(server_url, isolation_level="AUTOCOMMIT", poolclass=NullPool)
-    try:
-        async with engine.connect() as connection:
-            await connection.exec_driver_sql(sql)
-    finally:
-        await engine.dispose()
-
-
 @pytest.fixture(params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)])
 def fresh_url(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[str]:
     """An empty database, never migrated (sync fixture: the test has its own event loop)."""
     if request.param == "sqlite":
         yield f"sqlite+aiosqlite:///{tmp_path / 'fresh.db'}"
         return
-    server_url = os.environ.get(POSTGRES_ENV)
-    if not server_url:
-        pytest.skip(f"{POSTGRES_ENV} is not set: no PostgreSQL server to test against")
-    name = f"duplex_test_mig_{uuid4().hex[:12]}"
-    asyncio.run(_postgres_admin(server_url, f'CREATE DATABASE "{name}"'))
-    try:
-        yield make_url(server_url).set(database=name).render_as_string(hide_password=False)
-    finally:
-        asyncio.run(_postgres_admin(server_url, f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
+    with scratch_postgres_database("duplex_test_mig") as url:
+        yield url
 
 
 async def _inspect(url: str, probe: Any) -> Any:

@@ -86,7 +86,7 @@ def _slow_run(fast: SystemRun, job: Job, attempts: list[AttemptRow], repair_s: f
         rounds=job.rounds_used, job_id=job.id,
         # Which half gave the final answer: "slow" once a repair round ran, else still "fast"
         # (e.g. slow_model_required: the slow system stopped before its first round).
-        system_used=str(job.system or DBSystem.FAST),
+        system_used=str(DBSystem.SLOW if slow else DBSystem.FAST),
     )
     status = JobStatus(job.status)
     if status is JobStatus.SUCCEEDED:
