@@ -236,12 +236,9 @@ def public(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Public]:
 
 def test_serve_refuses_a_public_address_without_keys(public: Public) -> None:
     server = public.refused
-    deadline = time.monotonic() + 60
-    while server.process.poll() is None:
-        assert time.monotonic() < deadline, "the server did not exit"
-        time.sleep(0.1)
+    returncode = _wait_exit(server)
     log = server.log.read_text()
-    assert server.process.returncode != 0, log
+    assert returncode != 0, log
     assert "refusing to bind 0.0.0.0 with no API keys defined" in log
     assert "duplex keys create" in log
     with pytest.raises(httpx.ConnectError):

@@ -25,8 +25,8 @@ from conftest import (
     Server,
     fresh_postgres_database,
     launch_server,
-    wait_up,
 )
+from conftest import wait_up as wait_up  # re-exported: the API tests import it from here
 
 BLOCKS = BENCH / "llmp" / "blocksworld"
 P02_TASK = (BLOCKS / "p02.nl").read_text()

@@ -31,10 +31,6 @@ from test_slow_harness import (
 
 from app.client import AsyncDuplexClient, DuplexClient, DuplexError
 
-# conftest.start_server leaves its log file handle to the garbage collector (reported to the lead).
-pytestmark = pytest.mark.filterwarnings(
-    r"ignore:unclosed file <_io.BufferedWriter name='.*/server-\d+\.log'>:ResourceWarning")
-
 SLOW_DELAY_S = 1.6
 """How long the slow model thinks: a few of the client's 0.5 s polls fall inside it."""
 

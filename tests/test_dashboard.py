@@ -34,13 +34,8 @@ sync_api = pytest.importorskip(
 CHROMIUM = Path("/usr/bin/chromium")
 ARTIFACTS = ROOT / "test-artifacts"
 
-# conftest.start_server leaves its log file handle to the garbage collector (reported to the lead).
-pytestmark = [
-    pytest.mark.filterwarnings(
-        r"ignore:unclosed file <_io.BufferedWriter name='.*/server-\d+\.log'>:ResourceWarning"),
-    pytest.mark.skipif(not CHROMIUM.exists(), reason="no /usr/bin/chromium: install Debian's "
-                       "'chromium' package (apt-get install -y chromium)"),
-]
+pytestmark = pytest.mark.skipif(not CHROMIUM.exists(), reason="no /usr/bin/chromium: install "
+                                "Debian's 'chromium' package (apt-get install -y chromium)")
 
 WAIT_MS = 20_000
 

@@ -82,6 +82,14 @@ def _suite(folder: str, ids: tuple[str, ...] | None = None) -> Suite:
     return Suite(suite.name, suite.path, suite.domain_text, tasks)
 
 
+def _one_task(library: DomainLibrary, domain: str, folder: str, task_id: str
+              ) -> tuple[DomainSpec, Suite, SuiteTask]:
+    """The built-in domain, and its suite cut down to the one task."""
+    spec = _spec(library, domain)
+    suite = _suite(folder, (task_id,))
+    return spec, suite, suite.tasks[0]
+
+
 def truth(suite: Suite, task: SuiteTask) -> Extraction:
     """The ground truth's own facts: what a perfect extractor would return."""
     return Extraction.from_problem(parse_task(suite.domain_text,
@@ -152,9 +160,7 @@ async def test_truthful_answers_solve_every_suite_on_the_ground_truth(
 async def test_the_prompt_holds_the_schema_text_and_the_worked_example(
     library: DomainLibrary, fake_llm: FakeLLM, client: LLMClient,
 ) -> None:
-    spec = _spec(library, "blocksworld")
-    suite = _suite("llmp/blocksworld", ("p02",))
-    task = suite.tasks[0]
+    spec, suite, task = _one_task(library, "blocksworld", "llmp/blocksworld", "p02")
     fake_llm.queue(Reply.json(answer_for(spec, suite, task)))
     attempt = await fast(client, spec, task.text)
     assert attempt.succeeded
@@ -210,9 +216,7 @@ CORRUPTIONS: dict[str, tuple[Callable[[dict[str, Any]], dict[str, Any]], set[str
 async def test_level1_repairs_small_model_mistakes_and_says_so(
     corruption: str, library: DomainLibrary, fake_llm: FakeLLM, client: LLMClient,
 ) -> None:
-    spec = _spec(library, "blocksworld")
-    suite = _suite("llmp/blocksworld", ("p03",))
-    task = suite.tasks[0]
+    spec, suite, task = _one_task(library, "blocksworld", "llmp/blocksworld", "p03")
     corrupt, expected = CORRUPTIONS[corruption]
     answer = answer_for(spec, suite, task)
     fake_llm.queue(Reply.json(corrupt(answer)))
@@ -229,10 +233,8 @@ async def test_level1_repairs_small_model_mistakes_and_says_so(
 async def test_redeclared_constants_are_dropped_and_reported(
     library: DomainLibrary, fake_llm: FakeLLM, client: LLMClient,
 ) -> None:
-    spec = _spec(library, "tyreworld")
+    spec, suite, task = _one_task(library, "tyreworld", "llmp/tyreworld", "p01")
     assert spec.model.constants, "tyreworld declares wrench, jack and pump as constants"
-    suite = _suite("llmp/tyreworld", ("p01",))
-    task = suite.tasks[0]
     answer = answer_for(spec, suite, task)
     answer["objects"] += [{"name": name.capitalize(), "type": type_}
                           for name, type_ in spec.model.constants.items()]
@@ -250,9 +252,7 @@ async def test_redeclared_constants_are_dropped_and_reported(
 async def test_what_level1_cannot_fix_is_reported_with_the_rest_repaired(
     library: DomainLibrary, fake_llm: FakeLLM, client: LLMClient,
 ) -> None:
-    spec = _spec(library, "blocksworld")
-    suite = _suite("llmp/blocksworld", ("p03",))
-    task = suite.tasks[0]
+    spec, suite, task = _one_task(library, "blocksworld", "llmp/blocksworld", "p03")
     answer = _upper_names(_synonyms(answer_for(spec, suite, task)))
     answer["init"].append({"predicate": "levitating", "args": ["b1"]})
     fake_llm.queue(Reply.json(answer))
@@ -276,10 +276,9 @@ async def test_what_level1_cannot_fix_is_reported_with_the_rest_repaired(
 async def test_junk_answers_are_extraction_errors(
     junk: Reply, library: DomainLibrary, fake_llm: FakeLLM, client: LLMClient,
 ) -> None:
-    spec = _spec(library, "blocksworld")
-    suite = _suite("llmp/blocksworld", ("p02",))
+    spec, _, task = _one_task(library, "blocksworld", "llmp/blocksworld", "p02")
     fake_llm.queue(junk)
-    attempt = await fast(client, spec, suite.tasks[0].text)
+    attempt = await fast(client, spec, task.text)
     assert attempt.failure_reason is FailureReason.EXTRACTION_ERROR
     assert attempt.failure_message
     assert attempt.llm_calls and attempt.llm_calls[0].raw_response == junk.content

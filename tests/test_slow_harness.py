@@ -27,12 +27,6 @@ import httpx
 import pytest
 from conftest import ROOT, Server, free_port, start_server
 
-CONFTEST_LOG_WARNING = (
-    r"ignore:unclosed file <_io.BufferedWriter name='.*/server-\d+\.log'>:ResourceWarning"
-)
-"""conftest.start_server leaves its log file handle to the garbage collector (reported to the
-lead): the one warning these modules tolerate."""
-
 SHARED_REDIS_URL = os.environ.get("DUPLEX_TEST_REDIS_URL")
 SHARED_REDIS_DB = 9
 """The database number these tests use on the shared test Redis (flushed before use)."""

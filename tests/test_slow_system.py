@@ -20,7 +20,6 @@ from typing import Any
 import pytest
 from fake_llm import FakeLLM, Reply
 from test_slow_harness import (
-    CONFTEST_LOG_WARNING,
     GOOD_EXTRACTION,
     MISSING_ARM_EMPTY,
     STILL_BROKEN,
@@ -35,8 +34,6 @@ from test_slow_harness import (
     wait_final,
     wait_for,
 )
-
-pytestmark = pytest.mark.filterwarnings(CONFTEST_LOG_WARNING)
 
 WEBHOOK_SECRET = "s3cret-for-tests"
 MAX_ROUNDS = 2

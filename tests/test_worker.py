@@ -12,7 +12,6 @@ from pathlib import Path
 import pytest
 from fake_llm import FakeLLM, Reply
 from test_slow_harness import (
-    CONFTEST_LOG_WARNING,
     GOOD_EXTRACTION,
     MISSING_ARM_EMPTY,
     attempts,
@@ -27,8 +26,6 @@ from test_slow_harness import (
     wait_final,
     wait_for,
 )
-
-pytestmark = pytest.mark.filterwarnings(CONFTEST_LOG_WARNING)
 
 
 @pytest.fixture
