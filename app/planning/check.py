@@ -117,12 +117,22 @@ class _Checker:
         self.types = _Vocabulary(model.types)
         self.constants = set(model.constants)
         self.namer = SafeNamer(reserved=set(self.constants))
+        self.inferred: dict[str, list[str]] = {}
         # A name is reported once, not once per fact that uses it: an extraction with thousands
         # of facts about one badly named object would otherwise bury every other diagnostic.
         self._reported_names: set[str] = set()
 
     def note(self, code: str, message: str, severity: Severity, *subject: str) -> None:
         self.diagnostics.append(_d(code, message, severity, *subject))
+
+    def _note_inferred(self) -> None:
+        # One diagnostic per type, not per object: a scene graph can leave hundreds untyped.
+        for type_, names in sorted(self.inferred.items()):
+            shown = ", ".join(f"'{n}'" for n in names[:10])
+            more = f" and {len(names) - 10} more" if len(names) > 10 else ""
+            self.note("type_inferred",
+                      f"{shown}{more} typed '{type_}' from the facts that use them",
+                      Severity.INFO, *names)
 
     def run(self, extraction: Extraction) -> CheckResult:
         every_name = [o.name for o in extraction.objects] + [
@@ -132,6 +142,7 @@ class _Checker:
         init = self._facts(extraction.init, "init")
         goal = self._facts(extraction.goal, "goal")
         objects = self._objects(extraction.objects, init + goal)
+        self._note_inferred()
         init, goal = self._check_args(objects, init, "init"), self._check_args(objects, goal, "goal")
         self._check_goal(init, goal)
         renamed = {k: v for k, v in self.namer.mapping.items() if k != v}
@@ -270,8 +281,7 @@ class _Checker:
                         Severity.ERROR, name,
                     )
                     continue
-                self.note("type_inferred", f"'{name}' typed '{type_}' from the facts that use it",
-                          Severity.INFO, name)
+                self.inferred.setdefault(type_, []).append(name)
             if type_ is None:
                 continue
             if name in objects and objects[name] != type_:
