@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
@@ -42,8 +43,6 @@ async def _check_schema(settings: Settings) -> None:
 
 
 async def _sweeper_loop(resources: Resources) -> None:
-    import asyncio
-
     while True:
         await asyncio.sleep(resources.settings.sweep_interval_s)
         try:
@@ -58,8 +57,6 @@ def create_app(settings: Settings | None = None, *,
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        import asyncio
-
         await _check_schema(settings)
         async with open_resources(settings, role="api", library=library) as resources:
             sweeper: asyncio.Task[None] | None = None

@@ -59,11 +59,7 @@ class ArqQueue:
             await self._pool.enqueue_job(SLOW_JOB_FUNCTION, job_id,  # type: ignore[attr-defined]
                                          _job_id=key or job_id)
             return True
-        except (OSError, ConnectionError) as exc:
-            log.warning("enqueue failed, the sweeper will retry", extra={"job_id": job_id,
-                                                                         "error": str(exc)})
-            return False
-        except Exception as exc:  # redis raises its own tree; all mean "not queued now"
+        except Exception as exc:  # OSError or redis's own tree: all mean "not queued now"
             log.warning("enqueue failed, the sweeper will retry",
                         extra={"job_id": job_id, "error": f"{type(exc).__name__}: {exc}"})
             return False

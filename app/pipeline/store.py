@@ -12,7 +12,6 @@ from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.db import repo
 from app.db.enums import AttemptOutcome
-from app.db.enums import System as DBSystem
 from app.pipeline.records import Attempt
 from app.planning.extraction import Extraction
 
@@ -53,7 +52,7 @@ async def store_attempt(
     row = await repo.add_attempt(
         session,
         job_id=job_id,
-        system=DBSystem(str(attempt.system)),
+        system=attempt.system,
         round=attempt.round,
         kind=attempt.kind,
         outcome=AttemptOutcome.SUCCEEDED if attempt.succeeded else AttemptOutcome.FAILED,
