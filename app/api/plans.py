@@ -101,14 +101,13 @@ async def create_plan(
             observation=body.observation, options=options.model_dump(mode="json"),
             idempotency_key=idempotency_key,
             webhook_url=str(options.webhook_url) if options.webhook_url else None,
-            status=JobStatus.QUEUED,
+            # The fast path holds the job like a worker would: if this process dies
+            # mid-request the lease runs out and the sweeper hands it to the slow system.
+            lease_owner=resources.instance_id,
+            lease_s=settings.fast_planner_time_limit_s * 3 + 60,
         )
         job_id = job.id
         job_id_var.set(job_id)
-        # The fast path holds the job like a worker would: if this process dies mid-request
-        # the lease runs out and the sweeper hands the job to the slow system.
-        await repo.claim_job(session, job_id=job_id, owner=resources.instance_id,
-                             lease_s=settings.fast_planner_time_limit_s * 3 + 60)
         await session.commit()
     except IdempotencyKeyTakenError:
         replay = await _reply_existing(resources, caller.tenant, idempotency_key or "",

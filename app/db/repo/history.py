@@ -7,9 +7,10 @@ from __future__ import annotations
 import hashlib
 from collections.abc import Iterable, Sequence
 from datetime import datetime
-from typing import Any
+from typing import Any, TypeVar
 
 from sqlalchemy import func, insert, select
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession
 from sqlalchemy.orm import selectinload
 
@@ -27,29 +28,37 @@ from app.db.models import (
 from app.db.types import utcnow
 from app.planning.diagnostics import Diagnostic
 
+_Seq = TypeVar("_Seq", Attempt, ProblemRevision)
+
 
 async def _insert_with_next_seq(
-    session: AsyncSession, model: type[Attempt] | type[ProblemRevision], values: dict[str, Any]
-) -> str:
-    """Insert a row whose ``seq`` is 1 + the job's highest so far; return its id.
+    session: AsyncSession, model: type[_Seq], values: dict[str, Any]
+) -> _Seq:
+    """Insert a row whose ``seq`` is 1 + the job's highest so far; return it.
 
     The seq is computed inside the INSERT itself (one statement: atomic under SQLite's single
     writer). On PostgreSQL two transactions could still compute the same max, so the job row
-    is locked first (FOR UPDATE, which SQLite does without); the UNIQUE(job_id, seq) constraint
-    is the last guard either way.
+    is locked first (FOR UPDATE); SQLite has no row locks and needs no round trip for one. The
+    UNIQUE(job_id, seq) constraint is the last guard either way.
     """
     job_id = values["job_id"]
-    locked = await session.execute(select(Job.id).where(Job.id == job_id).with_for_update())
-    if locked.first() is None:
-        raise JobNotFoundError(job_id)
-    row_id = new_id()
+    if session.bind is None or session.bind.dialect.name != "sqlite":
+        locked = await session.execute(select(Job.id).where(Job.id == job_id).with_for_update())
+        if locked.first() is None:
+            raise JobNotFoundError(job_id)
     next_seq = (
         select(func.coalesce(func.max(model.seq), 0) + 1)
         .where(model.job_id == job_id)
         .scalar_subquery()
     )
-    await session.execute(insert(model).values(id=row_id, seq=next_seq, **values))
-    return row_id
+    statement = insert(model).values(id=new_id(), seq=next_seq, **values).returning(model)
+    try:
+        # RETURNING hands back the row as inserted: no second query to read it.
+        return (await session.scalars(statement)).one()
+    except IntegrityError as exc:
+        if await session.get(Job, job_id) is None:
+            raise JobNotFoundError(job_id) from exc
+        raise
 
 
 async def add_attempt(
@@ -76,7 +85,7 @@ async def add_attempt(
 ) -> Attempt:
     """Append a finished attempt to the job's history, numbered next (seq 1, 2, ...)."""
     now = utcnow()
-    attempt_id = await _insert_with_next_seq(
+    return await _insert_with_next_seq(
         session,
         Attempt,
         {
@@ -100,9 +109,6 @@ async def add_attempt(
             "timings": timings,
         },
     )
-    attempt = await session.get(Attempt, attempt_id)
-    assert attempt is not None  # just inserted in this transaction
-    return attempt
 
 
 def pddl_sha256(pddl: str) -> str:
@@ -120,7 +126,7 @@ async def add_revision(
     now: datetime | None = None,
 ) -> ProblemRevision:
     """Append a problem PDDL revision (seq 1, 2, ... within the job), with its parent."""
-    revision_id = await _insert_with_next_seq(
+    return await _insert_with_next_seq(
         session,
         ProblemRevision,
         {
@@ -133,9 +139,6 @@ async def add_revision(
             "created_at": now or utcnow(),
         },
     )
-    revision = await session.get(ProblemRevision, revision_id)
-    assert revision is not None  # just inserted in this transaction
-    return revision
 
 
 async def find_revision_by_text(

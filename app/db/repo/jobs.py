@@ -64,11 +64,15 @@ async def create_job(
     webhook_url: str | None = None,
     webhook_secret: str | None = None,
     status: JobStatus = JobStatus.QUEUED,
+    lease_owner: str | None = None,
+    lease_s: float | None = None,
     now: datetime | None = None,
 ) -> Job:
-    """Insert a job and flush it. Raise IdempotencyKeyTakenError (after rolling the session
-    back) when the tenant already has a job with ``idempotency_key``."""
+    """Insert a job and flush it. With ``lease_owner`` and ``lease_s`` it is created running
+    and already held, as if just claimed. Raise IdempotencyKeyTakenError (after rolling the
+    session back) when the tenant already has a job with ``idempotency_key``."""
     now = now or utcnow()
+    held = lease_owner is not None and lease_s is not None
     job = Job(
         id=new_id(),
         tenant=tenant,
@@ -76,7 +80,10 @@ async def create_job(
         task=task,
         observation=observation,
         options=options or {},
-        status=status,
+        status=JobStatus.RUNNING if held else status,
+        lease_owner=lease_owner if held else None,
+        lease_expires_at=now + timedelta(seconds=lease_s) if held and lease_s else None,
+        started_at=now if held else None,
         idempotency_key=idempotency_key,
         webhook_url=webhook_url,
         webhook_secret=webhook_secret,
