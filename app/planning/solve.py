@@ -60,12 +60,17 @@ _SEARCH_INPUT_ERROR = 33
 _SEARCH_UNSUPPORTED = 34
 _DRIVER_CRITICAL_ERROR = 35
 
+# Planner processes yield the CPU to the service's own threads: on a machine whose cores the
+# planners fill, a request's database and HTTP work would otherwise wait behind the searches.
+PLANNER_NICENESS = 5
+
 # The limits are set in the child itself, not in a ``preexec_fn``: the service calls ``solve``
 # from worker threads, and CPython documents ``preexec_fn`` as unsafe (the forked child can
 # deadlock) in a process with threads. ``-I -S`` keeps these interpreters' start-up short and
 # independent of the caller's environment; the translator's root is put on ``sys.path`` by hand.
-_TRANSLATE_BOOT = """\
-import resource, runpy, sys
+_TRANSLATE_BOOT = f"""\
+import os, resource, runpy, sys
+os.nice({PLANNER_NICENESS})
 limit = int(sys.argv.pop(1))
 sys.path.insert(0, sys.argv.pop(1))
 hard = resource.getrlimit(resource.RLIMIT_AS)[1]
@@ -82,6 +87,7 @@ def cap(kind, soft, hard):
         soft, hard = min(soft, ceiling), min(hard, ceiling)
     resource.setrlimit(kind, (soft, hard))
 memory, cpu = int(sys.argv[1]), int(sys.argv[2])
+os.nice({PLANNER_NICENESS})
 cap(resource.RLIMIT_AS, memory, memory)
 # Soft limit: SIGXCPU, which the search turns into exit code 23; the hard one kills it a second
 # later should that not happen.
