@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Iterator
 from typing import Any
 
 from app.llm.errors import JSONExtractionError
@@ -34,24 +35,37 @@ MAX_DEPTH = 64
 thousands deep overflows the stack."""
 
 
-def _depth(text: str) -> int:
-    """The deepest bracket nesting outside strings (a cheap bound, checked before parsing)."""
-    depth = best = 0
+def _scan(text: str, start: int = 0) -> Iterator[tuple[int, str, bool]]:
+    """Yield each character from ``start`` with whether it is structural: outside every JSON
+    string (quotes and string contents are not)."""
     in_string = escaped = False
-    for ch in text:
+    for index in range(start, len(text)):
+        char = text[index]
         if in_string:
             if escaped:
                 escaped = False
-            elif ch == "\\":
+            elif char == "\\":
                 escaped = True
-            elif ch == '"':
+            elif char == '"':
                 in_string = False
-        elif ch == '"':
+            yield index, char, False
+        elif char == '"':
             in_string = True
-        elif ch in "[{":
+            yield index, char, False
+        else:
+            yield index, char, True
+
+
+def _depth(text: str) -> int:
+    """The deepest bracket nesting outside strings (a cheap bound, checked before parsing)."""
+    depth = best = 0
+    for _, char, structural in _scan(text):
+        if not structural:
+            continue
+        if char in "[{":
             depth += 1
             best = max(best, depth)
-        elif ch in "]}":
+        elif char in "]}":
             depth = max(depth - 1, 0)
     return best
 
@@ -133,20 +147,10 @@ def _balanced_spans(body: str) -> tuple[list[tuple[int, int]], int | None]:
 def _span_end(body: str, start: int) -> int | None:
     """Return the index after the closer of ``body[start]``; -1 on a mismatch, None if open."""
     expected: list[str] = []
-    in_string = False
-    escaped = False
-    for index in range(start, len(body)):
-        char = body[index]
-        if in_string:
-            if escaped:
-                escaped = False
-            elif char == "\\":
-                escaped = True
-            elif char == '"':
-                in_string = False
-        elif char == '"':
-            in_string = True
-        elif char in _OPENERS:
+    for index, char, structural in _scan(body, start):
+        if not structural:
+            continue
+        if char in _OPENERS:
             expected.append(_OPENERS[char])
         elif char in _CLOSERS:
             if char != expected.pop():
@@ -173,19 +177,8 @@ def _loads_lenient(text: str) -> Any:
 
 def _drop_trailing_commas(text: str) -> str:
     out: list[str] = []
-    in_string = False
-    escaped = False
-    for index, char in enumerate(text):
-        if in_string:
-            if escaped:
-                escaped = False
-            elif char == "\\":
-                escaped = True
-            elif char == '"':
-                in_string = False
-        elif char == '"':
-            in_string = True
-        elif char == ",":
+    for index, char, structural in _scan(text):
+        if structural and char == ",":
             ahead = index + 1
             while ahead < len(text) and text[ahead].isspace():
                 ahead += 1
