@@ -175,7 +175,10 @@ async def create_plan(
         job_row = await repo.get_job(session, job_id=job_id, tenant=caller.tenant)
         if job_row is None:
             raise APIError("the job vanished while it was being planned")
-        count = await repo.count_attempts(session, job_id=job_id)
+        # A job the fast path finished has exactly its one attempt; otherwise the slow system
+        # may have added rounds meanwhile.
+        final_here = attempt.succeeded or hung_up
+        count = 1 if final_here else await repo.count_attempts(session, job_id=job_id)
     extra: dict[str, Any] = {
         "extractor": attempt.extractor,
         "fast": {
