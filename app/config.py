@@ -61,22 +61,16 @@ class Settings(BaseSettings):
     def _empty_means_off(cls, value: object) -> object:
         return None if value == "" else value
 
+    def _llm(self, base_url: str | None, model: str, api_key: str | None) -> LLMConfig | None:
+        if not base_url:
+            return None
+        return LLMConfig(base_url=base_url, model=model, api_key=api_key,
+                         timeout_s=self.llm_timeout_s, max_retries=self.llm_max_retries)
+
     def fast_llm(self) -> LLMConfig | None:
         """The fast model's client config, or None when the offline extractor is used."""
-        if not self.fast_llm_base_url:
-            return None
-        return LLMConfig(
-            base_url=self.fast_llm_base_url, model=self.fast_llm_model,
-            api_key=self.fast_llm_api_key, timeout_s=self.llm_timeout_s,
-            max_retries=self.llm_max_retries,
-        )
+        return self._llm(self.fast_llm_base_url, self.fast_llm_model, self.fast_llm_api_key)
 
     def slow_llm(self) -> LLMConfig | None:
         """The slow model's client config, or None when only deterministic repairs run."""
-        if not self.slow_llm_base_url:
-            return None
-        return LLMConfig(
-            base_url=self.slow_llm_base_url, model=self.slow_llm_model,
-            api_key=self.slow_llm_api_key, timeout_s=self.llm_timeout_s,
-            max_retries=self.llm_max_retries,
-        )
+        return self._llm(self.slow_llm_base_url, self.slow_llm_model, self.slow_llm_api_key)

@@ -4,44 +4,17 @@ from __future__ import annotations
 
 import json
 import socket
-import time
 import uuid
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 
 import httpx
 import pytest
 from conftest import BENCH, Server, start_server
+from test_slow_harness import marked_processes, wait_for
 
 HARD = BENCH / "llmp" / "floortile" / "p10.pddl"
 pytestmark = pytest.mark.skipif(not HARD.is_file(), reason="needs ../shared/bench")
-
-
-def marked_planners(mark: str) -> list[int]:
-    """Fast Downward processes started by the server carrying ``mark`` in its environment."""
-    found = []
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            environ = (entry / "environ").read_bytes()
-            cmdline = (entry / "cmdline").read_bytes()
-        except OSError:
-            continue
-        if f"DUPLEX_TEST_MARK={mark}".encode() in environ and (
-            b"downward" in cmdline or b"fast_downward" in cmdline
-        ):
-            found.append(int(entry.name))
-    return found
-
-
-def wait_until(predicate: Callable[[], bool], timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.1)
-    return False
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +36,7 @@ def _hang_up(url: str, path: str, body: dict[str, object], mark: str) -> None:
             f"Content-Length: {len(payload)}\r\n\r\n").encode()
     with socket.create_connection((host, int(port))) as conn:
         conn.sendall(head + payload)
-        assert wait_until(lambda: bool(marked_planners(mark)), 20.0), "no planner started"
+        wait_for(lambda: marked_processes(mark), 20.0, "no planner started")
     # Leaving the block closed the connection while the planner was running.
 
 
@@ -71,7 +44,7 @@ def test_solve_planner_stops_when_the_client_hangs_up(server: tuple[Server, str]
     srv, mark = server
     body = {"domain": "floortile", "problem_pddl": HARD.read_text(), "time_limit": 60}
     _hang_up(srv.url, "/v1/solve", body, mark)
-    assert wait_until(lambda: not marked_planners(mark), 5.0), marked_planners(mark)
+    wait_for(lambda: not marked_processes(mark), 5.0, "a planner outlived its client")
     assert httpx.get(srv.url + "/healthz").status_code == 200
 
 
@@ -92,13 +65,12 @@ def test_plans_fast_path_stops_and_the_job_is_cancelled(server: tuple[Server, st
             "observation": {"objects": facts["objects"], "init": facts["init"]},
             "options": {"time_limit": 60}}
     _hang_up(srv.url, "/v1/plans", body, mark)
-    assert wait_until(lambda: not marked_planners(mark), 5.0), marked_planners(mark)
+    wait_for(lambda: not marked_processes(mark), 5.0, "a planner outlived its client")
     jobs = httpx.get(srv.url + "/v1/jobs").json()["items"]
     assert jobs, "the job was stored"
     latest = jobs[0]
-    assert wait_until(
-        lambda: httpx.get(srv.url + f"/v1/jobs/{latest['id']}").json()["status"] != "running",
-        10.0)
+    wait_for(lambda: httpx.get(srv.url + f"/v1/jobs/{latest['id']}").json()["status"] != "running",
+             10.0, "the job stayed running")
     final = httpx.get(srv.url + f"/v1/jobs/{latest['id']}").json()
     assert final["status"] == "cancelled", final
     assert final["failure_reason"] == "cancelled"

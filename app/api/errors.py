@@ -65,9 +65,6 @@ class RateLimited(APIError):
     status, code, title = 429, "rate_limited", "Too many requests"
 
 
-class Unavailable(APIError):
-    status, code, title = 503, "unavailable", "Service unavailable"
-
 
 def problem(status: int, code: str, title: str, detail: str, *, instance: str | None = None,
             headers: dict[str, str] | None = None, **extra: Any) -> JSONResponse:

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, HttpUrl, field_validator
 
 MAX_PDDL = 1_000_000
-MAX_PLAN_STEPS = 10_000
 # Nesting a free-form observation may have. A scene graph is about five levels deep; JSON nested
 # close to the parser's own limit (~1000) parses, but then overflows the stack where it is
 # serialised again (the database's JSON column), which was a 500 instead of a 422.
@@ -157,6 +156,3 @@ class DomainCreate(Strict):
 
     # Both texts are stored with the domain.
     _storable = field_validator("pddl", "yaml")(_no_nul)
-
-
-JobStatusName = Literal["queued", "running", "succeeded", "failed", "cancelled"]

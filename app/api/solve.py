@@ -12,7 +12,7 @@ from app.api.errors import APIError
 from app.api.schemas import SolveRequest, SolveResponse, ValidateRequest, ValidateResponse
 from app.pipeline.domains import resolve_domain
 from app.planning.domain_spec import DomainSpec
-from app.planning.render import say_fact, say_failure, say_plan, split_atom
+from app.planning.render import say_failure, say_plan, say_unmet_goals
 from app.planning.solve import SolverLimits, available_configs, solve
 from app.planning.validate import validate_texts
 from app.problem_input import PreparedProblem, UnknownDomainError, prepare
@@ -62,12 +62,6 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
     )
 
 
-def _say_unmet(spec: DomainSpec, goal: str) -> str:
-    # An unmet goal literal is false at the end: say what is the case instead.
-    name, args, negated = split_atom(goal)
-    return say_fact(spec.glossary, name, args, negated=not negated)
-
-
 @router.post("/validate", response_model=ValidateResponse)
 async def validate_plan(body: ValidateRequest, resources: ResourcesDep, session: SessionDep,
                         caller: CallerDep) -> ValidateResponse:
@@ -80,7 +74,6 @@ async def validate_plan(body: ValidateRequest, resources: ResourcesDep, session:
     if spec is not None and verdict.failed_step is not None:
         explanation = say_failure(spec.glossary, verdict.failed_step, verdict.unsatisfied)
     elif spec is not None and verdict.unmet_goals:
-        explanation = "every step applies, but the goal is not reached: " + "; ".join(
-            _say_unmet(spec, goal) for goal in verdict.unmet_goals)
+        explanation = say_unmet_goals(spec.glossary, verdict.unmet_goals)
     return ValidateResponse(**verdict.to_json(), explanation=explanation,
                             diagnostics=[d.to_json() for d in prepared.diagnostics])

@@ -17,8 +17,6 @@ from sqlalchemy.ext.asyncio import (
 )
 from sqlalchemy.pool import ConnectionPoolEntry, StaticPool
 
-DEFAULT_DATABASE_URL = "sqlite+aiosqlite:///./duplex.db"
-
 SQLITE_BUSY_TIMEOUT_MS = 30_000
 """How long a SQLite writer waits for another's lock before "database is locked": the API and
 in-process workers share one file, and their transactions are short, so waiting beats failing."""

@@ -13,6 +13,7 @@ from types import MappingProxyType
 from typing import Any
 
 from app.planning.errors import PlanningError
+from app.planning.fields import text_field, text_list
 
 _SLOT = re.compile(r"\{(\d+)\}")
 
@@ -65,19 +66,11 @@ def fill(template: str, args: tuple[str, ...] | list[str]) -> str:
 
 
 def _str(value: Any, where: str) -> str:
-    if not isinstance(value, str) or not value.strip():
-        raise GlossaryError(f"{where} must be a non-empty string")
-    return value.strip()
+    return text_field(value, where, GlossaryError)
 
 
 def _strs(value: Any, where: str) -> tuple[str, ...]:
-    if value is None:
-        return ()
-    if isinstance(value, str):
-        value = [value]
-    if not isinstance(value, list):
-        raise GlossaryError(f"{where} must be a list of strings")
-    return tuple(_str(v, f"{where}[{i}]") for i, v in enumerate(value))
+    return text_list(value, where, GlossaryError)
 
 
 def _section(data: Mapping[str, Any], key: str) -> Mapping[str, Any]:

@@ -39,10 +39,11 @@ def say_fact(glossary: Glossary, predicate: str, args: tuple[str, ...], negated:
     return fill(gloss.templates[0], args)
 
 
-def say_literal(glossary: Glossary, literal: str) -> str:
-    """Render a literal in PDDL notation, e.g. ``"(not (holding b1))"``."""
+def say_false(glossary: Glossary, literal: str) -> str:
+    """Say what is the case when ``literal`` (PDDL notation) does not hold:
+    ``"(clear b1)"`` → "b1 is not clear"."""
     name, args, negated = split_atom(literal)
-    return say_fact(glossary, name, args, negated)
+    return say_fact(glossary, name, args, negated=not negated)
 
 
 def say_step(glossary: Glossary, step: str) -> str:
@@ -60,9 +61,11 @@ def say_plan(glossary: Glossary, steps: tuple[str, ...] | list[str]) -> list[str
 
 def say_failure(glossary: Glossary, step_number: int, unsatisfied: tuple[str, ...]) -> str:
     """Render a validator failure: "step 3 fails: b1 is not clear"."""
-    # The unsatisfied literal is the precondition that does not hold; say what is the case.
-    reasons = []
-    for literal in unsatisfied:
-        name, args, negated = split_atom(literal)
-        reasons.append(say_fact(glossary, name, args, negated=not negated))
-    return f"step {step_number} fails: " + ("; ".join(reasons) or "its preconditions do not hold")
+    reasons = "; ".join(say_false(glossary, literal) for literal in unsatisfied)
+    return f"step {step_number} fails: " + (reasons or "its preconditions do not hold")
+
+
+def say_unmet_goals(glossary: Glossary, unmet: tuple[str, ...]) -> str:
+    """Render a plan that runs through but misses the goal."""
+    return "every step applies, but the goal is not reached: " + "; ".join(
+        say_false(glossary, goal) for goal in unmet)

@@ -74,6 +74,7 @@ from typing import Any
 
 from app.planning.errors import PlanningError
 from app.planning.extraction import Extraction, Fact, ObjectDecl
+from app.planning.fields import text_field, text_list
 from app.planning.names import normalise
 
 # Keys a rule may carry besides ``predicate``: the conditions it tests, and ``keep``.
@@ -259,19 +260,11 @@ def _section(spec: Mapping[str, Any], key: str) -> Mapping[str, Any]:
 
 
 def _name(value: Any, where: str) -> str:
-    if not isinstance(value, str) or not value.strip():
-        raise SceneGraphError(f"{where} must be a non-empty name")
-    return value.strip()
+    return text_field(value, where, SceneGraphError, "name")
 
 
 def _names(value: Any, where: str) -> tuple[str, ...]:
-    if value is None:
-        return ()
-    if isinstance(value, str):
-        value = [value]
-    if not isinstance(value, list):
-        raise SceneGraphError(f"{where} must be a name or a list of names")
-    return tuple(_name(v, f"{where}[{i}]") for i, v in enumerate(value))
+    return text_list(value, where, SceneGraphError, "name")
 
 
 def _rule(raw: Any, where: str) -> ItemRule:
