@@ -47,7 +47,6 @@ def job_view(job: Job, *, attempts: int | None = None) -> dict[str, Any]:
 
 def attempt_view(attempt: Attempt) -> dict[str, Any]:
     revision = attempt.revision
-    timings = dict(attempt.timings or {})
     return {
         "id": attempt.id,
         "seq": attempt.seq,
@@ -58,15 +57,15 @@ def attempt_view(attempt: Attempt) -> dict[str, Any]:
         "model": attempt.model,
         "outcome": str(attempt.outcome),
         "failure_reason": attempt.failure_reason,
-        "failure_message": timings.pop("failure_message", None),
-        "plan_words": timings.pop("plan_words", None),
+        "failure_message": attempt.failure_message,
+        "plan_words": attempt.plan_words,
         "extraction": attempt.extraction,
         "checked_extraction": attempt.checked_extraction,
         "planner_outcome": attempt.planner_outcome,
         "planner_output": attempt.planner_output,
         "plan": attempt.plan,
         "validation": attempt.validation,
-        "timings": timings,
+        "timings": attempt.timings or {},
         "started_at": _ts(attempt.started_at),
         "finished_at": _ts(attempt.finished_at),
         "revision": None if revision is None else {

@@ -197,6 +197,9 @@ class Attempt(Base):
     validation: Mapped[dict[str, Any] | None]
     outcome: Mapped[AttemptOutcome] = mapped_column(StrEnumType(AttemptOutcome))
     failure_reason: Mapped[str | None] = mapped_column(String(64))
+    failure_message: Mapped[str | None] = mapped_column(Text)
+    plan_words: Mapped[list[str] | None] = mapped_column(JSONValue)
+    """The plan in plain words, as the glossary says it."""
     revision_id: Mapped[str | None] = mapped_column(
         String(ID_LENGTH), ForeignKey("problem_revisions.id", ondelete="SET NULL"), index=True
     )

@@ -71,8 +71,9 @@ async def store_attempt(
         validation=attempt.validation.to_json() if attempt.validation else None,
         failure_reason=str(attempt.failure_reason) if attempt.failure_reason else None,
         revision_id=revision_id,
-        timings={**attempt.timings, "failure_message": attempt.failure_message,
-                 "plan_words": list(attempt.plan_words)},
+        failure_message=attempt.failure_message or None,
+        plan_words=list(attempt.plan_words) or None,
+        timings=dict(attempt.timings),
     )
     for call in attempt.llm_calls:
         await repo.add_llm_call(
