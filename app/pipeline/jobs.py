@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import contextlib
 import logging
-from datetime import timedelta
 
 from sqlalchemy import update
 from sqlalchemy.exc import DBAPIError, InterfaceError, OperationalError
@@ -88,7 +87,7 @@ async def release_orphans(sessions: async_sessionmaker[AsyncSession]) -> int:
             update(Job)
             .where(Job.status == JobStatus.RUNNING)
             .values(status=JobStatus.QUEUED, lease_owner=None, lease_expires_at=None,
-                    version=Job.version + 1, updated_at=utcnow() - timedelta(seconds=3600))
+                    version=Job.version + 1, updated_at=utcnow())
             .returning(Job.id)
         )
         ids = result.scalars().all()
