@@ -79,9 +79,18 @@ class DomainLibrary:
         return len(self.builtin)
 
 
+@functools.lru_cache(maxsize=1)
+def _code_stamp() -> str:
+    """A hash of the planning core's own source: a new checker or validator re-validates."""
+    digest = hashlib.sha256()
+    for source in sorted(Path(__file__).parent.glob("*.py")):
+        digest.update(source.read_bytes())
+    return digest.hexdigest()
+
+
 def _stamp(spec: DomainSpec) -> str:
-    """What a validation depends on: the two texts and the planner build."""
-    text = "\0".join((spec.pddl_text, spec.yaml_text, planner_version()))
+    """What a validation depends on: the two texts, the planner build and the core's code."""
+    text = "\0".join((spec.pddl_text, spec.yaml_text, planner_version(), _code_stamp()))
     return hashlib.sha256(text.encode()).hexdigest()
 
 
