@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from http import HTTPStatus
 from typing import Any
 from urllib.parse import unquote
@@ -13,6 +14,8 @@ from sqlalchemy.exc import DataError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.planning.errors import PlanningError
+
+log = logging.getLogger("duplex.api")
 
 PROBLEM_JSON = "application/problem+json"
 # PostgreSQL's words for a NUL character in a text or JSON value it was given.
@@ -136,6 +139,8 @@ def install(app: FastAPI) -> None:
 
     @app.exception_handler(Exception)
     async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
+        log.error("unhandled error", exc_info=exc,
+                  extra={"method": request.method, "path": request.url.path})
         return problem(500, "internal_error", "Internal error",
                        "an unexpected error occurred; it has been logged",
                        instance=request.url.path)

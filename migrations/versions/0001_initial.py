@@ -177,8 +177,6 @@ def upgrade() -> None:
         sa.Column("validation", sa.JSON(), nullable=True),
         sa.Column("outcome", sa.String(length=16), nullable=False),
         sa.Column("failure_reason", sa.String(length=64), nullable=True),
-        sa.Column("failure_message", sa.Text(), nullable=True),
-        sa.Column("plan_words", sa.JSON(), nullable=True),
         sa.Column("revision_id", sa.String(length=32), nullable=True),
         sa.Column("started_at", sa.DateTime(timezone=True), nullable=False),
         sa.Column("finished_at", sa.DateTime(timezone=True), nullable=False),
