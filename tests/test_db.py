@@ -249,7 +249,7 @@ async def test_lease_expiry_lets_another_worker_take_over(factory: Factory) -> N
         assert not await repo.finish_job(
             session, job_id=job.id, owner="a", status=JobStatus.SUCCEEDED, now=expired
         )
-        assert await repo.finish_job(
+        finished = await repo.finish_job(
             session,
             job_id=job.id,
             owner="b",
@@ -260,7 +260,12 @@ async def test_lease_expiry_lets_another_worker_take_over(factory: Factory) -> N
             now=expired,
         )
         await session.commit()
+    # The row comes back as updated (the API answers with it without reading it again).
+    assert finished is not None and finished.id == job.id
+    assert finished.status is JobStatus.FAILED and finished.rounds_used == 4
+    assert finished.lease_owner is None and finished.version > job.version
     loaded = await _load(factory, job.id)
+    assert loaded.version == finished.version
     assert loaded.status is JobStatus.FAILED and loaded.failure_reason == "rounds_exhausted"
     assert loaded.lease_owner is None and loaded.finished_at == T0 + timedelta(seconds=41)
     assert loaded.started_at == T0  # the first claim's start is kept

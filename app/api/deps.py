@@ -17,7 +17,8 @@ from app.resources import Resources
 ANONYMOUS_TENANT = "default"
 
 
-def get_resources(request: Request) -> Resources:
+async def get_resources(request: Request) -> Resources:
+    # async: FastAPI runs a plain ``def`` dependency in its thread pool, a thread hop per request.
     resources: Resources = request.app.state.resources
     return resources
 

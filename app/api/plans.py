@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import asyncio
 import time
+from collections.abc import Awaitable
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Header, Request
 from fastapi.responses import JSONResponse
 
-from app.api.deps import CallerDep, ResourcesDep, SessionDep
+from app.api.deps import Caller, CallerDep, ResourcesDep, SessionDep
 from app.api.disconnect import cancel_on_disconnect
 from app.api.errors import APIError, PayloadTooLarge
 from app.api.schemas import PlanRequest
@@ -18,13 +19,14 @@ from app.db import repo
 from app.db.enums import JobStatus
 from app.db.enums import System as DBSystem
 from app.db.errors import IdempotencyKeyTakenError
-from app.db.models import Job
+from app.db.models import Job, new_id
 from app.logging_setup import job_id_var
 from app.pipeline.domains import resolve_domain
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import run_fast
-from app.pipeline.records import FailureReason
+from app.pipeline.records import Attempt, FailureReason
 from app.pipeline.store import store_attempt
+from app.planning.domain_spec import DomainSpec
 from app.planning.solve import SolverLimits
 from app.problem_input import UnknownDomainError
 from app.resources import Resources
@@ -74,6 +76,76 @@ async def _wait_final(resources: Resources, job_id: str, tenant: str, seconds: f
         await asyncio.sleep(POLL_S)
 
 
+async def _create_job(resources: Resources, caller: Caller, spec: DomainSpec, body: PlanRequest,
+                      job_id: str, idempotency_key: str | None) -> None:
+    options = body.options
+    async with resources.sessions() as session:
+        await repo.create_job(
+            session, tenant=caller.tenant, domain_id=spec.id, task=body.task,
+            observation=body.observation, options=options.model_dump(mode="json"),
+            idempotency_key=idempotency_key,
+            webhook_url=str(options.webhook_url) if options.webhook_url else None,
+            # The fast path holds the job like a worker would: if this process dies
+            # mid-request the lease runs out and the sweeper hands it to the slow system.
+            lease_owner=resources.instance_id,
+            lease_s=resources.settings.fast_planner_time_limit_s * 3 + 60,
+            job_id=job_id,
+        )
+        await session.commit()
+
+
+async def _timed(work: Awaitable[Attempt]) -> tuple[Attempt, float]:
+    started = time.perf_counter()
+    attempt = await work
+    return attempt, time.perf_counter() - started
+
+
+def _observe(resources: Resources, attempt: Attempt, elapsed: float) -> None:
+    metrics = resources.metrics
+    metrics.observe("duplex_fast_path_seconds", "Fast path wall time", elapsed)
+    metrics.inc("duplex_fast_outcomes_total", "Fast path outcomes",
+                outcome="succeeded" if attempt.succeeded else str(attempt.failure_reason))
+    for call in attempt.llm_calls:
+        metrics.inc("duplex_llm_tokens_total", "LLM tokens", float(call.prompt_tokens or 0),
+                    kind="prompt", system="fast")
+        metrics.inc("duplex_llm_tokens_total", "LLM tokens", float(call.completion_tokens or 0),
+                    kind="completion", system="fast")
+    if attempt.solve is not None:
+        metrics.observe("duplex_planner_seconds", "Planner wall time",
+                        attempt.solve.planner_time_s, endpoint="plans")
+
+
+async def _store_fast_result(resources: Resources, job_id: str, attempt: Attempt) -> Job | None:
+    """Store the attempt and settle the job in one transaction: finished (succeeded, or
+    cancelled when the client hung up) or released for the slow system. Returns the finished
+    job; None when it was handed on, or was no longer the fast path's to finish."""
+    owner = resources.instance_id
+    finished: Job | None = None
+    async with resources.sessions() as session:
+        await store_attempt(session, job_id=job_id, attempt=attempt, parent_revision_id=None)
+        if attempt.succeeded:
+            finished = await repo.finish_job(
+                session, job_id=job_id, owner=owner, status=JobStatus.SUCCEEDED,
+                system=DBSystem.FAST, plan=list(attempt.plan),
+                plan_words=list(attempt.plan_words),
+                plan_cost=(float(attempt.validation.cost) if attempt.validation
+                           and attempt.validation.cost is not None else None),
+                planner_config=attempt.solve.config if attempt.solve else None,
+            )
+        elif attempt.failure_reason is FailureReason.CANCELLED:
+            finished = await repo.finish_job(
+                session, job_id=job_id, owner=owner, status=JobStatus.CANCELLED,
+                system=DBSystem.FAST, failure_reason=str(FailureReason.CANCELLED),
+                failure_message="the client disconnected before the fast path finished",
+            )
+        else:
+            await repo.record_progress(session, job_id=job_id, owner=owner, rounds_used=0,
+                                       system=DBSystem.FAST)
+            await repo.release_job(session, job_id=job_id, owner=owner)
+        await session.commit()
+    return finished
+
+
 @router.post("/plans", status_code=200, responses={202: {"description": "queued for the slow "
                                                               "system"}})
 async def create_plan(
@@ -94,91 +166,59 @@ async def create_plan(
                                        domain_id=spec.id, body=body)
         if replay is not None:
             return replay
-    options = body.options
-    try:
-        job = await repo.create_job(
-            session, tenant=caller.tenant, domain_id=spec.id, task=body.task,
-            observation=body.observation, options=options.model_dump(mode="json"),
-            idempotency_key=idempotency_key,
-            webhook_url=str(options.webhook_url) if options.webhook_url else None,
-            # The fast path holds the job like a worker would: if this process dies
-            # mid-request the lease runs out and the sweeper hands it to the slow system.
-            lease_owner=resources.instance_id,
-            lease_s=settings.fast_planner_time_limit_s * 3 + 60,
-        )
-        job_id = job.id
-        job_id_var.set(job_id)
-        await session.commit()
-    except IdempotencyKeyTakenError:
-        replay = await _reply_existing(resources, caller.tenant, idempotency_key or "",
-                                       domain_id=spec.id, body=body)
-        if replay is None:
-            raise
-        return replay
     await session.close()
-
+    options = body.options
+    job_id = new_id()
+    job_id_var.set(job_id)
+    # The job's INSERT runs while the fast path starts: its LLM call (or the planner) takes far
+    # longer, so storing the job costs the request no time. The row is committed before anything
+    # of the attempt is stored.
+    creating = asyncio.ensure_future(_create_job(resources, caller, spec, body, job_id,
+                                                 idempotency_key))
     limit = min(options.time_limit or settings.fast_planner_time_limit_s,
                 settings.max_request_planner_time_limit_s)
     budget = PlannerBudget(limits=SolverLimits(time_limit_s=limit,
                                                memory_limit_mb=settings.planner_memory_limit_mb))
-    started = time.perf_counter()
     async with cancel_on_disconnect(request) as cancel:
-        attempt = await run_fast(resources.fast, spec, body.task, body.observation,
-                                 budget=budget, cancel=cancel)
-    elapsed = time.perf_counter() - started
-    metrics = resources.metrics
-    metrics.observe("duplex_fast_path_seconds", "Fast path wall time", elapsed)
-    metrics.inc("duplex_fast_outcomes_total", "Fast path outcomes",
-                outcome="succeeded" if attempt.succeeded else str(attempt.failure_reason))
-    for call in attempt.llm_calls:
-        metrics.inc("duplex_llm_tokens_total", "LLM tokens", float(call.prompt_tokens or 0),
-                    kind="prompt", system="fast")
-        metrics.inc("duplex_llm_tokens_total", "LLM tokens", float(call.completion_tokens or 0),
-                    kind="completion", system="fast")
-    if attempt.solve is not None:
-        metrics.observe("duplex_planner_seconds", "Planner wall time",
-                        attempt.solve.planner_time_s, endpoint="plans")
+        fast = asyncio.ensure_future(_timed(run_fast(resources.fast, spec, body.task,
+                                                     body.observation, budget=budget,
+                                                     cancel=cancel)))
+        try:
+            await creating
+        except BaseException as exc:
+            # No job, so nothing may run for it: the planner stops at the event, the LLM call
+            # with the task.
+            cancel.set()
+            fast.cancel()
+            await asyncio.gather(fast, return_exceptions=True)
+            if isinstance(exc, IdempotencyKeyTakenError):
+                replay = await _reply_existing(resources, caller.tenant, idempotency_key or "",
+                                               domain_id=spec.id, body=body)
+                if replay is not None:
+                    return replay
+            raise
+        attempt, elapsed = await fast
+    _observe(resources, attempt, elapsed)
 
-    owner = resources.instance_id
     hung_up = attempt.failure_reason is FailureReason.CANCELLED
-    async with resources.sessions() as session:
-        await store_attempt(session, job_id=job_id, attempt=attempt, parent_revision_id=None)
-        if attempt.succeeded:
-            await repo.finish_job(
-                session, job_id=job_id, owner=owner, status=JobStatus.SUCCEEDED,
-                system=DBSystem.FAST, plan=list(attempt.plan),
-                plan_words=list(attempt.plan_words),
-                plan_cost=(float(attempt.validation.cost) if attempt.validation
-                           and attempt.validation.cost is not None else None),
-                planner_config=attempt.solve.config if attempt.solve else None,
-            )
-        elif hung_up:
-            await repo.finish_job(
-                session, job_id=job_id, owner=owner, status=JobStatus.CANCELLED,
-                system=DBSystem.FAST, failure_reason=str(FailureReason.CANCELLED),
-                failure_message="the client disconnected before the fast path finished",
-            )
-        else:
-            await repo.record_progress(session, job_id=job_id, owner=owner, rounds_used=0,
-                                       system=DBSystem.FAST)
-            await repo.release_job(session, job_id=job_id, owner=owner)
-        await session.commit()
-    if attempt.succeeded or hung_up:
-        if options.webhook_url is not None:
-            resources.spawn(resources.slow.notify(job_id) if resources.slow.notify else None)
+    job_row = await _store_fast_result(resources, job_id, attempt)
+    if job_row is not None:
+        if options.webhook_url is not None and resources.slow.notify is not None:
+            resources.spawn(resources.slow.notify(job_id))
+        count = 1  # the fast path finished the job: its one attempt
     else:
-        await resources.queue.enqueue(job_id)
-        wait = min(options.wait, settings.max_wait_s)
-        if wait > 0:
-            await _wait_final(resources, job_id, caller.tenant, wait)
-    async with resources.sessions() as session:
-        job_row = await repo.get_job(session, job_id=job_id, tenant=caller.tenant)
-        if job_row is None:
-            raise APIError("the job vanished while it was being planned")
-        # A job the fast path finished has exactly its one attempt; otherwise the slow system
-        # may have added rounds meanwhile.
-        final_here = attempt.succeeded or hung_up
-        count = 1 if final_here else await repo.count_attempts(session, job_id=job_id)
+        if not (attempt.succeeded or hung_up):
+            await resources.queue.enqueue(job_id)
+            wait = min(options.wait, settings.max_wait_s)
+            if wait > 0:
+                await _wait_final(resources, job_id, caller.tenant, wait)
+        # The slow system may have added rounds meanwhile, or (a final job the fast path could
+        # not finish) settled it otherwise.
+        async with resources.sessions() as session:
+            job_row = await repo.get_job(session, job_id=job_id, tenant=caller.tenant)
+            if job_row is None:
+                raise APIError("the job vanished while it was being planned")
+            count = await repo.count_attempts(session, job_id=job_id)
     extra: dict[str, Any] = {
         "extractor": attempt.extractor,
         "fast": {

@@ -4,15 +4,17 @@ webhook deliveries. Rows are inserted, never updated.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 from collections.abc import Iterable, Sequence
 from datetime import datetime
 from typing import Any, TypeVar
 
-from sqlalchemy import func, insert, select
+from sqlalchemy import bindparam, func, insert, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession
 from sqlalchemy.orm import selectinload
+from sqlalchemy.sql.dml import ReturningInsert
 
 from app.db.enums import AttemptOutcome, FailureReason, System
 from app.db.errors import JobNotFoundError
@@ -31,6 +33,18 @@ from app.planning.diagnostics import Diagnostic
 _Seq = TypeVar("_Seq", Attempt, ProblemRevision)
 
 
+@functools.cache
+def _next_seq_insert(model: type[_Seq]) -> ReturningInsert[tuple[_Seq]]:
+    """INSERT ... RETURNING of ``model`` whose ``seq`` is 1 + the job's highest so far (the job
+    given by the ``seq_job_id`` parameter: SQLAlchemy reserves ``job_id`` for the column)."""
+    next_seq = (
+        select(func.coalesce(func.max(model.seq), 0) + 1)
+        .where(model.job_id == bindparam("seq_job_id"))
+        .scalar_subquery()
+    )
+    return insert(model).values(seq=next_seq).returning(model)
+
+
 async def _insert_with_next_seq(
     session: AsyncSession, model: type[_Seq], values: dict[str, Any]
 ) -> _Seq:
@@ -46,15 +60,12 @@ async def _insert_with_next_seq(
         locked = await session.execute(select(Job.id).where(Job.id == job_id).with_for_update())
         if locked.first() is None:
             raise JobNotFoundError(job_id)
-    next_seq = (
-        select(func.coalesce(func.max(model.seq), 0) + 1)
-        .where(model.job_id == job_id)
-        .scalar_subquery()
-    )
-    statement = insert(model).values(id=new_id(), seq=next_seq, **values).returning(model)
     try:
-        # RETURNING hands back the row as inserted: no second query to read it.
-        return (await session.scalars(statement)).one()
+        # RETURNING hands back the row as inserted: no second query to read it. The values go
+        # as parameters of one fixed statement, which SQLAlchemy compiles once and caches.
+        parameters = {"id": new_id(), "seq_job_id": job_id, **values}
+        row: _Seq = (await session.scalars(_next_seq_insert(model), parameters)).one()
+        return row
     except IntegrityError as exc:
         if await session.get(Job, job_id) is None:
             raise JobNotFoundError(job_id) from exc

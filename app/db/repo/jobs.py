@@ -46,6 +46,21 @@ async def _update_job(
     return (await session.execute(statement)).first() is not None
 
 
+async def _update_job_returning(
+    session: AsyncSession, job_id: str, *where: ColumnElement[bool], values: dict[str, Any]
+) -> Job | None:
+    """Run one conditional UPDATE of a job; return the row as updated (None: no match). The
+    caller answering with the job needs no second query to read it back."""
+    statement = (
+        update(Job)
+        .where(Job.id == job_id, *where)
+        .values(**values)
+        .returning(Job)
+        .execution_options(synchronize_session=False, populate_existing=True)
+    )
+    return (await session.scalars(statement)).one_or_none()
+
+
 async def _reload(session: AsyncSession, *where: ColumnElement[bool]) -> Job | None:
     """Select one job, overwriting any stale copy in the session's identity map."""
     statement = select(Job).where(*where).execution_options(populate_existing=True)
@@ -66,15 +81,17 @@ async def create_job(
     status: JobStatus = JobStatus.QUEUED,
     lease_owner: str | None = None,
     lease_s: float | None = None,
+    job_id: str | None = None,
     now: datetime | None = None,
 ) -> Job:
-    """Insert a job and flush it. With ``lease_owner`` and ``lease_s`` it is created running
-    and already held, as if just claimed. Raise IdempotencyKeyTakenError (after rolling the
-    session back) when the tenant already has a job with ``idempotency_key``."""
+    """Insert a job (with ``job_id``, or a new id) and flush it. With ``lease_owner`` and
+    ``lease_s`` it is created running and already held, as if just claimed. Raise
+    IdempotencyKeyTakenError (after rolling the session back) when the tenant already has a
+    job with ``idempotency_key``."""
     now = now or utcnow()
     held = lease_owner is not None and lease_s is not None
     job = Job(
-        id=new_id(),
+        id=job_id or new_id(),
         tenant=tenant,
         domain_id=domain_id,
         task=task,
@@ -259,10 +276,10 @@ async def finish_job(
     planner_config: str | None = None,
     rounds_used: int | None = None,
     now: datetime | None = None,
-) -> bool:
-    """Put a job in its final state with its result, and drop its lease. False when the job is
-    already final, or (``owner`` given) no longer held by ``owner``: a final state is never
-    overwritten."""
+) -> Job | None:
+    """Put a job in its final state with its result, and drop its lease; return the job as
+    updated. None when the job is already final, or (``owner`` given) no longer held by
+    ``owner``: a final state is never overwritten."""
     if status not in FINAL_STATUSES:
         raise ValueError(f"{status!r} is not a final status")
     now = now or utcnow()
@@ -287,7 +304,7 @@ async def finish_job(
         values["system"] = system
     if rounds_used is not None:
         values["rounds_used"] = rounds_used
-    return await _update_job(session, job_id, *where, values=values)
+    return await _update_job_returning(session, job_id, *where, values=values)
 
 
 async def request_cancel(
