@@ -7,6 +7,7 @@ to everything else.
 
 from __future__ import annotations
 
+import functools
 import io
 import re
 from collections.abc import Mapping
@@ -190,7 +191,18 @@ def _domain_model(text: str, parts: tuple[Any, ...]) -> DomainModel:
     )
 
 
-def _parse_domain_parts(text: str) -> tuple[list[Any], tuple[Any, ...]]:
+@dataclass(frozen=True)
+class _ParsedDomain:
+    model: DomainModel
+    parts: tuple[Any, ...]
+    """What the translator's ``parse_domain_pddl`` returned: name, requirements, types,
+    type_dict, constants, predicates, predicate_dict, functions, actions, axioms."""
+
+
+@functools.lru_cache(maxsize=64)
+def _parsed_domain(text: str) -> _ParsedDomain:
+    """Parse a domain once per text: every task of a domain shares its translator objects
+    (read-only here; passes that change a task work on a deep copy). Errors are not cached."""
     lisp = _lisp(text, "the domain")
     context = fd_parsing.Context()
     try:
@@ -199,13 +211,32 @@ def _parse_domain_parts(text: str) -> tuple[list[Any], tuple[Any, ...]]:
         raise PDDLParseError(f"invalid domain: {_clean(str(exc))}") from exc
     except (ValueError, TypeError, KeyError, IndexError, AttributeError, AssertionError) as exc:
         raise PDDLParseError(f"invalid domain: {type(exc).__name__}: {exc}") from exc
-    return lisp, parts
+    return _ParsedDomain(_domain_model(text, parts), parts)
 
 
 def parse_domain(text: str) -> DomainModel:
     """Parse a domain text. Raises ``PDDLParseError`` with the translator's reason."""
-    _lisp_list, parts = _parse_domain_parts(text)
-    return _domain_model(text, parts)
+    return _parsed_domain(text).model
+
+
+def _fd_task(domain_parts: tuple[Any, ...], problem_lisp: list[Any]) -> Any:
+    """The translator's task for a parsed domain and a problem's nested lists: the problem is
+    parsed against the domain's types and predicates and checked the way the translator checks
+    a task (duplicate objects or actions), with equality atoms for every object."""
+    (domain_name, domain_requirements, types, type_dict, constants, predicates, predicate_dict,
+     functions, actions, axioms) = domain_parts
+    context = fd_parsing.Context()
+    (problem_name, _problem_domain, problem_requirements, objects, init, goal,
+     use_metric) = fd_parsing.parse_problem_pddl(context, problem_lisp, type_dict,
+                                                 predicate_dict, {c.name for c in constants})
+    objects = [*constants, *objects]
+    fd_parsing.check_for_duplicates(context, [o.name for o in objects], "object")
+    fd_parsing.check_for_duplicates(context, [a.name for a in actions], "action")
+    requirements = fd_pddl.Requirements(sorted(
+        {*domain_requirements.requirements, *problem_requirements.requirements}))
+    init = [*init, *(fd_pddl.Atom("=", (o.name, o.name)) for o in objects)]
+    return fd_pddl.Task(domain_name, problem_name, requirements, types, objects, predicates,
+                        functions, init, goal, actions, axioms, use_metric)
 
 
 def problem_domain_name(text: str) -> str | None:
@@ -250,8 +281,8 @@ def parse_task(domain_text: str, problem_text: str) -> ParsedTask:
     Raises ``PDDLParseError`` for malformed text and ``DomainMismatchError`` when the problem
     names another domain.
     """
-    domain_lisp, parts = _parse_domain_parts(domain_text)
-    domain = _domain_model(domain_text, parts)
+    parsed_domain = _parsed_domain(domain_text)
+    domain = parsed_domain.model
     declared = problem_domain_name(problem_text)
     if declared is not None and declared != domain.name:
         raise DomainMismatchError(
@@ -259,7 +290,7 @@ def parse_task(domain_text: str, problem_text: str) -> ParsedTask:
         )
     problem_lisp = _lisp(problem_text, "the problem")
     try:
-        fd_task = fd_parsing.parse_task(domain_lisp, problem_lisp)
+        fd_task = _fd_task(parsed_domain.parts, problem_lisp)
     except ParseError as exc:
         raise PDDLParseError(f"invalid problem: {_clean(str(exc))}") from exc
     except (ValueError, TypeError, KeyError, IndexError, AttributeError, AssertionError) as exc:
