@@ -21,7 +21,13 @@ from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
 from app.api.keycache import KeyCache
 from app.api.ratelimit import RateLimiter
 from app.config import Settings
-from app.db.session import make_engine, make_sessionmaker
+from app.db.session import (
+    make_engine,
+    make_sessionmaker,
+    make_sync_engine,
+    make_sync_sessionmaker,
+)
+from app.db.transactions import Transactions
 from app.llm.client import LLMClient
 from app.metrics import Metrics
 from app.pipeline.fast import FastContext
@@ -41,6 +47,8 @@ class Resources:
     library: DomainLibrary
     engine: AsyncEngine
     sessions: async_sessionmaker[AsyncSession]
+    transactions: Transactions
+    """Whole transactions of synchronous work (the fast path's writes): see its module."""
     http: httpx.AsyncClient
     fast: FastContext
     slow: SlowContext
@@ -80,6 +88,9 @@ async def open_resources(settings: Settings, *, role: str,
                                           cache_dir=settings.cache_dir)
     engine = make_engine(settings.database_url)
     sessions = make_sessionmaker(engine)
+    sync_engine = make_sync_engine(settings.database_url)
+    transactions = Transactions(
+        sessions, make_sync_sessionmaker(sync_engine) if sync_engine is not None else None)
     http = httpx.AsyncClient()
     slots = asyncio.Semaphore(settings.planner_concurrency)
     fast_cfg, slow_cfg = settings.fast_llm(), settings.slow_llm()
@@ -97,7 +108,8 @@ async def open_resources(settings: Settings, *, role: str,
         lease_s=settings.job_lease_s, notify=notify,
     )
     resources = Resources(
-        settings=settings, library=library, engine=engine, sessions=sessions, http=http,
+        settings=settings, library=library, engine=engine, sessions=sessions,
+        transactions=transactions, http=http,
         fast=FastContext(llm=LLMClient(fast_cfg, http) if fast_cfg else None,
                          planner_slots=slots),
         slow=slow, metrics=metrics,
@@ -113,6 +125,8 @@ async def open_resources(settings: Settings, *, role: str,
             await queue.close()
         await http.aclose()
         await engine.dispose()
+        if sync_engine is not None:
+            sync_engine.dispose()
 
 
 def slow_handler(resources: Resources) -> Callable[[str], Awaitable[object]]:

@@ -17,15 +17,15 @@ from app.api.schemas import PlanRequest
 from app.api.views import etag, job_view
 from app.db import repo
 from app.db.enums import JobStatus
-from app.db.enums import System as DBSystem
 from app.db.errors import IdempotencyKeyTakenError
 from app.db.models import Job, new_id
+from app.db.repo import jobs_sync
 from app.logging_setup import job_id_var
 from app.pipeline.domains import resolve_domain
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import run_fast
 from app.pipeline.records import Attempt, FailureReason
-from app.pipeline.store import store_attempt
+from app.pipeline.store import settle_fast_attempt
 from app.planning.domain_spec import DomainSpec
 from app.planning.solve import SolverLimits
 from app.problem_input import UnknownDomainError
@@ -79,19 +79,17 @@ async def _wait_final(resources: Resources, job_id: str, tenant: str, seconds: f
 async def _create_job(resources: Resources, caller: Caller, spec: DomainSpec, body: PlanRequest,
                       job_id: str, idempotency_key: str | None) -> None:
     options = body.options
-    async with resources.sessions() as session:
-        await repo.create_job(
-            session, tenant=caller.tenant, domain_id=spec.id, task=body.task,
-            observation=body.observation, options=options.model_dump(mode="json"),
-            idempotency_key=idempotency_key,
-            webhook_url=str(options.webhook_url) if options.webhook_url else None,
-            # The fast path holds the job like a worker would: if this process dies
-            # mid-request the lease runs out and the sweeper hands it to the slow system.
-            lease_owner=resources.instance_id,
-            lease_s=resources.settings.fast_planner_time_limit_s * 3 + 60,
-            job_id=job_id,
-        )
-        await session.commit()
+    await resources.transactions.run(
+        jobs_sync.create_job, tenant=caller.tenant, domain_id=spec.id, task=body.task,
+        observation=body.observation, options=options.model_dump(mode="json"),
+        idempotency_key=idempotency_key,
+        webhook_url=str(options.webhook_url) if options.webhook_url else None,
+        # The fast path holds the job like a worker would: if this process dies mid-request
+        # the lease runs out and the sweeper hands it to the slow system.
+        lease_owner=resources.instance_id,
+        lease_s=resources.settings.fast_planner_time_limit_s * 3 + 60,
+        job_id=job_id,
+    )
 
 
 async def _timed(work: Awaitable[Attempt]) -> tuple[Attempt, float]:
@@ -113,37 +111,6 @@ def _observe(resources: Resources, attempt: Attempt, elapsed: float) -> None:
     if attempt.solve is not None:
         metrics.observe("duplex_planner_seconds", "Planner wall time",
                         attempt.solve.planner_time_s, endpoint="plans")
-
-
-async def _store_fast_result(resources: Resources, job_id: str, attempt: Attempt) -> Job | None:
-    """Store the attempt and settle the job in one transaction: finished (succeeded, or
-    cancelled when the client hung up) or released for the slow system. Returns the finished
-    job; None when it was handed on, or was no longer the fast path's to finish."""
-    owner = resources.instance_id
-    finished: Job | None = None
-    async with resources.sessions() as session:
-        await store_attempt(session, job_id=job_id, attempt=attempt, parent_revision_id=None)
-        if attempt.succeeded:
-            finished = await repo.finish_job(
-                session, job_id=job_id, owner=owner, status=JobStatus.SUCCEEDED,
-                system=DBSystem.FAST, plan=list(attempt.plan),
-                plan_words=list(attempt.plan_words),
-                plan_cost=(float(attempt.validation.cost) if attempt.validation
-                           and attempt.validation.cost is not None else None),
-                planner_config=attempt.solve.config if attempt.solve else None,
-            )
-        elif attempt.failure_reason is FailureReason.CANCELLED:
-            finished = await repo.finish_job(
-                session, job_id=job_id, owner=owner, status=JobStatus.CANCELLED,
-                system=DBSystem.FAST, failure_reason=str(FailureReason.CANCELLED),
-                failure_message="the client disconnected before the fast path finished",
-            )
-        else:
-            await repo.record_progress(session, job_id=job_id, owner=owner, rounds_used=0,
-                                       system=DBSystem.FAST)
-            await repo.release_job(session, job_id=job_id, owner=owner)
-        await session.commit()
-    return finished
 
 
 @router.post("/plans", status_code=200, responses={202: {"description": "queued for the slow "
@@ -201,7 +168,8 @@ async def create_plan(
     _observe(resources, attempt, elapsed)
 
     hung_up = attempt.failure_reason is FailureReason.CANCELLED
-    job_row = await _store_fast_result(resources, job_id, attempt)
+    job_row = await resources.transactions.run(settle_fast_attempt, job_id=job_id,
+                                               attempt=attempt, owner=resources.instance_id)
     if job_row is not None:
         if options.webhook_url is not None and resources.slow.notify is not None:
             resources.spawn(resources.slow.notify(job_id))

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from sqlalchemy import event
+from sqlalchemy import Engine, create_engine, event
 from sqlalchemy.engine import make_url
 from sqlalchemy.ext.asyncio import (
     AsyncEngine,
@@ -15,6 +15,7 @@ from sqlalchemy.ext.asyncio import (
     async_sessionmaker,
     create_async_engine,
 )
+from sqlalchemy.orm import Session, sessionmaker
 from sqlalchemy.pool import ConnectionPoolEntry, StaticPool
 
 SQLITE_BUSY_TIMEOUT_MS = 30_000
@@ -60,6 +61,18 @@ def make_engine(database_url: str, *, echo: bool = False) -> AsyncEngine:
     return engine
 
 
+def make_sync_engine(database_url: str) -> Engine | None:
+    """A synchronous engine (the standard library's sqlite3) on the same SQLite file as
+    ``make_engine``'s, for transactions run whole in a worker thread; None for PostgreSQL and
+    for in-memory SQLite (another connection there is another, empty database)."""
+    if not is_sqlite(database_url) or _is_memory_sqlite(database_url):
+        return None
+    url = make_url(database_url).set(drivername="sqlite+pysqlite")
+    engine = create_engine(url, connect_args={"timeout": SQLITE_BUSY_TIMEOUT_MS / 1000})
+    event.listen(engine, "connect", _sqlite_on_connect)
+    return engine
+
+
 def _sqlite_on_connect(dbapi_connection: Any, connection_record: ConnectionPoolEntry) -> None:
     """Turn on foreign keys (off by default in SQLite), WAL (readers never block the writer)
     and a busy timeout, on every new connection."""
@@ -73,6 +86,11 @@ def _sqlite_on_connect(dbapi_connection: Any, connection_record: ConnectionPoolE
         cursor.execute("PRAGMA synchronous=NORMAL")
     finally:
         cursor.close()
+
+
+def make_sync_sessionmaker(engine: Engine) -> sessionmaker[Session]:
+    """The synchronous twin of ``make_sessionmaker``."""
+    return sessionmaker(engine, expire_on_commit=False)
 
 
 def make_sessionmaker(engine: AsyncEngine) -> async_sessionmaker[AsyncSession]:

@@ -1,18 +1,23 @@
 """Store an attempt with everything it produced, in the caller's transaction.
 
 One attempt row, its problem revision (parent = the previous revision, if the text changed),
-its LLM calls and its diagnostics: the append-only history a dashboard replays.
+its LLM calls and its diagnostics: the append-only history a dashboard replays. Written once
+against a synchronous ``Session``: async callers use ``store_attempt``; the fast path runs
+``settle_fast_attempt`` whole in one transaction of ``app.db.transactions``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from sqlalchemy.ext.asyncio import AsyncSession
+from sqlalchemy.orm import Session
 
-from app.db import repo
-from app.db.enums import AttemptOutcome
-from app.pipeline.records import Attempt
+from app.db.enums import AttemptOutcome, JobStatus
+from app.db.enums import System as DBSystem
+from app.db.models import Job
+from app.db.repo import history_sync, jobs_sync
+from app.db.repo.bridge import on_async
+from app.pipeline.records import Attempt, FailureReason
 from app.planning.extraction import Extraction
 
 
@@ -29,8 +34,8 @@ def revision_source(attempt: Attempt) -> str:
     return f"{attempt.kind}_round_{attempt.round}"
 
 
-async def store_attempt(
-    session: AsyncSession, *, job_id: str, attempt: Attempt, parent_revision_id: str | None,
+def write_attempt(
+    session: Session, *, job_id: str, attempt: Attempt, parent_revision_id: str | None,
 ) -> StoredAttempt:
     """Insert the attempt's rows. A problem text identical to an earlier revision of the job is
     not stored again: the attempt points at the existing revision."""
@@ -38,18 +43,18 @@ async def store_attempt(
     is_new = False
     if attempt.problem_pddl is not None:
         # With no parent the job has no revision yet: nothing to compare against.
-        existing = None if parent_revision_id is None else await repo.find_revision_by_text(
+        existing = None if parent_revision_id is None else history_sync.find_revision_by_text(
             session, job_id=job_id, pddl=attempt.problem_pddl)
         if existing is not None:
             revision_id = existing.id
         else:
-            revision = await repo.add_revision(
+            revision = history_sync.add_revision(
                 session, job_id=job_id, source=revision_source(attempt),
                 pddl=attempt.problem_pddl, round=attempt.round, parent_id=parent_revision_id,
             )
             revision_id, is_new = revision.id, True
     solve = attempt.solve
-    row = await repo.add_attempt(
+    row = history_sync.add_attempt(
         session,
         job_id=job_id,
         system=attempt.system,
@@ -76,7 +81,7 @@ async def store_attempt(
         timings=dict(attempt.timings),
     )
     for call in attempt.llm_calls:
-        await repo.add_llm_call(
+        history_sync.add_llm_call(
             session, job_id=job_id, attempt_id=row.id,
             purpose="extract" if attempt.kind == "fast" else "repair",
             model=call.model, base_url=call.base_url, messages=list(call.messages),
@@ -87,9 +92,39 @@ async def store_attempt(
             error=call.error,
         )
     if attempt.diagnostics:
-        await repo.add_diagnostics(session, job_id=job_id, attempt_id=row.id,
+        history_sync.add_diagnostics(session, job_id=job_id, attempt_id=row.id,
                                    diagnostics=attempt.diagnostics)
     return StoredAttempt(row.id, revision_id, is_new)
+
+
+store_attempt = on_async(write_attempt)
+
+
+def settle_fast_attempt(session: Session, *, job_id: str, attempt: Attempt,
+                        owner: str) -> Job | None:
+    """Store the fast path's attempt and settle its job: finished (succeeded, or cancelled when
+    the client hung up) or released for the slow system. Returns the finished job; None when
+    the job was handed on, or was no longer ``owner``'s to finish."""
+    write_attempt(session, job_id=job_id, attempt=attempt, parent_revision_id=None)
+    if attempt.succeeded:
+        validation = attempt.validation
+        return jobs_sync.finish_job(
+            session, job_id=job_id, owner=owner, status=JobStatus.SUCCEEDED,
+            system=DBSystem.FAST, plan=list(attempt.plan), plan_words=list(attempt.plan_words),
+            plan_cost=(float(validation.cost) if validation and validation.cost is not None
+                       else None),
+            planner_config=attempt.solve.config if attempt.solve else None,
+        )
+    if attempt.failure_reason is FailureReason.CANCELLED:
+        return jobs_sync.finish_job(
+            session, job_id=job_id, owner=owner, status=JobStatus.CANCELLED,
+            system=DBSystem.FAST, failure_reason=str(FailureReason.CANCELLED),
+            failure_message="the client disconnected before the fast path finished",
+        )
+    jobs_sync.record_progress(session, job_id=job_id, owner=owner, rounds_used=0,
+                              system=DBSystem.FAST)
+    jobs_sync.release_job(session, job_id=job_id, owner=owner)
+    return None
 
 
 def _jsonable(value: object) -> object:

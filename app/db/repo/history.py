@@ -4,169 +4,24 @@ webhook deliveries. Rows are inserted, never updated.
 
 from __future__ import annotations
 
-import functools
-import hashlib
-from collections.abc import Iterable, Sequence
-from datetime import datetime
-from typing import Any, TypeVar
+from collections.abc import Sequence
 
-from sqlalchemy import bindparam, func, insert, select
-from sqlalchemy.exc import IntegrityError
+from sqlalchemy import func, select
 from sqlalchemy.ext.asyncio import AsyncSession
 from sqlalchemy.orm import selectinload
-from sqlalchemy.sql.dml import ReturningInsert
 
-from app.db.enums import AttemptOutcome, FailureReason, System
-from app.db.errors import JobNotFoundError
-from app.db.models import (
-    Attempt,
-    DiagnosticRow,
-    Job,
-    LlmCall,
-    ProblemRevision,
-    WebhookDelivery,
-    new_id,
-)
+from app.db.models import Attempt, DiagnosticRow, ProblemRevision, WebhookDelivery, new_id
+from app.db.repo import history_sync
+from app.db.repo.bridge import on_async
 from app.db.types import utcnow
-from app.planning.diagnostics import Diagnostic
 
-_Seq = TypeVar("_Seq", Attempt, ProblemRevision)
-
-
-@functools.cache
-def _next_seq_insert(model: type[_Seq]) -> ReturningInsert[tuple[_Seq]]:
-    """INSERT ... RETURNING of ``model`` whose ``seq`` is 1 + the job's highest so far (the job
-    given by the ``seq_job_id`` parameter: SQLAlchemy reserves ``job_id`` for the column)."""
-    next_seq = (
-        select(func.coalesce(func.max(model.seq), 0) + 1)
-        .where(model.job_id == bindparam("seq_job_id"))
-        .scalar_subquery()
-    )
-    return insert(model).values(seq=next_seq).returning(model)
-
-
-async def _insert_with_next_seq(
-    session: AsyncSession, model: type[_Seq], values: dict[str, Any]
-) -> _Seq:
-    """Insert a row whose ``seq`` is 1 + the job's highest so far; return it.
-
-    The seq is computed inside the INSERT itself (one statement: atomic under SQLite's single
-    writer). On PostgreSQL two transactions could still compute the same max, so the job row
-    is locked first (FOR UPDATE); SQLite has no row locks and needs no round trip for one. The
-    UNIQUE(job_id, seq) constraint is the last guard either way.
-    """
-    job_id = values["job_id"]
-    if session.bind is None or session.bind.dialect.name != "sqlite":
-        locked = await session.execute(select(Job.id).where(Job.id == job_id).with_for_update())
-        if locked.first() is None:
-            raise JobNotFoundError(job_id)
-    try:
-        # RETURNING hands back the row as inserted: no second query to read it. The values go
-        # as parameters of one fixed statement, which SQLAlchemy compiles once and caches.
-        parameters = {"id": new_id(), "seq_job_id": job_id, **values}
-        row: _Seq = (await session.scalars(_next_seq_insert(model), parameters)).one()
-        return row
-    except IntegrityError as exc:
-        if await session.get(Job, job_id) is None:
-            raise JobNotFoundError(job_id) from exc
-        raise
-
-
-async def add_attempt(
-    session: AsyncSession,
-    *,
-    job_id: str,
-    system: System,
-    round: int,
-    kind: str,
-    outcome: AttemptOutcome,
-    extractor: str | None = None,
-    model: str | None = None,
-    extraction: Any | None = None,
-    checked_extraction: Any | None = None,
-    planner_outcome: str | None = None,
-    planner_output: dict[str, Any] | None = None,
-    plan: list[str] | None = None,
-    validation: dict[str, Any] | None = None,
-    failure_reason: FailureReason | str | None = None,
-    failure_message: str | None = None,
-    plan_words: list[str] | None = None,
-    revision_id: str | None = None,
-    started_at: datetime | None = None,
-    finished_at: datetime | None = None,
-    timings: dict[str, Any] | None = None,
-) -> Attempt:
-    """Append a finished attempt to the job's history, numbered next (seq 1, 2, ...)."""
-    now = utcnow()
-    return await _insert_with_next_seq(
-        session,
-        Attempt,
-        {
-            "job_id": job_id,
-            "system": system,
-            "round": round,
-            "kind": kind,
-            "outcome": outcome,
-            "extractor": extractor,
-            "model": model,
-            "extraction": extraction,
-            "checked_extraction": checked_extraction,
-            "planner_outcome": planner_outcome,
-            "planner_output": planner_output,
-            "plan": plan,
-            "validation": validation,
-            "failure_reason": None if failure_reason is None else str(failure_reason),
-            "failure_message": failure_message,
-            "plan_words": plan_words,
-            "revision_id": revision_id,
-            "started_at": started_at or now,
-            "finished_at": finished_at or now,
-            "timings": timings,
-        },
-    )
-
-
-def pddl_sha256(pddl: str) -> str:
-    return hashlib.sha256(pddl.encode("utf-8")).hexdigest()
-
-
-async def add_revision(
-    session: AsyncSession,
-    *,
-    job_id: str,
-    source: str,
-    pddl: str,
-    round: int = 0,
-    parent_id: str | None = None,
-    now: datetime | None = None,
-) -> ProblemRevision:
-    """Append a problem PDDL revision (seq 1, 2, ... within the job), with its parent."""
-    return await _insert_with_next_seq(
-        session,
-        ProblemRevision,
-        {
-            "job_id": job_id,
-            "parent_id": parent_id,
-            "source": source,
-            "round": round,
-            "pddl": pddl,
-            "sha256": pddl_sha256(pddl),
-            "created_at": now or utcnow(),
-        },
-    )
-
-
-async def find_revision_by_text(
-    session: AsyncSession, *, job_id: str, pddl: str
-) -> ProblemRevision | None:
-    """Return the job's earliest revision with exactly this text (a repeat means no progress)."""
-    statement = (
-        select(ProblemRevision)
-        .where(ProblemRevision.job_id == job_id, ProblemRevision.sha256 == pddl_sha256(pddl))
-        .order_by(ProblemRevision.seq)
-        .limit(1)
-    )
-    return (await session.scalars(statement)).first()
+# The writes live in ``history_sync``; these are their ``AsyncSession`` forms.
+add_attempt = on_async(history_sync.add_attempt)
+add_revision = on_async(history_sync.add_revision)
+find_revision_by_text = on_async(history_sync.find_revision_by_text)
+add_llm_call = on_async(history_sync.add_llm_call)
+add_diagnostics = on_async(history_sync.add_diagnostics)
+pddl_sha256 = history_sync.pddl_sha256
 
 
 async def list_revisions(session: AsyncSession, *, job_id: str) -> Sequence[ProblemRevision]:
@@ -176,82 +31,6 @@ async def list_revisions(session: AsyncSession, *, job_id: str) -> Sequence[Prob
         .order_by(ProblemRevision.seq)
     )
     return (await session.scalars(statement)).all()
-
-
-async def add_llm_call(
-    session: AsyncSession,
-    *,
-    job_id: str,
-    purpose: str,
-    model: str,
-    base_url: str,
-    messages: Any,
-    attempt_id: str | None = None,
-    response_format: str | None = None,
-    raw_response: str | None = None,
-    parsed: Any | None = None,
-    parse_error: str | None = None,
-    prompt_tokens: int | None = None,
-    completion_tokens: int | None = None,
-    latency_s: float | None = None,
-    retries: int = 0,
-    status_code: int | None = None,
-    error: str | None = None,
-    created_at: datetime | None = None,
-) -> LlmCall:
-    call = LlmCall(
-        id=new_id(),
-        job_id=job_id,
-        attempt_id=attempt_id,
-        purpose=purpose,
-        model=model,
-        base_url=base_url,
-        messages=messages,
-        response_format=response_format,
-        raw_response=raw_response,
-        parsed=parsed,
-        parse_error=parse_error,
-        prompt_tokens=prompt_tokens,
-        completion_tokens=completion_tokens,
-        latency_s=latency_s,
-        retries=retries,
-        status_code=status_code,
-        error=error,
-        created_at=created_at or utcnow(),
-    )
-    session.add(call)
-    await session.flush()
-    return call
-
-
-async def add_diagnostics(
-    session: AsyncSession,
-    *,
-    job_id: str,
-    diagnostics: Iterable[Diagnostic],
-    attempt_id: str | None = None,
-    now: datetime | None = None,
-) -> list[DiagnosticRow]:
-    """Store diagnostics in the order given (``seq`` keeps it: they share ``created_at``)."""
-    now = now or utcnow()
-    rows = [
-        DiagnosticRow(
-            id=new_id(),
-            job_id=job_id,
-            attempt_id=attempt_id,
-            seq=index,
-            level=diagnostic.level,
-            code=diagnostic.code,
-            severity=str(diagnostic.severity),
-            message=diagnostic.message,
-            subject=list(diagnostic.subject),
-            created_at=now,
-        )
-        for index, diagnostic in enumerate(diagnostics)
-    ]
-    session.add_all(rows)
-    await session.flush()
-    return rows
 
 
 async def list_attempts(session: AsyncSession, job_id: str) -> Sequence[Attempt]:

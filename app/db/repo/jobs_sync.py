@@ -1,0 +1,294 @@
+"""Jobs' state changes and single-job reads in synchronous form, on a ``Session``.
+
+``jobs`` wraps each for ``AsyncSession`` callers (``run_sync``); the fast path calls them as
+they are, in one worker-thread transaction (``app.db.transactions``). Every state change is a
+single conditional UPDATE statement: see the package docstring.
+"""
+
+from __future__ import annotations
+
+from datetime import datetime, timedelta
+from typing import Any
+
+from sqlalchemy import ColumnElement, and_, func, or_, select, update
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from app.db.enums import FINAL_STATUSES, FailureReason, JobStatus, System
+from app.db.errors import IdempotencyKeyTakenError
+from app.db.models import Job, new_id
+from app.db.types import utcnow
+
+
+def _bump(now: datetime) -> dict[str, Any]:
+    """The columns every job state change sets."""
+    return {"version": Job.version + 1, "updated_at": now}
+
+
+def lease_expired(now: datetime) -> ColumnElement[bool]:
+    # A running job without a lease has no worker that could ever finish it: claimable.
+    return or_(Job.lease_expires_at.is_(None), Job.lease_expires_at < now)
+
+
+def _update_job(
+    session: Session, job_id: str, *where: ColumnElement[bool], values: dict[str, Any]
+) -> bool:
+    """Run one conditional UPDATE of a job; return whether it matched."""
+    statement = (
+        update(Job)
+        .where(Job.id == job_id, *where)
+        .values(**values)
+        .returning(Job.id)
+        .execution_options(synchronize_session=False)
+    )
+    return session.execute(statement).first() is not None
+
+
+def _update_job_returning(
+    session: Session, job_id: str, *where: ColumnElement[bool], values: dict[str, Any]
+) -> Job | None:
+    """Run one conditional UPDATE of a job; return the row as updated (None: no match). The
+    caller answering with the job needs no second query to read it back."""
+    statement = (
+        update(Job)
+        .where(Job.id == job_id, *where)
+        .values(**values)
+        .returning(Job)
+        .execution_options(synchronize_session=False, populate_existing=True)
+    )
+    return session.scalars(statement).one_or_none()
+
+
+def _reload(session: Session, *where: ColumnElement[bool]) -> Job | None:
+    """Select one job, overwriting any stale copy in the session's identity map."""
+    statement = select(Job).where(*where).execution_options(populate_existing=True)
+    return session.scalars(statement).one_or_none()
+
+
+def create_job(
+    session: Session,
+    *,
+    tenant: str,
+    domain_id: str,
+    task: str,
+    observation: Any | None = None,
+    options: dict[str, Any] | None = None,
+    idempotency_key: str | None = None,
+    webhook_url: str | None = None,
+    webhook_secret: str | None = None,
+    status: JobStatus = JobStatus.QUEUED,
+    lease_owner: str | None = None,
+    lease_s: float | None = None,
+    job_id: str | None = None,
+    now: datetime | None = None,
+) -> Job:
+    """Insert a job (with ``job_id``, or a new id) and flush it. With ``lease_owner`` and
+    ``lease_s`` it is created running and already held, as if just claimed. Raise
+    IdempotencyKeyTakenError (after rolling the session back) when the tenant already has a
+    job with ``idempotency_key``."""
+    now = now or utcnow()
+    held = lease_owner is not None and lease_s is not None
+    job = Job(
+        id=job_id or new_id(),
+        tenant=tenant,
+        domain_id=domain_id,
+        task=task,
+        observation=observation,
+        options=options or {},
+        status=JobStatus.RUNNING if held else status,
+        lease_owner=lease_owner if held else None,
+        lease_expires_at=now + timedelta(seconds=lease_s) if held and lease_s else None,
+        started_at=now if held else None,
+        idempotency_key=idempotency_key,
+        webhook_url=webhook_url,
+        webhook_secret=webhook_secret,
+        version=1,
+        rounds_used=0,
+        cancel_requested=False,
+        created_at=now,
+        updated_at=now,
+    )
+    session.add(job)
+    try:
+        session.flush()
+    except IntegrityError as exc:
+        session.rollback()
+        if idempotency_key is None:
+            raise
+        raise IdempotencyKeyTakenError(tenant, idempotency_key) from exc
+    return job
+
+
+def get_job(session: Session, *, job_id: str, tenant: str) -> Job | None:
+    """Return the tenant's job, or None (also for another tenant's job: the API answers 404)."""
+    return _reload(session, Job.id == job_id, Job.tenant == tenant)
+
+
+def load_job(session: Session, *, job_id: str) -> Job | None:
+    """Return a job whatever its tenant: for workers and the sweeper, never for the API."""
+    return _reload(session, Job.id == job_id)
+
+
+def find_job_by_idempotency_key(
+    session: Session, *, tenant: str, idempotency_key: str
+) -> Job | None:
+    return _reload(session, Job.tenant == tenant, Job.idempotency_key == idempotency_key)
+
+
+def claim_job(
+    session: Session, *, job_id: str, owner: str, lease_s: float, now: datetime | None = None
+) -> bool:
+    """Take the job for ``owner`` for ``lease_s`` seconds and mark it running. Only a queued job,
+    or a running one whose lease expired (its worker died), can be claimed; of two claimers at
+    the same time exactly one gets True."""
+    now = now or utcnow()
+    return _update_job(
+        session,
+        job_id,
+        or_(
+            Job.status == JobStatus.QUEUED,
+            and_(Job.status == JobStatus.RUNNING, lease_expired(now)),
+        ),
+        values={
+            "status": JobStatus.RUNNING,
+            "lease_owner": owner,
+            "lease_expires_at": now + timedelta(seconds=lease_s),
+            "started_at": func.coalesce(Job.started_at, now),
+            **_bump(now),
+        },
+    )
+
+
+def renew_lease(
+    session: Session, *, job_id: str, owner: str, lease_s: float, now: datetime | None = None
+) -> bool:
+    """Extend ``owner``'s lease; False when the job is no longer running under that owner (the
+    lease expired and another worker took it: stop working on it). No version bump: clients
+    see no change."""
+    now = now or utcnow()
+    return _update_job(
+        session,
+        job_id,
+        Job.status == JobStatus.RUNNING,
+        Job.lease_owner == owner,
+        values={"lease_expires_at": now + timedelta(seconds=lease_s)},
+    )
+
+
+def release_job(
+    session: Session, *, job_id: str, owner: str, now: datetime | None = None
+) -> bool:
+    """Give a running job back to the queue (graceful shutdown mid-job): queued, no lease."""
+    now = now or utcnow()
+    return _update_job(
+        session,
+        job_id,
+        Job.status == JobStatus.RUNNING,
+        Job.lease_owner == owner,
+        values={
+            "status": JobStatus.QUEUED,
+            "lease_owner": None,
+            "lease_expires_at": None,
+            **_bump(now),
+        },
+    )
+
+
+def record_progress(
+    session: Session,
+    *,
+    job_id: str,
+    owner: str | None,
+    rounds_used: int,
+    system: System | None = None,
+    now: datetime | None = None,
+) -> bool:
+    """Record how many repair rounds a job used so far (and which system is at work)."""
+    now = now or utcnow()
+    where: list[ColumnElement[bool]] = [Job.status.not_in(FINAL_STATUSES)]
+    if owner is not None:
+        where.append(Job.lease_owner == owner)
+    values: dict[str, Any] = {"rounds_used": rounds_used, **_bump(now)}
+    if system is not None:
+        values["system"] = system
+    return _update_job(session, job_id, *where, values=values)
+
+
+def finish_job(
+    session: Session,
+    *,
+    job_id: str,
+    status: JobStatus,
+    owner: str | None = None,
+    system: System | None = None,
+    failure_reason: FailureReason | str | None = None,
+    failure_message: str | None = None,
+    plan: list[str] | None = None,
+    plan_words: list[str] | None = None,
+    plan_cost: float | None = None,
+    planner_config: str | None = None,
+    rounds_used: int | None = None,
+    now: datetime | None = None,
+) -> Job | None:
+    """Put a job in its final state with its result, and drop its lease; return the job as
+    updated. None when the job is already final, or (``owner`` given) no longer held by
+    ``owner``: a final state is never overwritten."""
+    if status not in FINAL_STATUSES:
+        raise ValueError(f"{status!r} is not a final status")
+    now = now or utcnow()
+    where: list[ColumnElement[bool]] = [Job.status.not_in(FINAL_STATUSES)]
+    if owner is not None:
+        where.append(Job.lease_owner == owner)
+    values: dict[str, Any] = {
+        "status": status,
+        "failure_reason": None if failure_reason is None else str(failure_reason),
+        "failure_message": failure_message,
+        "plan": plan,
+        "plan_words": plan_words,
+        "plan_cost": plan_cost,
+        "planner_config": planner_config,
+        "lease_owner": None,
+        "lease_expires_at": None,
+        "finished_at": now,
+        "started_at": func.coalesce(Job.started_at, now),
+        **_bump(now),
+    }
+    if system is not None:
+        values["system"] = system
+    if rounds_used is not None:
+        values["rounds_used"] = rounds_used
+    return _update_job_returning(session, job_id, *where, values=values)
+
+
+def request_cancel(
+    session: Session, *, job_id: str, tenant: str, now: datetime | None = None
+) -> Job | None:
+    """Cancel the tenant's job and return it (None if not found): a queued job becomes
+    cancelled at once and never starts; a running one gets ``cancel_requested`` and its worker
+    stops after the current step; a final job is left as it is."""
+    now = now or utcnow()
+    tenant_match = Job.tenant == tenant
+    cancelled = _update_job(
+        session,
+        job_id,
+        tenant_match,
+        Job.status == JobStatus.QUEUED,
+        values={
+            "status": JobStatus.CANCELLED,
+            "cancel_requested": True,
+            "failure_reason": str(FailureReason.CANCELLED),
+            "failure_message": "cancelled before it started",
+            "finished_at": now,
+            **_bump(now),
+        },
+    )
+    if not cancelled:
+        _update_job(
+            session,
+            job_id,
+            tenant_match,
+            Job.status == JobStatus.RUNNING,
+            Job.cancel_requested.is_(False),
+            values={"cancel_requested": True, **_bump(now)},
+        )
+    return get_job(session, job_id=job_id, tenant=tenant)

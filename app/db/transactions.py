@@ -1,0 +1,53 @@
+"""Run a synchronous unit of database work as one transaction, from async code.
+
+With aiosqlite every statement is several hand-offs between the event loop and the driver's
+thread (open a cursor, execute, fetch, close), each a thread wake-up. On an SQLite file the
+work instead runs whole in a worker thread on the standard library's driver: one hand-off for
+the transaction. That is what makes the fast path's final write cheap (bench/RESULTS.md).
+Elsewhere (PostgreSQL, in-memory SQLite) it runs in an async session through ``run_sync``.
+Either way it commits at the end and rolls back on an exception.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import Callable
+from typing import Concatenate, ParamSpec, TypeVar
+
+from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
+from sqlalchemy.orm import Session, sessionmaker
+
+P = ParamSpec("P")
+T = TypeVar("T")
+
+
+class Transactions:
+    def __init__(self, sessions: async_sessionmaker[AsyncSession],
+                 sync_sessions: sessionmaker[Session] | None) -> None:
+        self._sessions = sessions
+        self._sync_sessions = sync_sessions
+
+    @property
+    def in_thread(self) -> bool:
+        """Whether work runs in a worker thread on a synchronous engine."""
+        return self._sync_sessions is not None
+
+    async def run(self, work: Callable[Concatenate[Session, P], T], /,
+                  *args: P.args, **kwargs: P.kwargs) -> T:
+        """Run ``work(session, *args, **kwargs)`` and commit; return what it returned."""
+        factory = self._sync_sessions
+        if factory is None:
+            async with self._sessions() as session:
+                result = await session.run_sync(work, *args, **kwargs)
+                await session.commit()
+                return result
+
+        def in_thread() -> T:
+            with factory() as session:
+                value = work(session, *args, **kwargs)
+                session.commit()
+                return value
+
+        # The thread finishes its transaction even if the caller is cancelled meanwhile:
+        # a commit is never cut off halfway.
+        return await asyncio.to_thread(in_thread)
