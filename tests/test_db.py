@@ -477,7 +477,7 @@ async def test_attempts_come_with_calls_diagnostics_and_revision(factory: Factor
             session, job_id=job.id, diagnostics=[Diagnostic(level=0, code="job", message="m")]
         )
         await session.commit()
-    assert (first.seq, second.seq, second.parent_id) == (1, 2, first.id)
+    assert (first.seq, second.seq) == (1, 2)
 
     async with factory() as session:
         attempts = await repo.list_attempts(session, job.id)
@@ -494,8 +494,9 @@ async def test_attempts_come_with_calls_diagnostics_and_revision(factory: Factor
     assert stored.diagnostics[0].subject == ["(on b1 b2)"]
     assert stored.planner_output == {"exit_code": 11, "stdout": "..."}
     assert repeat is not None and repeat.id == first.id
-    assert [r.seq for r in revisions] == [1, 2]
-    assert len(first.sha256) == 64 and first.sha256 != second.sha256
+    assert [(r.id, r.seq, r.parent_id) for r in revisions] == [
+        (first.id, 1, None), (second.id, 2, first.id)]
+    assert len(revisions[0].sha256) == 64 and revisions[0].sha256 != revisions[1].sha256
     assert len(every) == 3
 
 

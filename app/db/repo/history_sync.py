@@ -8,10 +8,11 @@ from __future__ import annotations
 import functools
 import hashlib
 from collections.abc import Iterable
+from dataclasses import dataclass
 from datetime import datetime
-from typing import Any, TypeVar
+from typing import Any, cast
 
-from sqlalchemy import bindparam, func, insert, select
+from sqlalchemy import Table, bindparam, func, insert, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 from sqlalchemy.sql.dml import ReturningInsert
@@ -22,25 +23,35 @@ from app.db.models import Attempt, DiagnosticRow, Job, LlmCall, ProblemRevision,
 from app.db.types import utcnow
 from app.planning.diagnostics import Diagnostic
 
-_Seq = TypeVar("_Seq", Attempt, ProblemRevision)
+_ATTEMPTS = cast(Table, Attempt.__table__)
+_REVISIONS = cast(Table, ProblemRevision.__table__)
+_LLM_CALLS = cast(Table, LlmCall.__table__)
+_DIAGNOSTICS = cast(Table, DiagnosticRow.__table__)
+
+@dataclass(frozen=True)
+class Appended:
+    """A history row as inserted: its id and its place in the job's sequence."""
+
+    id: str
+    seq: int
 
 
 @functools.cache
-def _next_seq_insert(model: type[_Seq]) -> ReturningInsert[tuple[_Seq]]:
-    """INSERT ... RETURNING of ``model`` whose ``seq`` is 1 + the job's highest so far (the job
-    given by the ``seq_job_id`` parameter: SQLAlchemy reserves ``job_id`` for the column)."""
+def _next_seq_insert(table: Table) -> ReturningInsert[tuple[str, int]]:
+    """INSERT ... RETURNING (id, seq) into ``table``, whose ``seq`` is 1 + the job's highest so
+    far (the job given by the ``seq_job_id`` parameter: ``job_id`` names the column). A Core
+    statement on the table, compiled once: the ORM's bulk-insert machinery costs several times
+    the statement itself, and nothing needs the row as an ORM object."""
     next_seq = (
-        select(func.coalesce(func.max(model.seq), 0) + 1)
-        .where(model.job_id == bindparam("seq_job_id"))
+        select(func.coalesce(func.max(table.c.seq), 0) + 1)
+        .where(table.c.job_id == bindparam("seq_job_id"))
         .scalar_subquery()
     )
-    return insert(model).values(seq=next_seq).returning(model)
+    return insert(table).values(seq=next_seq).returning(table.c.id, table.c.seq)
 
 
-def _insert_with_next_seq(
-    session: Session, model: type[_Seq], values: dict[str, Any]
-) -> _Seq:
-    """Insert a row whose ``seq`` is 1 + the job's highest so far; return it.
+def _insert_with_next_seq(session: Session, table: Table, values: dict[str, Any]) -> Appended:
+    """Insert a row whose ``seq`` is 1 + the job's highest so far; return its id and seq.
 
     The seq is computed inside the INSERT itself (one statement: atomic under SQLite's single
     writer). On PostgreSQL two transactions could still compute the same max, so the job row
@@ -53,11 +64,9 @@ def _insert_with_next_seq(
         if locked.first() is None:
             raise JobNotFoundError(job_id)
     try:
-        # RETURNING hands back the row as inserted: no second query to read it. The values go
-        # as parameters of one fixed statement, which SQLAlchemy compiles once and caches.
         parameters = {"id": new_id(), "seq_job_id": job_id, **values}
-        row: _Seq = session.scalars(_next_seq_insert(model), parameters).one()
-        return row
+        row = session.connection().execute(_next_seq_insert(table), parameters).one()
+        return Appended(str(row.id), int(row.seq))
     except IntegrityError as exc:
         if session.get(Job, job_id) is None:
             raise JobNotFoundError(job_id) from exc
@@ -87,12 +96,12 @@ def add_attempt(
     started_at: datetime | None = None,
     finished_at: datetime | None = None,
     timings: dict[str, Any] | None = None,
-) -> Attempt:
+) -> Appended:
     """Append a finished attempt to the job's history, numbered next (seq 1, 2, ...)."""
     now = utcnow()
     return _insert_with_next_seq(
         session,
-        Attempt,
+        _ATTEMPTS,
         {
             "job_id": job_id,
             "system": system,
@@ -131,11 +140,11 @@ def add_revision(
     round: int = 0,
     parent_id: str | None = None,
     now: datetime | None = None,
-) -> ProblemRevision:
+) -> Appended:
     """Append a problem PDDL revision (seq 1, 2, ... within the job), with its parent."""
     return _insert_with_next_seq(
         session,
-        ProblemRevision,
+        _REVISIONS,
         {
             "job_id": job_id,
             "parent_id": parent_id,
@@ -181,30 +190,30 @@ def add_llm_call(
     status_code: int | None = None,
     error: str | None = None,
     created_at: datetime | None = None,
-) -> LlmCall:
-    call = LlmCall(
-        id=new_id(),
-        job_id=job_id,
-        attempt_id=attempt_id,
-        purpose=purpose,
-        model=model,
-        base_url=base_url,
-        messages=messages,
-        response_format=response_format,
-        raw_response=raw_response,
-        parsed=parsed,
-        parse_error=parse_error,
-        prompt_tokens=prompt_tokens,
-        completion_tokens=completion_tokens,
-        latency_s=latency_s,
-        retries=retries,
-        status_code=status_code,
-        error=error,
-        created_at=created_at or utcnow(),
-    )
-    session.add(call)
-    session.flush()
-    return call
+) -> str:
+    """Store one LLM call (a plain INSERT, like the other history rows); return its id."""
+    call_id = new_id()
+    session.connection().execute(insert(_LLM_CALLS), {
+        "id": call_id,
+        "job_id": job_id,
+        "attempt_id": attempt_id,
+        "purpose": purpose,
+        "model": model,
+        "base_url": base_url,
+        "messages": messages,
+        "response_format": response_format,
+        "raw_response": raw_response,
+        "parsed": parsed,
+        "parse_error": parse_error,
+        "prompt_tokens": prompt_tokens,
+        "completion_tokens": completion_tokens,
+        "latency_s": latency_s,
+        "retries": retries,
+        "status_code": status_code,
+        "error": error,
+        "created_at": created_at or utcnow(),
+    })
+    return call_id
 
 
 def add_diagnostics(
@@ -214,24 +223,25 @@ def add_diagnostics(
     diagnostics: Iterable[Diagnostic],
     attempt_id: str | None = None,
     now: datetime | None = None,
-) -> list[DiagnosticRow]:
-    """Store diagnostics in the order given (``seq`` keeps it: they share ``created_at``)."""
+) -> int:
+    """Store diagnostics in the order given (``seq`` keeps it: they share ``created_at``), in
+    one INSERT of many rows; return how many."""
     now = now or utcnow()
     rows = [
-        DiagnosticRow(
-            id=new_id(),
-            job_id=job_id,
-            attempt_id=attempt_id,
-            seq=index,
-            level=diagnostic.level,
-            code=diagnostic.code,
-            severity=str(diagnostic.severity),
-            message=diagnostic.message,
-            subject=list(diagnostic.subject),
-            created_at=now,
-        )
+        {
+            "id": new_id(),
+            "job_id": job_id,
+            "attempt_id": attempt_id,
+            "seq": index,
+            "level": diagnostic.level,
+            "code": diagnostic.code,
+            "severity": str(diagnostic.severity),
+            "message": diagnostic.message,
+            "subject": list(diagnostic.subject),
+            "created_at": now,
+        }
         for index, diagnostic in enumerate(diagnostics)
     ]
-    session.add_all(rows)
-    session.flush()
-    return rows
+    if rows:
+        session.connection().execute(insert(_DIAGNOSTICS), rows)
+    return len(rows)
