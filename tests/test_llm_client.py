@@ -493,6 +493,9 @@ async def test_fake_runs_as_a_process_from_a_script_file(
         ('</think>{"a": 1}', {"a": 1}),
         ('\ufeff  {"a": null}  ', {"a": None}),
         ('Use [x] below:\n```json\n{"a": 2}\n```', {"a": 2}),
+        # Brackets inside strings (escaped quotes too) do not count towards the depth limit.
+        ('{"a": "\\"' + "[" * 80 + '"}', {"a": '"' + "[" * 80}),
+        ("[" * 64 + "]" * 64, json.loads("[" * 64 + "]" * 64)),
     ],
 )
 def test_extract_json_accepts(text: str, expected: Any) -> None:
@@ -508,6 +511,8 @@ def test_extract_json_accepts(text: str, expected: Any) -> None:
         ('```json\n{"objects": [', "truncated JSON"),
         ('{"a" 1}', "malformed JSON"),
         ('first {"a": 1} then {"a": 2}', "ambiguous"),
+        ("[" * 65 + "]" * 65, "nests deeper than 64"),
+        ('{"a": "' + "[" * 80 + '", "b": ' + "[" * 65 + "]" * 65 + "}", "nests deeper than 64"),
     ],
 )
 def test_extract_json_rejects_with_a_reason(text: str, reason: str) -> None:

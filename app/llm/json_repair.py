@@ -56,16 +56,20 @@ def _scan(text: str, start: int = 0) -> Iterator[tuple[int, str, bool]]:
             yield index, char, True
 
 
+# A JSON string (escapes included), or an unclosed one running to the end of the text.
+_STRING = re.compile(r'"(?:[^"\\]|\\.?)*(?:"|\Z)', re.DOTALL)
+_BRACKET = re.compile(r"[\[\]{}]")
+
+
 def _depth(text: str) -> int:
-    """The deepest bracket nesting outside strings (a cheap bound, checked before parsing)."""
+    """The deepest bracket nesting outside strings (a cheap bound, checked before parsing).
+    Regular expressions do the character work: this runs on every answer."""
     depth = best = 0
-    for _, char, structural in _scan(text):
-        if not structural:
-            continue
-        if char in "[{":
+    for match in _BRACKET.finditer(_STRING.sub("", text)):
+        if match.group() in "[{":
             depth += 1
             best = max(best, depth)
-        elif char in "]}":
+        else:
             depth = max(depth - 1, 0)
     return best
 
