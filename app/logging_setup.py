@@ -43,3 +43,9 @@ def configure_logging(level: str = "INFO") -> None:
     for name in ("uvicorn", "uvicorn.error", "uvicorn.access", "arq"):
         logging.getLogger(name).handlers[:] = []
         logging.getLogger(name).propagate = True
+    # httpx and httpcore say every request at INFO: a line per LLM call and webhook that our
+    # own records (the LLM calls table, webhook deliveries) already hold, and ~0.5 ms each.
+    # Their warnings still show; DEBUG (level="DEBUG") shows everything.
+    quiet = logging.DEBUG if level.upper() == "DEBUG" else logging.WARNING
+    for name in ("httpx", "httpcore"):
+        logging.getLogger(name).setLevel(quiet)

@@ -80,8 +80,9 @@ def _unknown_keys(data: Any) -> list[Diagnostic]:
         if not isinstance(items, list):
             continue
         for i, item in enumerate(items):
-            if isinstance(item, Mapping):
-                for key in sorted(str(k) for k in item if k not in allowed):
+            # The set difference is the common case's whole cost: no unknown keys at all.
+            if isinstance(item, Mapping) and (unknown := item.keys() - allowed):
+                for key in sorted(str(k) for k in unknown):
                     found.append(
                         _d("unknown_key", f"ignored unknown key '{key}' in {section}[{i}]",
                            Severity.INFO, f"{section}[{i}].{key}")
