@@ -210,15 +210,19 @@ def start_service(tmp: Path, env: dict[str, str], workers: int, procs: Processes
 
 
 @contextlib.contextmanager
-def profiling(folder: Path | None, scenario: str, pid: int) -> Iterator[None]:
-    """Sample ``pid`` (and its planner subprocesses) with py-spy while the block runs."""
+def profiling(folder: Path | None, scenario: str, pid: int, *, gil: bool = False
+              ) -> Iterator[None]:
+    """Sample the server ``pid`` with py-spy while the block runs: every thread, idle or not
+    (where requests wait), or with ``gil`` only the thread holding the GIL (where the
+    server's Python CPU goes)."""
     if folder is None:
         yield
         return
     spy = shutil.which("py-spy") or str(Path(sys.executable).with_name("py-spy"))
     folder.mkdir(parents=True, exist_ok=True)
+    mode = ["--gil"] if gil else ["--idle", "--nonblocking"]
     process = subprocess.Popen(
-        [spy, "record", "--pid", str(pid), "--rate", "250", "--format", "raw", "--idle", "--nonblocking",
+        [spy, "record", "--pid", str(pid), "--rate", "250", "--format", "raw", *mode,
          "--output", str(folder / f"{scenario}.txt")],
         stdout=subprocess.DEVNULL, stderr=(folder / f"{scenario}.py-spy.log").open("wb"))
     try:
@@ -612,6 +616,8 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     p.add_argument("--profile", metavar="DIR", type=Path,
                    help="record the server with py-spy during each scenario (DIR/<scenario>.txt, "
                    "collapsed stacks; needs 'pip install py-spy')")
+    p.add_argument("--profile-gil", action="store_true",
+                   help="with --profile: sample only the thread holding the GIL (CPU, not waits)")
     args = p.parse_args(argv)
     if args.workers and not args.redis:
         p.error("--workers needs --redis")
@@ -647,7 +653,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             url, server_pid = start_service(tmp, env, args.workers, procs)
             report["scenarios"] = {}
             for name in args.scenario:
-                with profiling(args.profile, name, server_pid):
+                with profiling(args.profile, name, server_pid, gil=args.profile_gil):
                     report["scenarios"][name] = asyncio.run(
                         run_scenario(url, name, items, args, database_url))
         raw_s = args.duration if args.raw_duration is None else args.raw_duration

@@ -7,12 +7,14 @@ single conditional UPDATE statement: see the package docstring.
 
 from __future__ import annotations
 
+import functools
 from datetime import datetime, timedelta
 from typing import Any
 
-from sqlalchemy import ColumnElement, and_, func, or_, select, update
+from sqlalchemy import BindParameter, ColumnElement, and_, bindparam, func, or_, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
+from sqlalchemy.sql.dml import ReturningUpdate
 
 from app.db.enums import FINAL_STATUSES, FailureReason, JobStatus, System
 from app.db.errors import IdempotencyKeyTakenError
@@ -42,21 +44,6 @@ def _update_job(
         .execution_options(synchronize_session=False)
     )
     return session.execute(statement).first() is not None
-
-
-def _update_job_returning(
-    session: Session, job_id: str, *where: ColumnElement[bool], values: dict[str, Any]
-) -> Job | None:
-    """Run one conditional UPDATE of a job; return the row as updated (None: no match). The
-    caller answering with the job needs no second query to read it back."""
-    statement = (
-        update(Job)
-        .where(Job.id == job_id, *where)
-        .values(**values)
-        .returning(Job)
-        .execution_options(synchronize_session=False, populate_existing=True)
-    )
-    return session.scalars(statement).one_or_none()
 
 
 def _reload(session: Session, *where: ColumnElement[bool]) -> Job | None:
@@ -235,29 +222,49 @@ def finish_job(
     ``owner``: a final state is never overwritten."""
     if status not in FINAL_STATUSES:
         raise ValueError(f"{status!r} is not a final status")
-    now = now or utcnow()
-    where: list[ColumnElement[bool]] = [Job.status.not_in(FINAL_STATUSES)]
-    if owner is not None:
-        where.append(Job.lease_owner == owner)
-    values: dict[str, Any] = {
-        "status": status,
-        "failure_reason": None if failure_reason is None else str(failure_reason),
-        "failure_message": failure_message,
-        "plan": plan,
-        "plan_words": plan_words,
-        "plan_cost": plan_cost,
-        "planner_config": planner_config,
-        "lease_owner": None,
-        "lease_expires_at": None,
-        "finished_at": now,
-        "started_at": func.coalesce(Job.started_at, now),
-        **_bump(now),
+    statement = _finish_statement(owner is not None, system is not None, rounds_used is not None)
+    parameters = {
+        "f_id": job_id, "f_owner": owner, "f_now": now or utcnow(), "f_status": status,
+        "f_failure_reason": None if failure_reason is None else str(failure_reason),
+        "f_failure_message": failure_message, "f_plan": plan, "f_plan_words": plan_words,
+        "f_plan_cost": plan_cost, "f_planner_config": planner_config, "f_system": system,
+        "f_rounds_used": rounds_used,
     }
-    if system is not None:
-        values["system"] = system
-    if rounds_used is not None:
-        values["rounds_used"] = rounds_used
-    return _update_job_returning(session, job_id, *where, values=values)
+    return session.scalars(statement, parameters).one_or_none()
+
+
+_FINISH_SETS = ("status", "failure_reason", "failure_message", "plan", "plan_words", "plan_cost",
+                "planner_config")
+
+
+@functools.cache
+def _finish_statement(by_owner: bool, sets_system: bool,
+                      sets_rounds: bool) -> ReturningUpdate[Job]:
+    """``finish_job``'s UPDATE ... RETURNING, built once per shape with every value a bound
+    parameter: the fast path ends with it, and building it anew cost more than running it."""
+    columns = Job.__table__.c
+
+    def param(name: str) -> BindParameter[Any]:
+        column = "started_at" if name == "now" else name
+        return bindparam(f"f_{name}", type_=columns[column].type)
+
+    where = [Job.id == param("id"), Job.status.not_in(FINAL_STATUSES)]
+    if by_owner:
+        where.append(Job.lease_owner == bindparam("f_owner", type_=columns["lease_owner"].type))
+    values: dict[str, Any] = {name: param(name) for name in _FINISH_SETS}
+    values |= {
+        "lease_owner": None, "lease_expires_at": None, "finished_at": param("now"),
+        "started_at": func.coalesce(Job.started_at, param("now")),
+        "version": Job.version + 1, "updated_at": param("now"),
+    }
+    if sets_system:
+        values["system"] = param("system")
+    if sets_rounds:
+        values["rounds_used"] = param("rounds_used")
+    return (
+        update(Job).where(*where).values(**values).returning(Job)
+        .execution_options(synchronize_session=False, populate_existing=True)
+    )
 
 
 def request_cancel(
