@@ -225,8 +225,9 @@ def cmd_serve(args: argparse.Namespace, settings: Settings) -> int:
     mode = "arq workers via Redis" if settings.redis_url else "in-process worker"
     print(f"duplex: serving on http://{args.host}:{args.port} (API docs at /docs; "
           f"slow system: {mode})", file=sys.stderr, flush=True)
+    # access_log off: RequestContextMiddleware writes the one access line, with the request id.
     uvicorn.run(create_app(settings), host=args.host, port=args.port, log_config=None,
-                timeout_graceful_shutdown=30)
+                access_log=False, timeout_graceful_shutdown=30)
     return EXIT_OK
 
 

@@ -551,3 +551,21 @@ def test_history_survives_a_restart(servers: Servers) -> None:
         again = client.get(f"/v1/jobs/{job_id}").json()
         assert {k: again[k] for k in ("status", "plan", "plan_words", "version")} == {
             k: final[k] for k in ("status", "plan", "plan_words", "version")}
+
+
+def test_one_json_access_line_per_request(client: httpx.Client, servers: Servers) -> None:
+    trace = "trace-" + uuid.uuid4().hex
+    response = client.get("/healthz", headers={"X-Request-ID": trace})
+    assert response.status_code == 200 and response.headers["x-request-id"] == trace
+    deadline = time.monotonic() + 5
+    while True:
+        lines = [json.loads(line) for line in servers.plain.log.read_text().splitlines()
+                 if trace in line]
+        if lines or time.monotonic() > deadline:
+            break
+        time.sleep(0.05)
+    # Ours, with the request id and the client; uvicorn's own access line is off.
+    assert len(lines) == 1, lines
+    (line,) = lines
+    assert (line["logger"], line["path"], line["status"]) == ("duplex.api", "/healthz", 200)
+    assert line["client"].startswith("127.0.0.1:") and line["duration_ms"] >= 0

@@ -51,5 +51,8 @@ class RequestContextMiddleware:
                                       method=scope["method"], path=path, status=str(status))
                 resources.metrics.observe("duplex_http_request_seconds", "HTTP latency",
                                           elapsed, method=scope["method"], path=path)
+            client = scope.get("client")
+            # The one access line per request (uvicorn's own is off: it would repeat this).
             log.info("request", extra={"method": scope["method"], "path": scope["path"],
-                                       "status": status, "duration_ms": round(elapsed * 1000, 2)})
+                                       "status": status, "duration_ms": round(elapsed * 1000, 2),
+                                       "client": f"{client[0]}:{client[1]}" if client else None})

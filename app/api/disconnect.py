@@ -13,11 +13,13 @@ POLL_S = 0.25
 
 
 async def _watch(request: Request, cancel: threading.Event) -> None:
+    # Each check costs about half a millisecond (a cancelled receive): none at the start, when
+    # the client has only just sent its request, so most short requests make one or none.
     while not cancel.is_set():
+        await asyncio.sleep(POLL_S)
         if await request.is_disconnected():
             cancel.set()
             return
-        await asyncio.sleep(POLL_S)
 
 
 @contextlib.asynccontextmanager

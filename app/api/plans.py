@@ -137,11 +137,6 @@ async def create_plan(
     options = body.options
     job_id = new_id()
     job_id_var.set(job_id)
-    # The job's INSERT runs while the fast path starts: its LLM call (or the planner) takes far
-    # longer, so storing the job costs the request no time. The row is committed before anything
-    # of the attempt is stored.
-    creating = asyncio.ensure_future(_create_job(resources, caller, spec, body, job_id,
-                                                 idempotency_key))
     limit = min(options.time_limit or settings.fast_planner_time_limit_s,
                 settings.max_request_planner_time_limit_s)
     budget = PlannerBudget(limits=SolverLimits(time_limit_s=limit,
@@ -150,6 +145,12 @@ async def create_plan(
         fast = asyncio.ensure_future(_timed(run_fast(resources.fast, spec, body.task,
                                                      body.observation, budget=budget,
                                                      cancel=cancel)))
+        # The job's INSERT runs while the fast path waits for its LLM call (or planner), which
+        # takes far longer: storing the job costs the request no time. Started second, so the
+        # LLM request is on its way before the insert's thread competes for the interpreter.
+        # The row is committed before anything of the attempt is stored.
+        creating = asyncio.ensure_future(_create_job(resources, caller, spec, body, job_id,
+                                                     idempotency_key))
         try:
             await creating
         except BaseException as exc:
