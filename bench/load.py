@@ -53,8 +53,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from app.config import BUILTIN_DOMAINS_DIR  # noqa: E402  (after the path insert)
+from app.planning.check import check_extraction  # noqa: E402
 from app.planning.domain_spec import load_domain_dir  # noqa: E402
 from app.planning.extraction import Extraction  # noqa: E402
+from app.planning.mapper import to_problem_pddl  # noqa: E402
 from app.planning.pddl import parse_task  # noqa: E402
 from app.planning.solve import Outcome, SolverLimits, solve  # noqa: E402
 from app.problem_input import prepare  # noqa: E402
@@ -534,6 +536,19 @@ def raw_planner(items: Sequence[Item], duration_s: float, threads: int) -> dict[
             "planner_ms": {f"p{q}": _ms(_percentile(times, q)) for q in (50, 95, 99)}}
 
 
+def cpu_reference(items: Sequence[Item], rounds: int = 200) -> float:
+    """Milliseconds, median, for Level 1 and the mapper on the first task: pure Python of the
+    request path, so a number to compare runs by. This machine's speed drifts by a third
+    within an hour (other tenants on its host); overheads scale with it."""
+    spec = load_domain_dir(BUILTIN_DOMAINS_DIR / items[0].domain_id)
+    times = []
+    for _ in range(rounds):
+        started = time.perf_counter()
+        to_problem_pddl(spec.model, check_extraction(spec.model, items[0].extraction).extraction)
+        times.append(time.perf_counter() - started)
+    return round(statistics.median(times) * 1000, 3)
+
+
 # --- reporting ---------------------------------------------------------------------------------
 
 
@@ -587,6 +602,7 @@ def table(report: dict[str, Any]) -> str:
     lines.insert(1, "  ".join("-" * w for w in widths))
     if report.get("solve_vs_raw") is not None:
         lines.append(f"/v1/solve throughput / raw planner throughput: {report['solve_vs_raw']}")
+    lines.append(f"cpu reference (Level 1 + mapper, one task): {report['cpu_reference_ms']} ms")
     for name, t in report["targets"].items():
         lines.append(f"target {name}: {t['value']} -> {'met' if t['met'] else 'MISSED'}")
     return "\n".join(lines)
@@ -638,6 +654,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         "backend": "postgres+redis" if args.redis else ("postgres" if args.postgres else "sqlite"),
         "workers": args.workers, "domains": args.domains, "tasks": len(items),
         "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]),
+        "cpu_reference_ms": cpu_reference(items),
     }
     try:
         with contextlib.ExitStack() as stack:
