@@ -53,11 +53,14 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from app.config import BUILTIN_DOMAINS_DIR  # noqa: E402  (after the path insert)
+from app.llm.client import LLMClient, LLMConfig  # noqa: E402
+from app.pipeline.prompts import extraction_messages  # noqa: E402
 from app.planning.check import check_extraction  # noqa: E402
 from app.planning.domain_spec import load_domain_dir  # noqa: E402
 from app.planning.extraction import Extraction  # noqa: E402
 from app.planning.mapper import to_problem_pddl  # noqa: E402
 from app.planning.pddl import parse_task  # noqa: E402
+from app.planning.schema import extraction_schema  # noqa: E402
 from app.planning.solve import Outcome, SolverLimits, solve  # noqa: E402
 from app.problem_input import prepare  # noqa: E402
 
@@ -536,6 +539,25 @@ def raw_planner(items: Sequence[Item], duration_s: float, threads: int) -> dict[
             "planner_ms": {f"p{q}": _ms(_percentile(times, q)) for q in (50, 95, 99)}}
 
 
+async def llm_floor(llm_url: str, items: Sequence[Item], delay_s: float, rounds: int = 30
+                    ) -> float:
+    """Milliseconds, median, that one chat completion to the fake takes beyond its delay when
+    this process calls it directly with the service's own LLM client: the fake's work, HTTP,
+    and the wake-ups after each wait. The plans overhead includes this floor."""
+    spec = load_domain_dir(BUILTIN_DOMAINS_DIR / items[0].domain_id)
+    messages = extraction_messages(spec, items[0].task, observation_text=None, known=None)
+    schema = extraction_schema(spec.model)
+    async with httpx.AsyncClient() as http:
+        client = LLMClient(LLMConfig(base_url=llm_url, model="fake"), http)
+        times = []
+        for _ in range(rounds):
+            record = await client.complete_json(messages, schema=schema)
+            if record.parsed is None:
+                raise RuntimeError(f"the fake LLM did not answer: {record.error}")
+            times.append((record.latency_s or 0.0) - delay_s)
+    return round(statistics.median(times) * 1000, 2)
+
+
 def cpu_reference(items: Sequence[Item], rounds: int = 200) -> float:
     """Milliseconds, median, for Level 1 and the mapper on the first task: pure Python of the
     request path, so a number to compare runs by. This machine's speed drifts by a third
@@ -603,6 +625,9 @@ def table(report: dict[str, Any]) -> str:
     if report.get("solve_vs_raw") is not None:
         lines.append(f"/v1/solve throughput / raw planner throughput: {report['solve_vs_raw']}")
     lines.append(f"cpu reference (Level 1 + mapper, one task): {report['cpu_reference_ms']} ms")
+    if "llm_floor_beyond_delay_ms" in report:
+        lines.append("LLM call to the fake alone, beyond its delay (in the plans overhead): "
+                     f"{report['llm_floor_beyond_delay_ms']} ms")
     for name, t in report["targets"].items():
         lines.append(f"target {name}: {t['value']} -> {'met' if t['met'] else 'MISSED'}")
     return "\n".join(lines)
@@ -664,6 +689,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                 database_url = f"sqlite+aiosqlite:///{tmp / 'duplex.db'}"
             llm_url = (start_fake_llm(tmp, items, args.llm_delay, procs)
                        if "plans" in args.scenario else None)
+            if llm_url is not None:
+                report["llm_floor_beyond_delay_ms"] = asyncio.run(
+                    llm_floor(llm_url, items, args.llm_delay))
             stack.callback(procs.stop)
             env = _service_env(database_url, args.redis, llm_url,
                                domains_subset(tmp, args.domains))
