@@ -4,7 +4,10 @@ Use them as ``from app.db import repo; await repo.create_job(session, ...)``; th
 ``jobs``, ``history``, ``keys`` and ``domains`` by subject.
 
 Each takes an ``AsyncSession`` and keyword arguments, does one thing, and leaves committing to
-the caller (one transaction per request or per worker step). Rules they keep:
+the caller (one transaction per request or per worker step). The job state changes and the
+history writes are written once, synchronously, in ``jobs_sync`` and ``history_sync``; the
+names here are their ``AsyncSession`` forms (``bridge.on_async``), and the fast path runs the
+synchronous ones whole in a worker thread (``app.db.transactions``). Rules they keep:
 
 - Tenant scoping: the API's reads take ``tenant`` and never see another tenant's rows.
 - Job state changes are single conditional UPDATE statements (claim, renew, finish, cancel):
