@@ -74,6 +74,28 @@ def scratch_postgres_database(prefix: str) -> Iterator[str]:
         asyncio.run(_postgres_admin(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
 
 
+@pytest.fixture(
+    scope="module", params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)]
+)
+def migrated_db_url(
+    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
+) -> Iterator[str]:
+    """A database at the newest schema for the requesting module, on each backend: an SQLite
+    file, or a scratch database on the test PostgreSQL (dropped afterwards; skipped where none
+    was given). A sync fixture: each test has its own event loop."""
+    from app.db.migrate import upgrade_to_head
+
+    name = request.module.__name__.removeprefix("test_")
+    if request.param == "sqlite":
+        url = f"sqlite+aiosqlite:///{tmp_path_factory.mktemp(name) / 'duplex.db'}"
+        asyncio.run(upgrade_to_head(url))
+        yield url
+        return
+    with scratch_postgres_database(f"duplex_test_{name}") as url:
+        asyncio.run(upgrade_to_head(url))
+        yield url
+
+
 @dataclass
 class Server:
     url: str

@@ -6,13 +6,12 @@ from __future__ import annotations
 
 import asyncio
 import itertools
-from collections.abc import AsyncIterator, Iterator
+from collections.abc import AsyncIterator
 from datetime import UTC, datetime, timedelta, timezone
 from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import scratch_postgres_database
 from sqlalchemy import delete, insert, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
@@ -21,7 +20,6 @@ from app.db import repo
 from app.db.cursor import Cursor, InvalidCursorError, encode_cursor
 from app.db.enums import AttemptOutcome, FailureReason, JobStatus, System
 from app.db.errors import DomainExistsError, IdempotencyKeyTakenError, JobNotFoundError
-from app.db.migrate import upgrade_to_head
 from app.db.models import ApiKey, Attempt, Base, Job
 from app.db.session import make_engine, make_sessionmaker
 from app.planning.diagnostics import Diagnostic, Severity
@@ -31,27 +29,10 @@ T0 = datetime(2026, 1, 2, 3, 4, 5, 678901, tzinfo=UTC)
 Factory = async_sessionmaker[AsyncSession]
 
 
-@pytest.fixture(
-    scope="module", params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)]
-)
-def database_url(
-    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
-) -> Iterator[str]:
-    """A migrated database for this module (sync fixture: each test has its own event loop)."""
-    if request.param == "sqlite":
-        url = f"sqlite+aiosqlite:///{tmp_path_factory.mktemp('db') / 'duplex.db'}"
-        asyncio.run(upgrade_to_head(url))
-        yield url
-        return
-    with scratch_postgres_database("duplex_test_db") as url:
-        asyncio.run(upgrade_to_head(url))
-        yield url
-
-
 @pytest.fixture
-async def factory(database_url: str) -> AsyncIterator[Factory]:
+async def factory(migrated_db_url: str) -> AsyncIterator[Factory]:
     """A session factory on an emptied database."""
-    engine = make_engine(database_url)
+    engine = make_engine(migrated_db_url)
     async with engine.begin() as connection:
         for table in reversed(Base.metadata.sorted_tables):
             await connection.execute(delete(table))

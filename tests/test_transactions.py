@@ -3,19 +3,16 @@ file, through ``run_sync`` on PostgreSQL; committed at the end, rolled back on a
 
 from __future__ import annotations
 
-import asyncio
 import threading
-from collections.abc import AsyncIterator, Iterator
+from collections.abc import AsyncIterator
 from pathlib import Path
 
 import pytest
-from conftest import scratch_postgres_database
 from sqlalchemy import delete, func, select
 from sqlalchemy.orm import Session
 
 from app.db import repo
 from app.db.errors import IdempotencyKeyTakenError
-from app.db.migrate import upgrade_to_head
 from app.db.models import Base, Job
 from app.db.repo import jobs_sync
 from app.db.session import (
@@ -27,24 +24,9 @@ from app.db.session import (
 from app.db.transactions import Transactions
 
 
-@pytest.fixture(
-    scope="module", params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)]
-)
-def database_url(
-    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
-) -> Iterator[str]:
-    if request.param == "sqlite":
-        url = f"sqlite+aiosqlite:///{tmp_path_factory.mktemp('tx') / 'duplex.db'}"
-        asyncio.run(upgrade_to_head(url))
-        yield url
-        return
-    with scratch_postgres_database("duplex_test_tx") as url:
-        asyncio.run(upgrade_to_head(url))
-        yield url
-
-
 @pytest.fixture
-async def setup(database_url: str) -> AsyncIterator[tuple[Transactions, str]]:
+async def setup(migrated_db_url: str) -> AsyncIterator[tuple[Transactions, str]]:
+    database_url = migrated_db_url
     engine = make_engine(database_url)
     async with engine.begin() as connection:
         for table in reversed(Base.metadata.sorted_tables):

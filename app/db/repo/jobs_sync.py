@@ -146,6 +146,11 @@ def claim_job(
     )
 
 
+def _held_by(owner: str) -> tuple[ColumnElement[bool], ...]:
+    """The job is running under ``owner``'s lease."""
+    return (Job.status == JobStatus.RUNNING, Job.lease_owner == owner)
+
+
 def renew_lease(
     session: Session, *, job_id: str, owner: str, lease_s: float, now: datetime | None = None
 ) -> bool:
@@ -153,13 +158,8 @@ def renew_lease(
     lease expired and another worker took it: stop working on it). No version bump: clients
     see no change."""
     now = now or utcnow()
-    return _update_job(
-        session,
-        job_id,
-        Job.status == JobStatus.RUNNING,
-        Job.lease_owner == owner,
-        values={"lease_expires_at": now + timedelta(seconds=lease_s)},
-    )
+    return _update_job(session, job_id, *_held_by(owner),
+                       values={"lease_expires_at": now + timedelta(seconds=lease_s)})
 
 
 def release_job(
@@ -170,8 +170,7 @@ def release_job(
     return _update_job(
         session,
         job_id,
-        Job.status == JobStatus.RUNNING,
-        Job.lease_owner == owner,
+        *_held_by(owner),
         values={
             "status": JobStatus.QUEUED,
             "lease_owner": None,
