@@ -393,6 +393,24 @@ def blocks() -> ParsedTask:
     return parse_task((folder / "domain.pddl").read_text(), (folder / "p_example.pddl").read_text())
 
 
+def test_tasks_of_one_domain_share_nothing_that_grows() -> None:
+    # The parsed domain is cached per text; each task still has lists of its own, so what
+    # one task's analysis adds (the translator's normalisation appends axioms) stays there.
+    folder = BENCH / "llmp" / "blocksworld"
+    if not folder.is_dir():
+        pytest.skip(f"benchmark data not at {BENCH}")
+    domain = (folder / "domain.pddl").read_text()
+    first = parse_task(domain, (folder / "p01.pddl").read_text())
+    second = parse_task(domain, (folder / "p02.pddl").read_text())
+    assert first.domain is second.domain  # parsed once
+    first.fd_task.add_axiom([], first.fd_task.goal)
+    first.fd_task.actions.pop()
+    assert len(second.fd_task.axioms) == 0 and len(second.fd_task.actions) == 4
+    third = parse_task(domain, (folder / "p01.pddl").read_text())
+    assert len(third.fd_task.predicates) == len(second.fd_task.predicates)
+    assert {o.name for o in third.fd_task.objects} == {o.name for o in first.fd_task.objects}
+
+
 # Initially b3 on b2 on b5 on b1 on b4 (on the table); the goal is (on b4 b3).
 BLOCKS_PLAN = [
     "(unstack b3 b2)",

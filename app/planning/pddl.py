@@ -235,8 +235,11 @@ def _fd_task(domain_parts: tuple[Any, ...], problem_lisp: list[Any]) -> Any:
     requirements = fd_pddl.Requirements(sorted(
         {*domain_requirements.requirements, *problem_requirements.requirements}))
     init = [*init, *(fd_pddl.Atom("=", (o.name, o.name)) for o in objects)]
-    return fd_pddl.Task(domain_name, problem_name, requirements, types, objects, predicates,
-                        functions, init, goal, actions, axioms, use_metric)
+    # Lists of its own: the translator's normalisation appends to a task's predicates and
+    # axioms (on deep copies here, but a shared cached list must never grow).
+    return fd_pddl.Task(domain_name, problem_name, requirements, list(types), objects,
+                        list(predicates), list(functions), init, goal, list(actions),
+                        list(axioms), use_metric)
 
 
 def problem_domain_name(text: str) -> str | None:
