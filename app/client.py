@@ -72,6 +72,16 @@ def _problem_body(domain: str | None, domain_pddl: str | None, problem_pddl: str
     return body
 
 
+def _solve_body(domain: str | None, domain_pddl: str | None, problem_pddl: str,
+                config: str | None, time_limit: float | None) -> dict[str, Any]:
+    body = _problem_body(domain, domain_pddl, problem_pddl)
+    if config:
+        body["config"] = config
+    if time_limit:
+        body["time_limit"] = time_limit
+    return body
+
+
 class DuplexClient:
     """Synchronous client."""
 
@@ -135,11 +145,7 @@ class DuplexClient:
     def solve(self, problem_pddl: str, *, domain: str | None = None,
               domain_pddl: str | None = None, config: str | None = None,
               time_limit: float | None = None) -> dict[str, Any]:
-        body = _problem_body(domain, domain_pddl, problem_pddl)
-        if config:
-            body["config"] = config
-        if time_limit:
-            body["time_limit"] = time_limit
+        body = _solve_body(domain, domain_pddl, problem_pddl, config, time_limit)
         result: dict[str, Any] = _check(self._http.post("/v1/solve", json=body))
         return result
 
@@ -221,11 +227,7 @@ class AsyncDuplexClient:
     async def solve(self, problem_pddl: str, *, domain: str | None = None,
                     domain_pddl: str | None = None, config: str | None = None,
                     time_limit: float | None = None) -> dict[str, Any]:
-        body = _problem_body(domain, domain_pddl, problem_pddl)
-        if config:
-            body["config"] = config
-        if time_limit:
-            body["time_limit"] = time_limit
+        body = _solve_body(domain, domain_pddl, problem_pddl, config, time_limit)
         result: dict[str, Any] = _check(await self._http.post("/v1/solve", json=body))
         return result
 

@@ -355,21 +355,32 @@ class JobBook:
         self.etags[job_id] = tag
 
 
+async def _timed_post(client: httpx.AsyncClient, path: str, body: dict[str, Any],
+                      ok: tuple[int, ...], rec: Recorder) -> tuple[httpx.Response, float] | None:
+    """POST and time it; a transport error or a status not in ``ok`` is recorded (None)."""
+    started = time.perf_counter()
+    try:
+        response = await client.post(path, json=body)
+    except httpx.HTTPError as exc:
+        rec.error(f"transport: {type(exc).__name__}: {exc}")
+        return None
+    elapsed = time.perf_counter() - started
+    if response.status_code not in ok:
+        rec.error(f"{response.status_code}: {response.text}")
+        return None
+    return response, elapsed
+
+
 async def _solve_client(client: httpx.AsyncClient, items: Sequence[Item], order: Iterator[int],
                         deadline: float, rec: Recorder) -> None:
     while time.monotonic() < deadline:
         item = items[next(order) % len(items)]
-        started = time.perf_counter()
-        try:
-            response = await client.post("/v1/solve", json={"domain": item.domain_id,
-                                                            "problem_pddl": item.problem_pddl})
-        except httpx.HTTPError as exc:
-            rec.error(f"transport: {type(exc).__name__}: {exc}")
+        sent = await _timed_post(client, "/v1/solve", {"domain": item.domain_id,
+                                                       "problem_pddl": item.problem_pddl},
+                                 (200,), rec)
+        if sent is None:
             continue
-        elapsed = time.perf_counter() - started
-        if response.status_code != 200:
-            rec.error(f"{response.status_code}: {response.text}")
-            continue
+        response, elapsed = sent
         body = response.json()
         rec.latencies.append(elapsed)
         rec.overheads.append(elapsed - float(body["planner_time_s"]))
@@ -381,17 +392,11 @@ async def _plans_client(client: httpx.AsyncClient, items: Sequence[Item], order:
                         deadline: float, rec: Recorder, jobs: JobBook, llm_delay_s: float) -> None:
     while time.monotonic() < deadline:
         item = items[next(order) % len(items)]
-        started = time.perf_counter()
-        try:
-            response = await client.post("/v1/plans", json={"domain": item.domain_id,
-                                                            "task": item.task})
-        except httpx.HTTPError as exc:
-            rec.error(f"transport: {type(exc).__name__}: {exc}")
+        sent = await _timed_post(client, "/v1/plans", {"domain": item.domain_id,
+                                                       "task": item.task}, (200, 202), rec)
+        if sent is None:
             continue
-        elapsed = time.perf_counter() - started
-        if response.status_code not in (200, 202):
-            rec.error(f"{response.status_code}: {response.text}")
-            continue
+        response, elapsed = sent
         body = response.json()
         jobs.add(body["id"], response.headers.get("ETag", ""))
         rec.statuses[str(response.status_code)] += 1

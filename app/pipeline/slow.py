@@ -35,7 +35,7 @@ from app.pipeline.fast import run_planner_step
 from app.pipeline.observation import Observation, read_observation, with_observation
 from app.pipeline.prompts import diagnostics_in_words, repair_messages
 from app.pipeline.records import Attempt, FailureReason, System
-from app.pipeline.store import store_attempt
+from app.pipeline.store import store_attempt, store_success
 from app.planning.diagnostics import Diagnostic
 from app.planning.domain_library import DomainLibrary
 from app.planning.domain_spec import DomainSpec
@@ -335,14 +335,8 @@ async def _store_round(ctx: SlowContext, state: _State, attempt: Attempt, owner:
                                      parent_revision_id=state.last_revision_id)
         rounds = state.slow_rounds + 1
         if attempt.succeeded:
-            solve = attempt.solve
-            done = await repo.finish_job(
-                session, job_id=job_id, owner=owner, status=JobStatus.SUCCEEDED,
-                system=DBSystem.SLOW, plan=list(attempt.plan), plan_words=list(attempt.plan_words),
-                plan_cost=float(attempt.validation.cost) if attempt.validation
-                and attempt.validation.cost is not None else None,
-                planner_config=solve.config if solve else None, rounds_used=rounds,
-            )
+            done = await store_success(session, job_id=job_id, owner=owner, attempt=attempt,
+                                       system=DBSystem.SLOW, rounds_used=rounds)
             await session.commit()
             return JobStatus.SUCCEEDED if done else None
         if attempt.failure_reason is FailureReason.CANCELLED:

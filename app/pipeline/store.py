@@ -100,6 +100,22 @@ def write_attempt(
 store_attempt = on_async(write_attempt)
 
 
+def write_success(session: Session, *, job_id: str, owner: str, attempt: Attempt,
+                  system: DBSystem, rounds_used: int | None = None) -> Job | None:
+    """Finish the job as succeeded with the attempt's validated plan (None: the job was
+    already final, or no longer ``owner``'s)."""
+    validation = attempt.validation
+    return jobs_sync.finish_job(
+        session, job_id=job_id, owner=owner, status=JobStatus.SUCCEEDED, system=system,
+        plan=list(attempt.plan), plan_words=list(attempt.plan_words),
+        plan_cost=float(validation.cost) if validation and validation.cost is not None else None,
+        planner_config=attempt.solve.config if attempt.solve else None, rounds_used=rounds_used,
+    )
+
+
+store_success = on_async(write_success)
+
+
 def settle_fast_attempt(session: Session, *, job_id: str, attempt: Attempt,
                         owner: str) -> Job | None:
     """Store the fast path's attempt and settle its job: finished (succeeded, or cancelled when
@@ -107,14 +123,8 @@ def settle_fast_attempt(session: Session, *, job_id: str, attempt: Attempt,
     the job was handed on, or was no longer ``owner``'s to finish."""
     write_attempt(session, job_id=job_id, attempt=attempt, parent_revision_id=None)
     if attempt.succeeded:
-        validation = attempt.validation
-        return jobs_sync.finish_job(
-            session, job_id=job_id, owner=owner, status=JobStatus.SUCCEEDED,
-            system=DBSystem.FAST, plan=list(attempt.plan), plan_words=list(attempt.plan_words),
-            plan_cost=(float(validation.cost) if validation and validation.cost is not None
-                       else None),
-            planner_config=attempt.solve.config if attempt.solve else None,
-        )
+        return write_success(session, job_id=job_id, owner=owner, attempt=attempt,
+                             system=DBSystem.FAST)
     if attempt.failure_reason is FailureReason.CANCELLED:
         return jobs_sync.finish_job(
             session, job_id=job_id, owner=owner, status=JobStatus.CANCELLED,
