@@ -64,8 +64,7 @@ async def test_work_is_committed_and_its_result_returned(
     job = await transactions.run(create, task="stack b1 on b2")
     assert job.task == "stack b1 on b2" and job.version == 1  # readable after the commit
     # SQLite files run in a worker thread, PostgreSQL on the event loop's thread.
-    assert transactions.in_thread is url.startswith("sqlite")
-    assert (threads[0] != threading.current_thread().name) is transactions.in_thread
+    assert (threads[0] != threading.current_thread().name) is url.startswith("sqlite")
     engine = make_engine(url)
     try:
         async with make_sessionmaker(engine)() as session:

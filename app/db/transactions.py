@@ -27,11 +27,6 @@ class Transactions:
         self._sessions = sessions
         self._sync_sessions = sync_sessions
 
-    @property
-    def in_thread(self) -> bool:
-        """Whether work runs in a worker thread on a synchronous engine."""
-        return self._sync_sessions is not None
-
     async def run(self, work: Callable[Concatenate[Session, P], T], /,
                   *args: P.args, **kwargs: P.kwargs) -> T:
         """Run ``work(session, *args, **kwargs)`` and commit; return what it returned."""
