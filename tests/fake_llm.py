@@ -272,6 +272,9 @@ class FakeLLM:
     # --- serving (called on the server's threads) -------------------------------------------
 
     def _handle(self, handler: _Handler) -> None:
+        # A scripted delay runs from here: the fake's own parsing and serialising happen
+        # inside it, so a client's measured latency beyond the delay is the client's own.
+        arrived = time.monotonic()
         length = int(handler.headers.get("Content-Length") or 0)
         raw = handler.rfile.read(length) if length else b""
         try:
@@ -313,10 +316,12 @@ class FakeLLM:
         except Exception as exc:  # a broken test callback must show up, not kill the thread
             _send_json(handler, 500, _error_body(f"fake_llm answer failed: {exc!r}"))
             return
-        if reply.delay_s > 0 and self._stopping.wait(reply.delay_s):
+        response = None if reply.kind == "drop" else _reply_response(reply, body)
+        left = arrived + reply.delay_s - time.monotonic()
+        if (left > 0 and self._stopping.wait(left)) or response is None:
             _drop(handler)
             return
-        _send_reply(handler, reply, body)
+        _send(handler, *response)
 
     def _rejection(self, response_format: str | None) -> dict[str, Any] | None:
         rejected = (response_format == "json_schema" and self.reject_json_schema) or (
@@ -361,8 +366,10 @@ class _Server(ThreadingHTTPServer):
 
 class _Handler(BaseHTTPRequestHandler):
     protocol_version = "HTTP/1.1"
-    # Headers and body go out in two writes; with Nagle on, the client's delayed ACK stalls
-    # every keep-alive response by ~40 ms.
+    # Buffered, so headers and body leave in one write at the flush (a client then reads the
+    # whole answer at once); Nagle off all the same: with it, a response in two segments
+    # waits for the client's delayed ACK, ~40 ms a keep-alive request.
+    wbufsize = 1 << 16
     disable_nagle_algorithm = True
 
     def do_POST(self) -> None:
@@ -445,15 +452,16 @@ def _error_body(message: str, *, param: str | None = None) -> dict[str, Any]:
     return {"error": {"message": message, "type": "invalid_request_error", "param": param}}
 
 
-def _send_reply(handler: _Handler, reply: Reply, body: dict[str, Any]) -> None:
-    if reply.kind == "drop":
-        _drop(handler)
-        return
+_Response = tuple[int, bytes, str, Mapping[str, str]]
+"""Status, body, content type and extra headers of an answer, ready to send."""
+
+
+def _reply_response(reply: Reply, body: dict[str, Any]) -> _Response:
+    """What a content or error reply sends (a dropped one sends nothing)."""
     if reply.kind == "error":
         headers = {"Retry-After": reply.retry_after} if reply.retry_after is not None else {}
         content_type = "application/json" if reply.body.lstrip().startswith("{") else "text/plain"
-        _send(handler, reply.status, reply.body.encode(), content_type, headers)
-        return
+        return reply.status, reply.body.encode(), content_type, headers
     if reply.usage is not None:
         prompt_tokens, completion_tokens = reply.usage
     else:
@@ -477,7 +485,7 @@ def _send_reply(handler: _Handler, reply: Reply, body: dict[str, Any]) -> None:
             "total_tokens": prompt_tokens + completion_tokens,
         },
     }
-    _send_json(handler, reply.status, completion)
+    return reply.status, json.dumps(completion).encode(), "application/json", {}
 
 
 def _send_json(handler: _Handler, status: int, payload: Any) -> None:
