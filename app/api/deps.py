@@ -41,9 +41,10 @@ class Caller:
     key_id: str | None
 
 
-async def get_caller(request: Request, resources: ResourcesDep, session: SessionDep) -> Caller:
+async def get_caller(request: Request, resources: ResourcesDep) -> Caller:
     """Identify the caller by its Bearer key. With no keys defined at all the server runs open,
-    which ``duplex serve`` only allows on loopback."""
+    which ``duplex serve`` only allows on loopback. The database is asked only when the key
+    cache does not know the answer, in a session of its own: most requests then need none."""
     header = request.headers.get("authorization", "")
     cache = resources.keys
     if header:
@@ -54,7 +55,8 @@ async def get_caller(request: Request, resources: ResourcesDep, session: Session
                                headers={"WWW-Authenticate": "Bearer"})
         known, cached = cache.get_key(secret)
         if not known:
-            row = await repo.find_api_key(session, secret)
+            async with resources.sessions() as session:
+                row = await repo.find_api_key(session, secret)
             cached = None if row is None else CachedKey(row.id, row.tenant, row.is_admin)
             cache.put_key(secret, cached)
         if cached is None:
@@ -63,7 +65,8 @@ async def get_caller(request: Request, resources: ResourcesDep, session: Session
     else:
         any_keys = cache.any_keys()
         if any_keys is None:
-            any_keys = await repo.has_active_api_keys(session)
+            async with resources.sessions() as session:
+                any_keys = await repo.has_active_api_keys(session)
             cache.put_any_keys(any_keys)
         if any_keys:
             raise Unauthorized("an API key is required", headers={"WWW-Authenticate": "Bearer"})

@@ -10,7 +10,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Header, Request
 from fastapi.responses import JSONResponse
 
-from app.api.deps import Caller, CallerDep, ResourcesDep, SessionDep
+from app.api.deps import Caller, CallerDep, ResourcesDep
 from app.api.disconnect import cancel_on_disconnect
 from app.api.errors import APIError, PayloadTooLarge
 from app.api.schemas import PlanRequest
@@ -21,7 +21,7 @@ from app.db.errors import IdempotencyKeyTakenError
 from app.db.models import Job, new_id
 from app.db.repo import jobs_sync
 from app.logging_setup import job_id_var
-from app.pipeline.domains import resolve_domain
+from app.pipeline.domains import find_domain
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import run_fast
 from app.pipeline.records import Attempt, FailureReason
@@ -116,16 +116,15 @@ def _observe(resources: Resources, attempt: Attempt, elapsed: float) -> None:
 @router.post("/plans", status_code=200, responses={202: {"description": "queued for the slow "
                                                               "system"}})
 async def create_plan(
-    body: PlanRequest, request: Request, resources: ResourcesDep, session: SessionDep,
-    caller: CallerDep,
+    body: PlanRequest, request: Request, resources: ResourcesDep, caller: CallerDep,
     idempotency_key: Annotated[str | None, Header(max_length=255)] = None,
 ) -> JSONResponse:
     settings = resources.settings
     if len(body.task) > settings.max_task_chars:
         raise PayloadTooLarge(f"the task text is {len(body.task)} characters; the limit is "
                               f"{settings.max_task_chars}")
-    spec = await resolve_domain(session, resources.library, domain_id=body.domain,
-                                tenant=caller.tenant)
+    spec = await find_domain(resources.sessions, resources.library, domain_id=body.domain,
+                             tenant=caller.tenant)
     if spec is None:
         raise UnknownDomainError(f"unknown domain '{body.domain}'")
     if idempotency_key:
@@ -133,7 +132,6 @@ async def create_plan(
                                        domain_id=spec.id, body=body)
         if replay is not None:
             return replay
-    await session.close()
     options = body.options
     job_id = new_id()
     job_id_var.set(job_id)

@@ -6,11 +6,11 @@ import asyncio
 
 from fastapi import APIRouter, Request
 
-from app.api.deps import CallerDep, ResourcesDep, SessionDep
+from app.api.deps import CallerDep, ResourcesDep
 from app.api.disconnect import cancel_on_disconnect
 from app.api.errors import APIError
 from app.api.schemas import SolveRequest, SolveResponse, ValidateRequest, ValidateResponse
-from app.pipeline.domains import resolve_domain
+from app.pipeline.domains import find_domain
 from app.planning.domain_spec import DomainSpec
 from app.planning.render import say_failure, say_plan, say_unmet_goals
 from app.planning.solve import SolverLimits, available_configs, solve
@@ -20,15 +20,15 @@ from app.problem_input import PreparedProblem, UnknownDomainError, prepare
 router = APIRouter(prefix="/v1", tags=["planner"])
 
 
-async def _prepare(resources: ResourcesDep, session: SessionDep, caller: CallerDep,
+async def _prepare(resources: ResourcesDep, caller: CallerDep,
                    domain: str | None, domain_pddl: str | None, problem: str
                    ) -> tuple[PreparedProblem, DomainSpec | None]:
     if (domain is None) == (domain_pddl is None):
         raise APIError("send exactly one of 'domain' (an id) and 'domain_pddl'")
     spec = None
     if domain is not None:
-        spec = await resolve_domain(session, resources.library, domain_id=domain,
-                                    tenant=caller.tenant)
+        spec = await find_domain(resources.sessions, resources.library, domain_id=domain,
+                                 tenant=caller.tenant)
         if spec is None:
             raise UnknownDomainError(f"unknown domain '{domain}'")
     return prepare(spec=spec, domain_text=domain_pddl, problem_text=problem), spec
@@ -36,10 +36,9 @@ async def _prepare(resources: ResourcesDep, session: SessionDep, caller: CallerD
 
 @router.post("/solve", response_model=SolveResponse)
 async def solve_problem(body: SolveRequest, request: Request, resources: ResourcesDep,
-                        session: SessionDep, caller: CallerDep) -> SolveResponse:
-    prepared, spec = await _prepare(resources, session, caller, body.domain, body.domain_pddl,
+                        caller: CallerDep) -> SolveResponse:
+    prepared, spec = await _prepare(resources, caller, body.domain, body.domain_pddl,
                                     body.problem_pddl)
-    await session.close()
     config = body.config or prepared.default_config
     if config not in available_configs():
         raise APIError(f"unknown config '{config}'; known: {', '.join(available_configs())}")
@@ -63,9 +62,9 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
 
 
 @router.post("/validate", response_model=ValidateResponse)
-async def validate_plan(body: ValidateRequest, resources: ResourcesDep, session: SessionDep,
+async def validate_plan(body: ValidateRequest, resources: ResourcesDep,
                         caller: CallerDep) -> ValidateResponse:
-    prepared, spec = await _prepare(resources, session, caller, body.domain, body.domain_pddl,
+    prepared, spec = await _prepare(resources, caller, body.domain, body.domain_pddl,
                                     body.problem_pddl)
     plan = body.plan if isinstance(body.plan, str) else list(body.plan)
     verdict = await asyncio.to_thread(validate_texts, prepared.domain_text,

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from sqlalchemy.ext.asyncio import AsyncSession
+from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
 from app.db import repo
 from app.planning.domain_library import DomainLibrary
@@ -21,3 +21,16 @@ async def resolve_domain(
         return None
     # Registered domains were validated when they were stored; parsing again is milliseconds.
     return load_domain(row.pddl, row.yaml)
+
+
+async def find_domain(
+    sessions: async_sessionmaker[AsyncSession], library: DomainLibrary, *, domain_id: str,
+    tenant: str,
+) -> DomainSpec | None:
+    """``resolve_domain`` for a caller without a session: one is opened only for a registered
+    domain. Built-ins are most requests, and a session costs each one its set-up and close."""
+    builtin = library.get(domain_id)
+    if builtin is not None:
+        return builtin
+    async with sessions() as session:
+        return await resolve_domain(session, library, domain_id=domain_id, tenant=tenant)
