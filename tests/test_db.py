@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from sqlalchemy import delete, insert, select
+from sqlalchemy import delete, insert, inspect, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
@@ -250,6 +250,25 @@ async def test_lease_expiry_lets_another_worker_take_over(factory: Factory) -> N
     assert loaded.status is JobStatus.FAILED and loaded.failure_reason == "rounds_exhausted"
     assert loaded.lease_owner is None and loaded.finished_at == T0 + timedelta(seconds=41)
     assert loaded.started_at == T0  # the first claim's start is kept
+
+
+async def test_finishing_refreshes_the_sessions_own_copy_of_the_job(factory: Factory) -> None:
+    # The slow system loads a job, then finishes it in the same session: what it reads from
+    # its copy afterwards must be the final state, not the one it loaded.
+    job = await _new_job(factory, now=T0)
+    async with factory() as session:
+        assert await repo.claim_job(session, job_id=job.id, owner="w", lease_s=60, now=T0)
+        held = await repo.load_job(session, job_id=job.id)
+        assert held is not None and held.status is JobStatus.RUNNING
+        finished = await repo.finish_job(session, job_id=job.id, owner="w",
+                                         status=JobStatus.SUCCEEDED, plan=["(pick-up b1)"], now=T0)
+        assert finished is not None and finished is not held
+        # Expired: its next read loads the row again (in async code, an explicit refresh).
+        assert inspect(held).expired
+        await session.refresh(held)
+        assert (held.status, held.plan) == (JobStatus.SUCCEEDED, ["(pick-up b1)"])
+        assert held.version == finished.version and held.lease_owner is None
+        await session.commit()
 
 
 async def test_stale_jobs_waits_out_the_queued_grace(factory: Factory) -> None:

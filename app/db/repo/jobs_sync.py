@@ -9,17 +9,30 @@ from __future__ import annotations
 
 import functools
 from datetime import datetime, timedelta
-from typing import Any
+from typing import Any, cast
 
-from sqlalchemy import BindParameter, ColumnElement, and_, bindparam, func, or_, select, update
+from sqlalchemy import (
+    BindParameter,
+    ColumnElement,
+    Table,
+    and_,
+    bindparam,
+    func,
+    or_,
+    select,
+    update,
+)
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
+from sqlalchemy.orm.util import identity_key
 from sqlalchemy.sql.dml import ReturningUpdate
 
 from app.db.enums import FINAL_STATUSES, FailureReason, JobStatus, System
 from app.db.errors import IdempotencyKeyTakenError
 from app.db.models import Job, new_id
 from app.db.types import utcnow
+
+_JOBS = cast(Table, Job.__table__)
 
 
 def _bump(now: datetime) -> dict[str, Any]:
@@ -217,8 +230,9 @@ def finish_job(
     now: datetime | None = None,
 ) -> Job | None:
     """Put a job in its final state with its result, and drop its lease; return the job as
-    updated. None when the job is already final, or (``owner`` given) no longer held by
-    ``owner``: a final state is never overwritten."""
+    updated (a copy outside the session; any copy the session holds is expired). None when
+    the job is already final, or (``owner`` given) no longer held by ``owner``: a final state
+    is never overwritten."""
     if status not in FINAL_STATUSES:
         raise ValueError(f"{status!r} is not a final status")
     statement = _finish_statement(owner is not None, system is not None, rounds_used is not None)
@@ -229,7 +243,13 @@ def finish_job(
         "f_plan_cost": plan_cost, "f_planner_config": planner_config, "f_system": system,
         "f_rounds_used": rounds_used,
     }
-    return session.scalars(statement, parameters).one_or_none()
+    row = session.connection().execute(statement, parameters).one_or_none()
+    if row is None:
+        return None
+    held = session.identity_map.get(identity_key(Job, job_id))
+    if held is not None:
+        session.expire(held)
+    return Job(**row._mapping)
 
 
 _FINISH_SETS = ("status", "failure_reason", "failure_message", "plan", "plan_words", "plan_cost",
@@ -238,32 +258,30 @@ _FINISH_SETS = ("status", "failure_reason", "failure_message", "plan", "plan_wor
 
 @functools.cache
 def _finish_statement(by_owner: bool, sets_system: bool,
-                      sets_rounds: bool) -> ReturningUpdate[Job]:
+                      sets_rounds: bool) -> ReturningUpdate[Any]:
     """``finish_job``'s UPDATE ... RETURNING, built once per shape with every value a bound
-    parameter: the fast path ends with it, and building it anew cost more than running it."""
-    columns = Job.__table__.c
+    parameter: the fast path ends with it, and building it anew cost more than running it. A
+    Core statement on the table: the ORM's bulk-update path costs about twice the statement."""
+    columns = _JOBS.c
 
     def param(name: str) -> BindParameter[Any]:
         column = "started_at" if name == "now" else name
         return bindparam(f"f_{name}", type_=columns[column].type)
 
-    where = [Job.id == param("id"), Job.status.not_in(FINAL_STATUSES)]
+    where = [columns.id == param("id"), columns.status.not_in(FINAL_STATUSES)]
     if by_owner:
-        where.append(Job.lease_owner == bindparam("f_owner", type_=columns["lease_owner"].type))
+        where.append(columns.lease_owner == bindparam("f_owner", type_=columns.lease_owner.type))
     values: dict[str, Any] = {name: param(name) for name in _FINISH_SETS}
     values |= {
         "lease_owner": None, "lease_expires_at": None, "finished_at": param("now"),
-        "started_at": func.coalesce(Job.started_at, param("now")),
-        "version": Job.version + 1, "updated_at": param("now"),
+        "started_at": func.coalesce(columns.started_at, param("now")),
+        "version": columns.version + 1, "updated_at": param("now"),
     }
     if sets_system:
         values["system"] = param("system")
     if sets_rounds:
         values["rounds_used"] = param("rounds_used")
-    return (
-        update(Job).where(*where).values(**values).returning(Job)
-        .execution_options(synchronize_session=False, populate_existing=True)
-    )
+    return update(_JOBS).where(*where).values(**values).returning(*columns)
 
 
 def request_cancel(
