@@ -10,6 +10,7 @@ import importlib.util
 import math
 import os
 import subprocess
+import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -373,6 +374,38 @@ def test_output_is_bounded_and_keeps_the_tail() -> None:
     long = "x" * OUTPUT_TAIL_BYTES + "the end\n"
     kept = solve_module._tail_text(long, "")
     assert len(kept.encode()) == OUTPUT_TAIL_BYTES and kept.endswith("the end\n")
+
+
+CHATTY = (
+    "import sys\n"
+    "for n in range(30000):\n"
+    "    print(f'line {n} ' + 'x' * 90, flush=n % 100 == 0)\n"
+    "print('the end')\n"
+    "sys.stderr.write('e' * 200_000 + 'last error')\n"
+)
+"""About 3 MB on stdout and 200 KB on stderr: far more than a pipe holds."""
+
+
+@pytest.mark.parametrize("pidfd", [True, False], ids=["pidfd", "polling"])
+def test_a_component_that_writes_a_lot_neither_blocks_nor_keeps_it_all(
+    pidfd: bool, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    if not pidfd:
+        def no_pidfd(pid: int) -> int:
+            raise OSError("pidfd_open is not allowed here")
+
+        monkeypatch.setattr(solve_module.os, "pidfd_open", no_pidfd)
+    started = time.monotonic()
+    run = solve_module._run_component(
+        "chatty", (sys.executable, "-c", CHATTY), work=tmp_path,
+        stdin_name=None, deadline=time.monotonic() + 30, cancel=None,
+    )
+    assert run.stop is solve_module._Stop.EXITED and run.exit_code == 0
+    assert time.monotonic() - started < 10  # nowhere near the deadline: it never stalled
+    assert run.stdout.endswith("the end\n") and run.stderr.endswith("last error")
+    assert len(run.stdout.encode()) == OUTPUT_TAIL_BYTES
+    assert len(run.stderr.encode()) == OUTPUT_TAIL_BYTES
+    assert list(tmp_path.iterdir()) == []  # the output went through pipes, not files
 
 
 def test_planner_paths_and_version() -> None:

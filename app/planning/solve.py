@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import enum
+import fcntl
 import functools
 import importlib.util
 import math
@@ -37,9 +38,14 @@ from app.planning.planner_configs import CONFIGS, DEFAULT_CONFIG, PlannerConfig,
 # Raw planner output kept in a result, per stream; the tail is kept because that is where the
 # outcome and the error are printed.
 OUTPUT_TAIL_BYTES = 64 * 1024
-# How often a waiting solve looks at ``cancel``: the service expects a cancelled solve to be
-# gone within about 0.2 s. A process exit wakes the wait at once (pidfd), not on this tick.
-CANCEL_POLL_S = 0.02
+_READ_BYTES = 64 * 1024
+# How often a waiting solve looks at ``cancel`` and reads the planner's output: the service
+# expects a cancelled solve to be gone within about 0.2 s. A process exit wakes the wait at
+# once (pidfd), not on this tick.
+POLL_S = 0.02
+# Kernel buffer asked for each output pipe (Linux caps it at fs.pipe-max-size, 1 MiB by
+# default): output between two ticks waits there.
+_PIPE_BYTES = 1 << 20
 # Quoted planner reasons are cut to this so a message stays one readable line.
 REASON_CHARS = 300
 
@@ -245,7 +251,45 @@ def _kill_group(pgid: int) -> None:
         os.killpg(pgid, signal.SIGKILL)
 
 
-def _await_exit(pid: int, deadline: float, cancel: threading.Event | None) -> _Stop:
+class _PipeTail:
+    """The read end of a child's stdout or stderr, keeping only the last OUTPUT_TAIL_BYTES.
+
+    A pipe instead of a file: no file to create, read back and delete per stream (about 0.3 ms
+    a solve), and no disk filled by a chatty search. It is read on the waiting loop's tick, not
+    on every write (the search flushes each line): a large pipe buffer holds what comes in
+    between, and a child that fills it only waits for the next tick.
+    """
+
+    def __init__(self, fd: int) -> None:
+        self.fd = fd
+        self.open = True
+        self._data = bytearray()
+        os.set_blocking(fd, False)
+        with contextlib.suppress(AttributeError, OSError):  # Linux only; capped by the system
+            fcntl.fcntl(fd, fcntl.F_SETPIPE_SZ, _PIPE_BYTES)
+
+    def drain(self) -> None:
+        """Read what is there without waiting (a process that outlived the group's kill for a
+        moment must not hold us up)."""
+        while self.open:
+            try:
+                chunk = os.read(self.fd, _READ_BYTES)
+            except BlockingIOError:
+                return
+            if not chunk:
+                self.open = False
+                return
+            self._data += chunk
+            if len(self._data) > 2 * OUTPUT_TAIL_BYTES:
+                del self._data[:-OUTPUT_TAIL_BYTES]
+
+    def text(self) -> str:
+        return bytes(self._data[-OUTPUT_TAIL_BYTES:]).decode("utf-8", errors="replace")
+
+
+def _await_exit(
+    pid: int, deadline: float, cancel: threading.Event | None, tails: tuple[_PipeTail, ...]
+) -> _Stop:
     # Waits without reaping, so the group id stays taken (by the zombie leader) until we have
     # killed the group: it can never name another process's group.
     try:
@@ -258,37 +302,26 @@ def _await_exit(pid: int, deadline: float, cancel: threading.Event | None) -> _S
     backoff = 0.001
     try:
         while True:
+            for tail in tails:
+                tail.drain()
             if cancel is not None and cancel.is_set():
                 return _Stop.CANCELLED
             left = deadline - time.monotonic()
             if left <= 0:
                 return _Stop.TIMED_OUT
-            step = min(left, CANCEL_POLL_S) if cancel is not None else left
+            step = min(left, POLL_S)
             if pidfd is not None:
                 if poller.poll(math.ceil(step * 1000)):
                     return _Stop.EXITED
                 continue
             if os.waitid(os.P_PID, pid, os.WEXITED | os.WNOHANG | os.WNOWAIT) is not None:
                 return _Stop.EXITED
+            # No exit event to wake us: look again on a growing interval.
             backoff = min(backoff * 2, step)
-            if cancel is not None:
-                cancel.wait(backoff)
-            else:
-                time.sleep(backoff)
+            time.sleep(backoff)
     finally:
         if pidfd is not None:
             os.close(pidfd)
-
-
-def _tail(path: Path) -> str:
-    """Return the last OUTPUT_TAIL_BYTES of a file, decoded leniently."""
-    try:
-        with path.open("rb") as stream:
-            size = stream.seek(0, os.SEEK_END)
-            stream.seek(max(0, size - OUTPUT_TAIL_BYTES))
-            return stream.read().decode("utf-8", errors="replace")
-    except FileNotFoundError:
-        return ""
 
 
 def _run_component(
@@ -300,32 +333,40 @@ def _run_component(
     deadline: float,
     cancel: threading.Event | None,
 ) -> _Run:
-    out_path, err_path = work / f"{name}.out", work / f"{name}.err"
     started = time.monotonic()
     stdin_path = work / stdin_name if stdin_name is not None else os.devnull
-    with (
-        open(stdin_path, "rb") as stdin,
-        out_path.open("wb") as stdout,
-        err_path.open("wb") as stderr,
-    ):
-        try:
-            proc = subprocess.Popen(
-                argv, cwd=work, stdin=stdin, stdout=stdout, stderr=stderr,
-                start_new_session=True,
-            )
-        except OSError as err:  # no interpreter, no fork (process or memory limits)
-            raise PlannerUnavailableError(f"cannot start the {name}: {err}") from err
-    stop = _Stop.TIMED_OUT
+    out_read, out_write = os.pipe()
+    err_read, err_write = os.pipe()
+    tails = (_PipeTail(out_read), _PipeTail(err_read))
     try:
-        stop = _await_exit(proc.pid, deadline, cancel)
+        with open(stdin_path, "rb") as stdin:
+            try:
+                proc = subprocess.Popen(
+                    argv, cwd=work, stdin=stdin, stdout=out_write, stderr=err_write,
+                    start_new_session=True,
+                )
+            except OSError as err:  # no interpreter, no fork (process or memory limits)
+                raise PlannerUnavailableError(f"cannot start the {name}: {err}") from err
+            finally:
+                # Only the child writes: its exit is then the pipes' end of file.
+                os.close(out_write)
+                os.close(err_write)
+        stop = _Stop.TIMED_OUT
+        try:
+            stop = _await_exit(proc.pid, deadline, cancel, tails)
+        finally:
+            # Whatever happened (exit, timeout, cancel, an exception here), nothing of the
+            # group survives: the session leader is its id.
+            _kill_group(proc.pid)
+            proc.wait()
+        exit_code = proc.returncode if stop is _Stop.EXITED else None
+        wall_s = time.monotonic() - started
+        for tail in tails:
+            tail.drain()  # what came after the last tick
+        return _Run(stop, exit_code, wall_s, tails[0].text(), tails[1].text())
     finally:
-        # Whatever happened (exit, timeout, cancel, an exception here), nothing of the group
-        # survives: the session leader is its id.
-        _kill_group(proc.pid)
-        proc.wait()
-    exit_code = proc.returncode if stop is _Stop.EXITED else None
-    wall_s = time.monotonic() - started
-    return _Run(stop, exit_code, wall_s, _tail(out_path), _tail(err_path))
+        for tail in tails:
+            os.close(tail.fd)
 
 
 def _one_line(text: str) -> str:
