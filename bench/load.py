@@ -52,6 +52,8 @@ import httpx
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from lean_http import Connection, HttpxConnection, Reply, Requester, TransportError  # noqa: E402
+
 from app.config import BUILTIN_DOMAINS_DIR  # noqa: E402  (after the path insert)
 from app.llm.client import LLMClient, LLMConfig  # noqa: E402
 from app.pipeline.prompts import extraction_messages  # noqa: E402
@@ -355,14 +357,14 @@ class JobBook:
         self.etags[job_id] = tag
 
 
-async def _timed_post(client: httpx.AsyncClient, path: str, body: dict[str, Any],
-                      ok: tuple[int, ...], rec: Recorder) -> tuple[httpx.Response, float] | None:
+async def _timed_post(client: Requester, path: str, body: dict[str, Any],
+                      ok: tuple[int, ...], rec: Recorder) -> tuple[Reply, float] | None:
     """POST and time it; a transport error or a status not in ``ok`` is recorded (None)."""
     started = time.perf_counter()
     try:
-        response = await client.post(path, json=body)
-    except httpx.HTTPError as exc:
-        rec.error(f"transport: {type(exc).__name__}: {exc}")
+        response = await client.request("POST", path, json_body=body)
+    except TransportError as exc:
+        rec.error(f"transport: {exc}")
         return None
     elapsed = time.perf_counter() - started
     if response.status_code not in ok:
@@ -371,7 +373,7 @@ async def _timed_post(client: httpx.AsyncClient, path: str, body: dict[str, Any]
     return response, elapsed
 
 
-async def _solve_client(client: httpx.AsyncClient, items: Sequence[Item], order: Iterator[int],
+async def _solve_client(client: Requester, items: Sequence[Item], order: Iterator[int],
                         deadline: float, rec: Recorder) -> None:
     while time.monotonic() < deadline:
         item = items[next(order) % len(items)]
@@ -388,7 +390,7 @@ async def _solve_client(client: httpx.AsyncClient, items: Sequence[Item], order:
             rec.not_succeeded += 1
 
 
-async def _plans_client(client: httpx.AsyncClient, items: Sequence[Item], order: Iterator[int],
+async def _plans_client(client: Requester, items: Sequence[Item], order: Iterator[int],
                         deadline: float, rec: Recorder, jobs: JobBook, llm_delay_s: float) -> None:
     while time.monotonic() < deadline:
         item = items[next(order) % len(items)]
@@ -398,7 +400,7 @@ async def _plans_client(client: httpx.AsyncClient, items: Sequence[Item], order:
             continue
         response, elapsed = sent
         body = response.json()
-        jobs.add(body["id"], response.headers.get("ETag", ""))
+        jobs.add(body["id"], response.headers.get("etag", ""))
         rec.statuses[str(response.status_code)] += 1
         rec.latencies.append(elapsed)
         if response.status_code == 202 or body["status"] != "succeeded":
@@ -420,7 +422,7 @@ def _plan_parts(elapsed: float, timings: dict[str, float], llm_delay_s: float) -
             "outside_pipeline": elapsed - pipeline}
 
 
-async def _poller(client: httpx.AsyncClient, jobs: JobBook, deadline: float, rec: Recorder,
+async def _poller(client: Requester, jobs: JobBook, deadline: float, rec: Recorder,
                   interval_s: float, rng: random.Random) -> None:
     while time.monotonic() < deadline:
         if not jobs.ids:
@@ -429,14 +431,14 @@ async def _poller(client: httpx.AsyncClient, jobs: JobBook, deadline: float, rec
         job_id = rng.choice(jobs.ids)
         started = time.perf_counter()
         try:
-            response = await client.get(f"/v1/jobs/{job_id}",
-                                        headers={"If-None-Match": jobs.etags[job_id]})
-        except httpx.HTTPError as exc:
-            rec.error(f"transport: {type(exc).__name__}: {exc}")
+            response = await client.request("GET", f"/v1/jobs/{job_id}",
+                                            headers={"If-None-Match": jobs.etags[job_id]})
+        except TransportError as exc:
+            rec.error(f"transport: {exc}")
             continue
         elapsed = time.perf_counter() - started
         if response.status_code == 200:
-            jobs.add(job_id, response.headers.get("ETag", ""))
+            jobs.add(job_id, response.headers.get("etag", ""))
         elif response.status_code != 304:
             rec.error(f"{response.status_code}: {response.text}")
             continue
@@ -480,6 +482,13 @@ async def check_jobs(client: httpx.AsyncClient, jobs: JobBook, database_url: str
             "new_rows": rows, "rows_match": rows == len(jobs.ids)}
 
 
+def _requester(kind: str, url: str, client: httpx.AsyncClient) -> Requester:
+    if kind == "httpx":
+        return HttpxConnection(client)
+    address = httpx.URL(url)
+    return Connection(address.host, address.port or 80)
+
+
 async def run_scenario(url: str, scenario: str, items: Sequence[Item], args: argparse.Namespace,
                        database_url: str) -> dict[str, Any]:
     """Drive one scenario for ``args.duration`` seconds and check its jobs afterwards."""
@@ -489,20 +498,28 @@ async def run_scenario(url: str, scenario: str, items: Sequence[Item], args: arg
         rows_before = await count_job_rows(database_url)
         order = itertools.count()
         rec, polls, jobs = Recorder(), Recorder(), JobBook()
+        # Each client task has a connection of its own (a lean one, or the shared httpx
+        # client's), as each of the service's clients would.
+        connections = [_requester(args.http_client, url, client)
+                       for _ in range(args.concurrency + args.pollers)]
         started = time.perf_counter()
         deadline = time.monotonic() + args.duration
         tasks = []
-        for _ in range(args.concurrency):
+        for connection in connections[:args.concurrency]:
             if scenario == "solve":
-                tasks.append(_solve_client(client, items, order, deadline, rec))
+                tasks.append(_solve_client(connection, items, order, deadline, rec))
             else:
-                tasks.append(_plans_client(client, items, order, deadline, rec, jobs,
+                tasks.append(_plans_client(connection, items, order, deadline, rec, jobs,
                                            args.llm_delay))
         if scenario == "plans":
             rng = random.Random(0)
-            tasks += [_poller(client, jobs, deadline, polls, args.poll_interval, rng)
-                      for _ in range(args.pollers)]
-        await asyncio.gather(*tasks)
+            tasks += [_poller(connection, jobs, deadline, polls, args.poll_interval, rng)
+                      for connection in connections[args.concurrency:]]
+        try:
+            await asyncio.gather(*tasks)
+        finally:
+            for connection in connections:
+                await connection.close()
         wall = time.perf_counter() - started
         result: dict[str, Any] = {"scenario": scenario, "concurrency": args.concurrency,
                                   "wall_s": round(wall, 2), **rec.summary(wall)}
@@ -658,6 +675,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     p.add_argument("--redis", metavar="URL", help="arq queue on this Redis (with --postgres)")
     p.add_argument("--workers", type=int, default=0, help="'duplex worker' processes (with --redis)")
     p.add_argument("--keep-db", action="store_true", help="keep the database afterwards")
+    p.add_argument("--http-client", choices=("lean", "httpx"), default="lean",
+                   help="the timed requests' client: 'lean' (bench/lean_http.py) costs the "
+                   "measurement least; 'httpx' as before, for comparison")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--profile", metavar="DIR", type=Path,
                    help="record the server with py-spy during each scenario (DIR/<scenario>.txt, "
@@ -683,6 +703,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                     "python": platform.python_version()},
         "backend": "postgres+redis" if args.redis else ("postgres" if args.postgres else "sqlite"),
         "workers": args.workers, "domains": args.domains, "tasks": len(items),
+        "http_client": args.http_client,
         "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]),
         "cpu_reference_ms": cpu_reference(items),
     }
