@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import gc
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
@@ -72,9 +73,16 @@ def create_app(settings: Settings | None = None, *,
                 await sweep(resources.sessions, resources.queue, queued_grace_s=0)
                 sweeper = asyncio.create_task(_sweeper_loop(resources))
             app.state.resources = resources
+            # What start-up built (modules, the app, the domain library, SQLAlchemy's and
+            # pydantic's caches) lives as long as the process. Frozen, it is left out of the
+            # collector's full passes, which walked all of it (about 60 ms here) in whichever
+            # request happened to trigger one.
+            gc.collect()
+            gc.freeze()
             try:
                 yield
             finally:
+                gc.unfreeze()
                 if sweeper is not None:
                     sweeper.cancel()
 
