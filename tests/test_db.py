@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from sqlalchemy import delete, insert, inspect, select
+from sqlalchemy import delete, event, insert, inspect, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
@@ -176,6 +176,37 @@ async def test_attempt_seq_is_unique_under_concurrent_inserts(factory: Factory) 
                     outcome=AttemptOutcome.FAILED,
                 )
             )
+
+
+async def test_a_transaction_appending_several_rows_locks_the_job_once(factory: Factory) -> None:
+    job = await _new_job(factory)
+    engine = factory.kw["bind"].sync_engine
+    locks: list[str] = []
+
+    def count_locks(conn: Any, cursor: Any, statement: str, *args: Any) -> None:
+        if "FOR UPDATE" in statement:
+            locks.append(statement)
+
+    event.listen(engine, "before_cursor_execute", count_locks)
+    try:
+        async def round_of_history(round_no: int) -> tuple[int, int]:
+            async with factory() as session:
+                revision = await repo.add_revision(session, job_id=job.id, source="mapper",
+                                                   pddl=f"(define (problem p{round_no}))")
+                attempt = await repo.add_attempt(
+                    session, job_id=job.id, system=System.SLOW, round=round_no,
+                    kind="llm_repair", outcome=AttemptOutcome.FAILED, revision_id=revision.id)
+                await session.commit()
+                return revision.seq, attempt.seq
+
+        seqs = await asyncio.gather(*(round_of_history(n) for n in range(1, 7)))
+    finally:
+        event.remove(engine, "before_cursor_execute", count_locks)
+    assert sorted(r for r, _ in seqs) == sorted(a for _, a in seqs) == list(range(1, 7))
+    # PostgreSQL: one FOR UPDATE a transaction, however many rows it appends (SQLite's single
+    # writer needs none).
+    expected = 0 if engine.dialect.name == "sqlite" else 6
+    assert len(locks) == expected
 
 
 async def test_history_of_an_unknown_job_is_refused(factory: Factory) -> None:

@@ -50,6 +50,28 @@ def _next_seq_insert(table: Table) -> ReturningInsert[tuple[str, int]]:
     return insert(table).values(seq=next_seq).returning(table.c.id, table.c.seq)
 
 
+_LOCKED_JOBS = "duplex.locked_jobs"
+"""``session.info`` key: the transaction and the job rows it holds FOR UPDATE."""
+
+
+def _lock_job(session: Session, job_id: str) -> None:
+    """Lock the job's row (FOR UPDATE) for the rest of the transaction, once: a transaction
+    that appends several rows (a revision, an attempt) takes one round trip for it, not one
+    per row."""
+    session.connection()  # begins the transaction if nothing has yet
+    transaction = session.get_nested_transaction() or session.get_transaction()
+    held: tuple[object, set[str]] | None = session.info.get(_LOCKED_JOBS)
+    if held is None or held[0] is not transaction:
+        held = (transaction, set())
+        session.info[_LOCKED_JOBS] = held
+    if job_id in held[1]:
+        return
+    locked = session.execute(select(Job.id).where(Job.id == job_id).with_for_update())
+    if locked.first() is None:
+        raise JobNotFoundError(job_id)
+    held[1].add(job_id)
+
+
 def _insert_with_next_seq(session: Session, table: Table, values: dict[str, Any]) -> Appended:
     """Insert a row whose ``seq`` is 1 + the job's highest so far; return its id and seq.
 
@@ -60,9 +82,7 @@ def _insert_with_next_seq(session: Session, table: Table, values: dict[str, Any]
     """
     job_id = values["job_id"]
     if session.bind is None or session.bind.dialect.name != "sqlite":
-        locked = session.execute(select(Job.id).where(Job.id == job_id).with_for_update())
-        if locked.first() is None:
-            raise JobNotFoundError(job_id)
+        _lock_job(session, job_id)
     try:
         parameters = {"id": new_id(), "seq_job_id": job_id, **values}
         row = session.connection().execute(_next_seq_insert(table), parameters).one()
