@@ -208,6 +208,25 @@ async def test_a_transaction_appending_several_rows_locks_the_job_once(factory: 
     expected = 0 if engine.dialect.name == "sqlite" else 6
     assert len(locks) == expected
 
+    # A transaction that has updated the job already holds its row: no FOR UPDATE at all.
+    locks.clear()
+    event.listen(engine, "before_cursor_execute", count_locks)
+    try:
+        async with factory() as session:
+            assert await repo.claim_job(session, job_id=job.id, owner="w", lease_s=60)
+            attempt = await repo.add_attempt(session, job_id=job.id, system=System.SLOW,
+                                             round=7, kind="llm_repair",
+                                             outcome=AttemptOutcome.FAILED)
+            await session.commit()
+        async with factory() as session:  # a new transaction locks again
+            await repo.add_attempt(session, job_id=job.id, system=System.SLOW, round=8,
+                                   kind="llm_repair", outcome=AttemptOutcome.FAILED)
+            await session.commit()
+    finally:
+        event.remove(engine, "before_cursor_execute", count_locks)
+    assert attempt.seq == 7
+    assert len(locks) == (0 if engine.dialect.name == "sqlite" else 1)
+
 
 async def test_history_of_an_unknown_job_is_refused(factory: Factory) -> None:
     async with factory() as session:

@@ -120,21 +120,26 @@ def settle_fast_attempt(session: Session, *, job_id: str, attempt: Attempt,
                         owner: str) -> Job | None:
     """Store the fast path's attempt and settle its job: finished (succeeded, or cancelled when
     the client hung up) or released for the slow system. Returns the finished job; None when
-    the job was handed on, or was no longer ``owner``'s to finish."""
-    write_attempt(session, job_id=job_id, attempt=attempt, parent_revision_id=None)
+    the job was handed on, or was no longer ``owner``'s to finish.
+
+    The job's row is changed first: on PostgreSQL that UPDATE also holds the row lock the
+    history appends need, which then costs no round trip of its own (``row_locks``)."""
+    finished: Job | None = None
     if attempt.succeeded:
-        return write_success(session, job_id=job_id, owner=owner, attempt=attempt,
-                             system=DBSystem.FAST)
-    if attempt.failure_reason is FailureReason.CANCELLED:
-        return jobs_sync.finish_job(
+        finished = write_success(session, job_id=job_id, owner=owner, attempt=attempt,
+                                 system=DBSystem.FAST)
+    elif attempt.failure_reason is FailureReason.CANCELLED:
+        finished = jobs_sync.finish_job(
             session, job_id=job_id, owner=owner, status=JobStatus.CANCELLED,
             system=DBSystem.FAST, failure_reason=str(FailureReason.CANCELLED),
             failure_message="the client disconnected before the fast path finished",
         )
-    jobs_sync.record_progress(session, job_id=job_id, owner=owner, rounds_used=0,
-                              system=DBSystem.FAST)
-    jobs_sync.release_job(session, job_id=job_id, owner=owner)
-    return None
+    else:
+        jobs_sync.record_progress(session, job_id=job_id, owner=owner, rounds_used=0,
+                                  system=DBSystem.FAST)
+        jobs_sync.release_job(session, job_id=job_id, owner=owner)
+    write_attempt(session, job_id=job_id, attempt=attempt, parent_revision_id=None)
+    return finished
 
 
 def _jsonable(value: object) -> object:

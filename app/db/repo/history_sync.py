@@ -20,6 +20,7 @@ from sqlalchemy.sql.dml import ReturningInsert
 from app.db.enums import AttemptOutcome, FailureReason, System
 from app.db.errors import JobNotFoundError
 from app.db.models import Attempt, DiagnosticRow, Job, LlmCall, ProblemRevision, new_id
+from app.db.repo import row_locks
 from app.db.types import utcnow
 from app.planning.diagnostics import Diagnostic
 
@@ -50,39 +51,16 @@ def _next_seq_insert(table: Table) -> ReturningInsert[tuple[str, int]]:
     return insert(table).values(seq=next_seq).returning(table.c.id, table.c.seq)
 
 
-_LOCKED_JOBS = "duplex.locked_jobs"
-"""``session.info`` key: the transaction and the job rows it holds FOR UPDATE."""
-
-
-def _lock_job(session: Session, job_id: str) -> None:
-    """Lock the job's row (FOR UPDATE) for the rest of the transaction, once: a transaction
-    that appends several rows (a revision, an attempt) takes one round trip for it, not one
-    per row."""
-    session.connection()  # begins the transaction if nothing has yet
-    transaction = session.get_nested_transaction() or session.get_transaction()
-    held: tuple[object, set[str]] | None = session.info.get(_LOCKED_JOBS)
-    if held is None or held[0] is not transaction:
-        held = (transaction, set())
-        session.info[_LOCKED_JOBS] = held
-    if job_id in held[1]:
-        return
-    locked = session.execute(select(Job.id).where(Job.id == job_id).with_for_update())
-    if locked.first() is None:
-        raise JobNotFoundError(job_id)
-    held[1].add(job_id)
-
-
 def _insert_with_next_seq(session: Session, table: Table, values: dict[str, Any]) -> Appended:
     """Insert a row whose ``seq`` is 1 + the job's highest so far; return its id and seq.
 
     The seq is computed inside the INSERT itself (one statement: atomic under SQLite's single
     writer). On PostgreSQL two transactions could still compute the same max, so the job row
-    is locked first (FOR UPDATE); SQLite has no row locks and needs no round trip for one. The
-    UNIQUE(job_id, seq) constraint is the last guard either way.
+    is locked first, once a transaction (``row_locks``); SQLite has no row locks and needs no
+    round trip for one. The UNIQUE(job_id, seq) constraint is the last guard either way.
     """
     job_id = values["job_id"]
-    if session.bind is None or session.bind.dialect.name != "sqlite":
-        _lock_job(session, job_id)
+    row_locks.lock_job(session, job_id)
     try:
         parameters = {"id": new_id(), "seq_job_id": job_id, **values}
         row = session.connection().execute(_next_seq_insert(table), parameters).one()

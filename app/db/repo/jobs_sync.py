@@ -30,6 +30,7 @@ from sqlalchemy.sql.dml import ReturningUpdate
 from app.db.enums import FINAL_STATUSES, FailureReason, JobStatus, System
 from app.db.errors import IdempotencyKeyTakenError
 from app.db.models import Job, new_id
+from app.db.repo import row_locks
 from app.db.types import utcnow
 
 _JOBS = cast(Table, Job.__table__)
@@ -56,7 +57,10 @@ def _update_job(
         .returning(Job.id)
         .execution_options(synchronize_session=False)
     )
-    return session.execute(statement).first() is not None
+    if session.execute(statement).first() is None:
+        return False
+    row_locks.note_updated(session, job_id)
+    return True
 
 
 def _reload(session: Session, *where: ColumnElement[bool]) -> Job | None:
@@ -246,6 +250,7 @@ def finish_job(
     row = session.connection().execute(statement, parameters).one_or_none()
     if row is None:
         return None
+    row_locks.note_updated(session, job_id)
     held = session.identity_map.get(identity_key(Job, job_id))
     if held is not None:
         session.expire(held)
