@@ -18,6 +18,9 @@ service's own overhead: end-to-end time minus the planner time the response repo
 ``/v1/plans``, minus the LLM delay). Above the planner slots (the cores) a request also waits
 for a slot, which shows up as overhead: measure overhead at ``--concurrency 2``, throughput
 higher. For comparison, ``app.planning.solve.solve`` alone on the same problems from 2 threads.
+The clients time their requests with the lean HTTP/1.1 client of ``lean_http.py`` (each with a
+keep-alive connection of its own), so that the overhead is the service's and not the client
+library's; ``--http-client httpx`` measures through httpx instead.
 
     python bench/load.py [--scenario solve plans] [--duration 30] [--concurrency 8] [--json]
 """
