@@ -5,8 +5,11 @@ from __future__ import annotations
 
 import asyncio
 import os
+import sqlite3
 import subprocess
 import sys
+import threading
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -28,6 +31,7 @@ from app.db.migrate import (
     upgrade_to_head,
 )
 from app.db.models import Base
+from app.db.session import set_wal
 
 REPO = Path(__file__).resolve().parents[1]
 TABLES = {
@@ -108,6 +112,39 @@ async def test_concurrent_upgrades_apply_once(fresh_url: str) -> None:
     status = await schema_status(fresh_url)
     assert status.up_to_date
     assert [row[0] for row in await _inspect(fresh_url, versions)] == [status.head]
+
+
+def test_switching_a_new_file_to_wal_waits_for_a_writer(tmp_path: Path) -> None:
+    # SQLite answers "locked" at once, busy timeout or not, when a database in rollback mode is
+    # switched to WAL while another connection writes it: what made concurrent first
+    # migrations fail now and then. set_wal waits for the writer instead.
+    path = tmp_path / "fresh.db"
+    holding, release = threading.Event(), threading.Event()
+
+    def writer() -> None:
+        connection = sqlite3.connect(path, isolation_level=None)
+        connection.execute("CREATE TABLE t (x INTEGER)")
+        connection.execute("BEGIN IMMEDIATE")
+        connection.execute("INSERT INTO t VALUES (1)")
+        holding.set()
+        release.wait(5)
+        connection.execute("COMMIT")
+        connection.close()
+
+    thread = threading.Thread(target=writer)
+    thread.start()
+    assert holding.wait(5)
+    connection = sqlite3.connect(path, isolation_level=None, timeout=30)
+    cursor = connection.cursor()
+    with pytest.raises(sqlite3.OperationalError, match="locked"):
+        cursor.execute("PRAGMA journal_mode=WAL")  # what SQLite does by itself
+    threading.Timer(0.3, release.set).start()
+    started = time.monotonic()
+    set_wal(cursor)
+    assert time.monotonic() - started >= 0.25
+    assert cursor.execute("PRAGMA journal_mode").fetchone() == ("wal",)
+    connection.close()
+    thread.join(5)
 
 
 async def test_downgrade_to_base_and_up_again(fresh_url: str) -> None:

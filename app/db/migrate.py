@@ -24,7 +24,7 @@ from sqlalchemy import Connection, event, text
 from sqlalchemy.ext.asyncio import AsyncEngine, create_async_engine
 from sqlalchemy.pool import ConnectionPoolEntry, NullPool
 
-from app.db.session import SQLITE_BUSY_TIMEOUT_MS, is_sqlite
+from app.db.session import SQLITE_BUSY_TIMEOUT_MS, is_sqlite, set_wal
 
 MIGRATIONS_DIR_ENV = "DUPLEX_MIGRATIONS_DIR"
 """Overrides where the migrations are found (for an install without the source tree)."""
@@ -99,7 +99,7 @@ def _sqlite_migration_connect(
     try:
         cursor.execute("PRAGMA foreign_keys=OFF")
         cursor.execute(f"PRAGMA busy_timeout={SQLITE_BUSY_TIMEOUT_MS}")
-        cursor.execute("PRAGMA journal_mode=WAL")
+        set_wal(cursor)
     finally:
         cursor.close()
     # Let SQLAlchemy, not the sqlite3 module, decide where transactions begin (the module

@@ -5,6 +5,8 @@ No module-level engine: the process's resources object owns the one it makes, an
 
 from __future__ import annotations
 
+import sqlite3
+import time
 from typing import Any
 
 from sqlalchemy import Engine, create_engine, event
@@ -73,6 +75,28 @@ def make_sync_engine(database_url: str) -> Engine | None:
     return engine
 
 
+WAL_RETRY_S = 0.01
+
+
+def set_wal(cursor: Any) -> None:
+    """Put the SQLite database in WAL mode (it stays so: later calls change nothing).
+
+    Switching a database that is still in rollback mode needs it to itself for a moment. While
+    another connection writes it (a migration in another process, on a fresh file), SQLite
+    answers "database is locked" at once, without waiting in its busy handler, since that
+    wait could deadlock. So this waits itself, in short steps, up to the busy timeout.
+    """
+    deadline = time.monotonic() + SQLITE_BUSY_TIMEOUT_MS / 1000
+    while True:
+        try:
+            cursor.execute("PRAGMA journal_mode=WAL")
+            return
+        except sqlite3.OperationalError as exc:
+            if "locked" not in str(exc) or time.monotonic() >= deadline:
+                raise
+        time.sleep(WAL_RETRY_S)
+
+
 def _sqlite_on_connect(dbapi_connection: Any, connection_record: ConnectionPoolEntry) -> None:
     """Turn on foreign keys (off by default in SQLite), WAL (readers never block the writer)
     and a busy timeout, on every new connection."""
@@ -80,7 +104,7 @@ def _sqlite_on_connect(dbapi_connection: Any, connection_record: ConnectionPoolE
     try:
         cursor.execute("PRAGMA foreign_keys=ON")
         cursor.execute(f"PRAGMA busy_timeout={SQLITE_BUSY_TIMEOUT_MS}")
-        cursor.execute("PRAGMA journal_mode=WAL")
+        set_wal(cursor)
         # Safe with WAL (a power cut may lose the last commits, never corrupts the file) and
         # avoids an fsync per commit.
         cursor.execute("PRAGMA synchronous=NORMAL")
