@@ -268,6 +268,15 @@ class _PipeTail:
         with contextlib.suppress(AttributeError, OSError):  # Linux only; capped by the system
             fcntl.fcntl(fd, fcntl.F_SETPIPE_SZ, _PIPE_BYTES)
 
+    @classmethod
+    def open_pipe(cls, opened: contextlib.ExitStack, write_ends: list[int]) -> _PipeTail:
+        """A new pipe: its read end closed with ``opened``, its write end added to
+        ``write_ends`` (for the child; the caller closes it)."""
+        read_end, write_end = os.pipe()
+        opened.callback(os.close, read_end)
+        write_ends.append(write_end)
+        return cls(read_end)
+
     def drain(self) -> None:
         """Read what is there without waiting (a process that outlived the group's kill for a
         moment must not hold us up)."""
@@ -335,22 +344,21 @@ def _run_component(
 ) -> _Run:
     started = time.monotonic()
     stdin_path = work / stdin_name if stdin_name is not None else os.devnull
-    out_read, out_write = os.pipe()
-    err_read, err_write = os.pipe()
-    tails = (_PipeTail(out_read), _PipeTail(err_read))
-    try:
-        with open(stdin_path, "rb") as stdin:
-            try:
-                proc = subprocess.Popen(
-                    argv, cwd=work, stdin=stdin, stdout=out_write, stderr=err_write,
-                    start_new_session=True,
-                )
-            except OSError as err:  # no interpreter, no fork (process or memory limits)
-                raise PlannerUnavailableError(f"cannot start the {name}: {err}") from err
-            finally:
-                # Only the child writes: its exit is then the pipes' end of file.
-                os.close(out_write)
-                os.close(err_write)
+    with contextlib.ExitStack() as opened:
+        stdin = opened.enter_context(open(stdin_path, "rb"))
+        write_ends: list[int] = []
+        opened.callback(_close_all, write_ends)
+        tails = (_PipeTail.open_pipe(opened, write_ends), _PipeTail.open_pipe(opened, write_ends))
+        try:
+            proc = subprocess.Popen(
+                argv, cwd=work, stdin=stdin, stdout=write_ends[0], stderr=write_ends[1],
+                start_new_session=True,
+            )
+        except OSError as err:  # no interpreter, no fork (process or memory limits)
+            raise PlannerUnavailableError(f"cannot start the {name}: {err}") from err
+        finally:
+            # Only the child writes: its exit is then the pipes' end of file.
+            _close_all(write_ends)
         stop = _Stop.TIMED_OUT
         try:
             stop = _await_exit(proc.pid, deadline, cancel, tails)
@@ -364,9 +372,12 @@ def _run_component(
         for tail in tails:
             tail.drain()  # what came after the last tick
         return _Run(stop, exit_code, wall_s, tails[0].text(), tails[1].text())
-    finally:
-        for tail in tails:
-            os.close(tail.fd)
+
+
+def _close_all(fds: list[int]) -> None:
+    """Close the descriptors and empty the list: a second call closes nothing twice."""
+    while fds:
+        os.close(fds.pop())
 
 
 def _one_line(text: str) -> str:
