@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from sqlalchemy import delete, event, insert, inspect, select
+from sqlalchemy import delete, event, insert, inspect, select, text
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
@@ -21,7 +21,7 @@ from app.db.cursor import Cursor, InvalidCursorError, encode_cursor
 from app.db.enums import AttemptOutcome, FailureReason, JobStatus, System
 from app.db.errors import DomainExistsError, IdempotencyKeyTakenError, JobNotFoundError
 from app.db.models import ApiKey, Attempt, Base, Job
-from app.db.session import make_engine, make_sessionmaker
+from app.db.session import is_sqlite, make_engine, make_sessionmaker
 from app.planning.diagnostics import Diagnostic, Severity
 
 T0 = datetime(2026, 1, 2, 3, 4, 5, 678901, tzinfo=UTC)
@@ -226,6 +226,27 @@ async def test_a_transaction_appending_several_rows_locks_the_job_once(factory: 
         event.remove(engine, "before_cursor_execute", count_locks)
     assert attempt.seq == 7
     assert len(locks) == (0 if engine.dialect.name == "sqlite" else 1)
+
+
+async def test_a_pooled_connection_the_server_dropped_is_replaced_unseen(
+    migrated_db_url: str,
+) -> None:
+    if is_sqlite(migrated_db_url):
+        pytest.skip("PostgreSQL's pool: SQLite connects to a file")
+    engine, admin = make_engine(migrated_db_url), make_engine(migrated_db_url)
+    try:
+        async with engine.connect() as connection:
+            first = (await connection.execute(text("SELECT pg_backend_pid()"))).scalar_one()
+        # The pool keeps it; the server drops it, as a restart would.
+        async with admin.connect() as connection:
+            await connection.execute(text("SELECT pg_terminate_backend(:pid)"), {"pid": first})
+        await asyncio.sleep(0.2)
+        async with engine.connect() as connection:  # the checkout's ping sees it and reconnects
+            second = (await connection.execute(text("SELECT pg_backend_pid()"))).scalar_one()
+        assert second != first
+    finally:
+        await engine.dispose()
+        await admin.dispose()
 
 
 async def test_history_of_an_unknown_job_is_refused(factory: Factory) -> None:

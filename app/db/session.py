@@ -11,6 +11,7 @@ from typing import Any
 
 from sqlalchemy import Engine, create_engine, event
 from sqlalchemy.engine import make_url
+from sqlalchemy.exc import DisconnectionError
 from sqlalchemy.ext.asyncio import (
     AsyncEngine,
     AsyncSession,
@@ -18,7 +19,7 @@ from sqlalchemy.ext.asyncio import (
     create_async_engine,
 )
 from sqlalchemy.orm import Session, sessionmaker
-from sqlalchemy.pool import ConnectionPoolEntry, StaticPool
+from sqlalchemy.pool import ConnectionPoolEntry, PoolProxiedConnection, StaticPool
 
 SQLITE_BUSY_TIMEOUT_MS = 30_000
 """How long a SQLite writer waits for another's lock before "database is locked": the API and
@@ -43,14 +44,16 @@ def make_engine(database_url: str, *, echo: bool = False) -> AsyncEngine:
     """Return an async engine for ``database_url`` (``sqlite+aiosqlite`` or
     ``postgresql+asyncpg``), with the connection settings each backend needs."""
     if not is_sqlite(database_url):
-        return create_async_engine(
+        postgres = create_async_engine(
             database_url,
             echo=echo,
-            pool_pre_ping=True,  # a restarted server or dropped connection costs one retry
             pool_size=POSTGRES_POOL_SIZE,
             max_overflow=POSTGRES_MAX_OVERFLOW,
             pool_recycle=POSTGRES_POOL_RECYCLE_S,
         )
+        # A restarted server or a dropped connection costs one retry, not an error.
+        event.listen(postgres.sync_engine, "checkout", _ping_on_checkout)
+        return postgres
     kwargs: dict[str, Any] = {
         # sqlite3's own busy handler (seconds); the PRAGMA below sets the same for clarity.
         "connect_args": {"timeout": SQLITE_BUSY_TIMEOUT_MS / 1000},
@@ -61,6 +64,20 @@ def make_engine(database_url: str, *, echo: bool = False) -> AsyncEngine:
     engine = create_async_engine(database_url, echo=echo, **kwargs)
     event.listen(engine.sync_engine, "connect", _sqlite_on_connect)
     return engine
+
+
+def _ping_on_checkout(dbapi_connection: Any, connection_record: ConnectionPoolEntry,
+                      connection_proxy: PoolProxiedConnection) -> None:
+    """Check a pooled PostgreSQL connection before lending it out, in one round trip: SELECT 1
+    on the simple query protocol (no prepared statement; asyncpg fails on the empty query's
+    answer, which carries no command tag). SQLAlchemy's own ``pool_pre_ping``
+    on asyncpg wraps its ping in a transaction (BEGIN, the ping, ROLLBACK), three round trips
+    before every transaction. A dead connection raises DisconnectionError: the pool drops it
+    and connects anew."""
+    try:
+        dbapi_connection.run_async(lambda connection: connection.execute("SELECT 1"))
+    except Exception as exc:
+        raise DisconnectionError(f"the pooled connection is gone: {exc}") from exc
 
 
 def make_sync_engine(database_url: str) -> Engine | None:
