@@ -25,7 +25,7 @@ from app.pipeline.domains import find_domain
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import run_fast
 from app.pipeline.records import Attempt, FailureReason
-from app.pipeline.store import settle_fast_attempt
+from app.pipeline.store import settle_fast
 from app.planning.domain_spec import DomainSpec
 from app.planning.solve import SolverLimits
 from app.problem_input import UnknownDomainError
@@ -167,8 +167,8 @@ async def create_plan(
     _observe(resources, attempt, elapsed)
 
     hung_up = attempt.failure_reason is FailureReason.CANCELLED
-    job_row = await resources.transactions.run(settle_fast_attempt, job_id=job_id,
-                                               attempt=attempt, owner=resources.instance_id)
+    job_row = await settle_fast(resources.transactions, job_id=job_id, attempt=attempt,
+                                owner=resources.instance_id)
     if job_row is not None:
         if options.webhook_url is not None and resources.slow.notify is not None:
             resources.spawn(resources.slow.notify(job_id))

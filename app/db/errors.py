@@ -32,3 +32,12 @@ class JobNotFoundError(StorageError):
     def __init__(self, job_id: str) -> None:
         super().__init__(f"job {job_id!r} not found")
         self.job_id = job_id
+
+
+class SeqTakenError(StorageError):
+    """A concurrent append took the ``seq`` a history row was given: the transaction is spoilt,
+    and the write should run again in a new one."""
+
+    def __init__(self, job_id: str) -> None:
+        super().__init__(f"a concurrent append to job {job_id!r} took the next seq")
+        self.job_id = job_id

@@ -2,21 +2,26 @@
 
 One attempt row, its problem revision (parent = the previous revision, if the text changed),
 its LLM calls and its diagnostics: the append-only history a dashboard replays. Written once
-against a synchronous ``Session``: async callers use ``store_attempt``; the fast path runs
-``settle_fast_attempt`` whole in one transaction of ``app.db.transactions``.
+against a synchronous ``Session``: async callers use ``store_attempt``; the fast path ends
+with ``settle_fast``, which runs ``settle_fast_attempt`` whole in one transaction of
+``app.db.transactions`` or, on PostgreSQL, the same write as one statement.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from sqlalchemy.orm import Session
 
 from app.db.enums import AttemptOutcome, JobStatus
 from app.db.enums import System as DBSystem
+from app.db.errors import SeqTakenError
 from app.db.models import Job
-from app.db.repo import history_sync, jobs_sync
+from app.db.repo import finish_with_history, history_sync, jobs_sync
 from app.db.repo.bridge import on_async
+from app.db.repo.history_sync import HistoryRows
+from app.db.transactions import Transactions
 from app.pipeline.records import Attempt, FailureReason
 from app.planning.extraction import Extraction
 
@@ -34,28 +39,19 @@ def revision_source(attempt: Attempt) -> str:
     return f"{attempt.kind}_round_{attempt.round}"
 
 
-def write_attempt(
-    session: Session, *, job_id: str, attempt: Attempt, parent_revision_id: str | None,
-) -> StoredAttempt:
-    """Insert the attempt's rows. A problem text identical to an earlier revision of the job is
-    not stored again: the attempt points at the existing revision."""
-    revision_id: str | None = None
-    is_new = False
-    if attempt.problem_pddl is not None:
-        # With no parent the job has no revision yet: nothing to compare against.
-        existing = None if parent_revision_id is None else history_sync.find_revision_by_text(
-            session, job_id=job_id, pddl=attempt.problem_pddl)
-        if existing is not None:
-            revision_id = existing.id
-        else:
-            revision = history_sync.add_revision(
-                session, job_id=job_id, source=revision_source(attempt),
-                pddl=attempt.problem_pddl, round=attempt.round, parent_id=parent_revision_id,
-            )
-            revision_id, is_new = revision.id, True
+def history_rows(*, job_id: str, attempt: Attempt, revision_id: str | None,
+                 parent_revision_id: str | None) -> HistoryRows:
+    """The attempt's rows. ``revision_id`` names a stored revision with the attempt's text;
+    without one, a text makes a new revision (child of ``parent_revision_id``)."""
+    revision: dict[str, Any] | None = None
+    if revision_id is None and attempt.problem_pddl is not None:
+        revision = history_sync.revision_values(
+            job_id=job_id, source=revision_source(attempt), pddl=attempt.problem_pddl,
+            round=attempt.round, parent_id=parent_revision_id,
+        )
+        revision_id = str(revision["id"])
     solve = attempt.solve
-    row = history_sync.add_attempt(
-        session,
+    row = history_sync.attempt_values(
         job_id=job_id,
         system=attempt.system,
         round=attempt.round,
@@ -80,9 +76,9 @@ def write_attempt(
         plan_words=list(attempt.plan_words) or None,
         timings=dict(attempt.timings),
     )
-    for call in attempt.llm_calls:
-        history_sync.add_llm_call(
-            session, job_id=job_id, attempt_id=row.id,
+    calls = tuple(
+        history_sync.llm_call_values(
+            job_id=job_id, attempt_id=row["id"],
             purpose="extract" if attempt.kind == "fast" else "repair",
             model=call.model, base_url=call.base_url, messages=list(call.messages),
             response_format=call.response_format, raw_response=call.raw_response,
@@ -91,55 +87,137 @@ def write_attempt(
             latency_s=call.latency_s, retries=call.retries, status_code=call.status_code,
             error=call.error,
         )
-    if attempt.diagnostics:
-        history_sync.add_diagnostics(session, job_id=job_id, attempt_id=row.id,
-                                   diagnostics=attempt.diagnostics)
-    return StoredAttempt(row.id, revision_id, is_new)
+        for call in attempt.llm_calls
+    )
+    diagnostics = history_sync.diagnostic_values(job_id=job_id, attempt_id=row["id"],
+                                                 diagnostics=attempt.diagnostics)
+    return HistoryRows(revision, row, calls, tuple(diagnostics))
+
+
+def _stored(rows: HistoryRows) -> StoredAttempt:
+    revision_id = rows.attempt["revision_id"]
+    return StoredAttempt(str(rows.attempt["id"]), None if revision_id is None else str(revision_id),
+                         rows.revision is not None)
+
+
+def write_attempt(
+    session: Session, *, job_id: str, attempt: Attempt, parent_revision_id: str | None,
+) -> StoredAttempt:
+    """Insert the attempt's rows. A problem text identical to an earlier revision of the job is
+    not stored again: the attempt points at the existing revision."""
+    existing = None
+    # With no parent the job has no revision yet: nothing to compare against.
+    if attempt.problem_pddl is not None and parent_revision_id is not None:
+        existing = history_sync.find_revision_by_text(session, job_id=job_id,
+                                                      pddl=attempt.problem_pddl)
+    rows = history_rows(job_id=job_id, attempt=attempt,
+                        revision_id=None if existing is None else existing.id,
+                        parent_revision_id=parent_revision_id)
+    history_sync.insert_history(session, rows)
+    return _stored(rows)
 
 
 store_attempt = on_async(write_attempt)
 
 
-def write_success(session: Session, *, job_id: str, owner: str, attempt: Attempt,
-                  system: DBSystem, rounds_used: int | None = None) -> Job | None:
-    """Finish the job as succeeded with the attempt's validated plan (None: the job was
-    already final, or no longer ``owner``'s)."""
+def success_finish(*, job_id: str, owner: str, attempt: Attempt, system: DBSystem,
+                   rounds_used: int | None = None) -> jobs_sync.Finish:
+    """Finishing the job as succeeded with the attempt's validated plan."""
     validation = attempt.validation
-    return jobs_sync.finish_job(
-        session, job_id=job_id, owner=owner, status=JobStatus.SUCCEEDED, system=system,
+    return jobs_sync.finish_values(
+        job_id=job_id, owner=owner, status=JobStatus.SUCCEEDED, system=system,
         plan=list(attempt.plan), plan_words=list(attempt.plan_words),
         plan_cost=float(validation.cost) if validation and validation.cost is not None else None,
         planner_config=attempt.solve.config if attempt.solve else None, rounds_used=rounds_used,
     )
 
 
+def write_success(session: Session, *, job_id: str, owner: str, attempt: Attempt,
+                  system: DBSystem, rounds_used: int | None = None) -> Job | None:
+    """Finish the job as succeeded with the attempt's validated plan (None: the job was
+    already final, or no longer ``owner``'s)."""
+    return jobs_sync.run_finish(session, success_finish(
+        job_id=job_id, owner=owner, attempt=attempt, system=system, rounds_used=rounds_used))
+
+
 store_success = on_async(write_success)
+
+
+def _fast_finish(job_id: str, attempt: Attempt, owner: str) -> jobs_sync.Finish | None:
+    """How the fast path's attempt finishes its job: succeeded, or cancelled when the client
+    hung up; None when the job goes on to the slow system."""
+    if attempt.succeeded:
+        return success_finish(job_id=job_id, owner=owner, attempt=attempt, system=DBSystem.FAST)
+    if attempt.failure_reason is FailureReason.CANCELLED:
+        return jobs_sync.finish_values(
+            job_id=job_id, owner=owner, status=JobStatus.CANCELLED,
+            system=DBSystem.FAST, failure_reason=str(FailureReason.CANCELLED),
+            failure_message="the client disconnected before the fast path finished",
+        )
+    return None
+
+
+def _fast_rows(job_id: str, attempt: Attempt) -> HistoryRows:
+    # The fast attempt is the job's first: a text is its first revision.
+    return history_rows(job_id=job_id, attempt=attempt, revision_id=None,
+                        parent_revision_id=None)
 
 
 def settle_fast_attempt(session: Session, *, job_id: str, attempt: Attempt,
                         owner: str) -> Job | None:
-    """Store the fast path's attempt and settle its job: finished (succeeded, or cancelled when
-    the client hung up) or released for the slow system. Returns the finished job; None when
-    the job was handed on, or was no longer ``owner``'s to finish.
+    """Store the fast path's attempt and settle its job: finished (``_fast_finish``) or
+    released for the slow system. Returns the finished job; None when the job was handed on,
+    or was no longer ``owner``'s to finish.
 
     The job's row is changed first: on PostgreSQL that UPDATE also holds the row lock the
     history appends need, which then costs no round trip of its own (``row_locks``)."""
+    finish = _fast_finish(job_id, attempt, owner)
     finished: Job | None = None
-    if attempt.succeeded:
-        finished = write_success(session, job_id=job_id, owner=owner, attempt=attempt,
-                                 system=DBSystem.FAST)
-    elif attempt.failure_reason is FailureReason.CANCELLED:
-        finished = jobs_sync.finish_job(
-            session, job_id=job_id, owner=owner, status=JobStatus.CANCELLED,
-            system=DBSystem.FAST, failure_reason=str(FailureReason.CANCELLED),
-            failure_message="the client disconnected before the fast path finished",
-        )
+    if finish is not None:
+        finished = jobs_sync.run_finish(session, finish)
     else:
         jobs_sync.record_progress(session, job_id=job_id, owner=owner, rounds_used=0,
                                   system=DBSystem.FAST)
         jobs_sync.release_job(session, job_id=job_id, owner=owner)
-    write_attempt(session, job_id=job_id, attempt=attempt, parent_revision_id=None)
+    history_sync.insert_history(session, _fast_rows(job_id, attempt))
     return finished
+
+
+@dataclass(frozen=True)
+class _Unwritten:
+    """``finish_fast_in_one_statement`` wrote nothing: settle step by step instead."""
+
+
+def finish_fast_in_one_statement(session: Session, *, job_id: str, attempt: Attempt,
+                                 owner: str) -> Job | _Unwritten:
+    """Finish the job and store the attempt in one PostgreSQL statement
+    (``finish_with_history``); ``_Unwritten`` when the attempt does not finish the job, does
+    not fit one statement, or the job was no longer ``owner``'s (nothing is written then)."""
+    finish = _fast_finish(job_id, attempt, owner)
+    rows = _fast_rows(job_id, attempt)
+    if finish is None or not finish_with_history.fits(session, rows):
+        return _Unwritten()
+    finished = finish_with_history.finish_with_history(session, finish, rows)
+    return _Unwritten() if finished is None else finished
+
+
+async def settle_fast(transactions: Transactions, *, job_id: str, attempt: Attempt,
+                      owner: str) -> Job | None:
+    """``settle_fast_attempt`` at the least cost: on PostgreSQL a finish and its history are
+    one statement, sent without a transaction around it (``run_one_statement``). Whatever that
+    leaves unwritten, and every other case, is settled step by step in a transaction."""
+    if transactions.dialect == "postgresql":
+        try:
+            finished = await transactions.run_one_statement(
+                finish_fast_in_one_statement, job_id=job_id, attempt=attempt, owner=owner)
+        except SeqTakenError:
+            # A concurrent append took the seq (nothing was written): step by step, the
+            # job's lock comes first.
+            finished = _Unwritten()
+        if not isinstance(finished, _Unwritten):
+            return finished
+    return await transactions.run(settle_fast_attempt, job_id=job_id, attempt=attempt,
+                                  owner=owner)
 
 
 def _jsonable(value: object) -> object:

@@ -3,6 +3,8 @@
 A function written once against a ``Session`` serves both worlds: async code awaits it through
 ``AsyncSession.run_sync`` (SQLAlchemy runs it on the async driver), and the fast path calls it
 directly in a worker thread with a synchronous engine (``app.db.transactions``).
+``with_session`` makes a repository function out of a function that builds rows (or a
+statement) and one that sends them, so the builder serves a combined statement as well.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from sqlalchemy.ext.asyncio import AsyncSession
 from sqlalchemy.orm import Session
 
 P = ParamSpec("P")
+R = TypeVar("R")
 T = TypeVar("T")
 
 
@@ -28,4 +31,16 @@ def on_async(
     run.__name__ = work.__name__
     run.__qualname__ = work.__qualname__
     run.__doc__ = work.__doc__
+    return run
+
+
+def with_session(
+    values: Callable[P, R], store: Callable[[Session, R], T], doc: str,
+) -> Callable[Concatenate[Session, P], T]:
+    """``values``' signature with a session first: build the row(s), then ``store`` them."""
+
+    def run(session: Session, /, *args: P.args, **kwargs: P.kwargs) -> T:
+        return store(session, values(*args, **kwargs))
+
+    run.__doc__ = doc
     return run

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from datetime import datetime
 from typing import Any, cast
 
-from sqlalchemy import Table, bindparam, func, insert, select
+from sqlalchemy import BindParameter, ScalarSelect, Table, bindparam, func, insert, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 from sqlalchemy.sql.dml import ReturningInsert
@@ -21,6 +21,7 @@ from app.db.enums import AttemptOutcome, FailureReason, System
 from app.db.errors import JobNotFoundError
 from app.db.models import Attempt, DiagnosticRow, Job, LlmCall, ProblemRevision, new_id
 from app.db.repo import row_locks
+from app.db.repo.bridge import with_session
 from app.db.types import utcnow
 from app.planning.diagnostics import Diagnostic
 
@@ -28,6 +29,7 @@ _ATTEMPTS = cast(Table, Attempt.__table__)
 _REVISIONS = cast(Table, ProblemRevision.__table__)
 _LLM_CALLS = cast(Table, LlmCall.__table__)
 _DIAGNOSTICS = cast(Table, DiagnosticRow.__table__)
+
 
 @dataclass(frozen=True)
 class Appended:
@@ -37,18 +39,23 @@ class Appended:
     seq: int
 
 
-@functools.cache
-def _next_seq_insert(table: Table) -> ReturningInsert[tuple[str, int]]:
-    """INSERT ... RETURNING (id, seq) into ``table``, whose ``seq`` is 1 + the job's highest so
-    far (the job given by the ``seq_job_id`` parameter: ``job_id`` names the column). A Core
-    statement on the table, compiled once: the ORM's bulk-insert machinery costs several times
-    the statement itself, and nothing needs the row as an ORM object."""
-    next_seq = (
+def next_seq(table: Table, job_id: BindParameter[str]) -> ScalarSelect[int]:
+    """1 + the job's highest ``seq`` in ``table`` so far, as a subquery."""
+    return (
         select(func.coalesce(func.max(table.c.seq), 0) + 1)
-        .where(table.c.job_id == bindparam("seq_job_id"))
+        .where(table.c.job_id == job_id)
         .scalar_subquery()
     )
-    return insert(table).values(seq=next_seq).returning(table.c.id, table.c.seq)
+
+
+@functools.cache
+def _next_seq_insert(table: Table) -> ReturningInsert[tuple[str, int]]:
+    """INSERT ... RETURNING (id, seq) into ``table``, numbered ``next_seq`` for the job given by
+    the ``seq_job_id`` parameter (``job_id`` names the column). A Core statement on the table,
+    compiled once: the ORM's bulk-insert machinery costs several times the statement itself,
+    and nothing needs the row as an ORM object."""
+    seq = next_seq(table, bindparam("seq_job_id", type_=table.c.job_id.type))
+    return insert(table).values(seq=seq).returning(table.c.id, table.c.seq)
 
 
 def _insert_with_next_seq(session: Session, table: Table, values: dict[str, Any]) -> Appended:
@@ -62,7 +69,7 @@ def _insert_with_next_seq(session: Session, table: Table, values: dict[str, Any]
     job_id = values["job_id"]
     row_locks.lock_job(session, job_id)
     try:
-        parameters = {"id": new_id(), "seq_job_id": job_id, **values}
+        parameters = {"seq_job_id": job_id, **values}
         row = session.connection().execute(_next_seq_insert(table), parameters).one()
         return Appended(str(row.id), int(row.seq))
     except IntegrityError as exc:
@@ -71,8 +78,7 @@ def _insert_with_next_seq(session: Session, table: Table, values: dict[str, Any]
         raise
 
 
-def add_attempt(
-    session: Session,
+def attempt_values(
     *,
     job_id: str,
     system: System,
@@ -94,43 +100,39 @@ def add_attempt(
     started_at: datetime | None = None,
     finished_at: datetime | None = None,
     timings: dict[str, Any] | None = None,
-) -> Appended:
-    """Append a finished attempt to the job's history, numbered next (seq 1, 2, ...)."""
+) -> dict[str, Any]:
+    """A finished attempt's row, with a new id; ``seq`` is left to the insert."""
     now = utcnow()
-    return _insert_with_next_seq(
-        session,
-        _ATTEMPTS,
-        {
-            "job_id": job_id,
-            "system": system,
-            "round": round,
-            "kind": kind,
-            "outcome": outcome,
-            "extractor": extractor,
-            "model": model,
-            "extraction": extraction,
-            "checked_extraction": checked_extraction,
-            "planner_outcome": planner_outcome,
-            "planner_output": planner_output,
-            "plan": plan,
-            "validation": validation,
-            "failure_reason": None if failure_reason is None else str(failure_reason),
-            "failure_message": failure_message,
-            "plan_words": plan_words,
-            "revision_id": revision_id,
-            "started_at": started_at or now,
-            "finished_at": finished_at or now,
-            "timings": timings,
-        },
-    )
+    return {
+        "id": new_id(),
+        "job_id": job_id,
+        "system": system,
+        "round": round,
+        "kind": kind,
+        "outcome": outcome,
+        "extractor": extractor,
+        "model": model,
+        "extraction": extraction,
+        "checked_extraction": checked_extraction,
+        "planner_outcome": planner_outcome,
+        "planner_output": planner_output,
+        "plan": plan,
+        "validation": validation,
+        "failure_reason": None if failure_reason is None else str(failure_reason),
+        "failure_message": failure_message,
+        "plan_words": plan_words,
+        "revision_id": revision_id,
+        "started_at": started_at or now,
+        "finished_at": finished_at or now,
+        "timings": timings,
+    }
 
 
 def pddl_sha256(pddl: str) -> str:
     return hashlib.sha256(pddl.encode("utf-8")).hexdigest()
 
 
-def add_revision(
-    session: Session,
+def revision_values(
     *,
     job_id: str,
     source: str,
@@ -138,21 +140,19 @@ def add_revision(
     round: int = 0,
     parent_id: str | None = None,
     now: datetime | None = None,
-) -> Appended:
-    """Append a problem PDDL revision (seq 1, 2, ... within the job), with its parent."""
-    return _insert_with_next_seq(
-        session,
-        _REVISIONS,
-        {
-            "job_id": job_id,
-            "parent_id": parent_id,
-            "source": source,
-            "round": round,
-            "pddl": pddl,
-            "sha256": pddl_sha256(pddl),
-            "created_at": now or utcnow(),
-        },
-    )
+) -> dict[str, Any]:
+    """A problem PDDL revision's row, with a new id and its parent; ``seq`` is left to the
+    insert."""
+    return {
+        "id": new_id(),
+        "job_id": job_id,
+        "parent_id": parent_id,
+        "source": source,
+        "round": round,
+        "pddl": pddl,
+        "sha256": pddl_sha256(pddl),
+        "created_at": now or utcnow(),
+    }
 
 
 def find_revision_by_text(
@@ -168,8 +168,7 @@ def find_revision_by_text(
     return session.scalars(statement).first()
 
 
-def add_llm_call(
-    session: Session,
+def llm_call_values(
     *,
     job_id: str,
     purpose: str,
@@ -188,11 +187,10 @@ def add_llm_call(
     status_code: int | None = None,
     error: str | None = None,
     created_at: datetime | None = None,
-) -> str:
-    """Store one LLM call (a plain INSERT, like the other history rows); return its id."""
-    call_id = new_id()
-    session.connection().execute(insert(_LLM_CALLS), {
-        "id": call_id,
+) -> dict[str, Any]:
+    """One LLM call's row, with a new id."""
+    return {
+        "id": new_id(),
         "job_id": job_id,
         "attempt_id": attempt_id,
         "purpose": purpose,
@@ -210,22 +208,19 @@ def add_llm_call(
         "status_code": status_code,
         "error": error,
         "created_at": created_at or utcnow(),
-    })
-    return call_id
+    }
 
 
-def add_diagnostics(
-    session: Session,
+def diagnostic_values(
     *,
     job_id: str,
     diagnostics: Iterable[Diagnostic],
     attempt_id: str | None = None,
     now: datetime | None = None,
-) -> int:
-    """Store diagnostics in the order given (``seq`` keeps it: they share ``created_at``), in
-    one INSERT of many rows; return how many."""
+) -> list[dict[str, Any]]:
+    """Diagnostics' rows in the order given (``seq`` keeps it: they share ``created_at``)."""
     now = now or utcnow()
-    rows = [
+    return [
         {
             "id": new_id(),
             "job_id": job_id,
@@ -240,6 +235,60 @@ def add_diagnostics(
         }
         for index, diagnostic in enumerate(diagnostics)
     ]
+
+
+def insert_attempt(session: Session, row: dict[str, Any]) -> Appended:
+    return _insert_with_next_seq(session, _ATTEMPTS, row)
+
+
+def insert_revision(session: Session, row: dict[str, Any]) -> Appended:
+    return _insert_with_next_seq(session, _REVISIONS, row)
+
+
+def insert_llm_call(session: Session, row: dict[str, Any]) -> str:
+    session.connection().execute(insert(_LLM_CALLS), row)
+    return str(row["id"])
+
+
+def insert_diagnostics(session: Session, rows: list[dict[str, Any]]) -> int:
     if rows:
         session.connection().execute(insert(_DIAGNOSTICS), rows)
     return len(rows)
+
+
+add_attempt = with_session(
+    attempt_values, insert_attempt,
+    "Append a finished attempt to the job's history, numbered next (seq 1, 2, ...).")
+add_revision = with_session(
+    revision_values, insert_revision,
+    "Append a problem PDDL revision (seq 1, 2, ... within the job), with its parent.")
+add_llm_call = with_session(
+    llm_call_values, insert_llm_call,
+    "Store one LLM call (a plain INSERT, like the other history rows); return its id.")
+add_diagnostics = with_session(
+    diagnostic_values, insert_diagnostics,
+    "Store diagnostics in the order given, in one INSERT of many rows; return how many.")
+
+
+@dataclass(frozen=True)
+class HistoryRows:
+    """What one attempt adds to a job's history, as rows with their ids: a new problem
+    revision (None when the attempt has no text, or reuses a stored one), the attempt (whose
+    ``revision_id`` names the revision), and its LLM calls and diagnostics (whose
+    ``attempt_id`` names the attempt)."""
+
+    revision: dict[str, Any] | None
+    attempt: dict[str, Any]
+    llm_calls: tuple[dict[str, Any], ...]
+    diagnostics: tuple[dict[str, Any], ...]
+
+
+def insert_history(session: Session, rows: HistoryRows) -> Appended:
+    """Insert ``rows`` statement by statement, parents first; return the attempt as appended."""
+    if rows.revision is not None:
+        insert_revision(session, rows.revision)
+    appended = insert_attempt(session, rows.attempt)
+    for call in rows.llm_calls:
+        insert_llm_call(session, call)
+    insert_diagnostics(session, list(rows.diagnostics))
+    return appended

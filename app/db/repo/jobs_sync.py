@@ -8,6 +8,7 @@ single conditional UPDATE statement: see the package docstring.
 from __future__ import annotations
 
 import functools
+from dataclasses import dataclass
 from datetime import datetime, timedelta
 from typing import Any, cast
 
@@ -22,6 +23,7 @@ from sqlalchemy import (
     select,
     update,
 )
+from sqlalchemy.engine import Row
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 from sqlalchemy.orm.util import identity_key
@@ -31,6 +33,7 @@ from app.db.enums import FINAL_STATUSES, FailureReason, JobStatus, System
 from app.db.errors import IdempotencyKeyTakenError
 from app.db.models import Job, new_id
 from app.db.repo import row_locks
+from app.db.repo.bridge import with_session
 from app.db.types import utcnow
 
 _JOBS = cast(Table, Job.__table__)
@@ -217,8 +220,16 @@ def record_progress(
     return _update_job(session, job_id, *where, values=values)
 
 
-def finish_job(
-    session: Session,
+@dataclass(frozen=True)
+class Finish:
+    """A job's final UPDATE ... RETURNING with its parameters, ready to run."""
+
+    job_id: str
+    statement: ReturningUpdate[Any]
+    parameters: dict[str, Any]
+
+
+def finish_values(
     *,
     job_id: str,
     status: JobStatus,
@@ -232,11 +243,10 @@ def finish_job(
     planner_config: str | None = None,
     rounds_used: int | None = None,
     now: datetime | None = None,
-) -> Job | None:
-    """Put a job in its final state with its result, and drop its lease; return the job as
-    updated (a copy outside the session; any copy the session holds is expired). None when
-    the job is already final, or (``owner`` given) no longer held by ``owner``: a final state
-    is never overwritten."""
+) -> Finish:
+    """The UPDATE that puts a job in its final state with its result and drops its lease. It
+    matches nothing when the job is already final or (``owner`` given) no longer held by
+    ``owner``: a final state is never overwritten."""
     if status not in FINAL_STATUSES:
         raise ValueError(f"{status!r} is not a final status")
     statement = _finish_statement(owner is not None, system is not None, rounds_used is not None)
@@ -247,14 +257,31 @@ def finish_job(
         "f_plan_cost": plan_cost, "f_planner_config": planner_config, "f_system": system,
         "f_rounds_used": rounds_used,
     }
-    row = session.connection().execute(statement, parameters).one_or_none()
+    return Finish(job_id, statement, parameters)
+
+
+def finished_job(session: Session, finish: Finish, row: Row[Any] | None) -> Job | None:
+    """The job as ``finish`` left it (``row``: what its RETURNING gave; None if it matched
+    nothing), as a copy outside the session; any copy the session holds is expired."""
     if row is None:
         return None
-    row_locks.note_updated(session, job_id)
-    held = session.identity_map.get(identity_key(Job, job_id))
+    row_locks.note_updated(session, finish.job_id)
+    held = session.identity_map.get(identity_key(Job, finish.job_id))
     if held is not None:
         session.expire(held)
     return Job(**row._mapping)
+
+
+def run_finish(session: Session, finish: Finish) -> Job | None:
+    row = session.connection().execute(finish.statement, finish.parameters).one_or_none()
+    return finished_job(session, finish, row)
+
+
+finish_job = with_session(
+    finish_values, run_finish,
+    "Put a job in its final state with its result and drop its lease (``finish_values``); "
+    "return the job as updated (``finished_job``), or None when the job is already final or "
+    "no longer ``owner``'s.")
 
 
 _FINISH_SETS = ("status", "failure_reason", "failure_message", "plan", "plan_words", "plan_cost",
@@ -273,7 +300,10 @@ def _finish_statement(by_owner: bool, sets_system: bool,
         column = "started_at" if name == "now" else name
         return bindparam(f"f_{name}", type_=columns[column].type)
 
-    where = [columns.id == param("id"), columns.status.not_in(FINAL_STATUSES)]
+    # Not NOT IN: its list is an "expanding" parameter, which SQLAlchemy renders into the SQL
+    # text anew at every execution; one comparison per final status is plain parameters.
+    where = [columns.id == param("id"),
+             *(columns.status != status for status in sorted(FINAL_STATUSES))]
     if by_owner:
         where.append(columns.lease_owner == bindparam("f_owner", type_=columns.lease_owner.type))
     values: dict[str, Any] = {name: param(name) for name in _FINISH_SETS}
