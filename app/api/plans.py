@@ -79,7 +79,8 @@ async def _wait_final(resources: Resources, job_id: str, tenant: str, seconds: f
 async def _create_job(resources: Resources, caller: Caller, spec: DomainSpec, body: PlanRequest,
                       job_id: str, idempotency_key: str | None) -> None:
     options = body.options
-    await resources.transactions.run(
+    # One INSERT: on PostgreSQL it goes without BEGIN and COMMIT around it.
+    await resources.transactions.run_one_statement(
         jobs_sync.create_job, tenant=caller.tenant, domain_id=spec.id, task=body.task,
         observation=body.observation, options=options.model_dump(mode="json"),
         idempotency_key=idempotency_key,
