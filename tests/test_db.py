@@ -228,25 +228,69 @@ async def test_a_transaction_appending_several_rows_locks_the_job_once(factory: 
     assert len(locks) == (0 if engine.dialect.name == "sqlite" else 1)
 
 
+@pytest.fixture
+def pings(monkeypatch: pytest.MonkeyPatch) -> list[str]:
+    """The checkout pings sent (SELECT 1 on asyncpg's simple query protocol)."""
+    import asyncpg
+
+    sent: list[str] = []
+    plain_execute = asyncpg.Connection.execute
+
+    async def record(self: Any, query: str, *args: Any, **kwargs: Any) -> Any:
+        if query == "SELECT 1":
+            sent.append(query)
+        return await plain_execute(self, query, *args, **kwargs)
+
+    monkeypatch.setattr(asyncpg.Connection, "execute", record)
+    return sent
+
+
+async def _backend_pid(engine: Any) -> int:
+    async with engine.connect() as connection:
+        return int((await connection.execute(text("SELECT pg_backend_pid()"))).scalar_one())
+
+
 async def test_a_pooled_connection_the_server_dropped_is_replaced_unseen(
-    migrated_db_url: str,
+    migrated_db_url: str, pings: list[str],
 ) -> None:
     if is_sqlite(migrated_db_url):
         pytest.skip("PostgreSQL's pool: SQLite connects to a file")
     engine, admin = make_engine(migrated_db_url), make_engine(migrated_db_url)
     try:
-        async with engine.connect() as connection:
-            first = (await connection.execute(text("SELECT pg_backend_pid()"))).scalar_one()
+        first = await _backend_pid(engine)
         # The pool keeps it; the server drops it, as a restart would.
         async with admin.connect() as connection:
             await connection.execute(text("SELECT pg_terminate_backend(:pid)"), {"pid": first})
         await asyncio.sleep(0.2)
-        async with engine.connect() as connection:  # the checkout's ping sees it and reconnects
-            second = (await connection.execute(text("SELECT pg_backend_pid()"))).scalar_one()
+        pings.clear()
+        # Back in the pool for less than the ping window: the checkout sees the closed socket
+        # without a ping, and connects anew.
+        second = await _backend_pid(engine)
         assert second != first
+        assert pings == []
     finally:
         await engine.dispose()
         await admin.dispose()
+
+
+async def test_only_a_connection_idle_past_the_window_is_pinged(
+    migrated_db_url: str, pings: list[str], monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    if is_sqlite(migrated_db_url):
+        pytest.skip("PostgreSQL's pool: SQLite connects to a file")
+    from app.db import session as db_session
+
+    monkeypatch.setattr(db_session, "POSTGRES_PING_AFTER_IDLE_S", 0.3)
+    engine = make_engine(migrated_db_url)
+    try:
+        first = await _backend_pid(engine)  # a new connection: no ping
+        assert await _backend_pid(engine) == first  # just returned: trusted
+        assert pings == []
+        await asyncio.sleep(0.4)
+        assert await _backend_pid(engine) == first  # idle past the window: pinged, alive
+        assert pings == ["SELECT 1"]
+    finally:
+        await engine.dispose()
 
 
 async def test_history_of_an_unknown_job_is_refused(factory: Factory) -> None:

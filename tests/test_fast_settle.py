@@ -180,7 +180,7 @@ async def test_on_postgresql_a_finish_is_one_statement_without_a_transaction(
     if not setup.postgres:
         pytest.skip("SQLite runs the write step by step in a worker thread")
     job_id = await _held_job(setup)
-    # BEGIN, COMMIT and the checkout's ping go as simple queries, past SQLAlchemy's cursor.
+    # BEGIN, COMMIT and a checkout ping go as simple queries, past SQLAlchemy's cursor.
     simple: list[str] = []
     plain_execute = asyncpg.Connection.execute
 
@@ -193,7 +193,7 @@ async def test_on_postgresql_a_finish_is_one_statement_without_a_transaction(
     finished = await settle_fast(setup.transactions, job_id=job_id, attempt=solved, owner=OWNER)
     assert finished is not None and finished.status is JobStatus.SUCCEEDED
     assert len(statements) == 1 and statements[0].lstrip().startswith("WITH")
-    assert [query.split()[0].upper() for query in simple] == ["SELECT"]  # the ping alone
+    assert set(simple) <= {"SELECT 1"}  # no BEGIN, no COMMIT: a checkout ping at most
     # Committed: another connection sees the job finished and its history.
     engine = make_engine(setup.url)
     try:

@@ -29,6 +29,13 @@ POSTGRES_POOL_SIZE = 10
 POSTGRES_MAX_OVERFLOW = 10
 POSTGRES_POOL_RECYCLE_S = 1800
 """Recycle connections before typical server/proxy idle cut-offs drop them under us."""
+POSTGRES_PING_AFTER_IDLE_S = 0.5
+"""A pooled connection idle longer than this is pinged at checkout; one back in the pool for
+less is trusted, as HikariCP's alive-bypass window does (500 ms there too). A server that
+closed the connection meanwhile is seen without a ping (``_check_on_checkout``)."""
+
+_RETURNED_AT = "duplex.returned_at"
+"""``ConnectionPoolEntry.info`` key: when the connection was made or last checked in."""
 
 
 def is_sqlite(database_url: str) -> bool:
@@ -52,7 +59,10 @@ def make_engine(database_url: str, *, echo: bool = False) -> AsyncEngine:
             pool_recycle=POSTGRES_POOL_RECYCLE_S,
         )
         # A restarted server or a dropped connection costs one retry, not an error.
-        event.listen(postgres.sync_engine, "checkout", _ping_on_checkout)
+        pool_events = postgres.sync_engine
+        event.listen(pool_events, "connect", _note_returned)
+        event.listen(pool_events, "checkin", _note_returned)
+        event.listen(pool_events, "checkout", _check_on_checkout)
         return postgres
     kwargs: dict[str, Any] = {
         # sqlite3's own busy handler (seconds); the PRAGMA below sets the same for clarity.
@@ -66,14 +76,27 @@ def make_engine(database_url: str, *, echo: bool = False) -> AsyncEngine:
     return engine
 
 
-def _ping_on_checkout(dbapi_connection: Any, connection_record: ConnectionPoolEntry,
-                      connection_proxy: PoolProxiedConnection) -> None:
-    """Check a pooled PostgreSQL connection before lending it out, in one round trip: SELECT 1
-    on the simple query protocol (no prepared statement; asyncpg fails on the empty query's
-    answer, which carries no command tag). SQLAlchemy's own ``pool_pre_ping``
-    on asyncpg wraps its ping in a transaction (BEGIN, the ping, ROLLBACK), three round trips
-    before every transaction. A dead connection raises DisconnectionError: the pool drops it
-    and connects anew."""
+def _note_returned(dbapi_connection: Any, connection_record: ConnectionPoolEntry) -> None:
+    connection_record.info[_RETURNED_AT] = time.monotonic()
+
+
+def _check_on_checkout(dbapi_connection: Any, connection_record: ConnectionPoolEntry,
+                       connection_proxy: PoolProxiedConnection) -> None:
+    """Make sure a pooled PostgreSQL connection is alive before lending it out; raise
+    DisconnectionError when it is not (the pool drops it and connects anew).
+
+    A server that ends a connection (restart, crash, ``pg_terminate_backend``) closes its
+    socket, and asyncpg marks the connection closed as soon as the event loop reads that: no
+    round trip is needed to see it. A connection that sat idle longer than
+    ``POSTGRES_PING_AFTER_IDLE_S`` is pinged as well, for drops nobody announced (a proxy or a
+    firewall cutting idle links). The ping is SELECT 1 on the simple query protocol, one round
+    trip (SQLAlchemy's ``pool_pre_ping`` on asyncpg wraps its ping in BEGIN and ROLLBACK);
+    asyncpg fails on the empty query's answer, which carries no command tag."""
+    if dbapi_connection.driver_connection.is_closed():
+        raise DisconnectionError("the server closed the pooled connection")
+    returned_at = connection_record.info.get(_RETURNED_AT)
+    if returned_at is not None and time.monotonic() - returned_at < POSTGRES_PING_AFTER_IDLE_S:
+        return
     try:
         dbapi_connection.run_async(lambda connection: connection.execute("SELECT 1"))
     except Exception as exc:
