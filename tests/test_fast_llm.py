@@ -295,3 +295,30 @@ async def test_an_unreachable_llm_is_an_extraction_error_not_a_crash(
         attempt = await fast(llm, spec, "Put b1 on b2.")
     assert attempt.failure_reason is FailureReason.EXTRACTION_ERROR
     assert attempt.llm_calls[0].status_code is None
+
+
+async def test_the_fast_path_says_when_it_first_waits(
+    library: DomainLibrary, fake_llm: FakeLLM, client: LLMClient,
+) -> None:
+    """``on_waiting``: at the LLM request's send (long before the answer), and before the
+    planner when the offline extractor needed no call."""
+    spec, suite, task = _one_task(library, "blocksworld", "llmp/blocksworld", "p01")
+    fake_llm.queue(Reply.json(answer_for(spec, suite, task), delay_s=0.5))
+    loop = asyncio.get_running_loop()
+    started = loop.time()
+    fired: list[tuple[float, int]] = []
+
+    def note() -> None:
+        fired.append((loop.time() - started, len(fake_llm.completion_requests)))
+
+    ctx = FastContext(llm=client, planner_slots=asyncio.Semaphore(2))
+    attempt = await run_fast(ctx, spec, task.text, budget=BUDGET, on_waiting=note)
+    assert attempt.succeeded, attempt.failure_message
+    assert fired and fired[0][0] < 0.25  # the send, not the answer 0.5 s later
+
+    fired.clear()
+    offline = FastContext(llm=None, planner_slots=asyncio.Semaphore(2))
+    _, _, p02 = _one_task(library, "blocksworld", "llmp/blocksworld", "p02")
+    attempt = await run_fast(offline, spec, p02.text, budget=BUDGET, on_waiting=note)
+    assert attempt.solve is not None  # the planner ran, after the one call
+    assert len(fired) == 1 and fired[0][1] == 1  # no LLM request of its own

@@ -382,6 +382,32 @@ async def test_connection_refused_is_a_transient_error(
     assert len(sleeps.delays) == 2
 
 
+async def test_on_waiting_fires_once_the_request_is_sent_before_the_answer(
+    fake_llm: FakeLLM, http: httpx.AsyncClient, sleeps: SleepRecorder
+) -> None:
+    fake_llm.queue(Reply.json(EXTRACTION, delay_s=0.5))
+    loop = asyncio.get_running_loop()
+    started = loop.time()
+    fired: list[float] = []
+    record = await make_client(fake_llm.url, http, sleeps).complete_json(
+        MESSAGES, schema=SCHEMA, on_waiting=lambda: fired.append(loop.time() - started))
+    ended = loop.time() - started
+    assert record.parsed == EXTRACTION
+    # Once, at the send: well before the answer, which took its 0.5 s.
+    assert len(fired) == 1 and fired[0] < 0.25 and ended >= 0.5
+
+
+async def test_on_waiting_fires_before_a_retry_when_nothing_could_be_sent(
+    http: httpx.AsyncClient, sleeps: SleepRecorder
+) -> None:
+    url = f"http://127.0.0.1:{free_port()}/v1"
+    fired: list[int] = []
+    record = await make_client(url, http, sleeps, max_retries=1).complete_json(
+        MESSAGES, schema=SCHEMA, on_waiting=lambda: fired.append(len(sleeps.delays)))
+    assert record.transient and record.retries == 1
+    assert fired == [0]  # before the one backoff sleep: no request ever left
+
+
 # --- text calls, scripting, records ----------------------------------------------------------
 
 

@@ -93,6 +93,15 @@ async def _create_job(resources: Resources, caller: Caller, spec: DomainSpec, bo
     )
 
 
+async def _first_wait(waiting: asyncio.Event, fast: asyncio.Future[Any]) -> None:
+    """Return once the fast path waits on something slow (``waiting``) or has ended."""
+    waiter = asyncio.ensure_future(waiting.wait())
+    try:
+        await asyncio.wait((waiter, fast), return_when=asyncio.FIRST_COMPLETED)
+    finally:
+        waiter.cancel()
+
+
 async def _timed(work: Awaitable[Attempt]) -> tuple[Attempt, float]:
     started = time.perf_counter()
     attempt = await work
@@ -141,17 +150,18 @@ async def create_plan(
     budget = PlannerBudget(limits=SolverLimits(time_limit_s=limit,
                                                memory_limit_mb=settings.planner_memory_limit_mb))
     async with cancel_on_disconnect(request) as cancel:
+        waiting = asyncio.Event()
         fast = asyncio.ensure_future(_timed(run_fast(resources.fast, spec, body.task,
                                                      body.observation, budget=budget,
-                                                     cancel=cancel)))
-        # The job's INSERT runs while the fast path waits for its LLM call (or planner), which
-        # takes far longer: storing the job costs the request no time. Started second, so the
-        # LLM request is on its way before the insert's thread competes for the interpreter.
-        # The row is committed before anything of the attempt is stored.
-        creating = asyncio.ensure_future(_create_job(resources, caller, spec, body, job_id,
-                                                     idempotency_key))
+                                                     cancel=cancel, on_waiting=waiting.set)))
         try:
-            await creating
+            # The job's INSERT runs while the fast path waits for its LLM call (or planner),
+            # which takes far longer: storing the job costs the request no time. It starts
+            # once the LLM request is sent: its work would otherwise hold up the sending, and
+            # the LLM's time counts from its arrival. The row is committed before anything of
+            # the attempt is stored.
+            await _first_wait(waiting, fast)
+            await _create_job(resources, caller, spec, body, job_id, idempotency_key)
         except BaseException as exc:
             # No job, so nothing may run for it: the planner stops at the event, the LLM call
             # with the task.

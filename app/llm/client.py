@@ -148,10 +148,13 @@ class LLMClient:
         *,
         schema: dict[str, Any] | None,
         schema_name: str = "extraction",
+        on_waiting: Callable[[], None] | None = None,
     ) -> LLMCallRecord:
         """Ask for a JSON answer (conforming to ``schema`` where given) and parse it tolerantly.
 
         Never raises for HTTP or parse problems: see the record's ``error`` and ``parse_error``.
+        ``on_waiting`` is called when the call first waits: its request is sent, or it sleeps
+        before a retry (it may be called again later).
         """
         started_at = datetime.now(UTC)
         clock = time.perf_counter()
@@ -163,7 +166,7 @@ class LLMClient:
             mode = _MODES[index]
             sent = _with_instruction(messages, mode, schema)
             payload = self._payload(sent, _response_format(mode, schema, schema_name))
-            answer, used = await self._post_with_retries(payload)
+            answer, used = await self._post_with_retries(payload, on_waiting)
             retries += used
             if index + 1 < len(_MODES) and _rejects_format(answer, mode, memory):
                 index += 1
@@ -206,10 +209,12 @@ class LLMClient:
             payload["response_format"] = response_format
         return payload
 
-    async def _post_with_retries(self, payload: dict[str, Any]) -> tuple[_Answer, int]:
+    async def _post_with_retries(
+        self, payload: dict[str, Any], on_waiting: Callable[[], None] | None = None,
+    ) -> tuple[_Answer, int]:
         retries = 0
         while True:
-            answer = await self._post_once(payload)
+            answer = await self._post_once(payload, on_waiting)
             if not answer.transient or retries >= self._config.max_retries:
                 return answer, retries
             delay = answer.retry_after_s
@@ -221,20 +226,26 @@ class LLMClient:
                                "budget"), retries
             if delay is None:
                 delay = backoff_delay(retries, self._rng)
+            if on_waiting is not None:
+                on_waiting()
             await self._sleep(delay)
             retries += 1
 
-    async def _post_once(self, payload: dict[str, Any]) -> _Answer:
+    async def _post_once(
+        self, payload: dict[str, Any], on_waiting: Callable[[], None] | None = None,
+    ) -> _Answer:
         timeout_s = self._config.timeout_s
         headers = {"Accept": "application/json"}
         if self._config.api_key:
             headers["Authorization"] = f"Bearer {self._config.api_key}"
+        extensions = {} if on_waiting is None else {"trace": _on_request_sent(on_waiting)}
         try:
             # httpx's timeout bounds each phase (connect, each read); the outer one bounds the
             # whole attempt, so a server trickling bytes cannot stretch it.
             async with asyncio.timeout(timeout_s):
                 response = await self._http.post(
-                    self._url, json=payload, headers=headers, timeout=timeout_s
+                    self._url, json=payload, headers=headers, timeout=timeout_s,
+                    extensions=extensions,
                 )
         except (httpx.TimeoutException, TimeoutError):
             return _Answer(None, error=f"timeout after {timeout_s:g} s", transient=True)
@@ -393,3 +404,16 @@ def _excerpt(text: str) -> str:
 def _describe(exc: Exception) -> str:
     detail = str(exc)
     return f"{type(exc).__name__}: {detail}" if detail else type(exc).__name__
+
+
+def _on_request_sent(
+    callback: Callable[[], None],
+) -> Callable[[str, dict[str, Any]], Awaitable[None]]:
+    """An httpcore ``trace`` extension that calls ``callback`` once the request body is sent
+    (HTTP/1.1 and HTTP/2 name that event alike)."""
+
+    async def trace(event: str, info: dict[str, Any]) -> None:
+        if event.endswith("send_request_body.complete"):
+            callback()
+
+    return trace

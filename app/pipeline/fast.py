@@ -10,6 +10,7 @@ from __future__ import annotations
 import asyncio
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -45,9 +46,11 @@ async def run_planner_step(
 
 
 async def extract(
-    ctx: FastContext, spec: DomainSpec, task: str, observation: Observation,
+    ctx: FastContext, spec: DomainSpec, task: str, observation: Observation, *,
+    on_waiting: Callable[[], None] | None = None,
 ) -> tuple[Attempt, Any]:
-    """Run the fast extractor. Returns the attempt so far and the raw extraction (or None)."""
+    """Run the fast extractor. Returns the attempt so far and the raw extraction (or None).
+    ``on_waiting``: as ``LLMClient.complete_json``'s."""
     started = time.perf_counter()
     if ctx.llm is None:
         text = task if not observation.text else f"{task}\n{observation.text}"
@@ -61,7 +64,8 @@ async def extract(
     messages = extraction_messages(
         spec, task, observation_text=observation.text, known=observation.facts
     )
-    record = await ctx.llm.complete_json(messages, schema=extraction_schema(spec.model))
+    record = await ctx.llm.complete_json(messages, schema=extraction_schema(spec.model),
+                                         on_waiting=on_waiting)
     attempt = Attempt(
         system=System.FAST, round=0, kind="fast", extractor="llm", model=record.model,
         llm_calls=(record,), timings={"extract_s": time.perf_counter() - started},
@@ -78,8 +82,11 @@ async def extract(
 async def run_fast(
     ctx: FastContext, spec: DomainSpec, task: str, observation: Any = None, *,
     budget: PlannerBudget, cancel: threading.Event | None = None,
+    on_waiting: Callable[[], None] | None = None,
 ) -> Attempt:
-    """The whole fast path for one task."""
+    """The whole fast path for one task. ``on_waiting`` is called (maybe more than once) when
+    the path first waits on something slow: its LLM request is sent, or the planner starts.
+    Work competing for the event loop can start then without delaying the LLM request."""
     try:
         known = read_observation(spec, observation)
     except PlanningError as exc:
@@ -88,8 +95,10 @@ async def run_fast(
             failure_reason=FailureReason.EXTRACTION_ERROR, failure_message=str(exc),
             diagnostics=(Diagnostic(1, "invalid_observation", str(exc)),),
         )
-    attempt, raw = await extract(ctx, spec, task, known)
+    attempt, raw = await extract(ctx, spec, task, known, on_waiting=on_waiting)
     if attempt.failure_reason is not None:
         return attempt
+    if on_waiting is not None:
+        on_waiting()
     return await run_planner_step(ctx.planner_slots, spec, attempt, raw, budget=budget,
                                   cancel=cancel)
