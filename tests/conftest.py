@@ -17,8 +17,9 @@ from pathlib import Path
 import httpx
 import pytest
 from fake_llm import fake_llm  # noqa: F401  (the scripted OpenAI-compatible server fixture)
+from sqlalchemy import delete
 from sqlalchemy.engine import make_url
-from sqlalchemy.ext.asyncio import create_async_engine
+from sqlalchemy.ext.asyncio import AsyncEngine, create_async_engine
 from sqlalchemy.pool import NullPool
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -94,6 +95,19 @@ def migrated_db_url(
     with scratch_postgres_database(f"duplex_test_{name}") as url:
         asyncio.run(upgrade_to_head(url))
         yield url
+
+
+async def emptied_engine(database_url: str) -> AsyncEngine:
+    """An engine on a migrated database (a module's, shared by its tests) with every table
+    emptied, children first."""
+    from app.db.models import Base
+    from app.db.session import make_engine
+
+    engine = make_engine(database_url)
+    async with engine.begin() as connection:
+        for table in reversed(Base.metadata.sorted_tables):
+            await connection.execute(delete(table))
+    return engine
 
 
 @dataclass

@@ -12,7 +12,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from sqlalchemy import delete, event, insert, inspect, select, text
+from conftest import emptied_engine
+from sqlalchemy import event, insert, inspect, select, text
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
@@ -32,10 +33,7 @@ Factory = async_sessionmaker[AsyncSession]
 @pytest.fixture
 async def factory(migrated_db_url: str) -> AsyncIterator[Factory]:
     """A session factory on an emptied database."""
-    engine = make_engine(migrated_db_url)
-    async with engine.begin() as connection:
-        for table in reversed(Base.metadata.sorted_tables):
-            await connection.execute(delete(table))
+    engine = await emptied_engine(migrated_db_url)
     try:
         yield make_sessionmaker(engine)
     finally:

@@ -14,14 +14,16 @@ from typing import Any
 
 import asyncpg
 import pytest
-from sqlalchemy import delete, event, select, text
+from conftest import emptied_engine
+from sqlalchemy import event, select, text
 from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
+from test_slow_harness import GOOD_EXTRACTION as EXTRACTION
 
 from app.config import BUILTIN_DOMAINS_DIR
 from app.db.enums import JobStatus
 from app.db.errors import SeqTakenError
 from app.db.models import Attempt as AttemptRow
-from app.db.models import Base, DiagnosticRow, Job, LlmCall, ProblemRevision, new_id
+from app.db.models import DiagnosticRow, Job, LlmCall, ProblemRevision, new_id
 from app.db.repo import finish_with_history, jobs_sync
 from app.db.session import make_engine, make_sessionmaker, make_sync_engine, make_sync_sessionmaker
 from app.db.transactions import Transactions
@@ -33,16 +35,6 @@ from app.planning.diagnostics import Diagnostic, Severity
 from app.planning.domain_spec import load_domain_dir
 from app.planning.solve import SolverLimits
 
-EXTRACTION: dict[str, Any] = {
-    "objects": [{"name": "b1", "type": "object"}, {"name": "b2", "type": "object"}],
-    "init": [
-        {"predicate": "on", "args": ["b1", "b2"]},
-        {"predicate": "on-table", "args": ["b2"]},
-        {"predicate": "clear", "args": ["b1"]},
-        {"predicate": "arm-empty", "args": []},
-    ],
-    "goal": [{"predicate": "on", "args": ["b2", "b1"]}],
-}
 OWNER = "api-test"
 
 
@@ -80,10 +72,7 @@ class Setup:
 
 @pytest.fixture
 async def setup(migrated_db_url: str) -> AsyncIterator[Setup]:
-    engine = make_engine(migrated_db_url)
-    async with engine.begin() as connection:
-        for table in reversed(Base.metadata.sorted_tables):
-            await connection.execute(delete(table))
+    engine = await emptied_engine(migrated_db_url)
     sync_engine = make_sync_engine(migrated_db_url)
     sessions = make_sessionmaker(engine)
     transactions = Transactions(sessions,

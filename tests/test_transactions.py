@@ -8,12 +8,13 @@ from collections.abc import AsyncIterator
 from pathlib import Path
 
 import pytest
-from sqlalchemy import delete, func, select
+from conftest import emptied_engine
+from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from app.db import repo
 from app.db.errors import IdempotencyKeyTakenError
-from app.db.models import Base, Job
+from app.db.models import Job
 from app.db.repo import jobs_sync
 from app.db.session import (
     make_engine,
@@ -27,10 +28,7 @@ from app.db.transactions import Transactions
 @pytest.fixture
 async def setup(migrated_db_url: str) -> AsyncIterator[tuple[Transactions, str]]:
     database_url = migrated_db_url
-    engine = make_engine(database_url)
-    async with engine.begin() as connection:
-        for table in reversed(Base.metadata.sorted_tables):
-            await connection.execute(delete(table))
+    engine = await emptied_engine(database_url)
     sync_engine = make_sync_engine(database_url)
     sessions = make_sessionmaker(engine)
     try:
