@@ -206,7 +206,8 @@ async def settle_fast(transactions: Transactions, *, job_id: str, attempt: Attem
     """``settle_fast_attempt`` at the least cost: on PostgreSQL a finish and its history are
     one statement, sent without a transaction around it (``run_one_statement``). Whatever that
     leaves unwritten, and every other case, is settled step by step in a transaction."""
-    if transactions.dialect == "postgresql":
+    # A job handed on to the slow system takes two UPDATEs: no single statement to try.
+    if transactions.dialect == "postgresql" and _fast_finish(job_id, attempt, owner) is not None:
         try:
             finished = await transactions.run_one_statement(
                 finish_fast_in_one_statement, job_id=job_id, attempt=attempt, owner=owner)
