@@ -63,6 +63,13 @@ class Resources:
     """Fire-and-forget work (webhook deliveries) kept referenced until it ends."""
 
     @property
+    def fast_owner(self) -> str:
+        """The lease owner the fast path holds its jobs under. Not ``instance_id``, which this
+        process's in-process worker claims jobs with: a fast request that outlived its lease
+        must not finish a job that the worker has taken over meanwhile."""
+        return f"{self.instance_id}:fast"
+
+    @property
     def queue(self) -> JobQueue:
         return self.queue_box[0]
 

@@ -283,3 +283,43 @@ def test_without_a_slow_model_the_job_fails_slow_model_required(
     assert job["status"] == "failed" and job["failure_reason"] == "slow_model_required", job
     assert "DUPLEX_SLOW_LLM_BASE_URL" in job["failure_message"]
     assert [a["system"] for a in history] == ["fast"]
+
+
+def test_in_process_the_fast_path_and_the_worker_hold_leases_under_their_own_names(
+    tmp_path: Path, fakes: tuple[FakeLLM, FakeLLM], mark: str,
+) -> None:
+    """One process, two lease holders: its in-process worker and its fast path. Under one name,
+    a fast request that outlived its lease could finish a job the worker had taken over."""
+    fast, slow = fakes
+    to_worker, in_fast = _marker(), _marker()
+    slow.when(to_worker, Reply.json(repair_answer(GOOD_EXTRACTION), delay_s=3.0))
+    fast.when(in_fast, Reply.json(GOOD_EXTRACTION, delay_s=3.0))
+    with (
+        running_service(tmp_path, database="owners.db", mark=mark, redis_url=None,
+                        slow_url=slow.url, fast_url=fast.url) as embedded,
+        embedded.client() as client,
+    ):
+        def running_owner(task_marker: str) -> str | None:
+            rows = db_rows(embedded.database_path, "SELECT lease_owner FROM jobs WHERE "
+                           "status = 'running' AND task LIKE ?", f"%{task_marker}%")
+            return str(rows[0][0]) if rows and rows[0][0] else None
+
+        queued = post_plan(client, to_worker)  # the fast model misses: on to the worker
+        assert queued.status_code == 202
+        worker = wait_for(lambda: running_owner(to_worker), 10, "the worker took no lease")
+        answered: dict[str, Any] = {}
+
+        def plan_fast() -> None:
+            with embedded.client() as own:
+                answered["response"] = post_plan(own, in_fast)
+
+        posting = threading.Thread(target=plan_fast)
+        posting.start()
+        try:
+            fast_owner = wait_for(lambda: running_owner(in_fast), 10, "no fast-path lease")
+        finally:
+            posting.join(30)
+        assert answered["response"].status_code == 200, answered["response"].text
+        assert wait_final(client, queued.json()["id"])["status"] == "succeeded"
+    assert fast_owner != worker
+    assert fast_owner.startswith("api-") and worker.startswith("api-")

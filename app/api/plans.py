@@ -87,7 +87,7 @@ async def _create_job(resources: Resources, caller: Caller, spec: DomainSpec, bo
         webhook_url=str(options.webhook_url) if options.webhook_url else None,
         # The fast path holds the job like a worker would: if this process dies mid-request
         # the lease runs out and the sweeper hands it to the slow system.
-        lease_owner=resources.instance_id,
+        lease_owner=resources.fast_owner,
         lease_s=resources.settings.fast_planner_time_limit_s * 3 + 60,
         job_id=job_id,
     )
@@ -179,7 +179,7 @@ async def create_plan(
 
     hung_up = attempt.failure_reason is FailureReason.CANCELLED
     job_row = await settle_fast(resources.transactions, job_id=job_id, attempt=attempt,
-                                owner=resources.instance_id)
+                                owner=resources.fast_owner)
     if job_row is not None:
         if options.webhook_url is not None and resources.slow.notify is not None:
             resources.spawn(resources.slow.notify(job_id))
