@@ -76,6 +76,7 @@ class Keyed:
     beta: str
     admin: str
     """An admin key of tenant alpha."""
+    beta_admin: str
 
     def client(self, key: str | None) -> httpx.Client:
         headers = {"Authorization": f"Bearer {key}"} if key else {}
@@ -90,8 +91,9 @@ def keyed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFacto
     # Keys are looked up on every request: they can be made while the server starts.
     server = launch(folder, url)
     try:
-        alpha, beta, admin = create_keys(url, ("alpha", False), ("beta", False), ("alpha", True))
-        yield Keyed(wait_up(server), alpha, beta, admin)
+        alpha, beta, admin, beta_admin = create_keys(
+            url, ("alpha", False), ("beta", False), ("alpha", True), ("beta", True))
+        yield Keyed(wait_up(server), alpha, beta, admin, beta_admin)
     finally:
         server.stop()
 
@@ -178,6 +180,20 @@ def test_registering_domains_is_for_admins(keyed: Keyed) -> None:
         assert_problem(_plan(alpha, LAMPS_TASK, "lamps"), 404, "unknown_domain")
         assert_problem(admin.delete("/v1/domains/lamps"), 404, "not_found")
         assert admin.get("/healthz").status_code == 200  # the 204 left the connection usable
+
+
+def test_a_shared_domain_is_deleted_only_by_the_tenant_that_shared_it(keyed: Keyed) -> None:
+    body = {"pddl": LAMPS_PDDL, "yaml": LAMPS_YAML, "public": True}
+    with (keyed.client(keyed.beta) as beta, keyed.client(keyed.admin) as admin,
+          keyed.client(keyed.beta_admin) as beta_admin):
+        assert admin.post("/v1/domains", json=body).status_code == 201
+        # Every tenant sees it and plans with it; another tenant's admin cannot take it away.
+        assert beta.get("/v1/domains/lamps").status_code == 200
+        refused = assert_problem(beta_admin.delete("/v1/domains/lamps"), 403, "forbidden")
+        assert "another tenant" in refused["detail"] and "alpha" not in refused["detail"]
+        assert beta.get("/v1/domains/lamps").status_code == 200
+        assert admin.delete("/v1/domains/lamps").status_code == 204
+        assert_problem(beta.get("/v1/domains/lamps"), 404)
 
 
 @pytest.mark.parametrize(("pddl", "yaml", "code", "says"), [

@@ -9,10 +9,10 @@ from fastapi import APIRouter
 from fastapi.responses import JSONResponse, Response
 
 from app.api.deps import AdminDep, CallerDep, ResourcesDep, SessionDep
-from app.api.errors import Conflict, NotFound
+from app.api.errors import Conflict, Forbidden, NotFound
 from app.api.schemas import DomainCreate, DomainDetail, DomainSummary
 from app.db import repo
-from app.db.errors import DomainExistsError
+from app.db.errors import DomainExistsError, DomainNotOwnedError
 from app.pipeline.domains import resolve_domain
 from app.planning.domain_library import validate_spec
 from app.planning.domain_spec import DomainSpec, load_domain
@@ -93,7 +93,11 @@ async def delete_domain(domain_id: str, resources: ResourcesDep, session: Sessio
                         caller: AdminDep) -> Response:
     if resources.library.get(domain_id) is not None:
         raise Conflict(f"'{domain_id}' is a built-in domain and cannot be deleted")
-    if not await repo.delete_domain(session, domain_id=domain_id, tenant=caller.tenant):
+    try:
+        deleted = await repo.delete_domain(session, domain_id=domain_id, tenant=caller.tenant)
+    except DomainNotOwnedError as exc:
+        raise Forbidden(str(exc)) from exc
+    if not deleted:
         raise NotFound(f"no registered domain '{domain_id}'")
     await session.commit()
     # No body at all: a 204 with one ("null") breaks the HTTP/1.1 connection it is sent on.

@@ -26,6 +26,15 @@ class DomainExistsError(StorageError):
         self.domain_id = domain_id
 
 
+class DomainNotOwnedError(StorageError):
+    """A shared domain may be deleted only by the tenant that registered it."""
+
+    def __init__(self, domain_id: str) -> None:
+        super().__init__(f"domain {domain_id!r} was shared by another tenant; only that "
+                         "tenant's admins can delete it")
+        self.domain_id = domain_id
+
+
 class JobNotFoundError(StorageError):
     """History was added for a job id that does not exist."""
 

@@ -8,7 +8,7 @@ from sqlalchemy import ColumnElement, or_, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession
 
-from app.db.errors import DomainExistsError
+from app.db.errors import DomainExistsError, DomainNotOwnedError
 from app.db.models import Domain
 from app.db.types import utcnow
 
@@ -59,10 +59,15 @@ async def list_domains(session: AsyncSession, *, tenant: str) -> Sequence[Domain
 
 
 async def delete_domain(session: AsyncSession, *, domain_id: str, tenant: str) -> bool:
-    """Delete the registered domain the tenant sees under this id; False if there is none."""
+    """Delete the registered domain the tenant sees under this id; False if there is none.
+    Raise DomainNotOwnedError for a shared domain that another tenant registered: every
+    tenant plans with it, so only its own tenant may take it away."""
     domain = await get_domain(session, domain_id=domain_id, tenant=tenant)
     if domain is None:
         return False
+    # No recorded registrant (rows from before it was recorded): any admin, as before.
+    if domain.tenant is None and domain.created_by not in (None, tenant):
+        raise DomainNotOwnedError(domain_id)
     await session.delete(domain)
     await session.flush()
     return True
