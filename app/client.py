@@ -8,6 +8,8 @@
 ``plan(..., wait=S)`` returns as soon as the fast system answers; when it queued the job for the
 slow system, the client polls the job (with ``If-None-Match``, so unchanged polls cost a 304)
 until it is final or ``wait`` seconds have passed.
+
+A webhook receiver checks a delivery with ``verify_webhook(secret, body, headers)``.
 """
 
 from __future__ import annotations
@@ -18,6 +20,10 @@ from types import TracebackType
 from typing import Any
 
 import httpx
+
+from app.webhook_signature import verify_webhook
+
+__all__ = ["AsyncDuplexClient", "DuplexClient", "DuplexError", "verify_webhook"]
 
 FINAL = frozenset({"succeeded", "failed", "cancelled"})
 POLL_S = 0.5

@@ -11,6 +11,7 @@ import hashlib
 import hmac
 import json
 import threading
+import time
 import uuid
 from collections.abc import Iterator
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -34,6 +35,8 @@ from test_slow_harness import (
     wait_final,
     wait_for,
 )
+
+from app.client import verify_webhook
 
 WEBHOOK_SECRET = "s3cret-for-tests"
 MAX_ROUNDS = 2
@@ -224,6 +227,11 @@ def test_webhook_is_signed_retried_and_recorded(service: Service,
         assert hmac.compare_digest(headers["x-duplex-signature"], expected)
         assert headers["x-duplex-job"] == job_id
         assert hashlib.sha256(body).hexdigest() == deliveries[0][3]
+        # Each try is signed at its own time, so a receiver can refuse replays.
+        assert verify_webhook(WEBHOOK_SECRET, body, headers)
+        sent_at = int(headers["x-duplex-timestamp"])
+        assert abs(time.time() - sent_at) < 120
+        assert not verify_webhook(WEBHOOK_SECRET, body, headers, now=sent_at + 3600)
     payload = json.loads(receiver.received[-1][1])
     assert payload["job_id"] == job_id and payload["status"] == "succeeded"
     assert payload["plan"] == job["plan"]

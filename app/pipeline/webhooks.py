@@ -1,10 +1,10 @@
-"""Job-completion webhooks: HMAC-SHA256-signed JSON, retried with backoff, each try recorded."""
+"""Job-completion webhooks: HMAC-SHA256-signed JSON (``app.webhook_signature``), retried with
+backoff, each try recorded and signed afresh."""
 
 from __future__ import annotations
 
 import asyncio
 import hashlib
-import hmac
 import json
 from typing import Any
 
@@ -12,14 +12,10 @@ import httpx
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
 from app.db import repo
+from app.webhook_signature import signature_headers
 
 MAX_DELIVERIES = 4
 BACKOFF_S = (0.5, 2.0, 8.0)
-SIGNATURE_HEADER = "X-Duplex-Signature"
-
-
-def sign(secret: str, body: bytes) -> str:
-    return "sha256=" + hmac.new(secret.encode(), body, hashlib.sha256).hexdigest()
 
 
 def job_payload(job: Any) -> dict[str, Any]:
@@ -45,11 +41,12 @@ async def deliver(sessions: async_sessionmaker[AsyncSession], http: httpx.AsyncC
         return False
     body = json.dumps(job_payload(job), separators=(",", ":"), sort_keys=True).encode()
     secret = job.webhook_secret or default_secret
-    headers = {"Content-Type": "application/json", "X-Duplex-Job": job.id}
-    if secret:
-        # No secret, no signature: an HMAC under an empty key would look verifiable and is not.
-        headers[SIGNATURE_HEADER] = sign(secret, body)
     for attempt_no in range(1, MAX_DELIVERIES + 1):
+        headers = {"Content-Type": "application/json", "X-Duplex-Job": job.id}
+        if secret:
+            # No secret, no signature: an HMAC under an empty key would look verifiable and is
+            # not. Each try is signed at its own time, so a retry is fresh to the receiver.
+            headers |= signature_headers(secret, body)
         status: int | None = None
         error: str | None = None
         try:
