@@ -53,12 +53,31 @@ async def _postgres_admin(sql: str) -> None:
         await engine.dispose()
 
 
+_CREATED_DATABASES: set[str] = set()
+"""Every database ``fresh_postgres_database`` made in this test session: the helpers that call
+it are plain functions (no fixture to tear down with), so the session's end drops them all."""
+
+
 def fresh_postgres_database(prefix: str = "t") -> str:
-    """Create a new empty database on the test PostgreSQL and return its URL."""
+    """Create a new empty database on the test PostgreSQL and return its URL (dropped at the
+    end of the test session at the latest)."""
     assert POSTGRES_URL
     name = f"{prefix}_{uuid.uuid4().hex[:12]}"
     asyncio.run(_postgres_admin(f'CREATE DATABASE "{name}"'))
+    _CREATED_DATABASES.add(name)
     return make_url(POSTGRES_URL).set(database=name).render_as_string(hide_password=False)
+
+
+def _drop_database(name: str) -> None:
+    asyncio.run(_postgres_admin(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
+    _CREATED_DATABASES.discard(name)
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    """Drop the databases the session made and did not drop itself (servers have stopped by
+    now: fixtures are torn down first)."""
+    for name in sorted(_CREATED_DATABASES):
+        _drop_database(name)
 
 
 @contextmanager
@@ -71,8 +90,7 @@ def scratch_postgres_database(prefix: str) -> Iterator[str]:
     try:
         yield url
     finally:
-        name = make_url(url).database
-        asyncio.run(_postgres_admin(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
+        _drop_database(str(make_url(url).database))
 
 
 @pytest.fixture(
