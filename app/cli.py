@@ -235,13 +235,13 @@ def cmd_worker(args: argparse.Namespace, settings: Settings) -> int:
     if not settings.redis_url:
         raise CLIError("'duplex worker' needs REDIS_URL; without it 'duplex serve' runs the slow "
                        "system in-process")
-    from arq.worker import run_worker
+    from arq.worker import create_worker
 
     from app.logging_setup import configure_logging
-    from workers.settings import WorkerSettings
+    from workers.settings import WorkerSettings, run_until_stopped
 
     configure_logging(settings.log_level)
-    run_worker(WorkerSettings)  # type: ignore[arg-type]
+    run_until_stopped(create_worker(WorkerSettings))  # type: ignore[arg-type]
     return EXIT_OK
 
 

@@ -4,6 +4,7 @@ LLMs are scripted fakes over HTTP."""
 
 from __future__ import annotations
 
+import signal
 import time
 import uuid
 from collections.abc import Iterator
@@ -128,6 +129,28 @@ def test_redis_down_fast_path_still_answers_and_queued_jobs_complete_later(
             for job_id in queued_ids:
                 job = wait_final(client, job_id)
                 assert job["status"] == "succeeded" and job["system"] == "slow", job
+
+
+def test_a_worker_stops_on_sigterm_while_redis_is_down(
+    tmp_path: Path, mark: str, fast: FakeLLM, slow: FakeLLM,
+) -> None:
+    """arq's shutdown still talks to Redis, and the worker retries Redis without end while it
+    runs: with Redis gone that shutdown waited for ever. Now it gives up after a few tries."""
+    for redis in private_redis(tmp_path / "redis"):
+        with running_service(tmp_path, database="stop.db", mark=mark, redis_url=redis.url,
+                             slow_url=slow.url, fast_url=fast.url) as service:
+            worker = service.workers[0]
+            redis.stop()
+            time.sleep(1.0)  # its queue polls fail and retry meanwhile
+            assert worker.process.poll() is None, worker.output()
+            started = time.monotonic()
+            worker.process.send_signal(signal.SIGTERM)
+            code = worker.process.wait(timeout=20)
+            took = time.monotonic() - started
+            output = worker.output()
+    assert code == 0, output
+    assert took < 10, f"{took:.1f} s to stop"
+    assert "Redis was unreachable while the worker stopped" in output
 
 
 async def test_a_worker_that_loses_its_lease_mid_round_stores_nothing(

@@ -10,10 +10,13 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
-from typing import Any
+import signal
+from collections.abc import Awaitable, Callable
+from typing import Any, TypeVar
 
 from arq import Retry
 from arq.connections import RedisSettings
+from arq.worker import Worker
 from redis.asyncio.retry import Retry as RedisRetry
 from redis.backoff import ExponentialBackoff
 from redis.exceptions import ConnectionError as RedisConnectionError
@@ -24,11 +27,50 @@ from app.pipeline.jobs import MAX_TRANSIENT_TRIES, handle_slow_job, sweep
 from app.queue import ArqQueue
 from app.resources import Resources, open_resources
 
+T = TypeVar("T")
+
 _SETTINGS = Settings()
 log = logging.getLogger("duplex.worker")
 
 REDIS_RETRY_CAP_S = 5.0
 """Longest wait between two tries to reach Redis again: how soon a worker notices it is back."""
+# OSError too: a refused connect surfaces as one inside redis-py's connect retry.
+_REDIS_ERRORS: tuple[type[Exception], ...] = (RedisConnectionError, RedisTimeoutError, OSError)
+STOPPING_REDIS_TRIES = 3
+"""Tries a Redis command gets once the worker is stopping: a shutdown ends, Redis or not."""
+
+
+class RetryUntilStopping(RedisRetry):
+    """redis-py's retry policy, but endless only while the worker runs. Once ``stopping`` is
+    set (the worker got SIGTERM or SIGINT), a command gives up after ``STOPPING_REDIS_TRIES``
+    failed tries. Otherwise arq's shutdown, which still talks to Redis, waits for a Redis that
+    is down until someone sends SIGKILL."""
+
+    __slots__ = ("_errors", "_policy", "stopping")
+
+    def __init__(self, backoff: ExponentialBackoff, errors: tuple[type[Exception], ...]) -> None:
+        super().__init__(backoff, retries=-1, supported_errors=errors)  # type: ignore[arg-type]
+        self._policy = backoff
+        self._errors = errors
+        self.stopping = False
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> RetryUntilStopping:
+        # redis-py deep-copies the policy it is given (with retry_on_error); one shared
+        # instance is what lets ``stopping`` reach every connection. It holds no per-call state.
+        return self
+
+    async def call_with_retry(self, do: Callable[[], Awaitable[T]],
+                              fail: Callable[[Any], Any]) -> T:
+        failures = 0  # ExponentialBackoff keeps no state between calls: nothing to reset
+        while True:
+            try:
+                return await do()
+            except self._errors as error:
+                failures += 1
+                await fail(error)
+                if self.stopping and failures >= STOPPING_REDIS_TRIES:
+                    raise
+                await asyncio.sleep(self._policy.compute(failures))
 
 
 async def _sweep_forever(resources: Resources) -> None:
@@ -79,11 +121,9 @@ def _redis_settings(settings: Settings) -> RedisSettings:
     connection and a Redis restart takes every worker down with it; with it the workers carry
     on where they were, and the sweeper re-enqueues what the API could not queue meanwhile."""
     redis_settings = RedisSettings.from_dsn(settings.redis_url or "redis://localhost:6379/0")
-    # OSError too: a refused connect surfaces as one inside redis-py's connect retry.
-    errors: tuple[type[Exception], ...] = (RedisConnectionError, RedisTimeoutError, OSError)
-    redis_settings.retry = RedisRetry(ExponentialBackoff(cap=REDIS_RETRY_CAP_S, base=0.1),
-                                      retries=-1, supported_errors=errors)  # type: ignore[arg-type]
-    redis_settings.retry_on_error = list(errors)
+    redis_settings.retry = RetryUntilStopping(
+        ExponentialBackoff(cap=REDIS_RETRY_CAP_S, base=0.1), _REDIS_ERRORS)
+    redis_settings.retry_on_error = list(_REDIS_ERRORS)
     return redis_settings
 
 
@@ -104,3 +144,23 @@ class WorkerSettings:
     max_tries = MAX_TRANSIENT_TRIES + 1
     keep_result = 0
     allow_abort_jobs = True
+
+
+def run_until_stopped(worker: Worker) -> None:
+    """Run the arq worker until SIGTERM or SIGINT; then stop, even with Redis away. arq's own
+    shutdown tells Redis the worker is gone before it runs ours (``shutdown``). When Redis
+    cannot hear that (its health key expires by itself), ours runs here instead."""
+    retry = worker.redis_settings.retry if worker.redis_settings else None
+
+    def stopping(_signal: signal.Signals) -> None:
+        if isinstance(retry, RetryUntilStopping):
+            retry.stopping = True
+
+    worker.on_stop = stopping
+    try:
+        worker.run()
+    except _REDIS_ERRORS as exc:
+        if not (isinstance(retry, RetryUntilStopping) and retry.stopping):
+            raise
+        log.warning("Redis was unreachable while the worker stopped: %s", exc)
+        worker.loop.run_until_complete(shutdown(worker.ctx))
