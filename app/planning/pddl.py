@@ -7,7 +7,6 @@ to everything else.
 
 from __future__ import annotations
 
-import functools
 import io
 import re
 from collections.abc import Mapping
@@ -22,6 +21,7 @@ from fast_downward.translate.pddl_parser import parsing_functions as fd_parsing
 from fast_downward.translate.pddl_parser.parse_error import ParseError
 
 from app.planning.errors import DomainMismatchError, PDDLParseError
+from app.planning.text_cache import TextCache
 
 # The translator reads a handful of global options while parsing (``keep_no_ops``); they must
 # exist before the first parse. Setting the defaults is idempotent and parse-only.
@@ -199,10 +199,21 @@ class _ParsedDomain:
     type_dict, constants, predicates, predicate_dict, functions, actions, axioms."""
 
 
-@functools.lru_cache(maxsize=64)
+PARSED_DOMAINS: TextCache[_ParsedDomain] = TextCache(max_chars=4_000_000,
+                                                      max_entry_chars=512_000)
+"""Parsed domains by text. Bounded by text, not count: domains come inline with requests too
+(up to the API's 1 MB), and each keeps its translator objects alive. A domain over 512 kB is
+parsed anew each time."""
+
+
 def _parsed_domain(text: str) -> _ParsedDomain:
-    """Parse a domain once per text: every task of a domain shares its translator objects
-    (read-only here; passes that change a task work on a deep copy). Errors are not cached."""
+    """Parse a domain once per text (``PARSED_DOMAINS``): every task of a domain shares its
+    translator objects (read-only here; passes that change a task work on a deep copy). Errors
+    are not cached."""
+    return PARSED_DOMAINS.get(text, _parse_domain_text)
+
+
+def _parse_domain_text(text: str) -> _ParsedDomain:
     lisp = _lisp(text, "the domain")
     context = fd_parsing.Context()
     try:
