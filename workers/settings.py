@@ -46,12 +46,10 @@ class RetryUntilStopping(RedisRetry):
     failed tries. Otherwise arq's shutdown, which still talks to Redis, waits for a Redis that
     is down until someone sends SIGKILL."""
 
-    __slots__ = ("_errors", "_policy", "stopping")
+    __slots__ = ("stopping",)
 
     def __init__(self, backoff: ExponentialBackoff, errors: tuple[type[Exception], ...]) -> None:
         super().__init__(backoff, retries=-1, supported_errors=errors)  # type: ignore[arg-type]
-        self._policy = backoff
-        self._errors = errors
         self.stopping = False
 
     def __deepcopy__(self, memo: dict[int, Any]) -> RetryUntilStopping:
@@ -61,16 +59,17 @@ class RetryUntilStopping(RedisRetry):
 
     async def call_with_retry(self, do: Callable[[], Awaitable[T]],
                               fail: Callable[[Any], Any]) -> T:
-        failures = 0  # ExponentialBackoff keeps no state between calls: nothing to reset
-        while True:
-            try:
-                return await do()
-            except self._errors as error:
-                failures += 1
-                await fail(error)
-                if self.stopping and failures >= STOPPING_REDIS_TRIES:
-                    raise
-                await asyncio.sleep(self._policy.compute(failures))
+        failures = 0
+
+        async def failed(error: Exception) -> None:
+            # redis-py's loop calls this after each failed try; raising ends the loop.
+            nonlocal failures
+            failures += 1
+            await fail(error)
+            if self.stopping and failures >= STOPPING_REDIS_TRIES:
+                raise error
+
+        return await super().call_with_retry(do, failed)
 
 
 async def _sweep_forever(resources: Resources) -> None:
