@@ -167,11 +167,16 @@ def settle_fast_attempt(session: Session, *, job_id: str, attempt: Attempt,
                         owner: str) -> Job | None:
     """Store the fast path's attempt and settle its job: finished (``_fast_finish``) or
     released for the slow system. Returns the finished job; None when the job was handed on,
-    or was no longer ``owner``'s to finish.
+    or was no longer ``owner``'s to finish."""
+    return _settle_step_by_step(session, job_id=job_id, owner=owner,
+                                finish=_fast_finish(job_id, attempt, owner),
+                                rows=_fast_rows(job_id, attempt))
 
-    The job's row is changed first: on PostgreSQL that UPDATE also holds the row lock the
-    history appends need, which then costs no round trip of its own (``row_locks``)."""
-    finish = _fast_finish(job_id, attempt, owner)
+
+def _settle_step_by_step(session: Session, *, job_id: str, owner: str,
+                         finish: jobs_sync.Finish | None, rows: HistoryRows) -> Job | None:
+    # The job's row is changed first: on PostgreSQL that UPDATE also holds the row lock the
+    # history appends need, which then costs no round trip of its own (``row_locks``).
     finished: Job | None = None
     if finish is not None:
         finished = jobs_sync.run_finish(session, finish)
@@ -179,46 +184,34 @@ def settle_fast_attempt(session: Session, *, job_id: str, attempt: Attempt,
         jobs_sync.record_progress(session, job_id=job_id, owner=owner, rounds_used=0,
                                   system=DBSystem.FAST)
         jobs_sync.release_job(session, job_id=job_id, owner=owner)
-    history_sync.insert_history(session, _fast_rows(job_id, attempt))
+    history_sync.insert_history(session, rows)
     return finished
-
-
-@dataclass(frozen=True)
-class _Unwritten:
-    """``finish_fast_in_one_statement`` wrote nothing: settle step by step instead."""
-
-
-def finish_fast_in_one_statement(session: Session, *, job_id: str, attempt: Attempt,
-                                 owner: str) -> Job | _Unwritten:
-    """Finish the job and store the attempt in one PostgreSQL statement
-    (``finish_with_history``); ``_Unwritten`` when the attempt does not finish the job, does
-    not fit one statement, or the job was no longer ``owner``'s (nothing is written then)."""
-    finish = _fast_finish(job_id, attempt, owner)
-    rows = _fast_rows(job_id, attempt)
-    if finish is None or not finish_with_history.fits(session, rows):
-        return _Unwritten()
-    finished = finish_with_history.finish_with_history(session, finish, rows)
-    return _Unwritten() if finished is None else finished
 
 
 async def settle_fast(transactions: Transactions, *, job_id: str, attempt: Attempt,
                       owner: str) -> Job | None:
     """``settle_fast_attempt`` at the least cost: on PostgreSQL a finish and its history are
-    one statement, sent without a transaction around it (``run_one_statement``). Whatever that
-    leaves unwritten, and every other case, is settled step by step in a transaction."""
+    one statement (``finish_with_history``), sent without a transaction around it
+    (``run_one_statement``). Whatever that leaves unwritten, and every other case, is settled
+    step by step in a transaction."""
+    finish = _fast_finish(job_id, attempt, owner)
+    rows = _fast_rows(job_id, attempt)
     # A job handed on to the slow system takes two UPDATEs: no single statement to try.
-    if transactions.dialect == "postgresql" and _fast_finish(job_id, attempt, owner) is not None:
+    if (finish is not None and transactions.dialect == "postgresql"
+            and finish_with_history.fits(rows)):
         try:
             finished = await transactions.run_one_statement(
-                finish_fast_in_one_statement, job_id=job_id, attempt=attempt, owner=owner)
+                finish_with_history.finish_with_history, finish, rows)
         except SeqTakenError:
             # A concurrent append took the seq (nothing was written): step by step, the
             # job's lock comes first.
-            finished = _Unwritten()
-        if not isinstance(finished, _Unwritten):
+            finished = None
+        if finished is not None:
             return finished
-    return await transactions.run(settle_fast_attempt, job_id=job_id, attempt=attempt,
-                                  owner=owner)
+        # Nothing was written (the UPDATE matched nothing, or the seq was taken): the same
+        # rows go step by step, where the history is appended under the job's lock.
+    return await transactions.run(_settle_step_by_step, job_id=job_id, owner=owner,
+                                  finish=finish, rows=rows)
 
 
 def _jsonable(value: object) -> object:

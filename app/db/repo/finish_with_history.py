@@ -55,11 +55,9 @@ class _Shape:
     diagnostics: tuple[tuple[str, ...], ...]
 
 
-def fits(session: Session, rows: HistoryRows) -> bool:
-    """Whether ``finish_with_history`` can write these rows: PostgreSQL, and not too many."""
-    return (session.bind is not None and session.bind.dialect.name == "postgresql"
-            and len(rows.llm_calls) <= MAX_LLM_CALLS
-            and len(rows.diagnostics) <= MAX_DIAGNOSTICS)
+def fits(rows: HistoryRows) -> bool:
+    """Whether ``finish_with_history`` can write these rows (on PostgreSQL): not too many."""
+    return len(rows.llm_calls) <= MAX_LLM_CALLS and len(rows.diagnostics) <= MAX_DIAGNOSTICS
 
 
 def finish_with_history(session: Session, finish: Finish, rows: HistoryRows) -> Job | None:
@@ -87,11 +85,11 @@ def finish_with_history(session: Session, finish: Finish, rows: HistoryRows) -> 
 
 def _prefixed(rows: HistoryRows) -> list[tuple[str, dict[str, Any]]]:
     """Each row with the prefix of its parameters' names (they share one statement)."""
-    named = [("rv_", rows.revision)] if rows.revision is not None else []
+    named = [] if rows.revision is None else [("rv_", rows.revision)]
     named.append(("at_", rows.attempt))
     named += [(f"lc{index}_", call) for index, call in enumerate(rows.llm_calls)]
     named += [(f"dg{index}_", row) for index, row in enumerate(rows.diagnostics)]
-    return [(prefix, row) for prefix, row in named if row is not None]
+    return named
 
 
 @functools.lru_cache(maxsize=64)
