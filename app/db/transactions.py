@@ -36,10 +36,8 @@ class Transactions:
         """Run ``work(session, *args, **kwargs)`` and commit; return what it returned."""
         factory = self._sync_sessions
         if factory is None:
-            async with self._sessions() as session:
-                result = await session.run_sync(work, *args, **kwargs)
-                await session.commit()
-                return result
+            return await self._in_async_session(
+                lambda session: work(session, *args, **kwargs), autocommit=False)
 
         def in_thread() -> T:
             with factory() as session:
@@ -64,10 +62,15 @@ class Transactions:
         More than one statement here would not be atomic: that is the caller's promise."""
         if self._sync_sessions is not None or self.dialect != "postgresql":
             return await self.run(work, *args, **kwargs)
+        return await self._in_async_session(
+            lambda session: work(session, *args, **kwargs), autocommit=True)
+
+    async def _in_async_session(self, work: Callable[[Session], T], *, autocommit: bool) -> T:
         async with self._sessions() as session:
-            # Set before the session's first statement; the pool restores the connection's
-            # isolation level when it is returned.
-            await session.connection(execution_options={"isolation_level": "AUTOCOMMIT"})
-            result = await session.run_sync(work, *args, **kwargs)
+            if autocommit:
+                # Set before the session's first statement; the pool restores the
+                # connection's isolation level when it is returned.
+                await session.connection(execution_options={"isolation_level": "AUTOCOMMIT"})
+            result = await session.run_sync(work)
             await session.commit()
             return result
