@@ -16,6 +16,10 @@ async def resolve_domain(
     builtin = library.get(domain_id)
     if builtin is not None:
         return builtin
+    return await _registered(session, domain_id, tenant)
+
+
+async def _registered(session: AsyncSession, domain_id: str, tenant: str) -> DomainSpec | None:
     row = await repo.get_domain(session, domain_id=domain_id, tenant=tenant)
     if row is None:
         return None
@@ -33,4 +37,4 @@ async def find_domain(
     if builtin is not None:
         return builtin
     async with sessions() as session:
-        return await resolve_domain(session, library, domain_id=domain_id, tenant=tenant)
+        return await _registered(session, domain_id, tenant)
