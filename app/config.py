@@ -10,8 +10,13 @@ from pydantic import AliasChoices, Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from app.llm.client import LLMConfig
+from app.llm.tokens import DEFAULT_MAX_COMPLETION_TOKENS
 
 BUILTIN_DOMAINS_DIR = Path(__file__).resolve().parents[1] / "domains"
+
+FAST_LEASE_MARGIN_S = 60.0
+"""What the fast path's lease adds to its LLM budget and planner limit: Level 1, the mapping,
+the validation and the job's writes, which no budget bounds."""
 
 
 class Settings(BaseSettings):
@@ -36,6 +41,12 @@ class Settings(BaseSettings):
     slow_llm_api_key: str | None = None
     llm_timeout_s: float = Field(default=60.0, gt=0, le=600)
     llm_max_retries: int = Field(default=3, ge=0, le=10)
+    llm_max_tokens: int = Field(default=DEFAULT_MAX_COMPLETION_TOKENS, ge=64, le=1_000_000)
+    """The most ``max_tokens`` any call sends; each call derives its own from its schema and task
+    size (``completion_token_bound``), at most this."""
+    fast_budget_s: float = Field(default=60.0, gt=0, le=600)
+    """The fast LLM call's whole time inside a request, every try included (the paper's
+    per-call limit); a timed-out try is not repeated there."""
 
     max_repair_rounds: int = Field(default=4, ge=0, le=20)
     fast_planner_time_limit_s: float = Field(default=10.0, gt=0, le=600)
@@ -61,16 +72,32 @@ class Settings(BaseSettings):
     def _empty_means_off(cls, value: object) -> object:
         return None if value == "" else value
 
-    def _llm(self, base_url: str | None, model: str, api_key: str | None) -> LLMConfig | None:
+    def _llm(self, base_url: str | None, model: str, api_key: str | None, *,
+             budget_s: float | None = None, retry_timeouts: bool = True) -> LLMConfig | None:
         if not base_url:
             return None
         return LLMConfig(base_url=base_url, model=model, api_key=api_key,
-                         timeout_s=self.llm_timeout_s, max_retries=self.llm_max_retries)
+                         timeout_s=self.llm_timeout_s, max_retries=self.llm_max_retries,
+                         max_tokens=self.llm_max_tokens, budget_s=budget_s,
+                         retry_timeouts=retry_timeouts)
 
     def fast_llm(self) -> LLMConfig | None:
-        """The fast model's client config, or None when the offline extractor is used."""
-        return self._llm(self.fast_llm_base_url, self.fast_llm_model, self.fast_llm_api_key)
+        """The fast model's client config, or None when the offline extractor is used. Its calls
+        run inside an HTTP request: bounded by the fast budget, a timeout not retried."""
+        return self._llm(self.fast_llm_base_url, self.fast_llm_model, self.fast_llm_api_key,
+                         budget_s=self.fast_budget_s, retry_timeouts=False)
 
     def slow_llm(self) -> LLMConfig | None:
         """The slow model's client config, or None when only deterministic repairs run."""
         return self._llm(self.slow_llm_base_url, self.slow_llm_model, self.slow_llm_api_key)
+
+    def fast_planner_limit_s(self, requested: float | None) -> float:
+        """The planner limit of a request that asked for ``requested`` (None: the default)."""
+        return min(requested or self.fast_planner_time_limit_s,
+                   self.max_request_planner_time_limit_s)
+
+    def fast_lease_s(self, planner_limit_s: float) -> float:
+        """The lease the fast path holds its job under: longer than the fast path can take (its
+        LLM budget, then its planner limit), so the sweeper never hands the slow system a job the
+        fast path still works; short enough that a process that died frees it soon."""
+        return self.fast_budget_s + planner_limit_s + FAST_LEASE_MARGIN_S

@@ -30,7 +30,13 @@ from app.llm import (
     estimate_tokens,
     extract_json,
 )
-from app.llm.retry import RETRY_AFTER_CAP_S
+from app.llm.retry import MIN_TRY_S, RETRY_AFTER_CAP_S
+from app.llm.tokens import (
+    COMPLETION_BASE_TOKENS,
+    COMPLETION_TOKENS_PER_CHAR,
+    DEFAULT_MAX_COMPLETION_TOKENS,
+    completion_token_bound,
+)
 
 # The server's own fixture, bound here so this file runs without a conftest importing it.
 fake_llm = fake_llm_server.fake_llm
@@ -406,6 +412,186 @@ async def test_on_waiting_fires_before_a_retry_when_nothing_could_be_sent(
         MESSAGES, schema=SCHEMA, on_waiting=lambda: fired.append(len(sleeps.delays)))
     assert record.transient and record.retries == 1
     assert fired == [0]  # before the one backoff sleep: no request ever left
+
+
+# --- max_tokens and the call's budget -------------------------------------------------------
+
+
+class FakeTime:
+    """An injected clock and sleep: a sleep moves the clock on instead of waiting."""
+
+    def __init__(self) -> None:
+        self.now = 1000.0
+        self.delays: list[float] = []
+
+    def clock(self) -> float:
+        return self.now
+
+    async def sleep(self, delay: float) -> None:
+        self.delays.append(delay)
+        self.now += delay
+
+
+def test_the_completion_bound_grows_with_the_task_and_the_schema_text_and_is_capped() -> None:
+    assert completion_token_bound(SCHEMA, 0) == COMPLETION_BASE_TOKENS
+    assert completion_token_bound(None, 0) == COMPLETION_BASE_TOKENS
+    # Arrays scale with the task, not with their maxItems: an extraction schema adds nothing.
+    assert completion_token_bound(SCHEMA, 100) == COMPLETION_BASE_TOKENS + round(
+        100 * COMPLETION_TOKENS_PER_CHAR)
+    assert completion_token_bound(SCHEMA, 200) > completion_token_bound(SCHEMA, 100)
+    # Free text the schema allows outside arrays (a repair's analysis) is room the answer needs.
+    repair = {"type": "object", "properties": {
+        "analysis": {"type": "string", "maxLength": 2000}, "extraction": SCHEMA}}
+    assert completion_token_bound(repair, 100) - completion_token_bound(SCHEMA, 100) == 667
+    assert completion_token_bound(SCHEMA, 10**6) == DEFAULT_MAX_COMPLETION_TOKENS
+    assert completion_token_bound(SCHEMA, 10**6, ceiling=300) == 300
+    with pytest.raises(ValueError, match="ceiling"):
+        completion_token_bound(SCHEMA, 10, ceiling=0)
+
+
+async def test_every_call_sends_max_tokens_from_its_schema_and_task_size(
+    fake_llm: FakeLLM, http: httpx.AsyncClient, sleeps: SleepRecorder
+) -> None:
+    fake_llm.set_default(Reply.json(EXTRACTION))
+    client = make_client(fake_llm.url, http, sleeps)
+    short = await client.complete_json(MESSAGES, schema=SCHEMA)
+    long_task = ({"role": "user", "content": "b1 is on b2. " * 40},)
+    longer = await client.complete_json(long_task, schema=SCHEMA)
+    given = await client.complete_json(MESSAGES, schema=SCHEMA, task_chars=250)
+    text = await client.complete_text(MESSAGES)
+    sent = [request.body["max_tokens"] for request in fake_llm.completion_requests
+            if request.body is not None]
+    # Without task_chars the task is the last user message (the system prompt is per domain).
+    expected = [completion_token_bound(SCHEMA, len(MESSAGES[-1]["content"])),
+                completion_token_bound(SCHEMA, len(long_task[0]["content"])),
+                completion_token_bound(SCHEMA, 250),
+                completion_token_bound(None, len(MESSAGES[-1]["content"]))]
+    assert sent == expected and sent[1] > sent[0]
+    assert [r.max_tokens for r in (short, longer, given, text)] == expected
+    assert client.max_tokens_for(SCHEMA, 250) == expected[2]
+    assert short.to_json()["max_tokens"] == expected[0]
+
+
+async def test_the_configured_max_tokens_caps_every_call(
+    fake_llm: FakeLLM, http: httpx.AsyncClient, sleeps: SleepRecorder
+) -> None:
+    fake_llm.set_default(Reply.json(EXTRACTION))
+    client = make_client(fake_llm.url, http, sleeps, max_tokens=600)
+    await client.complete_json(MESSAGES, schema=SCHEMA, task_chars=5000)
+    await client.complete_text(MESSAGES)
+    assert [r.body["max_tokens"] for r in fake_llm.completion_requests if r.body] == [600, 600]
+
+
+async def test_an_answer_cut_at_max_tokens_is_a_parse_error_that_names_the_bound(
+    fake_llm: FakeLLM, http: httpx.AsyncClient, sleeps: SleepRecorder
+) -> None:
+    fake_llm.queue(Reply.truncated(EXTRACTION))
+    record = await make_client(fake_llm.url, http, sleeps).complete_json(
+        MESSAGES, schema=SCHEMA, task_chars=10)
+    bound = completion_token_bound(SCHEMA, 10)
+    assert record.error is None and record.parsed is None and record.finish_reason == "length"
+    assert record.parse_error is not None
+    assert f"(the answer hit max_tokens={bound}: finish_reason=length)" in record.parse_error
+
+
+async def test_a_timed_out_try_is_not_repeated_when_timeouts_are_not_retried(
+    fake_llm: FakeLLM, http: httpx.AsyncClient, sleeps: SleepRecorder
+) -> None:
+    fake_llm.set_default(Reply.json(EXTRACTION, delay_s=3.0))
+    client = make_client(fake_llm.url, http, sleeps, timeout_s=0.3, max_retries=3,
+                         retry_timeouts=False)
+    record = await client.complete_json(MESSAGES, schema=SCHEMA)
+    assert len(fake_llm.completion_requests) == 1 and not sleeps.delays
+    assert record.transient and record.retries == 0 and record.status_code is None
+    assert record.error == ("timeout after 0.3 s; a timed-out try is not repeated within this "
+                            "call")
+    assert record.latency_s < 1.5
+
+
+async def test_the_budget_cuts_a_try_short_of_its_timeout(
+    fake_llm: FakeLLM, http: httpx.AsyncClient, sleeps: SleepRecorder
+) -> None:
+    fake_llm.set_default(Reply.json(EXTRACTION, delay_s=5.0))
+    client = make_client(fake_llm.url, http, sleeps, timeout_s=60, max_retries=3,
+                         budget_s=0.5)
+    record = await client.complete_json(MESSAGES, schema=SCHEMA)
+    assert 0.4 < record.latency_s < 2.0
+    assert record.transient and len(fake_llm.completion_requests) == 1
+    assert record.error is not None
+    assert record.error.startswith("timeout after 0.5 s, the end of the call's 0.5 s budget")
+
+
+async def test_5xx_is_retried_only_while_the_budget_leaves_room_for_a_try(
+    fake_llm: FakeLLM, http: httpx.AsyncClient
+) -> None:
+    fake_llm.set_default(Reply.error(503, "overloaded"))
+    fake_time = FakeTime()
+    budget = 4.0
+    client = LLMClient(
+        LLMConfig(base_url=fake_llm.url, model="fake-small", max_retries=10, budget_s=budget),
+        http, sleep=fake_time.sleep, clock=fake_time.clock, rng=random.Random(7))
+    record = await client.complete_json(MESSAGES, schema=SCHEMA)
+    waited = sum(fake_time.delays)
+    # Some retries (the backoff starts at 0.25-0.5 s), not the ten allowed, and every try
+    # started with at least MIN_TRY_S of the budget left.
+    assert 2 <= record.retries < 10 and record.retries == len(fake_time.delays)
+    assert len(fake_llm.completion_requests) == record.retries + 1
+    assert waited + MIN_TRY_S <= budget
+    assert record.transient and record.status_code == 503
+    assert record.error is not None
+    assert record.error.endswith(f"no time left in the call's {budget:g} s budget for another try")
+
+
+async def test_a_429_within_the_budget_is_retried(
+    fake_llm: FakeLLM, http: httpx.AsyncClient
+) -> None:
+    fake_llm.queue(Reply.error(429, "slow down", retry_after=2), Reply.json(EXTRACTION))
+    fake_time = FakeTime()
+    client = LLMClient(
+        LLMConfig(base_url=fake_llm.url, model="fake-small", budget_s=5.0, retry_timeouts=False),
+        http, sleep=fake_time.sleep, clock=fake_time.clock)
+    record = await client.complete_json(MESSAGES, schema=SCHEMA)
+    assert record.parsed == EXTRACTION and record.retries == 1 and fake_time.delays == [2.0]
+
+
+async def test_a_retry_after_beyond_the_budget_ends_the_call_at_once(
+    fake_llm: FakeLLM, http: httpx.AsyncClient
+) -> None:
+    fake_llm.set_default(Reply.error(429, "slow down", retry_after=4))
+    fake_time = FakeTime()
+    client = LLMClient(
+        LLMConfig(base_url=fake_llm.url, model="fake-small", budget_s=3.0), http,
+        sleep=fake_time.sleep, clock=fake_time.clock)
+    record = await client.complete_json(MESSAGES, schema=SCHEMA)
+    assert not fake_time.delays and record.retries == 0 and record.status_code == 429
+    assert len(fake_llm.completion_requests) == 1
+
+
+async def test_no_format_fallback_starts_once_the_budget_is_spent(
+    fake_llm: FakeLLM, http: httpx.AsyncClient
+) -> None:
+    fake_llm.reject_json_schema = True
+    fake_llm.set_default(Reply.json(EXTRACTION))
+    fake_time = FakeTime()
+
+    def clock() -> float:
+        fake_time.now += 0.6  # every reading: the rejected try "took" the budget's time
+        return fake_time.now
+
+    client = LLMClient(LLMConfig(base_url=fake_llm.url, model="fake-small", budget_s=1.0),
+                       http, sleep=fake_time.sleep, clock=clock)
+    record = await client.complete_json(MESSAGES, schema=SCHEMA)
+    assert formats(fake_llm) == ["json_schema"]
+    assert record.status_code == 400 and record.parsed is None
+    assert record.error is not None and record.error.endswith(
+        "no time left in the call's 1 s budget to try another response_format")
+
+
+def test_config_rejects_a_nonsense_budget_or_bound() -> None:
+    with pytest.raises(ValueError, match="budget_s"):
+        LLMConfig(base_url="http://x/v1", model="m", budget_s=0)
+    with pytest.raises(ValueError, match="max_tokens"):
+        LLMConfig(base_url="http://x/v1", model="m", max_tokens=0)
 
 
 # --- text calls, scripting, records ----------------------------------------------------------

@@ -4,14 +4,17 @@ llama.cpp server, LM Studio).
 Structured output degrades gracefully: JSON Schema where the server supports it, else
 ``json_object``, else plain text with the schema in the prompt; the mode that works is remembered
 in the client, so only the first call to a server pays for the fallback. Transient faults (429,
-5xx, timeouts, dropped connections) are retried with backoff; nothing raises for HTTP or parse
-problems, the returned ``LLMCallRecord`` says what happened.
+5xx, timeouts, dropped connections) are retried with backoff, within the call's budget where it
+has one (``LLMConfig.budget_s``); every call sends a ``max_tokens`` bound
+(``completion_token_bound``). Nothing raises for HTTP or parse problems, the returned
+``LLMCallRecord`` says what happened.
 """
 
 from __future__ import annotations
 
 import asyncio
 import json
+import math
 import random
 import re
 import time
@@ -25,8 +28,8 @@ import httpx
 from app.llm.errors import JSONExtractionError
 from app.llm.json_repair import extract_json
 from app.llm.records import LLMCallRecord, ResponseFormat
-from app.llm.retry import backoff_delay, is_transient_status, retry_after_delay
-from app.llm.tokens import estimate_tokens
+from app.llm.retry import MIN_TRY_S, backoff_delay, is_transient_status, retry_after_delay
+from app.llm.tokens import DEFAULT_MAX_COMPLETION_TOKENS, completion_token_bound, estimate_tokens
 
 # Callers import the whole public API from here as well as from ``app.llm``.
 __all__ = [
@@ -39,6 +42,7 @@ __all__ = [
 ]
 
 Sleep = Callable[[float], Awaitable[None]]
+Clock = Callable[[], float]
 Messages = Sequence[Mapping[str, str]]
 
 # Most capable first; a rejection moves one step down.
@@ -73,7 +77,13 @@ class LLMConfig:
     """Per attempt, whole request and response included."""
     max_retries: int = 3
     temperature: float = 0.0
-    max_tokens: int | None = None
+    max_tokens: int = DEFAULT_MAX_COMPLETION_TOKENS
+    """The most any call asks for; each call's own bound is ``completion_token_bound``'s."""
+    budget_s: float | None = None
+    """The whole call, every try, backoff and format fallback included, ends within this (each
+    try's timeout is cut to what is left). None: only ``timeout_s`` and the retries bound it."""
+    retry_timeouts: bool = True
+    """False: a timed-out try ends the call (a stalled model is not waited on twice)."""
 
     def __post_init__(self) -> None:
         if not self.base_url.strip():
@@ -84,6 +94,10 @@ class LLMConfig:
             raise ValueError(f"LLMConfig.timeout_s must be positive, not {self.timeout_s}")
         if self.max_retries < 0:
             raise ValueError(f"LLMConfig.max_retries must be >= 0, not {self.max_retries}")
+        if self.max_tokens < 1:
+            raise ValueError(f"LLMConfig.max_tokens must be positive, not {self.max_tokens}")
+        if self.budget_s is not None and not self.budget_s > 0:
+            raise ValueError(f"LLMConfig.budget_s must be positive, not {self.budget_s}")
 
 
 @dataclass(frozen=True)
@@ -94,6 +108,7 @@ class _Answer:
     content: str | None = None
     error: str | None = None
     transient: bool = False
+    timed_out: bool = False
     retry_after_s: float | None = None
     prompt_tokens: int | None = None
     completion_tokens: int | None = None
@@ -123,11 +138,15 @@ class LLMClient:
         http: httpx.AsyncClient,
         *,
         sleep: Sleep = asyncio.sleep,
+        clock: Clock = time.monotonic,
         rng: random.Random | None = None,
     ) -> None:
+        """``sleep`` and ``clock`` go together: the budget is read on ``clock``, the backoff
+        waited with ``sleep``."""
         self._config = config
         self._http = http
         self._sleep = sleep
+        self._clock = clock
         self._rng = rng if rng is not None else random.Random()
         self._url = config.base_url.rstrip("/") + "/chat/completions"
         # Keyed by server and model although one client has one config: the key is what the
@@ -142,6 +161,10 @@ class LLMClient:
         """Return the structured-output mode the next schema call will try first."""
         return _MODES[self._memory().start]
 
+    def max_tokens_for(self, schema: dict[str, Any] | None, task_chars: int) -> int:
+        """Return the ``max_tokens`` a call for this schema and task size sends."""
+        return completion_token_bound(schema, task_chars, ceiling=self._config.max_tokens)
+
     async def complete_json(
         self,
         messages: Messages,
@@ -149,15 +172,19 @@ class LLMClient:
         schema: dict[str, Any] | None,
         schema_name: str = "extraction",
         on_waiting: Callable[[], None] | None = None,
+        task_chars: int | None = None,
     ) -> LLMCallRecord:
         """Ask for a JSON answer (conforming to ``schema`` where given) and parse it tolerantly.
 
         Never raises for HTTP or parse problems: see the record's ``error`` and ``parse_error``.
         ``on_waiting`` is called when the call first waits: its request is sent, or it sleeps
-        before a retry (it may be called again later).
+        before a retry (it may be called again later). ``task_chars``, the size of the text the
+        answer reads, sets ``max_tokens`` (``max_tokens_for``); None: the last user message's.
         """
         started_at = datetime.now(UTC)
         clock = time.perf_counter()
+        ends_at = self._ends_at()
+        max_tokens = self.max_tokens_for(schema, _task_chars(messages, task_chars))
         memory = self._memory()
         first = max(memory.start, 0 if schema is not None else 1)
         index = first
@@ -165,10 +192,16 @@ class LLMClient:
         while True:
             mode = _MODES[index]
             sent = _with_instruction(messages, mode, schema)
-            payload = self._payload(sent, _response_format(mode, schema, schema_name))
-            answer, used = await self._post_with_retries(payload, on_waiting)
+            payload = self._payload(sent, _response_format(mode, schema, schema_name),
+                                    max_tokens)
+            answer, used = await self._post_with_retries(payload, ends_at, on_waiting)
             retries += used
             if index + 1 < len(_MODES) and _rejects_format(answer, mode, memory):
+                if self._left(ends_at) < MIN_TRY_S:
+                    answer = replace(answer, error=f"{answer.error}; no time left in the call's "
+                                     f"{self._config.budget_s:g} s budget to try another "
+                                     "response_format")
+                    break
                 index += 1
                 continue
             break
@@ -177,46 +210,67 @@ class LLMClient:
             if index > first:
                 memory.start = index
         return self._record(
-            sent, mode, answer, retries=retries, started_at=started_at, clock=clock, parse=True
+            sent, mode, answer, retries=retries, started_at=started_at, clock=clock, parse=True,
+            max_tokens=max_tokens,
         )
 
-    async def complete_text(self, messages: Messages) -> LLMCallRecord:
-        """Ask for a plain-text answer (a plan, PDDL); ``parsed`` stays None."""
+    async def complete_text(self, messages: Messages, *,
+                            task_chars: int | None = None) -> LLMCallRecord:
+        """Ask for a plain-text answer (a plan, PDDL); ``parsed`` stays None. ``task_chars``: as
+        ``complete_json``'s."""
         started_at = datetime.now(UTC)
         clock = time.perf_counter()
+        ends_at = self._ends_at()
+        max_tokens = self.max_tokens_for(None, _task_chars(messages, task_chars))
         sent = tuple(dict(message) for message in messages)
-        answer, retries = await self._post_with_retries(self._payload(sent, None))
+        answer, retries = await self._post_with_retries(self._payload(sent, None, max_tokens),
+                                                        ends_at)
         return self._record(
-            sent, "text", answer, retries=retries, started_at=started_at, clock=clock, parse=False
+            sent, "text", answer, retries=retries, started_at=started_at, clock=clock,
+            parse=False, max_tokens=max_tokens,
         )
+
+    def _ends_at(self) -> float | None:
+        budget = self._config.budget_s
+        return None if budget is None else self._clock() + budget
+
+    def _left(self, ends_at: float | None) -> float:
+        return math.inf if ends_at is None else ends_at - self._clock()
 
     def _memory(self) -> _FormatMemory:
         key = (self._config.base_url, self._config.model)
         return self._formats.setdefault(key, _FormatMemory())
 
     def _payload(
-        self, messages: tuple[dict[str, str], ...], response_format: dict[str, Any] | None
+        self, messages: tuple[dict[str, str], ...], response_format: dict[str, Any] | None,
+        max_tokens: int,
     ) -> dict[str, Any]:
         payload: dict[str, Any] = {
             "model": self._config.model,
             "messages": list(messages),
             "temperature": self._config.temperature,
             "stream": False,
+            "max_tokens": max_tokens,
         }
-        if self._config.max_tokens is not None:
-            payload["max_tokens"] = self._config.max_tokens
         if response_format is not None:
             payload["response_format"] = response_format
         return payload
 
     async def _post_with_retries(
-        self, payload: dict[str, Any], on_waiting: Callable[[], None] | None = None,
+        self, payload: dict[str, Any], ends_at: float | None,
+        on_waiting: Callable[[], None] | None = None,
     ) -> tuple[_Answer, int]:
         retries = 0
         while True:
-            answer = await self._post_once(payload, on_waiting)
+            left = self._left(ends_at)
+            # The floor keeps the timeout positive should the clock pass the end meanwhile.
+            answer = await self._post_once(payload, on_waiting,
+                                           timeout_s=max(min(self._config.timeout_s, left), 0.01))
             if not answer.transient or retries >= self._config.max_retries:
                 return answer, retries
+            if answer.timed_out and not self._config.retry_timeouts:
+                return replace(answer, error=f"{answer.error}; a timed-out try is not "
+                               "repeated within this call"), retries
             delay = answer.retry_after_s
             if delay is not None and delay > self._config.timeout_s:
                 # Waiting longer than a whole call may take would hold the caller (an HTTP
@@ -226,15 +280,19 @@ class LLMClient:
                                "budget"), retries
             if delay is None:
                 delay = backoff_delay(retries, self._rng)
+            if self._left(ends_at) - delay < MIN_TRY_S:
+                return replace(answer, error=f"{answer.error}; no time left in the call's "
+                               f"{self._config.budget_s:g} s budget for another try"), retries
             if on_waiting is not None:
                 on_waiting()
             await self._sleep(delay)
             retries += 1
 
     async def _post_once(
-        self, payload: dict[str, Any], on_waiting: Callable[[], None] | None = None,
+        self, payload: dict[str, Any], on_waiting: Callable[[], None] | None, *,
+        timeout_s: float,
     ) -> _Answer:
-        timeout_s = self._config.timeout_s
+        cut = timeout_s < self._config.timeout_s
         headers = {"Accept": "application/json"}
         if self._config.api_key:
             headers["Authorization"] = f"Bearer {self._config.api_key}"
@@ -248,7 +306,10 @@ class LLMClient:
                     extensions=extensions,
                 )
         except (httpx.TimeoutException, TimeoutError):
-            return _Answer(None, error=f"timeout after {timeout_s:g} s", transient=True)
+            error = (f"timeout after {timeout_s:.1f} s, the end of the call's "
+                     f"{self._config.budget_s:g} s budget" if cut
+                     else f"timeout after {timeout_s:g} s")
+            return _Answer(None, error=error, transient=True, timed_out=True)
         except (httpx.UnsupportedProtocol, httpx.LocalProtocolError, httpx.InvalidURL) as exc:
             return _Answer(None, error=f"bad request to {self._url}: {exc}")
         except httpx.TransportError as exc:
@@ -265,6 +326,7 @@ class LLMClient:
         started_at: datetime,
         clock: float,
         parse: bool,
+        max_tokens: int,
     ) -> LLMCallRecord:
         parsed: Any | None = None
         parse_error: str | None = None
@@ -274,7 +336,8 @@ class LLMClient:
             except JSONExtractionError as exc:
                 parse_error = exc.reason
                 if answer.finish_reason == "length":
-                    parse_error += " (the answer hit max_tokens: finish_reason=length)"
+                    parse_error += (f" (the answer hit max_tokens={max_tokens}: "
+                                    "finish_reason=length)")
         return LLMCallRecord(
             model=self._config.model,
             base_url=self._config.base_url,
@@ -292,6 +355,7 @@ class LLMClient:
             started_at=started_at,
             transient=answer.transient,
             finish_reason=answer.finish_reason,
+            max_tokens=max_tokens,
         )
 
 
@@ -330,6 +394,17 @@ def _with_instruction(
     else:
         sent.insert(0, {"role": "system", "content": instruction})
     return tuple(sent)
+
+
+def _task_chars(messages: Messages, task_chars: int | None) -> int:
+    """The size of the text an answer reads: as given, else the last user message's (where the
+    prompts put the task; the system message is the same for every task)."""
+    if task_chars is not None:
+        return task_chars
+    for message in reversed(messages):
+        if message.get("role") == "user":
+            return len(message.get("content", ""))
+    return 0
 
 
 def _rejects_format(answer: _Answer, mode: ResponseFormat, memory: _FormatMemory) -> bool:

@@ -39,6 +39,8 @@ class LLMCallRecord:
     transient: bool = False
     """Whether the final failure was a fault that may clear (429, 5xx, timeout, connection)."""
     finish_reason: str | None = None
+    max_tokens: int | None = None
+    """The completion-token bound the call sent."""
 
     @property
     def ok(self) -> bool:
@@ -68,5 +70,6 @@ class LLMCallRecord:
             "error": self.error,
             "transient": self.transient,
             "finish_reason": self.finish_reason,
+            "max_tokens": self.max_tokens,
             "started_at": self.started_at.isoformat(),
         }

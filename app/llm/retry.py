@@ -18,6 +18,10 @@ BACKOFF_MAX_S = 8.0
 # own retry-later logic take over if it fails again.
 RETRY_AFTER_CAP_S = 30.0
 
+# A call with a budget starts another try (a retry or a format fallback) only with at least this
+# much of it left: a model rarely answers in less, and a try cut shorter only adds a request.
+MIN_TRY_S = 1.0
+
 
 def is_transient_status(status_code: int) -> bool:
     """Return whether an HTTP status is a fault worth retrying (429 and 5xx; no other 4xx)."""
