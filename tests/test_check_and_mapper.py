@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from app.planning.check import check_extraction
+from app.planning.check import check_extraction, glued
 from app.planning.diagnostics import Severity
 from app.planning.errors import ExtractionFormatError
 from app.planning.extraction import Extraction, Fact, ObjectDecl
@@ -75,14 +75,40 @@ def test_unknown_keys_duplicates_arity_and_unknown_predicates_are_reported() -> 
     assert result.extraction.init == (Fact("clear", ("b1",)),)
 
 
-def test_missing_types_are_inferred_and_undeclared_objects_declared() -> None:
+def test_missing_types_are_inferred_but_undeclared_objects_are_never_declared() -> None:
     model = parse_domain(BLOCKS)
-    raw = {"objects": [{"name": "b1"}], "init": [{"predicate": "on", "args": ["b1", "b2"]}],
-           "goal": [{"predicate": "clear", "args": ["b2"]}]}
+    raw = {"objects": [{"name": "b1"}, {"name": "b3"}],
+           "init": [{"predicate": "on", "args": ["b1", "b2"]},
+                    {"predicate": "clear", "args": ["b3"]}],
+           "goal": [{"predicate": "clear", "args": ["b2"]}, {"predicate": "clear", "args": ["b1"]}]}
     result = check_extraction(model, raw)
-    assert result.ok
-    assert set(result.extraction.objects) == {ObjectDecl("b1", "block"), ObjectDecl("b2", "block")}
-    assert {"type_inferred", "undeclared_object_typed"} <= set(codes(result))
+    assert not result.ok
+    assert set(result.extraction.objects) == {ObjectDecl("b1", "block"), ObjectDecl("b3", "block")}
+    undeclared = [d for d in result.diagnostics if d.code == "undeclared_object"]
+    assert [d.subject for d in undeclared] == [("b2",)]
+    assert undeclared[0].severity is Severity.ERROR and "'block'" in undeclared[0].message
+    # Every fact about the undeclared name is dropped, not kept with an invented declaration.
+    assert result.extraction.init == (Fact("clear", ("b3",)),)
+    assert result.extraction.goal == (Fact("clear", ("b1",)),)
+    assert "type_inferred" in codes(result)
+
+
+@pytest.mark.parametrize("glued", ["b1, b2, b3", "b1 b2", "type':'room'}]}} #1.1.1", "[b1]",
+                                   '"b1"', "b1;b2", "at-robby at-robby-robot-robot"])
+def test_glued_arguments_are_refused_with_what_came_in(glued: str) -> None:
+    model = parse_domain(BLOCKS)
+    raw = {"objects": [{"name": "b1", "type": "block"}, {"name": glued, "type": "block"}],
+           "init": [{"predicate": "holding", "args": [glued]}, {"predicate": "clear",
+                                                                 "args": ["b1"]}],
+           "goal": [{"predicate": "on-table", "args": [glued]}]}
+    result = check_extraction(model, raw)
+    assert not result.ok
+    assert [o.name for o in result.extraction.objects] == ["b1"]
+    assert result.extraction.init == (Fact("clear", ("b1",)),)
+    assert result.extraction.goal == ()
+    refused = [d for d in result.diagnostics if d.code in {"glued_argument", "glued_object_name"}]
+    assert {d.code for d in refused} == {"glued_argument", "glued_object_name"}
+    assert all(d.severity is Severity.ERROR and repr(glued) in d.message for d in refused)
 
 
 def test_constants_are_never_redeclared_and_types_checked() -> None:
@@ -121,24 +147,31 @@ def test_hostile_names_cannot_inject_pddl(hostile: str) -> None:
     model = parse_domain(BLOCKS)
     raw = {"objects": [{"name": hostile, "type": "block"}, {"name": "b2", "type": "block"}],
            "init": [{"predicate": "clear", "args": [hostile]}],
-           "goal": [{"predicate": "on", "args": [hostile, "b2"]}]}
+           "goal": [{"predicate": "on", "args": [hostile, "b2"]},
+                    {"predicate": "clear", "args": ["b2"]}]}
     result = check_extraction(model, raw)
     names = [o.name for o in result.extraction.objects]
     assert all(is_safe(n) for n in names)
-    assert len(set(names)) == 2
     parsed = parse_task(BLOCKS, to_problem_pddl(model, result.extraction))
+    if glued(hostile):
+        # Refused outright: nothing of it reaches the PDDL.
+        assert names == ["b2"] and not result.ok
+        assert len(parsed.problem.objects) == 1
+        assert parsed.problem.goal is not None and len(parsed.problem.goal) == 1
+        return
+    assert len(set(names)) == 2
     assert len(parsed.problem.objects) == 2
-    assert parsed.problem.goal is not None and len(parsed.problem.goal) == 1
+    assert parsed.problem.goal is not None and len(parsed.problem.goal) == 2
 
 
 def test_rewrites_never_merge_distinct_names() -> None:
     model = parse_domain(BLOCKS)
-    raw = {"objects": [{"name": "b(1)", "type": "block"}, {"name": "b_1", "type": "block"}],
-           "init": [], "goal": [{"predicate": "on", "args": ["b(1)", "b_1"]}]}
+    raw = {"objects": [{"name": "b.1", "type": "block"}, {"name": "b_1", "type": "block"}],
+           "init": [], "goal": [{"predicate": "on", "args": ["b.1", "b_1"]}]}
     result = check_extraction(model, raw)
     names = [o.name for o in result.extraction.objects]
     assert "b_1" in names and len(set(names)) == 2
-    assert result.renamed["b(1)"] != "b_1"
+    assert result.renamed["b.1"] != "b_1"
     assert make_safe("and") == "x_and"
 
 
@@ -214,3 +247,19 @@ def test_schema_enumerates_types_predicates_and_bounds() -> None:
     assert all("maxItems" in props[k] for k in ("objects", "init", "goal"))
     text = schema_text(model)
     assert "in(storearea|crate, place)" in text
+
+
+def test_a_goal_fact_dropped_is_an_error_of_its_own() -> None:
+    """A goal left smaller than extracted is another task: say so, whatever dropped the fact."""
+    model = parse_domain(BLOCKS)
+    raw = {"objects": [{"name": "b1", "type": "block"}, {"name": "b2", "type": "block"}],
+           "init": [{"predicate": "clear", "args": ["b1"]}],
+           "goal": [{"predicate": "on", "args": ["b1", "b2"]},
+                    {"predicate": "on", "args": ["b2", "b9"]},
+                    {"predicate": "on", "args": ["b1", "b2"]}]}
+    result = check_extraction(model, raw)
+    dropped = [d for d in result.diagnostics if d.code == "goal_facts_dropped"]
+    assert len(dropped) == 1 and dropped[0].message.startswith("1 goal fact(s)")
+    assert result.extraction.goal == (Fact("on", ("b1", "b2")),)
+    raw["goal"] = raw["goal"][:1] + raw["goal"][2:]  # only a duplicate goes: nothing is lost
+    assert "goal_facts_dropped" not in codes(check_extraction(model, raw))

@@ -270,10 +270,12 @@ def test_unplaced_sentences_are_reported_not_guessed() -> None:
     )
     result = extract_with_rules(_spec("blocksworld"), text)
     unplaced = [d for d in result.diagnostics if d.code == "unplaced_sentence"]
-    assert [d.subject for d in unplaced] == [
-        ("The weather is lovely today",), ("b2 wants a holiday",),
-    ]
+    assert [d.subject for d in unplaced] == [("The weather is lovely today",)]
     assert all(d.level == 1 and d.severity is Severity.WARNING for d in unplaced)
+    # A goal sentence left unread is an error: the goal as read would be another task.
+    unread = [d for d in result.diagnostics if d.code == "unread_goal_sentence"]
+    assert [(d.subject, d.severity) for d in unread] == [
+        (("b2 wants a holiday",), Severity.ERROR)]
     assert set(result.extraction.init) == {
         Fact("on-table", ("b1",)), Fact("on", ("b2", "b1")), Fact("clear", ("b2",)),
         Fact("arm-empty"),
@@ -281,10 +283,19 @@ def test_unplaced_sentences_are_reported_not_guessed() -> None:
     assert result.extraction.goal == (Fact("on", ("b1", "b2")),)
 
 
-def test_goal_cue_naming_objects_it_cannot_read_is_unplaced() -> None:
+def test_goal_cue_naming_objects_it_cannot_read_is_an_error() -> None:
     text = "b1 is on the table. b1 is clear. Your goal is to juggle b1."
     result = extract_with_rules(_spec("blocksworld"), text)
-    assert [d.code for d in result.diagnostics] == ["unplaced_sentence"]
+    assert [(d.code, d.severity) for d in result.diagnostics] == [
+        ("unread_goal_sentence", Severity.ERROR)]
+
+
+def test_a_cue_with_no_object_names_states_nothing_and_is_no_error() -> None:
+    text = ("b1 is on the table. b2 is on the table. b1 is clear. b2 is clear. The arm is empty. "
+            "Your goal is to move the blocks. b1 should be on top of b2.")
+    result = extract_with_rules(_spec("blocksworld"), text)
+    assert not [d for d in result.diagnostics if d.severity is Severity.ERROR]
+    assert result.extraction.goal == (Fact("on", ("b1", "b2")),)
 
 
 def test_counted_but_unnamed_objects_are_not_invented() -> None:
@@ -433,7 +444,7 @@ def test_or_lists_state_each_fact_but_a_goal_choice_is_not_guessed() -> None:
     available = {f for f in result.extraction.init if f.predicate == "available-color"}
     assert available == {Fact("available-color", (c,)) for c in ("red", "green", "blue")}
     assert result.extraction.goal == ()
-    assert [d.code for d in result.diagnostics] == ["unplaced_sentence"]
+    assert [d.code for d in result.diagnostics] == ["unread_goal_sentence"]
 
 
 def test_group_statements_and_counts_named_as_the_worked_example_does() -> None:

@@ -23,6 +23,20 @@ MAX_OBJECTS = 500
 MAX_FACTS = 5000
 
 _OBJECT_KEYS = {"name", "type"}
+
+# A name holding list separators, quotes, brackets or inner spaces is several names glued
+# together or a fragment of broken JSON ("b1, b2, b3", "type':'room'}"): never a name to keep.
+_GLUED = re.compile(r"[,;:'\"`{}\[\]()<>#|\\]|\S\s+\S")
+_SHOWN_CHARS = 80
+
+
+def glued(name: str) -> bool:
+    """Tell whether ``name`` is several names or a JSON fragment rather than one name."""
+    return bool(_GLUED.search(name))
+
+
+def _shown(raw: str) -> str:
+    return repr(raw if len(raw) <= _SHOWN_CHARS else raw[:_SHOWN_CHARS] + "…")
 _FACT_KEYS = {"predicate", "args", "negated"}
 
 
@@ -122,9 +136,14 @@ class _Checker:
         # A name is reported once, not once per fact that uses it: an extraction with thousands
         # of facts about one badly named object would otherwise bury every other diagnostic.
         self._reported_names: set[str] = set()
+        self.dropped: dict[str, int] = {}
+        """Facts dropped as unfixable, by section (duplicates are not counted)."""
 
     def note(self, code: str, message: str, severity: Severity, *subject: str) -> None:
         self.diagnostics.append(_d(code, message, severity, *subject))
+
+    def _drop(self, section: str) -> None:
+        self.dropped[section] = self.dropped.get(section, 0) + 1
 
     def _note_inferred(self) -> None:
         # One diagnostic per type, not per object: a scene graph can leave hundreds untyped.
@@ -145,6 +164,12 @@ class _Checker:
         objects = self._objects(extraction.objects, init + goal)
         self._note_inferred()
         init, goal = self._check_args(objects, init, "init"), self._check_args(objects, goal, "goal")
+        dropped = self.dropped.get("goal", 0)
+        if dropped and goal:
+            # What is left is a smaller task, not the one asked for: no repair may plan it as is.
+            self.note("goal_facts_dropped",
+                      f"{dropped} goal fact(s) could not be kept (see above); the goal left is "
+                      "not the goal extracted", Severity.ERROR)
         self._check_goal(init, goal)
         renamed = {k: v for k, v in self.namer.mapping.items() if k != v}
         ordered = tuple(ObjectDecl(n, t) for n, t in objects.items())
@@ -185,12 +210,22 @@ class _Checker:
                     f"{section}: '{fact.predicate}' is not a predicate of this domain; fact dropped",
                     Severity.ERROR, str(fact),
                 )
+                self._drop(section)
                 continue
             if fuzzy:
                 self.note(
                     "predicate_normalised", f"'{fact.predicate}' read as predicate '{name}'",
                     Severity.INFO, name,
                 )
+            if bad := next((a for a in fact.args if glued(a)), None):
+                self.note(
+                    "glued_argument",
+                    f"{section}: {name} has the argument {_shown(bad)}, which is not one object "
+                    "name (separators, quotes, brackets or spaces inside); fact dropped: give "
+                    "each object its own argument", Severity.ERROR, bad[:_SHOWN_CHARS],
+                )
+                self._drop(section)
+                continue
             args = tuple(self._object_name(a) for a in fact.args)
             arity = self.model.predicates[name].arity
             if len(args) != arity:
@@ -199,6 +234,7 @@ class _Checker:
                     f"{section}: '{name}' takes {arity} argument(s), got {len(args)}; fact dropped",
                     Severity.ERROR, str(Fact(name, args, fact.negated)),
                 )
+                self._drop(section)
                 continue
             fixed = Fact(name, args, fact.negated)
             if section == "init" and fixed.negated:
@@ -261,6 +297,14 @@ class _Checker:
         uses = self._positions(facts)
         objects: dict[str, str] = {}
         for decl in declared:
+            if glued(decl.name):
+                self.note(
+                    "glued_object_name",
+                    f"the object name {_shown(decl.name)} is not one name (separators, quotes, "
+                    "brackets or spaces inside); declaration dropped", Severity.ERROR,
+                    decl.name[:_SHOWN_CHARS],
+                )
+                continue
             name = self._object_name(decl.name)
             if name in self.constants:
                 self.note(
@@ -303,19 +347,14 @@ class _Checker:
                 continue
             objects[name] = type_
         for name in sorted(set(uses) - set(objects) - self.constants):
+            # Never declared on the extractor's behalf: a name only facts use is as likely a
+            # misspelling or an invention as a forgotten declaration.
             inferred = self._infer_type(uses[name])
-            if inferred is None:
-                self.note(
-                    "undeclared_object",
-                    f"'{name}' is used in facts but not declared, and its type is ambiguous",
-                    Severity.ERROR, name,
-                )
-                continue
-            objects[name] = inferred
+            hint = f" (its facts fit type '{inferred}')" if inferred is not None else ""
             self.note(
-                "undeclared_object_typed",
-                f"'{name}' is used in facts but not declared; declared as '{inferred}'",
-                Severity.WARNING, name,
+                "undeclared_object",
+                f"'{name}' is used in facts but not declared as an object{hint}; declare it "
+                "in 'objects' if the task names it", Severity.ERROR, name,
             )
         return objects
 
@@ -342,6 +381,7 @@ class _Checker:
             if bad:
                 self.note("argument_type_mismatch", f"{section}: {fact} dropped: {bad}",
                           Severity.ERROR, str(fact))
+                self._drop(section)
                 continue
             kept.append(fact)
         return kept

@@ -29,6 +29,8 @@ class TypeGloss:
     name: str
     meaning: str
     nouns: tuple[str, ...]
+    numerals: str | None = None
+    """A name pattern ("n{}") for objects that stand for numbers: the text's numbers name them."""
 
 
 @dataclass(frozen=True)
@@ -88,6 +90,15 @@ def _entry(value: Any, where: str) -> Mapping[str, Any]:
     return value
 
 
+def _numerals(value: Any, where: str) -> str | None:
+    if value is None:
+        return None
+    if not isinstance(value, str) or value.count("{}") != 1 or not value.replace("{}", "0"):
+        raise GlossaryError(f"{where} must be a name pattern with one '{{}}' for the number, "
+                            "like 'n{}'")
+    return value
+
+
 def parse_glossary(data: Mapping[str, Any]) -> Glossary:
     """Read the glossary sections of a ``domain.yaml`` mapping. Raises ``GlossaryError``."""
     types: dict[str, TypeGloss] = {}
@@ -97,6 +108,7 @@ def parse_glossary(data: Mapping[str, Any]) -> Glossary:
             str(name),
             _str(entry.get("meaning"), f"types.{name}.meaning"),
             _strs(entry.get("nouns"), f"types.{name}.nouns") or (str(name),),
+            _numerals(entry.get("numerals"), f"types.{name}.numerals"),
         )
     constants = {
         str(name): _str(raw, f"constants.{name}")

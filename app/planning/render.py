@@ -55,7 +55,13 @@ def say_step(glossary: Glossary, step: str) -> str:
     return fill(gloss.template, args)
 
 
+GOAL_ALREADY_HOLDS = "The goal already holds: nothing needs to be done."
+
+
 def say_plan(glossary: Glossary, steps: tuple[str, ...] | list[str]) -> list[str]:
+    """Render a plan one line a step; the empty plan says why it is empty."""
+    if not steps:
+        return [GOAL_ALREADY_HOLDS]
     return [say_step(glossary, s) for s in steps]
 
 

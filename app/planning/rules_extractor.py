@@ -43,7 +43,13 @@ from app.planning.rules_declarations import (
     read_counts,
     read_declaration,
 )
-from app.planning.rules_naming import Counted, learn_count_naming, phrase_key, placeholder
+from app.planning.rules_naming import (
+    Counted,
+    CountNaming,
+    learn_count_naming,
+    phrase_key,
+    placeholder,
+)
 from app.planning.rules_parts import PartNaming, learn_part_naming
 from app.planning.rules_types import (
     ROOT,
@@ -64,8 +70,10 @@ from app.planning.template_match import (
     normalise_clause,
     split_items,
 )
+from app.planning.text_cache import TextCache
 from app.planning.text_split import Sentence, read_sentences, segment
 
+_NUMBERED_NAME = re.compile(r"^(?P<before>.*?\D)(?P<number>\d+)(?P<after>\D*)$")
 _SINGLE_WORD = re.compile(r"^[a-z][a-z0-9_\-]*$")
 _QUANTIFIED = re.compile(r"^(?:(all|each|every|both)\s+(?:of\s+)?)?(?:(?:the|a|an)\s+)?(.+)$")
 
@@ -486,6 +494,31 @@ def _names_in(text: str, known: set[str]) -> list[str]:
 
 def extract_with_rules(spec: DomainSpec, text: str) -> RulesResult:
     """Read a plainly worded task into an extraction, with a diagnostic per unplaced sentence."""
+    return _read(spec, text).result
+
+
+def text_names(spec: DomainSpec, text: str) -> frozenset[str]:
+    """Return the object names a task text gives, as this reader sees them: the names it
+    states, the names its counts and implied parts get by the domain's naming rule, every
+    index of a count included (the text may name some of its objects and count the rest)."""
+    run = _read(spec, text)
+    return frozenset(o.name for o in run.result.extraction.objects) | run.derivable
+
+
+@dataclass(frozen=True)
+class _Prepared:
+    """What reading any task of one domain needs: the compiled glossary and the naming rules."""
+
+    reader: _Reader
+    naming: Mapping[str, CountNaming]
+
+
+PREPARED: TextCache[_Prepared] = TextCache(max_chars=4_000_000, max_entry_chars=1_000_000)
+"""Prepared readers by domain texts: compiling the templates and reading the worked example is
+half the cost of one task (barman: 40 of 80 ms under cProfile)."""
+
+
+def _prepare(spec: DomainSpec) -> _Prepared:
     vocab = vocabulary(spec)
     reader = _Reader(vocab, compile_templates(spec, vocab))
     # The worked example, read with stand-ins for what it only counts, shows how such objects
@@ -493,12 +526,21 @@ def extract_with_rules(spec: DomainSpec, text: str) -> RulesResult:
     example = _run(spec, reader, spec.example_task, placeholder)
     naming = learn_count_naming(spec.example_extraction, example.result.extraction,
                                 example.counted)
+    return _Prepared(reader, naming)
+
+
+def _read(spec: DomainSpec, text: str) -> _Run:
+    # Keyed by both texts the spec is read from; a spec built in code (no texts) is not kept.
+    key = f"{spec.id}\0{spec.pddl_text}\0{spec.yaml_text}"
+    prepared = (PREPARED.get(key, lambda _: _prepare(spec)) if spec.yaml_text and spec.pddl_text
+                else _prepare(spec))
+    naming = prepared.naming
 
     def namer(key: str, index: int) -> str | None:
         pattern = naming.get(key)
         return None if pattern is None else pattern.name(index)
 
-    return _run(spec, reader, text, namer).result
+    return _run(spec, prepared.reader, text, namer)
 
 
 @dataclass(frozen=True)
@@ -506,6 +548,8 @@ class _Run:
     result: RulesResult
     counted: Mapping[str, Counted] = field(default_factory=dict)
     """The objects created for counts the text does not name, by noun phrase key."""
+    derivable: frozenset[str] = frozenset()
+    """The names the domain's naming rule gives every counted object (see ``text_names``)."""
 
 
 def _run(spec: DomainSpec, reader: _Reader, text: str, namer: _Namer) -> _Run:
@@ -521,6 +565,13 @@ def _run(spec: DomainSpec, reader: _Reader, text: str, namer: _Namer) -> _Run:
         if pieces is None:
             if sentence.cue:
                 unread_cues.append(sentence)
+            elif sentence.goal:
+                # A goal read in part is a different task: the plan would be wrong, not partial.
+                diagnostics.append(
+                    _d("unread_goal_sentence", f"could not read the goal sentence "
+                       f"'{sentence.text}'; the goal is not understood", Severity.ERROR,
+                       sentence.text)
+                )
             else:
                 diagnostics.append(
                     _d("unplaced_sentence", f"could not read '{sentence.text}' as facts or "
@@ -552,8 +603,8 @@ def _run(spec: DomainSpec, reader: _Reader, text: str, namer: _Namer) -> _Run:
         # unplaced when it names objects of the task.
         if _names_in(sentence.body, known_names):
             diagnostics.append(
-                _d("unplaced_sentence", f"could not read the goal in '{sentence.text}'",
-                   Severity.WARNING, sentence.text)
+                _d("unread_goal_sentence", f"could not read the goal in '{sentence.text}'; "
+                   "the goal is not understood", Severity.ERROR, sentence.text)
             )
     model = spec.model
     typing = _Typing(model, objects)
@@ -569,6 +620,7 @@ def _run(spec: DomainSpec, reader: _Reader, text: str, namer: _Namer) -> _Run:
                    f"typed {verdict.type_name}", Severity.WARNING, name)
             )
     counted = _name_counted(objects, types, model, namer)
+    derivable = _derivable_names(objects, types, model, namer)
     chosen = _merge(chosen, _modifier_facts(reader, objects, counted))
     parts = _name_parts(
         parts_decls, learn_part_naming(spec, vocab), objects, types, model, diagnostics
@@ -598,7 +650,31 @@ def _run(spec: DomainSpec, reader: _Reader, text: str, namer: _Namer) -> _Run:
         init=tuple(init),
         goal=tuple(goal),
     )
-    return _Run(RulesResult(extraction, tuple(diagnostics)), counted)
+    return _Run(RulesResult(extraction, tuple(diagnostics)), counted, derivable)
+
+
+def _derivable_names(
+    objects: _Objects, types: Mapping[str, str], model: DomainModel, namer: _Namer
+) -> frozenset[str]:
+    """Every name the text's counts give their objects, also where the text names some of them
+    itself: by the domain's naming rule, else by the one numbered pattern the named ones follow
+    ("4 shot glasses" and shot1 .. shot3 named: shot4 too; numbered from 0 when one is)."""
+    names: set[str] = set()
+    for decl, _ in objects.counted:
+        key = phrase_key(decl.noun, objects.vocab)
+        by_rule = [n for i in range(1, decl.count + 1) if (n := namer(key, i)) is not None]
+        names.update(by_rule)
+        if by_rule or decl.type_name is None:
+            continue
+        named = [n for n in objects.order if fits(model, types[n], (decl.type_name,))]
+        numbered = [m for n in named if (m := _NUMBERED_NAME.match(n)) is not None]
+        shapes = {(m.group("before"), m.group("after")) for m in numbered}
+        if len(numbered) != len(named) or len(shapes) != 1 or len(named) >= decl.count:
+            continue
+        before, after = shapes.pop()
+        first = 0 if any(int(m.group("number")) == 0 for m in numbered) else 1
+        names.update(f"{before}{i}{after}" for i in range(first, first + decl.count))
+    return frozenset(names)
 
 
 def _name_counted(

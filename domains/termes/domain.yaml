@@ -17,6 +17,7 @@ types:
   numb:
     meaning: a height in blocks; n0 is ground level, nK is K blocks high
     nouns: [height, heights, number, numbers]
+    numerals: "n{}"
   position:
     meaning: a cell of the grid, named pos-R-C for row R and column C
     nouns: [position, positions, cell, cells]
