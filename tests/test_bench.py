@@ -27,10 +27,21 @@ SHARED_SUITES = [
     BENCH / "visitall",
     *(BENCH / "delta" / d for d in ("pc", "clean", "dining", "office")),
 ]
-SHAPE = {"suite", "system", "total", "solved", "success_rate", "problems"}
+SHAPE = {"suite", "system", "total", "solved", "success_rate", "problems", "wrong_successes",
+         "extraction_scores"}
 TASK_SHAPE = {"id", "status", "valid", "time_s", "extraction_s", "planning_s", "repair_s",
               "llm_calls", "prompt_tokens", "completion_tokens", "rounds", "plan_length",
-              "gt_cost", "runs", "successes"}
+              "gt_cost", "runs", "successes", "wrong_success", "wrong_successes",
+              "extraction_scores"}
+EXACT = {section: {"precision": 1.0, "recall": 1.0} for section in ("objects", "init", "goal")}
+
+
+def precision_recall(scores: dict[str, Any] | None) -> dict[str, dict[str, float]] | None:
+    """The ratios of an ``extraction_scores`` entry, without its counts."""
+    if scores is None:
+        return None
+    return {name: {k: section[k] for k in ("precision", "recall")}
+            for name, section in scores.items()}
 
 pytestmark = pytest.mark.skipif(not BLOCKS.is_dir(), reason="the shared bench data is not here")
 
@@ -80,9 +91,12 @@ def test_oracle_and_rules_json_shape_markdown_and_chart(
         assert set(report) >= SHAPE and report["suite"] == "blocksworld"
         assert report["total"] == 3 and report["solved"] == 3 and report["success_rate"] == 1.0
         assert [p["id"] for p in report["problems"]] == ["p01", "p02", "p03"]
+        assert report["wrong_successes"] == 0
+        assert precision_recall(report["extraction_scores"]) == EXACT
         for problem in report["problems"]:
             assert set(problem) >= TASK_SHAPE
             assert problem["status"] == "solved" and problem["valid"] is True
+            assert problem["wrong_success"] is False
     # p01's goal already holds: the empty plan is the valid answer.
     assert data[0]["problems"][0]["plan_length"] == 0
     assert "6/6" in err and "blocksworld/rules p03" in err
@@ -90,6 +104,7 @@ def test_oracle_and_rules_json_shape_markdown_and_chart(
     assert "| domain | oracle | rules |" in markdown
     assert "| blocksworld | 100.0 | 100.0 |" in markdown
     assert "| **average** | **100.0** | **100.0** |" in markdown
+    assert "| blocksworld | rules | 3 | 0 | 1.00 | 1.00 | 1.00 | 1.00 | 1.00 | 1.00 |" in markdown
     summary = json.loads((out / "report.json").read_text())
     assert summary["success"] == {"blocksworld": {"oracle": 1.0, "rules": 1.0}}
     assert json.loads((out / "blocksworld-rules.json").read_text()) == data[1]
@@ -103,7 +118,8 @@ def test_one_suite_one_system_prints_one_object(
     assert code == 0 and isinstance(data, dict)
     assert data["system"] == "oracle" and set(data) >= SHAPE
     code, text, _ = bench(capsys, str(blocks))
-    assert code == 0 and "blocksworld [oracle]: 3/3 solved (100%)" in text
+    assert code == 0 and "blocksworld [oracle]: 3/3 solved (100%); 0 wrong successes" in text
+    assert "extraction P/R objects 1.00/1.00, init 1.00/1.00, goal 1.00/1.00" in text
 
 
 def test_resume_skips_finished_tasks_and_reruns_errors(
@@ -136,6 +152,9 @@ def test_repeat_runs_each_task_n_times_and_reports_the_mean(
     assert code == 0
     assert all(p["runs"] == 2 and p["successes"] == 2 for p in data["problems"])
     assert data["success_rate"] == 1.0 and data["solved"] == 3
+    # Both runs' facts count: p02's three objects twice.
+    assert data["problems"][1]["extraction_scores"]["objects"]["truth"] == 6
+    assert data["problems"][1]["wrong_success"] is False
     assert len(list((out / "tasks" / "blocksworld" / "oracle").iterdir())) == 6
 
 
@@ -225,6 +244,11 @@ def test_llm_plus_p_solves_the_problem_the_model_wrote(
     assert code == 0
     statuses = [p["status"] for p in data["problems"]]
     assert statuses == ["solved", "solved", "invalid_problem_pddl"]
+    # The model wrote the ground truth for p01 and p02, and nothing readable for p03.
+    assert [precision_recall(p["extraction_scores"]) for p in data["problems"][:2]] == [EXACT] * 2
+    assert data["problems"][2]["extraction_scores"]["goal"] == {
+        "precision": 0.0, "recall": 0.0, "matched": 0, "extracted": 0, "truth": 2}
+    assert data["wrong_successes"] == 0
     assert all(p["llm_calls"] == 1 and p["prompt_tokens"] > 0 for p in data["problems"])
     prompt = llm_env.completion_requests[0].body or {}
     user = prompt["messages"][-1]["content"]
@@ -245,6 +269,10 @@ def test_llm_as_planner_plans_are_judged_on_the_ground_truth(
     assert p01["status"] == "solved" and p01["plan_length"] == 0  # the goal already holds
     assert p02["status"] == "solved" and p02["plan_length"] == len(good)
     assert p03["status"] == "invalid_on_ground_truth" and "step 1" in p03["message"].lower()
+    # The model answered a plan that does not work: a wrong success. It writes no facts.
+    assert [p["wrong_success"] for p in data["problems"]] == [False, False, True]
+    assert data["wrong_successes"] == 1
+    assert data["extraction_scores"] is None and p01["extraction_scores"] is None
 
 
 def _truthful(task: str) -> dict[str, Any]:
@@ -263,10 +291,14 @@ def test_full_is_fast_when_fast_succeeds_and_says_when_slow_is_missing(
     code, data, _ = bench(capsys, str(blocks), "--system", "full", "--json")
     assert code == 0
     p01, p02, p03 = data["problems"]
-    assert p01["status"] == p02["status"] == "solved"
-    assert p01["system_used"] == p02["system_used"] == "fast"
+    assert p02["status"] == "solved" and p02["system_used"] == "fast"
+    # p01's goal already holds by the fast model's facts: the slow system must confirm that
+    # first (issue 14), and there is none here, so it is no success (and no wrong one).
+    assert p01["fast_status"] != "ok" and p01["valid"] is False, p01
+    assert data["wrong_successes"] == 0
     assert p03["status"] != "solved"
-    assert p03["status"] == "slow_model_required"
+    # No slow model: the job keeps the fast attempt's reason, the goal it did not get.
+    assert p03["status"] == "invalid_extraction"
 
 
 def test_prompt_tokens_fast_is_smaller_than_llm_plus_p_on_every_shared_suite(

@@ -23,9 +23,10 @@ from app.planning.pddl import parse_domain, parse_task, rename_problem_domain
 fake_llm = fake_llm_server.fake_llm
 
 BLOCKS = Path("/work/shared/bench/llmp/blocksworld")
-TASKS = ("p01", "p02")
-"""p01's goal already holds in its initial state (the fast path solves it whatever the arm
-does); p02 needs the arm, so an extraction without ``arm-empty`` cannot be solved."""
+TASKS = ("p02", "p03")
+"""The fast model answers p03 truthfully (the fast path solves it); p02 needs the arm, so its
+extraction without ``arm-empty`` cannot be solved. (Not p01: its goal already holds, which a
+fast model's facts alone may no longer claim.)"""
 
 pytestmark = pytest.mark.skipif(not BLOCKS.is_dir(), reason="the shared bench data is not here")
 
@@ -72,8 +73,8 @@ def fast_env(monkeypatch: pytest.MonkeyPatch, fake_llm: FakeLLM) -> FakeLLM:
     monkeypatch.setenv("DUPLEX_FAST_LLM_BASE_URL", fake_llm.url)
     monkeypatch.setenv("DUPLEX_FAST_LLM_MODEL", "small")
     monkeypatch.setenv("DUPLEX_LLM_MAX_RETRIES", "0")  # an unscripted call fails at once
-    fake_llm.when("b3 is on top of b2", Reply.json(without_arm_empty("p02")))  # p02's text
-    fake_llm.set_default(Reply.json(without_arm_empty("p01")))
+    fake_llm.when("You have 3 blocks", Reply.json(without_arm_empty("p02")))  # p02's text only
+    fake_llm.set_default(Reply.json(truthful("p03")))
     return fake_llm
 
 
@@ -97,10 +98,14 @@ def test_full_repairs_what_fast_alone_fails(
     fast, full = bench(capsys, str(suite), "--system", "fast", "--system", "full",
                        "--out", str(out))
 
-    assert [p["status"] for p in fast["problems"]] == ["solved", "unsolvable"]
-    p01, p02 = full["problems"]
-    assert p01["status"] == "solved" and p01["system_used"] == "fast"
-    assert p01["fast_status"] == "ok" and p01["job_id"] is None and p01["rounds"] == 0
+    assert [p["status"] for p in fast["problems"]] == ["unsolvable", "solved"]
+    # The fast model left one init fact out; the slow model's answer is the ground truth's.
+    assert fast["problems"][0]["extraction_scores"]["init"]["recall"] == 0.8
+    assert full["problems"][0]["extraction_scores"]["init"]["recall"] == 1.0
+    assert fast["wrong_successes"] == full["wrong_successes"] == 0
+    p02, p03 = full["problems"]
+    assert p03["status"] == "solved" and p03["system_used"] == "fast"
+    assert p03["fast_status"] == "ok" and p03["job_id"] is None and p03["rounds"] == 0
     assert p02["status"] == "solved" and p02["valid"] is True
     assert p02["system_used"] == "slow" and p02["rounds"] == 1
     assert p02["fast_status"] == "unsolvable"
@@ -133,7 +138,7 @@ def test_full_repairs_what_fast_alone_fails(
     assert "1/2 (50.0 %)" in markdown
 
 
-def test_without_a_slow_model_full_reports_slow_model_required(
+def test_without_a_slow_model_full_reports_the_fast_failure(
     suite: Path, tmp_path: Path, fast_env: FakeLLM, monkeypatch: pytest.MonkeyPatch,
     capsys: pytest.CaptureFixture[str],
 ) -> None:
@@ -141,10 +146,11 @@ def test_without_a_slow_model_full_reports_slow_model_required(
     scratch.mkdir()
     monkeypatch.setattr(tempfile, "tempdir", str(scratch))  # where the bench database goes
     (report,) = bench(capsys, str(suite), "--system", "full")
-    p01, p02 = report["problems"]
-    assert p01["status"] == "solved"
-    assert p02["status"] == "slow_model_required" and p02["valid"] is False
-    assert "DUPLEX_SLOW_LLM_BASE_URL" in p02["message"]
+    p02, p03 = report["problems"]
+    assert p03["status"] == "solved"
+    # No repair can run: the job keeps the fast attempt's own reason (issue 14).
+    assert p02["status"] == p02["fast_status"] == "unsolvable" and p02["valid"] is False
+    assert p02["message"]
     assert p02["system_used"] == "fast" and p02["rounds"] == 0
     assert p02["slow_llm_calls"] == 0 and p02["job_id"]
     assert report["solved"] == report["fast_solved"] == 1

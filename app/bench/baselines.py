@@ -22,9 +22,10 @@ from app.llm.records import LLMCallRecord
 from app.pipeline.prompts import llm_pddl_messages, llm_plan_messages, observation_for_prompt
 from app.planning.check import check_extraction
 from app.planning.domain_spec import DomainSpec
-from app.planning.errors import PlanSyntaxError
+from app.planning.errors import PlanningError, PlanSyntaxError
+from app.planning.extraction import Extraction, Fact, ObjectDecl
 from app.planning.mapper import to_problem_pddl
-from app.planning.pddl import rename_problem_domain
+from app.planning.pddl import parse_task, rename_problem_domain
 from app.planning.solve import Outcome, solve
 from app.planning.validate import parse_plan
 
@@ -70,6 +71,20 @@ def example_problem_pddl(spec: DomainSpec) -> str:
     return to_problem_pddl(spec.model, checked.extraction, problem_name="example")
 
 
+def problem_facts(spec: DomainSpec, problem_pddl: str) -> Extraction:
+    """The facts of a model-written problem, to score like an extraction: empty when it does
+    not parse; a goal beyond a conjunction of literals gives no goal facts."""
+    try:
+        problem = parse_task(spec.pddl_text, problem_pddl).problem
+    except PlanningError:
+        return Extraction()
+    return Extraction(
+        objects=tuple(ObjectDecl(name, type_) for name, type_ in problem.objects.items()),
+        init=tuple(Fact(a.predicate, a.args) for a in problem.init),
+        goal=tuple(Fact(g.atom.predicate, g.atom.args, g.negated) for g in problem.goal or ()),
+    )
+
+
 def _require_llm(ctx: BenchContext) -> LLMClient:
     if ctx.llm is None:
         raise ValueError("this baseline needs the fast LLM (DUPLEX_FAST_LLM_BASE_URL)")
@@ -109,7 +124,7 @@ async def run_llm_plus_p(ctx: BenchContext, spec: DomainSpec, task: SuiteTask) -
     record = await llm.complete_text(messages)
     failed = _call_failed(record)
     if failed is not None:
-        return replace(failed, system_used="llm+p")
+        return replace(failed, system_used="llm+p", extraction=Extraction())
     # The model may name the domain as it likes; we solve on ours (as the service does).
     problem = rename_problem_domain(strip_code_fences(record.raw_response or ""), spec.model.name)
     config = ctx.budget.config or spec.planner_config
@@ -117,7 +132,8 @@ async def run_llm_plus_p(ctx: BenchContext, spec: DomainSpec, task: SuiteTask) -
         result = await asyncio.to_thread(solve, spec.pddl_text, problem, config=config,
                                          limits=ctx.budget.limits)
     common = SystemRun(plan=None, system_used="llm+p", llm_calls=(record,),
-                       extraction_s=record.latency_s, planning_s=result.planner_time_s)
+                       extraction_s=record.latency_s, planning_s=result.planner_time_s,
+                       extraction=problem_facts(spec, problem))
     if result.outcome is not Outcome.SOLVED:
         return replace(common, failure=_SOLVE_FAILURE.get(result.outcome, "planner_error"),
                        message=result.message)

@@ -19,6 +19,7 @@ from app.bench.outcome import FULL, BenchReport
 from app.bench.progress import Progress
 from app.bench.report import reports_json, success_table, write_outputs
 from app.bench.runner import LLM_SYSTEMS, SYSTEMS, BenchJob, run_jobs
+from app.bench.scores import SECTIONS
 from app.bench.slow_db import open_slow_store
 from app.bench.store import TaskStore
 from app.bench.suite import Suite, load_suite
@@ -125,6 +126,12 @@ def _summary_line(report: BenchReport) -> str:
             f"({report.success_rate:.0%})")
     if "fast_solved" in data:
         line += f"; fast alone {data['fast_solved']}/{report.total}"
+    line += f"; {report.wrong_successes} wrong successes"
+    scores = report.extraction_scores
+    if scores is not None:
+        line += "; extraction P/R " + ", ".join(
+            f"{name} {getattr(scores, name).precision:.2f}/{getattr(scores, name).recall:.2f}"
+            for name in SECTIONS)
     return line
 
 

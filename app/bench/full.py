@@ -17,7 +17,7 @@ from app.bench.slow_db import BENCH_TENANT, SlowStore
 from app.bench.suite import SuiteTask
 from app.bench.systems import BenchContext, LLMUsage, SystemRun, from_attempt
 from app.db import repo
-from app.db.enums import JobStatus
+from app.db.enums import AttemptOutcome, JobStatus
 from app.db.enums import System as DBSystem
 from app.db.models import Attempt as AttemptRow
 from app.db.models import Job
@@ -27,6 +27,7 @@ from app.pipeline.records import Attempt
 from app.pipeline.slow import SlowContext
 from app.pipeline.store import store_attempt
 from app.planning.domain_spec import DomainSpec
+from app.planning.extraction import Extraction
 
 FAST_OK = "ok"
 JOB_NOT_FINAL = "error"
@@ -76,6 +77,17 @@ async def read_back(store: SlowStore, job_id: str) -> tuple[Job, list[AttemptRow
     return job, attempts
 
 
+def _final_extraction(attempts: list[AttemptRow]) -> Extraction | None:
+    """The facts of the job's answer: the latest extraction stored up to its succeeded attempt
+    (a re-plan reuses the one before it), else up to its last; None: no attempt stored one."""
+    last = max((i for i, a in enumerate(attempts) if a.outcome == AttemptOutcome.SUCCEEDED),
+               default=len(attempts) - 1)
+    for attempt in reversed(attempts[:last + 1]):
+        if attempt.checked_extraction is not None:
+            return Extraction.from_json(attempt.checked_extraction)
+    return None
+
+
 def _slow_run(fast: SystemRun, job: Job, attempts: list[AttemptRow], repair_s: float
               ) -> SystemRun:
     slow = [a for a in attempts if a.system == DBSystem.SLOW]
@@ -88,6 +100,9 @@ def _slow_run(fast: SystemRun, job: Job, attempts: list[AttemptRow], repair_s: f
         # (e.g. slow_model_required: the slow system stopped before its first round).
         system_used=str(DBSystem.SLOW if slow else DBSystem.FAST),
     )
+    extraction = _final_extraction(attempts)
+    if extraction is not None:
+        common = replace(common, extraction=extraction)
     status = JobStatus(job.status)
     if status is JobStatus.SUCCEEDED:
         return replace(common, plan=tuple(job.plan or ()), failure="", message="")

@@ -2,7 +2,8 @@
 
 A task run ``--repeat N`` times becomes one ``TaskResult`` (its runs and their mean); a suite run
 by one system becomes one ``BenchReport``, whose ``to_json`` is the ``duplex bench --json`` shape
-of DESIGN.md: ``{"suite", "system", "total", "solved", "success_rate", "problems": [...]}``.
+of DESIGN.md: ``{"suite", "system", "total", "solved", "success_rate", "problems": [...]}``, plus
+``wrong_successes`` and the micro-averaged ``extraction_scores`` (``app.bench.scores``).
 """
 
 from __future__ import annotations
@@ -11,6 +12,8 @@ from collections import Counter
 from dataclasses import dataclass, fields
 from statistics import fmean
 from typing import Any
+
+from app.bench.scores import ExtractionScores, total
 
 SOLVED = "solved"
 INVALID_ON_GROUND_TRUTH = "invalid_on_ground_truth"
@@ -53,15 +56,31 @@ class TaskOutcome:
     """The plan's cost on the ground truth (its length in unit-cost domains)."""
     gt_cost: int | None = None
     """The optimal plan length where the suite knows it (DELTA's ``gt_cost``)."""
+    extraction_scores: ExtractionScores | None = None
+    """The facts the system planned with against the ground truth's; None where the system
+    writes no facts (``llm-as-planner``) or the runner failed."""
+
+    @property
+    def wrong_success(self) -> bool:
+        """The system answered a plan as its success and that plan is invalid on the ground
+        truth: the one outcome a planning service must never give."""
+        return self.status == INVALID_ON_GROUND_TRUTH
 
     def to_json(self) -> dict[str, Any]:
-        return {f.name: _rounded(getattr(self, f.name)) for f in fields(self)}
+        data = {f.name: _rounded(getattr(self, f.name)) for f in fields(self)}
+        scores = self.extraction_scores
+        return {**data, "wrong_success": self.wrong_success,
+                "extraction_scores": None if scores is None else scores.to_json()}
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> TaskOutcome:
-        """Read back what ``to_json`` wrote (unknown keys ignored). Raises ``KeyError``/``TypeError``."""
+        """Read back what ``to_json`` wrote (unknown keys ignored). Raises ``KeyError``/
+        ``TypeError``/``ValueError``."""
         known = {f.name for f in fields(cls)}
-        return cls(**{k: v for k, v in data.items() if k in known})
+        values = {k: v for k, v in data.items() if k in known}
+        scores = values.get("extraction_scores")
+        values["extraction_scores"] = None if scores is None else ExtractionScores.from_json(scores)
+        return cls(**values)
 
 
 def _rounded(value: Any) -> Any:
@@ -84,6 +103,15 @@ class TaskResult:
         return self.successes / len(self.runs) if self.runs else 0.0
 
     @property
+    def wrong_successes(self) -> int:
+        return sum(1 for r in self.runs if r.wrong_success)
+
+    @property
+    def extraction_scores(self) -> ExtractionScores | None:
+        """The runs' scores summed (micro-averaged over the runs)."""
+        return total(r.extraction_scores for r in self.runs)
+
+    @property
     def fast_success_rate(self) -> float:
         """Of ``full``'s runs, those the fast half solved alone: a plan valid on the ground
         truth, answered before any repair (the same fast attempt, so the comparison is paired)."""
@@ -102,7 +130,9 @@ class TaskResult:
     def to_json(self) -> dict[str, Any]:
         first = self.runs[0].to_json()
         if len(self.runs) == 1:
-            return {**first, "runs": 1, "successes": self.successes}
+            return {**first, "runs": 1, "successes": self.successes, "wrong_successes":
+                    self.wrong_successes}
+        scores = self.extraction_scores
         means = ("time_s", "extraction_s", "planning_s", "repair_s", "llm_calls",
                  "prompt_tokens", "completion_tokens", "rounds", "slow_llm_calls",
                  "slow_prompt_tokens", "slow_completion_tokens")
@@ -116,6 +146,9 @@ class TaskResult:
             "runs": len(self.runs),
             "successes": self.successes,
             "success_rate": round(self.success_rate, 4),
+            "wrong_success": self.wrong_successes > 0,
+            "wrong_successes": self.wrong_successes,
+            "extraction_scores": None if scores is None else scores.to_json(),
         }
 
 
@@ -142,6 +175,16 @@ class BenchReport:
         return self.solved / self.total if self.total else 0.0
 
     @property
+    def wrong_successes(self) -> int:
+        """Runs whose answered plan is invalid on the ground truth (every run counts)."""
+        return sum(p.wrong_successes for p in self.problems)
+
+    @property
+    def extraction_scores(self) -> ExtractionScores | None:
+        """Micro-averaged over the tasks (and runs) that have scores."""
+        return total(p.extraction_scores for p in self.problems)
+
+    @property
     def fast_solved(self) -> float | None:
         """``full`` only: the tasks its fast half solved alone (None for any other system)."""
         if self.system != FULL:
@@ -156,7 +199,10 @@ class BenchReport:
             "total": self.total,
             "solved": _count(self.solved),
             "success_rate": round(self.success_rate, 4),
+            "wrong_successes": self.wrong_successes,
         }
+        scores = self.extraction_scores
+        data["extraction_scores"] = None if scores is None else scores.to_json()
         fast = self.fast_solved
         if fast is not None:
             data["fast_solved"] = _count(fast)

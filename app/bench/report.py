@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from app.bench.outcome import BenchReport
+from app.bench.scores import SECTIONS, ExtractionScores
 
 FAST_ALONE = "full (fast alone)"
 """The column of ``full``'s tasks its fast half solved before any repair: fast-only vs full."""
@@ -82,6 +83,7 @@ def markdown(reports: Sequence[BenchReport], *, title: str = "Benchmark") -> str
         lines.append(f"| {domain} | " + " | ".join(cells) + " |")
     averages = [_pct(table.average(s)) for s in table.systems]
     lines.append("| **average** | " + " | ".join(f"**{a}**" for a in averages) + " |")
+    lines += ["", *trust_table(reports)]
     for report in reports:
         lines += ["", f"## {report.suite} — {report.system} (domain {report.domain})", "",
                   _solved_line(report), ""]
@@ -90,7 +92,8 @@ def markdown(reports: Sequence[BenchReport], *, title: str = "Benchmark") -> str
         headers += ["runs ok", "time s", "extract s", "plan s", "repair s", "LLM calls",
                     "prompt tok", "completion tok"]
         headers += ["slow LLM calls", "slow tok"] if full else []
-        headers += ["rounds", "plan len", "optimal"]
+        headers += ["rounds", "plan len", "optimal", "wrong success",
+                    "objects P/R", "init P/R", "goal P/R"]
         lines.append("| " + " | ".join(headers) + " |")
         lines.append("|---|---|" + "---|" * (2 if full else 0)
                      + "---:|" * (len(headers) - (4 if full else 2)))
@@ -107,8 +110,38 @@ def markdown(reports: Sequence[BenchReport], *, title: str = "Benchmark") -> str
                 cells += [_num(row["slow_llm_calls"], 1),
                           _num(row["slow_prompt_tokens"] + row["slow_completion_tokens"], 1)]
             cells += [_num(row["rounds"], 1), _num(row["plan_length"], 1), _num(row["gt_cost"])]
+            cells.append(f"**{row['wrong_successes']}**" if row["wrong_successes"] else "0")
+            cells += _pr_cells(problem.extraction_scores, pair=True)
             lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _pr_cells(scores: ExtractionScores | None, *, pair: bool = False) -> list[str]:
+    """Precision and recall of each section, as two cells each or one ``P/R`` cell."""
+    if scores is None:
+        return ["-"] * (len(SECTIONS) * (1 if pair else 2))
+    cells: list[str] = []
+    for name in SECTIONS:
+        section = getattr(scores, name)
+        values = [f"{section.precision:.2f}", f"{section.recall:.2f}"]
+        cells += ["/".join(values)] if pair else values
+    return cells
+
+
+def trust_table(reports: Sequence[BenchReport]) -> list[str]:
+    """Wrong successes (an answered plan invalid on the ground truth, counted over every run)
+    and extraction precision/recall against the ground truth, micro-averaged per suite."""
+    lines = ["Wrong successes (a plan answered as success, invalid on the ground truth) and "
+             "extraction precision (P) / recall (R) against the ground-truth problem, "
+             "micro-averaged over the suite's tasks.", "",
+             "| suite | system | tasks | wrong successes | objects P | objects R | init P | "
+             "init R | goal P | goal R |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for report in reports:
+        cells = [report.suite, report.system, str(report.total), str(report.wrong_successes),
+                 *_pr_cells(report.extraction_scores)]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
 
 
 def _solved_line(report: BenchReport) -> str:
@@ -139,6 +172,7 @@ def write_outputs(out: Path, reports: Sequence[BenchReport], *,
     table = success_table(reports)
     summary = {
         "reports": [r.to_json() for r in reports],
+        "wrong_successes": sum(r.wrong_successes for r in reports),
         "success": {d: {s: round(table.rates[(d, s)], 4) for s in table.systems
                         if (d, s) in table.rates} for d in table.domains},
         "average": {s: None if table.average(s) is None else round(table.average(s) or 0.0, 4)

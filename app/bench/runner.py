@@ -1,7 +1,9 @@
 """``duplex bench``: run systems over suites and judge each plan on the ground truth.
 
 A task counts as solved only when the plan is valid on the **ground-truth** problem with the
-suite's own domain, not merely on the problem the system extracted. Tasks run one at a time, so
+suite's own domain, not merely on the problem the system extracted; an answered plan that is
+invalid there is a wrong success. The facts the system planned from are scored against the
+ground truth's (``app.bench.scores``). Tasks run one at a time, so
 the timings are not skewed by each other; finished runs are kept in a ``TaskStore`` and skipped
 when the run is resumed.
 """
@@ -23,6 +25,7 @@ from app.bench.outcome import (
     TaskResult,
 )
 from app.bench.progress import Progress
+from app.bench.scores import ExtractionScores, score_extraction
 from app.bench.store import TaskStore
 from app.bench.suite import Suite, SuiteTask
 from app.bench.systems import (
@@ -34,6 +37,7 @@ from app.bench.systems import (
 )
 from app.planning.domain_spec import DomainSpec
 from app.planning.errors import PlanningError
+from app.planning.pddl import parse_task
 from app.planning.validate import validate_texts
 
 SYSTEMS = ("oracle", "rules", "fast", "full", "llm-as-planner", "llm+p")
@@ -84,9 +88,19 @@ class BenchJob:
     system: str
 
 
-def judge(suite: Suite, task: SuiteTask, run: SystemRun, elapsed: float) -> TaskOutcome:
-    """Turn a system's answer into the task's outcome: is its plan valid on the ground truth?"""
-    usage, slow = run.usage, run.slow_usage
+def score(job: BenchJob, task: SuiteTask, run: SystemRun) -> ExtractionScores | None:
+    """The run's facts against the ground truth's (None: the system writes no facts)."""
+    if run.extraction is None:
+        return None
+    truth = parse_task(job.suite.domain_text, ground_truth_text(job.suite, task))
+    constants = {*truth.domain.constants, *job.spec.model.constants}
+    return score_extraction(run.extraction, truth.problem, constants=constants)
+
+
+def judge(job: BenchJob, task: SuiteTask, run: SystemRun, elapsed: float) -> TaskOutcome:
+    """Turn a system's answer into the task's outcome: is its plan valid on the ground truth,
+    and how close are its facts to the ground truth's?"""
+    suite, usage, slow = job.suite, run.usage, run.slow_usage
     base = TaskOutcome(
         id=task.id, status=run.failure or ERROR, valid=False, time_s=elapsed,
         message=run.message[:300], system_used=run.system_used or None,
@@ -95,7 +109,7 @@ def judge(suite: Suite, task: SuiteTask, run: SystemRun, elapsed: float) -> Task
         completion_tokens=usage.completion_tokens, rounds=run.rounds,
         slow_llm_calls=slow.calls, slow_prompt_tokens=slow.prompt_tokens,
         slow_completion_tokens=slow.completion_tokens, fast_status=run.fast_status,
-        job_id=run.job_id, gt_cost=task.gt_cost,
+        job_id=run.job_id, gt_cost=task.gt_cost, extraction_scores=score(job, task, run),
     )
     if run.plan is None:
         return base
@@ -113,7 +127,7 @@ async def run_task(ctx: BenchContext, job: BenchJob, task: SuiteTask) -> TaskOut
     started = time.perf_counter()
     try:
         run = await _RUNNERS[job.system](ctx, job.spec, job.suite, task)
-        return judge(job.suite, task, run, time.perf_counter() - started)
+        return judge(job, task, run, time.perf_counter() - started)
     except (PlanningError, ValueError) as exc:
         return TaskOutcome(id=task.id, status=ERROR, valid=False,
                            time_s=time.perf_counter() - started,

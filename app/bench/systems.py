@@ -18,6 +18,7 @@ from app.llm.client import LLMClient
 from app.llm.records import LLMCallRecord
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import FastContext, run_fast, run_planner_step
+from app.pipeline.observation import read_observation, task_source
 from app.pipeline.records import Attempt, FailureReason, System
 from app.planning.domain_spec import DomainSpec
 from app.planning.extraction import Extraction
@@ -96,6 +97,9 @@ class SystemRun:
     """``full`` only: ``ok`` when the fast attempt validated its plan, else its failure reason."""
     job_id: str | None = None
     """``full`` only: the slow job in the bench database, when the fast attempt failed."""
+    extraction: Extraction | None = None
+    """The facts the answer was planned from (after Level 1), scored against the ground truth;
+    empty when the extractor produced none; None for a system that writes no facts."""
 
     @property
     def usage(self) -> LLMUsage:
@@ -114,6 +118,8 @@ def from_attempt(attempt: Attempt, *, system_used: str | None = None) -> SystemR
         llm_calls=attempt.llm_calls,
         extraction_s=attempt.timings.get("extract_s", 0.0),
         planning_s=attempt.timings.get("planner_s", 0.0),
+        # An extractor that produced nothing scores as an empty extraction, not as no score.
+        extraction=attempt.extraction if attempt.extraction is not None else Extraction(),
     )
 
 
@@ -128,8 +134,10 @@ async def run_oracle(ctx: BenchContext, spec: DomainSpec, suite: Suite,
     reference = parse_task(suite.domain_text, ground_truth_text(suite, task))
     extraction = Extraction.from_problem(reference.problem)
     attempt = Attempt(system=System.FAST, round=0, kind="fast", extractor="oracle")
+    # Grounded like any extractor's: the ground truth must pass the checks a success needs.
+    source = task_source(task.text, read_observation(spec, task.observation))
     attempt = await run_planner_step(ctx.planner_slots, spec, attempt, extraction,
-                                     budget=ctx.budget, cancel=None)
+                                     source=source, budget=ctx.budget, cancel=None)
     return from_attempt(attempt, system_used="oracle")
 
 
