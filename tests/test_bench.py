@@ -235,6 +235,20 @@ def _plan_for(task: str) -> list[str]:
     return list(result.plan)
 
 
+def test_llm_plus_p_problems_naming_objects_the_task_does_not_are_refused(
+    blocks: Path, llm_env: FakeLLM, capsys: pytest.CaptureFixture[str],
+) -> None:
+    invented = _fenced_ground_truth("p02").replace("(:objects", "(:objects b99 ", 1)
+    assert "b99" in invented
+    llm_env.queue(Reply.text(_fenced_ground_truth("p01")), Reply.text(invented),
+                  Reply.text(_fenced_ground_truth("p03")))
+    code, data, _ = bench(capsys, str(blocks), "--system", "llm+p", "--json")
+    assert code == 0
+    problem = data["problems"][1]
+    assert problem["status"] == "ungrounded_extraction" and "'b99'" in problem["message"]
+    assert data["problems"][2]["status"] == "solved"
+
+
 def test_llm_plus_p_solves_the_problem_the_model_wrote(
     blocks: Path, llm_env: FakeLLM, capsys: pytest.CaptureFixture[str],
 ) -> None:
@@ -243,7 +257,8 @@ def test_llm_plus_p_solves_the_problem_the_model_wrote(
     code, data, _ = bench(capsys, str(blocks), "--system", "llm+p", "--json")
     assert code == 0
     statuses = [p["status"] for p in data["problems"]]
-    assert statuses == ["solved", "solved", "invalid_problem_pddl"]
+    # p01's goal already holds: a fast model's word for that is not taken (the trust rules).
+    assert statuses == ["goal_already_true", "solved", "invalid_problem_pddl"]
     # The model wrote the ground truth for p01 and p02, and nothing readable for p03.
     assert [precision_recall(p["extraction_scores"]) for p in data["problems"][:2]] == [EXACT] * 2
     assert data["problems"][2]["extraction_scores"]["goal"] == {

@@ -4,7 +4,8 @@
   plan itself; we only parse it.
 - ``llm+p`` (LLM+P, Liu et al. 2023): the model writes the whole problem PDDL from the task and
   one worked example (the domain's example extraction rendered by our mapper); Fast Downward
-  solves it on our domain.
+  solves it on our domain. Its problem is held to the service's trust rules (grounding, a goal
+  that already holds) before its plan counts, as any extractor's would be.
 
 Either plan is judged on the ground truth by the runner, like every other system's.
 """
@@ -19,11 +20,15 @@ from app.bench.suite import SuiteTask
 from app.bench.systems import BenchContext, SystemRun
 from app.llm.client import LLMClient
 from app.llm.records import LLMCallRecord
+from app.pipeline.observation import read_observation, task_source
 from app.pipeline.prompts import llm_pddl_messages, llm_plan_messages, observation_for_prompt
+from app.pipeline.records import FailureReason
 from app.planning.check import check_extraction
+from app.planning.diagnostics import Severity
 from app.planning.domain_spec import DomainSpec
 from app.planning.errors import PlanningError, PlanSyntaxError
 from app.planning.extraction import Extraction, Fact, ObjectDecl
+from app.planning.grounding import ground_extraction
 from app.planning.mapper import to_problem_pddl
 from app.planning.pddl import parse_task, rename_problem_domain
 from app.planning.solve import Outcome, solve
@@ -117,6 +122,21 @@ async def run_llm_as_planner(ctx: BenchContext, spec: DomainSpec, task: SuiteTas
                      planning_s=record.latency_s)
 
 
+def _untrusted(spec: DomainSpec, task: SuiteTask, facts: Extraction) -> tuple[str, str] | None:
+    """The service's trust rules on a model-written problem: its objects grounded in the task,
+    and a goal that already holds not taken on a fast model's word. (failure, message) or None."""
+    source = task_source(task.text, read_observation(spec, task.observation))
+    errors = [d.message for d in ground_extraction(spec, facts, source)
+              if d.severity is Severity.ERROR]
+    if errors:
+        return str(FailureReason.UNGROUNDED_EXTRACTION), "; ".join(errors[:5])
+    init = {f.atom() for f in facts.init}
+    if facts.goal and all((f.atom() in init) != f.negated for f in facts.goal):
+        return (str(FailureReason.GOAL_ALREADY_TRUE),
+                "the problem's goal already holds in its initial state")
+    return None
+
+
 async def run_llm_plus_p(ctx: BenchContext, spec: DomainSpec, task: SuiteTask) -> SystemRun:
     llm = _require_llm(ctx)
     messages = llm_pddl_messages(spec, task.text, example_problem_pddl(spec),
@@ -131,9 +151,13 @@ async def run_llm_plus_p(ctx: BenchContext, spec: DomainSpec, task: SuiteTask) -
     async with ctx.planner_slots:
         result = await asyncio.to_thread(solve, spec.pddl_text, problem, config=config,
                                          limits=ctx.budget.limits)
+    facts = problem_facts(spec, problem)
     common = SystemRun(plan=None, system_used="llm+p", llm_calls=(record,),
                        extraction_s=record.latency_s, planning_s=result.planner_time_s,
-                       extraction=problem_facts(spec, problem))
+                       extraction=facts)
+    refused = _untrusted(spec, task, facts) if result.outcome is Outcome.SOLVED else None
+    if refused is not None:
+        return replace(common, failure=refused[0], message=refused[1])
     if result.outcome is not Outcome.SOLVED:
         return replace(common, failure=_SOLVE_FAILURE.get(result.outcome, "planner_error"),
                        message=result.message)
