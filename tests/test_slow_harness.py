@@ -55,11 +55,11 @@ MISSING_ARM_EMPTY: dict[str, Any] = {
 
 STILL_BROKEN: dict[str, Any] = {
     **MISSING_ARM_EMPTY,
-    "objects": [*MISSING_ARM_EMPTY["objects"], {"name": "b3", "type": "object"}],
-    "init": [*MISSING_ARM_EMPTY["init"], {"predicate": "on-table", "args": ["b3"]},
-             {"predicate": "clear", "args": ["b3"]}],
+    "init": [f for f in MISSING_ARM_EMPTY["init"] if f["predicate"] != "clear"],
 }
-"""A different problem from the fast one that is just as unsolvable."""
+"""A different problem from the fast one that is just as unsolvable: with neither (arm-empty)
+nor (clear b1) no action can ever fire. About the task's own blocks only (an invented one is
+refused before the planner, as ungrounded)."""
 
 
 TASK = ("Block b1 is on top of block b2, and b2 is on the table; the arm is empty. "

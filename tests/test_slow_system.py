@@ -278,18 +278,21 @@ def test_in_process_mode_runs_the_same_job_with_the_same_records(
     assert _shape(in_process) == _shape(via_redis)
 
 
-def test_without_a_slow_model_the_job_fails_slow_model_required(
+def test_without_a_slow_model_the_job_fails_at_once_with_the_real_reason(
     tmp_path: Path, fakes: tuple[FakeLLM, FakeLLM], mark: str,
 ) -> None:
     fast, _ = fakes
     with running_service(tmp_path, database="noslow.db", mark=mark, redis_url=None,
                          slow_url=None, fast_url=fast.url) as embedded, embedded.client() as client:
-        response = post_plan(client, _marker(), wait=10)
-        body = response.json()
-        job = wait_final(client, body["id"]) if response.status_code == 202 else body
+        response = post_plan(client, _marker())
+        job = response.json()
         history = attempts(client, job["id"])
-    assert job["status"] == "failed" and job["failure_reason"] == "slow_model_required", job
-    assert "DUPLEX_SLOW_LLM_BASE_URL" in job["failure_message"]
+    # The fast model's extraction is unsolvable and nothing can repair it here: final at once.
+    assert response.status_code == 200, response.text
+    assert job["status"] == "failed" and job["failure_reason"] == "unsolvable", job
+    assert job["failure_message"] == history[0]["failure_message"]
+    assert "DUPLEX_SLOW_LLM_BASE_URL" in job["repair_skipped"]
+    assert (job["system"], job["rounds_used"]) == ("fast", 0)
     assert [a["system"] for a in history] == ["fast"]
 
 

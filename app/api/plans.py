@@ -1,4 +1,5 @@
-"""``POST /v1/plans``: the fast system inside the request; failures go to the slow system."""
+"""``POST /v1/plans``: the fast system inside the request; failures go to the slow system,
+or, when no repair can run for them, end the job at once."""
 
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ from app.logging_setup import job_id_var
 from app.pipeline.domains import find_domain
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import run_fast
+from app.pipeline.policy import FailedAttempt, NoRepair, next_repair
 from app.pipeline.records import Attempt, FailureReason
 from app.pipeline.store import settle_fast
 from app.planning.domain_spec import DomainSpec
@@ -86,9 +88,10 @@ async def _create_job(resources: Resources, caller: Caller, spec: DomainSpec, bo
         idempotency_key=idempotency_key,
         webhook_url=str(options.webhook_url) if options.webhook_url else None,
         # The fast path holds the job like a worker would: if this process dies mid-request
-        # the lease runs out and the sweeper hands it to the slow system.
+        # the lease runs out and the sweeper hands it to the slow system; never sooner.
         lease_owner=resources.fast_owner,
-        lease_s=resources.settings.fast_planner_time_limit_s * 3 + 60,
+        lease_s=resources.settings.fast_lease_s(
+            resources.settings.fast_planner_limit_s(options.time_limit)),
         job_id=job_id,
     )
 
@@ -121,6 +124,20 @@ def _observe(resources: Resources, attempt: Attempt, elapsed: float) -> None:
     if attempt.solve is not None:
         metrics.observe("duplex_planner_seconds", "Planner wall time",
                         attempt.solve.planner_time_s, endpoint="plans")
+
+
+async def _no_repair(resources: Resources, spec: DomainSpec, attempt: Attempt
+                     ) -> NoRepair | None:
+    """Why no repair can run after the failed fast attempt (its job then ends now, answered
+    200), or None; the slow system decides with the same function, so it agrees."""
+    if attempt.succeeded or attempt.failure_reason is FailureReason.CANCELLED:
+        return None
+    slow = resources.slow
+    # In a thread: re-checking a large extraction takes a tenth of a second.
+    decision = await asyncio.to_thread(
+        next_repair, spec.model, FailedAttempt.of(attempt), done=frozenset(),
+        slow_model=slow.slow_llm is not None, rounds_left=slow.max_rounds)
+    return decision if isinstance(decision, NoRepair) else None
 
 
 @router.post("/plans", status_code=200, responses={202: {"description": "queued for the slow "
@@ -179,7 +196,8 @@ async def create_plan(
 
     hung_up = attempt.failure_reason is FailureReason.CANCELLED
     job_row = await settle_fast(resources.transactions, job_id=job_id, attempt=attempt,
-                                owner=resources.fast_owner)
+                                owner=resources.fast_owner,
+                                no_repair=await _no_repair(resources, spec, attempt))
     if job_row is not None:
         if options.webhook_url is not None and resources.slow.notify is not None:
             resources.spawn(resources.slow.notify(job_id))

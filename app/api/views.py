@@ -25,6 +25,7 @@ def job_view(job: Job, *, attempts: int | None = None) -> dict[str, Any]:
         "task": job.task,
         "failure_reason": job.failure_reason,
         "failure_message": job.failure_message,
+        "repair_skipped": job.repair_skipped,
         "plan": job.plan,
         "plan_words": job.plan_words,
         "cost": job.plan_cost,

@@ -126,6 +126,8 @@ class Job(Base):
     """Which system solved the job (or produced its last attempt); None before any attempt."""
     failure_reason: Mapped[str | None] = mapped_column(String(64))
     failure_message: Mapped[str | None] = mapped_column(Text)
+    repair_skipped: Mapped[str | None] = mapped_column(Text)
+    """Why no repair ran for a failed job (no slow model, no round left); None when one ran."""
     plan: Mapped[list[str] | None] = mapped_column(JSONValue)
     plan_words: Mapped[list[str] | None] = mapped_column(JSONValue)
     plan_cost: Mapped[float | None] = mapped_column(Float)

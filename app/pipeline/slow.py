@@ -10,7 +10,11 @@ nothing half-written and the next worker redoes only that round. Order of rounds
 3. ``llm_repair`` rounds with the slow LLM: diagnostics in words → revised extraction.
 
 The job stops at the first validated plan, when the rounds are used up, when a revision repeats
-an earlier one (no progress), or when it is cancelled.
+one already planned (no progress: found before the planner runs, so a repeat costs no planner
+time), or when it is cancelled. Which round comes next, and whether one can at all, is
+``app.pipeline.policy.next_repair``: the request path asks it too, and when no repair can run
+it answers the job as failed at once; a job that reaches this system anyway ends the same way,
+with its last attempt's reason and ``repair_skipped`` saying why.
 """
 
 from __future__ import annotations
@@ -32,15 +36,30 @@ from app.llm.client import LLMClient
 from app.pipeline.domains import resolve_domain
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import run_planner_step
-from app.pipeline.observation import Observation, read_observation, with_observation
+from app.pipeline.observation import (
+    Observation,
+    read_observation,
+    task_source,
+    with_observation,
+)
+from app.pipeline.policy import (
+    FailedAttempt,
+    NoRepair,
+    Repair,
+    RepairKind,
+    next_repair,
+    repair_kinds,
+)
 from app.pipeline.prompts import diagnostics_in_words, repair_messages
 from app.pipeline.records import Attempt, FailureReason, System
 from app.pipeline.store import store_attempt, store_success
-from app.planning.diagnostics import Diagnostic
+from app.planning.check import check_extraction
+from app.planning.diagnostics import Diagnostic, Severity
 from app.planning.domain_library import DomainLibrary
 from app.planning.domain_spec import DomainSpec
 from app.planning.errors import PlanningError
 from app.planning.extraction import Extraction
+from app.planning.mapper import to_problem_pddl
 from app.planning.schema import extraction_schema
 from app.planning.solve import SolverLimits
 
@@ -75,10 +94,14 @@ class _State:
     observation: Observation
     last: dict[str, Any] | None
     """The last stored attempt, as stored (extraction, failure reason, diagnostics)."""
+    failed: FailedAttempt
+    """The last attempt, as the repair policy reads it."""
+    last_failure_message: str | None
     last_revision_id: str | None
     slow_rounds: int
-    kinds_done: frozenset[str]
-    revisions: frozenset[str]
+    kinds_done: frozenset[RepairKind]
+    planned: frozenset[str]
+    """The sha256 of every problem the planner already ran on for this job."""
 
 
 def _repair_schema(spec: DomainSpec) -> dict[str, Any]:
@@ -104,44 +127,55 @@ async def _load_state(ctx: SlowContext, session: AsyncSession, job: Job) -> _Sta
     # look at the very last one.
     basis = next((a for a in reversed(attempts) if a.checked_extraction), last)
     last_info = None
+    failed = FailedAttempt(None)
     if last is not None and basis is not None:
+        diagnostics = [Diagnostic(d.level, d.code, d.message, Severity(d.severity),
+                                  tuple(d.subject or ())) for d in basis.diagnostics]
         last_info = {
             "extraction": basis.checked_extraction,
             "failure_reason": last.failure_reason,
-            "diagnostics": [Diagnostic(d.level, d.code, d.message, subject=tuple(d.subject or ()))
-                            for d in basis.diagnostics],
+            "diagnostics": diagnostics,
             "problem": next((r.pddl for r in revisions if r.id == basis.revision_id), None),
         }
+        failed = FailedAttempt(
+            _failure_reason(last.failure_reason), _extraction(basis.checked_extraction),
+            basis.extraction, tuple(d for d in diagnostics if d.severity is Severity.ERROR))
     try:
         observation = read_observation(spec, job.observation)
     except PlanningError:
         observation = Observation()
     return _State(
-        spec=spec, job=job, observation=observation, last=last_info,
+        spec=spec, job=job, observation=observation, last=last_info, failed=failed,
+        last_failure_message=last.failure_message if last is not None else None,
         last_revision_id=revisions[-1].id if revisions else None,
         slow_rounds=sum(1 for a in attempts if a.system == DBSystem.SLOW),
-        kinds_done=frozenset(a.kind for a in attempts),
-        revisions=frozenset(r.sha256 for r in revisions),
+        kinds_done=repair_kinds(a.kind for a in attempts),
+        # A revision mapped but never planned (a goal that already held, awaiting the slow
+        # model's confirmation; a cancelled round) is no repeat of planning work.
+        planned=frozenset(r.sha256 for r in revisions if r.id in {
+            a.revision_id for a in attempts if a.planner_outcome is not None}),
     )
 
 
-def _next_kind(ctx: SlowContext, state: _State) -> str | None:
-    last = state.last or {}
-    if last.get("failure_reason") == str(FailureReason.PLANNER_TIMEOUT) and (
-        "replan" not in state.kinds_done
-    ):
-        return "replan"
-    checked = last.get("extraction") or {}
-    if (
-        "deterministic_repair" not in state.kinds_done
-        and last.get("failure_reason") == str(FailureReason.INVALID_EXTRACTION)
-        # Level 1 already dropped what it could not fix; with goals left, the rest may solve.
-        and isinstance(checked, dict) and checked.get("goal")
-    ):
-        return "deterministic_repair"
-    if ctx.slow_llm is None:
+def _failure_reason(stored: str | None) -> FailureReason | None:
+    try:
+        return None if stored is None else FailureReason(stored)
+    except ValueError:
+        return None  # a reason this version does not know: decided like a new failure
+
+
+def _extraction(stored: Any) -> Extraction | None:
+    try:
+        return None if not stored else Extraction.from_json(stored)
+    except PlanningError:
         return None
-    return "llm_repair"
+
+
+def _next_repair(ctx: SlowContext, state: _State) -> Repair | NoRepair:
+    """The policy's decision for the job's history: the same one the request made."""
+    return next_repair(state.spec.model, state.failed, done=state.kinds_done,
+                       slow_model=ctx.slow_llm is not None,
+                       rounds_left=ctx.max_rounds - state.slow_rounds)
 
 
 async def _llm_round(ctx: SlowContext, state: _State, attempt: Attempt) -> tuple[Attempt, Any]:
@@ -178,22 +212,56 @@ async def _llm_round(ctx: SlowContext, state: _State, attempt: Attempt) -> tuple
     return attempt, with_observation(parsed["extraction"], state.observation)
 
 
-async def run_round(ctx: SlowContext, state: _State, kind: str, cancel: threading.Event) -> Attempt:
+_EXTRACTORS = {RepairKind.REPLAN: "stored", RepairKind.DETERMINISTIC_REPAIR: "repair",
+               RepairKind.LLM_REPAIR: "llm"}
+
+
+async def run_round(ctx: SlowContext, state: _State, kind: RepairKind,
+                    cancel: threading.Event) -> Attempt:
     """Run one round of the given kind and return its attempt (not yet stored)."""
     number = state.slow_rounds + 1
-    extractor = {"replan": "stored", "deterministic_repair": "repair", "llm_repair": "llm"}[kind]
-    attempt = Attempt(system=System.SLOW, round=number, kind=kind, extractor=extractor)
+    attempt = Attempt(system=System.SLOW, round=number, kind=str(kind),
+                      extractor=_EXTRACTORS[kind])
     last = state.last or {}
     budget = PlannerBudget(limits=ctx.planner_limits)
     raw: Any
-    if kind in ("replan", "deterministic_repair"):
+    if kind in (RepairKind.REPLAN, RepairKind.DETERMINISTIC_REPAIR):
         raw = last.get("extraction")
     else:
         attempt, raw = await _llm_round(ctx, state, attempt)
         if raw is None:
             return attempt
-    return await run_planner_step(ctx.planner_slots, state.spec, attempt, raw, budget=budget,
-                                  cancel=cancel)
+    # The replan plans the same problem again on purpose, with the slow system's budget.
+    repeat = (None if kind is RepairKind.REPLAN
+              else await asyncio.to_thread(_repeated, state, attempt, raw))
+    if repeat is not None:
+        return repeat
+    return await run_planner_step(ctx.planner_slots, state.spec, attempt, raw,
+                                  source=task_source(state.job.task, state.observation),
+                                  budget=budget, cancel=cancel)
+
+
+def _repeated(state: _State, attempt: Attempt, raw: Any) -> Attempt | None:
+    """The round stopped before the planner (``no_progress``) when its problem is one the
+    planner already ran on for this job, else None. Checking and mapping cost milliseconds and
+    give the same text each time; planning it again could cost the whole planner budget."""
+    try:
+        checked = check_extraction(state.spec.model, raw)
+    except PlanningError:
+        return None
+    if not checked.ok:
+        return None  # it fails at Level 1 in the planner step, which never plans it
+    problem = to_problem_pddl(state.spec.model, checked.extraction)
+    if repo.pddl_sha256(problem) not in state.planned:
+        return None
+    message = ("the repair produced a problem identical to an earlier revision, already "
+               "planned; not planned again")
+    return replace(
+        attempt, raw_extraction=raw, extraction=checked.extraction, problem_pddl=problem,
+        diagnostics=(*attempt.diagnostics, *checked.diagnostics,
+                     Diagnostic(2, "repeated_revision", message)),
+        failure_reason=FailureReason.NO_PROGRESS, failure_message=message,
+    )
 
 
 async def _watch_lease(ctx: SlowContext, job_id: str, owner: str, cancel: threading.Event,
@@ -247,19 +315,21 @@ async def run_slow_job(ctx: SlowContext, job_id: str, *, owner: str) -> str | No
                                       failure_message=f"domain '{job.domain_id}' no longer exists")
                 await session.commit()
                 return await _finished(ctx, job_id, JobStatus.FAILED)
-            stop = _stop_reason(ctx, state)
-            if stop is not None:
-                reason, message = stop
-                # The slow system decided this job's end, even with no round to run.
+            # In a thread: the policy may re-check a large extraction (a tenth of a second).
+            decided = await asyncio.to_thread(_decide, ctx, state)
+            if isinstance(decided, _Stop):
+                # "slow" only once a slow round ran: a job no round touched stays as it was.
                 await repo.finish_job(session, job_id=job_id, owner=owner,
-                                      status=JobStatus.FAILED, system=DBSystem.SLOW,
-                                      failure_reason=str(reason), failure_message=message,
+                                      status=JobStatus.FAILED,
+                                      system=DBSystem.SLOW if state.slow_rounds else None,
+                                      failure_reason=str(decided.reason),
+                                      failure_message=decided.message,
+                                      repair_skipped=decided.repair_skipped,
                                       rounds_used=state.slow_rounds)
                 await session.commit()
                 return await _finished(ctx, job_id, JobStatus.FAILED)
             await session.commit()
-        kind = _next_kind(ctx, state)
-        assert kind is not None  # _stop_reason covers the no-LLM case
+        kind = decided.kind
         cancel, lost = threading.Event(), asyncio.Event()
         round_task = asyncio.ensure_future(run_round(ctx, state, kind, cancel))
         watcher = asyncio.create_task(_watch_lease(ctx, job_id, owner, cancel, lost, round_task))
@@ -298,22 +368,34 @@ def _unavailable(attempt: Attempt) -> bool:
     return any(call.transient and call.parsed is None for call in attempt.llm_calls)
 
 
-def _stop_reason(ctx: SlowContext, state: _State) -> tuple[FailureReason, str] | None:
+@dataclass(frozen=True)
+class _Stop:
+    """The job ends failed without another round."""
+
+    reason: FailureReason
+    message: str
+    repair_skipped: str | None = None
+    """Why no repair ran, where none could (the failure is then the last attempt's own)."""
+
+
+def _decide(ctx: SlowContext, state: _State) -> Repair | _Stop:
+    """The next round for the job, or how it ends."""
     last = state.last or {}
     if last.get("failure_reason") == str(FailureReason.CANCELLED):
-        return FailureReason.CANCELLED, "cancelled"
-    if state.slow_rounds >= ctx.max_rounds:
+        return _Stop(FailureReason.CANCELLED, "cancelled")
+    if state.slow_rounds and state.slow_rounds >= ctx.max_rounds:
         if last.get("failure_reason") == str(FailureReason.SLOW_LLM_ERROR):
-            return FailureReason.SLOW_LLM_ERROR, (
-                f"the slow model gave no usable revision in {state.slow_rounds} round(s)")
-        return FailureReason.ROUNDS_EXHAUSTED, (
-            f"no valid plan after {state.slow_rounds} repair round(s); "
-            f"last failure: {last.get('failure_reason')}")
-    if _next_kind(ctx, state) is None:
-        return FailureReason.SLOW_MODEL_REQUIRED, (
-            "the fast path failed and no deterministic repair applies; configure a slow model "
-            "(DUPLEX_SLOW_LLM_BASE_URL) to repair this job")
-    return None
+            return _Stop(FailureReason.SLOW_LLM_ERROR,
+                         f"the slow model gave no usable revision in {state.slow_rounds} round(s)")
+        return _Stop(FailureReason.ROUNDS_EXHAUSTED,
+                     f"no valid plan after {state.slow_rounds} repair round(s); "
+                     f"last failure: {last.get('failure_reason')}")
+    decision = _next_repair(ctx, state)
+    if isinstance(decision, Repair):
+        return decision
+    # The root cause stays the last attempt's; only a job with no attempt has none to give.
+    reason = state.failed.failure_reason or FailureReason.SLOW_MODEL_REQUIRED
+    return _Stop(reason, state.last_failure_message or decision.why, decision.why)
 
 
 async def _store_round(ctx: SlowContext, state: _State, attempt: Attempt, owner: str
@@ -326,11 +408,6 @@ async def _store_round(ctx: SlowContext, state: _State, attempt: Attempt, owner:
         if not await repo.renew_lease(session, job_id=job_id, owner=owner, lease_s=ctx.lease_s):
             await session.rollback()
             raise _LeaseLostError(job_id)
-        repeated = (
-            attempt.problem_pddl is not None
-            and repo.pddl_sha256(attempt.problem_pddl) in state.revisions
-            and attempt.kind == "llm_repair"
-        )
         stored = await store_attempt(session, job_id=job_id, attempt=attempt,
                                      parent_revision_id=state.last_revision_id)
         rounds = state.slow_rounds + 1
@@ -345,12 +422,16 @@ async def _store_round(ctx: SlowContext, state: _State, attempt: Attempt, owner:
                                   failure_message="cancelled by the client", rounds_used=rounds)
             await session.commit()
             return JobStatus.CANCELLED
-        if repeated or (attempt.kind == "llm_repair" and not stored.revision_is_new
-                        and stored.revision_id is not None):
+        # A repeat is stopped before the planner (``_repeated``); one that got past it (the
+        # earlier revision was never planned) is no progress all the same.
+        stopped = attempt.failure_reason is FailureReason.NO_PROGRESS
+        if stopped or (attempt.kind == RepairKind.LLM_REPAIR and not stored.revision_is_new
+                       and stored.revision_id is not None):
             await repo.finish_job(
                 session, job_id=job_id, owner=owner, status=JobStatus.FAILED,
                 system=DBSystem.SLOW, failure_reason=str(FailureReason.NO_PROGRESS),
-                failure_message="the repair produced a problem identical to an earlier revision",
+                failure_message=attempt.failure_message if stopped else
+                "the repair produced a problem identical to an earlier revision",
                 rounds_used=rounds,
             )
             await session.commit()

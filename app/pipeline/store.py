@@ -22,6 +22,7 @@ from app.db.repo import finish_with_history, history_sync, jobs_sync
 from app.db.repo.bridge import on_async
 from app.db.repo.history_sync import HistoryRows
 from app.db.transactions import Transactions
+from app.pipeline.policy import NoRepair
 from app.pipeline.records import Attempt, FailureReason
 from app.planning.extraction import Extraction
 
@@ -143,9 +144,11 @@ def write_success(session: Session, *, job_id: str, owner: str, attempt: Attempt
 store_success = on_async(write_success)
 
 
-def _fast_finish(job_id: str, attempt: Attempt, owner: str) -> jobs_sync.Finish | None:
-    """How the fast path's attempt finishes its job: succeeded, or cancelled when the client
-    hung up; None when the job goes on to the slow system."""
+def _fast_finish(job_id: str, attempt: Attempt, owner: str,
+                 no_repair: NoRepair | None) -> jobs_sync.Finish | None:
+    """How the fast path's attempt finishes its job: succeeded, cancelled when the client
+    hung up, or failed with the attempt's own reason when ``no_repair`` says no repair can run;
+    None when the job goes on to the slow system."""
     if attempt.succeeded:
         return success_finish(job_id=job_id, owner=owner, attempt=attempt, system=DBSystem.FAST)
     if attempt.failure_reason is FailureReason.CANCELLED:
@@ -153,6 +156,12 @@ def _fast_finish(job_id: str, attempt: Attempt, owner: str) -> jobs_sync.Finish 
             job_id=job_id, owner=owner, status=JobStatus.CANCELLED,
             system=DBSystem.FAST, failure_reason=str(FailureReason.CANCELLED),
             failure_message="the client disconnected before the fast path finished",
+        )
+    if no_repair is not None:
+        return jobs_sync.finish_values(
+            job_id=job_id, owner=owner, status=JobStatus.FAILED, system=DBSystem.FAST,
+            failure_reason=attempt.failure_reason, failure_message=attempt.failure_message,
+            repair_skipped=no_repair.why, rounds_used=0,
         )
     return None
 
@@ -163,13 +172,13 @@ def _fast_rows(job_id: str, attempt: Attempt) -> HistoryRows:
                         parent_revision_id=None)
 
 
-def settle_fast_attempt(session: Session, *, job_id: str, attempt: Attempt,
-                        owner: str) -> Job | None:
+def settle_fast_attempt(session: Session, *, job_id: str, attempt: Attempt, owner: str,
+                        no_repair: NoRepair | None = None) -> Job | None:
     """Store the fast path's attempt and settle its job: finished (``_fast_finish``) or
     released for the slow system. Returns the finished job; None when the job was handed on,
     or was no longer ``owner``'s to finish."""
     return _settle_step_by_step(session, job_id=job_id, owner=owner,
-                                finish=_fast_finish(job_id, attempt, owner),
+                                finish=_fast_finish(job_id, attempt, owner, no_repair),
                                 rows=_fast_rows(job_id, attempt))
 
 
@@ -189,12 +198,13 @@ def _settle_step_by_step(session: Session, *, job_id: str, owner: str,
 
 
 async def settle_fast(transactions: Transactions, *, job_id: str, attempt: Attempt,
-                      owner: str) -> Job | None:
+                      owner: str, no_repair: NoRepair | None = None) -> Job | None:
     """``settle_fast_attempt`` at the least cost: on PostgreSQL a finish and its history are
     one statement (``finish_with_history``), sent without a transaction around it
     (``run_one_statement``). Whatever that leaves unwritten, and every other case, is settled
-    step by step in a transaction."""
-    finish = _fast_finish(job_id, attempt, owner)
+    step by step in a transaction. ``no_repair``: the policy's word that no repair can run
+    for the failed ``attempt`` (``app.pipeline.policy``): the job then fails at once."""
+    finish = _fast_finish(job_id, attempt, owner, no_repair)
     rows = _fast_rows(job_id, attempt)
     # A job handed on to the slow system takes two UPDATEs: no single statement to try.
     if (finish is not None and transactions.dialect == "postgresql"

@@ -237,6 +237,7 @@ def finish_values(
     system: System | None = None,
     failure_reason: FailureReason | str | None = None,
     failure_message: str | None = None,
+    repair_skipped: str | None = None,
     plan: list[str] | None = None,
     plan_words: list[str] | None = None,
     plan_cost: float | None = None,
@@ -246,14 +247,16 @@ def finish_values(
 ) -> Finish:
     """The UPDATE that puts a job in its final state with its result and drops its lease. It
     matches nothing when the job is already final or (``owner`` given) no longer held by
-    ``owner``: a final state is never overwritten."""
+    ``owner``: a final state is never overwritten. ``repair_skipped``: why no repair ran, for
+    a job that failed with its attempt's own reason."""
     if status not in FINAL_STATUSES:
         raise ValueError(f"{status!r} is not a final status")
     statement = _finish_statement(owner is not None, system is not None, rounds_used is not None)
     parameters = {
         "f_id": job_id, "f_owner": owner, "f_now": now or utcnow(), "f_status": status,
         "f_failure_reason": None if failure_reason is None else str(failure_reason),
-        "f_failure_message": failure_message, "f_plan": plan, "f_plan_words": plan_words,
+        "f_failure_message": failure_message, "f_repair_skipped": repair_skipped,
+        "f_plan": plan, "f_plan_words": plan_words,
         "f_plan_cost": plan_cost, "f_planner_config": planner_config, "f_system": system,
         "f_rounds_used": rounds_used,
     }
@@ -284,8 +287,8 @@ finish_job = with_session(
     "no longer ``owner``'s.")
 
 
-_FINISH_SETS = ("status", "failure_reason", "failure_message", "plan", "plan_words", "plan_cost",
-                "planner_config")
+_FINISH_SETS = ("status", "failure_reason", "failure_message", "repair_skipped", "plan",
+                "plan_words", "plan_cost", "planner_config")
 
 
 @functools.cache
