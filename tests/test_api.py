@@ -109,8 +109,9 @@ def _plan(client: httpx.Client, task: str, **extra: Any) -> httpx.Response:
 
 
 def _tagged(task: str) -> str:
-    """The task with a sentence the extractor ignores, so each test's jobs are its own."""
-    return f"{task} Request ref r{uuid.uuid4().hex[:10]}."
+    """The task with a sentence the extractor ignores, so each test's jobs are its own. It
+    comes first: in the goal part, a sentence the extractor cannot read fails the task."""
+    return f"Request ref r{uuid.uuid4().hex[:10]}. {task}"
 
 
 # --- health ----------------------------------------------------------------------------------
@@ -190,45 +191,46 @@ def test_plan_fast_success_is_200_with_a_plan_valid_on_the_ground_truth(client: 
     assert attempts[0]["validation"]["valid"] is True
 
 
-def test_plan_fast_failure_is_202_then_fails_without_a_slow_model(client: httpx.Client) -> None:
+def test_plan_fast_failure_without_a_slow_model_is_answered_at_once(client: httpx.Client
+                                                                    ) -> None:
     task = _tagged(UNREAD_GOAL_TASK)
     response = _plan(client, task)
-    assert response.status_code == 202, response.text
+    # No repair can run here: the final job comes back at once, with the real reason.
+    assert response.status_code == 200, response.text
     job = response.json()
-    assert job["status"] in ("queued", "running")
+    assert job["status"] == "failed" and job["system"] == "fast" and job["rounds_used"] == 0
     assert response.headers["location"] == f"/v1/jobs/{job['id']}" == job["links"]["self"]
     assert job["fast"]["succeeded"] is False
-    assert job["fast"]["failure_reason"] == "invalid_extraction"
+    assert job["fast"]["failure_reason"] == job["failure_reason"] == "invalid_extraction"
+    assert job["failure_message"] == job["fast"]["failure_message"] != ""
+    assert "DUPLEX_SLOW_LLM_BASE_URL" in job["repair_skipped"]
     assert any(d["code"] == "empty_goal" for d in job["fast"]["diagnostics"])
-    assert job["plan"] is None
-
-    final = wait_final(client, job["id"])
-    assert final["status"] == "failed" and final["system"] == "slow"
-    assert final["failure_reason"] == "slow_model_required"
-    assert "DUPLEX_SLOW_LLM_BASE_URL" in final["failure_message"]
+    assert job["plan"] is None and job["attempts"] == 1
+    assert client.get(f"/v1/jobs/{job['id']}").json() == {
+        k: v for k, v in job.items() if k not in ("extractor", "fast")}
     attempts = client.get(f"/v1/jobs/{job['id']}/attempts").json()["items"]
-    assert attempts[0]["system"] == "fast" and attempts[0]["failure_reason"] == "invalid_extraction"
-    assert [a["seq"] for a in attempts] == list(range(1, len(attempts) + 1))
+    assert [(a["seq"], a["system"], a["failure_reason"]) for a in attempts] == [
+        (1, "fast", "invalid_extraction")]
 
 
-def test_plan_wait_returns_the_final_state(client: httpx.Client) -> None:
+def test_plan_wait_returns_the_final_state(servers: Servers) -> None:
     started = time.monotonic()
-    response = _plan(client, _tagged(UNREAD_GOAL_TASK), options={"wait": 20})
+    with servers.client("slow") as client:
+        response = _plan(client, _tagged(UNREAD_GOAL_TASK), options={"wait": 20})
     assert response.status_code == 200, response.text
-    assert response.json()["status"] == "failed"
-    assert response.json()["failure_reason"] == "slow_model_required"
+    assert response.json()["status"] == "succeeded" and response.json()["system"] == "slow"
     assert time.monotonic() - started < 15
 
 
 def test_idempotency_key_gives_one_job(client: httpx.Client, servers: Servers) -> None:
     task = _tagged(P02_TASK)
-    first = _plan(client, task, headers={"Idempotency-Key": "k-" + task[-12:]})
-    again = _plan(client, task, headers={"Idempotency-Key": "k-" + task[-12:]})
+    first = _plan(client, task, headers={"Idempotency-Key": "k-" + task[12:24]})
+    again = _plan(client, task, headers={"Idempotency-Key": "k-" + task[12:24]})
     assert first.status_code == again.status_code == 200
     assert again.json()["id"] == first.json()["id"]
     assert again.json()["idempotent_replay"] is True and "idempotent_replay" not in first.json()
     # The same key with another task is a client error, not a replay of someone else's plan.
-    reused = _plan(client, P02_TASK, headers={"Idempotency-Key": "k-" + task[-12:]})
+    reused = _plan(client, P02_TASK, headers={"Idempotency-Key": "k-" + task[12:24]})
     assert first.json()["id"] in assert_problem(reused, 422, "idempotency_key_reused")["detail"]
 
     # Two retries racing each other still make one job.
@@ -237,7 +239,7 @@ def test_idempotency_key_gives_one_job(client: httpx.Client, servers: Servers) -
 
     def post() -> None:
         with servers.client() as c:
-            r = _plan(c, racing_task, headers={"Idempotency-Key": "race-" + racing_task[-12:]})
+            r = _plan(c, racing_task, headers={"Idempotency-Key": "race-" + racing_task[12:24]})
             assert r.status_code in (200, 202), r.text
             ids.append(r.json()["id"])
 
@@ -253,20 +255,23 @@ def test_idempotency_key_gives_one_job(client: httpx.Client, servers: Servers) -
     wait_final(client, ids[0])
 
 
-def test_job_polling_with_etag_answers_304(client: httpx.Client) -> None:
-    response = _plan(client, _tagged(UNREAD_GOAL_TASK))
-    job_id, tag = response.json()["id"], response.headers["etag"]
-    final = wait_final(client, job_id)
-    current = client.get(f"/v1/jobs/{job_id}")
-    assert current.headers["etag"] != tag  # the job moved on since the 202
-    assert current.json()["version"] == final["version"] > response.json()["version"]
-    stale = client.get(f"/v1/jobs/{job_id}", headers={"If-None-Match": tag})
-    assert stale.status_code == 200 and stale.json()["status"] == "failed"
-    fresh = client.get(f"/v1/jobs/{job_id}", headers={"If-None-Match": current.headers["etag"]})
-    assert fresh.status_code == 304 and fresh.content == b""
-    assert fresh.headers["etag"] == current.headers["etag"]
-    listed = client.get(f"/v1/jobs/{job_id}", headers={"If-None-Match": f'"x", {tag}, *'})
-    assert listed.status_code == 304
+def test_job_polling_with_etag_answers_304(servers: Servers) -> None:
+    # The slow server: there the job moves on after the 202.
+    with servers.client("slow") as client:
+        response = _plan(client, _tagged(UNREAD_GOAL_TASK))
+        assert response.status_code == 202, response.text
+        job_id, tag = response.json()["id"], response.headers["etag"]
+        final = wait_final(client, job_id)
+        current = client.get(f"/v1/jobs/{job_id}")
+        assert current.headers["etag"] != tag  # the job moved on since the 202
+        assert current.json()["version"] == final["version"] > response.json()["version"]
+        stale = client.get(f"/v1/jobs/{job_id}", headers={"If-None-Match": tag})
+        assert stale.status_code == 200 and stale.json()["status"] == "succeeded"
+        fresh = client.get(f"/v1/jobs/{job_id}", headers={"If-None-Match": current.headers["etag"]})
+        assert fresh.status_code == 304 and fresh.content == b""
+        assert fresh.headers["etag"] == current.headers["etag"]
+        listed = client.get(f"/v1/jobs/{job_id}", headers={"If-None-Match": f'"x", {tag}, *'})
+        assert listed.status_code == 304
 
 
 def test_events_stream_until_the_job_is_final(client: httpx.Client) -> None:
@@ -274,7 +279,9 @@ def test_events_stream_until_the_job_is_final(client: httpx.Client) -> None:
     job_id = response.json()["id"]
     events = list(sse_events(client, f"/v1/jobs/{job_id}/events"))
     _check_stream(events, job_id)
-    assert events[-2].data["failure_reason"] == "slow_model_required"
+    # Answered final at once (no slow model): the stream is the history, then the end.
+    assert events[-2].data["failure_reason"] == "invalid_extraction"
+    assert "DUPLEX_SLOW_LLM_BASE_URL" in events[-2].data["repair_skipped"]
     # A final job's stream replays its history and ends at once.
     replay = list(sse_events(client, f"/v1/jobs/{job_id}/events"))
     assert [e.event for e in replay] == (["attempt"] * len(_attempts(events)) + ["status", "end"])

@@ -121,7 +121,7 @@ def test_v1_needs_a_valid_key(keyed: Keyed) -> None:
 
 
 def test_tenants_see_only_their_own_jobs(keyed: Keyed) -> None:
-    task = f"{P02_TASK} Request ref r{uuid.uuid4().hex[:10]}."
+    task = f"Request ref r{uuid.uuid4().hex[:10]}. {P02_TASK}"
     with keyed.client(keyed.alpha) as alpha, keyed.client(keyed.beta) as beta:
         created = _plan(alpha, task, **{"Idempotency-Key": "shared-key"})
         assert created.status_code == 200, created.text

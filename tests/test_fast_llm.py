@@ -146,6 +146,12 @@ async def test_truthful_answers_solve_every_suite_on_the_ground_truth(
     job = BenchJob(suite, spec, "fast")
     for task in suite.tasks:
         outcome = await run_task(bench_context(client), job, task)
+        gt = truth(suite, task)
+        if {f.atom() for f in gt.goal if not f.negated} <= {f.atom() for f in gt.init}:
+            # A model's goal that already holds waits for the slow system's confirmation.
+            assert outcome.status == str(FailureReason.GOAL_ALREADY_TRUE), task.id
+            assert outcome.llm_calls == 1
+            continue
         assert outcome.status == SOLVED, (task.id, outcome.message)
         assert outcome.valid and outcome.llm_calls == 1
         assert outcome.prompt_tokens > 0 and outcome.plan_length is not None
@@ -302,7 +308,7 @@ async def test_the_fast_path_says_when_it_first_waits(
 ) -> None:
     """``on_waiting``: at the LLM request's send (long before the answer), and before the
     planner when the offline extractor needed no call."""
-    spec, suite, task = _one_task(library, "blocksworld", "llmp/blocksworld", "p01")
+    spec, suite, task = _one_task(library, "blocksworld", "llmp/blocksworld", "p02")
     fake_llm.queue(Reply.json(answer_for(spec, suite, task), delay_s=0.5))
     loop = asyncio.get_running_loop()
     started = loop.time()

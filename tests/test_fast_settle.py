@@ -18,6 +18,7 @@ from conftest import emptied_engine
 from sqlalchemy import event, select, text
 from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
 from test_slow_harness import GOOD_EXTRACTION as EXTRACTION
+from test_slow_harness import TASK
 
 from app.config import BUILTIN_DOMAINS_DIR
 from app.db.enums import JobStatus
@@ -33,6 +34,7 @@ from app.pipeline.records import Attempt, FailureReason, System
 from app.pipeline.store import settle_fast, settle_fast_attempt
 from app.planning.diagnostics import Diagnostic, Severity
 from app.planning.domain_spec import load_domain_dir
+from app.planning.grounding import TaskSource
 from app.planning.solve import SolverLimits
 
 OWNER = "api-test"
@@ -52,7 +54,7 @@ def solved() -> Attempt:
     )
     start = Attempt(system=System.FAST, round=0, kind="fast", extractor="llm", model="fast",
                     llm_calls=(call,), timings={"extract_s": 0.2})
-    attempt = evaluate_extraction(spec, start, EXTRACTION,
+    attempt = evaluate_extraction(spec, start, EXTRACTION, source=TaskSource(TASK),
                                   budget=PlannerBudget(limits=SolverLimits(time_limit_s=20)))
     assert attempt.succeeded, attempt.failure_message
     return attempt

@@ -150,7 +150,8 @@ def test_task_text_over_the_limit_is_413_and_at_the_limit_is_planned(client: htt
     body = assert_problem(over, 413, "payload_too_large")
     assert str(MAX_TASK_CHARS) in body["detail"]
     at = _plan(client, "b" * MAX_TASK_CHARS)
-    assert at.status_code == 202, at.text
+    # No slow model here: a failure nothing can repair is final at once.
+    assert at.status_code == 200 and at.json()["status"] == "failed", at.text
     assert at.json()["fast"]["failure_reason"] == "invalid_extraction"
 
 
@@ -190,7 +191,7 @@ def test_deeply_nested_json_is_a_4xx_and_the_server_stays_up(client: httpx.Clien
         assert problem["errors"][0]["loc"][:2] == ["body", "observation"], problem
     # A realistic depth goes through to a typed failure (init items that are not facts).
     shallow = _raw_post(client, "/v1/plans", nested(5))
-    assert shallow.status_code == 202, shallow.text
+    assert shallow.status_code == 200 and shallow.json()["status"] == "failed", shallow.text
     assert shallow.json()["fast"]["failure_reason"] == "extraction_error"
     assert client.get("/healthz").status_code == 200
 
@@ -198,37 +199,53 @@ def test_deeply_nested_json_is_a_4xx_and_the_server_stays_up(client: httpx.Clien
 # --- names and text ---------------------------------------------------------------------------
 
 
-def test_names_that_try_to_inject_pddl_are_rewritten_and_never_reach_the_problem(
-        client: httpx.Client) -> None:
-    objects = [{"name": "b1"}, {"name": "b2"}] + [{"name": n} for n in EVIL_NAMES]
+def _observed_blocks(names: list[str]) -> dict[str, Any]:
+    objects = [{"name": "b1"}, {"name": "b2"}] + [{"name": n} for n in names]
     init = [{"predicate": "arm-empty", "args": []}]
     for obj in objects:
         init += [{"predicate": "on-table", "args": [obj["name"]]},
                  {"predicate": "clear", "args": [obj["name"]]}]
+    return {"objects": objects, "init": init}
+
+
+def test_names_that_try_to_inject_pddl_are_refused_and_never_reach_the_problem(
+        client: httpx.Client) -> None:
     task = "Your goal is to move the blocks. b2 should be on top of b1."
-    response = _plan(client, task, {"objects": objects, "init": init})
+    glued_names = [n for n in EVIL_NAMES if n != "define"]
+    response = _plan(client, task, _observed_blocks(list(EVIL_NAMES)))
+    # Refused, not rewritten into names: with no slow model the job fails at once.
+    assert response.status_code == 200, response.text
+    job = response.json()
+    assert job["status"] == "failed" and job["failure_reason"] == "invalid_extraction", job
+    refused = [d for d in job["fast"]["diagnostics"] if d["code"] == "glued_object_name"]
+    assert sorted(d["subject"][0] for d in refused) == sorted(glued_names), refused
+    (attempt,) = _attempts(client, job["id"])
+    assert attempt["revision"] is None  # nothing was mapped, so nothing reached any PDDL
+
+
+def test_reserved_words_as_names_are_rewritten_and_never_reach_the_problem(
+        client: httpx.Client) -> None:
+    task = "Your goal is to move the blocks. b2 should be on top of b1."
+    response = _plan(client, task, _observed_blocks(["define", "and", "not"]))
     assert response.status_code == 200, response.text
     job = response.json()
     assert job["status"] == "succeeded" and job["plan"] == ["(pickup b2)", "(stack b2 b1)"]
     rewritten = [d for d in job["fast"]["diagnostics"] if d["code"] == "name_rewritten"]
-    assert len(rewritten) == len(EVIL_NAMES), rewritten  # once per name, not once per fact
-
+    assert len(rewritten) == 3, rewritten  # once per name, not once per fact
     (attempt,) = _attempts(client, job["id"])
     pddl = attempt["revision"]["pddl"]
     for marker in ("(:goal", "(:init", "(:objects", "(define"):
         assert pddl.count(marker) == 1, pddl
-    assert ";" not in pddl and "(holding" not in pddl and "(and)" not in pddl, pddl
     parsed = parse_task(BLOCKS_DOMAIN, pddl)
     names = set(parsed.problem.objects)
-    assert len(names) == len(objects) and all(SAFE_NAME.match(n) for n in names), names
-    assert {a.predicate for a in parsed.problem.init} == {"arm-empty", "on-table", "clear"}
+    assert len(names) == 5 and all(SAFE_NAME.match(n) for n in names), names
     assert [str(g) for g in parsed.problem.goal or ()] == ["(on b2 b1)"], parsed.problem.goal
 
 
 def test_unicode_task_text_and_names(client: httpx.Client) -> None:
     task = "Stapelt die Blöcke 積み木 🧱 — b1 ist auf dem Tisch. Ünïcödé ohne Ziel."
     response = _plan(client, task)
-    assert response.status_code == 202, response.text
+    assert response.status_code == 200 and response.json()["status"] == "failed", response.text
     job = response.json()
     assert job["fast"]["failure_reason"] == "invalid_extraction"
     assert client.get(f"/v1/jobs/{job['id']}").json()["task"] == task  # stored as sent
@@ -250,9 +267,9 @@ def test_unicode_task_text_and_names(client: httpx.Client) -> None:
 def test_a_task_with_no_goal_is_a_typed_invalid_extraction(client: httpx.Client) -> None:
     response = _plan(client, "You have 2 blocks. b1 is on the table. b2 is on top of b1. "
                              "b2 is clear. Your arm is empty.")
-    assert response.status_code == 202, response.text
-    job = wait_final(client, response.json()["id"])
-    assert job["status"] == "failed", job
+    assert response.status_code == 200, response.text
+    job = response.json()
+    assert job["status"] == "failed" and job["failure_reason"] == "invalid_extraction", job
     fast = _attempts(client, job["id"])[0]
     assert fast["failure_reason"] == "invalid_extraction", fast
     assert "goal" in (fast["failure_message"] or ""), fast

@@ -178,16 +178,19 @@ def test_a_burst_under_llm_faults_never_5xx_never_hangs(setup: Setup) -> None:
             assert outcome.status == 200 and outcome.body["status"] == "succeeded", where
             assert outcome.body["plan"], where
         else:
-            assert outcome.status == 202, where
+            # No slow model here: nothing can repair it, so the failed job comes back at once.
+            assert outcome.status == 200 and outcome.body["status"] == "failed", where
+            assert outcome.body["failure_reason"] == "extraction_error", where
             assert outcome.body["fast"]["failure_reason"] == "extraction_error", where
             assert outcome.body["fast"]["failure_message"], where
-    # The client really retried the transient faults (and did not retry the bad JSON).
+    # The client really retried the transient faults, but not the bad JSON, and not a timeout
+    # (inside the request a timed-out try is not repeated: the fast budget bounds it).
     tries = setup.script.tries
     for i, fault in enumerate(faults):
-        expected = 1 if fault in ("good", "badjson") else LLM_MAX_RETRIES + 1
+        expected = 1 if fault in ("good", "badjson", "slow") else LLM_MAX_RETRIES + 1
         assert tries[f"Ticket FAULT-{fault}-{i}."] == expected, (fault, dict(tries))
 
-    # Every queued job ends (the slow system has no model here) and keeps its fast attempt.
+    # Every job has ended (the slow system has no model here) and keeps its fast attempt.
     with setup.server.client() as client:
         for outcome in outcomes:
             job = wait_final(client, outcome.body["id"], timeout_s=60)
@@ -229,7 +232,7 @@ def test_the_planner_process_check_sees_a_running_planner(setup: Setup) -> None:
 
 def test_a_long_retry_after_does_not_hold_the_request(setup: Setup) -> None:
     outcome = _send(setup.server, "retrylong", 0)
-    assert outcome.status == 202, outcome
+    assert outcome.status == 200 and outcome.body["status"] == "failed", outcome
     assert outcome.body["fast"]["failure_reason"] == "extraction_error", outcome
     assert outcome.latency_s < LATENCY_BOUND_S, outcome.latency_s
 
@@ -238,5 +241,5 @@ def test_a_long_retry_after_does_not_hold_the_request(setup: Setup) -> None:
 def test_an_llm_answer_nested_too_deeply_is_an_extraction_error(setup: Setup, fault: str
                                                                 ) -> None:
     outcome = _send(setup.server, fault, 0)
-    assert outcome.status == 202, outcome
+    assert outcome.status == 200 and outcome.body["status"] == "failed", outcome
     assert outcome.body["fast"]["failure_reason"] == "extraction_error", outcome

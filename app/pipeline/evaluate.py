@@ -11,12 +11,14 @@ import time
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from app.pipeline.records import Attempt, FailureReason
+from app.pipeline.records import Attempt, FailureReason, System
 from app.planning.check import check_extraction
 from app.planning.diagnose import diagnose_unsolved
 from app.planning.diagnostics import Diagnostic, Severity
 from app.planning.domain_spec import DomainSpec
 from app.planning.errors import ExtractionFormatError, PlanningError
+from app.planning.extraction import Extraction
+from app.planning.grounding import TaskSource, ground_extraction
 from app.planning.mapper import to_problem_pddl
 from app.planning.pddl import parse_task
 from app.planning.render import say_failure, say_plan
@@ -33,6 +35,9 @@ _OUTCOME_FAILURE = {
 }
 
 
+_TRUSTED_EXTRACTORS = frozenset({"rules", "oracle"})
+
+
 @dataclass(frozen=True)
 class PlannerBudget:
     config: str | None = None
@@ -40,16 +45,32 @@ class PlannerBudget:
     limits: SolverLimits = field(default_factory=SolverLimits)
 
 
+def confirms_true_goal(attempt: Attempt) -> bool:
+    """Tell whether this attempt's extractor may answer a goal that already holds with the
+    empty plan: the rules (which read every goal sentence or fail), the ground truth, and a
+    slow model's revision (the confirmation a fast model's such goal waits for)."""
+    if attempt.extractor in _TRUSTED_EXTRACTORS:
+        return True
+    return attempt.system is System.SLOW and attempt.kind == "llm_repair"
+
+
+def _goal_holds(extraction: Extraction) -> bool:
+    init = {fact.atom() for fact in extraction.init}
+    return all((fact.atom() in init) != fact.negated for fact in extraction.goal)
+
+
 def evaluate_extraction(
     spec: DomainSpec,
     attempt: Attempt,
     raw: Any,
     *,
+    source: TaskSource,
     budget: PlannerBudget,
     cancel: threading.Event | None = None,
 ) -> Attempt:
-    """Run Level 1, the mapper, the planner and the validator on ``raw``; return the attempt
-    filled in with every step's record and, on failure, the typed reason."""
+    """Run Level 1, grounding against ``source``, the mapper, the planner and the validator on
+    ``raw``; return the attempt filled in with every step's record and, on failure, the typed
+    reason."""
     timings = dict(attempt.timings)
     started = time.perf_counter()
     try:
@@ -60,16 +81,30 @@ def evaluate_extraction(
             failure_message=str(exc),
             diagnostics=(*attempt.diagnostics, Diagnostic(1, "extraction_format", str(exc))),
         )
-    diagnostics = (*attempt.diagnostics, *checked.diagnostics)
+    grounding = ground_extraction(spec, checked.extraction, source, renamed=checked.renamed)
+    # The extractor's own errors count too: a goal sentence the rules could not read.
+    found = (*attempt.diagnostics, *checked.diagnostics)
     timings["check_s"] = time.perf_counter() - started
     attempt = replace(attempt, raw_extraction=raw, extraction=checked.extraction,
-                      diagnostics=diagnostics, timings=timings)
-    if not checked.ok:
-        errors = [d.message for d in checked.diagnostics if d.severity is Severity.ERROR]
-        return replace(attempt, failure_reason=FailureReason.INVALID_EXTRACTION,
-                       failure_message="; ".join(errors[:5]))
+                      diagnostics=(*found, *grounding), timings=timings)
+    for diagnosed, reason in ((found, FailureReason.INVALID_EXTRACTION),
+                              (grounding, FailureReason.UNGROUNDED_EXTRACTION)):
+        errors = [d.message for d in diagnosed if d.severity is Severity.ERROR]
+        if errors:
+            return replace(attempt, failure_reason=reason, failure_message="; ".join(errors[:5]))
     problem = to_problem_pddl(spec.model, checked.extraction)
     attempt = replace(attempt, problem_pddl=problem)
+    if _goal_holds(checked.extraction) and not confirms_true_goal(attempt):
+        message = ("the goal already holds in the initial state as extracted, so the answer "
+                   "would be the empty plan; a model's reading of such a task is confirmed "
+                   "before it is answered: re-read the goal part of the task and correct the "
+                   "goal if it was misread, or give the same extraction again to confirm it")
+        return replace(
+            attempt, failure_reason=FailureReason.GOAL_ALREADY_TRUE, failure_message=message,
+            diagnostics=(*attempt.diagnostics, Diagnostic(
+                2, "goal_already_true", message, Severity.ERROR,
+                tuple(str(f) for f in checked.extraction.goal))),
+        )
     if cancel is not None and cancel.is_set():
         return replace(attempt, failure_reason=FailureReason.CANCELLED, failure_message="cancelled")
     config = budget.config or spec.planner_config

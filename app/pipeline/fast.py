@@ -16,12 +16,18 @@ from typing import Any
 
 from app.llm.client import LLMClient
 from app.pipeline.evaluate import PlannerBudget, evaluate_extraction
-from app.pipeline.observation import Observation, read_observation, with_observation
+from app.pipeline.observation import (
+    Observation,
+    read_observation,
+    task_source,
+    with_observation,
+)
 from app.pipeline.prompts import extraction_messages
 from app.pipeline.records import Attempt, FailureReason, System
 from app.planning.diagnostics import Diagnostic
 from app.planning.domain_spec import DomainSpec
 from app.planning.errors import PlanningError
+from app.planning.grounding import TaskSource
 from app.planning.rules_extractor import extract_with_rules
 from app.planning.schema import extraction_schema
 
@@ -36,12 +42,13 @@ class FastContext:
 
 async def run_planner_step(
     ctx_slots: asyncio.Semaphore, spec: DomainSpec, attempt: Attempt, raw: Any, *,
-    budget: PlannerBudget, cancel: threading.Event | None,
+    source: TaskSource, budget: PlannerBudget, cancel: threading.Event | None,
 ) -> Attempt:
-    """Evaluate an extraction in a worker thread under the planner semaphore."""
+    """Evaluate an extraction (grounded in ``source``) in a worker thread under the planner
+    semaphore."""
     async with ctx_slots:
         return await asyncio.to_thread(
-            evaluate_extraction, spec, attempt, raw, budget=budget, cancel=cancel
+            evaluate_extraction, spec, attempt, raw, source=source, budget=budget, cancel=cancel
         )
 
 
@@ -64,8 +71,10 @@ async def extract(
     messages = extraction_messages(
         spec, task, observation_text=observation.text, known=observation.facts
     )
+    # The answer lists what the task and the observation's text say: their size bounds it.
+    read_chars = len(task) + len(observation.text or "")
     record = await ctx.llm.complete_json(messages, schema=extraction_schema(spec.model),
-                                         on_waiting=on_waiting)
+                                         on_waiting=on_waiting, task_chars=read_chars)
     attempt = Attempt(
         system=System.FAST, round=0, kind="fast", extractor="llm", model=record.model,
         llm_calls=(record,), timings={"extract_s": time.perf_counter() - started},
@@ -100,5 +109,5 @@ async def run_fast(
         return attempt
     if on_waiting is not None:
         on_waiting()
-    return await run_planner_step(ctx.planner_slots, spec, attempt, raw, budget=budget,
-                                  cancel=cancel)
+    return await run_planner_step(ctx.planner_slots, spec, attempt, raw,
+                                  source=task_source(task, known), budget=budget, cancel=cancel)

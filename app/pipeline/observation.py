@@ -15,6 +15,7 @@ from typing import Any
 from app.planning.domain_spec import DomainSpec
 from app.planning.errors import ExtractionFormatError
 from app.planning.extraction import Extraction
+from app.planning.grounding import TaskSource
 from app.planning.scene_graph import is_scene_graph, scene_graph_facts
 
 
@@ -34,6 +35,14 @@ class Observation:
         if self.graph is None or self.graph_spec is None or not goal_objects:
             return self.facts
         return scene_graph_facts(self.graph_spec, self.graph, relevant=goal_objects)
+
+
+def task_source(task: str, observation: Observation) -> TaskSource:
+    """What an extraction of ``task`` must be grounded in: its text, the observation's text and
+    the objects a structured observation states."""
+    text = task if not observation.text else f"{task}\n{observation.text}"
+    facts = observation.facts
+    return TaskSource(text, frozenset(o.name for o in facts.objects) if facts else frozenset())
 
 
 def read_observation(spec: DomainSpec, observation: Any) -> Observation:
