@@ -24,11 +24,13 @@ from dataclasses import dataclass
 from app.planning.diagnostics import Diagnostic, Severity
 from app.planning.domain_spec import DomainSpec
 from app.planning.extraction import Extraction
+from app.planning.names import normalise
 from app.planning.rules_extractor import text_names
 from app.planning.text_split import read_sentences
 
-_WORD = re.compile(r"[a-z0-9]+")
+_WORD = re.compile(r"[^\W_]+")
 _TOKEN = re.compile(r"[a-z][a-z0-9_\-]*[a-z0-9]|[a-z]")
+_NOT_IN_NAME = r"(?<![\w\-])", r"(?![\w\-])"
 _PART_CUT = re.compile(r"[\s_\-]+")
 _LISTED = 10
 _NUMBER = re.compile(r"(?<![a-z0-9_\-])\d+(?![a-z0-9_\-])", re.IGNORECASE)
@@ -58,12 +60,13 @@ class _Text:
         if not parts or not all(p in self.words for p in _WORD.findall(" ".join(parts))):
             return False
         pattern = r"[\s_\-]+".join(re.escape(p) for p in parts)
-        return re.search(rf"(?<![a-z0-9_\-]){pattern}(?![a-z0-9_\-])", self.lower) is not None
+        before, after = _NOT_IN_NAME
+        return re.search(before + pattern + after, self.lower) is not None
 
     def names_exactly(self, name: str) -> bool:
         """Tell whether the text writes ``name`` itself, separators and all."""
-        escaped = re.escape(name.lower())
-        return re.search(rf"(?<![a-z0-9_\-]){escaped}(?![a-z0-9_\-])", self.lower) is not None
+        before, after = _NOT_IN_NAME
+        return re.search(before + re.escape(name.lower()) + after, self.lower) is not None
 
 
 def _d(code: str, message: str, severity: Severity, *subject: str) -> Diagnostic:
@@ -122,6 +125,7 @@ def ground_extraction(
         **{_squash(n): "action" for n in spec.model.actions},
         **{_squash(n): "predicate" for n in spec.model.predicates},
     }
+    observed = {normalise(n) for n in source.observed}
     found: list[Diagnostic] = []
     ungrounded: list[str] = []
     for decl in extraction.objects:
@@ -134,8 +138,8 @@ def ground_extraction(
                 f"the object '{name}' is named like a {word} of this domain and the text names "
                 "no object so; name the objects as the text does", Severity.ERROR, name))
             continue
-        if (name in constants or name in given or name in numerals or name in source.observed
-                or any(text.names(s) for s in spellings)):
+        if (name in constants or name in given or name in numerals
+                or any(s in observed or text.names(s) for s in spellings)):
             continue
         ungrounded.append(name)
     if ungrounded:
