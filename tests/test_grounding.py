@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 from pathlib import Path
 from typing import Any
 
@@ -10,6 +11,7 @@ import pytest
 from app.bench.suite import load_suite
 from app.config import BUILTIN_DOMAINS_DIR
 from app.pipeline.evaluate import PlannerBudget, evaluate_extraction
+from app.pipeline.fast import FastContext, run_fast
 from app.pipeline.observation import read_observation, task_source
 from app.pipeline.records import Attempt, FailureReason, System
 from app.planning.check import check_extraction
@@ -199,3 +201,22 @@ def test_an_ungrounded_extraction_is_never_planned(library: dict[str, DomainSpec
     attempt = _evaluate(library["blocksworld"], raw, extractor="llm")
     assert attempt.failure_reason is FailureReason.UNGROUNDED_EXTRACTION
     assert attempt.solve is None and "'b7'" in attempt.failure_message
+
+
+# --- the issue's first case: termes read by the rules -------------------------------------------
+
+
+@pytest.mark.skipif(not (BENCH / "llmp" / "termes").is_dir(), reason="../shared/bench is not here")
+async def test_no_termes_task_is_a_success_when_its_goal_sentence_is_not_read(
+    library: dict[str, DomainSpec]
+) -> None:
+    """The rules used to read only "You cannot have an unplaced block at the end", a goal that
+    already holds, and answer every termes task with the empty plan."""
+    ctx = FastContext(llm=None, planner_slots=asyncio.Semaphore(2))
+    suite = load_suite(BENCH / "llmp" / "termes")
+    for task in suite.tasks:
+        attempt = await run_fast(ctx, library["termes"], task.text,
+                                 budget=PlannerBudget(limits=SolverLimits(time_limit_s=20)))
+        assert not attempt.succeeded, task.id
+        assert attempt.failure_reason is FailureReason.INVALID_EXTRACTION, task.id
+        assert "unread_goal_sentence" in [d.code for d in attempt.diagnostics], task.id
