@@ -33,3 +33,5 @@ class FailureReason(StrEnum):
     NO_PROGRESS = "no_progress"
     ROUNDS_EXHAUSTED = "rounds_exhausted"
     SLOW_LLM_ERROR = "slow_llm_error"
+    INTERNAL_ERROR = "internal_error"
+    """The service's own fault: handling the job crashed ``DUPLEX_MAX_JOB_CRASHES`` times."""

@@ -108,7 +108,8 @@ async def shutdown(ctx: dict[str, Any]) -> None:
 async def slow_job(ctx: dict[str, Any], job_id: str) -> str:
     resources = ctx["resources"]
     retry = await handle_slow_job(resources.slow, job_id, owner=resources.instance_id,
-                                  try_no=int(ctx.get("job_try", 1)))
+                                  try_no=int(ctx.get("job_try", 1)),
+                                  max_crashes=resources.settings.max_job_crashes)
     if retry:
         raise Retry(defer=min(2 ** int(ctx.get("job_try", 1)), 30))
     return "done"

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import logging
+import math
+from collections.abc import Mapping
 from http import HTTPStatus
 from typing import Any
 from urllib.parse import unquote
@@ -13,6 +15,7 @@ from fastapi.responses import JSONResponse
 from sqlalchemy.exc import DataError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from app.api.schemas import INVALID_TEXT, printable
 from app.planning.errors import PlanningError
 
 log = logging.getLogger("duplex.api")
@@ -68,11 +71,42 @@ class RateLimited(APIError):
     status, code, title = 429, "rate_limited", "Too many requests"
 
 
+class TooManyStreams(APIError):
+    """An event stream past a cap on open streams (the key's or the server's)."""
+
+    status, code, title = 429, "too_many_streams", "Too many event streams"
+
+
+class PlannerBusy(APIError):
+    """Every planner slot stayed busy for the request's planner budget: nothing was planned or
+    stored, and the client may send the request again after ``Retry-After``."""
+
+    status, code, title = 503, "planner_busy", "Planner busy"
+
+    @classmethod
+    def after(cls, budget_s: float) -> PlannerBusy:
+        # A slot held by a request like this one is free again within its budget.
+        return cls(f"every planner slot stayed busy for the request's planner budget of "
+                   f"{budget_s:g} s; send it again later",
+                   headers={"Retry-After": str(max(1, math.ceil(budget_s)))})
+
+
+
+def _validation_item(error: Mapping[str, Any]) -> dict[str, Any]:
+    """One pydantic error as the problem body lists it; the client's keys and words, which may
+    be text no encoder can write, are escaped."""
+    loc = list(error.get("loc", ()))
+    if error.get("type") == INVALID_TEXT:
+        # That check runs on the whole body; its context says where inside.
+        loc += list((error.get("ctx") or {}).get("path", ()))
+    return {"loc": [printable(str(x)) for x in loc], "msg": printable(str(error.get("msg", ""))),
+            "type": str(error.get("type", ""))}
+
 
 def problem(status: int, code: str, title: str, detail: str, *, instance: str | None = None,
             headers: dict[str, str] | None = None, **extra: Any) -> JSONResponse:
     body: dict[str, Any] = {"type": TYPE_BASE + code, "title": title, "status": status,
-                            "detail": detail, "code": code}
+                            "detail": printable(detail), "code": code}
     if instance:
         body["instance"] = instance
     body.update(extra)
@@ -95,13 +129,11 @@ def install(app: FastAPI) -> None:
 
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, exc: RequestValidationError) -> JSONResponse:
-        errors = [
-            {"loc": [str(x) for x in e.get("loc", ())], "msg": str(e.get("msg", "")),
-             "type": str(e.get("type", ""))}
-            for e in exc.errors()
-        ]
-        return problem(422, "validation_error", "Invalid request",
-                       "the request body or parameters do not match the API schema",
+        errors = [_validation_item(e) for e in exc.errors()]
+        # Text that is not valid UTF-8 stops the body's validation: the detail says where.
+        detail = next((e["msg"] for e in errors if e["type"] == INVALID_TEXT),
+                      "the request body or parameters do not match the API schema")
+        return problem(422, "validation_error", "Invalid request", detail,
                        instance=request.url.path, errors=errors[:50])
 
     @app.exception_handler(StarletteHTTPException)

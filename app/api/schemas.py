@@ -2,9 +2,16 @@
 
 from __future__ import annotations
 
+import json
+import re
+from dataclasses import dataclass
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, HttpUrl, field_validator
+from pydantic import BaseModel, ConfigDict, Field, HttpUrl, field_validator, model_validator
+from pydantic_core import PydanticCustomError
+
+from app.config import environment_webhook_policy
+from app.webhook_address import url_refusal
 
 MAX_PDDL = 1_000_000
 # Nesting a free-form observation may have. A scene graph is about five levels deep; JSON nested
@@ -55,8 +62,118 @@ def json_depth(value: Any, limit: int) -> int:
     return deepest
 
 
+# A JSON "\ud800" escape (or CESU-8 bytes, which the JSON parser lets through) decodes to a lone
+# UTF-16 surrogate: not a character, so no UTF-8 encoder (the databases', the planner files')
+# can write it. A pair of escapes, high then low, decodes to one character and is fine.
+_SURROGATE = re.compile("[\ud800-\udfff]")
+INVALID_TEXT = "invalid_text"
+"""The pydantic error type of such text; ``app.api.errors`` names where it is from its context."""
+
+_Trail = tuple["_Trail", str | int] | None
+"""The keys and indices from the body down to a value, innermost last (no copying per level)."""
+
+
+@dataclass(frozen=True)
+class InvalidText:
+    """Where a request body holds text that is not valid UTF-8: a lone UTF-16 surrogate."""
+
+    loc: tuple[str | int, ...]
+    """Keys and list indices from the body down to the string (for a key: down to the key)."""
+    in_key: bool
+    code_point: int
+    index: int
+    """The character's position in its string."""
+
+    @property
+    def where(self) -> str:
+        """The path as a client writes it, e.g. ``observation.objects[0].name``."""
+        parts: list[str] = []
+        for step in self.loc:
+            if isinstance(step, int):
+                parts.append(f"[{step}]")
+            else:
+                parts.append(("." if parts else "") + printable(step))
+        return "".join(parts) or "the body"
+
+    @property
+    def problem(self) -> str:
+        what = "this key is" if self.in_key else "the text is"
+        return (f"{what} not valid UTF-8: a lone UTF-16 surrogate U+{self.code_point:04X} at "
+                f"character {self.index} (a surrogate is only valid as half of a pair, "
+                "high then low)")
+
+
+def printable(text: str) -> str:
+    """``text`` with any lone surrogate written as its escape: safe to store and to encode."""
+    return text.encode("utf-8", "backslashreplace").decode("utf-8")
+
+
+def _surrogate_in(text: str) -> tuple[int, int] | None:
+    if text.isascii():  # O(1) for Python's compact strings: the common case costs nothing
+        return None
+    match = _SURROGATE.search(text)
+    return None if match is None else (ord(match.group()), match.start())
+
+
+def _unwind(trail: _Trail) -> tuple[str | int, ...]:
+    steps: list[str | int] = []
+    while trail is not None:
+        trail, step = trail
+        steps.append(step)
+    return tuple(reversed(steps))
+
+
+def _may_hold_surrogate(value: Any) -> bool:
+    """Whether ``value``'s strings or keys may hold a lone surrogate: one pass in C over its
+    JSON text, several times faster than the walk that says where."""
+    try:
+        text = json.dumps(value, ensure_ascii=False, default=lambda _: None)
+    except RecursionError:  # nested too deeply to serialise from here: the walk is iterative
+        return True
+    except ValueError:  # a circular value, which no parsed body is: nothing to walk
+        return False
+    return _surrogate_in(text) is not None
+
+
+def find_invalid_text(value: Any) -> InvalidText | None:
+    """Return the first string or dict key found in ``value`` (parsed JSON) that is not valid
+    UTF-8, or None when all of it is. Iterative, like ``json_depth``."""
+    if not _may_hold_surrogate(value):
+        return None
+    stack: list[tuple[Any, _Trail]] = [(value, None)]
+    while stack:
+        item, trail = stack.pop()
+        if isinstance(item, str):
+            found = _surrogate_in(item)
+            if found is not None:
+                return InvalidText(_unwind(trail), False, *found)
+        elif isinstance(item, dict):
+            for key in item:
+                found = _surrogate_in(key) if isinstance(key, str) else None
+                if found is not None:
+                    return InvalidText(_unwind((trail, key)), True, *found)
+            stack.extend((child, (trail, key)) for key, child in reversed(item.items()))
+        elif isinstance(item, list):
+            stack.extend((child, (trail, i)) for i, child in reversed(list(enumerate(item))))
+    return None
+
+
 class Strict(BaseModel):
+    """A request body: unknown fields refused, and no text in it that is not valid UTF-8."""
+
     model_config = ConfigDict(extra="forbid")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _valid_text(cls, data: Any) -> Any:
+        # The whole body as parsed, keys and free-form values (an observation) included:
+        # such text fails wherever it goes next (the database, the planner, the LLM call).
+        found = find_invalid_text(data)
+        if found is not None:
+            raise PydanticCustomError(INVALID_TEXT, "{where}: {problem}",
+                                      {"where": found.where, "problem": found.problem,
+                                       "path": found.loc})
+        return data
 
 
 class PlanOptions(Strict):
@@ -64,7 +181,19 @@ class PlanOptions(Strict):
                         description="seconds to wait for the slow system (capped by the server)")
     time_limit: float | None = Field(default=None, gt=0, le=600,
                                      description="fast-path planner seconds (capped)")
-    webhook_url: HttpUrl | None = Field(default=None, description="notified when the job ends")
+    webhook_url: HttpUrl | None = Field(
+        default=None, description="notified when the job ends; a public http(s) address "
+        "without credentials (the server may allow private ones)")
+
+    @field_validator("webhook_url")
+    @classmethod
+    def _deliverable(cls, value: HttpUrl | None) -> HttpUrl | None:
+        # What the URL alone decides (a literal address, credentials) is refused now; a host
+        # name is checked when it is resolved, at delivery.
+        reason = None if value is None else url_refusal(str(value), environment_webhook_policy())
+        if reason is not None:
+            raise ValueError(reason)
+        return value
 
 
 class PlanRequest(Strict):

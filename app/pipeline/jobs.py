@@ -12,6 +12,7 @@ from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 from app.db import repo
 from app.db.enums import JobStatus
 from app.db.models import Job
+from app.db.repo.jobs import end_crashed_claim, fail_crashed_job
 from app.db.types import utcnow
 from app.logging_setup import job_id_var
 from app.pipeline.records import FailureReason
@@ -21,14 +22,22 @@ from app.queue import JobQueue
 log = logging.getLogger("duplex.jobs")
 
 MAX_TRANSIENT_TRIES = 4
+DEFAULT_MAX_JOB_CRASHES = 3
+"""``DUPLEX_MAX_JOB_CRASHES``'s default, for callers without settings (the benchmark)."""
 
 
-async def handle_slow_job(ctx: SlowContext, job_id: str, *, owner: str, try_no: int) -> bool:
+async def handle_slow_job(ctx: SlowContext, job_id: str, *, owner: str, try_no: int,
+                          max_crashes: int = DEFAULT_MAX_JOB_CRASHES) -> bool:
     """Run the slow system on a job. Returns True when the caller should retry later (a
-    transient fault, and tries are left); the job is then back in the queue, unleased."""
+    transient fault, and tries are left); the job is then back in the queue, unleased.
+
+    A handling that raises anything else is a crash: the job goes back to the queue with the
+    crash counted, and the ``max_crashes``-th crash (a worker that died counts too, at the next
+    dispatch) ends it failed with ``internal_error``, never to be dispatched again."""
     job_id_var.set(job_id)
     try:
-        await run_slow_job(ctx, job_id, owner=owner)
+        if not await _fail_if_crashed_out(ctx, job_id, max_crashes):
+            await run_slow_job(ctx, job_id, owner=owner)
         return False
     except TransientJobError as exc:
         async with ctx.sessions() as session:
@@ -48,7 +57,8 @@ async def handle_slow_job(ctx: SlowContext, job_id: str, *, owner: str, try_no: 
         return True
     except DBAPIError as exc:
         if not exc.connection_invalidated and not isinstance(exc, OperationalError | InterfaceError):
-            raise
+            await _crashed(ctx, job_id, owner=owner, max_crashes=max_crashes, error=exc)
+            return False
         # The database went away mid-job. Nothing half-written stays (each round is one
         # transaction); try to hand the job back, else its lease runs out and the sweeper does.
         log.warning("database connection lost, will retry",
@@ -58,6 +68,45 @@ async def handle_slow_job(ctx: SlowContext, job_id: str, *, owner: str, try_no: 
                 await repo.release_job(session, job_id=job_id, owner=owner)
                 await session.commit()
         return try_no < MAX_TRANSIENT_TRIES
+    except Exception as exc:  # a bug, or data no step can handle: it would recur every time
+        await _crashed(ctx, job_id, owner=owner, max_crashes=max_crashes, error=exc)
+        return False
+
+
+async def _fail_if_crashed_out(ctx: SlowContext, job_id: str, max_crashes: int) -> bool:
+    """End the job failed, before any work, when ``max_crashes`` claims of it ended without an
+    outcome (their workers died mid-job); True when it did."""
+    message = (f"the slow system's handling of this job stopped without an outcome "
+               f"{max_crashes} times (its worker died or lost the job); it is not retried")
+    async with ctx.sessions() as session:
+        failed = await fail_crashed_job(session, job_id=job_id, max_crashes=max_crashes,
+                                        failure_message=message)
+        await session.commit()
+    if not failed:
+        return False
+    log.error("job failed: its handling crashed too often", extra={"job_id": job_id})
+    if ctx.notify is not None:
+        await ctx.notify(job_id)
+    return True
+
+
+async def _crashed(ctx: SlowContext, job_id: str, *, owner: str, max_crashes: int,
+                   error: Exception) -> None:
+    """Count the crash of this handling: back to the queue, or failed at ``max_crashes``."""
+    log.error("slow job crashed", exc_info=error, extra={"job_id": job_id})
+    # Only the error's type: its text may quote SQL, parameters or the very text that failed.
+    message = (f"the slow system crashed on this job {max_crashes} times (last: "
+               f"{type(error).__name__}); it is not retried. The service log has the details.")
+    try:
+        async with ctx.sessions() as session:
+            status = await end_crashed_claim(session, job_id=job_id, owner=owner,
+                                             max_crashes=max_crashes, failure_message=message)
+            await session.commit()
+    except Exception:  # the database too: the claim stays counted, and its lease runs out
+        log.exception("could not record the crash", extra={"job_id": job_id})
+        return
+    if status is JobStatus.FAILED and ctx.notify is not None:
+        await ctx.notify(job_id)
 
 
 async def sweep(sessions: async_sessionmaker[AsyncSession], queue: JobQueue, *,

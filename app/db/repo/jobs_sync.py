@@ -18,6 +18,7 @@ from sqlalchemy import (
     Table,
     and_,
     bindparam,
+    case,
     func,
     or_,
     select,
@@ -25,7 +26,7 @@ from sqlalchemy import (
 )
 from sqlalchemy.engine import Row
 from sqlalchemy.exc import IntegrityError
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import InstrumentedAttribute, Session
 from sqlalchemy.orm.util import identity_key
 from sqlalchemy.sql.dml import ReturningUpdate
 
@@ -47,6 +48,12 @@ def _bump(now: datetime) -> dict[str, Any]:
 def lease_expired(now: datetime) -> ColumnElement[bool]:
     # A running job without a lease has no worker that could ever finish it: claimable.
     return or_(Job.lease_expires_at.is_(None), Job.lease_expires_at < now)
+
+
+def _claimable(now: datetime) -> ColumnElement[bool]:
+    """Queued, or running with its lease run out (its worker died): what a claim may take."""
+    return or_(Job.status == JobStatus.QUEUED,
+               and_(Job.status == JobStatus.RUNNING, lease_expired(now)))
 
 
 def _update_job(
@@ -147,20 +154,19 @@ def claim_job(
 ) -> bool:
     """Take the job for ``owner`` for ``lease_s`` seconds and mark it running. Only a queued job,
     or a running one whose lease expired (its worker died), can be claimed; of two claimers at
-    the same time exactly one gets True."""
+    the same time exactly one gets True. The claim counts as a crash (``Job.crashes``) until
+    it ends in order: the job final, or handed back with ``release_job``."""
     now = now or utcnow()
     return _update_job(
         session,
         job_id,
-        or_(
-            Job.status == JobStatus.QUEUED,
-            and_(Job.status == JobStatus.RUNNING, lease_expired(now)),
-        ),
+        _claimable(now),
         values={
             "status": JobStatus.RUNNING,
             "lease_owner": owner,
             "lease_expires_at": now + timedelta(seconds=lease_s),
             "started_at": func.coalesce(Job.started_at, now),
+            "crashes": Job.crashes + 1,
             **_bump(now),
         },
     )
@@ -185,7 +191,8 @@ def renew_lease(
 def release_job(
     session: Session, *, job_id: str, owner: str, now: datetime | None = None
 ) -> bool:
-    """Give a running job back to the queue (graceful shutdown mid-job): queued, no lease."""
+    """Give a running job back to the queue (graceful shutdown mid-job, a transient fault):
+    queued, no lease, and the claim no longer counts as a crash."""
     now = now or utcnow()
     return _update_job(
         session,
@@ -195,9 +202,64 @@ def release_job(
             "status": JobStatus.QUEUED,
             "lease_owner": None,
             "lease_expires_at": None,
+            "crashes": _one_crash_less(Job.crashes),
             **_bump(now),
         },
     )
+
+
+def _failed_internally(now: datetime, message: str) -> dict[str, Any]:
+    """The columns of a job that ends failed with ``internal_error``."""
+    return {
+        "status": JobStatus.FAILED,
+        "failure_reason": str(FailureReason.INTERNAL_ERROR),
+        "failure_message": message,
+        "lease_owner": None,
+        "lease_expires_at": None,
+        "finished_at": now,
+        "started_at": func.coalesce(Job.started_at, now),
+        **_bump(now),
+    }
+
+
+def end_crashed_claim(
+    session: Session,
+    *,
+    job_id: str,
+    owner: str,
+    max_crashes: int,
+    failure_message: str,
+    now: datetime | None = None,
+) -> JobStatus | None:
+    """End ``owner``'s claim of a job whose handling raised: the job fails with
+    ``internal_error`` once ``max_crashes`` claims crashed, else goes back to the queue with
+    the crash counted. Return the job's new status, or None when it is no longer ``owner``'s."""
+    now = now or utcnow()
+    held = _held_by(owner)
+    if _update_job(session, job_id, *held, Job.crashes >= max_crashes,
+                   values=_failed_internally(now, failure_message)):
+        return JobStatus.FAILED
+    if _update_job(session, job_id, *held, values={
+            "status": JobStatus.QUEUED, "lease_owner": None, "lease_expires_at": None,
+            **_bump(now)}):
+        return JobStatus.QUEUED
+    return None
+
+
+def fail_crashed_job(
+    session: Session,
+    *,
+    job_id: str,
+    max_crashes: int,
+    failure_message: str,
+    now: datetime | None = None,
+) -> bool:
+    """Fail with ``internal_error`` a job that ``max_crashes`` claims left without an outcome
+    (their handling raised or their workers died), if a claim could take it now. True when it
+    did: the job is final and no handling runs again."""
+    now = now or utcnow()
+    return _update_job(session, job_id, _claimable(now), Job.crashes >= max_crashes,
+                       values=_failed_internally(now, failure_message))
 
 
 def record_progress(
@@ -319,7 +381,16 @@ def _finish_statement(by_owner: bool, sets_system: bool,
         values["system"] = param("system")
     if sets_rounds:
         values["rounds_used"] = param("rounds_used")
+    if by_owner:
+        # The owner's claim ends in order: no crash. The fast path's job, never claimed, is at 0.
+        values["crashes"] = _one_crash_less(columns.crashes)
     return update(_JOBS).where(*where).values(**values).returning(*columns)
+
+
+def _one_crash_less(crashes: ColumnElement[int] | InstrumentedAttribute[int]
+                    ) -> ColumnElement[int]:
+    """A claim that ended in order no longer counts as a crash (never below zero)."""
+    return case((crashes > 0, crashes - 1), else_=0)
 
 
 def request_cancel(
