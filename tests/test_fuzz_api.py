@@ -62,6 +62,8 @@ SERVER_ENV = {
     "DUPLEX_MAX_WAIT_S": "0",
     "DUPLEX_MAX_REPAIR_ROUNDS": "1",
     "DUPLEX_RATE_LIMIT_PER_MINUTE": "1000000",
+    # DEAD_WEBHOOK is on loopback: allowed, so cases with a webhook get past the 422 to a job.
+    "DUPLEX_WEBHOOK_ALLOW": "127.0.0.1",
 }
 
 # Valid inputs steered onto real things must get past the 404 at least once: otherwise the fuzz

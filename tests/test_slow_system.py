@@ -65,6 +65,8 @@ def service(tmp_path_factory: pytest.TempPathFactory, fakes: tuple[FakeLLM, Fake
             tmp, database="duplex.db", mark=mark, redis_url=redis_url, slow_url=slow.url,
             fast_url=fast.url, DUPLEX_MAX_REPAIR_ROUNDS=str(MAX_ROUNDS),
             DUPLEX_LLM_TIMEOUT_S="1", DUPLEX_WEBHOOK_SECRET=WEBHOOK_SECRET,
+            # The webhook receiver listens on loopback, which webhooks reach only when allowed.
+            DUPLEX_WEBHOOK_ALLOW="127.0.0.1",
         ) as svc:
             yield svc
         # Every planner the service started has ended with it.
