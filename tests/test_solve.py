@@ -6,11 +6,13 @@ none of their process groups survives, whatever the outcome.
 
 from __future__ import annotations
 
+import fcntl
 import importlib.util
 import math
 import os
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Iterator
@@ -18,10 +20,12 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from test_slow_harness import wait_for
 
 from app.planning import solve as solve_module
 from app.planning.errors import PlannerUnavailableError, PlanningError
 from app.planning.planner_configs import UnknownPlannerConfigError
+from app.planning.process_guard import sweep_stale_work_dirs
 from app.planning.solve import (
     OUTPUT_TAIL_BYTES,
     Outcome,
@@ -89,6 +93,25 @@ SWITCHES_PROBLEM = """
   (:init (off s1) (off s2))
   (:goal (done)))
 """
+
+
+# Four free parameters over 40 objects: 2.5 million ground actions, a translator that grounds
+# for many seconds, quietly, before it runs out of 512 MB.
+GROUNDING_DOMAIN = """
+(define (domain grounding)
+  (:requirements :strips)
+  (:predicates (item ?x) (linked ?a ?b ?c ?d))
+  (:action link
+    :parameters (?a ?b ?c ?d)
+    :precondition (and (item ?a) (item ?b) (item ?c) (item ?d))
+    :effect (linked ?a ?b ?c ?d)))
+"""
+GROUNDING_PROBLEM = (
+    "(define (problem many) (:domain grounding) (:objects "
+    + " ".join(f"o{i}" for i in range(40))
+    + ") (:init " + " ".join(f"(item o{i})" for i in range(40))
+    + ") (:goal (linked o0 o1 o2 o3)))"
+)
 
 
 def tokens_problem(tokens: int, slots: int) -> str:
@@ -277,6 +300,13 @@ def _limit(pid: int, name: str) -> str:
     raise AssertionError(f"no {name} in /proc/{pid}/limits")
 
 
+def _hard_limit(pid: int, name: str) -> str:
+    for line in Path(f"/proc/{pid}/limits").read_text().splitlines():
+        if line.startswith(name):
+            return line.split()[len(name.split()) + 1]
+    raise AssertionError(f"no {name} in /proc/{pid}/limits")
+
+
 @needs_bench
 def test_cancel_kills_a_running_search_promptly(spawned: Spawned) -> None:
     folder = LLMP / "floortile"
@@ -300,6 +330,68 @@ def test_cancel_kills_a_running_search_promptly(spawned: Spawned) -> None:
     assert results and results[0].outcome is Outcome.CANCELLED
     assert results[0].exit_code is None and "searching" in results[0].message
     assert latency < 0.2, f"took {latency:.3f} s to stop"
+
+
+def test_the_translator_runs_under_a_cpu_limit_too(spawned: Spawned) -> None:
+    # The backstop should this process die and the parent-death signal not come (not Linux).
+    cancel = threading.Event()
+    limits = SolverLimits(time_limit_s=7.5, memory_limit_mb=512)
+    worker = threading.Thread(target=solve, args=(GROUNDING_DOMAIN, GROUNDING_PROBLEM),
+                              kwargs={"limits": limits, "cancel": cancel})
+    worker.start()
+    try:
+        pid = wait_for(lambda: spawned.pids, 10, "the translator never started")[0]
+        # Its boot sets the limits first thing; then it grounds for many seconds.
+        wait_for(lambda: _limit(pid, "Max cpu time") != "unlimited", 10,
+                 "the translator has no CPU limit")
+        assert (_limit(pid, "Max cpu time"), _hard_limit(pid, "Max cpu time")) == ("8", "9")
+        assert _limit(pid, "Max address space") == str(512 * 1024 * 1024)
+    finally:
+        cancel.set()
+        worker.join(timeout=10)
+
+
+def test_a_translator_stopped_by_its_cpu_limit_is_a_timeout(tmp_path: Path) -> None:
+    (tmp_path / "domain.pddl").write_text(GROUNDING_DOMAIN)
+    (tmp_path / "problem.pddl").write_text(GROUNDING_PROBLEM)
+    argv = planner_paths().translator_argv(
+        512 * 1024 * 1024, 1, "domain.pddl", "problem.pddl", "--sas-file", "output.sas")
+    run = solve_module._run_component("translate", argv, work=tmp_path, stdin_name=None,
+                                      deadline=time.monotonic() + 60, cancel=None)
+    # SIGXCPU, which Fast Downward's translator turns into its "out of time" exit code.
+    assert run.stop is solve_module._Stop.EXITED and run.exit_code == 21, run.stderr
+    assert run.wall_s < 30
+    verdict = solve_module._translate_verdict(run, SolverLimits(time_limit_s=1))
+    assert verdict is not None and verdict.outcome is Outcome.TIMEOUT
+
+
+@needs_bench
+def test_a_solves_work_dir_is_named_for_its_process_and_held_until_it_ends(
+    spawned: Spawned, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    folder = LLMP / "floortile"
+    cancel = threading.Event()
+    worker = threading.Thread(
+        target=solve, args=(read(folder / "domain.pddl"), read(folder / "p10.pddl")),
+        kwargs={"limits": SolverLimits(time_limit_s=20), "cancel": cancel})
+    worker.start()
+    try:
+        _search_pid(spawned, timeout_s=10)
+        (work,) = tmp_path.iterdir()
+        assert work.name.startswith(f"duplex-fd-{os.getpid()}-"), work.name
+        assert (work / "output.sas").is_file()
+        held = os.open(work, os.O_RDONLY | os.O_DIRECTORY)
+        try:
+            with pytest.raises(BlockingIOError):
+                fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        finally:
+            os.close(held)
+        assert sweep_stale_work_dirs(tmp_path) == [] and work.is_dir()
+    finally:
+        cancel.set()
+        worker.join(timeout=10)
+    assert list(tmp_path.iterdir()) == []
 
 
 @needs_bench

@@ -5,9 +5,10 @@ We run the two components ourselves instead of the ``fast-downward.py`` driver: 
 writes ``sas_plan``. That saves the driver's own interpreter start and imports on every call.
 Each component runs in a fresh temporary directory, in its own session (so its own process
 group: on timeout or cancel we kill the whole group, never just the leader), under an address
-space limit, and under our wall-clock deadline; the search also gets a CPU-time limit, which is
-the planner's own graceful time limit and the backstop should this process die before it can
-kill the group. Exit codes follow Fast Downward's ``driver/returncodes.py``.
+space limit, a CPU-time limit and our wall-clock deadline. For the search the CPU limit is the
+planner's own graceful time limit; for both it is a backstop. Should this process die, a
+parent-death signal kills both at once and the next start-up removes the work dir (see
+``process_guard``). Exit codes follow Fast Downward's ``driver/returncodes.py``.
 
 ``solve`` blocks; the service calls it in a worker thread and sets ``cancel`` to stop it.
 """
@@ -26,7 +27,6 @@ import select
 import signal
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from dataclasses import dataclass
@@ -34,6 +34,7 @@ from pathlib import Path
 
 from app.planning.errors import PlannerUnavailableError
 from app.planning.planner_configs import CONFIGS, DEFAULT_CONFIG, PlannerConfig, get_config
+from app.planning.process_guard import PARENT_DEATH_BOOT, parent_argument, work_dir
 
 # Raw planner output kept in a result, per stream; the tail is kept because that is where the
 # outcome and the error are printed.
@@ -70,36 +71,35 @@ _DRIVER_CRITICAL_ERROR = 35
 # planners fill, a request's database and HTTP work would otherwise wait behind the searches.
 PLANNER_NICENESS = 5
 
-# The limits are set in the child itself, not in a ``preexec_fn``: the service calls ``solve``
-# from worker threads, and CPython documents ``preexec_fn`` as unsafe (the forked child can
-# deadlock) in a process with threads. ``-I -S`` keeps these interpreters' start-up short and
-# independent of the caller's environment; the translator's root is put on ``sys.path`` by hand.
-_TRANSLATE_BOOT = f"""\
-import os, resource, runpy, sys
-os.nice({PLANNER_NICENESS})
-limit = int(sys.argv.pop(1))
-sys.path.insert(0, sys.argv.pop(1))
-hard = resource.getrlimit(resource.RLIMIT_AS)[1]
-if hard != resource.RLIM_INFINITY:
-    limit = min(limit, hard)
-resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-runpy.run_module("fast_downward.translate", run_name="__main__", alter_sys=True)
-"""
-_SEARCH_BOOT = f"""\
+# The limits and the parent-death signal are set in the child itself, not in a ``preexec_fn``:
+# the service calls ``solve`` from worker threads, and CPython documents ``preexec_fn`` as unsafe
+# (the forked child can deadlock) in a process with threads. ``-I -S`` keeps these interpreters'
+# start-up short and independent of the caller's environment. Both boots take the parent's pid,
+# the memory and the CPU limit first.
+_BOOT = f"""\
 import os, resource, sys
+{PARENT_DEATH_BOOT}
+os.nice({PLANNER_NICENESS})
 def cap(kind, soft, hard):
     ceiling = resource.getrlimit(kind)[1]
     if ceiling != resource.RLIM_INFINITY:
         soft, hard = min(soft, ceiling), min(hard, ceiling)
     resource.setrlimit(kind, (soft, hard))
-memory, cpu = int(sys.argv[1]), int(sys.argv[2])
-os.nice({PLANNER_NICENESS})
+memory, cpu = int(sys.argv.pop(1)), int(sys.argv.pop(1))
 cap(resource.RLIMIT_AS, memory, memory)
-# Soft limit: SIGXCPU, which the search turns into exit code 23; the hard one kills it a second
-# later should that not happen.
+# Soft limit: SIGXCPU, which the translator turns into exit code 21 and the search into 23; the
+# hard one kills a second later should that not happen.
 cap(resource.RLIMIT_CPU, cpu, cpu + 1)
+"""
+# The translator's root is put on ``sys.path`` by hand.
+_TRANSLATE_BOOT = _BOOT + """\
+sys.path.insert(0, sys.argv.pop(1))
+import runpy
+runpy.run_module("fast_downward.translate", run_name="__main__", alter_sys=True)
+"""
+_SEARCH_BOOT = _BOOT + f"""\
 try:
-    os.execv(sys.argv[3], sys.argv[3:])
+    os.execv(sys.argv[1], sys.argv[1:])
 except (OSError, MemoryError) as err:
     sys.stderr.write(f"cannot start the search binary: {{err!r}}\\n")
     out_of_memory = isinstance(err, MemoryError) or getattr(err, "errno", None) == 12
@@ -163,14 +163,16 @@ class PlannerPaths:
     driver_script: Path
     """``fast-downward.py``; we do not use it, the overhead benchmark does."""
 
-    def translator_argv(self, memory_bytes: int, *args: str) -> tuple[str, ...]:
-        """Return the command that runs the translator on ``args`` under ``memory_bytes``."""
-        boot = (self.python, "-I", "-S", "-c", _TRANSLATE_BOOT)
-        return (*boot, str(memory_bytes), str(self.translator_root), *args)
+    def translator_argv(self, memory_bytes: int, cpu_s: int, *args: str) -> tuple[str, ...]:
+        """Return the command that runs the translator on ``args`` under the limits, as a
+        child of this process (it dies with it)."""
+        boot = (self.python, "-I", "-S", "-c", _TRANSLATE_BOOT, parent_argument())
+        return (*boot, str(memory_bytes), str(cpu_s), str(self.translator_root), *args)
 
     def search_argv(self, memory_bytes: int, cpu_s: int, *args: str) -> tuple[str, ...]:
-        """Return the command that runs the search binary on ``args`` under the limits."""
-        boot = (self.python, "-I", "-S", "-c", _SEARCH_BOOT)
+        """Return the command that runs the search binary on ``args`` under the limits, as a
+        child of this process (it dies with it)."""
+        boot = (self.python, "-I", "-S", "-c", _SEARCH_BOOT, parent_argument())
         return (*boot, str(memory_bytes), str(cpu_s), str(self.search_binary), *args)
 
 
@@ -601,14 +603,14 @@ def solve(
                        chosen, ())
     deadline = time.monotonic() + limits.time_limit_s
     memory = limits.memory_limit_mb * 1024 * 1024
-    with tempfile.TemporaryDirectory(prefix="duplex-fd-") as tmp:
-        work = Path(tmp)
+    with work_dir() as work:
         (work / "domain.pddl").write_text(domain_text, encoding="utf-8")
         (work / "problem.pddl").write_text(problem_text, encoding="utf-8")
         translate = _run_component(
             "translate",
             paths.translator_argv(
-                memory, "domain.pddl", "problem.pddl", "--sas-file", "output.sas"
+                memory, math.ceil(limits.time_limit_s),
+                "domain.pddl", "problem.pddl", "--sas-file", "output.sas",
             ),
             work=work, stdin_name=None, deadline=deadline, cancel=cancel,
         )
