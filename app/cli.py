@@ -9,15 +9,18 @@ import sys
 from collections.abc import AsyncIterator, Sequence
 from contextlib import asynccontextmanager
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from app.config import Settings
+from app.config import AuthMode, Settings
 from app.planning.domain_library import DomainLibrary, load_library
 from app.planning.domain_spec import DomainSpec
 from app.planning.errors import PlanningError
 from app.planning.solve import SolverLimits, available_configs, solve
 from app.planning.validate import validate_texts
 from app.problem_input import UnknownDomainError, prepare
+
+if TYPE_CHECKING:
+    from sqlalchemy.ext.asyncio import AsyncSession
 
 EXIT_OK, EXIT_NOT_FOUND, EXIT_USAGE = 0, 1, 2
 
@@ -169,20 +172,10 @@ def cmd_bench(args: argparse.Namespace, settings: Settings) -> int:
     return EXIT_OK
 
 
-def _is_loopback(host: str) -> bool:
-    import ipaddress
-
-    if host == "localhost":
-        return True
-    try:
-        return ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        return False
-
-
 async def _prepare_database(settings: Settings) -> bool:
     """Migrate the embedded SQLite default; refuse an out-of-date shared database. Returns
-    whether any API key is defined."""
+    whether any unrevoked API key exists (for what ``serve`` says, never for its auth mode)."""
+    from app.db import repo
     from app.db.migrate import schema_status, upgrade_to_head
     from app.db.session import is_sqlite
 
@@ -192,41 +185,55 @@ async def _prepare_database(settings: Settings) -> bool:
             raise CLIError(f"the database schema is at {status.current or 'nothing'}, the code "
                            f"needs {status.head}: run 'duplex migrate' first")
         await upgrade_to_head(settings.database_url)
-    return await _has_keys(settings)
+    async with _session(settings) as session:
+        return await repo.has_active_api_keys(session)
 
 
-async def _has_keys(settings: Settings) -> bool:
-    from app.db import repo
+@asynccontextmanager
+async def _session(settings: Settings) -> AsyncIterator[AsyncSession]:
     from app.db.session import make_engine, make_sessionmaker
 
     engine = make_engine(settings.database_url)
     try:
         async with make_sessionmaker(engine)() as session:
-            return await repo.has_active_api_keys(session)
+            yield session
     finally:
         await engine.dispose()
+
+
+def _auth_notice(mode: AuthMode, keys_exist: bool) -> str:
+    """What ``duplex serve`` says about its auth mode at start-up."""
+    if mode is AuthMode.KEYS:
+        if keys_exist:
+            return "duplex: auth: keys (every API request needs an API key)"
+        return ("duplex: auth: keys, and no API key exists yet: every API request is answered "
+                "401 until one is made with 'duplex keys create --tenant NAME --admin'")
+    text = "duplex: auth: none (no API key needed; clients on this machine only)"
+    if keys_exist:
+        # Said aloud: keys made for this server are not required by it.
+        text += "; warning: API keys exist but are not required: set DUPLEX_AUTH=keys for that"
+    return text
 
 
 def cmd_serve(args: argparse.Namespace, settings: Settings) -> int:
     import uvicorn
 
+    from app.api.deps import AuthConfigError
     from app.logging_setup import configure_logging
     from app.main import create_app
 
     configure_logging(settings.log_level)
-    if not asyncio.run(_prepare_database(settings)):
-        if not _is_loopback(args.host):
-            raise CLIError(
-                f"refusing to bind {args.host} with no API keys defined: create one with "
-                "'duplex keys create --tenant NAME --admin', or bind 127.0.0.1"
-            )
-        print("duplex: no API keys defined: serving without authentication, on loopback only",
-              file=sys.stderr)
-    mode = "arq workers via Redis" if settings.redis_url else "in-process worker"
+    try:
+        app = create_app(settings, host=args.host)
+    except AuthConfigError as exc:
+        raise CLIError(str(exc)) from exc
+    print(_auth_notice(app.state.auth_mode, asyncio.run(_prepare_database(settings))),
+          file=sys.stderr)
+    queue = "arq workers via Redis" if settings.redis_url else "in-process worker"
     print(f"duplex: serving on http://{args.host}:{args.port} (API docs at /docs; "
-          f"slow system: {mode})", file=sys.stderr, flush=True)
+          f"slow system: {queue})", file=sys.stderr, flush=True)
     # access_log off: RequestContextMiddleware writes the one access line, with the request id.
-    uvicorn.run(create_app(settings), host=args.host, port=args.port, log_config=None,
+    uvicorn.run(app, host=args.host, port=args.port, log_config=None,
                 access_log=False, timeout_graceful_shutdown=30)
     return EXIT_OK
 
@@ -259,25 +266,60 @@ def cmd_migrate(args: argparse.Namespace, settings: Settings) -> int:
 
 def cmd_keys_create(args: argparse.Namespace, settings: Settings) -> int:
     from app.db import repo
-    from app.db.session import make_engine, make_sessionmaker
 
     async def main() -> tuple[str, str]:
         await _prepare_database(settings)
-        engine = make_engine(settings.database_url)
-        try:
-            async with make_sessionmaker(engine)() as session:
-                row, secret = await repo.create_api_key(
-                    session, tenant=args.tenant, name=args.name or args.tenant,
-                    is_admin=args.admin)
-                await session.commit()
-                return row.id, secret
-        finally:
-            await engine.dispose()
+        async with _session(settings) as session:
+            row, secret = await repo.create_api_key(
+                session, tenant=args.tenant, name=args.name or args.tenant, is_admin=args.admin)
+            await session.commit()
+            return str(row.id), str(secret)
 
     key_id, secret = asyncio.run(main())
     _emit(args.json, {"id": key_id, "tenant": args.tenant, "admin": args.admin, "key": secret},
           f"API key for tenant '{args.tenant}'{' (admin)' if args.admin else ''}, shown once:\n"
           f"{secret}")
+    return EXIT_OK
+
+
+def cmd_keys_list(args: argparse.Namespace, settings: Settings) -> int:
+    from app.db import repo
+
+    async def main() -> list[dict[str, Any]]:
+        await _prepare_database(settings)
+        async with _session(settings) as session:
+            rows = await repo.list_api_keys(session, tenant=args.tenant)
+            # Never the hash: the prefix is what tells keys apart.
+            return [{"id": k.id, "tenant": k.tenant, "name": k.name, "prefix": k.prefix,
+                     "admin": k.is_admin, "created_at": k.created_at.isoformat(),
+                     "revoked_at": k.revoked_at.isoformat() if k.revoked_at else None}
+                    for k in rows]
+
+    items = asyncio.run(main())
+    lines = [f"{k['id']}  prefix={k['prefix']}  tenant={k['tenant']}  name={k['name']}"
+             f"{'  admin' if k['admin'] else ''}  created {k['created_at']}"
+             f"{'  revoked ' + k['revoked_at'] if k['revoked_at'] else ''}" for k in items]
+    _emit(args.json, {"items": items}, "\n".join(lines) or "no API keys")
+    return EXIT_OK
+
+
+def cmd_keys_revoke(args: argparse.Namespace, settings: Settings) -> int:
+    from app.api.keycache import KEY_CACHE_TTL_S
+    from app.db import repo
+
+    async def main() -> bool:
+        await _prepare_database(settings)
+        async with _session(settings) as session:
+            revoked = bool(await repo.revoke_api_key(session, key_id=args.key_id))
+            await session.commit()
+            return revoked
+
+    if not asyncio.run(main()):
+        print(f"duplex: no active key with id '{args.key_id}' (see 'duplex keys list')",
+              file=sys.stderr)
+        return EXIT_NOT_FOUND
+    _emit(args.json, {"id": args.key_id, "revoked": True},
+          f"revoked key {args.key_id}: servers refuse it within {KEY_CACHE_TTL_S:g} s")
     return EXIT_OK
 
 
@@ -307,6 +349,14 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("--admin", action="store_true", help="may register and delete domains")
     k.add_argument("--json", action="store_true")
     k.set_defaults(func=cmd_keys_create)
+    k = keys.add_parser("list", help="list API keys (id, tenant, prefix; never the secret)")
+    k.add_argument("--tenant", help="only this tenant's keys")
+    k.add_argument("--json", action="store_true")
+    k.set_defaults(func=cmd_keys_list)
+    k = keys.add_parser("revoke", help="revoke an API key (servers refuse it within seconds)")
+    k.add_argument("key_id", metavar="KEY_ID", help="the key's id, as 'duplex keys list' shows")
+    k.add_argument("--json", action="store_true")
+    k.set_defaults(func=cmd_keys_revoke)
 
     p = sub.add_parser("plan", help="run the whole pipeline locally on one task (no server)")
     p.add_argument("--domain", required=True, help="built-in domain id")

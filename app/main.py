@@ -12,6 +12,7 @@ from fastapi import FastAPI
 
 from app.api import dashboard, domains, health, jobs, plans, solve
 from app.api.context import RequestContextMiddleware
+from app.api.deps import resolve_auth_mode
 from app.api.errors import install as install_errors
 from app.api.limits import BodyLimitMiddleware
 from app.config import Settings
@@ -52,9 +53,12 @@ async def _sweeper_loop(resources: Resources) -> None:
             log.exception("sweep failed")
 
 
-def create_app(settings: Settings | None = None, *,
-               library: DomainLibrary | None = None) -> FastAPI:
+def create_app(settings: Settings | None = None, *, library: DomainLibrary | None = None,
+               host: str | None = None) -> FastAPI:
+    """Build the app for a server bound to ``host`` (None: not known). Raise AuthConfigError
+    when ``DUPLEX_AUTH`` cannot serve that address."""
     settings = settings or Settings()
+    auth_mode = resolve_auth_mode(settings.auth, host)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
@@ -92,6 +96,7 @@ def create_app(settings: Settings | None = None, *,
         description="LLM fact extraction + classical planning + independent validation.",
         lifespan=lifespan,
     )
+    app.state.auth_mode = auth_mode
     install_errors(app)
     app.add_middleware(BodyLimitMiddleware, max_body_bytes=settings.max_body_bytes)
 

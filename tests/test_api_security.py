@@ -1,8 +1,9 @@
 """API keys, tenants, admin-only domain registration, the loopback rule and the rate limit, over
 real HTTP against real ``duplex serve`` processes.
 
-The keys are made the way an operator makes them, with ``duplex keys create``. Once any key
-exists, every ``/v1`` request needs one; each key acts for one tenant.
+The keys are made the way an operator makes them, with ``duplex keys create``. With
+``DUPLEX_AUTH=keys`` every ``/v1`` request needs one; each key acts for one tenant (the auth
+modes themselves: test_auth_modes.py).
 """
 
 from __future__ import annotations
@@ -89,7 +90,7 @@ def keyed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFacto
     folder = tmp_path_factory.mktemp(f"keyed-{request.param}")
     url = new_database(str(request.param), folder)
     # Keys are looked up on every request: they can be made while the server starts.
-    server = launch(folder, url)
+    server = launch(folder, url, {"DUPLEX_AUTH": "keys"})
     try:
         alpha, beta, admin, beta_admin = create_keys(
             url, ("alpha", False), ("beta", False), ("alpha", True), ("beta", True))
@@ -227,9 +228,9 @@ def _wait_exit(server: Server, timeout_s: float = 60.0) -> int:
 @dataclass
 class Public:
     refused: Server
-    """Asked to bind 0.0.0.0 on a database without keys."""
+    """Asked to bind 0.0.0.0 with ``DUPLEX_AUTH=none``."""
     keyed: Server
-    """Bound to 0.0.0.0 on a database with one key, 3 requests a minute."""
+    """Bound to 0.0.0.0 (the default auth: keys there) with one key, 3 requests a minute."""
     key: str
 
 
@@ -237,7 +238,8 @@ class Public:
 def public(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Public]:
     folders = [tmp_path_factory.mktemp("refused"), tmp_path_factory.mktemp("public")]
     refused_url, keyed_url = new_databases("sqlite", folders, migrate=False)
-    refused = launch(folders[0], refused_url, host="0.0.0.0")  # starts while the key is made
+    refused = launch(folders[0], refused_url, {"DUPLEX_AUTH": "none"},
+                     host="0.0.0.0")  # starts while the key is made
     try:
         (key,) = create_keys(keyed_url, ("ops", False))
         keyed = launch(folders[1], keyed_url, {"DUPLEX_RATE_LIMIT_PER_MINUTE": "3"},
@@ -250,20 +252,20 @@ def public(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Public]:
         refused.stop()
 
 
-def test_serve_refuses_a_public_address_without_keys(public: Public) -> None:
+def test_serve_refuses_a_public_address_without_authentication(public: Public) -> None:
     server = public.refused
     returncode = _wait_exit(server)
     log = server.log.read_text()
     assert returncode != 0, log
-    assert "refusing to bind 0.0.0.0 with no API keys defined" in log
-    assert "duplex keys create" in log
+    assert "refusing to serve 0.0.0.0 without authentication" in log
+    assert "DUPLEX_AUTH=keys" in log and "duplex keys create" in log
     with pytest.raises(httpx.ConnectError):
         httpx.get(server.url + "/healthz", timeout=1)
 
 
 def test_public_address_with_a_key_and_the_rate_limit(public: Public) -> None:
     server = wait_up(public.keyed)
-    assert "no API keys defined" not in server.log.read_text()
+    assert "auth: keys (every API request needs an API key)" in server.log.read_text()
     with server.client() as anonymous:
         assert_problem(anonymous.get("/v1/domains"), 401, "unauthorized")
     with server.client(headers={"Authorization": f"Bearer {public.key}"}) as client:

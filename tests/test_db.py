@@ -648,8 +648,8 @@ async def test_registered_domains_are_tenant_scoped(factory: Factory) -> None:
             created_by="key-1",
         )
         await session.commit()
-        with pytest.raises(DomainExistsError):
-            await repo.add_domain(session, domain_id="mine", title="X", pddl="", yaml="")
+        with pytest.raises(DomainExistsError):  # ids are per tenant, and among shared ones
+            await repo.add_domain(session, domain_id="shared", title="X", pddl="", yaml="")
     async with factory() as session:
         assert [d.id for d in await repo.list_domains(session, tenant="acme")] == ["mine", "shared"]
         assert [d.id for d in await repo.list_domains(session, tenant="other")] == ["shared"]

@@ -1,15 +1,16 @@
-"""``/healthz`` (alive), ``/readyz`` (database, queue, planner), ``/metrics`` (Prometheus)."""
+"""``/healthz`` (alive), ``/readyz`` (database, queue, planner): open to probes; ``/metrics``
+(Prometheus): needs a key unless ``DUPLEX_METRICS_PUBLIC``."""
 
 from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Depends
 from fastapi.responses import JSONResponse, PlainTextResponse
 from sqlalchemy import func, select, text
 
-from app.api.deps import ResourcesDep
+from app.api.deps import ResourcesDep, require_metrics_reader
 from app.db.models import Job
 from app.planning.errors import PlannerUnavailableError
 from app.planning.solve import planner_paths
@@ -50,7 +51,9 @@ async def readyz(resources: ResourcesDep) -> JSONResponse:
                         status_code=200 if ready else 503)
 
 
-@router.get("/metrics", response_class=PlainTextResponse)
+# Job counts are every tenant's: a key is needed unless the operator made them public.
+@router.get("/metrics", response_class=PlainTextResponse,
+            dependencies=[Depends(require_metrics_reader)])
 async def metrics(resources: ResourcesDep) -> PlainTextResponse:
     gauges: dict[str, tuple[str, float]] = {}
     depth = await resources.queue.depth()

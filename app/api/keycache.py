@@ -11,6 +11,9 @@ import threading
 import time
 from dataclasses import dataclass
 
+KEY_CACHE_TTL_S = 2.0
+"""How long a lookup is trusted: the most a revoked key is still accepted."""
+
 
 @dataclass(frozen=True)
 class CachedKey:
@@ -20,11 +23,10 @@ class CachedKey:
 
 
 class KeyCache:
-    def __init__(self, ttl_s: float = 2.0) -> None:
+    def __init__(self, ttl_s: float = KEY_CACHE_TTL_S) -> None:
         self.ttl_s = ttl_s
         self._lock = threading.Lock()
         self._keys: dict[str, tuple[float, CachedKey | None]] = {}
-        self._any: tuple[float, bool] | None = None
 
     @staticmethod
     def _digest(secret: str) -> str:
@@ -44,15 +46,3 @@ class KeyCache:
             if len(self._keys) > 10_000:
                 self._keys.clear()  # bounded: a flood of random secrets cannot grow it
             self._keys[self._digest(secret)] = (time.monotonic(), key)
-
-    def any_keys(self) -> bool | None:
-        """Whether any key exists, if known recently."""
-        with self._lock:
-            entry = self._any
-        if entry is None or time.monotonic() - entry[0] > self.ttl_s:
-            return None
-        return entry[1]
-
-    def put_any_keys(self, value: bool) -> None:
-        with self._lock:
-            self._any = (time.monotonic(), value)

@@ -28,6 +28,7 @@ from sqlalchemy import (
     Text,
     UniqueConstraint,
     false,
+    text,
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
@@ -133,6 +134,10 @@ class Job(Base):
     plan_cost: Mapped[float | None] = mapped_column(Float)
     planner_config: Mapped[str | None] = mapped_column(String(64))
     rounds_used: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
+    crashes: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
+    """Claims by the slow system not (yet) ended in order: each claim adds one, a job handed
+    back after a transient fault or at shutdown takes it back. At ``max_job_crashes`` handlings
+    that raised or whose worker died, the job fails with ``internal_error``."""
     idempotency_key: Mapped[str | None] = mapped_column(String(255))
     webhook_url: Mapped[str | None] = mapped_column(Text)
     webhook_secret: Mapped[str | None] = mapped_column(Text)
@@ -264,12 +269,23 @@ class DiagnosticRow(Base):
 
 
 class Domain(Base):
-    """A domain registered through the API (built-ins live in ``domains/``, not here)."""
+    """A domain registered through the API (built-ins live in ``domains/``, not here).
+
+    Its id is unique within its tenant and among shared domains, never across them: for a
+    tenant, its own private domain wins over a shared one of the same id."""
 
     __tablename__ = "domains"
+    __table_args__ = (
+        UniqueConstraint("tenant", "id"),
+        # A UNIQUE constraint takes NULL tenants for distinct: shared ids need their own index.
+        Index("uq_domains_shared_id", "id", unique=True,
+              sqlite_where=text("tenant IS NULL"), postgresql_where=text("tenant IS NULL")),
+    )
 
-    id: Mapped[str] = mapped_column(String(DOMAIN_ID_LENGTH), primary_key=True)
-    tenant: Mapped[str | None] = mapped_column(String(TENANT_LENGTH), index=True)
+    row_id: Mapped[str] = _id_column()
+    id: Mapped[str] = mapped_column(String(DOMAIN_ID_LENGTH))
+    """The domain id clients name, per tenant."""
+    tenant: Mapped[str | None] = mapped_column(String(TENANT_LENGTH))
     """None: visible to every tenant."""
     title: Mapped[str] = mapped_column(String(200))
     pddl: Mapped[str] = mapped_column(Text)

@@ -1,4 +1,6 @@
-"""Find the domain a job names: a built-in, or one the tenant registered through the API."""
+"""Find the domain a job names, in one order for every caller: a built-in (no registered id
+takes a built-in's), else the tenant's own private domain, else a shared one
+(``repo.get_domain``): a shared id never shadows a tenant's private one."""
 
 from __future__ import annotations
 
@@ -12,7 +14,8 @@ from app.planning.domain_spec import DomainSpec, load_domain
 async def resolve_domain(
     session: AsyncSession, library: DomainLibrary, *, domain_id: str, tenant: str
 ) -> DomainSpec | None:
-    """Return the domain spec, or None when the tenant knows no domain of that id."""
+    """Return the domain spec the tenant plans with under this id (the module's order), or
+    None when the tenant knows no domain of that id."""
     builtin = library.get(domain_id)
     if builtin is not None:
         return builtin
@@ -31,8 +34,9 @@ async def find_domain(
     sessions: async_sessionmaker[AsyncSession], library: DomainLibrary, *, domain_id: str,
     tenant: str,
 ) -> DomainSpec | None:
-    """``resolve_domain`` for a caller without a session: one is opened only for a registered
-    domain. Built-ins are most requests, and a session costs each one its set-up and close."""
+    """``resolve_domain`` for a caller without a session, in the same order: one is opened only
+    for a registered domain. Built-ins are most requests, and a session costs each one its
+    set-up and close."""
     builtin = library.get(domain_id)
     if builtin is not None:
         return builtin

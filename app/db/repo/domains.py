@@ -1,10 +1,15 @@
-"""Domains registered through the API (the built-ins live in ``domains/``)."""
+"""Domains registered through the API (the built-ins live in ``domains/``).
+
+Ids are per tenant: unique within a tenant and among shared domains, never across them, so
+nothing a tenant registers or is refused tells it of another tenant's private domain. A
+tenant that sees two of one id (its own private one and a shared one) gets its own.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
-from sqlalchemy import ColumnElement, or_, select
+from sqlalchemy import ColumnElement, and_, or_, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession
 
@@ -17,6 +22,10 @@ def _visible_to(tenant: str) -> ColumnElement[bool]:
     return or_(Domain.tenant == tenant, Domain.tenant.is_(None))
 
 
+# False sorts first on both backends: the tenant's own row before a shared one.
+_OWN_FIRST = Domain.tenant.is_(None)
+
+
 async def add_domain(
     session: AsyncSession,
     *,
@@ -27,8 +36,17 @@ async def add_domain(
     tenant: str | None = None,
     created_by: str | None = None,
 ) -> Domain:
-    """Register a domain (``tenant`` None: visible to all). Raise DomainExistsError (after
-    rolling the session back) if the id is taken."""
+    """Register a domain (``tenant`` None: shared with every tenant). Raise DomainExistsError
+    (after rolling the session back) if the id is taken among the tenant's private domains or
+    among the shared ones, or if the registrant ``created_by`` holds the id in the other kind
+    (one would hide the other from it). Other tenants' private ids never clash."""
+    if created_by is not None:
+        other_kind = (Domain.tenant == created_by if tenant is None
+                      else and_(Domain.tenant.is_(None), Domain.created_by == created_by))
+        own = select(Domain.row_id).where(Domain.id == domain_id, other_kind)
+        if (await session.execute(own)).first() is not None:
+            await session.rollback()
+            raise DomainExistsError(domain_id)
     domain = Domain(
         id=domain_id,
         tenant=tenant,
@@ -48,14 +66,20 @@ async def add_domain(
 
 
 async def get_domain(session: AsyncSession, *, domain_id: str, tenant: str) -> Domain | None:
-    """Return the registered domain if the tenant may see it (its own, or a shared one)."""
-    statement = select(Domain).where(Domain.id == domain_id, _visible_to(tenant))
+    """Return the registered domain the tenant plans with under this id: its own private one,
+    else a shared one; None if it sees neither."""
+    statement = (select(Domain).where(Domain.id == domain_id, _visible_to(tenant))
+                 .order_by(_OWN_FIRST).limit(1))
     return (await session.scalars(statement)).first()
 
 
 async def list_domains(session: AsyncSession, *, tenant: str) -> Sequence[Domain]:
-    statement = select(Domain).where(_visible_to(tenant)).order_by(Domain.id)
-    return (await session.scalars(statement)).all()
+    """Return the domains the tenant plans with, by id: a shared one its own hides is left out."""
+    statement = select(Domain).where(_visible_to(tenant)).order_by(Domain.id, _OWN_FIRST)
+    seen: dict[str, Domain] = {}
+    for domain in (await session.scalars(statement)).all():
+        seen.setdefault(domain.id, domain)
+    return list(seen.values())
 
 
 async def delete_domain(session: AsyncSession, *, domain_id: str, tenant: str) -> bool:
