@@ -3,20 +3,35 @@
 
 from __future__ import annotations
 
+import functools
 import os
+from enum import StrEnum
 from pathlib import Path
+from typing import Annotated
 
 from pydantic import AliasChoices, Field, field_validator
-from pydantic_settings import BaseSettings, SettingsConfigDict
+from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 from app.llm.client import LLMConfig
 from app.llm.tokens import DEFAULT_MAX_COMPLETION_TOKENS
+from app.webhook_address import AddressPolicy
 
 BUILTIN_DOMAINS_DIR = Path(__file__).resolve().parents[1] / "domains"
 
 FAST_LEASE_MARGIN_S = 60.0
 """What the fast path's lease adds to its LLM budget and planner limit: Level 1, the mapping,
 the validation and the job's writes, which no budget bounds."""
+
+
+class AuthMode(StrEnum):
+    """Who may call the API (``DUPLEX_AUTH``); never decided by what the key table holds."""
+
+    AUTO = "auto"
+    """``none`` when the server binds a loopback address, ``keys`` otherwise (once, at start)."""
+    KEYS = "keys"
+    """Every API request needs a valid key: 401 otherwise, even while no key exists."""
+    NONE = "none"
+    """No key needed (the caller is the admin of tenant ``default``): loopback peers only."""
 
 
 class Settings(BaseSettings):
@@ -61,16 +76,54 @@ class Settings(BaseSettings):
     max_task_chars: int = Field(default=20_000, ge=100)
     max_wait_s: float = Field(default=60.0, ge=0, le=600)
     rate_limit_per_minute: int = Field(default=600, ge=1)
+    sse_max_streams_per_key: int = Field(default=10, ge=1, le=10_000)
+    """Open event streams (``GET /v1/jobs/{id}/events``) one API key, or one client address
+    without a key, may hold in this process; one more is a 429 with Retry-After."""
+    sse_max_streams: int = Field(default=100, ge=1, le=100_000)
+    """Open event streams this process holds, all callers together; one more is a 429."""
+    sse_max_stream_s: float = Field(default=600.0, gt=0, le=86_400)
+    """An event stream's lifetime: then the server ends it with a ``retry:`` hint and the
+    client reconnects (and is counted against the caps again)."""
     worker_concurrency: int = Field(default=2, ge=1, le=64)
     job_lease_s: float = Field(default=120.0, gt=0)
     sweep_interval_s: float = Field(default=30.0, gt=0)
+    max_job_crashes: int = Field(default=3, ge=1, le=100)
+    """Times the slow system's handling of one job may crash (raise, or its worker die) before
+    the job ends failed with ``internal_error`` and is never dispatched again."""
     webhook_secret: str | None = None
+    webhook_allow_private: bool = False
+    """Deliver webhooks to any unicast address, loopback, private and link-local included (a
+    service whose every tenant is trusted, or tests); multicast and unspecified stay refused."""
+    webhook_allow: Annotated[tuple[str, ...], NoDecode] = ()
+    """Comma-separated networks (CIDR or one address) and host names that webhooks may reach
+    although they are not public, e.g. ``10.1.0.0/16,hooks.internal``."""
+    webhook_timeout_s: float = Field(default=10.0, gt=0, le=120)
+    """One webhook try's whole time: resolving, connecting, sending, the status and the first
+    few KB of the answer. A receiver slower than this is a failed try."""
     log_level: str = "INFO"
+    auth: AuthMode = AuthMode.AUTO
+    """How callers are authenticated (``AuthMode``); ``none`` refuses a non-loopback bind."""
+    metrics_public: bool = False
+    """Serve ``/metrics`` without a key (a scraper on a trusted network); else it needs one."""
 
     @field_validator("cache_dir", mode="before")
     @classmethod
     def _empty_means_off(cls, value: object) -> object:
         return None if value == "" else value
+
+    @field_validator("webhook_allow", mode="before")
+    @classmethod
+    def _comma_separated(cls, value: object) -> object:
+        if not isinstance(value, str):
+            return value
+        entries = tuple(entry.strip() for entry in value.split(",") if entry.strip())
+        AddressPolicy.parse(allow_private=False, allow=entries)  # a bad entry fails at start-up
+        return entries
+
+    def webhook_policy(self) -> AddressPolicy:
+        """Which addresses webhooks may be delivered to (``app.webhook_address``)."""
+        return AddressPolicy.parse(allow_private=self.webhook_allow_private,
+                                   allow=self.webhook_allow)
 
     def _llm(self, base_url: str | None, model: str, api_key: str | None, *,
              budget_s: float | None = None, retry_timeouts: bool = True) -> LLMConfig | None:
@@ -101,3 +154,11 @@ class Settings(BaseSettings):
         LLM budget, then its planner limit), so the sweeper never hands the slow system a job the
         fast path still works; short enough that a process that died frees it soon."""
         return self.fast_budget_s + planner_limit_s + FAST_LEASE_MARGIN_S
+
+
+@functools.cache
+def environment_webhook_policy() -> AddressPolicy:
+    """The webhook address policy the environment sets, for the request schemas, which see no
+    Settings object (a URL a literal address decides is answered 422 there). Delivery checks
+    every try again with its own process's Settings."""
+    return Settings().webhook_policy()

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import httpx
 from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
 
+from app.api.event_streams import EventHub, StreamLimits
 from app.api.keycache import KeyCache
 from app.api.ratelimit import RateLimiter
 from app.config import Settings
@@ -33,8 +34,9 @@ from app.metrics import Metrics
 from app.pipeline.fast import FastContext
 from app.pipeline.jobs import handle_slow_job
 from app.pipeline.slow import SlowContext
-from app.pipeline.webhooks import deliver
+from app.pipeline.webhooks import WebhookSender, deliver
 from app.planning.domain_library import DomainLibrary, load_library
+from app.planning.process_guard import sweep_stale_work_dirs
 from app.planning.solve import SolverLimits
 from app.queue import JobQueue
 
@@ -55,6 +57,8 @@ class Resources:
     metrics: Metrics
     limiter: RateLimiter
     keys: KeyCache
+    streams: EventHub
+    """Open job event streams: their caps and one shared poll per watched job."""
     instance_id: str
     queue_box: list[JobQueue]
     """Set once at start-up (the in-process queue needs the resources to exist first)."""
@@ -90,6 +94,10 @@ def instance_name(role: str) -> str:
 async def open_resources(settings: Settings, *, role: str,
                          library: DomainLibrary | None = None) -> AsyncIterator[Resources]:
     """Open everything a process needs and close it again, in reverse order."""
+    # A live solve holds its work dir's lock: an unheld one was left by a process that died.
+    swept = await asyncio.to_thread(sweep_stale_work_dirs)
+    if swept:
+        log.info("removed planner work dirs of dead processes", extra={"count": len(swept)})
     if library is None:
         library = await asyncio.to_thread(load_library, settings.domains_dir,
                                           cache_dir=settings.cache_dir)
@@ -99,12 +107,15 @@ async def open_resources(settings: Settings, *, role: str,
     transactions = Transactions(
         sessions, make_sync_sessionmaker(sync_engine) if sync_engine is not None else None)
     http = httpx.AsyncClient()
+    # Not ``http``: LLM servers are often on loopback, a webhook URL is the client's to choose.
+    webhooks = WebhookSender.open(settings.webhook_policy(), deadline_s=settings.webhook_timeout_s,
+                                  default_secret=settings.webhook_secret)
     slots = asyncio.Semaphore(settings.planner_concurrency)
     fast_cfg, slow_cfg = settings.fast_llm(), settings.slow_llm()
     metrics = Metrics()
 
     async def notify(job_id: str) -> None:
-        await deliver(sessions, http, job_id, default_secret=settings.webhook_secret)
+        await deliver(sessions, webhooks, job_id)
 
     slow = SlowContext(
         sessions=sessions, library=library,
@@ -121,6 +132,9 @@ async def open_resources(settings: Settings, *, role: str,
                          planner_slots=slots),
         slow=slow, metrics=metrics,
         limiter=RateLimiter(settings.rate_limit_per_minute), keys=KeyCache(),
+        streams=EventHub(sessions, metrics, StreamLimits(
+            per_key=settings.sse_max_streams_per_key, overall=settings.sse_max_streams,
+            lifetime_s=settings.sse_max_stream_s)),
         instance_id=instance_name(role), queue_box=[], background=set(),
     )
     try:
@@ -131,6 +145,7 @@ async def open_resources(settings: Settings, *, role: str,
         for queue in resources.queue_box:
             await queue.close()
         await http.aclose()
+        await webhooks.aclose()
         await engine.dispose()
         if sync_engine is not None:
             sync_engine.dispose()
@@ -142,7 +157,8 @@ def slow_handler(resources: Resources) -> Callable[[str], Awaitable[object]]:
     async def run(job_id: str) -> object:
         for try_no in range(1, 100):
             retry = await handle_slow_job(resources.slow, job_id, owner=resources.instance_id,
-                                          try_no=try_no)
+                                          try_no=try_no,
+                                          max_crashes=resources.settings.max_job_crashes)
             if not retry:
                 return None
             await asyncio.sleep(min(2.0 ** try_no, 30.0))

@@ -428,6 +428,18 @@ def test_a_planner_memout_is_a_clear_status(client: httpx.Client) -> None:
 # --- afterwards -------------------------------------------------------------------------------
 
 
+@pytest.mark.parametrize("url", [
+    "http://127.0.0.1:8000/hook", "http://2130706433/hook", "http://0x7f000001/hook",
+    "http://127.1/hook", "http://user:pw@127.0.0.1/hook", "http://169.254.169.254/latest/",
+    "http://10.1.2.3/hook", "http://[fd00::1]/hook", "http://[::ffff:127.0.0.1]/hook",
+])
+def test_a_webhook_url_into_the_servers_network_is_a_422(client: httpx.Client, url: str
+                                                         ) -> None:
+    # The hostile test's webhook URLs (issue 16): the rest is in test_webhook_ssrf.py.
+    body = assert_problem(_plan(client, P02_TASK, webhook_url=url), 422, "validation_error")
+    assert body["errors"][0]["loc"][-1] == "webhook_url", body
+
+
 def test_afterwards_the_server_answers_and_nothing_stored_is_lost(setup: Setup,
                                                                   client: httpx.Client) -> None:
     # Last in the file: runs after every hostile input above.

@@ -1,28 +1,22 @@
-"""``/v1/jobs``: a job's state (with ETag), its attempts, its events (SSE), cancel, listing."""
+"""``/v1/jobs``: a job's state (with ETag), its attempts, its events (SSE, see event_streams),
+cancel, listing."""
 
 from __future__ import annotations
 
-import asyncio
-import json
-from collections.abc import AsyncIterator
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Header, Query, Request
 from fastapi.responses import JSONResponse, Response, StreamingResponse
 
-from app.api.deps import CallerDep, ResourcesDep, SessionDep
-from app.api.errors import APIError, NotFound
+from app.api.deps import Caller, CallerDep, ResourcesDep, SessionDep
+from app.api.errors import APIError, NotFound, TooManyStreams
+from app.api.event_streams import CAP_RETRY_AFTER_S, EventStreamResponse, StreamRefusal
 from app.api.views import attempt_view, etag, job_view
 from app.db import repo
 from app.db.cursor import InvalidCursorError
 from app.db.enums import JobStatus
-from app.resources import Resources
 
 router = APIRouter(prefix="/v1/jobs", tags=["jobs"])
-
-SSE_POLL_S = 0.5
-SSE_HEARTBEAT_S = 15.0
-SSE_MAX_S = 3600.0
 
 
 async def _job_or_404(session: SessionDep, job_id: str, tenant: str) -> Any:
@@ -90,50 +84,25 @@ async def cancel_job(job_id: str, session: SessionDep, caller: CallerDep,
                         headers={"ETag": etag(job)})
 
 
-def _sse(event: str, data: dict[str, Any], event_id: str | None = None) -> str:
-    head = f"id: {event_id}\n" if event_id else ""
-    return f"{head}event: {event}\ndata: {json.dumps(data, separators=(',', ':'))}\n\n"
-
-
-async def _events(resources: Resources, request: Request, job_id: str, tenant: str
-                  ) -> AsyncIterator[str]:
-    # The database is the source of truth and workers may run elsewhere: poll it for changes.
-    version, seen_attempts, idle = -1, 0, 0.0
-    loop = asyncio.get_running_loop()
-    started = loop.time()
-    yield "retry: 2000\n\n"
-    while loop.time() - started < SSE_MAX_S:
-        if await request.is_disconnected():
-            return
-        async with resources.sessions() as session:
-            job = await repo.get_job(session, job_id=job_id, tenant=tenant)
-            if job is None:
-                yield _sse("error", {"detail": "job not found"})
-                return
-            if job.version != version:
-                attempts = await repo.list_attempts(session, job_id)
-                for attempt in attempts[seen_attempts:]:
-                    yield _sse("attempt", attempt_view(attempt), f"{job_id}-a{attempt.seq}")
-                seen_attempts = len(attempts)
-                version = job.version
-                yield _sse("status", job_view(job, attempts=seen_attempts),
-                           f"{job_id}-v{job.version}")
-                idle = 0.0
-                if JobStatus(job.status).is_final:
-                    yield _sse("end", {"status": str(job.status)})
-                    return
-        await asyncio.sleep(SSE_POLL_S)
-        idle += SSE_POLL_S
-        if idle >= SSE_HEARTBEAT_S:
-            idle = 0.0
-            yield ": keep-alive\n\n"
+def _stream_key(caller: Caller, request: Request) -> str:
+    """Whose streams a stream counts against: the API key, else (no key) the client address."""
+    if caller.key_id is not None:
+        return f"key:{caller.key_id}"
+    return f"anon:{request.client.host if request.client else ''}"
 
 
 @router.get("/{job_id}/events")
 async def job_events(job_id: str, request: Request, resources: ResourcesDep,
                      session: SessionDep, caller: CallerDep) -> StreamingResponse:
-    await _job_or_404(session, job_id, caller.tenant)
+    # Admission first: a refused stream costs no database read.
+    admitted = resources.streams.admit(_stream_key(caller, request))
+    if isinstance(admitted, StreamRefusal):
+        raise TooManyStreams(admitted.detail, headers={"Retry-After": str(CAP_RETRY_AFTER_S)},
+                             extra={"scope": admitted.scope, "limit": admitted.limit})
+    try:
+        await _job_or_404(session, job_id, caller.tenant)
+    except BaseException:
+        admitted.release()
+        raise
     await session.close()
-    return StreamingResponse(_events(resources, request, job_id, caller.tenant),
-                             media_type="text/event-stream",
-                             headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"})
+    return EventStreamResponse(resources.streams.events(caller.tenant, job_id), admitted)
