@@ -494,6 +494,21 @@ async def test_an_answer_cut_at_max_tokens_is_a_parse_error_that_names_the_bound
     assert f"(the answer hit max_tokens={bound}: finish_reason=length)" in record.parse_error
 
 
+@pytest.mark.parametrize("content", [
+    '{"objects": [{"name": "\\ud800", "type": "block"}], "init": [], "goal": []}',  # an escape
+    '{"objects": [{"name": "\ud800", "type": "block"}], "init": [], "goal": []}',  # the char
+], ids=["escaped", "raw"])
+async def test_an_answer_holding_a_lone_surrogate_is_refused_and_stored_escaped(
+    fake_llm: FakeLLM, http: httpx.AsyncClient, sleeps: SleepRecorder, content: str
+) -> None:
+    fake_llm.queue(Reply.text(content))
+    record = await make_client(fake_llm.url, http, sleeps).complete_json(MESSAGES, schema=SCHEMA)
+    assert record.error is None and record.parsed is None
+    assert record.parse_error is not None and "not valid UTF-8" in record.parse_error
+    assert record.raw_response is not None
+    record.raw_response.encode("utf-8")  # storable: the history write cannot fail on it
+
+
 async def test_a_timed_out_try_is_not_repeated_when_timeouts_are_not_retried(
     fake_llm: FakeLLM, http: httpx.AsyncClient, sleeps: SleepRecorder
 ) -> None:

@@ -338,12 +338,18 @@ class LLMClient:
                 if answer.finish_reason == "length":
                     parse_error += (f" (the answer hit max_tokens={max_tokens}: "
                                     "finish_reason=length)")
+            if parsed is not None and not _storable(parsed):
+                # A lone surrogate ("\ud800") cannot be stored or encoded: refuse the answer
+                # like any unreadable one, rather than fail the history write that keeps it.
+                parsed = None
+                parse_error = ("the answer holds text that is not valid UTF-8 (a lone UTF-16 "
+                               "surrogate)")
         return LLMCallRecord(
             model=self._config.model,
             base_url=self._config.base_url,
             messages=sent,
             response_format=mode,
-            raw_response=answer.content,
+            raw_response=None if answer.content is None else _printable(answer.content),
             parsed=parsed,
             parse_error=parse_error,
             prompt_tokens=answer.prompt_tokens,
@@ -357,6 +363,20 @@ class LLMClient:
             finish_reason=answer.finish_reason,
             max_tokens=max_tokens,
         )
+
+
+def _storable(value: Any) -> bool:
+    """Tell whether ``value`` (parsed JSON) encodes as UTF-8: it holds no lone surrogate."""
+    try:
+        json.dumps(value, ensure_ascii=False).encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
+def _printable(text: str) -> str:
+    """``text`` with any lone surrogate written as its escape, so that it can be stored."""
+    return text.encode("utf-8", "backslashreplace").decode("utf-8")
 
 
 def _response_format(
