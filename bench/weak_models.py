@@ -40,9 +40,8 @@ INVENTED = "zz-invented9"
 Answer = dict[str, Any]
 
 
-def _truth(suite_dir: Path, task: SuiteTask) -> dict[str, Any]:
-    domain = (suite_dir / "domain.pddl").read_text(encoding="utf-8")
-    return Extraction.from_problem(parse_task(domain, task.ground_truth).problem).to_json()
+def _truth(domain_text: str, task: SuiteTask) -> dict[str, Any]:
+    return Extraction.from_problem(parse_task(domain_text, task.ground_truth).problem).to_json()
 
 
 def _glued(truth: dict[str, Any]) -> Answer:
@@ -85,7 +84,7 @@ SHAPES: dict[str, Callable[[dict[str, Any]], Answer]] = {
 def _answers_for(suite_dir: Path, shape: str) -> list[dict[str, Any]]:
     suite = load_suite(suite_dir)
     # Each rule answers once: DELTA's tasks share a goal sentence and differ by their scene.
-    return [{"match": task.text.strip(), "answer": SHAPES[shape](_truth(suite_dir, task)),
+    return [{"match": task.text.strip(), "answer": SHAPES[shape](_truth(suite.domain_text, task)),
              "times": 1} for task in suite.tasks]
 
 
