@@ -1,6 +1,6 @@
 # DUPLEX with PostgreSQL and Redis: `docker compose -f docker/compose.yaml up -d --build`,
-# more workers with `--scale worker=N`. Read docker/README.md first: the API refuses to listen on
-# 0.0.0.0 until an API key exists.
+# more workers with `--scale worker=N`. Read docker/README.md first: on 0.0.0.0 the API needs a
+# key for every request (DUPLEX_AUTH=auto means keys off loopback), so create one.
 name: duplex
 
 # The three DUPLEX services run the same image with the same settings; only the command differs.
