@@ -74,6 +74,11 @@ class Settings(BaseSettings):
 
     max_body_bytes: int = Field(default=2_000_000, ge=1024)
     max_task_chars: int = Field(default=20_000, ge=100)
+    """The task text and a text observation together, in characters: the rule extractor reads
+    both as one text (a larger one is a 413)."""
+    max_observation_chars: int = Field(default=200_000, ge=1000)
+    """A structured observation (facts or a scene graph) as compact JSON, in characters (a
+    larger one is a 413)."""
     max_wait_s: float = Field(default=60.0, ge=0, le=600)
     rate_limit_per_minute: int = Field(default=600, ge=1)
     sse_max_streams_per_key: int = Field(default=10, ge=1, le=10_000)

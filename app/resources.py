@@ -31,7 +31,7 @@ from app.db.session import (
 from app.db.transactions import Transactions
 from app.llm.client import LLMClient
 from app.metrics import Metrics
-from app.pipeline.fast import FastContext
+from app.pipeline.fast import FastContext, PlannerSlots
 from app.pipeline.jobs import handle_slow_job
 from app.pipeline.slow import SlowContext
 from app.pipeline.webhooks import WebhookSender, deliver
@@ -86,6 +86,24 @@ class Resources:
         task.add_done_callback(self.background.discard)
 
 
+class SlotMetrics(Metrics):
+    """The process's metrics, with the planner slots' state as gauges on every scrape."""
+
+    def __init__(self, slots: PlannerSlots) -> None:
+        super().__init__()
+        self._slots = slots
+
+    def render(self, gauges: dict[str, tuple[str, float]] | None = None) -> str:
+        own = {
+            "duplex_planner_queue_length": ("Planner runs waiting for a planner slot",
+                                            float(self._slots.waiting)),
+            "duplex_planner_slots_busy": ("Planner slots in use", float(self._slots.busy)),
+            "duplex_planner_slots": ("Planner slots (DUPLEX_PLANNER_CONCURRENCY)",
+                                     float(self._slots.size)),
+        }
+        return super().render(own | (gauges or {}))
+
+
 def instance_name(role: str) -> str:
     return f"{role}-{socket.gethostname()}-{os.getpid()}-{uuid.uuid4().hex[:6]}"
 
@@ -110,9 +128,9 @@ async def open_resources(settings: Settings, *, role: str,
     # Not ``http``: LLM servers are often on loopback, a webhook URL is the client's to choose.
     webhooks = WebhookSender.open(settings.webhook_policy(), deadline_s=settings.webhook_timeout_s,
                                   default_secret=settings.webhook_secret)
-    slots = asyncio.Semaphore(settings.planner_concurrency)
+    slots = PlannerSlots(settings.planner_concurrency)
     fast_cfg, slow_cfg = settings.fast_llm(), settings.slow_llm()
-    metrics = Metrics()
+    metrics = SlotMetrics(slots)
 
     async def notify(job_id: str) -> None:
         await deliver(sessions, webhooks, job_id)

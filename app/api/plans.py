@@ -4,6 +4,7 @@ or, when no repair can run for them, end the job at once."""
 from __future__ import annotations
 
 import asyncio
+import json
 import time
 from collections.abc import Awaitable
 from typing import Annotated, Any
@@ -13,7 +14,7 @@ from fastapi.responses import JSONResponse
 
 from app.api.deps import Caller, CallerDep, ResourcesDep
 from app.api.disconnect import cancel_on_disconnect
-from app.api.errors import APIError, PayloadTooLarge
+from app.api.errors import APIError, PayloadTooLarge, PlannerBusy
 from app.api.schemas import PlanRequest
 from app.api.views import etag, job_view
 from app.db import repo
@@ -24,7 +25,7 @@ from app.db.repo import jobs_sync
 from app.logging_setup import job_id_var
 from app.pipeline.domains import find_domain
 from app.pipeline.evaluate import PlannerBudget
-from app.pipeline.fast import run_fast
+from app.pipeline.fast import NoPlannerSlotError, run_fast
 from app.pipeline.policy import FailedAttempt, NoRepair, next_repair
 from app.pipeline.records import Attempt, FailureReason
 from app.pipeline.store import settle_fast
@@ -140,6 +141,31 @@ async def _no_repair(resources: Resources, spec: DomainSpec, attempt: Attempt
     return decision if isinstance(decision, NoRepair) else None
 
 
+def _check_sizes(body: PlanRequest, max_text: int, max_structured: int) -> None:
+    """Refuse (413) a task text and text observation longer than ``max_text`` together, or a
+    structured observation longer than ``max_structured`` as compact JSON: reading them costs
+    time in proportion, and they are stored with the job."""
+    observation = body.observation
+    text = len(body.task) + (len(observation) if isinstance(observation, str) else 0)
+    if text > max_text:
+        what = ("the task text is" if not isinstance(observation, str) else
+                "the task text and the observation text are together")
+        raise PayloadTooLarge(f"{what} {text} characters; the limit is {max_text}")
+    if isinstance(observation, dict):
+        size = len(json.dumps(observation, ensure_ascii=False, separators=(",", ":")))
+        if size > max_structured:
+            raise PayloadTooLarge(f"the observation is {size} characters as JSON; the limit is "
+                                  f"{max_structured}")
+
+
+def _no_slot(fast: asyncio.Future[Any]) -> NoPlannerSlotError | None:
+    """The fast path's ``NoPlannerSlotError``, if it ended with one."""
+    if not fast.done() or fast.cancelled():
+        return None
+    error = fast.exception()
+    return error if isinstance(error, NoPlannerSlotError) else None
+
+
 @router.post("/plans", status_code=200, responses={202: {"description": "queued for the slow "
                                                               "system"}})
 async def create_plan(
@@ -147,9 +173,7 @@ async def create_plan(
     idempotency_key: Annotated[str | None, Header(max_length=255)] = None,
 ) -> JSONResponse:
     settings = resources.settings
-    if len(body.task) > settings.max_task_chars:
-        raise PayloadTooLarge(f"the task text is {len(body.task)} characters; the limit is "
-                              f"{settings.max_task_chars}")
+    _check_sizes(body, settings.max_task_chars, settings.max_observation_chars)
     spec = await find_domain(resources.sessions, resources.library, domain_id=body.domain,
                              tenant=caller.tenant)
     if spec is None:
@@ -170,7 +194,8 @@ async def create_plan(
         waiting = asyncio.Event()
         fast = asyncio.ensure_future(_timed(run_fast(resources.fast, spec, body.task,
                                                      body.observation, budget=budget,
-                                                     cancel=cancel, on_waiting=waiting.set)))
+                                                     cancel=cancel, on_waiting=waiting.set,
+                                                     bounded_wait=True)))
         try:
             # The job's INSERT runs while the fast path waits for its LLM call (or planner),
             # which takes far longer: storing the job costs the request no time. It starts
@@ -178,6 +203,13 @@ async def create_plan(
             # the LLM's time counts from its arrival. The row is committed before anything of
             # the attempt is stored.
             await _first_wait(waiting, fast)
+            busy = _no_slot(fast)
+            if busy is not None:
+                # Every planner slot stayed busy before anything was stored: nothing to keep.
+                resources.metrics.inc("duplex_planner_busy_total",
+                                      "Requests refused because no planner slot came free",
+                                      endpoint="plans")
+                raise PlannerBusy.after(limit) from busy
             await _create_job(resources, caller, spec, body, job_id, idempotency_key)
         except BaseException as exc:
             # No job, so nothing may run for it: the planner stops at the event, the LLM call

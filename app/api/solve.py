@@ -3,54 +3,82 @@
 from __future__ import annotations
 
 import asyncio
+import threading
+import time
 
 from fastapi import APIRouter, Request
 
 from app.api.deps import CallerDep, ResourcesDep
 from app.api.disconnect import cancel_on_disconnect
-from app.api.errors import APIError
+from app.api.errors import APIError, PlannerBusy
 from app.api.schemas import SolveRequest, SolveResponse, ValidateRequest, ValidateResponse
 from app.pipeline.domains import find_domain
-from app.planning.domain_spec import DomainSpec
+from app.pipeline.fast import NoPlannerSlotError, planner_slot
+from app.planning.domain_spec import DEFAULT_CONFIG, DomainSpec
 from app.planning.render import say_failure, say_plan, say_unmet_goals
-from app.planning.solve import SolverLimits, available_configs, solve
-from app.planning.validate import validate_texts
+from app.planning.solve import Outcome, SolveResult, SolverLimits, available_configs, solve
+from app.planning.validate import ValidationResult, validate_texts
 from app.problem_input import PreparedProblem, UnknownDomainError, prepare
 
 router = APIRouter(prefix="/v1", tags=["planner"])
 
 
-async def _prepare(resources: ResourcesDep, caller: CallerDep,
-                   domain: str | None, domain_pddl: str | None, problem: str
-                   ) -> tuple[PreparedProblem, DomainSpec | None]:
+async def _domain(resources: ResourcesDep, caller: CallerDep, domain: str | None,
+                  domain_pddl: str | None) -> DomainSpec | None:
+    """The domain chosen by id (None when the client sent its PDDL); nothing is parsed here."""
     if (domain is None) == (domain_pddl is None):
         raise APIError("send exactly one of 'domain' (an id) and 'domain_pddl'")
-    spec = None
-    if domain is not None:
-        spec = await find_domain(resources.sessions, resources.library, domain_id=domain,
-                                 tenant=caller.tenant)
-        if spec is None:
-            raise UnknownDomainError(f"unknown domain '{domain}'")
-    return prepare(spec=spec, domain_text=domain_pddl, problem_text=problem), spec
+    if domain is None:
+        return None
+    spec = await find_domain(resources.sessions, resources.library, domain_id=domain,
+                             tenant=caller.tenant)
+    if spec is None:
+        raise UnknownDomainError(f"unknown domain '{domain}'")
+    return spec
+
+
+def _parse_and_solve(spec: DomainSpec | None, domain_pddl: str | None, problem_pddl: str, *,
+                     config: str, deadline: float, memory_limit_mb: int,
+                     cancel: threading.Event) -> tuple[PreparedProblem, SolveResult]:
+    """Parse (a megabyte of PDDL takes seconds) and plan in what is left of the request's
+    time limit, which ends at ``deadline`` (``time.monotonic``)."""
+    prepared = prepare(spec=spec, domain_text=domain_pddl, problem_text=problem_pddl)
+    left = deadline - time.monotonic()
+    if left <= 0:
+        return prepared, SolveResult(
+            outcome=Outcome.TIMEOUT, plan=(), cost=None, config=config, planner_time_s=0.0,
+            translate_time_s=0.0, search_time_s=0.0, exit_code=None,
+            message="the time limit ran out before the planner started (waiting for a "
+                    "planner slot and parsing the PDDL count against it)",
+            stdout="", stderr="")
+    return prepared, solve(prepared.domain_text, prepared.problem_text, config=config,
+                           limits=SolverLimits(time_limit_s=left, memory_limit_mb=memory_limit_mb),
+                           cancel=cancel)
 
 
 @router.post("/solve", response_model=SolveResponse)
 async def solve_problem(body: SolveRequest, request: Request, resources: ResourcesDep,
                         caller: CallerDep) -> SolveResponse:
-    prepared, spec = await _prepare(resources, caller, body.domain, body.domain_pddl,
-                                    body.problem_pddl)
-    config = body.config or prepared.default_config
+    spec = await _domain(resources, caller, body.domain, body.domain_pddl)
+    config = body.config or (spec.planner_config if spec is not None else DEFAULT_CONFIG)
     if config not in available_configs():
         raise APIError(f"unknown config '{config}'; known: {', '.join(available_configs())}")
     settings = resources.settings
-    limit = min(body.time_limit or settings.fast_planner_time_limit_s,
-                settings.max_request_planner_time_limit_s)
-    async with cancel_on_disconnect(request) as cancel, resources.fast.planner_slots:
-        result = await asyncio.to_thread(
-            solve, prepared.domain_text, prepared.problem_text, config=config,
-            limits=SolverLimits(time_limit_s=limit,
-                                memory_limit_mb=settings.planner_memory_limit_mb),
-            cancel=cancel)
+    limit = settings.fast_planner_limit_s(body.time_limit)
+    # The request's time limit covers the wait for a planner slot, the parse and the planner.
+    deadline = time.monotonic() + limit
+    async with cancel_on_disconnect(request) as cancel:
+        try:
+            async with planner_slot(resources.fast.planner_slots, within_s=limit):
+                prepared, result = await asyncio.to_thread(
+                    _parse_and_solve, spec, body.domain_pddl, body.problem_pddl, config=config,
+                    deadline=deadline, memory_limit_mb=settings.planner_memory_limit_mb,
+                    cancel=cancel)
+        except NoPlannerSlotError as exc:
+            resources.metrics.inc("duplex_planner_busy_total",
+                                  "Requests refused because no planner slot came free",
+                                  endpoint="solve")
+            raise PlannerBusy.after(limit) from exc
     resources.metrics.observe("duplex_planner_seconds", "Planner wall time",
                               result.planner_time_s, endpoint="solve")
     return SolveResponse(
@@ -61,14 +89,20 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
     )
 
 
+def _parse_and_validate(spec: DomainSpec | None, domain_pddl: str | None, problem_pddl: str,
+                        plan: str | list[str]) -> tuple[PreparedProblem, ValidationResult]:
+    prepared = prepare(spec=spec, domain_text=domain_pddl, problem_text=problem_pddl)
+    return prepared, validate_texts(prepared.domain_text, prepared.problem_text, plan)
+
+
 @router.post("/validate", response_model=ValidateResponse)
 async def validate_plan(body: ValidateRequest, resources: ResourcesDep,
                         caller: CallerDep) -> ValidateResponse:
-    prepared, spec = await _prepare(resources, caller, body.domain, body.domain_pddl,
-                                    body.problem_pddl)
+    spec = await _domain(resources, caller, body.domain, body.domain_pddl)
     plan = body.plan if isinstance(body.plan, str) else list(body.plan)
-    verdict = await asyncio.to_thread(validate_texts, prepared.domain_text,
-                                      prepared.problem_text, plan)
+    # Parsed in the thread too: a megabyte of PDDL would hold the event loop for seconds.
+    prepared, verdict = await asyncio.to_thread(_parse_and_validate, spec, body.domain_pddl,
+                                                body.problem_pddl, plan)
     explanation = None
     if spec is not None and verdict.failed_step is not None:
         explanation = say_failure(spec.glossary, verdict.failed_step, verdict.unsatisfied)

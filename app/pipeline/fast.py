@@ -10,9 +10,10 @@ from __future__ import annotations
 import asyncio
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import AsyncIterator, Callable
+from contextlib import asynccontextmanager
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, Literal
 
 from app.llm.client import LLMClient
 from app.pipeline.evaluate import PlannerBudget, evaluate_extraction
@@ -24,12 +25,16 @@ from app.pipeline.observation import (
 )
 from app.pipeline.prompts import extraction_messages
 from app.pipeline.records import Attempt, FailureReason, System
-from app.planning.diagnostics import Diagnostic
+from app.planning.diagnostics import Diagnostic, Severity
 from app.planning.domain_spec import DomainSpec
 from app.planning.errors import PlanningError
 from app.planning.grounding import TaskSource
-from app.planning.rules_extractor import extract_with_rules
+from app.planning.rules_extractor import RulesResult, extract_with_rules
 from app.planning.schema import extraction_schema
+
+MIN_PLANNER_S = 0.01
+"""What the planner gets when a slot came free just as the budget ran out: it then times out,
+which is the truthful outcome (``SolverLimits`` needs a positive limit)."""
 
 
 @dataclass(frozen=True)
@@ -40,16 +45,83 @@ class FastContext:
     """Bounds concurrent planner runs to the cores."""
 
 
+class NoPlannerSlotError(Exception):
+    """No planner slot came free within the time a request may wait for one."""
+
+    def __init__(self, waited_s: float) -> None:
+        super().__init__(f"no planner slot came free within {waited_s:g} s")
+        self.waited_s = waited_s
+
+
+class PlannerSlots(asyncio.Semaphore):
+    """The planner semaphore, counting the runs that wait for a slot and hold one (gauges)."""
+
+    def __init__(self, value: int) -> None:
+        super().__init__(value)
+        self.size = value
+        self.waiting = 0
+        self.busy = 0
+
+    async def acquire(self) -> Literal[True]:
+        self.waiting += 1
+        try:
+            await super().acquire()
+        finally:
+            self.waiting -= 1
+        self.busy += 1
+        return True
+
+    def release(self) -> None:
+        self.busy -= 1
+        super().release()
+
+
+@asynccontextmanager
+async def planner_slot(slots: asyncio.Semaphore, *, within_s: float | None
+                       ) -> AsyncIterator[float]:
+    """Hold a planner slot; yield how long the wait for it took. ``within_s``: the longest
+    to wait (None: as long as it takes), past which ``NoPlannerSlotError`` is raised."""
+    started = time.monotonic()
+    if within_s is None:
+        await slots.acquire()
+    else:
+        try:
+            async with asyncio.timeout(within_s):
+                await slots.acquire()
+        except TimeoutError:
+            raise NoPlannerSlotError(within_s) from None
+    try:
+        yield time.monotonic() - started
+    finally:
+        slots.release()
+
+
 async def run_planner_step(
     ctx_slots: asyncio.Semaphore, spec: DomainSpec, attempt: Attempt, raw: Any, *,
     source: TaskSource, budget: PlannerBudget, cancel: threading.Event | None,
+    bounded_wait: bool = False, on_slot: Callable[[], None] | None = None,
 ) -> Attempt:
     """Evaluate an extraction (grounded in ``source``) in a worker thread under the planner
-    semaphore."""
-    async with ctx_slots:
+    semaphore. ``bounded_wait``: the wait for a slot is part of the planner's time limit (a
+    request's budget), and past it ``NoPlannerSlotError`` is raised; else it is unbounded.
+    ``on_slot`` is called once a slot is held."""
+    limit = budget.limits.time_limit_s
+    async with planner_slot(ctx_slots, within_s=limit if bounded_wait else None) as waited:
+        if bounded_wait and waited > 0:
+            left = max(limit - waited, MIN_PLANNER_S)
+            budget = replace(budget, limits=replace(budget.limits, time_limit_s=left))
+        if on_slot is not None:
+            on_slot()
         return await asyncio.to_thread(
             evaluate_extraction, spec, attempt, raw, source=source, budget=budget, cancel=cancel
         )
+
+
+def _read_with_rules(spec: DomainSpec, task: str, observation: Observation
+                     ) -> tuple[RulesResult, Any]:
+    text = task if not observation.text else f"{task}\n{observation.text}"
+    result = extract_with_rules(spec, text)
+    return result, with_observation(result.extraction, observation)
 
 
 async def extract(
@@ -60,14 +132,15 @@ async def extract(
     ``on_waiting``: as ``LLMClient.complete_json``'s."""
     started = time.perf_counter()
     if ctx.llm is None:
-        text = task if not observation.text else f"{task}\n{observation.text}"
-        result = extract_with_rules(spec, text)
+        # The rules read the whole text, CPU-bound: not on the event loop, which every request
+        # shares.
+        result, raw = await asyncio.to_thread(_read_with_rules, spec, task, observation)
         attempt = Attempt(
             system=System.FAST, round=0, kind="fast", extractor="rules",
             diagnostics=result.diagnostics,
             timings={"extract_s": time.perf_counter() - started},
         )
-        return attempt, with_observation(result.extraction, observation)
+        return attempt, raw
     messages = extraction_messages(
         spec, task, observation_text=observation.text, known=observation.facts
     )
@@ -85,29 +158,67 @@ async def extract(
             attempt, failure_reason=FailureReason.EXTRACTION_ERROR, failure_message=reason,
             diagnostics=(Diagnostic(1, "llm_no_extraction", reason),),
         ), None
-    return attempt, with_observation(record.parsed, observation)
+    # A scene graph is pruned to the goal here: work in proportion to the graph.
+    return attempt, await asyncio.to_thread(with_observation, record.parsed, observation)
 
 
 async def run_fast(
     ctx: FastContext, spec: DomainSpec, task: str, observation: Any = None, *,
     budget: PlannerBudget, cancel: threading.Event | None = None,
-    on_waiting: Callable[[], None] | None = None,
+    on_waiting: Callable[[], None] | None = None, bounded_wait: bool = False,
 ) -> Attempt:
     """The whole fast path for one task. ``on_waiting`` is called (maybe more than once) when
-    the path first waits on something slow: its LLM request is sent, or the planner starts.
-    Work competing for the event loop can start then without delaying the LLM request."""
+    the path first waits on something slow: its LLM request is sent, or it holds a planner
+    slot. Work competing for the event loop can start then without delaying the LLM request.
+
+    ``bounded_wait``: the wait for a planner slot is part of the planner budget. Past it, a
+    path that has not yet called ``on_waiting`` raises ``NoPlannerSlotError`` (nothing can have
+    been started for it); one that has (its LLM request went out) returns its extraction checked
+    and mapped but not planned, failed as a planner timeout, for the slow system to plan."""
+    said = False
+
+    def say_waiting() -> None:
+        nonlocal said
+        said = True
+        if on_waiting is not None:
+            on_waiting()
+
     try:
-        known = read_observation(spec, observation)
+        # A large scene graph takes a while to read: off the event loop.
+        known = await asyncio.to_thread(read_observation, spec, observation)
     except PlanningError as exc:
         return Attempt(
             system=System.FAST, round=0, kind="fast", extractor="observation",
             failure_reason=FailureReason.EXTRACTION_ERROR, failure_message=str(exc),
             diagnostics=(Diagnostic(1, "invalid_observation", str(exc)),),
         )
-    attempt, raw = await extract(ctx, spec, task, known, on_waiting=on_waiting)
+    attempt, raw = await extract(ctx, spec, task, known, on_waiting=say_waiting)
     if attempt.failure_reason is not None:
         return attempt
-    if on_waiting is not None:
-        on_waiting()
-    return await run_planner_step(ctx.planner_slots, spec, attempt, raw,
-                                  source=task_source(task, known), budget=budget, cancel=cancel)
+    source = task_source(task, known)
+    try:
+        return await run_planner_step(ctx.planner_slots, spec, attempt, raw, source=source,
+                                      budget=budget, cancel=cancel, bounded_wait=bounded_wait,
+                                      on_slot=say_waiting)
+    except NoPlannerSlotError as exc:
+        if not said:
+            raise
+        return await asyncio.to_thread(_unplanned, spec, attempt, raw, source, budget, exc)
+
+
+def _unplanned(spec: DomainSpec, attempt: Attempt, raw: Any, source: TaskSource,
+               budget: PlannerBudget, busy: NoPlannerSlotError) -> Attempt:
+    """The attempt's extraction checked, grounded and mapped, and failed as a planner timeout
+    because no planner slot came free (the slow system re-plans it with its own budget)."""
+    stop = threading.Event()
+    stop.set()  # evaluate_extraction stops right before the planner
+    checked = evaluate_extraction(spec, attempt, raw, source=source, budget=budget, cancel=stop)
+    if checked.failure_reason is not FailureReason.CANCELLED:
+        return checked
+    message = (f"{busy}, the request's planner budget: the problem is well-formed and was not "
+               "planned")
+    return replace(
+        checked, failure_reason=FailureReason.PLANNER_TIMEOUT, failure_message=message,
+        diagnostics=(*checked.diagnostics,
+                     Diagnostic(3, "planner_busy", message, Severity.WARNING)),
+    )

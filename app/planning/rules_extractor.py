@@ -25,6 +25,7 @@ text's order, so the same text always gives the same extraction.
 
 from __future__ import annotations
 
+import heapq
 import itertools
 import re
 from collections.abc import Callable, Mapping
@@ -73,6 +74,9 @@ from app.planning.template_match import (
 from app.planning.text_cache import TextCache
 from app.planning.text_split import Sentence, read_sentences, segment
 
+MAX_COUNTED_OBJECTS = 1000
+"""The most objects a count names ("1000 blocks"); a larger one is reported, not named: one
+short sentence would otherwise make millions of objects."""
 _NUMBERED_NAME = re.compile(r"^(?P<before>.*?\D)(?P<number>\d+)(?P<after>\D*)$")
 _SINGLE_WORD = re.compile(r"^[a-z][a-z0-9_\-]*$")
 _QUANTIFIED = re.compile(r"^(?:(all|each|every|both)\s+(?:of\s+)?)?(?:(?:the|a|an)\s+)?(.+)$")
@@ -106,7 +110,8 @@ class _Reading:
 
 _Piece = _Reading | Declaration
 _Namer = Callable[[str, int], str | None]
-"""(noun phrase key, index from 1) → the name of a counted object the text does not name."""
+"""(noun phrase key, index from 1) → the name of a counted object the text does not name; for
+one key it names every index or none."""
 _Slots = tuple[tuple[_Item, ...], ...]
 """Per argument of one template match, the items its slot lists."""
 
@@ -152,6 +157,9 @@ class _Objects:
     def __init__(self, vocab: Vocabulary) -> None:
         self.vocab = vocab
         self.order: list[str] = []
+        self._seen: set[str] = set()
+        """``order`` as a set: a membership test on the list is linear, so a long text was
+        quadratic."""
         self.declared: dict[str, str] = {}
         self.counts: dict[str, int] = {}
         self.count_nouns: dict[str, str] = {}
@@ -160,13 +168,20 @@ class _Objects:
         """Noun phrase key → the objects created for its count: what that phrase ranges over."""
 
     def mention(self, name: str) -> None:
-        if name not in self.order and name not in self.vocab.constants:
+        if name not in self._seen and name not in self.vocab.constants:
+            self._seen.add(name)
             self.order.append(name)
 
     def declare(
         self, decl: Declaration, sentence: Sentence, diagnostics: list[Diagnostic]
     ) -> None:
         if isinstance(decl, CountDecl):
+            if decl.count > MAX_COUNTED_OBJECTS:
+                diagnostics.append(
+                    _d("count_too_large", f"the text counts {decl.count} {decl.noun}; objects "
+                       f"are named from counts of at most {MAX_COUNTED_OBJECTS}",
+                       Severity.WARNING, decl.noun)
+                )
             if decl.type_name is not None:
                 self.counted.append((decl, sentence))
                 self.counts[decl.type_name] = self.counts.get(decl.type_name, 0) + decl.count
@@ -225,33 +240,72 @@ def _slot_items(objects: _Objects, match: TemplateMatch) -> _Slots:
 
 
 class _Typing:
-    """Type evidence that grows as ambiguous readings are settled."""
+    """Type evidence that grows as ambiguous readings are settled.
+
+    What each object's type is known to be so far is kept up to date as evidence is added, so
+    that ranking a reading costs the same however many objects the text names."""
 
     def __init__(self, model: DomainModel, objects: _Objects) -> None:
         self.model = model
         self.objects = objects
-        self.constraints: dict[str, list[ArgTypes]] = {}
+        self.constraints: dict[str, tuple[ArgTypes, ...]] = {}
         self.hints = {
             n: h for n in objects.order if (h := objects.vocab.type_hint(n)) is not None
         }
+        self.arg_types = tuple(dict.fromkeys(
+            a for p in model.predicates.values() for a in p.arg_types))
+        """Every argument type list of the domain: what ``closed`` is asked about."""
+        self._known: dict[str, str | None] = {}
+        """``known`` of each object of the text."""
+        self._known_types: dict[str, int] = {}
+        """How many objects of the text are known to be of each type."""
+        for name in objects.order:
+            self._refresh(name)
 
-    def add(self, predicate: str, slots: _Slots) -> None:
+    def add(self, predicate: str, slots: _Slots) -> set[str]:
+        """Add the evidence a reading gives; return the objects whose known type changed."""
+        changed: set[str] = set()
         signature = self.model.predicates[predicate].arg_types
         for allowed, items in zip(signature, slots, strict=True):
             for item in items:
-                if item.name is not None and item.name not in self.objects.vocab.constants:
-                    self.constraints.setdefault(item.name, []).append(allowed)
+                name = item.name
+                if name is None or name in self.objects.vocab.constants:
+                    continue
+                have = self.constraints.get(name, ())
+                # A repeated constraint changes no verdict (``infer_type`` reads them as a set,
+                # the first one first); keeping one each keeps inference constant per object.
+                if allowed not in have:
+                    self.constraints[name] = (*have, allowed)
+                    # A name the text's objects lack is not tracked: say it may have changed.
+                    if name not in self._known or self._refresh(name):
+                        changed.add(name)
+        return changed
+
+    def _refresh(self, name: str) -> bool:
+        """Re-infer the known type of an object of the text; tell whether it changed."""
+        if name in self.objects.vocab.constants:
+            return False
+        before = self._known.get(name)
+        verdict = infer_type(self.model, name, self.evidence())
+        now = verdict.type_name if verdict.evidence and not verdict.conflict else None
+        if name in self._known and now == before:
+            return False
+        if before is not None:
+            self._known_types[before] -= 1
+        if now is not None:
+            self._known_types[now] = self._known_types.get(now, 0) + 1
+        self._known[name] = now
+        return True
 
     def evidence(self) -> TypeEvidence:
-        return TypeEvidence(
-            self.objects.declared,
-            {n: tuple(c) for n, c in self.constraints.items()},
-            self.hints,
-        )
+        # A view, not a copy: copying every object's evidence per query made settling cubic.
+        return TypeEvidence(self.objects.declared, self.constraints, self.hints)
 
     def known(self, name: str) -> str | None:
         if name in self.objects.vocab.constants:
             return self.model.constants.get(name)
+        if name in self._known:
+            return self._known[name]
         verdict = infer_type(self.model, name, self.evidence())
         return verdict.type_name if verdict.evidence and not verdict.conflict else None
 
@@ -260,13 +314,15 @@ class _Typing:
         for type_name in allowed:
             if type_name == ROOT or type_name not in self.objects.counts:
                 return False
-            known = [
-                n for n in self.objects.order
-                if (t := self.known(n)) is not None and fits(self.model, t, (type_name,))
-            ]
-            if len(known) < self.objects.counts[type_name]:
+            known = sum(count for t, count in self._known_types.items()
+                        if fits(self.model, t, (type_name,)))
+            if known < self.objects.counts[type_name]:
                 return False
         return True
+
+    def closed_state(self) -> tuple[bool, ...]:
+        """``closed`` of every argument type list of the domain."""
+        return tuple(self.closed(a) for a in self.arg_types)
 
     def rank(self, predicate: str, slots: _Slots) -> tuple[int, int] | None:
         """Score a reading: None when the types rule it out, else (known fit, -unknown demand).
@@ -305,12 +361,95 @@ class _Chosen:
     """Per match, per argument, the slot's items."""
 
 
+_Option = tuple[tuple[TemplateMatch, ...], tuple[_Slots, ...]]
+"""One predicate's matches of a reading and, per match, its slots' items."""
+
+
+class _Pending:
+    """The readings left to settle, each with the pick it would give now, surest first.
+
+    A reading's ranks change only when an object it names changes its known type, or, for one
+    naming an object of unknown type, when a type's count is reached (``_Typing.closed``): only
+    those are ranked again after a pick, which keeps settling linear in the readings. Picks are
+    as a scan of every pending reading in text order would choose them.
+    """
+
+    def __init__(self, options: dict[int, list[_Option]], typing: _Typing) -> None:
+        self.options = options
+        self.typing = typing
+        self.picks: dict[int, tuple[_Option | None, _Option | None]] = {}
+        """Per reading: its pick when only one predicate fits, and when the best rank is unique."""
+        self.heaps: tuple[list[int], list[int]] = ([], [])
+        """Readings with a pick of each kind (stale entries are skipped when met)."""
+        self.by_name: dict[str, set[int]] = {}
+        self.open: set[int] = set()
+        """Readings that name an object of unknown type: ``closed`` may change their ranks."""
+        for index, alternatives in options.items():
+            for _, slots in alternatives:
+                for items in slots[0]:
+                    for item in items:
+                        if item.name is not None:
+                            self.by_name.setdefault(item.name, set()).add(index)
+            self._rank(index)
+        self.closed = typing.closed_state()
+
+    def _rank(self, index: int) -> None:
+        options = self.options[index]
+        typing = self.typing
+        ranks = [typing.rank(alt[0].predicate, slots[0]) for alt, slots in options]
+        viable = [(r, o) for r, o in zip(ranks, options, strict=True) if r is not None]
+        strict = viable[0][1] if len(viable) == 1 else None
+        loose = strict
+        if len(viable) > 1:
+            best = max(r for r, _ in viable)
+            top = [o for r, o in viable if r == best]
+            loose = top[0] if len(top) == 1 else None
+        self.picks[index] = (strict, loose)
+        for kind, pick in enumerate((strict, loose)):
+            if pick is not None:
+                heapq.heappush(self.heaps[kind], index)
+        unknown = any(
+            item.name is not None and typing.known(item.name) is None
+            for _, slots in options for items in slots[0] for item in items)
+        if unknown:
+            self.open.add(index)
+        else:
+            self.open.discard(index)
+
+    def next(self) -> tuple[int, _Option] | None:
+        """The first reading only one predicate fits, else the first with a unique best rank."""
+        for kind, heap in enumerate(self.heaps):
+            while heap and (heap[0] not in self.options or self.picks[heap[0]][kind] is None):
+                heapq.heappop(heap)
+            if heap:
+                pick = self.picks[heap[0]][kind]
+                assert pick is not None
+                return heap[0], pick
+        return None
+
+    def take(self, index: int, pick: _Option) -> None:
+        """Settle a reading as ``pick``: its evidence is added, the readings it bears on re-ranked."""
+        del self.options[index]
+        self.open.discard(index)
+        changed: set[str] = set()
+        for slots in pick[1]:
+            changed |= self.typing.add(pick[0][0].predicate, slots)
+        stale = {i for name in changed for i in self.by_name.get(name, ()) if i in self.options}
+        if changed:
+            closed = self.typing.closed_state()
+            if closed != self.closed:
+                self.closed = closed
+                stale |= self.open
+        for i in sorted(stale):
+            self._rank(i)
+
+
 def _settle(
     readings: list[_Reading], objects: _Objects, typing: _Typing, diagnostics: list[Diagnostic]
 ) -> list[_Chosen]:
     """Choose one predicate per reading, surest first; report the readings types cannot settle."""
     chosen: dict[int, _Chosen] = {}
-    pending: dict[int, list[tuple[tuple[TemplateMatch, ...], tuple[_Slots, ...]]]] = {}
+    pending: dict[int, list[_Option]] = {}
     for index, reading in enumerate(readings):
         options = [
             (alt, tuple(_slot_items(objects, m) for m in alt)) for alt in reading.alternatives
@@ -321,41 +460,20 @@ def _settle(
                 typing.add(options[0][0][0].predicate, slots)
         else:
             pending[index] = options
-    while pending:
-        progress = False
-        # First the readings that only one predicate fits; then the best-ranked one, if unique.
-        for strict in (True, False):
-            for index in sorted(pending):
-                options = pending[index]
-                ranks = [typing.rank(alt[0].predicate, slots[0]) for alt, slots in options]
-                viable = [(r, o) for r, o in zip(ranks, options, strict=True) if r is not None]
-                pick = None
-                if len(viable) == 1:
-                    pick = viable[0][1]
-                elif not strict and viable:
-                    best = max(r for r, _ in viable)
-                    top = [o for r, o in viable if r == best]
-                    pick = top[0] if len(top) == 1 else None
-                if pick is None:
-                    continue
-                chosen[index] = _Chosen(readings[index].sentence, pick[0], pick[1])
-                for slots in pick[1]:
-                    typing.add(pick[0][0].predicate, slots)
-                del pending[index]
-                progress = True
-                break
-            if progress:
-                break
-        if not progress:
-            for index in sorted(pending):
-                sentence = readings[index].sentence
-                names = sorted({alt[0].predicate for alt, _ in pending[index]})
-                diagnostics.append(
-                    _d("ambiguous_sentence", f"'{sentence.text}' reads as any of "
-                       f"{', '.join(names)}; the argument types do not tell which",
-                       Severity.WARNING, sentence.text)
-                )
-            break
+    # First the readings that only one predicate fits; then the best-ranked one, if unique.
+    queue = _Pending(pending, typing)
+    while (found := queue.next()) is not None:
+        index, pick = found
+        chosen[index] = _Chosen(readings[index].sentence, pick[0], pick[1])
+        queue.take(index, pick)
+    for index in sorted(queue.options):
+        sentence = readings[index].sentence
+        names = sorted({alt[0].predicate for alt, _ in queue.options[index]})
+        diagnostics.append(
+            _d("ambiguous_sentence", f"'{sentence.text}' reads as any of "
+               f"{', '.join(names)}; the argument types do not tell which",
+               Severity.WARNING, sentence.text)
+        )
     return [chosen[i] for i in sorted(chosen)]
 
 
@@ -414,8 +532,7 @@ def _name_by_nouns(
 
 def _expand(
     chosen: _Chosen, objects: list[str], types: Mapping[str, str], model: DomainModel,
-    parts: Mapping[str, list[str]], members_of: Mapping[str, tuple[str, ...]],
-    diagnostics: list[Diagnostic],
+    parts: _Parts, members_of: Mapping[str, tuple[str, ...]], diagnostics: list[Diagnostic],
 ) -> list[Fact]:
     """Ground a chosen reading into facts: lists give one fact each, type nouns range over."""
     facts: list[Fact] = []
@@ -444,16 +561,42 @@ def _expand(
                     return []
                 options.extend((o, True) for o in members)
             choices.append(options)
-        for combo in _combinations(slots, choices):
-            if _pairs_with_owner(combo, parts):
-                facts.append(Fact(match.predicate, tuple(n for n, _ in combo), match.negated))
+        for combo in _combinations(slots, choices, parts):
+            facts.append(Fact(match.predicate, tuple(n for n, _ in combo), match.negated))
     return facts
 
 
+_ArgOption = tuple[str, bool]
+"""An argument option: the object's name, and whether a type noun ranging over it gave it."""
+
+
+@dataclass(frozen=True)
+class _Parts:
+    """The implied parts of the text's owners ("each robot has a left gripper"), indexed."""
+
+    mine: Mapping[str, frozenset[str]]
+    """Owner → its parts."""
+    owners_of: Mapping[str, frozenset[str]]
+    """Part → its owners."""
+    every: frozenset[str]
+    """Every owner's parts together."""
+
+    @classmethod
+    def of(cls, parts: Mapping[str, list[str]]) -> _Parts:
+        owners_of: dict[str, set[str]] = {}
+        for owner, names in parts.items():
+            for name in names:
+                owners_of.setdefault(name, set()).add(owner)
+        return cls({o: frozenset(n) for o, n in parts.items()},
+                   {p: frozenset(o) for p, o in owners_of.items()},
+                   frozenset(owners_of))
+
+
 def _combinations(
-    slots: _Slots, choices: list[list[tuple[str, bool]]]
-) -> list[tuple[tuple[str, bool], ...]]:
-    """Every combination of the slots' options; plural nouns of equal size pair up in order.
+    slots: _Slots, choices: list[list[_ArgOption]], parts: _Parts,
+) -> list[tuple[_ArgOption, ...]]:
+    """Every combination of the slots' options that pairs parts with their owners
+    (``_pairs_with_owner``); plural nouns of equal size pair up in order.
 
     "The nuts are tight on the hubs" says each nut is on its own hub, not on every hub: slots
     that each hold one plural type noun ranging over the same number (more than one) of objects
@@ -465,27 +608,85 @@ def _combinations(
     ]
     sizes = {len(choices[i]) for i in ranging}
     if len(ranging) < 2 or len(sizes) != 1 or sizes == {1}:
-        return list(itertools.product(*choices))
+        return _owned_product(choices, parts)
     others = [i for i in range(len(choices)) if i not in ranging]
-    found: list[tuple[tuple[str, bool], ...]] = []
+    found: list[tuple[_ArgOption, ...]] = []
     for k in range(len(choices[ranging[0]])):
         for rest in itertools.product(*(choices[i] for i in others)):
             fixed = {i: choices[i][k] for i in ranging} | dict(zip(others, rest, strict=True))
-            found.append(tuple(fixed[i] for i in range(len(choices))))
+            combo = tuple(fixed[i] for i in range(len(choices)))
+            if _pairs_with_owner(combo, parts):
+                found.append(combo)
     return found
 
 
-def _pairs_with_owner(combo: tuple[tuple[str, bool], ...], parts: Mapping[str, list[str]]) -> bool:
+def _pairs_with_owner(combo: tuple[_ArgOption, ...], parts: _Parts) -> bool:
     """A part a type noun ranges over goes with its own owner only ("the robots' grippers")."""
     for owner, _ in combo:
-        mine = parts.get(owner)
+        mine = parts.mine.get(owner)
         if mine is None:
             continue
-        all_parts = {p for ps in parts.values() for p in ps}
         for name, quantified in combo:
-            if quantified and name in all_parts and name not in mine:
+            if quantified and name in parts.every and name not in mine:
                 return False
     return True
+
+
+def _owned_product(choices: list[list[_ArgOption]], parts: _Parts) -> list[tuple[_ArgOption, ...]]:
+    """``itertools.product(*choices)`` less what ``_pairs_with_owner`` refuses, in the same order.
+
+    Built slot by slot, trying for each combination so far only the options that can still
+    pair: "the robots' grippers" of n robots tries each robot's own grippers, not all 2n (which
+    made a text naming many robots quadratic)."""
+    if not parts.mine:
+        return list(itertools.product(*choices))
+    mine, owners_of, all_parts = parts.mine, parts.owners_of, parts.every
+    # Per slot, the positions of its options by what they are: an owner, a part a type noun
+    # ranged over, or neither (always tried).
+    plain: list[list[int]] = []
+    as_owner: list[dict[str, list[int]]] = []
+    as_part: list[dict[str, list[int]]] = []
+    for options in choices:
+        plain.append([])
+        as_owner.append({})
+        as_part.append({})
+        for position, (name, quantified) in enumerate(options):
+            of_owner, of_part = name in mine, quantified and name in all_parts
+            if of_owner:
+                as_owner[-1].setdefault(name, []).append(position)
+            if of_part:
+                as_part[-1].setdefault(name, []).append(position)
+            if not (of_owner or of_part):
+                plain[-1].append(position)
+    found: list[tuple[_ArgOption, ...]] = []
+
+    def grow(slot: int, combo: tuple[_ArgOption, ...], owners: tuple[str, ...],
+             owned: frozenset[str] | None, quantified: tuple[str, ...]) -> None:
+        if slot == len(choices):
+            found.append(combo)
+            return
+        tried = list(plain[slot])
+        # Necessary conditions only (a superset of what pairs); the exact test follows.
+        for name in (owned if owned is not None else as_part[slot]):
+            tried.extend(as_part[slot].get(name, ()))
+        for name in (owners_of.get(quantified[0], ()) if quantified else as_owner[slot]):
+            tried.extend(as_owner[slot].get(name, ()))
+        for position in sorted(set(tried)):
+            name, ranged = choices[slot][position]
+            is_owner, is_part = name in mine, ranged and name in all_parts
+            now_owners = (*owners, name) if is_owner else owners
+            now_parts = (*quantified, name) if is_part else quantified
+            if is_owner and any(p not in mine[name] for p in now_parts):
+                continue
+            if is_part and any(name not in mine[o] for o in now_owners):
+                continue
+            now_owned = owned
+            if is_owner:
+                now_owned = mine[name] if owned is None else owned & mine[name]
+            grow(slot + 1, (*combo, (name, ranged)), now_owners, now_owned, now_parts)
+
+    grow(0, (), (), None, ())
+    return found
 
 
 def _names_in(text: str, known: set[str]) -> list[str]:
@@ -560,8 +761,16 @@ def _run(spec: DomainSpec, reader: _Reader, text: str, namer: _Namer) -> _Run:
     parts_decls: list[PartsDecl] = []
     unread_cues: list[Sentence] = []
     sentences = read_sentences(text)
+    # A sentence's reading depends only on its wording and marks: a repeated one is read once.
+    read: dict[tuple[str, bool, bool], list[_Piece] | None] = {}
     for sentence in sentences:
-        pieces = reader.read(sentence)
+        wording = (sentence.body, sentence.goal, sentence.cue)
+        if wording not in read:
+            read[wording] = reader.read(sentence)
+        pieces = read[wording]
+        if pieces is not None:
+            pieces = [replace(p, sentence=sentence) if isinstance(p, _Reading) else p
+                      for p in pieces]
         if pieces is None:
             if sentence.cue:
                 unread_cues.append(sentence)
@@ -632,17 +841,23 @@ def _run(spec: DomainSpec, reader: _Reader, text: str, namer: _Namer) -> _Run:
     in_scope = all_objects + sorted(c for c in model.constants if c not in types)
     init: list[Fact] = []
     goal: list[Fact] = []
+    # The facts already in init / goal: a membership test on the lists was quadratic.
+    stated: tuple[set[Fact], set[Fact]] = (set(), set())
+    # Built once, not per reading: each is as large as the text's objects.
+    all_types = {**types, **_constant_types(model)}
+    indexed = _Parts.of(parts)
     for reading in chosen:
-        for fact in _expand(reading, in_scope, {**types, **_constant_types(model)}, model,
-                            parts, objects.members, diagnostics):
-            target = goal if reading.sentence.goal else init
+        for fact in _expand(reading, in_scope, all_types, model, indexed, objects.members,
+                            diagnostics):
+            target, seen = (goal, stated[1]) if reading.sentence.goal else (init, stated[0])
             if fact.negated and not reading.sentence.goal:
                 diagnostics.append(
                     _d("negated_initial_fact", f"{fact} in the initial state is implied by the "
                        "closed world and is dropped", Severity.INFO, str(fact))
                 )
                 continue
-            if fact not in target:
+            if fact not in seen:
+                seen.add(fact)
                 target.append(fact)
     diagnostics.extend(_count_checks(objects, types, model))
     extraction = Extraction(
@@ -660,16 +875,25 @@ def _derivable_names(
     itself: by the domain's naming rule, else by the one numbered pattern the named ones follow
     ("4 shot glasses" and shot1 .. shot3 named: shot4 too; numbered from 0 when one is)."""
     names: set[str] = set()
+    # A count no larger than one already read for its noun gives a subset of that one's names.
+    done: dict[tuple[str, str | None], int] = {}
+    numbered_of: dict[str, tuple[int, list[re.Match[str]]]] = {}
     for decl, _ in objects.counted:
         key = phrase_key(decl.noun, objects.vocab)
+        if decl.count > MAX_COUNTED_OBJECTS or decl.count <= done.get((key, decl.type_name), 0):
+            continue
+        done[(key, decl.type_name)] = decl.count
         by_rule = [n for i in range(1, decl.count + 1) if (n := namer(key, i)) is not None]
         names.update(by_rule)
         if by_rule or decl.type_name is None:
             continue
-        named = [n for n in objects.order if fits(model, types[n], (decl.type_name,))]
-        numbered = [m for n in named if (m := _NUMBERED_NAME.match(n)) is not None]
+        if decl.type_name not in numbered_of:
+            named = [n for n in objects.order if fits(model, types[n], (decl.type_name,))]
+            numbered_of[decl.type_name] = (len(named), [
+                m for n in named if (m := _NUMBERED_NAME.match(n)) is not None])
+        count_named, numbered = numbered_of[decl.type_name]
         shapes = {(m.group("before"), m.group("after")) for m in numbered}
-        if len(numbered) != len(named) or len(shapes) != 1 or len(named) >= decl.count:
+        if len(numbered) != count_named or len(shapes) != 1 or count_named >= decl.count:
             continue
         before, after = shapes.pop()
         first = 0 if any(int(m.group("number")) == 0 for m in numbered) else 1
@@ -688,6 +912,9 @@ def _name_counted(
         assert decl.type_name is not None
         key = phrase_key(decl.noun, objects.vocab)
         if decl.names or key in created or any(fits(model, t, (decl.type_name,)) for t in named):
+            continue
+        # No name for the first: this count is passed over below, whatever its size.
+        if decl.count > MAX_COUNTED_OBJECTS or namer(key, 1) is None:
             continue
         names = [namer(key, i) for i in range(1, decl.count + 1)]
         if not names or any(n is None or n in types for n in names):
@@ -711,6 +938,8 @@ def _modifier_facts(
     when "<object> is <modifier>" reads as exactly one predicate's fact.
     """
     found: list[_Chosen] = []
+    # A repeated count states the same facts again, later: the first one's stand.
+    read: set[tuple[str, tuple[str, ...]]] = set()
     for decl, sentence in objects.counted:
         key = phrase_key(decl.noun, objects.vocab)
         members = decl.names or (counted[key].names if key in counted else ())
@@ -721,8 +950,9 @@ def _modifier_facts(
              and tail.type_name == decl.type_name),
             None,
         )
-        if modifier is None or not members:
+        if modifier is None or not members or (modifier, members) in read:
             continue
+        read.add((modifier, members))
         for member in members:
             matches = match_clause(reader.templates, f"{member} is {modifier}")
             if len({m.predicate for m in matches}) != 1 or any(m.negated for m in matches):
