@@ -118,6 +118,22 @@ def launch(folder: Path, database_url: str, env: dict[str, str] | None = None, *
     return launch_server(folder, database_url=database_url, env=env, host=host)
 
 
+def serve_sqlite(folder: Path, env: dict[str, str]) -> Iterator[str]:
+    """Yield the URL of a real server on a fresh SQLite file in ``folder``; stop it after (for
+    module-scoped fixtures: ``yield from serve_sqlite(...)``)."""
+    server = wait_up(launch(folder, f"sqlite+aiosqlite:///{folder / 'duplex.db'}", env))
+    try:
+        yield server.url
+    finally:
+        server.stop()
+
+
+def url_client(url: str) -> Iterator[httpx.Client]:
+    """Yield an httpx client on ``url`` with a generous timeout (a loaded machine)."""
+    with httpx.Client(base_url=url, timeout=120.0) as client:
+        yield client
+
+
 def restart(server: Server, folder: Path) -> Server:
     """Stop the process and start a new one on the same database and settings."""
     server.stop()

@@ -22,7 +22,7 @@ from typing import Any
 import httpx
 import pytest
 from conftest import ROOT
-from test_api_support import P02_TASK, assert_problem, launch, wait_up
+from test_api_support import P02_TASK, assert_problem, serve_sqlite, url_client
 
 from app.config import BUILTIN_DOMAINS_DIR
 from app.planning.domain_library import DomainLibrary, load_library
@@ -39,17 +39,12 @@ def server_url(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     env = {"DUPLEX_MAX_TASK_CHARS": str(MAX_TEXT),
            "DUPLEX_MAX_OBSERVATION_CHARS": str(MAX_STRUCTURED),
            "DUPLEX_RATE_LIMIT_PER_MINUTE": "100000"}
-    server = wait_up(launch(folder, f"sqlite+aiosqlite:///{folder / 'duplex.db'}", env))
-    try:
-        yield server.url
-    finally:
-        server.stop()
+    yield from serve_sqlite(folder, env)
 
 
 @pytest.fixture
 def client(server_url: str) -> Iterator[httpx.Client]:
-    with httpx.Client(base_url=server_url, timeout=120.0) as c:
-        yield c
+    yield from url_client(server_url)
 
 
 def _plan(client: httpx.Client, task: str, observation: Any) -> httpx.Response:

@@ -28,8 +28,8 @@ from test_api_support import (
     UNREAD_GOAL_EXTRACTION,
     UNREAD_GOAL_TASK,
     assert_problem,
-    launch,
-    wait_up,
+    serve_sqlite,
+    url_client,
 )
 
 from app.config import BUILTIN_DOMAINS_DIR
@@ -54,17 +54,12 @@ def server_url(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     folder = tmp_path_factory.mktemp("slots")
     env = {"DUPLEX_PLANNER_CONCURRENCY": "1", "DUPLEX_METRICS_PUBLIC": "1",
            "DUPLEX_RATE_LIMIT_PER_MINUTE": "100000"}
-    server = wait_up(launch(folder, f"sqlite+aiosqlite:///{folder / 'duplex.db'}", env))
-    try:
-        yield server.url
-    finally:
-        server.stop()
+    yield from serve_sqlite(folder, env)
 
 
 @pytest.fixture
 def client(server_url: str) -> Iterator[httpx.Client]:
-    with httpx.Client(base_url=server_url, timeout=120.0) as c:
-        yield c
+    yield from url_client(server_url)
 
 
 def _gauge(client: httpx.Client, name: str) -> float:
