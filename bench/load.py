@@ -64,7 +64,7 @@ from app.planning.check import check_extraction  # noqa: E402
 from app.planning.domain_spec import load_domain_dir  # noqa: E402
 from app.planning.extraction import Extraction  # noqa: E402
 from app.planning.mapper import to_problem_pddl  # noqa: E402
-from app.planning.pddl import Atom, Literal, parse_task  # noqa: E402
+from app.planning.pddl import parse_task  # noqa: E402
 from app.planning.schema import extraction_schema  # noqa: E402
 from app.planning.solve import Outcome, SolverLimits, solve  # noqa: E402
 from app.problem_input import prepare  # noqa: E402
@@ -98,11 +98,6 @@ class Item:
     extraction: dict[str, Any]
 
 
-def _goal_holds(init: tuple[Atom, ...], goal: tuple[Literal, ...]) -> bool:
-    atoms = set(init)
-    return all((literal.atom in atoms) != literal.negated for literal in goal)
-
-
 def load_items(domains: Sequence[str]) -> list[Item]:
     """The p01-p10 tasks of each suite whose goal does not already hold; raises ValueError
     when a task text could not be told apart from another by the fake LLM (its rules match on a
@@ -114,9 +109,10 @@ def load_items(domains: Sequence[str]) -> list[Item]:
         for name in PROBLEMS:
             problem = (folder / f"{name}.pddl").read_text(encoding="utf-8")
             parsed = parse_task(domain_text, problem)
-            extraction = Extraction.from_problem(parsed.problem).to_json()
+            facts = Extraction.from_problem(parsed.problem)
+            extraction = facts.to_json()
             task = (folder / f"{name}.nl").read_text(encoding="utf-8").strip()
-            if _goal_holds(parsed.problem.init, parsed.problem.goal or ()):
+            if facts.goal_holds_initially():
                 # A fast model's goal that already holds waits for the slow system's
                 # confirmation (blocksworld p01): not a fast-path request to time.
                 continue

@@ -130,8 +130,7 @@ def _untrusted(spec: DomainSpec, task: SuiteTask, facts: Extraction) -> tuple[st
               if d.severity is Severity.ERROR]
     if errors:
         return str(FailureReason.UNGROUNDED_EXTRACTION), "; ".join(errors[:5])
-    init = {f.atom() for f in facts.init}
-    if facts.goal and all((f.atom() in init) != f.negated for f in facts.goal):
+    if facts.goal and facts.goal_holds_initially():
         return (str(FailureReason.GOAL_ALREADY_TRUE),
                 "the problem's goal already holds in its initial state")
     return None

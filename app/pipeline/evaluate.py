@@ -17,7 +17,6 @@ from app.planning.diagnose import diagnose_unsolved
 from app.planning.diagnostics import Diagnostic, Severity
 from app.planning.domain_spec import DomainSpec
 from app.planning.errors import ExtractionFormatError, PlanningError
-from app.planning.extraction import Extraction
 from app.planning.grounding import TaskSource, ground_extraction
 from app.planning.mapper import to_problem_pddl
 from app.planning.pddl import parse_task
@@ -52,11 +51,6 @@ def confirms_true_goal(attempt: Attempt) -> bool:
     if attempt.extractor in _TRUSTED_EXTRACTORS:
         return True
     return attempt.system is System.SLOW and attempt.kind == "llm_repair"
-
-
-def _goal_holds(extraction: Extraction) -> bool:
-    init = {fact.atom() for fact in extraction.init}
-    return all((fact.atom() in init) != fact.negated for fact in extraction.goal)
 
 
 def evaluate_extraction(
@@ -94,7 +88,7 @@ def evaluate_extraction(
             return replace(attempt, failure_reason=reason, failure_message="; ".join(errors[:5]))
     problem = to_problem_pddl(spec.model, checked.extraction)
     attempt = replace(attempt, problem_pddl=problem)
-    if _goal_holds(checked.extraction) and not confirms_true_goal(attempt):
+    if checked.extraction.goal_holds_initially() and not confirms_true_goal(attempt):
         message = ("the goal already holds in the initial state as extracted, so the answer "
                    "would be the empty plan; a model's reading of such a task is confirmed "
                    "before it is answered: re-read the goal part of the task and correct the "

@@ -16,7 +16,7 @@ from typing import Any
 from app.planning.diagnostics import Diagnostic, Severity
 from app.planning.errors import ExtractionFormatError
 from app.planning.extraction import Extraction, Fact, ObjectDecl
-from app.planning.names import SafeNamer, normalise
+from app.planning.names import SafeNamer, normalise, squash
 from app.planning.pddl import ArgTypes, DomainModel
 
 MAX_OBJECTS = 500
@@ -57,10 +57,6 @@ def _d(code: str, message: str, severity: Severity, *subject: str) -> Diagnostic
     return Diagnostic(level=1, code=code, message=message, severity=severity, subject=subject)
 
 
-def _squash(name: str) -> str:
-    return re.sub(r"[\s_-]+", "", name.lower())
-
-
 class _Vocabulary:
     """Resolves names of predicates and types, tolerating case and separator differences."""
 
@@ -68,7 +64,7 @@ class _Vocabulary:
         self.exact = set(names)
         by_squash: dict[str, set[str]] = {}
         for name in self.exact:
-            by_squash.setdefault(_squash(name), set()).add(name)
+            by_squash.setdefault(squash(name), set()).add(name)
         self.by_squash = by_squash
 
     def resolve(self, name: str) -> tuple[str | None, bool]:
@@ -76,7 +72,7 @@ class _Vocabulary:
         key = normalise(name)
         if key in self.exact:
             return key, False
-        candidates = self.by_squash.get(_squash(name), set())
+        candidates = self.by_squash.get(squash(name), set())
         if len(candidates) == 1:
             return next(iter(candidates)), True
         return None, False

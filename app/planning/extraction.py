@@ -58,6 +58,12 @@ class Extraction:
             "goal": [f.to_json() for f in self.goal],
         }
 
+    def goal_holds_initially(self) -> bool:
+        """Tell whether every goal literal already holds in the initial state (closed world):
+        the empty plan would reach the goal."""
+        init = {fact.atom() for fact in self.init}
+        return all((fact.atom() in init) != fact.negated for fact in self.goal)
+
     @classmethod
     def from_json(cls, data: Any) -> Extraction:
         """Read the extraction JSON. Raises ``ExtractionFormatError`` when it is not shaped so.

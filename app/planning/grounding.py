@@ -21,10 +21,11 @@ import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
+from app.planning.check import MAX_OBJECTS
 from app.planning.diagnostics import Diagnostic, Severity
 from app.planning.domain_spec import DomainSpec
 from app.planning.extraction import Extraction
-from app.planning.names import normalise
+from app.planning.names import normalise, squash
 from app.planning.rules_extractor import text_names
 from app.planning.text_split import read_sentences
 
@@ -35,7 +36,6 @@ _PART_CUT = re.compile(r"[\s_\-]+")
 _LISTED = 10
 _NUMBER = re.compile(r"(?<![a-z0-9_\-])\d+(?![a-z0-9_\-])", re.IGNORECASE)
 _MAX_NUMBER_DIGITS = 4
-_MAX_NUMERAL = 500  # as many as Level 1 allows objects (check.MAX_OBJECTS)
 
 
 @dataclass(frozen=True)
@@ -73,10 +73,6 @@ def _d(code: str, message: str, severity: Severity, *subject: str) -> Diagnostic
     return Diagnostic(level=2, code=code, message=message, severity=severity, subject=subject)
 
 
-def _squash(name: str) -> str:
-    return _PART_CUT.sub("", name.lower())
-
-
 def _listed(names: Iterable[str]) -> str:
     shown = sorted(names)
     more = f" and {len(shown) - _LISTED} more" if len(shown) > _LISTED else ""
@@ -100,7 +96,7 @@ def _numeral_names(spec: DomainSpec, text: str) -> frozenset[str]:
     numbers = [int(n) for n in _NUMBER.findall(text) if len(n) <= _MAX_NUMBER_DIGITS]
     if not patterns or not numbers:
         return frozenset()
-    top = min(max(numbers), _MAX_NUMERAL)
+    top = min(max(numbers), MAX_OBJECTS)  # more than Level 1 would accept
     return frozenset(p.format(k) for p in patterns for k in range(top + 1))
 
 
@@ -121,9 +117,9 @@ def ground_extraction(
     for original, safe in (renamed or {}).items():
         written.setdefault(safe, set()).add(original)
     domain_words = {
-        **{_squash(n): "type" for n in spec.model.types if n != "object"},
-        **{_squash(n): "action" for n in spec.model.actions},
-        **{_squash(n): "predicate" for n in spec.model.predicates},
+        **{squash(n): "type" for n in spec.model.types if n != "object"},
+        **{squash(n): "action" for n in spec.model.actions},
+        **{squash(n): "predicate" for n in spec.model.predicates},
     }
     observed = {normalise(n) for n in source.observed}
     found: list[Diagnostic] = []
@@ -131,7 +127,7 @@ def ground_extraction(
     for decl in extraction.objects:
         name = decl.name
         spellings = {name, *written.get(name, ())}
-        word = domain_words.get(_squash(name))
+        word = domain_words.get(squash(name))
         if word is not None and not any(text.names_exactly(s) for s in spellings):
             found.append(_d(
                 "object_named_like_domain_word",
@@ -157,22 +153,22 @@ def _coverage(
     constants: set[str],
 ) -> list[Diagnostic]:
     """Report object names the text mentions that the extraction leaves out."""
-    have = {_squash(o.name) for o in extraction.objects} | {_squash(c) for c in constants}
+    have = {squash(o.name) for o in extraction.objects} | {squash(c) for c in constants}
     shapes = _name_shapes(spec)
     in_goal: dict[str, None] = {}
     in_init: dict[str, None] = {}
-    stated = {_squash(n): n for n in given}
+    stated = {squash(n): n for n in given}
     for sentence in read_sentences(source.text):
         lower = sentence.text.lower()
         tokens = {t for t in _TOKEN.findall(lower) if shapes is not None and shapes.fullmatch(t)}
         words = _Text(sentence.text)
         tokens.update(n for n in given if words.names(n))
         for token in tokens:
-            if _squash(token) in have:
+            if squash(token) in have:
                 continue
-            (in_goal if sentence.goal else in_init).setdefault(stated.get(_squash(token), token))
+            (in_goal if sentence.goal else in_init).setdefault(stated.get(squash(token), token))
     for name in given:
-        if _squash(name) not in have and name not in in_goal:
+        if squash(name) not in have and name not in in_goal:
             in_init.setdefault(name)
     found: list[Diagnostic] = []
     if in_goal:

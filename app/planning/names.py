@@ -32,6 +32,12 @@ def normalise(name: str) -> str:
     return re.sub(r"\s+", "_", name.strip()).lower()
 
 
+def squash(name: str) -> str:
+    """Lower-case ``name`` and drop its spaces, ``_`` and ``-``: the key under which spellings
+    that differ only in separators meet ("at-robby", "At_Robby", "atrobby")."""
+    return re.sub(r"[\s_-]+", "", name.lower())
+
+
 def make_safe(name: str) -> str:
     """Rewrite ``name`` into a PDDL-safe identifier (deterministic; may collide, see ``SafeNamer``)."""
     text = unicodedata.normalize("NFKD", normalise(name)).encode("ascii", "ignore").decode()
