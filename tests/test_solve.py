@@ -278,6 +278,25 @@ def test_memout_is_reported_and_leaves_nothing(
     assert f"the {component}" in result.message and f"{memory_mb} MB" in result.message
 
 
+@pytest.mark.parametrize(
+    "stderr",
+    [
+        "Traceback (most recent call last):\nMemoryError\n",
+        # How an interpreter dies when an mmap fails during its imports (seen on CI).
+        "OSError: [Errno 12] Cannot allocate memory: '/usr/lib/python3.11/importlib'\n",
+    ],
+    ids=["MemoryError", "ENOMEM"],
+)
+def test_an_interpreter_that_cannot_start_under_the_limit_is_a_memout(stderr: str) -> None:
+    run = solve_module._Run(solve_module._Stop.EXITED, 1, 0.05, "", stderr)
+    verdict = solve_module._translate_verdict(run, SolverLimits(memory_limit_mb=8))
+    assert verdict is not None and verdict.outcome is Outcome.MEMOUT
+    # Any other exit-1 failure of the translator stays an error.
+    other = solve_module._Run(solve_module._Stop.EXITED, 1, 0.05, "", "OSError: [Errno 2] gone\n")
+    verdict = solve_module._translate_verdict(other, SolverLimits(memory_limit_mb=8))
+    assert verdict is not None and verdict.outcome is Outcome.ERROR
+
+
 def _search_pid(spawned: Spawned, timeout_s: float) -> int:
     # The second child is the search; wait until its launcher has exec'd the binary.
     end = time.monotonic() + timeout_s

@@ -106,6 +106,7 @@ except (OSError, MemoryError) as err:
     os._exit({_SEARCH_OUT_OF_MEMORY} if out_of_memory else {_DRIVER_CRITICAL_ERROR})
 """
 
+_PYTHON_OUT_OF_MEMORY = ("MemoryError", "[Errno 12] Cannot allocate memory")
 _COST_LINE = re.compile(r"^;\s*cost\s*=\s*(\d+)", re.MULTILINE)
 _VERSION_LINE = re.compile(r"""__version__\s*=\s*["']([^"']+)["']""")
 
@@ -423,9 +424,10 @@ def _parse_plan(text: str) -> tuple[tuple[str, ...], int | None]:
 
 
 def _is_python_memory_error(run: _Run) -> bool:
-    # An interpreter that cannot even start under the limit dies with exit code 1 and a
-    # MemoryError traceback, before Fast Downward's own handler is in place.
-    return run.exit_code == 1 and "MemoryError" in run.stderr
+    # An interpreter that cannot even start under the limit dies with exit code 1 before Fast
+    # Downward's own handler is in place: a MemoryError, or an OSError ENOMEM from a failed mmap
+    # during imports (seen on CI: "[Errno 12] Cannot allocate memory: '.../importlib'").
+    return run.exit_code == 1 and any(sign in run.stderr for sign in _PYTHON_OUT_OF_MEMORY)
 
 
 @dataclass(frozen=True)
