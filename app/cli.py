@@ -12,11 +12,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from app.config import AuthMode, Settings
-from app.planning.domain_library import DomainLibrary, load_library
-from app.planning.domain_spec import DomainSpec
-from app.planning.errors import PlanningError
-from app.planning.solve import SolverLimits, available_configs, solve
-from app.planning.validate import validate_texts
+from app.planning.domains.library import DomainLibrary, load_library
+from app.planning.domains.spec import DomainSpec
+from app.planning.downward.solve import SolverLimits, available_configs, solve
+from app.planning.model.errors import PlanningError
+from app.planning.validate.validator import validate_texts
 from app.problem_input import UnknownDomainError, prepare
 
 if TYPE_CHECKING:

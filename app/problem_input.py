@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from app.planning.diagnostics import Diagnostic, Severity
-from app.planning.domain_spec import DEFAULT_CONFIG, DomainSpec
-from app.planning.errors import DomainMismatchError, PlanningError
-from app.planning.pddl import (
+from app.planning.domains.spec import DEFAULT_CONFIG, DomainSpec
+from app.planning.model.diagnostics import Diagnostic, Severity
+from app.planning.model.errors import DomainMismatchError, PlanningError
+from app.planning.model.pddl import (
     parse_domain,
     parse_task,
     problem_domain_name,

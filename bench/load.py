@@ -17,7 +17,7 @@ the load stops; the jobs table's row count is compared with the ids the clients 
 service's own overhead: end-to-end time minus the planner time the response reports (and, for
 ``/v1/plans``, minus the LLM delay). Above the planner slots (the cores) a request also waits
 for a slot, which shows up as overhead: measure overhead at ``--concurrency 2``, throughput
-higher. For comparison, ``app.planning.solve.solve`` alone on the same problems from 2 threads.
+higher. For comparison, ``app.planning.downward.solve.solve`` alone on the same problems from 2 threads.
 The clients time their requests with the lean HTTP/1.1 client of ``lean_http.py`` (each with a
 keep-alive connection of its own), so that the overhead is the service's and not the client
 library's; ``--http-client httpx`` measures through httpx instead.
@@ -61,12 +61,12 @@ from app.config import BUILTIN_DOMAINS_DIR  # noqa: E402  (after the path insert
 from app.llm.client import LLMClient, LLMConfig  # noqa: E402
 from app.pipeline.prompts import extraction_messages  # noqa: E402
 from app.planning.check import check_extraction  # noqa: E402
-from app.planning.domain_spec import load_domain_dir  # noqa: E402
-from app.planning.extraction import Extraction  # noqa: E402
+from app.planning.domains.schema import extraction_schema  # noqa: E402
+from app.planning.domains.spec import load_domain_dir  # noqa: E402
+from app.planning.downward.solve import Outcome, SolverLimits, solve  # noqa: E402
 from app.planning.mapper import to_problem_pddl  # noqa: E402
-from app.planning.pddl import parse_task  # noqa: E402
-from app.planning.schema import extraction_schema  # noqa: E402
-from app.planning.solve import Outcome, SolverLimits, solve  # noqa: E402
+from app.planning.model.extraction import Extraction  # noqa: E402
+from app.planning.model.pddl import parse_task  # noqa: E402
 from app.problem_input import prepare  # noqa: E402
 
 BENCH = ROOT.parent / "shared" / "bench"

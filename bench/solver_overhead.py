@@ -1,4 +1,4 @@
-"""Measure ``app.planning.solve`` against Fast Downward's own driver on the same small problems.
+"""Measure ``app.planning.downward.solve`` against Fast Downward's own driver on the same small problems.
 
 Both run lama-first on each problem of each suite, alternating which goes first, ``--repeat``
 times, on this machine in this one run. ``solve`` is timed as the service calls it (texts in,
@@ -23,7 +23,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from app.planning.solve import Outcome, planner_paths, planner_version, solve
+from app.planning.downward.solve import Outcome, planner_paths, planner_version, solve
 
 # The shared benchmark data sits next to the checkout (see ../shared/bench/README.md).
 BENCH = Path(__file__).resolve().parents[2] / "shared" / "bench"

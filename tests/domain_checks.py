@@ -11,7 +11,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from app.planning.domain_spec import DomainSpec, load_domain_dir
+from app.planning.domains.spec import DomainSpec, load_domain_dir
 
 ROOT = Path(__file__).resolve().parents[1]
 SOLVE_LIMIT_S = 30

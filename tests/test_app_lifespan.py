@@ -8,7 +8,7 @@ from pathlib import Path
 from app.config import Settings
 from app.db.migrate import upgrade_to_head
 from app.main import create_app
-from app.planning.domain_library import load_library
+from app.planning.domains.library import load_library
 
 DOMAINS = Path(__file__).resolve().parents[1] / "domains"
 

@@ -37,7 +37,7 @@ from app.api.deps import AuthConfigError
 from app.api.keycache import KEY_CACHE_TTL_S
 from app.config import AuthMode, Settings
 from app.main import create_app
-from app.planning.domain_library import load_library
+from app.planning.domains.library import load_library
 
 # Three servers start in the module's first test, on a machine other tests share.
 pytestmark = pytest.mark.timeout(300)

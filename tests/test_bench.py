@@ -13,9 +13,9 @@ import pytest
 from fake_llm import FakeLLM, Reply
 
 from app.cli import main
-from app.planning.extraction import Extraction
-from app.planning.pddl import parse_domain, parse_task, rename_problem_domain
-from app.planning.solve import SolverLimits, solve
+from app.planning.downward.solve import SolverLimits, solve
+from app.planning.model.extraction import Extraction
+from app.planning.model.pddl import parse_domain, parse_task, rename_problem_domain
 
 fake_llm = fake_llm_server.fake_llm
 

@@ -17,8 +17,8 @@ from fake_llm import FakeLLM, Reply
 
 from app.bench.slow_db import SLOW_DB_NAME
 from app.cli import main
-from app.planning.extraction import Extraction
-from app.planning.pddl import parse_domain, parse_task, rename_problem_domain
+from app.planning.model.extraction import Extraction
+from app.planning.model.pddl import parse_domain, parse_task, rename_problem_domain
 
 fake_llm = fake_llm_server.fake_llm
 

@@ -15,8 +15,8 @@ import pytest
 from app.bench.outcome import INVALID_ON_GROUND_TRUTH, SOLVED, TaskOutcome
 from app.bench.scores import ExtractionScores, SetScore, score_extraction, total
 from app.cli import main
-from app.planning.extraction import Extraction, Fact, ObjectDecl
-from app.planning.pddl import ProblemModel, parse_task
+from app.planning.model.extraction import Extraction, Fact, ObjectDecl
+from app.planning.model.pddl import ProblemModel, parse_task
 
 DOMAIN = """
 (define (domain tiny)

@@ -7,13 +7,13 @@ from pathlib import Path
 import pytest
 
 from app.planning.check import check_extraction, glued
-from app.planning.diagnostics import Severity
-from app.planning.errors import ExtractionFormatError
-from app.planning.extraction import Extraction, Fact, ObjectDecl
+from app.planning.domains.schema import extraction_schema, schema_text
 from app.planning.mapper import to_problem_pddl
-from app.planning.names import is_safe, make_safe
-from app.planning.pddl import parse_domain, parse_task
-from app.planning.schema import extraction_schema, schema_text
+from app.planning.model.diagnostics import Severity
+from app.planning.model.errors import ExtractionFormatError
+from app.planning.model.extraction import Extraction, Fact, ObjectDecl
+from app.planning.model.names import is_safe, make_safe
+from app.planning.model.pddl import parse_domain, parse_task
 
 BENCH = Path(__file__).resolve().parents[2] / "shared" / "bench"
 

@@ -23,7 +23,7 @@ from app.db.enums import AttemptOutcome, FailureReason, JobStatus, System
 from app.db.errors import DomainExistsError, IdempotencyKeyTakenError, JobNotFoundError
 from app.db.models import ApiKey, Attempt, Base, Job
 from app.db.session import is_sqlite, make_engine, make_sessionmaker
-from app.planning.diagnostics import Diagnostic, Severity
+from app.planning.model.diagnostics import Diagnostic, Severity
 
 T0 = datetime(2026, 1, 2, 3, 4, 5, 678901, tzinfo=UTC)
 

@@ -9,14 +9,14 @@ from pathlib import Path
 
 import pytest
 
-from app.planning.diagnose import (
+from app.planning.diagnose.unsolvable import (
     MAX_DIAGNOSTICS,
     diagnose_unsolved,
     invariant_groups,
     relaxed_reachable_atoms,
 )
-from app.planning.diagnostics import Diagnostic, Severity
-from app.planning.pddl import Atom, ParsedTask, parse_task
+from app.planning.model.diagnostics import Diagnostic, Severity
+from app.planning.model.pddl import Atom, ParsedTask, parse_task
 
 BENCH = Path(__file__).resolve().parents[2] / "shared" / "bench"
 SUITES = ("llmp/blocksworld", "llmp/grippers", "llmp/storage", "visitall", "delta/pc")

@@ -51,8 +51,8 @@ def test_solve_planner_stops_when_the_client_hangs_up(server: tuple[Server, str]
 def test_plans_fast_path_stops_and_the_job_is_cancelled(server: tuple[Server, str]) -> None:
     srv, mark = server
     tiles = HARD.read_text()
-    from app.planning.extraction import Extraction
-    from app.planning.pddl import parse_task, rename_problem_domain
+    from app.planning.model.extraction import Extraction
+    from app.planning.model.pddl import parse_task, rename_problem_domain
 
     domain = (Path(__file__).resolve().parents[1] / "domains" / "floortile" / "domain.pddl")
     task = parse_task(domain.read_text(), rename_problem_domain(tiles, "floortile"))

@@ -10,10 +10,10 @@ from __future__ import annotations
 import pytest
 from domain_checks import ROOT, builtin_domain, solve
 
-from app.planning.glossary import template_slots
+from app.planning.domains.glossary import template_slots
 from app.planning.mapper import to_problem_pddl
-from app.planning.pddl import DomainModel, parse_domain, parse_task, rename_problem_domain
-from app.planning.validate import validate_texts
+from app.planning.model.pddl import DomainModel, parse_domain, parse_task, rename_problem_domain
+from app.planning.validate.validator import validate_texts
 
 BENCH = ROOT.parent / "shared" / "bench"
 SUITES = {

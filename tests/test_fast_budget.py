@@ -38,8 +38,8 @@ from app.bench.suite import load_suite
 from app.config import BUILTIN_DOMAINS_DIR, FAST_LEASE_MARGIN_S, Settings
 from app.llm.tokens import COMPLETION_BASE_TOKENS, completion_token_bound, estimate_tokens
 from app.pipeline.observation import read_observation
-from app.planning.domain_library import load_library
-from app.planning.schema import extraction_schema
+from app.planning.domains.library import load_library
+from app.planning.domains.schema import extraction_schema
 
 STALL_S = 30.0
 """Far past every timeout here: the fast model never answers in time."""

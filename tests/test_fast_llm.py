@@ -31,12 +31,12 @@ from app.pipeline.fast import FastContext, run_fast
 from app.pipeline.observation import read_observation
 from app.pipeline.prompts import short_form
 from app.pipeline.records import Attempt, FailureReason
-from app.planning.domain_library import DomainLibrary, load_library
-from app.planning.domain_spec import DomainSpec
-from app.planning.extraction import Extraction
-from app.planning.pddl import parse_task
-from app.planning.schema import schema_text
-from app.planning.solve import SolverLimits
+from app.planning.domains.library import DomainLibrary, load_library
+from app.planning.domains.schema import schema_text
+from app.planning.domains.spec import DomainSpec
+from app.planning.downward.solve import SolverLimits
+from app.planning.model.extraction import Extraction
+from app.planning.model.pddl import parse_task
 
 fake_llm = fake_llm_server.fake_llm
 

@@ -32,10 +32,10 @@ from app.llm.records import LLMCallRecord
 from app.pipeline.evaluate import PlannerBudget, evaluate_extraction
 from app.pipeline.records import Attempt, FailureReason, System
 from app.pipeline.store import settle_fast, settle_fast_attempt
-from app.planning.diagnostics import Diagnostic, Severity
-from app.planning.domain_spec import load_domain_dir
+from app.planning.domains.spec import load_domain_dir
+from app.planning.downward.solve import SolverLimits
 from app.planning.grounding import TaskSource
-from app.planning.solve import SolverLimits
+from app.planning.model.diagnostics import Diagnostic, Severity
 
 OWNER = "api-test"
 

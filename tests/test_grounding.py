@@ -15,14 +15,14 @@ from app.pipeline.fast import FastContext, run_fast
 from app.pipeline.observation import read_observation, task_source
 from app.pipeline.records import Attempt, FailureReason, System
 from app.planning.check import check_extraction
-from app.planning.diagnostics import Diagnostic, Severity
-from app.planning.domain_library import load_library
-from app.planning.domain_spec import DomainSpec
-from app.planning.extraction import Extraction
+from app.planning.domains.library import load_library
+from app.planning.domains.spec import DomainSpec
+from app.planning.downward.solve import SolverLimits
 from app.planning.grounding import TaskSource, ground_extraction
-from app.planning.pddl import parse_task
+from app.planning.model.diagnostics import Diagnostic, Severity
+from app.planning.model.extraction import Extraction
+from app.planning.model.pddl import parse_task
 from app.planning.render import GOAL_ALREADY_HOLDS
-from app.planning.solve import SolverLimits
 
 BENCH = Path(__file__).resolve().parents[2] / "shared" / "bench"
 SUITES = sorted(p for p in [*BENCH.glob("llmp/*"), BENCH / "visitall", *BENCH.glob("delta/*")]

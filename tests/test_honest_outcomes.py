@@ -48,10 +48,10 @@ from app.pipeline.records import System as AttemptSystem
 from app.pipeline.slow import SlowContext, run_slow_job
 from app.pipeline.store import store_attempt
 from app.planning.check import check_extraction
-from app.planning.diagnostics import Diagnostic, Severity
-from app.planning.domain_library import DomainLibrary
-from app.planning.domain_spec import DomainSpec, load_domain_dir
-from app.planning.solve import SolverLimits
+from app.planning.domains.library import DomainLibrary
+from app.planning.domains.spec import DomainSpec, load_domain_dir
+from app.planning.downward.solve import SolverLimits
+from app.planning.model.diagnostics import Diagnostic, Severity
 
 NO_GOAL_TASK = ("You have 2 blocks. b1 is on the table. b2 is on top of b1. b2 is clear. "
                 "Your arm is empty.")

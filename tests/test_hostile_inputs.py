@@ -33,8 +33,8 @@ from test_api_support import (
     wait_up,
 )
 
-from app.planning.names import SAFE_NAME
-from app.planning.pddl import parse_task
+from app.planning.model.names import SAFE_NAME
+from app.planning.model.pddl import parse_task
 
 MAX_TASK_CHARS = 2_000
 MAX_BODY_BYTES = 1_200_000

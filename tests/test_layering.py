@@ -22,10 +22,10 @@ def _imports(path: Path) -> set[str]:
 
 
 def test_planning_core_imports_nothing_forbidden() -> None:
-    files = sorted(CORE.glob("*.py"))
+    files = sorted(CORE.rglob("*.py"))
     assert len(files) >= 8
     offenders = {
-        f"{path.name}: {name}"
+        f"{path.relative_to(CORE)}: {name}"
         for path in files
         for name in _imports(path)
         if any(name == bad or name.startswith(bad + ".") for bad in FORBIDDEN)

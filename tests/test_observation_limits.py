@@ -25,9 +25,9 @@ from conftest import ROOT
 from test_api_support import P02_TASK, assert_problem, serve_sqlite, url_client
 
 from app.config import BUILTIN_DOMAINS_DIR
-from app.planning.domain_library import DomainLibrary, load_library
-from app.planning.domain_spec import DomainSpec
-from app.planning.rules_extractor import MAX_COUNTED_OBJECTS, extract_with_rules
+from app.planning.domains.library import DomainLibrary, load_library
+from app.planning.domains.spec import DomainSpec
+from app.planning.rules.extractor import MAX_COUNTED_OBJECTS, extract_with_rules
 
 MAX_TEXT = 120_000
 MAX_STRUCTURED = 5_000

@@ -35,7 +35,7 @@ from test_slow_harness import (
 )
 from test_solve import GROUNDING_DOMAIN, GROUNDING_PROBLEM
 
-from app.planning.process_guard import sweep_stale_work_dirs
+from app.planning.downward.process_guard import sweep_stale_work_dirs
 
 ORPHAN_GRACE_S = 3.0
 """How long after the SIGKILL no planner may be left."""
@@ -195,7 +195,7 @@ def mark() -> Iterator[str]:
 SOLVER = """
 import asyncio, sys
 from pathlib import Path
-from app.planning.solve import SolverLimits, solve
+from app.planning.downward.solve import SolverLimits, solve
 domain, problem = (Path(name).read_text() for name in sys.argv[1:3])
 limits = SolverLimits(time_limit_s=120, memory_limit_mb=512)
 asyncio.run(asyncio.to_thread(solve, domain, problem, limits=limits))  # as the service runs it

@@ -37,8 +37,8 @@ from app.llm.client import LLMClient, LLMConfig
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import FastContext, NoPlannerSlotError, PlannerSlots, run_fast
 from app.pipeline.records import FailureReason
-from app.planning.domain_library import load_library
-from app.planning.solve import SolverLimits
+from app.planning.domains.library import load_library
+from app.planning.downward.solve import SolverLimits
 
 HARD_PROBLEM = (BENCH / "llmp" / "floortile" / "p04.pddl").read_text()
 HOLD_S = 12

@@ -17,11 +17,11 @@ from pathlib import Path
 
 import pytest
 
-from app.planning.diagnostics import Severity
-from app.planning.domain_spec import DomainSpec, load_domain, load_domain_dir
-from app.planning.extraction import Extraction, Fact, ObjectDecl
-from app.planning.pddl import parse_task, rename_problem_domain
-from app.planning.rules_extractor import RulesResult, extract_with_rules
+from app.planning.domains.spec import DomainSpec, load_domain, load_domain_dir
+from app.planning.model.diagnostics import Severity
+from app.planning.model.extraction import Extraction, Fact, ObjectDecl
+from app.planning.model.pddl import parse_task, rename_problem_domain
+from app.planning.rules.extractor import RulesResult, extract_with_rules
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT.parent / "shared" / "bench"

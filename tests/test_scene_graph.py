@@ -2,7 +2,7 @@
 
 Our PDDL is written from scratch; these tests hold it to DELTA's vocabulary (names, arities,
 argument types), check that DELTA's ground truths load against it once their ``(:domain)`` is
-renamed, and that the scene graph of each task, converted by ``app.planning.scene_graph`` with
+renamed, and that the scene graph of each task, converted by ``app.planning.observe.scene_graph`` with
 the domain's own ``scene_graph`` spec and joined with the ground truth's goal, solves with the
 domain's planner config at DELTA's optimal cost, by a plan that is valid on DELTA's own domain
 and ground-truth problem.
@@ -17,20 +17,20 @@ from typing import Any
 
 import pytest
 
-from app.planning.domain_spec import DomainSpec, load_domain_dir
-from app.planning.extraction import Extraction, Fact
+from app.planning.domains.spec import DomainSpec, load_domain_dir
+from app.planning.downward.configs import get_config
+from app.planning.downward.solve import Outcome, SolverLimits, solve
 from app.planning.mapper import to_problem_pddl
-from app.planning.pddl import ParsedTask, parse_domain, parse_task, rename_problem_domain
-from app.planning.planner_configs import get_config
-from app.planning.scene_graph import (
+from app.planning.model.extraction import Extraction, Fact
+from app.planning.model.pddl import ParsedTask, parse_domain, parse_task, rename_problem_domain
+from app.planning.observe.scene_graph import (
     SceneGraphError,
     is_scene_graph,
     parse_spec,
     scene_graph_facts,
     spec_predicates,
 )
-from app.planning.solve import Outcome, SolverLimits, solve
-from app.planning.validate import validate_texts
+from app.planning.validate.validator import validate_texts
 
 ROOT = Path(__file__).resolve().parents[1]
 DELTA = ROOT.parent / "shared" / "bench" / "delta"

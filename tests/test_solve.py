@@ -22,11 +22,10 @@ from typing import Any
 import pytest
 from test_slow_harness import wait_for
 
-from app.planning import solve as solve_module
-from app.planning.errors import PlannerUnavailableError, PlanningError
-from app.planning.planner_configs import UnknownPlannerConfigError
-from app.planning.process_guard import sweep_stale_work_dirs
-from app.planning.solve import (
+from app.planning.downward import solve as solve_module
+from app.planning.downward.configs import UnknownPlannerConfigError
+from app.planning.downward.process_guard import sweep_stale_work_dirs
+from app.planning.downward.solve import (
     OUTPUT_TAIL_BYTES,
     Outcome,
     SolverLimits,
@@ -35,7 +34,8 @@ from app.planning.solve import (
     planner_version,
     solve,
 )
-from app.planning.validate import validate_texts
+from app.planning.model.errors import PlannerUnavailableError, PlanningError
+from app.planning.validate.validator import validate_texts
 
 BENCH = Path(__file__).resolve().parents[2] / "shared" / "bench"
 LLMP = BENCH / "llmp"

@@ -7,8 +7,8 @@ from collections.abc import Callable
 
 import pytest
 
-from app.planning.pddl import PARSED_DOMAINS, parse_domain
-from app.planning.text_cache import TextCache
+from app.planning.model.pddl import PARSED_DOMAINS, parse_domain
+from app.planning.model.text_cache import TextCache
 
 
 def _counting() -> tuple[list[str], TextCache[str]]:

@@ -19,9 +19,9 @@ from pathlib import Path
 
 import pytest
 
-from app.planning.errors import PDDLParseError, PlanSyntaxError
-from app.planning.pddl import ParsedTask, parse_task
-from app.planning.validate import (
+from app.planning.model.errors import PDDLParseError, PlanSyntaxError
+from app.planning.model.pddl import ParsedTask, parse_task
+from app.planning.validate.validator import (
     Execution,
     PlanStep,
     State,

@@ -24,9 +24,9 @@ from test_slow_harness import Service, attempts, repair_answer, running_service,
 
 from app.config import BUILTIN_DOMAINS_DIR
 from app.planning.check import check_extraction
-from app.planning.domain_spec import load_domain_dir
+from app.planning.domains.spec import load_domain_dir
 from app.planning.mapper import to_problem_pddl
-from app.planning.validate import validate_texts
+from app.planning.validate.validator import validate_texts
 
 TASK = ("You have 4 blocks. b1 is on the table. b2 is on top of b1. b3 is on the table. "
         "b4 is on top of b3. b2 is clear. b4 is clear. Your arm is empty. "

@@ -170,8 +170,8 @@ async def test_a_worker_that_loses_its_lease_mid_round_stores_nothing(
     from app.pipeline.fast import FastContext, run_fast
     from app.pipeline.slow import SlowContext, run_slow_job
     from app.pipeline.store import store_attempt
-    from app.planning.domain_library import load_library
-    from app.planning.solve import SolverLimits
+    from app.planning.domains.library import load_library
+    from app.planning.downward.solve import SolverLimits
 
     database = tmp_path / "lease.db"
     url = f"sqlite+aiosqlite:///{database}"

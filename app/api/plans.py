@@ -29,8 +29,8 @@ from app.pipeline.fast import NoPlannerSlotError, run_fast
 from app.pipeline.policy import FailedAttempt, NoRepair, next_repair
 from app.pipeline.records import Attempt, FailureReason
 from app.pipeline.store import settle_fast
-from app.planning.domain_spec import DomainSpec
-from app.planning.solve import SolverLimits
+from app.planning.domains.spec import DomainSpec
+from app.planning.downward.solve import SolverLimits
 from app.problem_input import UnknownDomainError
 from app.resources import Resources
 

@@ -26,8 +26,8 @@ from app.pipeline.jobs import handle_slow_job
 from app.pipeline.records import Attempt
 from app.pipeline.slow import SlowContext
 from app.pipeline.store import store_attempt
-from app.planning.domain_spec import DomainSpec
-from app.planning.extraction import Extraction
+from app.planning.domains.spec import DomainSpec
+from app.planning.model.extraction import Extraction
 
 FAST_OK = "ok"
 JOB_NOT_FINAL = "error"

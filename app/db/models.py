@@ -251,7 +251,7 @@ class LlmCall(Base):
 
 
 class DiagnosticRow(Base):
-    """One ``app.planning.diagnostics.Diagnostic`` as stored (the name avoids the clash)."""
+    """One ``app.planning.model.diagnostics.Diagnostic`` as stored (the name avoids the clash)."""
 
     __tablename__ = "diagnostics"
 

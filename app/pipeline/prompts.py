@@ -10,10 +10,10 @@ import json
 from collections.abc import Sequence
 from typing import Any
 
-from app.planning.diagnostics import Diagnostic
-from app.planning.domain_spec import DomainSpec
-from app.planning.extraction import Extraction, Fact
-from app.planning.schema import schema_text
+from app.planning.domains.schema import schema_text
+from app.planning.domains.spec import DomainSpec
+from app.planning.model.diagnostics import Diagnostic
+from app.planning.model.extraction import Extraction, Fact
 
 Message = dict[str, str]
 

@@ -9,10 +9,10 @@ from typing import Any
 
 from app.llm.client import LLMCallRecord
 from app.outcomes import FailureReason, System
-from app.planning.diagnostics import Diagnostic
-from app.planning.extraction import Extraction
-from app.planning.solve import SolveResult
-from app.planning.validate import ValidationResult
+from app.planning.downward.solve import SolveResult
+from app.planning.model.diagnostics import Diagnostic
+from app.planning.model.extraction import Extraction
+from app.planning.validate.validator import ValidationResult
 
 __all__ = ["Attempt", "FailureReason", "System"]
 

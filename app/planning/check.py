@@ -13,11 +13,11 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from app.planning.diagnostics import Diagnostic, Severity
-from app.planning.errors import ExtractionFormatError
-from app.planning.extraction import Extraction, Fact, ObjectDecl
-from app.planning.names import SafeNamer, normalise, squash
-from app.planning.pddl import ArgTypes, DomainModel
+from app.planning.model.diagnostics import Diagnostic, Severity
+from app.planning.model.errors import ExtractionFormatError
+from app.planning.model.extraction import Extraction, Fact, ObjectDecl
+from app.planning.model.names import SafeNamer, normalise, squash
+from app.planning.model.pddl import ArgTypes, DomainModel
 
 MAX_OBJECTS = 500
 MAX_FACTS = 5000

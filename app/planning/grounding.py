@@ -22,12 +22,12 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 from app.planning.check import MAX_OBJECTS
-from app.planning.diagnostics import Diagnostic, Severity
-from app.planning.domain_spec import DomainSpec
-from app.planning.extraction import Extraction
-from app.planning.names import normalise, squash
-from app.planning.rules_extractor import text_names
-from app.planning.text_split import read_sentences
+from app.planning.domains.spec import DomainSpec
+from app.planning.model.diagnostics import Diagnostic, Severity
+from app.planning.model.extraction import Extraction
+from app.planning.model.names import normalise, squash
+from app.planning.rules.extractor import text_names
+from app.planning.rules.sentences import read_sentences
 
 _WORD = re.compile(r"[^\W_]+")
 _TOKEN = re.compile(r"[a-z][a-z0-9_\-]*[a-z0-9]|[a-z]")

@@ -7,10 +7,10 @@ the mapper refuses anything else rather than write text that could parse differe
 
 from __future__ import annotations
 
-from app.planning.errors import ExtractionFormatError
-from app.planning.extraction import Extraction, Fact
-from app.planning.names import is_safe
-from app.planning.pddl import DomainModel
+from app.planning.model.errors import ExtractionFormatError
+from app.planning.model.extraction import Extraction, Fact
+from app.planning.model.names import is_safe
+from app.planning.model.pddl import DomainModel
 
 DEFAULT_PROBLEM_NAME = "task"
 

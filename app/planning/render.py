@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 
-from app.planning.glossary import Glossary, fill
+from app.planning.domains.glossary import Glossary, fill
 
 _ATOM = re.compile(r"^\(\s*(not\s*\(\s*)?([^\s()]+)((?:\s+[^\s()]+)*)\s*\)?\s*\)$")
 _COPULA = re.compile(r"\b(is|are|has|have|can|was|were)\b")

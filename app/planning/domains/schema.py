@@ -1,0 +1,114 @@
+"""The extraction's JSON Schema for one domain, and a compact text rendering for prompts.
+
+The schema bounds every list (``maxItems``) so that a constrained decoder cannot loop forever,
+and enumerates the domain's types and predicates with their arities.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from app.planning.domains.glossary import Glossary, fill
+from app.planning.model.names import SAFE_NAME
+from app.planning.model.pddl import DomainModel
+
+MAX_SCHEMA_OBJECTS = 300
+MAX_SCHEMA_FACTS = 1500
+NAME_MAX_LENGTH = 64
+
+
+def _fact_schema(model: DomainModel, *, allow_negated: bool) -> dict[str, Any]:
+    variants: list[dict[str, Any]] = []
+    for name in sorted(model.predicates):
+        arity = model.predicates[name].arity
+        properties: dict[str, Any] = {
+            "predicate": {"type": "string", "const": name},
+            "args": {
+                "type": "array",
+                "items": {"type": "string", "maxLength": NAME_MAX_LENGTH},
+                "minItems": arity,
+                "maxItems": arity,
+            },
+        }
+        if allow_negated:
+            properties["negated"] = {"type": "boolean"}
+        variants.append(
+            {
+                "type": "object",
+                "properties": properties,
+                "required": ["predicate", "args"],
+                "additionalProperties": False,
+            }
+        )
+    return {"anyOf": variants}
+
+
+def extraction_schema(model: DomainModel) -> dict[str, Any]:
+    """Return the JSON Schema (draft 2020-12) of an extraction for ``model``."""
+    types = sorted(t for t in model.types if t != "object") or ["object"]
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": f"Extraction for domain {model.name}",
+        "type": "object",
+        "properties": {
+            "objects": {
+                "type": "array",
+                "maxItems": MAX_SCHEMA_OBJECTS,
+                "items": {
+                    "type": "object",
+                    "properties": {
+                        "name": {
+                            "type": "string",
+                            "pattern": SAFE_NAME.pattern,
+                            "maxLength": NAME_MAX_LENGTH,
+                        },
+                        "type": {"type": "string", "enum": types},
+                    },
+                    "required": ["name", "type"],
+                    "additionalProperties": False,
+                },
+            },
+            "init": {
+                "type": "array",
+                "maxItems": MAX_SCHEMA_FACTS,
+                "items": _fact_schema(model, allow_negated=False),
+            },
+            "goal": {
+                "type": "array",
+                "maxItems": MAX_SCHEMA_FACTS,
+                "items": _fact_schema(model, allow_negated=True),
+            },
+        },
+        "required": ["objects", "init", "goal"],
+        "additionalProperties": False,
+    }
+
+
+def _arg_list(model: DomainModel, name: str) -> str:
+    sig = model.predicates[name]
+    return ", ".join("|".join(t) for t in sig.arg_types)
+
+
+def schema_text(model: DomainModel, glossary: Glossary | None = None) -> str:
+    """Render the domain's vocabulary compactly: one line per type, constant and predicate."""
+    lines: list[str] = []
+    types = sorted(t for t in model.types if t != "object")
+    if types:
+        lines.append("Types:")
+        for t in types:
+            parent = model.types.get(t)
+            meaning = glossary.types[t].meaning if glossary and t in glossary.types else ""
+            sub = f" (a kind of {parent})" if parent and parent != "object" else ""
+            lines.append(f"- {t}{sub}: {meaning}".rstrip(": "))
+    if model.constants:
+        lines.append("Constants (already declared; never list them as objects):")
+        for c in sorted(model.constants):
+            meaning = glossary.constants.get(c, "") if glossary else ""
+            lines.append(f"- {c} - {model.constants[c]}" + (f": {meaning}" if meaning else ""))
+    lines.append("Predicates (name(argument types): meaning):")
+    for name in sorted(model.predicates):
+        sig = model.predicates[name]
+        gloss = glossary.predicates.get(name) if glossary else None
+        meaning = fill(gloss.meaning, [f"<{i}>" for i in range(sig.arity)]) if gloss else ""
+        lines.append(f"- {name}({_arg_list(model, name)})" + (f": {meaning}" if meaning else ""))
+    return "\n".join(lines)

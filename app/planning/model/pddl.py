@@ -1,0 +1,327 @@
+"""Parse PDDL with Fast Downward's own translator parser into our frozen models.
+
+The translator's objects are mutable and untyped; we keep them inside ``ParsedTask`` for the
+validator and the diagnostics, and expose frozen summaries (``DomainModel``, ``ProblemModel``)
+to everything else.
+"""
+
+from __future__ import annotations
+
+import io
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from fast_downward.translate import options as fd_options
+from fast_downward.translate import pddl as fd_pddl
+from fast_downward.translate.pddl_parser import lisp_parser
+from fast_downward.translate.pddl_parser import parsing_functions as fd_parsing
+from fast_downward.translate.pddl_parser.parse_error import ParseError
+
+from app.planning.model.errors import DomainMismatchError, PDDLParseError
+from app.planning.model.text_cache import TextCache
+
+# The translator reads a handful of global options while parsing (``keep_no_ops``); they must
+# exist before the first parse. Setting the defaults is idempotent and parse-only.
+if fd_options.options is None:
+    fd_options.set_options(["domain.pddl", "problem.pddl"])
+
+# Texts beyond this are refused before parsing: a recursive-descent parser on hostile input
+# would otherwise exhaust the stack or the memory of the service.
+MAX_PDDL_CHARS = 2_000_000
+MAX_NESTING = 200
+
+ArgTypes = tuple[str, ...]
+"""The types an argument may take: one type, or the members of an ``(either ...)``."""
+
+
+@dataclass(frozen=True)
+class PredicateSig:
+    name: str
+    arg_types: tuple[ArgTypes, ...]
+
+    @property
+    def arity(self) -> int:
+        return len(self.arg_types)
+
+
+@dataclass(frozen=True)
+class ActionSig:
+    name: str
+    parameters: tuple[tuple[str, ArgTypes], ...]
+
+    @property
+    def arity(self) -> int:
+        return len(self.parameters)
+
+
+@dataclass(frozen=True)
+class DomainModel:
+    """What the rest of the service needs to know about a domain."""
+
+    name: str
+    requirements: tuple[str, ...]
+    types: Mapping[str, str | None]
+    """Each declared type and its parent (``object`` has none)."""
+    constants: Mapping[str, str]
+    predicates: Mapping[str, PredicateSig]
+    actions: Mapping[str, ActionSig]
+    has_action_costs: bool
+    text: str = field(repr=False)
+
+    def ancestors(self, type_name: str) -> tuple[str, ...]:
+        """Return the type and all its supertypes, nearest first."""
+        chain: list[str] = []
+        current: str | None = type_name
+        while current is not None and current not in chain:
+            chain.append(current)
+            current = self.types.get(current)
+        if "object" not in chain:
+            chain.append("object")
+        return tuple(chain)
+
+    def is_subtype(self, type_name: str, allowed: ArgTypes) -> bool:
+        """Tell whether an object of ``type_name`` may fill an argument of ``allowed`` types."""
+        chain = self.ancestors(type_name)
+        return any(t in chain for t in allowed)
+
+
+@dataclass(frozen=True)
+class Atom:
+    predicate: str
+    args: tuple[str, ...]
+
+    def __str__(self) -> str:
+        return "(" + " ".join((self.predicate, *self.args)) + ")"
+
+
+@dataclass(frozen=True)
+class Literal:
+    atom: Atom
+    negated: bool = False
+
+    def __str__(self) -> str:
+        return f"(not {self.atom})" if self.negated else str(self.atom)
+
+
+@dataclass(frozen=True)
+class ProblemModel:
+    name: str
+    domain_name: str
+    objects: Mapping[str, str]
+    """Objects declared by the problem itself (not the domain's constants), name → type."""
+    init: tuple[Atom, ...]
+    goal: tuple[Literal, ...] | None
+    """The goal as a conjunction of literals, or None when it uses richer connectives."""
+    has_metric: bool
+
+
+@dataclass(frozen=True)
+class ParsedTask:
+    """A domain and problem parsed together, with the translator's task inside."""
+
+    domain: DomainModel
+    problem: ProblemModel
+    fd_task: Any = field(repr=False, compare=False)
+
+
+def _nesting_depth(text: str) -> int:
+    depth = best = 0
+    for ch in text:
+        if ch == "(":
+            depth += 1
+            best = max(best, depth)
+        elif ch == ")":
+            depth -= 1
+    return best
+
+
+def _lisp(text: str, what: str) -> list[Any]:
+    if len(text) > MAX_PDDL_CHARS:
+        raise PDDLParseError(f"{what} is {len(text)} characters; the limit is {MAX_PDDL_CHARS}")
+    if _nesting_depth(text) > MAX_NESTING:
+        raise PDDLParseError(f"{what} nests parentheses deeper than {MAX_NESTING} levels")
+    try:
+        result = lisp_parser.parse_nested_list(io.StringIO(text))
+    except ParseError as exc:
+        raise PDDLParseError(f"could not parse {what}: {_clean(str(exc))}") from exc
+    except StopIteration as exc:
+        raise PDDLParseError(f"could not parse {what}: the text is empty") from exc
+    return list(result)
+
+
+def _clean(message: str) -> str:
+    return re.sub(r"\s+", " ", message.replace("\t->", " > ")).strip()
+
+
+def _arg_types(type_name: Any) -> ArgTypes:
+    if isinstance(type_name, list | tuple):
+        return tuple(str(t) for t in type_name if t != "either")
+    return (str(type_name),)
+
+
+def _domain_model(text: str, parts: tuple[Any, ...]) -> DomainModel:
+    name, requirements, types, _type_dict, constants, predicates, _pd, functions, actions, _ax = (
+        parts
+    )
+    return DomainModel(
+        name=str(name),
+        requirements=tuple(str(r) for r in requirements.requirements),
+        types=MappingProxyType({t.name: t.basetype_name for t in types}),
+        constants=MappingProxyType({c.name: str(c.type_name) for c in constants}),
+        predicates=MappingProxyType(
+            {
+                p.name: PredicateSig(p.name, tuple(_arg_types(a.type_name) for a in p.arguments))
+                for p in predicates
+                if p.name != "="
+            }
+        ),
+        actions=MappingProxyType(
+            {
+                a.name: ActionSig(
+                    a.name, tuple((p.name, _arg_types(p.type_name)) for p in a.parameters)
+                )
+                for a in actions
+            }
+        ),
+        has_action_costs=any(f.name == "total-cost" for f in functions),
+        text=text,
+    )
+
+
+@dataclass(frozen=True)
+class _ParsedDomain:
+    model: DomainModel
+    parts: tuple[Any, ...]
+    """What the translator's ``parse_domain_pddl`` returned: name, requirements, types,
+    type_dict, constants, predicates, predicate_dict, functions, actions, axioms."""
+
+
+PARSED_DOMAINS: TextCache[_ParsedDomain] = TextCache(max_chars=4_000_000,
+                                                      max_entry_chars=512_000)
+"""Parsed domains by text. Bounded by text, not count: domains come inline with requests too
+(up to the API's 1 MB), and each keeps its translator objects alive. A domain over 512 kB is
+parsed anew each time."""
+
+
+def _parsed_domain(text: str) -> _ParsedDomain:
+    """Parse a domain once per text (``PARSED_DOMAINS``): every task of a domain shares its
+    translator objects (read-only here; passes that change a task work on a deep copy). Errors
+    are not cached."""
+    return PARSED_DOMAINS.get(text, _parse_domain_text)
+
+
+def _parse_domain_text(text: str) -> _ParsedDomain:
+    lisp = _lisp(text, "the domain")
+    context = fd_parsing.Context()
+    try:
+        parts = tuple(fd_parsing.parse_domain_pddl(context, lisp))
+    except ParseError as exc:
+        raise PDDLParseError(f"invalid domain: {_clean(str(exc))}") from exc
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError, AssertionError) as exc:
+        raise PDDLParseError(f"invalid domain: {type(exc).__name__}: {exc}") from exc
+    return _ParsedDomain(_domain_model(text, parts), parts)
+
+
+def parse_domain(text: str) -> DomainModel:
+    """Parse a domain text. Raises ``PDDLParseError`` with the translator's reason."""
+    return _parsed_domain(text).model
+
+
+def _fd_task(domain_parts: tuple[Any, ...], problem_lisp: list[Any]) -> Any:
+    """The translator's task for a parsed domain and a problem's nested lists: the problem is
+    parsed against the domain's types and predicates and checked the way the translator checks
+    a task (duplicate objects or actions), with equality atoms for every object."""
+    (domain_name, domain_requirements, types, type_dict, constants, predicates, predicate_dict,
+     functions, actions, axioms) = domain_parts
+    context = fd_parsing.Context()
+    (problem_name, _problem_domain, problem_requirements, objects, init, goal,
+     use_metric) = fd_parsing.parse_problem_pddl(context, problem_lisp, type_dict,
+                                                 predicate_dict, {c.name for c in constants})
+    objects = [*constants, *objects]
+    fd_parsing.check_for_duplicates(context, [o.name for o in objects], "object")
+    fd_parsing.check_for_duplicates(context, [a.name for a in actions], "action")
+    requirements = fd_pddl.Requirements(sorted(
+        {*domain_requirements.requirements, *problem_requirements.requirements}))
+    init = [*init, *(fd_pddl.Atom("=", (o.name, o.name)) for o in objects)]
+    # Lists of its own: the translator's normalisation appends to a task's predicates and
+    # axioms (on deep copies here, but a shared cached list must never grow).
+    return fd_pddl.Task(domain_name, problem_name, requirements, list(types), objects,
+                        list(predicates), list(functions), init, goal, list(actions),
+                        list(axioms), use_metric)
+
+
+def problem_domain_name(text: str) -> str | None:
+    """Return the ``(:domain NAME)`` a problem text declares, or None when it declares none."""
+    match = re.search(r"\(\s*:domain\s+([^\s()]+)\s*\)", _strip_comments(text), re.IGNORECASE)
+    return match.group(1).lower() if match else None
+
+
+def _strip_comments(text: str) -> str:
+    return "\n".join(line.split(";", 1)[0] for line in text.splitlines())
+
+
+def rename_problem_domain(text: str, domain_name: str) -> str:
+    """Return the problem text with its ``(:domain ...)`` replaced by ``domain_name``."""
+    stripped = _strip_comments(text)
+    return re.sub(
+        r"\(\s*:domain\s+[^\s()]+\s*\)", f"(:domain {domain_name})", stripped, count=1,
+        flags=re.IGNORECASE,
+    )
+
+
+def _literal_goal(condition: Any) -> tuple[Literal, ...] | None:
+    if isinstance(condition, fd_pddl.Conjunction):
+        literals: list[Literal] = []
+        for part in condition.parts:
+            sub = _literal_goal(part)
+            if sub is None:
+                return None
+            literals.extend(sub)
+        return tuple(literals)
+    if isinstance(condition, fd_pddl.Truth):
+        return ()
+    if isinstance(condition, fd_pddl.Literal):
+        atom = Atom(condition.predicate, tuple(str(a) for a in condition.args))
+        return (Literal(atom, negated=condition.negated),)
+    return None
+
+
+def parse_task(domain_text: str, problem_text: str) -> ParsedTask:
+    """Parse a domain and a problem together, as the planner will see them.
+
+    Raises ``PDDLParseError`` for malformed text and ``DomainMismatchError`` when the problem
+    names another domain.
+    """
+    parsed_domain = _parsed_domain(domain_text)
+    domain = parsed_domain.model
+    declared = problem_domain_name(problem_text)
+    if declared is not None and declared != domain.name:
+        raise DomainMismatchError(
+            f"the problem is for domain '{declared}' but the domain is named '{domain.name}'"
+        )
+    problem_lisp = _lisp(problem_text, "the problem")
+    try:
+        fd_task = _fd_task(parsed_domain.parts, problem_lisp)
+    except ParseError as exc:
+        raise PDDLParseError(f"invalid problem: {_clean(str(exc))}") from exc
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError, AssertionError) as exc:
+        raise PDDLParseError(f"invalid problem: {type(exc).__name__}: {exc}") from exc
+    constants = set(domain.constants)
+    problem = ProblemModel(
+        name=str(fd_task.problem_name),
+        domain_name=str(fd_task.domain_name),
+        objects=MappingProxyType(
+            {o.name: str(o.type_name) for o in fd_task.objects if o.name not in constants}
+        ),
+        init=tuple(
+            Atom(a.predicate, tuple(str(x) for x in a.args))
+            for a in fd_task.init
+            if isinstance(a, fd_pddl.Atom) and a.predicate != "="
+        ),
+        goal=_literal_goal(fd_task.goal),
+        has_metric=bool(fd_task.use_min_cost_metric),
+    )
+    return ParsedTask(domain=domain, problem=problem, fd_task=fd_task)

@@ -1,0 +1,229 @@
+"""Sentences that declare objects rather than state facts, read with the glossary's type nouns.
+
+Recognised shapes (case-insensitive; the nouns are the glossary's, so they are domain-neutral):
+
+- counts: "You have 3 blocks", "There are 2 rooms and 2 balls", "You control 2 robots", with
+  optional names: "There are 6 places: place_0, place_1, ...", "3 blocks called b1, b2 and b3";
+  a detail that counts another known noun counts it too ("1 shaker with 3 levels");
+- typings: "b1 is a block", "b1 and b2 are blocks", "The blocks are b1 and b2", "Rooms: r1, r2";
+- a bare list of names, one line of a grid listing ("tile_0-1 tile_0-2 tile_0-3"): each item must
+  contain a digit, so ordinary words are never taken for names;
+- parts: "each robot has a left gripper and a right gripper": every object of the owner type has
+  one object of the part type per modifier. The parts' names are not in the text; the extractor
+  derives them from the naming its domain's worked example uses (``rules_parts``).
+
+A count whose noun the glossary does not know ("6 balls" where balls are plain objects) is still
+a declaration: the objects are then found from the facts that mention them.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+from app.planning.rules.templates import split_items
+from app.planning.rules.vocabulary import ITEM, NUMBER_WORDS, STOP_WORDS, Vocabulary
+
+_COUNT_OPENERS = re.compile(
+    r"^(?:you\s+(?:have|control|own|see|are\s+given)|there\s+(?:is|are|exists?)|"
+    r"we\s+have|the\s+world\s+has|it\s+has)\s+(?P<rest>.+)$"
+)
+_COUNT_ITEM = re.compile(
+    r"^(?P<n>\d+|" + "|".join(NUMBER_WORDS) + r")\s+(?P<noun>[a-z][a-z0-9\- ]*)$"
+)
+_NAMES_INTRO = re.compile(r"\s*(?::|\b(?:called|named)\b)\s*")
+_NAME_LIST = re.compile(rf"^{ITEM}(?:(?:\s*,\s*(?:and\s+)?|\s+and\s+){ITEM})*$")
+_BARE_NAMES = re.compile(rf"^{ITEM}(?:[\s,]+{ITEM})*$")
+_IS_A = re.compile(r"^(?P<names>.+?)\s+(?:is|are)\s+(?:(?:a|an)\s+)?(?P<noun>[a-z][a-z0-9\- ]*)$")
+_NOUN_ARE = re.compile(
+    r"^(?:the\s+)?(?P<noun>[a-z][a-z\- ]*?)\s*(?:\s(?:is|are)\s*:?|:)\s*(?P<names>.+)$"
+)
+_PARTS = re.compile(
+    r"^(?:each|every)\s+(?P<owner>[a-z][a-z\- ]*?)\s+"
+    r"(?:has|have|owns|carries|comes\s+with|is\s+equipped\s+with)\s+(?P<parts>.+)$"
+)
+_PART_ITEM = re.compile(r"^(?:a|an|one)\s+(?P<phrase>[a-z][a-z\- ]*)$")
+# Trailing detail of a counted noun: "1 shaker with 3 levels", "3 dispensers for 3 ingredients".
+# A detail that is itself a count of a known noun is kept as one more count.
+_NOUN_DETAIL = re.compile(r"\s+(?:with|for|of|in|on)\s+.*$")
+
+
+@dataclass(frozen=True)
+class CountDecl:
+    noun: str
+    type_name: str | None
+    """None when the glossary does not know the noun."""
+    count: int
+    names: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class TypeDecl:
+    names: tuple[str, ...]
+    type_name: str
+    noun: str = ""
+    """The noun phrase as written ("depot storeareas")."""
+
+
+@dataclass(frozen=True)
+class NameList:
+    names: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class PartsDecl:
+    owner_type: str
+    part_type: str
+    modifiers: tuple[str, ...]
+    """One word group per part ("left", "right"), in the order the text gives them."""
+
+
+Declaration = CountDecl | TypeDecl | NameList | PartsDecl
+
+
+def _names(text: str, vocab: Vocabulary) -> tuple[str, ...] | None:
+    text = text.strip()
+    if _NAME_LIST.match(text):
+        names = tuple(split_items(text))
+    elif _BARE_NAMES.match(text):
+        # Space-separated names ("depot48-1-1 depot48-1-2") only when each has a digit.
+        names = tuple(n for n in re.split(r"[\s,]+", text) if n)
+        if not all(any(ch.isdigit() for ch in n) for n in names):
+            return None
+    else:
+        return None
+    if any(n in STOP_WORDS or vocab.noun(n) is not None or n.isdigit() for n in names):
+        return None
+    return names
+
+
+def _count_item(text: str, vocab: Vocabulary) -> tuple[CountDecl, ...] | None:
+    head, _, names_text = _split_names(text)
+    match = _COUNT_ITEM.match(head.strip())
+    if match is None:
+        return None
+    number = match.group("n")
+    count = int(number) if number.isdigit() else NUMBER_WORDS[number]
+    noun_phrase = match.group("noun").strip()
+    detail = _NOUN_DETAIL.search(noun_phrase)
+    extra: tuple[CountDecl, ...] = ()
+    if detail is not None:
+        # "1 shaker with 3 levels": the detail counts objects of its own.
+        inner = _COUNT_ITEM.match(re.sub(r"^\s+\w+\s+", "", detail.group(0)))
+        inner_decl = None if inner is None else _count_item(inner.group(0), vocab)
+        if inner_decl is not None and inner_decl[0].type_name is not None:
+            extra = inner_decl
+        noun_phrase = noun_phrase[:detail.start()]
+    names: tuple[str, ...] = ()
+    if names_text:
+        listed = _names(names_text, vocab)
+        if listed is None:
+            return None
+        names = listed
+    found = vocab.noun(noun_phrase)
+    decl = CountDecl(noun_phrase, None if found is None else found.type_name, count, names)
+    return (decl, *extra)
+
+
+def _split_names(text: str) -> tuple[str, str, str]:
+    parts = _NAMES_INTRO.split(text, maxsplit=1)
+    if len(parts) == 2:
+        return parts[0], "", parts[1]
+    return text, "", ""
+
+
+def _counts(clause: str, vocab: Vocabulary) -> tuple[CountDecl, ...] | None:
+    match = _COUNT_OPENERS.match(clause)
+    if match is None:
+        return None
+    rest = match.group("rest")
+    # A names list after ':' belongs to the last counted noun; split it off before the items.
+    head, _, names_text = _split_names(rest)
+    items = split_items(head)
+    decls: list[CountDecl] = []
+    for position, item in enumerate(items):
+        text = item if position < len(items) - 1 or not names_text else f"{item}: {names_text}"
+        found = _count_item(text, vocab)
+        if found is None:
+            return None
+        decls.extend(found)
+    return tuple(decls) if decls else None
+
+
+def _typing(clause: str, vocab: Vocabulary) -> TypeDecl | None:
+    match = _IS_A.match(clause)
+    if match is not None:
+        noun = vocab.nouns.get(match.group("noun").strip())
+        names = _names(match.group("names"), vocab)
+        if noun is not None and names is not None:
+            return TypeDecl(names, noun.type_name, match.group("noun").strip())
+    match = _NOUN_ARE.match(clause)
+    if match is not None:
+        phrase = match.group("noun").strip()
+        # "The shaker and shot glasses are clean, empty": a list of nouns is a subject, not a
+        # noun introducing names.
+        noun = None if re.search(r"\band\b", phrase) else vocab.noun(phrase)
+        names = _names(match.group("names"), vocab)
+        # "The hands are empty" is a fact, not a name: a lone name without a digit must be
+        # introduced by a colon ("Rooms: den").
+        plain = names is not None and len(names) == 1 and not any(c.isdigit() for c in names[0])
+        if noun is not None and names is not None and (not plain or ":" in clause):
+            return TypeDecl(names, noun.type_name, phrase)
+    return None
+
+
+def _parts(clause: str, vocab: Vocabulary) -> PartsDecl | None:
+    match = _PARTS.match(clause)
+    if match is None:
+        return None
+    owner = vocab.nouns.get(match.group("owner").strip())
+    if owner is None:
+        return None
+    part_type: str | None = None
+    modifiers: list[str] = []
+    for item in split_items(match.group("parts")):
+        item_match = _PART_ITEM.match(item)
+        if item_match is None:
+            return None
+        words = item_match.group("phrase").split()
+        for cut in range(len(words)):
+            noun = vocab.nouns.get(" ".join(words[cut:]))
+            if noun is not None:
+                break
+        else:
+            return None
+        if part_type not in (None, noun.type_name):
+            return None
+        part_type = noun.type_name
+        modifiers.append(" ".join(words[:cut]))
+    if part_type is None:
+        return None
+    return PartsDecl(owner.type_name, part_type, tuple(modifiers))
+
+
+def _bare_names(clause: str, vocab: Vocabulary) -> NameList | None:
+    if not _BARE_NAMES.match(clause):
+        return None
+    names = tuple(n for n in re.split(r"[\s,]+", clause) if n)
+    if not all(any(ch.isdigit() for ch in n) for n in names):
+        return None
+    if any(vocab.noun(n) is not None or n.isdigit() for n in names):
+        return None
+    return NameList(names)
+
+
+def read_counts(clause: str, vocab: Vocabulary) -> tuple[CountDecl, ...] | None:
+    """Read a normalised clause as counts ("You have 3 blocks"), or return None."""
+    return _counts(clause, vocab)
+
+
+def read_declaration(clause: str, vocab: Vocabulary) -> tuple[Declaration, ...] | None:
+    """Read a normalised clause as object declarations, or return None when it is none."""
+    counts = _counts(clause, vocab)
+    if counts is not None:
+        return counts
+    for reader in (_parts, _typing, _bare_names):
+        found = reader(clause, vocab)
+        if found is not None:
+            return (found,)
+    return None

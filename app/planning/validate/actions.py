@@ -1,0 +1,185 @@
+"""The validator's actions: effects, costs and preconditions compiled once per action."""
+
+from __future__ import annotations
+
+import io
+import itertools
+import re
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from fast_downward.translate import pddl as fd
+from fast_downward.translate.pddl_parser import lisp_parser
+from fast_downward.translate.pddl_parser import parsing_functions as fd_parsing
+
+from app.planning.model.errors import PlanningError
+from app.planning.model.pddl import ParsedTask
+from app.planning.validate.conditions import (
+    Env,
+    Fact,
+    State,
+    _compile,
+    _Cond,
+    _ground,
+    _type_names,
+    _World,
+    _world,
+)
+
+# --- actions ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Effect:
+    """One literal an action sets, for each binding of its ``forall`` variables, if ``when``."""
+
+    variables: tuple[str, ...]
+    domains: tuple[tuple[str, ...], ...]
+    condition: _Cond | None
+    predicate: str
+    args: tuple[str, ...]
+    negated: bool
+
+    def facts(self, state: State, env: Env) -> Iterable[Fact]:
+        """Yield the facts this effect sets in ``state`` (the state before the step)."""
+        if not self.variables:
+            if self.condition is None or self.condition.holds(state, env):
+                yield (self.predicate, *_ground(self.args, env))
+            return
+        for values in itertools.product(*self.domains):
+            inner = dict(env)
+            inner.update(zip(self.variables, values, strict=True))
+            if self.condition is None or self.condition.holds(state, inner):
+                yield (self.predicate, *_ground(self.args, inner))
+
+
+@dataclass(frozen=True)
+class _Cost:
+    """What a step adds to ``total-cost``: a number, or a numeric function of the arguments."""
+
+    constant: int | None
+    function: str = ""
+    args: tuple[str, ...] = ()
+
+    def render(self, env: Env) -> str:
+        return "(" + " ".join((self.function, *_ground(self.args, env))) + ")"
+
+
+@dataclass(frozen=True)
+class _Action:
+    name: str
+    parameters: tuple[tuple[str, tuple[str, ...]], ...]
+    """Each parameter variable with the types it allows."""
+    precondition: _Cond
+    effects: tuple[_Effect, ...]
+    cost: _Cost
+
+
+def _compile_effect(effect: Any, world: _World) -> _Effect | None:
+    literal = effect.literal
+    if literal.predicate == "=":
+        return None  # Equality is fixed by the objects; no effect can change it.
+    condition = (
+        None if isinstance(effect.condition, fd.Truth) else _compile(effect.condition, world)
+    )
+    return _Effect(
+        variables=tuple(str(p.name) for p in effect.parameters),
+        domains=tuple(world.objects_of(p.type_name) for p in effect.parameters),
+        condition=condition,
+        predicate=str(literal.predicate),
+        args=tuple(literal.args),
+        negated=bool(literal.negated),
+    )
+
+
+def _compile_cost(cost: Any) -> _Cost:
+    if cost is None:
+        return _Cost(0)  # As in Fast Downward: an action without a cost effect costs nothing.
+    expression = cost.expression
+    if isinstance(expression, fd.NumericConstant):
+        return _Cost(int(expression.value))
+    return _Cost(None, str(expression.symbol), tuple(expression.args))
+
+
+def _compile_action(action: Any, world: _World) -> _Action:
+    external = action.parameters[: action.num_external_parameters]
+    effects = (_compile_effect(e, world) for e in action.effects)
+    return _Action(
+        name=str(action.name),
+        parameters=tuple((str(p.name), _type_names(p.type_name)) for p in external),
+        precondition=_compile(action.precondition, world),
+        effects=tuple(e for e in effects if e is not None),
+        cost=_compile_cost(action.cost),
+    )
+
+
+_ACTION_HEAD = re.compile(r"\(\s*:action\b", re.IGNORECASE)
+
+
+def _effectless_actions(task: ParsedTask) -> list[Any]:
+    """Rebuild the actions the translator dropped for having no effect (e.g. only a cost).
+
+    The translator discards them (they cannot help a planner), but VAL applies them, so a plan
+    may name one. Only reparses the domain when its text has more actions than the task.
+    """
+    text = "\n".join(line.split(";", 1)[0] for line in task.domain.text.splitlines())
+    known = {a.name for a in task.fd_task.actions}
+    if len(_ACTION_HEAD.findall(text)) <= len(known):
+        return []
+    lisp = lisp_parser.parse_nested_list(io.StringIO(text))
+    context = fd_parsing.Context()
+    parts = list(fd_parsing.parse_domain_pddl(context, lisp))
+    type_dict, constants, predicate_dict = parts[3], parts[4], parts[6]
+    constant_names = {c.name for c in constants}
+    rebuilt: list[Any] = []
+    for entry in lisp[2:]:
+        if not (isinstance(entry, list) and entry[:1] == [":action"] and len(entry) > 1):
+            continue
+        if entry[1] in known:
+            continue
+        fields = dict(zip(entry[2::2], entry[3::2], strict=False))
+        parameters = fd_parsing.parse_typed_list(
+            context, fields.get(":parameters", []), only_variables=True
+        )
+        names = constant_names | {p.name for p in parameters}
+        precondition = (
+            fd_parsing.parse_condition(
+                context, fields[":precondition"], type_dict, predicate_dict, names
+            )
+            if fields.get(":precondition")
+            else fd.Conjunction([])
+        )
+        effect = fields.get(":effect")
+        cost = (
+            fd_parsing.parse_effects(context, effect, [], type_dict, predicate_dict, names)
+            if effect
+            else None
+        )
+        rebuilt.append(fd.Action(entry[1], parameters, len(parameters), precondition, [], cost))
+    return rebuilt
+
+
+@dataclass(frozen=True)
+class _Model:
+    world: _World
+    actions: Mapping[str, _Action]
+    goal: _Cond
+    uses_costs: bool
+
+
+def _model(task: ParsedTask) -> _Model:
+    fd_task = task.fd_task
+    if fd_task.axioms:
+        raise PlanningError(
+            "the validator does not support derived predicates (:derived); "
+            "validate this domain with VAL"
+        )
+    world = _world(fd_task)
+    actions = [*fd_task.actions, *_effectless_actions(task)]
+    return _Model(
+        world=world,
+        actions={a.name: _compile_action(a, world) for a in actions},
+        goal=_compile(fd_task.goal, world),
+        uses_costs=task.domain.has_action_costs,
+    )
