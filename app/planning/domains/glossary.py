@@ -12,8 +12,8 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
-from app.planning.domains.fields import text_field, text_list
 from app.planning.model.errors import PlanningError
+from app.planning.model.fields import text_field, text_list
 
 _SLOT = re.compile(r"\{(\d+)\}")
 

@@ -72,9 +72,9 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
-from app.planning.domains.fields import text_field, text_list
 from app.planning.model.errors import PlanningError
 from app.planning.model.extraction import Extraction, Fact, ObjectDecl
+from app.planning.model.fields import text_field, text_list
 from app.planning.model.names import normalise
 
 # Keys a rule may carry besides ``predicate``: the conditions it tests, and ``keep``.
