@@ -16,8 +16,8 @@ from app.planning.domains.library import DomainLibrary, load_library
 from app.planning.domains.spec import DomainSpec
 from app.planning.downward.solve import SolverLimits, available_configs, solve
 from app.planning.model.errors import PlanningError
+from app.planning.problem import UnknownDomainError, prepare
 from app.planning.validate.validator import validate_texts
-from app.problem_input import UnknownDomainError, prepare
 
 if TYPE_CHECKING:
     from sqlalchemy.ext.asyncio import AsyncSession

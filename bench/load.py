@@ -67,7 +67,7 @@ from app.planning.downward.solve import Outcome, SolverLimits, solve  # noqa: E4
 from app.planning.mapper import to_problem_pddl  # noqa: E402
 from app.planning.model.extraction import Extraction  # noqa: E402
 from app.planning.model.pddl import parse_task  # noqa: E402
-from app.problem_input import prepare  # noqa: E402
+from app.planning.problem import prepare  # noqa: E402
 
 BENCH = ROOT.parent / "shared" / "bench"
 SUITES = {"blocksworld": BENCH / "llmp" / "blocksworld", "grippers": BENCH / "llmp" / "grippers"}

@@ -31,7 +31,7 @@ from app.pipeline.records import Attempt, FailureReason
 from app.pipeline.store import settle_fast
 from app.planning.domains.spec import DomainSpec
 from app.planning.downward.solve import SolverLimits
-from app.problem_input import UnknownDomainError
+from app.planning.problem import UnknownDomainError
 from app.resources import Resources
 
 router = APIRouter(prefix="/v1", tags=["plans"])

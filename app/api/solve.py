@@ -16,9 +16,9 @@ from app.pipeline.domains import find_domain
 from app.pipeline.fast import NoPlannerSlotError, planner_slot
 from app.planning.domains.spec import DEFAULT_CONFIG, DomainSpec
 from app.planning.downward.solve import Outcome, SolveResult, SolverLimits, available_configs, solve
+from app.planning.problem import PreparedProblem, UnknownDomainError, prepare
 from app.planning.render import say_failure, say_plan, say_unmet_goals
 from app.planning.validate.validator import ValidationResult, validate_texts
-from app.problem_input import PreparedProblem, UnknownDomainError, prepare
 
 router = APIRouter(prefix="/v1", tags=["planner"])
 
