@@ -16,15 +16,15 @@ from fast_downward.translate.pddl_parser import parsing_functions as fd_parsing
 from app.planning.model.errors import PlanningError
 from app.planning.model.pddl import ParsedTask
 from app.planning.validate.conditions import (
+    Condition,
     Env,
     Fact,
     State,
-    _compile,
-    _Cond,
-    _ground,
-    _type_names,
-    _World,
-    _world,
+    World,
+    build_world,
+    compile_condition,
+    ground,
+    type_names,
 )
 
 # --- actions ---------------------------------------------------------------------------------
@@ -36,7 +36,7 @@ class _Effect:
 
     variables: tuple[str, ...]
     domains: tuple[tuple[str, ...], ...]
-    condition: _Cond | None
+    condition: Condition | None
     predicate: str
     args: tuple[str, ...]
     negated: bool
@@ -45,13 +45,13 @@ class _Effect:
         """Yield the facts this effect sets in ``state`` (the state before the step)."""
         if not self.variables:
             if self.condition is None or self.condition.holds(state, env):
-                yield (self.predicate, *_ground(self.args, env))
+                yield (self.predicate, *ground(self.args, env))
             return
         for values in itertools.product(*self.domains):
             inner = dict(env)
             inner.update(zip(self.variables, values, strict=True))
             if self.condition is None or self.condition.holds(state, inner):
-                yield (self.predicate, *_ground(self.args, inner))
+                yield (self.predicate, *ground(self.args, inner))
 
 
 @dataclass(frozen=True)
@@ -63,25 +63,25 @@ class _Cost:
     args: tuple[str, ...] = ()
 
     def render(self, env: Env) -> str:
-        return "(" + " ".join((self.function, *_ground(self.args, env))) + ")"
+        return "(" + " ".join((self.function, *ground(self.args, env))) + ")"
 
 
 @dataclass(frozen=True)
-class _Action:
+class Action:
     name: str
     parameters: tuple[tuple[str, tuple[str, ...]], ...]
     """Each parameter variable with the types it allows."""
-    precondition: _Cond
+    precondition: Condition
     effects: tuple[_Effect, ...]
     cost: _Cost
 
 
-def _compile_effect(effect: Any, world: _World) -> _Effect | None:
+def _compile_effect(effect: Any, world: World) -> _Effect | None:
     literal = effect.literal
     if literal.predicate == "=":
         return None  # Equality is fixed by the objects; no effect can change it.
     condition = (
-        None if isinstance(effect.condition, fd.Truth) else _compile(effect.condition, world)
+        None if isinstance(effect.condition, fd.Truth) else compile_condition(effect.condition, world)
     )
     return _Effect(
         variables=tuple(str(p.name) for p in effect.parameters),
@@ -102,13 +102,13 @@ def _compile_cost(cost: Any) -> _Cost:
     return _Cost(None, str(expression.symbol), tuple(expression.args))
 
 
-def _compile_action(action: Any, world: _World) -> _Action:
+def _compile_action(action: Any, world: World) -> Action:
     external = action.parameters[: action.num_external_parameters]
     effects = (_compile_effect(e, world) for e in action.effects)
-    return _Action(
+    return Action(
         name=str(action.name),
-        parameters=tuple((str(p.name), _type_names(p.type_name)) for p in external),
-        precondition=_compile(action.precondition, world),
+        parameters=tuple((str(p.name), type_names(p.type_name)) for p in external),
+        precondition=compile_condition(action.precondition, world),
         effects=tuple(e for e in effects if e is not None),
         cost=_compile_cost(action.cost),
     )
@@ -161,25 +161,25 @@ def _effectless_actions(task: ParsedTask) -> list[Any]:
 
 
 @dataclass(frozen=True)
-class _Model:
-    world: _World
-    actions: Mapping[str, _Action]
-    goal: _Cond
+class CompiledTask:
+    world: World
+    actions: Mapping[str, Action]
+    goal: Condition
     uses_costs: bool
 
 
-def _model(task: ParsedTask) -> _Model:
+def compile_task(task: ParsedTask) -> CompiledTask:
     fd_task = task.fd_task
     if fd_task.axioms:
         raise PlanningError(
             "the validator does not support derived predicates (:derived); "
             "validate this domain with VAL"
         )
-    world = _world(fd_task)
+    world = build_world(fd_task)
     actions = [*fd_task.actions, *_effectless_actions(task)]
-    return _Model(
+    return CompiledTask(
         world=world,
         actions={a.name: _compile_action(a, world) for a in actions},
-        goal=_compile(fd_task.goal, world),
+        goal=compile_condition(fd_task.goal, world),
         uses_costs=task.domain.has_action_costs,
     )

@@ -21,7 +21,7 @@ Env = dict[str, str]
 # --- types and objects -----------------------------------------------------------------------
 
 
-def _type_names(type_name: Any) -> tuple[str, ...]:
+def type_names(type_name: Any) -> tuple[str, ...]:
     """Return the types a declared type allows: one name, or the members of ``(either ...)``."""
     if isinstance(type_name, list | tuple):
         return tuple(str(t) for t in type_name if t != "either")
@@ -29,7 +29,7 @@ def _type_names(type_name: Any) -> tuple[str, ...]:
 
 
 @dataclass(frozen=True)
-class _World:
+class World:
     """The task's objects, their types, the initial state and the initial numeric values."""
 
     object_types: Mapping[str, str]
@@ -43,14 +43,14 @@ class _World:
     """Initial values of numeric functions, e.g. ``("road-length", ("a", "b"))`` → 7."""
 
     def objects_of(self, type_name: Any) -> tuple[str, ...]:
-        names = _type_names(type_name)
+        names = type_names(type_name)
         if len(names) == 1:
             return self.members.get(names[0], ())
         wanted = set(names)
         return tuple(o for o, kinds in self.kinds.items() if kinds & wanted)
 
 
-def _world(task: Any) -> _World:
+def build_world(task: Any) -> World:
     parents = {t.name: t.basetype_name for t in task.types}
 
     def ancestors(type_name: str) -> frozenset[str]:
@@ -75,7 +75,7 @@ def _world(task: Any) -> _World:
             numbers[(fluent.symbol, tuple(fluent.args))] = int(item.expression.value)
         elif isinstance(item, fd.Atom) and item.predicate != "=":
             init.add((item.predicate, *item.args))
-    return _World(
+    return World(
         object_types=object_types,
         kinds=kinds,
         members={t: tuple(objs) for t, objs in members.items()},
@@ -87,11 +87,11 @@ def _world(task: Any) -> _World:
 # --- conditions ------------------------------------------------------------------------------
 
 
-def _ground(args: tuple[str, ...], env: Env) -> tuple[str, ...]:
+def ground(args: tuple[str, ...], env: Env) -> tuple[str, ...]:
     return tuple(map(env.get, args, args))
 
 
-class _Cond:
+class Condition:
     """A compiled condition: test a state, list what is unsatisfied, render as PDDL."""
 
     def holds(self, state: State, env: Env) -> bool:
@@ -105,7 +105,7 @@ class _Cond:
         raise NotImplementedError
 
 
-class _Constant(_Cond):
+class _Constant(Condition):
     def __init__(self, value: bool) -> None:
         self.value = value
 
@@ -117,7 +117,7 @@ class _Constant(_Cond):
         return "(and)" if self.value else "(or)"
 
 
-class _Literal(_Cond):
+class _Literal(Condition):
     """An atom or its negation; ``=`` compares the objects, never the state."""
 
     def __init__(self, literal: Any) -> None:
@@ -128,18 +128,18 @@ class _Literal(_Cond):
         self.is_equality = self.predicate == "="
 
     def holds(self, state: State, env: Env) -> bool:
-        args = _ground(self.args, env)
+        args = ground(self.args, env)
         if self.is_equality:
             return (args[0] == args[1]) != self.negated
         return ((self.predicate, *args) in state) != self.negated
 
     def render(self, env: Env) -> str:
-        atom = "(" + " ".join((self.predicate, *_ground(self.args, env))) + ")"
+        atom = "(" + " ".join((self.predicate, *ground(self.args, env))) + ")"
         return f"(not {atom})" if self.negated else atom
 
 
-class _Junction(_Cond):
-    def __init__(self, parts: Sequence[_Cond], is_and: bool) -> None:
+class _Junction(Condition):
+    def __init__(self, parts: Sequence[Condition], is_and: bool) -> None:
         self.parts = tuple(parts)
         self.is_and = is_and
 
@@ -163,10 +163,10 @@ class _Junction(_Cond):
         return "(" + " ".join((word, *(p.render(env) for p in self.parts))) + ")"
 
 
-class _Quantified(_Cond):
-    def __init__(self, condition: Any, body: _Cond, world: _World, is_forall: bool) -> None:
+class _Quantified(Condition):
+    def __init__(self, condition: Any, body: Condition, world: World, is_forall: bool) -> None:
         self.variables = tuple(str(p.name) for p in condition.parameters)
-        self.type_names = tuple(_type_names(p.type_name) for p in condition.parameters)
+        self.type_names = tuple(type_names(p.type_name) for p in condition.parameters)
         self.domains = tuple(world.objects_of(p.type_name) for p in condition.parameters)
         self.body = body
         self.is_forall = is_forall
@@ -200,8 +200,8 @@ class _Quantified(_Cond):
         return f"({word} ({declared}) {self.body.render(env)})"
 
 
-def _compile(condition: Any, world: _World) -> _Cond:
-    """Compile a translator condition (already in negation normal form) into a ``_Cond``."""
+def compile_condition(condition: Any, world: World) -> Condition:
+    """Compile a translator condition (already in negation normal form) into a ``Condition``."""
     if isinstance(condition, fd.Literal):
         return _Literal(condition)
     if isinstance(condition, fd.Truth):
@@ -209,14 +209,14 @@ def _compile(condition: Any, world: _World) -> _Cond:
     if isinstance(condition, fd.Falsity):
         return _Constant(False)
     if isinstance(condition, fd.Conjunction | fd.Disjunction):
-        parts = [_compile(p, world) for p in condition.parts]
+        parts = [compile_condition(p, world) for p in condition.parts]
         return _Junction(parts, is_and=isinstance(condition, fd.Conjunction))
     if isinstance(condition, fd.UniversalCondition | fd.ExistentialCondition):
-        body = _compile(condition.parts[0], world)
+        body = compile_condition(condition.parts[0], world)
         is_forall = isinstance(condition, fd.UniversalCondition)
         return _Quantified(condition, body, world, is_forall=is_forall)
     raise PlanningError(f"the validator cannot evaluate the condition {condition!r}")
 
 
-def _dedupe(items: Iterable[str]) -> tuple[str, ...]:
+def dedupe(items: Iterable[str]) -> tuple[str, ...]:
     return tuple(dict.fromkeys(items))

@@ -9,7 +9,7 @@ effects are then applied as VAL applies them: every effect, including the condit
 the deletes are applied before the adds (so an atom both deleted and added ends up true).
 After the last step the goal must hold.
 
-Conditions are compiled once per action into small node objects (``_Cond``) that both test a
+Conditions are compiled once per action into small node objects (``Condition``) that both test a
 state and, on failure, say which ground literals are unsatisfied, so the two can never disagree.
 States are frozensets of flat tuples ``(predicate, arg, ...)``.
 """
@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from app.planning.model.pddl import ParsedTask, parse_task
-from app.planning.validate.actions import _Action, _Model, _model
-from app.planning.validate.conditions import Env, Fact, State, _dedupe, _ground
+from app.planning.validate.actions import Action, CompiledTask, compile_task
+from app.planning.validate.conditions import Env, Fact, State, dedupe, ground
 from app.planning.validate.plan_text import PlanStep, parse_plan
 
 __all__ = [
@@ -95,7 +95,7 @@ def _listing(items: Sequence[str]) -> str:
     return shown + (f" and {more} more" if more > 0 else "")
 
 
-def _bind(action: _Action, step: PlanStep, number: int, model: _Model) -> Env | _StepFailure:
+def _bind(action: Action, step: PlanStep, number: int, model: CompiledTask) -> Env | _StepFailure:
     """Bind the step's arguments to the action's parameters, checking arity, objects, types."""
     head = f"Step {number} {step}"
     if len(step.args) != len(action.parameters):
@@ -107,7 +107,7 @@ def _bind(action: _Action, step: PlanStep, number: int, model: _Model) -> Env | 
     unknown = [a for a in step.args if a not in model.world.object_types]
     if unknown:
         return _StepFailure(
-            f"{head} names {_listing(_dedupe(unknown))}, which is neither an object of the "
+            f"{head} names {_listing(dedupe(unknown))}, which is neither an object of the "
             "problem nor a constant of the domain."
         )
     for arg, (variable, allowed) in zip(step.args, action.parameters, strict=True):
@@ -120,14 +120,14 @@ def _bind(action: _Action, step: PlanStep, number: int, model: _Model) -> Env | 
     return dict(zip((v for v, _ in action.parameters), step.args, strict=True))
 
 
-def _step_cost(action: _Action, env: Env, model: _Model) -> int | None:
+def _step_cost(action: Action, env: Env, model: CompiledTask) -> int | None:
     cost = action.cost
     if cost.constant is not None:
         return cost.constant
-    return model.world.numbers.get((cost.function, _ground(cost.args, env)))
+    return model.world.numbers.get((cost.function, ground(cost.args, env)))
 
 
-def _apply(action: _Action, state: State, env: Env) -> State:
+def _apply(action: Action, state: State, env: Env) -> State:
     """Apply the effects VAL's way: all read ``state``; deletes first, then adds."""
     adds: list[Fact] = []
     deletes: list[Fact] = []
@@ -147,7 +147,7 @@ def _normalise(plan: str | Sequence[str] | Sequence[PlanStep]) -> tuple[PlanStep
 
 
 def _check_step(
-    action: _Action | None, step: PlanStep, number: int, state: State, model: _Model
+    action: Action | None, step: PlanStep, number: int, state: State, model: CompiledTask
 ) -> Env | _StepFailure:
     """Return the step's bindings when it can be applied in ``state``, else why not."""
     if action is None:
@@ -159,7 +159,7 @@ def _check_step(
     env = _bind(action, step, number, model)
     if isinstance(env, _StepFailure) or action.precondition.holds(state, env):
         return env
-    missing = _dedupe(action.precondition.unsatisfied(state, env))
+    missing = dedupe(action.precondition.unsatisfied(state, env))
     return _StepFailure(
         f"Step {number} {step} cannot be applied because its precondition is not satisfied: "
         f"{_listing(missing)} must hold before it.",
@@ -180,7 +180,7 @@ def _failed(number: int, failure: _StepFailure, count: int, state: State) -> Exe
     return Execution(result, state)
 
 
-def _run(model: _Model, steps: tuple[PlanStep, ...]) -> Execution:
+def _run(model: CompiledTask, steps: tuple[PlanStep, ...]) -> Execution:
     state = model.world.init
     total = 0
     count = len(steps)
@@ -201,7 +201,7 @@ def _run(model: _Model, steps: tuple[PlanStep, ...]) -> Execution:
     plan_cost = total if model.uses_costs else count
     if model.goal.holds(state, {}):
         return Execution(ValidationResult(True, None, "", (), (), plan_cost, count), state)
-    unmet = _dedupe(model.goal.unsatisfied(state, {}))
+    unmet = dedupe(model.goal.unsatisfied(state, {}))
     reason = (
         f"All {count} step(s) apply, but the goal is not reached: {_listing(unmet)} "
         "must hold at the end."
@@ -215,7 +215,7 @@ def execute_plan(task: ParsedTask, plan: str | Sequence[str] | Sequence[PlanStep
     Raises ``PlanSyntaxError`` when plan text is not a sequence of ground actions, and
     ``PlanningError`` for a domain the validator cannot evaluate (derived predicates).
     """
-    return _run(_model(task), _normalise(plan))
+    return _run(compile_task(task), _normalise(plan))
 
 
 def validate_plan(
