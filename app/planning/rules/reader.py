@@ -1,0 +1,75 @@
+"""Step 2 of the rule extractor: one sentence read as object declarations or as template
+matches, split at its commas and "and"s into clauses when no reading covers it whole."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from app.planning.rules.declarations import Declaration, read_counts, read_declaration
+from app.planning.rules.sentences import Sentence, segment
+from app.planning.rules.templates import (
+    COPULA_RE,
+    CompiledTemplate,
+    TemplateMatch,
+    has_or,
+    match_clause,
+    normalise_clause,
+)
+from app.planning.rules.vocabulary import Vocabulary
+
+
+@dataclass(frozen=True)
+class Item:
+    """One list item of a slot: an object name, or a type noun standing for its objects."""
+
+    name: str | None = None
+    type_name: str | None = None
+    every: bool = False
+    """For a type noun: all its objects ("the robots"), else the only one ("the robot")."""
+    word: str = ""
+    """The noun as written (in its singular form), for a type noun."""
+
+
+@dataclass(frozen=True)
+class Reading:
+    """A clause read as facts: one alternative per predicate whose templates matched best."""
+
+    sentence: Sentence
+    alternatives: tuple[tuple[TemplateMatch, ...], ...]
+
+
+Piece = Reading | Declaration
+Slots = tuple[tuple[Item, ...], ...]
+"""Per argument of one template match, the items its slot lists."""
+
+
+class Reader:
+    """Reads the sentences of one task; holds the compiled glossary while it does."""
+
+    def __init__(self, vocab: Vocabulary, templates: tuple[CompiledTemplate, ...]) -> None:
+        self.vocab = vocab
+        self.templates = templates
+
+    def recognise(self, sentence: Sentence, clause: str) -> list[Piece] | None:
+        # Counts have their own syntax; templates come before the other declaration shapes,
+        # whose loose wording ("the hubs are fastened") a template may state better.
+        counts = read_counts(clause, self.vocab)
+        if counts is not None:
+            return list(counts)
+        matches = match_clause(self.templates, clause, implied=sentence.cue)
+        if sentence.goal:
+            matches = [m for m in matches if not has_or(m)]
+        if matches:
+            groups: dict[str, list[TemplateMatch]] = {}
+            for match in matches:
+                groups.setdefault(match.predicate, []).append(match)
+            return [Reading(sentence, tuple(tuple(g) for g in groups.values()))]
+        declared = read_declaration(clause, self.vocab)
+        return None if declared is None else list(declared)
+
+    def read(self, sentence: Sentence) -> list[Piece] | None:
+        clause = normalise_clause(sentence.body)
+        if not clause:
+            return []
+        return segment(clause, lambda c: self.recognise(sentence, c), COPULA_RE)
+
