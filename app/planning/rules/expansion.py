@@ -11,14 +11,14 @@ from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.extraction import Fact
 from app.planning.model.pddl import DomainModel
 from app.planning.rules.object_types import fits
-from app.planning.rules.objects import diagnostic
+from app.planning.rules.objects import TaskObjects, diagnostic
 from app.planning.rules.reader import Slots
 from app.planning.rules.settling import Chosen
 
 
-def expand(
+def _expand(
     chosen: Chosen, objects: list[str], types: Mapping[str, str], model: DomainModel,
-    parts: OwnedParts, members_of: Mapping[str, tuple[str, ...]], diagnostics: list[Diagnostic],
+    parts: _OwnedParts, members_of: Mapping[str, tuple[str, ...]], diagnostics: list[Diagnostic],
 ) -> list[Fact]:
     """Ground a chosen reading into facts: lists give one fact each, type nouns range over."""
     facts: list[Fact] = []
@@ -57,7 +57,7 @@ _ArgOption = tuple[str, bool]
 
 
 @dataclass(frozen=True)
-class OwnedParts:
+class _OwnedParts:
     """The implied parts of the text's owners ("each robot has a left gripper"), indexed."""
 
     mine: Mapping[str, frozenset[str]]
@@ -68,7 +68,7 @@ class OwnedParts:
     """Every owner's parts together."""
 
     @classmethod
-    def of(cls, parts: Mapping[str, list[str]]) -> OwnedParts:
+    def of(cls, parts: Mapping[str, list[str]]) -> _OwnedParts:
         owners_of: dict[str, set[str]] = {}
         for owner, names in parts.items():
             for name in names:
@@ -79,7 +79,7 @@ class OwnedParts:
 
 
 def _combinations(
-    slots: Slots, choices: list[list[_ArgOption]], parts: OwnedParts,
+    slots: Slots, choices: list[list[_ArgOption]], parts: _OwnedParts,
 ) -> list[tuple[_ArgOption, ...]]:
     """Every combination of the slots' options that pairs parts with their owners
     (``_pairs_with_owner``); plural nouns of equal size pair up in order.
@@ -106,7 +106,7 @@ def _combinations(
     return found
 
 
-def _pairs_with_owner(combo: tuple[_ArgOption, ...], parts: OwnedParts) -> bool:
+def _pairs_with_owner(combo: tuple[_ArgOption, ...], parts: _OwnedParts) -> bool:
     """A part a type noun ranges over goes with its own owner only ("the robots' grippers")."""
     for owner, _ in combo:
         mine = parts.mine.get(owner)
@@ -118,7 +118,7 @@ def _pairs_with_owner(combo: tuple[_ArgOption, ...], parts: OwnedParts) -> bool:
     return True
 
 
-def _owned_product(choices: list[list[_ArgOption]], parts: OwnedParts) -> list[tuple[_ArgOption, ...]]:
+def _owned_product(choices: list[list[_ArgOption]], parts: _OwnedParts) -> list[tuple[_ArgOption, ...]]:
     """``itertools.product(*choices)`` less what ``_pairs_with_owner`` refuses, in the same order.
 
     Built slot by slot, trying for each combination so far only the options that can still
@@ -174,3 +174,32 @@ def _owned_product(choices: list[list[_ArgOption]], parts: OwnedParts) -> list[t
     grow(0, (), (), None, ())
     return found
 
+
+def expand_facts(
+    model: DomainModel, objects: TaskObjects, types: Mapping[str, str], chosen: list[Chosen],
+    parts: Mapping[str, list[str]], diagnostics: list[Diagnostic],
+) -> tuple[list[Fact], list[Fact]]:
+    """The initial and goal facts of the chosen readings, each once, in text order; ``parts``
+    is each owner's implied parts."""
+    in_scope = list(objects.order) + sorted(c for c in model.constants if c not in types)
+    init: list[Fact] = []
+    goal: list[Fact] = []
+    # The facts already in init / goal: a membership test on the lists was quadratic.
+    stated: tuple[set[Fact], set[Fact]] = (set(), set())
+    # Built once, not per reading: each is as large as the text's objects.
+    all_types = {**types, **model.constants}
+    indexed = _OwnedParts.of(parts)
+    for reading in chosen:
+        for fact in _expand(reading, in_scope, all_types, model, indexed, objects.members,
+                           diagnostics):
+            target, seen = (goal, stated[1]) if reading.sentence.goal else (init, stated[0])
+            if fact.negated and not reading.sentence.goal:
+                diagnostics.append(
+                    diagnostic("negated_initial_fact", f"{fact} in the initial state is implied "
+                               "by the closed world and is dropped", Severity.INFO, str(fact))
+                )
+                continue
+            if fact not in seen:
+                seen.add(fact)
+                target.append(fact)
+    return init, goal

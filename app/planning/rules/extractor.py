@@ -31,11 +31,11 @@ from dataclasses import dataclass, field, replace
 
 from app.planning.domains.spec import DomainSpec
 from app.planning.model.diagnostics import Diagnostic, Severity
-from app.planning.model.extraction import Extraction, Fact, ObjectDecl
+from app.planning.model.extraction import Extraction, ObjectDecl
 from app.planning.model.pddl import DomainModel
 from app.planning.model.text_cache import TextCache
 from app.planning.rules.declarations import CountDecl, PartsDecl
-from app.planning.rules.expansion import OwnedParts, expand
+from app.planning.rules.expansion import expand_facts
 from app.planning.rules.implied import (
     Namer,
     derivable_names,
@@ -132,14 +132,16 @@ class _Run:
 
 def _run(spec: DomainSpec, reader: Reader, text: str, namer: Namer) -> _Run:
     diagnostics: list[Diagnostic] = []
-    sentences = read_sentences(text)  # step 1
-    read = _read_sentences(reader, sentences)
-    gathered = _gather_objects(reader, read, diagnostics)
-    chosen, types = _settle_readings(spec.model, gathered, diagnostics)
-    implied = _name_implied(spec, reader, gathered, types, chosen, namer, diagnostics)
-    init, goal = _expand_facts(spec.model, gathered.objects, types, implied, diagnostics)
+    model = spec.model
+    sentences = read_sentences(text)  # 1. split
+    read = _read_sentences(reader, sentences)  # 2. read
+    gathered = _gather_objects(reader, read, diagnostics)  # 3. gather
+    chosen, types = _settle_readings(model, gathered, diagnostics)  # 4. settle
+    implied = _name_implied(spec, reader, gathered, types, chosen, namer, diagnostics)  # 5. name
     objects = gathered.objects
-    diagnostics.extend(count_checks(objects, types, spec.model))
+    init, goal = expand_facts(model, objects, types, implied.chosen, implied.parts,  # 6. expand
+                              diagnostics)
+    diagnostics.extend(count_checks(objects, types, model))
     extraction = Extraction(
         objects=tuple(ObjectDecl(n, types[n]) for n in objects.order),
         init=tuple(init),
@@ -295,35 +297,3 @@ def _name_implied(
     for name in objects.order:
         types.setdefault(name, objects.declared.get(name, ROOT))
     return _Implied(chosen, parts, counted, derivable)
-
-
-# --- step 6: expand --------------------------------------------------------------------------
-
-
-def _expand_facts(
-    model: DomainModel, objects: TaskObjects, types: Mapping[str, str], implied: _Implied,
-    diagnostics: list[Diagnostic],
-) -> tuple[list[Fact], list[Fact]]:
-    """The initial and goal facts of the chosen readings, each once, in text order."""
-    in_scope = list(objects.order) + sorted(c for c in model.constants if c not in types)
-    init: list[Fact] = []
-    goal: list[Fact] = []
-    # The facts already in init / goal: a membership test on the lists was quadratic.
-    stated: tuple[set[Fact], set[Fact]] = (set(), set())
-    # Built once, not per reading: each is as large as the text's objects.
-    all_types = {**types, **model.constants}
-    indexed = OwnedParts.of(implied.parts)
-    for reading in implied.chosen:
-        for fact in expand(reading, in_scope, all_types, model, indexed, objects.members,
-                           diagnostics):
-            target, seen = (goal, stated[1]) if reading.sentence.goal else (init, stated[0])
-            if fact.negated and not reading.sentence.goal:
-                diagnostics.append(
-                    diagnostic("negated_initial_fact", f"{fact} in the initial state is implied "
-                               "by the closed world and is dropped", Severity.INFO, str(fact))
-                )
-                continue
-            if fact not in seen:
-                seen.add(fact)
-                target.append(fact)
-    return init, goal
