@@ -2,15 +2,14 @@
 
 The translator's objects are mutable and untyped; we keep them inside ``ParsedTask`` for the
 validator and the diagnostics, and expose frozen summaries (``DomainModel``, ``ProblemModel``)
-to everything else.
+to everything else (``pddl_models``, re-exported here).
 """
 
 from __future__ import annotations
 
 import io
 import re
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
@@ -21,7 +20,23 @@ from fast_downward.translate.pddl_parser import parsing_functions as fd_parsing
 from fast_downward.translate.pddl_parser.parse_error import ParseError
 
 from app.planning.model.errors import DomainMismatchError, PDDLParseError
+from app.planning.model.pddl_models import (
+    ActionSig,
+    ArgTypes,
+    Atom,
+    DomainModel,
+    Literal,
+    ParsedTask,
+    PredicateSig,
+    ProblemModel,
+)
 from app.planning.model.text_cache import TextCache
+
+__all__ = [
+    "MAX_NESTING", "MAX_PDDL_CHARS", "PARSED_DOMAINS", "ActionSig", "ArgTypes", "Atom",
+    "DomainModel", "Literal", "ParsedTask", "PredicateSig", "ProblemModel", "parse_domain",
+    "parse_task", "problem_domain_name", "rename_problem_domain",
+]
 
 # The translator reads a handful of global options while parsing (``keep_no_ops``); they must
 # exist before the first parse. Setting the defaults is idempotent and parse-only.
@@ -32,99 +47,6 @@ if fd_options.options is None:
 # would otherwise exhaust the stack or the memory of the service.
 MAX_PDDL_CHARS = 2_000_000
 MAX_NESTING = 200
-
-ArgTypes = tuple[str, ...]
-"""The types an argument may take: one type, or the members of an ``(either ...)``."""
-
-
-@dataclass(frozen=True)
-class PredicateSig:
-    name: str
-    arg_types: tuple[ArgTypes, ...]
-
-    @property
-    def arity(self) -> int:
-        return len(self.arg_types)
-
-
-@dataclass(frozen=True)
-class ActionSig:
-    name: str
-    parameters: tuple[tuple[str, ArgTypes], ...]
-
-    @property
-    def arity(self) -> int:
-        return len(self.parameters)
-
-
-@dataclass(frozen=True)
-class DomainModel:
-    """What the rest of the service needs to know about a domain."""
-
-    name: str
-    requirements: tuple[str, ...]
-    types: Mapping[str, str | None]
-    """Each declared type and its parent (``object`` has none)."""
-    constants: Mapping[str, str]
-    predicates: Mapping[str, PredicateSig]
-    actions: Mapping[str, ActionSig]
-    has_action_costs: bool
-    text: str = field(repr=False)
-
-    def ancestors(self, type_name: str) -> tuple[str, ...]:
-        """Return the type and all its supertypes, nearest first."""
-        chain: list[str] = []
-        current: str | None = type_name
-        while current is not None and current not in chain:
-            chain.append(current)
-            current = self.types.get(current)
-        if "object" not in chain:
-            chain.append("object")
-        return tuple(chain)
-
-    def is_subtype(self, type_name: str, allowed: ArgTypes) -> bool:
-        """Tell whether an object of ``type_name`` may fill an argument of ``allowed`` types."""
-        chain = self.ancestors(type_name)
-        return any(t in chain for t in allowed)
-
-
-@dataclass(frozen=True)
-class Atom:
-    predicate: str
-    args: tuple[str, ...]
-
-    def __str__(self) -> str:
-        return "(" + " ".join((self.predicate, *self.args)) + ")"
-
-
-@dataclass(frozen=True)
-class Literal:
-    atom: Atom
-    negated: bool = False
-
-    def __str__(self) -> str:
-        return f"(not {self.atom})" if self.negated else str(self.atom)
-
-
-@dataclass(frozen=True)
-class ProblemModel:
-    name: str
-    domain_name: str
-    objects: Mapping[str, str]
-    """Objects declared by the problem itself (not the domain's constants), name → type."""
-    init: tuple[Atom, ...]
-    goal: tuple[Literal, ...] | None
-    """The goal as a conjunction of literals, or None when it uses richer connectives."""
-    has_metric: bool
-
-
-@dataclass(frozen=True)
-class ParsedTask:
-    """A domain and problem parsed together, with the translator's task inside."""
-
-    domain: DomainModel
-    problem: ProblemModel
-    fd_task: Any = field(repr=False, compare=False)
 
 
 def _nesting_depth(text: str) -> int:
