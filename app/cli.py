@@ -12,12 +12,18 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from app.config import AuthMode, Settings
-from app.planning.domains.library import DomainLibrary, load_library
-from app.planning.domains.spec import DomainSpec
-from app.planning.downward.solve import SolverLimits, available_configs, solve
-from app.planning.model.errors import PlanningError
-from app.planning.problem import UnknownDomainError, prepare
-from app.planning.validate.validator import validate_texts
+from app.planning import (
+    DomainLibrary,
+    DomainSpec,
+    PlanningError,
+    SolverLimits,
+    UnknownDomainError,
+    load_library,
+    prepare,
+    solve,
+    validate_texts,
+)
+from app.planning.downward.solve import available_configs
 
 if TYPE_CHECKING:
     from sqlalchemy.ext.asyncio import AsyncSession

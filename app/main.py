@@ -19,7 +19,7 @@ from app.config import Settings
 from app.db.migrate import schema_status, upgrade_to_head
 from app.db.session import is_sqlite
 from app.pipeline.jobs import release_orphans, sweep
-from app.planning.domains.library import DomainLibrary
+from app.planning import DomainLibrary
 from app.queue import ArqQueue, InProcessQueue
 from app.resources import Resources, open_resources, slow_handler
 

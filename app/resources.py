@@ -35,9 +35,8 @@ from app.pipeline.fast import FastContext, PlannerSlots
 from app.pipeline.jobs import handle_slow_job
 from app.pipeline.slow import SlowContext
 from app.pipeline.webhooks import WebhookSender, deliver
-from app.planning.domains.library import DomainLibrary, load_library
+from app.planning import DomainLibrary, SolverLimits, load_library
 from app.planning.downward.process_guard import sweep_stale_work_dirs
-from app.planning.downward.solve import SolverLimits
 from app.queue import JobQueue
 
 log = logging.getLogger("duplex.resources")

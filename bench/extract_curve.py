@@ -20,9 +20,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from app.config import BUILTIN_DOMAINS_DIR
-from app.planning.domains.library import load_library
-from app.planning.rules.extractor import extract_with_rules
-from app.planning.rules.sentences import split_sentences
+from app.planning import extract_with_rules, load_library
+from app.planning.rules import split_sentences
 
 REPEATED = "b1 is on the table."
 DEFAULT_SIZES = (10_000, 30_000, 100_000)

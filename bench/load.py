@@ -60,14 +60,17 @@ from lean_http import Connection, HttpxConnection, Reply, Requester, TransportEr
 from app.config import BUILTIN_DOMAINS_DIR  # noqa: E402  (after the path insert)
 from app.llm.client import LLMClient, LLMConfig  # noqa: E402
 from app.pipeline.prompts import extraction_messages  # noqa: E402
-from app.planning.check import check_extraction  # noqa: E402
-from app.planning.domains.schema import extraction_schema  # noqa: E402
-from app.planning.domains.spec import load_domain_dir  # noqa: E402
-from app.planning.downward.solve import Outcome, SolverLimits, solve  # noqa: E402
-from app.planning.mapper import to_problem_pddl  # noqa: E402
-from app.planning.model.extraction import Extraction  # noqa: E402
-from app.planning.model.pddl import parse_task  # noqa: E402
-from app.planning.problem import prepare  # noqa: E402
+from app.planning import (  # noqa: E402
+    Extraction,
+    Outcome,
+    SolverLimits,
+    check_extraction,
+    prepare,
+    solve,
+    to_problem_pddl,
+)
+from app.planning.domains import extraction_schema, load_domain_dir  # noqa: E402
+from app.planning.model import parse_task  # noqa: E402
 
 BENCH = ROOT.parent / "shared" / "bench"
 SUITES = {"blocksworld": BENCH / "llmp" / "blocksworld", "grippers": BENCH / "llmp" / "grippers"}

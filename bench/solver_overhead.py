@@ -23,7 +23,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from app.planning.downward.solve import Outcome, planner_paths, planner_version, solve
+from app.planning import Outcome, solve
+from app.planning.downward.solve import planner_paths, planner_version
 
 # The shared benchmark data sits next to the checkout (see ../shared/bench/README.md).
 BENCH = Path(__file__).resolve().parents[2] / "shared" / "bench"

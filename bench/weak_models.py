@@ -29,8 +29,8 @@ BENCH = ROOT.parent / "shared" / "bench"
 sys.path.insert(0, str(ROOT))
 
 from app.bench.suite import SuiteTask, load_suite  # noqa: E402
-from app.planning.model.extraction import Extraction  # noqa: E402
-from app.planning.model.pddl import parse_task  # noqa: E402
+from app.planning import Extraction  # noqa: E402
+from app.planning.model import parse_task  # noqa: E402
 
 DEFAULT_SUITES = ("llmp/barman", "llmp/blocksworld", "llmp/floortile", "llmp/grippers",
                   "llmp/storage", "llmp/termes", "llmp/tyreworld", "visitall", "delta/pc",

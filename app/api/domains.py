@@ -14,9 +14,8 @@ from app.api.schemas import DomainCreate, DomainDetail, DomainSummary
 from app.db import repo
 from app.db.errors import DomainExistsError, DomainNotOwnedError
 from app.pipeline.domains import resolve_domain
-from app.planning.domains.library import validate_spec
-from app.planning.domains.schema import extraction_schema
-from app.planning.domains.spec import DomainSpec, load_domain
+from app.planning import DomainSpec
+from app.planning.domains import extraction_schema, load_domain, validate_spec
 
 router = APIRouter(prefix="/v1/domains", tags=["domains"])
 

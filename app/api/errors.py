@@ -16,7 +16,7 @@ from sqlalchemy.exc import DataError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.api.schemas import INVALID_TEXT, printable
-from app.planning.model.errors import PlanningError
+from app.planning import PlanningError
 
 log = logging.getLogger("duplex.api")
 

@@ -13,7 +13,7 @@ from sqlalchemy import func, select, text
 from app.api.deps import ResourcesDep, require_metrics_reader
 from app.db.models import Job
 from app.planning.downward.solve import planner_paths
-from app.planning.model.errors import PlannerUnavailableError
+from app.planning.model import PlannerUnavailableError
 
 router = APIRouter(tags=["health"])
 

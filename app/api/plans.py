@@ -29,9 +29,7 @@ from app.pipeline.fast import NoPlannerSlotError, run_fast
 from app.pipeline.policy import FailedAttempt, NoRepair, next_repair
 from app.pipeline.records import Attempt, FailureReason
 from app.pipeline.store import settle_fast
-from app.planning.domains.spec import DomainSpec
-from app.planning.downward.solve import SolverLimits
-from app.planning.problem import UnknownDomainError
+from app.planning import DomainSpec, SolverLimits, UnknownDomainError
 from app.resources import Resources
 
 router = APIRouter(prefix="/v1", tags=["plans"])

@@ -14,11 +14,23 @@ from app.api.errors import APIError, PlannerBusy
 from app.api.schemas import SolveRequest, SolveResponse, ValidateRequest, ValidateResponse
 from app.pipeline.domains import find_domain
 from app.pipeline.fast import NoPlannerSlotError, planner_slot
-from app.planning.domains.spec import DEFAULT_CONFIG, DomainSpec
-from app.planning.downward.solve import Outcome, SolveResult, SolverLimits, available_configs, solve
-from app.planning.problem import PreparedProblem, UnknownDomainError, prepare
-from app.planning.render import say_failure, say_plan, say_unmet_goals
-from app.planning.validate.validator import ValidationResult, validate_texts
+from app.planning import (
+    DomainSpec,
+    Outcome,
+    PreparedProblem,
+    SolveResult,
+    SolverLimits,
+    UnknownDomainError,
+    ValidationResult,
+    prepare,
+    say_failure,
+    say_plan,
+    say_unmet_goals,
+    solve,
+    validate_texts,
+)
+from app.planning.domains import DEFAULT_CONFIG
+from app.planning.downward.solve import available_configs
 
 router = APIRouter(prefix="/v1", tags=["planner"])
 

@@ -23,16 +23,19 @@ from app.llm.records import LLMCallRecord
 from app.pipeline.observation import read_observation, task_source
 from app.pipeline.prompts import llm_pddl_messages, llm_plan_messages, observation_for_prompt
 from app.pipeline.records import FailureReason
-from app.planning.check import check_extraction
-from app.planning.domains.spec import DomainSpec
-from app.planning.downward.solve import Outcome, solve
-from app.planning.grounding import ground_extraction
-from app.planning.mapper import to_problem_pddl
-from app.planning.model.diagnostics import Severity
-from app.planning.model.errors import PlanningError, PlanSyntaxError
-from app.planning.model.extraction import Extraction, Fact, ObjectDecl
-from app.planning.model.pddl import parse_task, rename_problem_domain
-from app.planning.validate.validator import parse_plan
+from app.planning import (
+    DomainSpec,
+    Extraction,
+    Outcome,
+    PlanningError,
+    Severity,
+    check_extraction,
+    ground_extraction,
+    solve,
+    to_problem_pddl,
+)
+from app.planning.model import Fact, ObjectDecl, PlanSyntaxError, parse_task, rename_problem_domain
+from app.planning.validate import parse_plan
 
 # ```pddl ... ``` or ``` ... ```: models wrap their answer in a fence even when told not to.
 _FENCE = re.compile(r"```[\w+-]*[ \t]*\n?(.*?)```", re.DOTALL)

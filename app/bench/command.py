@@ -26,11 +26,8 @@ from app.bench.suite import Suite, load_suite
 from app.bench.systems import BenchContext
 from app.config import Settings
 from app.pipeline.evaluate import PlannerBudget
-from app.planning.domains.library import DomainLibrary
-from app.planning.domains.spec import DomainSpec
-from app.planning.downward.solve import SolverLimits
-from app.planning.model.errors import PDDLParseError
-from app.planning.model.pddl import parse_domain
+from app.planning import DomainLibrary, DomainSpec, SolverLimits
+from app.planning.model import PDDLParseError, parse_domain
 
 PROMPT_TOKENS_MD = "prompt_tokens.md"
 PROMPT_TOKENS_JSON = "prompt_tokens.json"

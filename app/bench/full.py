@@ -26,8 +26,7 @@ from app.pipeline.jobs import handle_slow_job
 from app.pipeline.records import Attempt
 from app.pipeline.slow import SlowContext
 from app.pipeline.store import store_attempt
-from app.planning.domains.spec import DomainSpec
-from app.planning.model.extraction import Extraction
+from app.planning import DomainSpec, Extraction
 
 FAST_OK = "ok"
 JOB_NOT_FINAL = "error"

@@ -24,7 +24,7 @@ from app.pipeline.prompts import (
     llm_plan_messages,
     observation_for_prompt,
 )
-from app.planning.domains.spec import DomainSpec
+from app.planning import DomainSpec
 
 MEASURED = ("fast", "llm+p", "llm-as-planner")
 

@@ -35,10 +35,8 @@ from app.bench.systems import (
     run_fast_system,
     run_oracle,
 )
-from app.planning.domains.spec import DomainSpec
-from app.planning.model.errors import PlanningError
-from app.planning.model.pddl import parse_task
-from app.planning.validate.validator import validate_texts
+from app.planning import DomainSpec, PlanningError, validate_texts
+from app.planning.model import parse_task
 
 SYSTEMS = ("oracle", "rules", "fast", "full", "llm-as-planner", "llm+p")
 LLM_SYSTEMS = frozenset({"fast", "full", "llm-as-planner", "llm+p"})

@@ -14,8 +14,8 @@ from collections.abc import Collection, Hashable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
-from app.planning.model.extraction import Extraction
-from app.planning.model.pddl import ProblemModel
+from app.planning import Extraction
+from app.planning.model import ProblemModel
 
 SECTIONS = ("objects", "init", "goal")
 UNTYPED = "object"

@@ -20,7 +20,7 @@ from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
 from app.db.migrate import upgrade_to_head
 from app.db.session import make_engine, make_sessionmaker
-from app.planning.domains.library import DomainLibrary
+from app.planning import DomainLibrary
 
 SLOW_DB_NAME = "full-jobs.sqlite"
 BENCH_TENANT = "bench"

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from app.planning.model.errors import PlanningError
+from app.planning import PlanningError
 
 TASK_FILE = re.compile(r"^(p\d+)\.nl$")
 

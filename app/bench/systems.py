@@ -20,9 +20,8 @@ from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import FastContext, run_fast, run_planner_step
 from app.pipeline.observation import read_observation, task_source
 from app.pipeline.records import Attempt, FailureReason, System
-from app.planning.domains.spec import DomainSpec
-from app.planning.model.extraction import Extraction
-from app.planning.model.pddl import parse_domain, parse_task, rename_problem_domain
+from app.planning import DomainSpec, Extraction
+from app.planning.model import parse_domain, parse_task, rename_problem_domain
 
 
 @dataclass(frozen=True)

@@ -7,8 +7,8 @@ from __future__ import annotations
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
 from app.db import repo
-from app.planning.domains.library import DomainLibrary
-from app.planning.domains.spec import DomainSpec, load_domain
+from app.planning import DomainLibrary, DomainSpec
+from app.planning.domains import load_domain
 
 
 async def resolve_domain(

@@ -12,17 +12,24 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from app.pipeline.records import Attempt, FailureReason, System
-from app.planning.check import check_extraction
-from app.planning.diagnose.unsolvable import diagnose_unsolved
-from app.planning.domains.spec import DomainSpec
-from app.planning.downward.solve import Outcome, SolverLimits, solve
-from app.planning.grounding import TaskSource, ground_extraction
-from app.planning.mapper import to_problem_pddl
-from app.planning.model.diagnostics import Diagnostic, Severity
-from app.planning.model.errors import ExtractionFormatError, PlanningError
-from app.planning.model.pddl import parse_task
-from app.planning.render import say_failure, say_plan
-from app.planning.validate.validator import validate_texts
+from app.planning import (
+    Diagnostic,
+    DomainSpec,
+    Outcome,
+    PlanningError,
+    Severity,
+    SolverLimits,
+    TaskSource,
+    check_extraction,
+    diagnose_unsolved,
+    ground_extraction,
+    say_failure,
+    say_plan,
+    solve,
+    to_problem_pddl,
+    validate_texts,
+)
+from app.planning.model import ExtractionFormatError, parse_task
 
 _OUTCOME_FAILURE = {
     Outcome.UNSOLVABLE: FailureReason.UNSOLVABLE,

@@ -25,12 +25,16 @@ from app.pipeline.observation import (
 )
 from app.pipeline.prompts import extraction_messages
 from app.pipeline.records import Attempt, FailureReason, System
-from app.planning.domains.schema import extraction_schema
-from app.planning.domains.spec import DomainSpec
-from app.planning.grounding import TaskSource
-from app.planning.model.diagnostics import Diagnostic, Severity
-from app.planning.model.errors import PlanningError
-from app.planning.rules.extractor import RulesResult, extract_with_rules
+from app.planning import (
+    Diagnostic,
+    DomainSpec,
+    PlanningError,
+    RulesResult,
+    Severity,
+    TaskSource,
+    extract_with_rules,
+)
+from app.planning.domains import extraction_schema
 
 MIN_PLANNER_S = 0.01
 """What the planner gets when a slot came free just as the budget ran out: it then times out,

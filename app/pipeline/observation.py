@@ -12,11 +12,8 @@ from collections.abc import Collection, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from app.planning.domains.spec import DomainSpec
-from app.planning.grounding import TaskSource
-from app.planning.model.errors import ExtractionFormatError
-from app.planning.model.extraction import Extraction
-from app.planning.observe.scene_graph import is_scene_graph, scene_graph_facts
+from app.planning import DomainSpec, Extraction, TaskSource, is_scene_graph, scene_graph_facts
+from app.planning.model import ExtractionFormatError
 
 
 @dataclass(frozen=True)

@@ -18,11 +18,8 @@ from typing import Any
 
 from app.outcomes import FailureReason
 from app.pipeline.records import Attempt
-from app.planning.check import check_extraction
-from app.planning.model.diagnostics import Diagnostic, Severity
-from app.planning.model.errors import PlanningError
-from app.planning.model.extraction import Extraction
-from app.planning.model.pddl import DomainModel
+from app.planning import Diagnostic, Extraction, PlanningError, Severity, check_extraction
+from app.planning.model import DomainModel
 
 
 class RepairKind(StrEnum):

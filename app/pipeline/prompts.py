@@ -10,10 +10,9 @@ import json
 from collections.abc import Sequence
 from typing import Any
 
-from app.planning.domains.schema import schema_text
-from app.planning.domains.spec import DomainSpec
-from app.planning.model.diagnostics import Diagnostic
-from app.planning.model.extraction import Extraction, Fact
+from app.planning import Diagnostic, DomainSpec, Extraction
+from app.planning.domains import schema_text
+from app.planning.model import Fact
 
 Message = dict[str, str]
 

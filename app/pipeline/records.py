@@ -9,10 +9,7 @@ from typing import Any
 
 from app.llm.client import LLMCallRecord
 from app.outcomes import FailureReason, System
-from app.planning.downward.solve import SolveResult
-from app.planning.model.diagnostics import Diagnostic
-from app.planning.model.extraction import Extraction
-from app.planning.validate.validator import ValidationResult
+from app.planning import Diagnostic, Extraction, SolveResult, ValidationResult
 
 __all__ = ["Attempt", "FailureReason", "System"]
 

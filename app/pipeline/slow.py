@@ -53,15 +53,18 @@ from app.pipeline.policy import (
 from app.pipeline.prompts import diagnostics_in_words, repair_messages
 from app.pipeline.records import Attempt, FailureReason, System
 from app.pipeline.store import store_attempt, store_success
-from app.planning.check import check_extraction
-from app.planning.domains.library import DomainLibrary
-from app.planning.domains.schema import extraction_schema
-from app.planning.domains.spec import DomainSpec
-from app.planning.downward.solve import SolverLimits
-from app.planning.mapper import to_problem_pddl
-from app.planning.model.diagnostics import Diagnostic, Severity
-from app.planning.model.errors import PlanningError
-from app.planning.model.extraction import Extraction
+from app.planning import (
+    Diagnostic,
+    DomainLibrary,
+    DomainSpec,
+    Extraction,
+    PlanningError,
+    Severity,
+    SolverLimits,
+    check_extraction,
+    to_problem_pddl,
+)
+from app.planning.domains import extraction_schema
 
 
 class TransientJobError(Exception):

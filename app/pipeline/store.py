@@ -24,7 +24,7 @@ from app.db.repo.history_sync import HistoryRows
 from app.db.transactions import Transactions
 from app.pipeline.policy import NoRepair
 from app.pipeline.records import Attempt, FailureReason
-from app.planning.model.extraction import Extraction
+from app.planning import Extraction
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,31 @@
+"""The planning core: pure and synchronous, no web, database or queue (tests/test_layering.py).
+
+Its public face, what the rest of the service uses: a domain (``domains``), a task text read by
+rules (``rules``) or an observation (``observe``) into an ``Extraction`` (``model``), checked
+(Level 1, ``check``) and grounded in its text (Level 2, ``grounding``), written as problem PDDL
+(``mapper``), solved by Fast Downward (``downward``), its plan validated (``validate``) and said
+in words (``render``), or its unsolvability explained (``diagnose``). Each subpackage's own
+face has the rest; modules inside the core import modules or subpackage faces, never this one.
+"""
+
+from app.planning.check import CheckResult, check_extraction
+from app.planning.diagnose.unsolvable import diagnose_unsolved
+from app.planning.domains import DomainLibrary, DomainSpec, load_library
+from app.planning.downward.solve import Outcome, SolveResult, SolverLimits, solve
+from app.planning.grounding import TaskSource, ground_extraction
+from app.planning.mapper import to_problem_pddl
+from app.planning.model import Diagnostic, Extraction, PlanningError, Severity
+from app.planning.observe import is_scene_graph, scene_graph_facts
+from app.planning.problem import PreparedProblem, UnknownDomainError, prepare
+from app.planning.render import say_failure, say_plan, say_unmet_goals
+from app.planning.rules import RulesResult, extract_with_rules
+from app.planning.validate import ValidationResult, validate_texts
+
+__all__ = [
+    "CheckResult", "Diagnostic", "DomainLibrary", "DomainSpec", "Extraction", "Outcome",
+    "PlanningError", "PreparedProblem", "RulesResult", "Severity", "SolveResult", "SolverLimits",
+    "TaskSource", "UnknownDomainError", "ValidationResult", "check_extraction", "diagnose_unsolved",
+    "extract_with_rules", "ground_extraction", "is_scene_graph", "load_library", "prepare",
+    "say_failure", "say_plan", "say_unmet_goals", "scene_graph_facts", "solve", "to_problem_pddl",
+    "validate_texts",
+]

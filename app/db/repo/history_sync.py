@@ -23,7 +23,7 @@ from app.db.models import Attempt, DiagnosticRow, Job, LlmCall, ProblemRevision,
 from app.db.repo import row_locks
 from app.db.repo.bridge import with_session
 from app.db.types import utcnow
-from app.planning.model.diagnostics import Diagnostic
+from app.planning import Diagnostic
 
 _ATTEMPTS = cast(Table, Attempt.__table__)
 _REVISIONS = cast(Table, ProblemRevision.__table__)
