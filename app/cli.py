@@ -245,7 +245,7 @@ def cmd_worker(args: argparse.Namespace, settings: Settings) -> int:
     from arq.worker import create_worker
 
     from app.logging_setup import configure_logging
-    from workers.settings import WorkerSettings, run_until_stopped
+    from workers.main import WorkerSettings, run_until_stopped
 
     configure_logging(settings.log_level)
     run_until_stopped(create_worker(WorkerSettings))  # type: ignore[arg-type]

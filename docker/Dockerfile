@@ -56,7 +56,7 @@ USER duplex
 # Fail the build, not the first request: import the API and the worker (a dependency missing
 # from pyproject.toml shows here), and, as the service user, solve and validate every built-in
 # domain's worked example with the real Fast Downward (a few seconds).
-RUN python -c "import app.main, workers.settings; from app.config import Settings; from app.planning.domain_library import load_library; from app.planning.solve import planner_paths; print(planner_paths().search_binary); print(len(load_library(Settings().domains_dir, validate=True)), 'domains solve')"
+RUN python -c "import app.main, workers.main; from app.config import Settings; from app.planning.domains.library import load_library; from app.planning.downward.solve import planner_paths; print(planner_paths().search_binary); print(len(load_library(Settings().domains_dir, validate=True)), 'domains solve')"
 
 EXPOSE 8000
 # No curl in the slim image: the standard library makes the request. urlopen raises on a
