@@ -21,7 +21,7 @@ from typing import Any
 
 import httpx
 
-from app.webhook_signature import verify_webhook
+from app.webhooks.signature import verify_webhook
 
 __all__ = ["AsyncDuplexClient", "DuplexClient", "DuplexError", "verify_webhook"]
 

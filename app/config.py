@@ -14,7 +14,7 @@ from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 from app.llm.client import LLMConfig
 from app.llm.tokens import DEFAULT_MAX_COMPLETION_TOKENS
-from app.webhook_address import AddressPolicy
+from app.webhooks.address import AddressPolicy
 
 BUILTIN_DOMAINS_DIR = Path(__file__).resolve().parents[1] / "domains"
 
@@ -126,7 +126,7 @@ class Settings(BaseSettings):
         return entries
 
     def webhook_policy(self) -> AddressPolicy:
-        """Which addresses webhooks may be delivered to (``app.webhook_address``)."""
+        """Which addresses webhooks may be delivered to (``app.webhooks.address``)."""
         return AddressPolicy.parse(allow_private=self.webhook_allow_private,
                                    allow=self.webhook_allow)
 

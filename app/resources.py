@@ -34,11 +34,11 @@ from app.metrics import Metrics
 from app.pipeline.fast import FastContext, PlannerSlots
 from app.pipeline.jobs import handle_slow_job
 from app.pipeline.slow import SlowContext
-from app.pipeline.webhooks import WebhookSender, deliver
 from app.planning.domains.library import DomainLibrary, load_library
 from app.planning.downward.process_guard import sweep_stale_work_dirs
 from app.planning.downward.solve import SolverLimits
 from app.queue import JobQueue
+from app.webhooks.deliver import WebhookSender, deliver
 
 log = logging.getLogger("duplex.resources")
 

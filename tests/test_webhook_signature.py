@@ -7,7 +7,7 @@ import hashlib
 import hmac
 
 from app.client import verify_webhook
-from app.webhook_signature import TOLERANCE_S, sign, signature_headers
+from app.webhooks.signature import TOLERANCE_S, sign, signature_headers
 
 SECRET = "s3cret"
 BODY = b'{"event":"job.finished","job_id":"abc","status":"succeeded"}'

@@ -31,8 +31,8 @@ from test_api_support import P02_TASK, assert_problem, launch, wait_up
 from test_slow_harness import db_rows, wait_for
 
 from app.config import Settings
-from app.pipeline.webhooks import WebhookSender, connection_pool, send_once
-from app.webhook_address import AddressKind, AddressPolicy, address_kind, url_refusal
+from app.webhooks.address import AddressKind, AddressPolicy, address_kind, url_refusal
+from app.webhooks.deliver import WebhookSender, connection_pool, send_once
 
 ALLOWED = "127.0.0.1,localhost"
 """What the opened server lets webhooks reach besides public addresses."""

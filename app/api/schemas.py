@@ -11,7 +11,7 @@ from pydantic import BaseModel, ConfigDict, Field, HttpUrl, field_validator, mod
 from pydantic_core import PydanticCustomError
 
 from app.config import environment_webhook_policy
-from app.webhook_address import url_refusal
+from app.webhooks.address import url_refusal
 
 MAX_PDDL = 1_000_000
 # Nesting a free-form observation may have. A scene graph is about five levels deep; JSON nested

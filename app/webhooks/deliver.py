@@ -1,7 +1,7 @@
-"""Job-completion webhooks: HMAC-SHA256-signed JSON (``app.webhook_signature``), retried with
+"""Job-completion webhooks: HMAC-SHA256-signed JSON (``app.webhooks.signature``), retried with
 backoff, each try recorded and signed afresh.
 
-A try goes only to addresses the policy allows (``app.webhook_address``): ``CheckedBackend``
+A try goes only to addresses the policy allows (``app.webhooks.address``): ``CheckedBackend``
 resolves the host once, checks every address it got, and dials a checked one. A try has one
 deadline for all of it (resolving, connecting, sending, the status and the first few KB of the
 answer) and reads no more of the answer than that: a receiver cannot hold a try open or fill the
@@ -26,7 +26,7 @@ import httpx
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
 from app.db import repo
-from app.webhook_address import (
+from app.webhooks.address import (
     AddressPolicy,
     IPAddress,
     WebhookRefused,
@@ -34,7 +34,7 @@ from app.webhook_address import (
     refusal_text,
     url_refusal,
 )
-from app.webhook_signature import signature_headers
+from app.webhooks.signature import signature_headers
 
 MAX_DELIVERIES = 4
 BACKOFF_S = (0.5, 2.0, 8.0)

@@ -6,7 +6,7 @@ without this rule any tenant could have it call loopback services, the cloud met
 the private network (SSRF). The rule is applied twice. At submission, to what the URL alone
 decides (credentials in it, a literal address: ``url_refusal``); at delivery, to every address
 its host resolves to, and the connection then goes to the address that was checked, never to a
-second lookup (``app.pipeline.webhooks``). Standard library only, like ``app.webhook_signature``.
+second lookup (``app.webhooks.deliver``). Standard library only, like ``app.webhooks.signature``.
 """
 
 from __future__ import annotations
