@@ -1,4 +1,4 @@
-"""The closed sets of outcomes the pipeline reports and the database stores."""
+"""The closed sets the pipeline reports and the database stores (as these very strings)."""
 
 from __future__ import annotations
 
@@ -35,3 +35,35 @@ class FailureReason(StrEnum):
     SLOW_LLM_ERROR = "slow_llm_error"
     INTERNAL_ERROR = "internal_error"
     """The service's own fault: handling the job crashed ``DUPLEX_MAX_JOB_CRASHES`` times."""
+    UNKNOWN_DOMAIN = "unknown_domain"
+    """The job's domain was deleted before the slow system could work on it."""
+
+
+class RoundKind(StrEnum):
+    """What kind of round an attempt was; the slow system tries its kinds in this order."""
+
+    FAST = "fast"
+    """The fast system's one attempt (round 0)."""
+    REPLAN = "replan"
+    """The same problem with the slow system's planner budget (the fast one ran out of time)."""
+    DETERMINISTIC_REPAIR = "deterministic_repair"
+    """No LLM: the Level-1-checked extraction, with the facts Level 1 could not fix dropped."""
+    LLM_REPAIR = "llm_repair"
+    """The slow model revises the extraction from the diagnostics."""
+
+
+class Extractor(StrEnum):
+    """Where an attempt's extraction came from."""
+
+    RULES = "rules"
+    """The offline rule-based extractor."""
+    LLM = "llm"
+    """The fast model (round 0) or the slow model (an ``llm_repair`` round)."""
+    ORACLE = "oracle"
+    """A benchmark's ground-truth facts."""
+    OBSERVATION = "observation"
+    """Structured observation facts, with no text to read."""
+    STORED = "stored"
+    """The last attempt's extraction, planned again (``replan``)."""
+    REPAIR = "repair"
+    """The last attempt's extraction as Level 1 left it (``deterministic_repair``)."""

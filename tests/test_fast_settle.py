@@ -29,8 +29,9 @@ from app.db.repo import finish_with_history, jobs_sync
 from app.db.session import make_engine, make_sessionmaker, make_sync_engine, make_sync_sessionmaker
 from app.db.transactions import Transactions
 from app.llm.records import LLMCallRecord
+from app.outcomes import Extractor, FailureReason, RoundKind, System
 from app.pipeline.evaluate import PlannerBudget, evaluate_extraction
-from app.pipeline.records import Attempt, FailureReason, System
+from app.pipeline.records import Attempt
 from app.pipeline.store import settle_fast, settle_fast_attempt
 from app.planning.domains.spec import load_domain_dir
 from app.planning.downward.solve import SolverLimits
@@ -52,7 +53,7 @@ def solved() -> Attempt:
         parse_error=None, prompt_tokens=120, completion_tokens=60, latency_s=0.2, retries=0,
         status_code=200, error=None, started_at=datetime.now(UTC),
     )
-    start = Attempt(system=System.FAST, round=0, kind="fast", extractor="llm", model="fast",
+    start = Attempt(system=System.FAST, round=0, kind=RoundKind.FAST, extractor=Extractor.LLM, model="fast",
                     llm_calls=(call,), timings={"extract_s": 0.2})
     attempt = evaluate_extraction(spec, start, EXTRACTION, source=TaskSource(TASK),
                                   budget=PlannerBudget(limits=SolverLimits(time_limit_s=20)))

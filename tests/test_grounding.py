@@ -10,10 +10,11 @@ import pytest
 
 from app.bench.suite import load_suite
 from app.config import BUILTIN_DOMAINS_DIR
+from app.outcomes import Extractor, FailureReason, RoundKind, System
 from app.pipeline.evaluate import PlannerBudget, evaluate_extraction
 from app.pipeline.fast import FastContext, run_fast
 from app.pipeline.observation import read_observation, task_source
-from app.pipeline.records import Attempt, FailureReason, System
+from app.pipeline.records import Attempt
 from app.planning.check import check_extraction
 from app.planning.domains.library import load_library
 from app.planning.domains.spec import DomainSpec
@@ -166,8 +167,8 @@ def test_objects_a_structured_observation_states_are_grounded(
 GOAL_IS_INIT = _blocks(["b1", "b2", "b3"], GOOD_BLOCKS_INIT, [("on", "b3", "b1")])
 
 
-def _evaluate(spec: DomainSpec, raw: Any, *, extractor: str, system: System = System.FAST,
-              kind: str = "fast") -> Attempt:
+def _evaluate(spec: DomainSpec, raw: Any, *, extractor: Extractor, system: System = System.FAST,
+              kind: RoundKind = RoundKind.FAST) -> Attempt:
     start = Attempt(system=system, round=0, kind=kind, extractor=extractor)
     return evaluate_extraction(spec, start, raw, source=TaskSource(BLOCKS_TEXT),
                                budget=PlannerBudget(limits=SolverLimits(time_limit_s=20)))
@@ -176,7 +177,7 @@ def _evaluate(spec: DomainSpec, raw: Any, *, extractor: str, system: System = Sy
 def test_a_fast_models_goal_that_already_holds_waits_for_confirmation(
     library: dict[str, DomainSpec]
 ) -> None:
-    attempt = _evaluate(library["blocksworld"], GOAL_IS_INIT, extractor="llm")
+    attempt = _evaluate(library["blocksworld"], GOAL_IS_INIT, extractor=Extractor.LLM)
     assert attempt.failure_reason is FailureReason.GOAL_ALREADY_TRUE
     assert not attempt.succeeded and attempt.solve is None
     assert attempt.problem_pddl is not None  # stored as a revision for the repair prompt
@@ -186,19 +187,19 @@ def test_a_fast_models_goal_that_already_holds_waits_for_confirmation(
 def test_a_slow_models_revision_confirms_a_goal_that_already_holds(
     library: dict[str, DomainSpec]
 ) -> None:
-    attempt = _evaluate(library["blocksworld"], GOAL_IS_INIT, extractor="llm", system=System.SLOW,
-                        kind="llm_repair")
+    attempt = _evaluate(library["blocksworld"], GOAL_IS_INIT, extractor=Extractor.LLM, system=System.SLOW,
+                        kind=RoundKind.LLM_REPAIR)
     assert attempt.succeeded and attempt.plan == ()
     assert attempt.plan_words == (GOAL_ALREADY_HOLDS,)
     # A deterministic repair of a model's extraction is no confirmation.
-    attempt = _evaluate(library["blocksworld"], GOAL_IS_INIT, extractor="repair",
-                        system=System.SLOW, kind="deterministic_repair")
+    attempt = _evaluate(library["blocksworld"], GOAL_IS_INIT, extractor=Extractor.REPAIR,
+                        system=System.SLOW, kind=RoundKind.DETERMINISTIC_REPAIR)
     assert attempt.failure_reason is FailureReason.GOAL_ALREADY_TRUE
 
 
 def test_an_ungrounded_extraction_is_never_planned(library: dict[str, DomainSpec]) -> None:
     raw = _blocks(["b1", "b2", "b3", "b7"], GOOD_BLOCKS_INIT, [("on", "b7", "b2")])
-    attempt = _evaluate(library["blocksworld"], raw, extractor="llm")
+    attempt = _evaluate(library["blocksworld"], raw, extractor=Extractor.LLM)
     assert attempt.failure_reason is FailureReason.UNGROUNDED_EXTRACTION
     assert attempt.solve is None and "'b7'" in attempt.failure_message
 

@@ -40,11 +40,11 @@ from test_slow_harness import (
 from app.db import repo
 from app.db.enums import JobStatus, System
 from app.db.session import make_sessionmaker
+from app.outcomes import Extractor, FailureReason, RoundKind
 from app.pipeline.evaluate import PlannerBudget, evaluate_extraction
 from app.pipeline.observation import Observation, task_source
-from app.pipeline.policy import FailedAttempt, NoRepair, Repair, RepairKind, next_repair
-from app.pipeline.records import Attempt, FailureReason
-from app.pipeline.records import System as AttemptSystem
+from app.pipeline.policy import FailedAttempt, NoRepair, Repair, next_repair
+from app.pipeline.records import Attempt
 from app.pipeline.slow import SlowContext, run_slow_job
 from app.pipeline.store import store_attempt
 from app.planning.check import check_extraction
@@ -85,7 +85,7 @@ def _failed(spec: DomainSpec, reason: FailureReason, raw: dict[str, Any] | None,
 def test_without_a_slow_model_only_a_replan_or_a_deterministic_repair_can_run(
         spec: DomainSpec) -> None:
     def decide(failed: FailedAttempt, *, slow: bool = False,
-               done: frozenset[RepairKind] = frozenset(), left: int = 4) -> Repair | NoRepair:
+               done: frozenset[RoundKind] = frozenset(), left: int = 4) -> Repair | NoRepair:
         return next_repair(spec.model, failed, done=done, slow_model=slow, rounds_left=left)
 
     invalid, unsolvable = FailureReason.INVALID_EXTRACTION, FailureReason.UNSOLVABLE
@@ -93,12 +93,12 @@ def test_without_a_slow_model_only_a_replan_or_a_deterministic_repair_can_run(
     skipped = decide(no_goal)
     assert isinstance(skipped, NoRepair) and NO_SLOW_MODEL in skipped.why, skipped
     assert "deterministic" in skipped.why
-    assert decide(no_goal, slow=True) == Repair(RepairKind.LLM_REPAIR)
+    assert decide(no_goal, slow=True) == Repair(RoundKind.LLM_REPAIR)
     assert isinstance(decide(_failed(spec, unsolvable, MISSING_ARM_EMPTY)), NoRepair)
     assert isinstance(decide(_failed(spec, FailureReason.EXTRACTION_ERROR, None)), NoRepair)
     # A failure the decision has no case for goes to the slow model, or ends the job.
     already = _failed(spec, FailureReason.GOAL_ALREADY_TRUE, UNREAD_GOAL_EXTRACTION)
-    assert decide(already, slow=True) == Repair(RepairKind.LLM_REPAIR)
+    assert decide(already, slow=True) == Repair(RoundKind.LLM_REPAIR)
     assert isinstance(decide(already), NoRepair)
 
     # Level 1 dropped a fact it could not fix and what is left passes it: worth planning.
@@ -106,8 +106,8 @@ def test_without_a_slow_model_only_a_replan_or_a_deterministic_repair_can_run(
              "init": [*UNREAD_GOAL_EXTRACTION["init"], {"predicate": "glued", "args": ["b1"]}]}
     dropped = _failed(spec, invalid, glued)
     assert dropped.errors, "Level 1 reports the fact it dropped"
-    assert decide(dropped) == Repair(RepairKind.DETERMINISTIC_REPAIR)
-    assert isinstance(decide(dropped, done=frozenset({RepairKind.DETERMINISTIC_REPAIR})),
+    assert decide(dropped) == Repair(RoundKind.DETERMINISTIC_REPAIR)
+    assert isinstance(decide(dropped, done=frozenset({RoundKind.DETERMINISTIC_REPAIR})),
                       NoRepair)
     # Not when the extractor erred too: the goal it read in part is another task.
     unread = Diagnostic(1, "unread_goal_sentence", "could not read the goal sentence 'x'")
@@ -125,8 +125,8 @@ def test_without_a_slow_model_only_a_replan_or_a_deterministic_repair_can_run(
 
     # A planner timeout is re-planned with the slow budget, slow model or not; once.
     timeout = _failed(spec, FailureReason.PLANNER_TIMEOUT, MISSING_ARM_EMPTY)
-    assert decide(timeout) == Repair(RepairKind.REPLAN)
-    assert isinstance(decide(timeout, done=frozenset({RepairKind.REPLAN})), NoRepair)
+    assert decide(timeout) == Repair(RoundKind.REPLAN)
+    assert isinstance(decide(timeout, done=frozenset({RoundKind.REPLAN})), NoRepair)
     # No round left: nothing runs, whatever is configured.
     none_left = decide(_failed(spec, unsolvable, MISSING_ARM_EMPTY), slow=True, left=0)
     assert isinstance(none_left, NoRepair) and "DUPLEX_MAX_REPAIR_ROUNDS" in none_left.why
@@ -283,7 +283,7 @@ async def test_the_slow_system_stops_with_the_root_cause_when_no_repair_can_run(
     limits = SolverLimits(time_limit_s=20)
     fast = await asyncio.to_thread(
         evaluate_extraction, spec,
-        Attempt(system=AttemptSystem.FAST, round=0, kind="fast", extractor="llm"),
+        Attempt(system=System.FAST, round=0, kind=RoundKind.FAST, extractor=Extractor.LLM),
         MISSING_ARM_EMPTY, source=task_source(TASK, Observation()),
         budget=PlannerBudget(limits=limits))
     assert fast.failure_reason is FailureReason.UNSOLVABLE

@@ -16,10 +16,11 @@ from app.bench.slow_db import SlowStore
 from app.bench.suite import Suite, SuiteTask
 from app.llm.client import LLMClient
 from app.llm.records import LLMCallRecord
+from app.outcomes import Extractor, FailureReason, RoundKind, System
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import FastContext, run_fast, run_planner_step
 from app.pipeline.observation import read_observation, task_source
-from app.pipeline.records import Attempt, FailureReason, System
+from app.pipeline.records import Attempt
 from app.planning.domains.spec import DomainSpec
 from app.planning.model.extraction import Extraction
 from app.planning.model.pddl import parse_domain, parse_task, rename_problem_domain
@@ -133,7 +134,7 @@ async def run_oracle(ctx: BenchContext, spec: DomainSpec, suite: Suite,
     """The ground truth's facts through Level 1, the mapper, our domain and the planner."""
     reference = parse_task(suite.domain_text, ground_truth_text(suite, task))
     extraction = Extraction.from_problem(reference.problem)
-    attempt = Attempt(system=System.FAST, round=0, kind="fast", extractor="oracle")
+    attempt = Attempt(system=System.FAST, round=0, kind=RoundKind.FAST, extractor=Extractor.ORACLE)
     # Grounded like any extractor's: the ground truth must pass the checks a success needs.
     source = task_source(task.text, read_observation(spec, task.observation))
     attempt = await run_planner_step(ctx.planner_slots, spec, attempt, extraction,

@@ -11,7 +11,8 @@ import time
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from app.pipeline.records import Attempt, FailureReason, System
+from app.outcomes import Extractor, FailureReason, RoundKind, System
+from app.pipeline.records import Attempt
 from app.planning.check import check_extraction
 from app.planning.diagnose.unsolvable import diagnose_unsolved
 from app.planning.domains.spec import DomainSpec
@@ -34,7 +35,7 @@ _OUTCOME_FAILURE = {
 }
 
 
-_TRUSTED_EXTRACTORS = frozenset({"rules", "oracle"})
+_TRUSTED_EXTRACTORS = frozenset({Extractor.RULES, Extractor.ORACLE})
 
 
 @dataclass(frozen=True)
@@ -50,7 +51,7 @@ def confirms_true_goal(attempt: Attempt) -> bool:
     slow model's revision (the confirmation a fast model's such goal waits for)."""
     if attempt.extractor in _TRUSTED_EXTRACTORS:
         return True
-    return attempt.system is System.SLOW and attempt.kind == "llm_repair"
+    return attempt.system is System.SLOW and attempt.kind is RoundKind.LLM_REPAIR
 
 
 def evaluate_extraction(

@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 from app.llm.client import LLMClient
+from app.outcomes import Extractor, FailureReason, RoundKind, System
 from app.pipeline.evaluate import PlannerBudget, evaluate_extraction
 from app.pipeline.observation import (
     Observation,
@@ -24,7 +25,7 @@ from app.pipeline.observation import (
     with_observation,
 )
 from app.pipeline.prompts import extraction_messages
-from app.pipeline.records import Attempt, FailureReason, System
+from app.pipeline.records import Attempt
 from app.planning.domains.schema import extraction_schema
 from app.planning.domains.spec import DomainSpec
 from app.planning.grounding import TaskSource
@@ -136,7 +137,7 @@ async def extract(
         # shares.
         result, raw = await asyncio.to_thread(_read_with_rules, spec, task, observation)
         attempt = Attempt(
-            system=System.FAST, round=0, kind="fast", extractor="rules",
+            system=System.FAST, round=0, kind=RoundKind.FAST, extractor=Extractor.RULES,
             diagnostics=result.diagnostics,
             timings={"extract_s": time.perf_counter() - started},
         )
@@ -149,7 +150,7 @@ async def extract(
     record = await ctx.llm.complete_json(messages, schema=extraction_schema(spec.model),
                                          on_waiting=on_waiting, task_chars=read_chars)
     attempt = Attempt(
-        system=System.FAST, round=0, kind="fast", extractor="llm", model=record.model,
+        system=System.FAST, round=0, kind=RoundKind.FAST, extractor=Extractor.LLM, model=record.model,
         llm_calls=(record,), timings={"extract_s": time.perf_counter() - started},
     )
     if record.parsed is None:
@@ -188,7 +189,7 @@ async def run_fast(
         known = await asyncio.to_thread(read_observation, spec, observation)
     except PlanningError as exc:
         return Attempt(
-            system=System.FAST, round=0, kind="fast", extractor="observation",
+            system=System.FAST, round=0, kind=RoundKind.FAST, extractor=Extractor.OBSERVATION,
             failure_reason=FailureReason.EXTRACTION_ERROR, failure_message=str(exc),
             diagnostics=(Diagnostic(1, "invalid_observation", str(exc)),),
         )

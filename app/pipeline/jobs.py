@@ -44,7 +44,7 @@ async def handle_slow_job(ctx: SlowContext, job_id: str, *, owner: str, try_no: 
             if try_no >= MAX_TRANSIENT_TRIES:
                 await repo.finish_job(
                     session, job_id=job_id, owner=owner, status=JobStatus.FAILED,
-                    failure_reason=str(FailureReason.SLOW_LLM_ERROR),
+                    failure_reason=FailureReason.SLOW_LLM_ERROR,
                     failure_message=f"the slow model kept failing ({try_no} tries): {exc}",
                 )
                 await session.commit()

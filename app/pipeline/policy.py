@@ -1,6 +1,7 @@
 """Can a repair run for this attempt, and which? One pure decision for the request path and the
 slow system alike, so that a job the request answers as final is exactly one the slow system
-would not touch, and a job it queues is one the slow system works on.
+would not touch, and a job it queues is one the slow system works on. ``decide`` is the slow
+system's whole choice over a job's history: that decision plus the stops of its own rounds.
 
 The decision reads only what every stored attempt has: its failure reason, its extraction
 before and after Level 1 and its error diagnostics (plus the repair kinds already tried, the
@@ -13,10 +14,9 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
-from enum import StrEnum
 from typing import Any
 
-from app.outcomes import FailureReason
+from app.outcomes import FailureReason, RoundKind
 from app.pipeline.records import Attempt
 from app.planning.check import check_extraction
 from app.planning.model.diagnostics import Diagnostic, Severity
@@ -24,16 +24,8 @@ from app.planning.model.errors import PlanningError
 from app.planning.model.extraction import Extraction
 from app.planning.model.pddl import DomainModel
 
-
-class RepairKind(StrEnum):
-    """The slow system's kinds of round, in the order it tries them."""
-
-    REPLAN = "replan"
-    """The same problem with the slow system's planner budget (the fast one ran out of time)."""
-    DETERMINISTIC_REPAIR = "deterministic_repair"
-    """No LLM: the Level-1-checked extraction, with the facts Level 1 could not fix dropped."""
-    LLM_REPAIR = "llm_repair"
-    """The slow model revises the extraction from the diagnostics."""
+REPAIR_KINDS = (RoundKind.REPLAN, RoundKind.DETERMINISTIC_REPAIR, RoundKind.LLM_REPAIR)
+"""The slow system's kinds of round, in the order it tries them."""
 
 
 @dataclass(frozen=True)
@@ -59,7 +51,7 @@ class FailedAttempt:
 class Repair:
     """A round of this kind can run next."""
 
-    kind: RepairKind
+    kind: RoundKind
 
 
 @dataclass(frozen=True)
@@ -75,18 +67,18 @@ NO_SLOW_MODEL = ("no slow model is configured (DUPLEX_SLOW_LLM_BASE_URL) and no 
 NO_ROUND_LEFT = "no repair round is left (DUPLEX_MAX_REPAIR_ROUNDS)"
 CANCELLED = "the job was cancelled"
 
-_KIND_VALUES = frozenset(kind.value for kind in RepairKind)
+_KIND_VALUES = frozenset(kind.value for kind in REPAIR_KINDS)
 _NAMES_BROKEN = frozenset({"glued_argument", "glued_object_name", "undeclared_object"})
 """Errors that say the extractor's names are garbage: dropping the facts that use them and
 planning the rest would plan for a world nobody described; only a model can say what it meant."""
 
 
-def repair_kinds(kinds: Iterable[str]) -> frozenset[RepairKind]:
+def repair_kinds(kinds: Iterable[str]) -> frozenset[RoundKind]:
     """The repair kinds among stored attempt kinds ("fast" and the like are not repairs)."""
-    return frozenset(RepairKind(kind) for kind in kinds if kind in _KIND_VALUES)
+    return frozenset(RoundKind(kind) for kind in kinds if kind in _KIND_VALUES)
 
 
-def next_repair(model: DomainModel, failed: FailedAttempt, *, done: frozenset[RepairKind],
+def next_repair(model: DomainModel, failed: FailedAttempt, *, done: frozenset[RoundKind],
                 slow_model: bool, rounds_left: int) -> Repair | NoRepair:
     """The round to run after ``failed``, or why none can run."""
     reason = failed.failure_reason
@@ -94,14 +86,65 @@ def next_repair(model: DomainModel, failed: FailedAttempt, *, done: frozenset[Re
         return NoRepair(CANCELLED)
     if rounds_left <= 0:
         return NoRepair(NO_ROUND_LEFT)
-    if reason is FailureReason.PLANNER_TIMEOUT and RepairKind.REPLAN not in done:
-        return Repair(RepairKind.REPLAN)
+    if reason is FailureReason.PLANNER_TIMEOUT and RoundKind.REPLAN not in done:
+        return Repair(RoundKind.REPLAN)
     if (reason is FailureReason.INVALID_EXTRACTION
-            and RepairKind.DETERMINISTIC_REPAIR not in done and _level_one_repairs(model, failed)):
-        return Repair(RepairKind.DETERMINISTIC_REPAIR)
+            and RoundKind.DETERMINISTIC_REPAIR not in done and _level_one_repairs(model, failed)):
+        return Repair(RoundKind.DETERMINISTIC_REPAIR)
     if slow_model:
-        return Repair(RepairKind.LLM_REPAIR)
+        return Repair(RoundKind.LLM_REPAIR)
     return NoRepair(NO_SLOW_MODEL)
+
+
+@dataclass(frozen=True)
+class JobState:
+    """What the slow system's decision reads of a job's stored history."""
+
+    model: DomainModel
+    last: FailedAttempt
+    """The job's last attempt (``FailedAttempt(None)``: it has none)."""
+    last_message: str | None
+    """The last attempt's failure message."""
+    slow_rounds: int
+    """Rounds the slow system already stored for the job."""
+    max_rounds: int
+    """``DUPLEX_MAX_REPAIR_ROUNDS``."""
+    kinds_done: frozenset[RoundKind]
+    slow_model: bool
+    """Whether a slow model is configured."""
+
+
+@dataclass(frozen=True)
+class Stop:
+    """The job ends failed without another round."""
+
+    reason: FailureReason
+    message: str
+    repair_skipped: str | None = None
+    """Why no repair ran, where none could (the failure is then the last attempt's own)."""
+
+
+def decide(state: JobState) -> RoundKind | Stop:
+    """The slow system's next round for a job, or how the job ends: ``next_repair``'s decision
+    (the one the request made), after the stops only the slow system's own history can give."""
+    reason = state.last.failure_reason
+    if reason is FailureReason.CANCELLED:
+        return Stop(FailureReason.CANCELLED, "cancelled")
+    if state.slow_rounds and state.slow_rounds >= state.max_rounds:
+        if reason is FailureReason.SLOW_LLM_ERROR:
+            return Stop(FailureReason.SLOW_LLM_ERROR,
+                        f"the slow model gave no usable revision in {state.slow_rounds} round(s)")
+        return Stop(FailureReason.ROUNDS_EXHAUSTED,
+                    f"no valid plan after {state.slow_rounds} repair round(s); "
+                    f"last failure: {reason}")
+    decision = next_repair(state.model, state.last, done=state.kinds_done,
+                           slow_model=state.slow_model,
+                           rounds_left=state.max_rounds - state.slow_rounds)
+    if isinstance(decision, Repair):
+        return decision.kind
+    # The root cause stays the last attempt's; only a job with no attempt has none to give.
+    return Stop(reason or FailureReason.SLOW_MODEL_REQUIRED, state.last_message or decision.why,
+                decision.why)
 
 
 def _level_one_repairs(model: DomainModel, failed: FailedAttempt) -> bool:

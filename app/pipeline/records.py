@@ -8,23 +8,21 @@ from types import MappingProxyType
 from typing import Any
 
 from app.llm.client import LLMCallRecord
-from app.outcomes import FailureReason, System
+from app.outcomes import Extractor, FailureReason, RoundKind, System
 from app.planning.downward.solve import SolveResult
 from app.planning.model.diagnostics import Diagnostic
 from app.planning.model.extraction import Extraction
 from app.planning.validate.validator import ValidationResult
 
-__all__ = ["Attempt", "FailureReason", "System"]
+__all__ = ["Attempt", "Extractor", "FailureReason", "RoundKind", "System"]
 
 
 @dataclass(frozen=True)
 class Attempt:
     system: System
     round: int
-    kind: str
-    """fast | replan | deterministic_repair | llm_repair"""
-    extractor: str
-    """rules | llm | oracle | observation | repair"""
+    kind: RoundKind
+    extractor: Extractor
     model: str | None = None
     llm_calls: tuple[LLMCallRecord, ...] = ()
     raw_extraction: Any = None
@@ -48,8 +46,8 @@ class Attempt:
         return {
             "system": str(self.system),
             "round": self.round,
-            "kind": self.kind,
-            "extractor": self.extractor,
+            "kind": str(self.kind),
+            "extractor": str(self.extractor),
             "model": self.model,
             "succeeded": self.succeeded,
             "failure_reason": str(self.failure_reason) if self.failure_reason else None,
