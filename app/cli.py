@@ -96,27 +96,13 @@ def cmd_validate(args: argparse.Namespace, settings: Settings) -> int:
     return EXIT_OK if verdict.valid else EXIT_NOT_FOUND
 
 
-@asynccontextmanager
-async def _fast_context(settings: Settings, *, use_llm: bool) -> AsyncIterator[Any]:
-    import httpx
-
-    from app.llm.client import LLMClient
-    from app.pipeline.fast import FastContext
-
-    slots = asyncio.Semaphore(settings.planner_concurrency)
-    config = settings.fast_llm() if use_llm else None
-    if config is None:
-        yield FastContext(llm=None, planner_slots=slots)
-        return
-    async with httpx.AsyncClient() as http:
-        yield FastContext(llm=LLMClient(config, http), planner_slots=slots)
-
-
 def cmd_plan(args: argparse.Namespace, settings: Settings) -> int:
     from app.pipeline.evaluate import PlannerBudget
     from app.pipeline.fast import run_fast
+    from app.resources import Role, open_resources
 
-    spec = _library(settings).get(args.domain)
+    library = _library(settings)
+    spec = library.get(args.domain)
     if spec is None:
         raise CLIError(f"unknown domain '{args.domain}'")
     observation: Any = None
@@ -130,8 +116,8 @@ def cmd_plan(args: argparse.Namespace, settings: Settings) -> int:
                                                memory_limit_mb=settings.planner_memory_limit_mb))
 
     async def main() -> Any:
-        async with _fast_context(settings, use_llm=True) as ctx:
-            return await run_fast(ctx, spec, args.task, observation, budget=budget)
+        async with open_resources(settings, Role.CLI, library=library) as resources:
+            return await run_fast(resources.fast, spec, args.task, observation, budget=budget)
 
     attempt = asyncio.run(main())
     data = {

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import asyncio
 import gc
-import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
@@ -15,15 +13,12 @@ from app.api.context import RequestContextMiddleware
 from app.api.deps import resolve_auth_mode
 from app.api.errors import install as install_errors
 from app.api.limits import BodyLimitMiddleware
+from app.api.state import ApiState
 from app.config import Settings
 from app.db.migrate import schema_status, upgrade_to_head
 from app.db.session import is_sqlite
-from app.pipeline.jobs import release_orphans, sweep
 from app.planning.domains.library import DomainLibrary
-from app.queue import ArqQueue, InProcessQueue
-from app.resources import Resources, open_resources, slow_handler
-
-log = logging.getLogger("duplex.api")
+from app.resources import Role, open_resources
 
 
 class SchemaOutOfDateError(RuntimeError):
@@ -44,15 +39,6 @@ async def _check_schema(settings: Settings) -> None:
     )
 
 
-async def _sweeper_loop(resources: Resources) -> None:
-    while True:
-        await asyncio.sleep(resources.settings.sweep_interval_s)
-        try:
-            await sweep(resources.sessions, resources.queue)
-        except Exception:
-            log.exception("sweep failed")
-
-
 def create_app(settings: Settings | None = None, *, library: DomainLibrary | None = None,
                host: str | None = None) -> FastAPI:
     """Build the app for a server bound to ``host`` (None: not known). Raise AuthConfigError
@@ -63,20 +49,9 @@ def create_app(settings: Settings | None = None, *, library: DomainLibrary | Non
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         await _check_schema(settings)
-        async with open_resources(settings, role="api", library=library) as resources:
-            sweeper: asyncio.Task[None] | None = None
-            if settings.redis_url:
-                try:
-                    resources.queue_box.append(await ArqQueue.connect(settings.redis_url))
-                except Exception as exc:
-                    raise RuntimeError(f"cannot reach Redis at {settings.redis_url}: {exc}") from exc
-            else:
-                resources.queue_box.append(
-                    InProcessQueue(slow_handler(resources), settings.worker_concurrency))
-                await release_orphans(resources.sessions)
-                await sweep(resources.sessions, resources.queue, queued_grace_s=0)
-                sweeper = asyncio.create_task(_sweeper_loop(resources))
+        async with open_resources(settings, Role.API, library=library) as resources:
             app.state.resources = resources
+            app.state.api = ApiState.open(resources)
             # What start-up built (modules, the app, the domain library, SQLAlchemy's and
             # pydantic's caches) lives as long as the process. Frozen, it is left out of the
             # collector's full passes, which walked all of it (about 60 ms here) in whichever
@@ -87,8 +62,6 @@ def create_app(settings: Settings | None = None, *, library: DomainLibrary | Non
                 yield
             finally:
                 gc.unfreeze()
-                if sweeper is not None:
-                    sweeper.cancel()
 
     app = FastAPI(
         title="DUPLEX planning service",

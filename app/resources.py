@@ -1,26 +1,28 @@
-"""The one shared resources object of a process: engine, sessions, HTTP client, queue, LLMs.
+"""The one shared resources object of a process, and the one wiring that builds it
+(``open_resources``) for the API, the arq worker, the CLI and the benchmark: engine, sessions,
+HTTP client, LLMs, planner slots, the queue, and the sweeper where this process runs slow jobs.
 
-Built in the FastAPI lifespan and in the worker's startup; nothing of this lives in module
-globals.
+Built in the FastAPI lifespan, the worker's startup and the commands; nothing of this lives in
+module globals. What only the API serves with (key cache, rate limiter, event streams) is the
+API's own (``app.api.state``).
 """
 
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import logging
 import os
 import socket
 import uuid
-from collections.abc import AsyncIterator, Awaitable, Callable
+from collections.abc import AsyncIterator, Awaitable
 from contextlib import asynccontextmanager
 from dataclasses import dataclass
+from enum import StrEnum
 
 import httpx
 from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
 
-from app.api.event_streams import EventHub, StreamLimits
-from app.api.keycache import KeyCache
-from app.api.ratelimit import RateLimiter
 from app.config import Settings
 from app.db.session import (
     make_engine,
@@ -32,15 +34,24 @@ from app.db.transactions import Transactions
 from app.llm.client import LLMClient
 from app.metrics import Metrics
 from app.pipeline.fast import FastContext, PlannerSlots
-from app.pipeline.jobs import handle_slow_job
+from app.pipeline.jobs import release_orphans, run_with_retries, sweep, sweep_forever
 from app.pipeline.slow import SlowContext
 from app.planning.domains.library import DomainLibrary, load_library
 from app.planning.downward.process_guard import sweep_stale_work_dirs
 from app.planning.downward.solve import SolverLimits
-from app.queue import JobQueue
+from app.queue import ArqQueue, InProcessQueue, JobQueue
 from app.webhooks.deliver import WebhookSender, deliver
 
 log = logging.getLogger("duplex.resources")
+
+
+class Role(StrEnum):
+    """What a process is: it names the process's lease owner and decides what it runs."""
+
+    API = "api"
+    WORKER = "worker"
+    CLI = "cli"
+    BENCH = "bench"
 
 
 @dataclass(frozen=True)
@@ -55,14 +66,8 @@ class Resources:
     fast: FastContext
     slow: SlowContext
     metrics: Metrics
-    limiter: RateLimiter
-    keys: KeyCache
-    streams: EventHub
-    """Open job event streams: their caps and one shared poll per watched job."""
     instance_id: str
-    queue_box: list[JobQueue]
-    """Set once at start-up (the in-process queue needs the resources to exist first)."""
-
+    queue: JobQueue
     background: set[asyncio.Future[None]]
     """Fire-and-forget work (webhook deliveries) kept referenced until it ends."""
 
@@ -72,10 +77,6 @@ class Resources:
         process's in-process worker claims jobs with: a fast request that outlived its lease
         must not finish a job that the worker has taken over meanwhile."""
         return f"{self.instance_id}:fast"
-
-    @property
-    def queue(self) -> JobQueue:
-        return self.queue_box[0]
 
     def spawn(self, work: Awaitable[None] | None) -> None:
         """Run ``work`` in the background; it is awaited (not lost) at shutdown."""
@@ -109,9 +110,16 @@ def instance_name(role: str) -> str:
 
 
 @asynccontextmanager
-async def open_resources(settings: Settings, *, role: str,
-                         library: DomainLibrary | None = None) -> AsyncIterator[Resources]:
-    """Open everything a process needs and close it again, in reverse order."""
+async def open_resources(settings: Settings, role: Role, queue: JobQueue | None = None, *,
+                         llm: bool = True, library: DomainLibrary | None = None
+                         ) -> AsyncIterator[Resources]:
+    """Open everything a process of ``role`` needs and close it again, in reverse order.
+
+    ``queue``: the caller's (the arq worker's own pool), left open at the end; None: built here
+    and closed here: for the API arq on ``REDIS_URL`` when set, otherwise (and for the CLI and
+    the benchmark, which never enqueue) the in-process queue, which runs the slow system's job
+    function in this process. The worker, and an API with the in-process queue, also run the
+    sweeper. ``llm``: False leaves both models out (rules extractor, no slow model)."""
     # A live solve holds its work dir's lock: an unheld one was left by a process that died.
     swept = await asyncio.to_thread(sweep_stale_work_dirs)
     if swept:
@@ -119,67 +127,91 @@ async def open_resources(settings: Settings, *, role: str,
     if library is None:
         library = await asyncio.to_thread(load_library, settings.domains_dir,
                                           cache_dir=settings.cache_dir)
-    engine = make_engine(settings.database_url)
-    sessions = make_sessionmaker(engine)
-    sync_engine = make_sync_engine(settings.database_url)
-    transactions = Transactions(
-        sessions, make_sync_sessionmaker(sync_engine) if sync_engine is not None else None)
-    http = httpx.AsyncClient()
-    # Not ``http``: LLM servers are often on loopback, a webhook URL is the client's to choose.
-    webhooks = WebhookSender.open(settings.webhook_policy(), deadline_s=settings.webhook_timeout_s,
-                                  default_secret=settings.webhook_secret)
-    slots = PlannerSlots(settings.planner_concurrency)
-    fast_cfg, slow_cfg = settings.fast_llm(), settings.slow_llm()
-    metrics = SlotMetrics(slots)
-
-    async def notify(job_id: str) -> None:
-        await deliver(sessions, webhooks, job_id)
-
-    slow = SlowContext(
-        sessions=sessions, library=library,
-        slow_llm=LLMClient(slow_cfg, http) if slow_cfg else None,
-        planner_slots=slots, max_rounds=settings.max_repair_rounds,
-        planner_limits=SolverLimits(time_limit_s=settings.slow_planner_time_limit_s,
-                                    memory_limit_mb=settings.planner_memory_limit_mb),
-        lease_s=settings.job_lease_s, notify=notify,
-    )
-    resources = Resources(
-        settings=settings, library=library, engine=engine, sessions=sessions,
-        transactions=transactions, http=http,
-        fast=FastContext(llm=LLMClient(fast_cfg, http) if fast_cfg else None,
-                         planner_slots=slots),
-        slow=slow, metrics=metrics,
-        limiter=RateLimiter(settings.rate_limit_per_minute), keys=KeyCache(),
-        streams=EventHub(sessions, metrics, StreamLimits(
-            per_key=settings.sse_max_streams_per_key, overall=settings.sse_max_streams,
-            lifetime_s=settings.sse_max_stream_s)),
-        instance_id=instance_name(role), queue_box=[], background=set(),
-    )
-    try:
-        yield resources
-    finally:
-        if resources.background:
-            await asyncio.wait(resources.background, timeout=30)
-        for queue in resources.queue_box:
-            await queue.close()
-        await http.aclose()
-        await webhooks.aclose()
-        await engine.dispose()
+    async with contextlib.AsyncExitStack() as stack:
+        engine = make_engine(settings.database_url)
+        stack.push_async_callback(engine.dispose)
+        sessions = make_sessionmaker(engine)
+        sync_engine = make_sync_engine(settings.database_url)
         if sync_engine is not None:
-            sync_engine.dispose()
+            stack.callback(sync_engine.dispose)
+        transactions = Transactions(
+            sessions, make_sync_sessionmaker(sync_engine) if sync_engine is not None else None)
+        # Not ``http``: LLM servers are often on loopback, a webhook URL is the client's.
+        webhooks = WebhookSender.open(settings.webhook_policy(),
+                                      deadline_s=settings.webhook_timeout_s,
+                                      default_secret=settings.webhook_secret)
+        stack.push_async_callback(webhooks.aclose)
+        http = await stack.enter_async_context(httpx.AsyncClient())
+        slots = PlannerSlots(settings.planner_concurrency)
+        fast_cfg = settings.fast_llm() if llm else None
+        slow_cfg = settings.slow_llm() if llm else None
+
+        async def notify(job_id: str) -> None:
+            await deliver(sessions, webhooks, job_id)
+
+        slow = SlowContext(
+            sessions=sessions, library=library,
+            slow_llm=LLMClient(slow_cfg, http) if slow_cfg else None,
+            planner_slots=slots, max_rounds=settings.max_repair_rounds,
+            planner_limits=SolverLimits(time_limit_s=settings.slow_planner_time_limit_s,
+                                        memory_limit_mb=settings.planner_memory_limit_mb),
+            lease_s=settings.job_lease_s, notify=notify,
+        )
+        instance_id = instance_name(role)
+        if queue is None:
+            queue = await _open_queue(settings, role, slow, instance_id)
+            stack.push_async_callback(queue.close)
+        background: set[asyncio.Future[None]] = set()
+        stack.push_async_callback(_wait_for, background)
+        resources = Resources(
+            settings=settings, library=library, engine=engine, sessions=sessions,
+            transactions=transactions, http=http,
+            fast=FastContext(llm=LLMClient(fast_cfg, http) if fast_cfg else None,
+                             planner_slots=slots),
+            slow=slow, metrics=SlotMetrics(slots), instance_id=instance_id, queue=queue,
+            background=background,
+        )
+        if role is Role.WORKER or (role is Role.API and isinstance(queue, InProcessQueue)):
+            await _start_sweeper(stack, resources, embedded=role is Role.API)
+        yield resources
 
 
-def slow_handler(resources: Resources) -> Callable[[str], Awaitable[object]]:
-    """The in-process queue's handler: the same job function the arq worker runs."""
+async def _open_queue(settings: Settings, role: Role, slow: SlowContext,
+                      instance_id: str) -> JobQueue:
+    if role is Role.API and settings.redis_url:
+        try:
+            return await ArqQueue.connect(settings.redis_url)
+        except Exception as exc:
+            raise RuntimeError(f"cannot reach Redis at {settings.redis_url}: {exc}") from exc
 
-    async def run(job_id: str) -> object:
-        for try_no in range(1, 100):
-            retry = await handle_slow_job(resources.slow, job_id, owner=resources.instance_id,
-                                          try_no=try_no,
-                                          max_crashes=resources.settings.max_job_crashes)
-            if not retry:
-                return None
-            await asyncio.sleep(min(2.0 ** try_no, 30.0))
-        return None
+    async def run(job_id: str) -> None:
+        await run_with_retries(slow, job_id, owner=instance_id,
+                               max_crashes=settings.max_job_crashes)
 
-    return run
+    return InProcessQueue(run, settings.worker_concurrency)
+
+
+async def _start_sweeper(stack: contextlib.AsyncExitStack, resources: Resources, *,
+                         embedded: bool) -> None:
+    """Run the sweeper until the resources close. ``embedded``: this process is the only
+    worker, so its start first hands back every job a previous run of it held and queues every
+    queued job at once."""
+    if embedded:
+        await release_orphans(resources.sessions)
+        await sweep(resources.sessions, resources.queue, queued_grace_s=0)
+    sweeper = asyncio.create_task(
+        sweep_forever(resources.sessions, resources.queue,
+                      interval_s=resources.settings.sweep_interval_s, sweep_first=not embedded),
+        name="sweeper")
+
+    async def stop() -> None:
+        sweeper.cancel()
+        with contextlib.suppress(asyncio.CancelledError):
+            await sweeper
+
+    stack.push_async_callback(stop)
+
+
+async def _wait_for(background: set[asyncio.Future[None]]) -> None:
+    if background:
+        await asyncio.wait(background, timeout=30)

@@ -1,14 +1,13 @@
 """arq worker for the slow system: ``duplex worker`` runs ``WorkerSettings``.
 
-Jobs take a job id and load their own state; transient faults become ``Retry`` with backoff, a
-bad or unsolvable problem is job state in the database, never an arq retry. A sweeper loop
+Jobs take a job id and load their own state; transient faults become ``Retry`` with the job
+runner's backoff, a bad or unsolvable problem is job state in the database, never an arq retry.
+The resources (``open_resources`` with arq's own pool as the queue) run the sweeper, which
 re-enqueues jobs the queue lost (worker died, Redis restarted), every ``DUPLEX_SWEEP_INTERVAL_S``.
 """
 
 from __future__ import annotations
 
-import asyncio
-import contextlib
 import logging
 import signal
 from collections.abc import Awaitable, Callable
@@ -23,9 +22,9 @@ from redis.exceptions import ConnectionError as RedisConnectionError
 from redis.exceptions import TimeoutError as RedisTimeoutError
 
 from app.config import Settings
-from app.pipeline.jobs import MAX_TRANSIENT_TRIES, handle_slow_job, sweep
+from app.pipeline.jobs import MAX_TRANSIENT_TRIES, handle_slow_job, retry_delay
 from app.queue import ArqQueue
-from app.resources import Resources, open_resources
+from app.resources import Resources, Role, open_resources
 
 T = TypeVar("T")
 
@@ -72,46 +71,26 @@ class RetryUntilStopping(RedisRetry):
         return await super().call_with_retry(do, failed)
 
 
-async def _sweep_forever(resources: Resources) -> None:
-    # A loop rather than an arq cron job: a cron fires on fixed wall-clock seconds, and the
-    # interval is configuration (tests and small deployments sweep every second or two).
-    while True:
-        try:
-            await sweep(resources.sessions, resources.queue)
-        except Exception:  # Redis or the database gone for a moment: try again next time
-            log.exception("sweep failed")
-        await asyncio.sleep(resources.settings.sweep_interval_s)
-
-
 async def startup(ctx: dict[str, Any]) -> None:
-    manager = open_resources(_SETTINGS, role="worker")
-    resources = await manager.__aenter__()
-    resources.queue_box.append(ArqQueue(ctx["redis"]))
+    # The arq pool is arq's own: given, so the resources leave it open when they close.
+    manager = open_resources(_SETTINGS, Role.WORKER, ArqQueue(ctx["redis"]))
+    ctx["resources"] = await manager.__aenter__()
     ctx["resources_manager"] = manager
-    ctx["resources"] = resources
-    ctx["sweeper"] = asyncio.create_task(_sweep_forever(resources), name="sweeper")
 
 
 async def shutdown(ctx: dict[str, Any]) -> None:
-    sweeper: asyncio.Task[None] | None = ctx.get("sweeper")
-    if sweeper is not None:
-        sweeper.cancel()
-        with contextlib.suppress(asyncio.CancelledError):
-            await sweeper
-    manager = ctx.get("resources_manager")
+    manager = ctx.pop("resources_manager", None)
     if manager is not None:
-        # The arq pool is arq's own; do not let the resources close it.
-        ctx["resources"].queue_box.clear()
         await manager.__aexit__(None, None, None)
 
 
 async def slow_job(ctx: dict[str, Any], job_id: str) -> str:
-    resources = ctx["resources"]
+    resources: Resources = ctx["resources"]
+    try_no = int(ctx.get("job_try", 1))
     retry = await handle_slow_job(resources.slow, job_id, owner=resources.instance_id,
-                                  try_no=int(ctx.get("job_try", 1)),
-                                  max_crashes=resources.settings.max_job_crashes)
+                                  try_no=try_no, max_crashes=resources.settings.max_job_crashes)
     if retry:
-        raise Retry(defer=min(2 ** int(ctx.get("job_try", 1)), 30))
+        raise Retry(defer=retry_delay(try_no))
     return "done"
 
 

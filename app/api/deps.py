@@ -15,7 +15,8 @@ from fastapi import Depends, Request
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.api.errors import Forbidden, RateLimited, Unauthorized
-from app.api.keycache import CachedKey
+from app.api.keycache import CachedKey, KeyCache
+from app.api.state import api_state
 from app.config import AuthMode
 from app.db import repo
 from app.resources import Resources
@@ -98,12 +99,11 @@ def _require_local_peer(request: Request) -> None:
                         "DUPLEX_AUTH=keys and an API key")
 
 
-async def _key_caller(header: str, resources: Resources) -> Caller:
+async def _key_caller(header: str, resources: Resources, cache: KeyCache) -> Caller:
     scheme, _, secret = header.partition(" ")
     secret = secret.strip()
     if scheme.lower() != "bearer" or not secret:
         raise _unauthorized("use 'Authorization: Bearer <api key>'")
-    cache = resources.keys
     known, cached = cache.get_key(secret)
     if not known:
         async with resources.sessions() as session:
@@ -127,12 +127,13 @@ async def get_caller(request: Request, resources: ResourcesDep) -> Caller:
         _require_local_peer(request)
     header = request.headers.get("authorization", "")
     if header:
-        caller = await _key_caller(header, resources)
+        caller = await _key_caller(header, resources, api_state(request).keys)
     elif mode is AuthMode.NONE:
         caller = Caller(tenant=ANONYMOUS_TENANT, is_admin=True, key_id=None)
     else:
         raise _unauthorized("an API key is required: send 'Authorization: Bearer <api key>'")
-    wait = resources.limiter.take(caller.key_id or f"anon:{request.client.host if request.client else ''}")
+    limiter = api_state(request).limiter
+    wait = limiter.take(caller.key_id or f"anon:{request.client.host if request.client else ''}")
     if wait is not None:
         raise RateLimited(f"rate limit of {resources.settings.rate_limit_per_minute} requests per "
                           "minute exceeded", headers={"Retry-After": str(int(wait))})

@@ -11,6 +11,7 @@ from fastapi.responses import JSONResponse, Response, StreamingResponse
 from app.api.deps import Caller, CallerDep, ResourcesDep, SessionDep
 from app.api.errors import APIError, NotFound, TooManyStreams
 from app.api.event_streams import CAP_RETRY_AFTER_S, EventStreamResponse, StreamRefusal
+from app.api.state import api_state
 from app.api.views import attempt_view, etag, job_view
 from app.db import repo
 from app.db.cursor import InvalidCursorError
@@ -95,7 +96,7 @@ def _stream_key(caller: Caller, request: Request) -> str:
 async def job_events(job_id: str, request: Request, resources: ResourcesDep,
                      session: SessionDep, caller: CallerDep) -> StreamingResponse:
     # Admission first: a refused stream costs no database read.
-    admitted = resources.streams.admit(_stream_key(caller, request))
+    admitted = api_state(request).streams.admit(_stream_key(caller, request))
     if isinstance(admitted, StreamRefusal):
         raise TooManyStreams(admitted.detail, headers={"Retry-After": str(CAP_RETRY_AFTER_S)},
                              extra={"scope": admitted.scope, "limit": admitted.limit})
@@ -105,4 +106,4 @@ async def job_events(job_id: str, request: Request, resources: ResourcesDep,
         admitted.release()
         raise
     await session.close()
-    return EventStreamResponse(resources.streams.events(caller.tenant, job_id), admitted)
+    return EventStreamResponse(api_state(request).streams.events(caller.tenant, job_id), admitted)

@@ -94,9 +94,7 @@ def _jobs(options: BenchOptions, library: DomainLibrary) -> list[BenchJob]:
 @asynccontextmanager
 async def _context(settings: Settings, options: BenchOptions,
                    library: DomainLibrary) -> AsyncIterator[BenchContext]:
-    import httpx
-
-    from app.llm.client import LLMClient
+    from app.resources import Role, open_resources
 
     memory = settings.planner_memory_limit_mb
     budget = PlannerBudget(limits=SolverLimits(time_limit_s=options.time_limit_s,
@@ -104,18 +102,16 @@ async def _context(settings: Settings, options: BenchOptions,
     # The slow system plans with its own (the paper's) budget, as in the service.
     slow_budget = PlannerBudget(limits=SolverLimits(
         time_limit_s=settings.slow_planner_time_limit_s, memory_limit_mb=memory))
-    slots = asyncio.Semaphore(settings.planner_concurrency)
-    fast, slow = settings.fast_llm(), settings.slow_llm()
     async with AsyncExitStack() as stack:
-        http = await stack.enter_async_context(httpx.AsyncClient())
+        resources = await stack.enter_async_context(
+            open_resources(settings, Role.BENCH, library=library))
         store = None
         if FULL in options.systems:  # only full needs the database
             store = await stack.enter_async_context(
                 open_slow_store(options.out, library, lease_s=settings.job_lease_s))
         yield BenchContext(
-            llm=LLMClient(fast, http) if fast else None,
-            slow_llm=LLMClient(slow, http) if slow else None,
-            planner_slots=slots, budget=budget, slow_budget=slow_budget,
+            llm=resources.fast.llm, slow_llm=resources.slow.slow_llm,
+            planner_slots=resources.fast.planner_slots, budget=budget, slow_budget=slow_budget,
             max_rounds=settings.max_repair_rounds, slow_store=store,
         )
 

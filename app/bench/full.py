@@ -1,7 +1,7 @@
 """``full``: the fast system, then on failure the real slow system, as the service runs them.
 
 A failed fast attempt is stored into a job of the bench database exactly as ``POST /v1/plans``
-stores it; ``handle_slow_job`` (the worker's job function, around ``run_slow_job``) then
+stores it; ``run_with_retries`` (the in-process worker's job runner, around ``run_slow_job``) then
 repairs the job in rounds; the job and its attempts are read back for the report. So the
 benchmark measures the slow system itself (its stop rules, deterministic repairs and
 ``slow_model_required`` included), not a re-implementation of it.
@@ -9,7 +9,6 @@ benchmark measures the slow system itself (its stop rules, deterministic repairs
 
 from __future__ import annotations
 
-import asyncio
 import time
 from dataclasses import replace
 
@@ -17,12 +16,11 @@ from app.bench.slow_db import BENCH_TENANT, SlowStore
 from app.bench.suite import SuiteTask
 from app.bench.systems import BenchContext, LLMUsage, SystemRun, from_attempt
 from app.db import repo
-from app.db.enums import AttemptOutcome, JobStatus
-from app.db.enums import System as DBSystem
+from app.db.enums import AttemptOutcome, JobStatus, System
 from app.db.models import Attempt as AttemptRow
 from app.db.models import Job
 from app.pipeline.fast import run_fast
-from app.pipeline.jobs import handle_slow_job
+from app.pipeline.jobs import run_with_retries
 from app.pipeline.records import Attempt
 from app.pipeline.slow import SlowContext
 from app.pipeline.store import store_attempt
@@ -32,11 +30,6 @@ from app.planning.model.extraction import Extraction
 FAST_OK = "ok"
 JOB_NOT_FINAL = "error"
 """The job is not final after the slow system returned (it could not claim it): a runner error."""
-
-MAX_TRIES = 10
-"""Transient faults (slow LLM 429/5xx/timeouts) the job is retried for, as the in-process queue
-does; ``handle_slow_job`` itself fails the job after its own limit, well before this."""
-
 
 def slow_context(ctx: BenchContext, store: SlowStore) -> SlowContext:
     return SlowContext(
@@ -54,18 +47,15 @@ async def queue_job(store: SlowStore, spec: DomainSpec, task: SuiteTask, first: 
                                     status=JobStatus.QUEUED)
         await store_attempt(session, job_id=job.id, attempt=first, parent_revision_id=None)
         await repo.record_progress(session, job_id=job.id, owner=None, rounds_used=0,
-                                   system=DBSystem.FAST)
+                                   system=System.FAST)
         await session.commit()
         return job.id
 
 
 async def repair(ctx: SlowContext, store: SlowStore, job_id: str) -> None:
-    """Run the slow system on the job until it is final, retrying transient faults with the
-    in-process queue's backoff."""
-    for try_no in range(1, MAX_TRIES + 1):
-        if not await handle_slow_job(ctx, job_id, owner=store.owner, try_no=try_no):
-            return
-        await asyncio.sleep(min(2.0 ** try_no, 30.0))
+    """Run the slow system on the job until it is final, retrying transient faults as the
+    in-process queue does."""
+    await run_with_retries(ctx, job_id, owner=store.owner)
 
 
 async def read_back(store: SlowStore, job_id: str) -> tuple[Job, list[AttemptRow]]:
@@ -90,7 +80,7 @@ def _final_extraction(attempts: list[AttemptRow]) -> Extraction | None:
 
 def _slow_run(fast: SystemRun, job: Job, attempts: list[AttemptRow], repair_s: float
               ) -> SystemRun:
-    slow = [a for a in attempts if a.system == DBSystem.SLOW]
+    slow = [a for a in attempts if a.system == System.SLOW]
     usage = LLMUsage.of((c.prompt_tokens, c.completion_tokens) for a in slow for c in a.llm_calls)
     planner_s = sum(float((a.timings or {}).get("planner_s", 0.0)) for a in slow)
     common = replace(
@@ -98,7 +88,7 @@ def _slow_run(fast: SystemRun, job: Job, attempts: list[AttemptRow], repair_s: f
         rounds=job.rounds_used, job_id=job.id,
         # Which half gave the final answer: "slow" once a repair round ran, else still "fast"
         # (e.g. slow_model_required: the slow system stopped before its first round).
-        system_used=str(DBSystem.SLOW if slow else DBSystem.FAST),
+        system_used=str(System.SLOW if slow else System.FAST),
     )
     extraction = _final_extraction(attempts)
     if extraction is not None:

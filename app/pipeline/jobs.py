@@ -1,21 +1,21 @@
-"""The slow-job handler shared by the arq worker and the in-process queue, and the sweeper."""
+"""Running slow jobs, for every process that does: the job handler (``handle_slow_job``), its
+one retry backoff (``retry_delay``, ``run_with_retries``), and the one sweeper (``sweep``,
+``sweep_forever``) for the API's in-process worker and the arq workers alike."""
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import logging
 
-from sqlalchemy import update
 from sqlalchemy.exc import DBAPIError, InterfaceError, OperationalError
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
 from app.db import repo
 from app.db.enums import JobStatus
-from app.db.models import Job
 from app.db.repo.jobs import end_crashed_claim, fail_crashed_job
-from app.db.types import utcnow
 from app.logging_setup import job_id_var
-from app.pipeline.records import FailureReason
+from app.outcomes import FailureReason
 from app.pipeline.slow import SlowContext, TransientJobError, run_slow_job
 from app.queue import JobQueue
 
@@ -24,6 +24,15 @@ log = logging.getLogger("duplex.jobs")
 MAX_TRANSIENT_TRIES = 4
 DEFAULT_MAX_JOB_CRASHES = 3
 """``DUPLEX_MAX_JOB_CRASHES``'s default, for callers without settings (the benchmark)."""
+QUEUED_GRACE_S = 5.0
+"""A queued job untouched this long has lost its queue entry (a fresh one is being enqueued)."""
+MAX_RETRY_DELAY_S = 30
+
+
+def retry_delay(try_no: int) -> int:
+    """Seconds to wait before try ``try_no + 1`` of a job whose try ``try_no`` hit a transient
+    fault: the one backoff of the in-process queue, the arq workers and the benchmark."""
+    return int(min(2 ** try_no, MAX_RETRY_DELAY_S))
 
 
 async def handle_slow_job(ctx: SlowContext, job_id: str, *, owner: str, try_no: int,
@@ -73,6 +82,17 @@ async def handle_slow_job(ctx: SlowContext, job_id: str, *, owner: str, try_no: 
         return False
 
 
+async def run_with_retries(ctx: SlowContext, job_id: str, *, owner: str,
+                           max_crashes: int = DEFAULT_MAX_JOB_CRASHES) -> None:
+    """Handle the job here until it needs no retry, waiting ``retry_delay`` between tries (the
+    in-process queue and the benchmark; arq workers defer a retry through arq instead)."""
+    try_no = 1
+    while await handle_slow_job(ctx, job_id, owner=owner, try_no=try_no,
+                                max_crashes=max_crashes):
+        await asyncio.sleep(retry_delay(try_no))
+        try_no += 1
+
+
 async def _fail_if_crashed_out(ctx: SlowContext, job_id: str, max_crashes: int) -> bool:
     """End the job failed, before any work, when ``max_crashes`` claims of it ended without an
     outcome (their workers died mid-job); True when it did."""
@@ -110,7 +130,7 @@ async def _crashed(ctx: SlowContext, job_id: str, *, owner: str, max_crashes: in
 
 
 async def sweep(sessions: async_sessionmaker[AsyncSession], queue: JobQueue, *,
-                queued_grace_s: float = 5.0) -> int:
+                queued_grace_s: float = QUEUED_GRACE_S) -> int:
     """Re-enqueue jobs queued with no live queue entry, and running ones whose lease expired.
     Enqueueing is idempotent, so a job still in the queue is not run twice. Returns the count."""
     async with sessions() as session:
@@ -128,17 +148,26 @@ async def sweep(sessions: async_sessionmaker[AsyncSession], queue: JobQueue, *,
     return count
 
 
+async def sweep_forever(sessions: async_sessionmaker[AsyncSession], queue: JobQueue, *,
+                        interval_s: float, sweep_first: bool = True) -> None:
+    """Sweep every ``interval_s`` until cancelled (``sweep_first``: at once, else after the
+    first interval). A failed sweep is logged and the next one tries again."""
+    # A loop rather than an arq cron job: a cron fires on fixed wall-clock seconds, and the
+    # interval is configuration (tests and small deployments sweep every second or two).
+    if not sweep_first:
+        await asyncio.sleep(interval_s)
+    while True:
+        try:
+            await sweep(sessions, queue)
+        except Exception:  # Redis or the database gone for a moment: try again next time
+            log.exception("sweep failed")
+        await asyncio.sleep(interval_s)
+
+
 async def release_orphans(sessions: async_sessionmaker[AsyncSession]) -> int:
     """Embedded mode: this process is the only worker, so at start-up every running job belongs
     to a previous run of it. Put them back in the queue."""
     async with sessions() as session:
-        result = await session.execute(
-            update(Job)
-            .where(Job.status == JobStatus.RUNNING)
-            .values(status=JobStatus.QUEUED, lease_owner=None, lease_expires_at=None,
-                    version=Job.version + 1, updated_at=utcnow())
-            .returning(Job.id)
-        )
-        ids = result.scalars().all()
+        count = await repo.release_running_jobs(session)
         await session.commit()
-    return len(ids)
+    return count

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from datetime import datetime, timedelta
 
-from sqlalchemy import and_, or_, select
+from sqlalchemy import and_, or_, select, update
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.db.cursor import Cursor, decode_cursor, encode_cursor
@@ -108,3 +108,16 @@ async def stale_jobs(
         .limit(limit)
     )
     return (await session.scalars(statement)).all()
+
+
+async def release_running_jobs(session: AsyncSession) -> int:
+    """Put every running job back in the queue, unleased; return how many there were. Only for
+    a process that is the only worker, at its start: their claims were a previous run's."""
+    result = await session.execute(
+        update(Job)
+        .where(Job.status == JobStatus.RUNNING)
+        .values(status=JobStatus.QUEUED, lease_owner=None, lease_expires_at=None,
+                version=Job.version + 1, updated_at=utcnow())
+        .returning(Job.id)
+    )
+    return len(result.scalars().all())
