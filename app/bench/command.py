@@ -103,8 +103,9 @@ async def _context(settings: Settings, options: BenchOptions,
     slow_budget = PlannerBudget(limits=SolverLimits(
         time_limit_s=settings.slow_planner_time_limit_s, memory_limit_mb=memory))
     async with AsyncExitStack() as stack:
-        resources = await stack.enter_async_context(
-            open_resources(settings, Role.BENCH, library=library))
+        # Offline systems only: no model client at all, whatever DUPLEX_*_LLM_* say.
+        resources = await stack.enter_async_context(open_resources(
+            settings, Role.BENCH, llm=bool(LLM_SYSTEMS & set(options.systems)), library=library))
         store = None
         if FULL in options.systems:  # only full needs the database
             store = await stack.enter_async_context(
