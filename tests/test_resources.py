@@ -4,6 +4,7 @@ does not start."""
 
 from __future__ import annotations
 
+import ast
 import re
 from pathlib import Path
 
@@ -15,7 +16,8 @@ from app.planning.domains.library import DomainLibrary, load_library
 from app.queue import InProcessQueue
 from app.resources import Role, open_resources
 
-DOMAINS = Path(__file__).resolve().parents[1] / "domains"
+ROOT = Path(__file__).resolve().parents[1]
+DOMAINS = ROOT / "domains"
 UNUSED_LLM = "http://127.0.0.1:9/v1"
 """Never called: the tests only look at which clients were built."""
 
@@ -67,3 +69,13 @@ async def test_an_api_that_cannot_reach_its_redis_does_not_start(
     with pytest.raises(RuntimeError, match=re.escape("cannot reach Redis at redis://127.0.0.1:1/0")):
         async with open_resources(settings, Role.API, library=library):
             pytest.fail("the API started without its queue")
+
+
+def test_the_shared_wiring_imports_nothing_of_the_api() -> None:
+    # The API builds on the resources (app.api.state), never the other way round.
+    tree = ast.parse((ROOT / "app" / "resources.py").read_text(encoding="utf-8"))
+    imported = {alias.name for node in ast.walk(tree) if isinstance(node, ast.Import)
+                for alias in node.names}
+    imported |= {node.module for node in ast.walk(tree)
+                 if isinstance(node, ast.ImportFrom) and node.module}
+    assert not {name for name in imported if name == "app.api" or name.startswith("app.api.")}
