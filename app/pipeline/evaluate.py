@@ -11,7 +11,8 @@ import time
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from app.pipeline.records import Attempt, FailureReason, System
+from app.outcomes import Extractor, FailureReason, RoundKind, System
+from app.pipeline.records import Attempt
 from app.planning import (
     Diagnostic,
     DomainSpec,
@@ -41,7 +42,7 @@ _OUTCOME_FAILURE = {
 }
 
 
-_TRUSTED_EXTRACTORS = frozenset({"rules", "oracle"})
+_TRUSTED_EXTRACTORS = frozenset({Extractor.RULES, Extractor.ORACLE})
 
 
 @dataclass(frozen=True)
@@ -57,7 +58,7 @@ def confirms_true_goal(attempt: Attempt) -> bool:
     slow model's revision (the confirmation a fast model's such goal waits for)."""
     if attempt.extractor in _TRUSTED_EXTRACTORS:
         return True
-    return attempt.system is System.SLOW and attempt.kind == "llm_repair"
+    return attempt.system is System.SLOW and attempt.kind is RoundKind.LLM_REPAIR
 
 
 def evaluate_extraction(

@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 from app.llm.client import LLMClient
+from app.outcomes import Extractor, FailureReason, RoundKind, System
 from app.pipeline.evaluate import PlannerBudget, evaluate_extraction
 from app.pipeline.observation import (
     Observation,
@@ -24,7 +25,7 @@ from app.pipeline.observation import (
     with_observation,
 )
 from app.pipeline.prompts import extraction_messages
-from app.pipeline.records import Attempt, FailureReason, System
+from app.pipeline.records import Attempt
 from app.planning import (
     Diagnostic,
     DomainSpec,
@@ -140,7 +141,7 @@ async def extract(
         # shares.
         result, raw = await asyncio.to_thread(_read_with_rules, spec, task, observation)
         attempt = Attempt(
-            system=System.FAST, round=0, kind="fast", extractor="rules",
+            system=System.FAST, round=0, kind=RoundKind.FAST, extractor=Extractor.RULES,
             diagnostics=result.diagnostics,
             timings={"extract_s": time.perf_counter() - started},
         )
@@ -153,7 +154,7 @@ async def extract(
     record = await ctx.llm.complete_json(messages, schema=extraction_schema(spec.model),
                                          on_waiting=on_waiting, task_chars=read_chars)
     attempt = Attempt(
-        system=System.FAST, round=0, kind="fast", extractor="llm", model=record.model,
+        system=System.FAST, round=0, kind=RoundKind.FAST, extractor=Extractor.LLM, model=record.model,
         llm_calls=(record,), timings={"extract_s": time.perf_counter() - started},
     )
     if record.parsed is None:
@@ -192,7 +193,7 @@ async def run_fast(
         known = await asyncio.to_thread(read_observation, spec, observation)
     except PlanningError as exc:
         return Attempt(
-            system=System.FAST, round=0, kind="fast", extractor="observation",
+            system=System.FAST, round=0, kind=RoundKind.FAST, extractor=Extractor.OBSERVATION,
             failure_reason=FailureReason.EXTRACTION_ERROR, failure_message=str(exc),
             diagnostics=(Diagnostic(1, "invalid_observation", str(exc)),),
         )
