@@ -176,15 +176,12 @@ async def _prepare_database(settings: Settings) -> bool:
     """Migrate the embedded SQLite default; refuse an out-of-date shared database. Returns
     whether any unrevoked API key exists (for what ``serve`` says, never for its auth mode)."""
     from app.db import repo
-    from app.db.migrate import schema_status, upgrade_to_head
-    from app.db.session import is_sqlite
+    from app.db.migrate import SchemaOutOfDateError, ensure_schema
 
-    status = await schema_status(settings.database_url)
-    if not status.up_to_date:
-        if not is_sqlite(settings.database_url):
-            raise CLIError(f"the database schema is at {status.current or 'nothing'}, the code "
-                           f"needs {status.head}: run 'duplex migrate' first")
-        await upgrade_to_head(settings.database_url)
+    try:
+        await ensure_schema(settings.database_url)
+    except SchemaOutOfDateError as exc:
+        raise CLIError(str(exc)) from exc
     async with _session(settings) as session:
         return await repo.has_active_api_keys(session)
 

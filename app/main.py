@@ -16,32 +16,13 @@ from app.api.deps import resolve_auth_mode
 from app.api.errors import install as install_errors
 from app.api.limits import BodyLimitMiddleware
 from app.config import Settings
-from app.db.migrate import schema_status, upgrade_to_head
-from app.db.session import is_sqlite
+from app.db.migrate import ensure_schema
 from app.pipeline.jobs import release_orphans, sweep
 from app.planning.domains.library import DomainLibrary
 from app.queue import ArqQueue, InProcessQueue
 from app.resources import Resources, open_resources, slow_handler
 
 log = logging.getLogger("duplex.api")
-
-
-class SchemaOutOfDateError(RuntimeError):
-    """The database schema is older than the code: run ``duplex migrate``."""
-
-
-async def _check_schema(settings: Settings) -> None:
-    status = await schema_status(settings.database_url)
-    if status.up_to_date:
-        return
-    if is_sqlite(settings.database_url):
-        # The embedded default migrates itself; a shared PostgreSQL is migrated on purpose.
-        await upgrade_to_head(settings.database_url)
-        return
-    raise SchemaOutOfDateError(
-        f"the database schema is at {status.current or 'nothing'}, the code needs {status.head}:"
-        " run 'duplex migrate' first"
-    )
 
 
 async def _sweeper_loop(resources: Resources) -> None:
@@ -62,7 +43,7 @@ def create_app(settings: Settings | None = None, *, library: DomainLibrary | Non
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        await _check_schema(settings)
+        await ensure_schema(settings.database_url)
         async with open_resources(settings, role="api", library=library) as resources:
             sweeper: asyncio.Task[None] | None = None
             if settings.redis_url:

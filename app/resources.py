@@ -28,7 +28,7 @@ from app.db.session import (
     make_sync_engine,
     make_sync_sessionmaker,
 )
-from app.db.transactions import Transactions
+from app.db.unit_of_work import Transactions
 from app.llm.client import LLMClient
 from app.metrics import Metrics
 from app.pipeline.fast import FastContext, PlannerSlots

@@ -21,13 +21,14 @@ from test_slow_harness import GOOD_EXTRACTION as EXTRACTION
 from test_slow_harness import TASK
 
 from app.config import BUILTIN_DOMAINS_DIR
+from app.db import repo
 from app.db.enums import JobStatus
 from app.db.errors import SeqTakenError
 from app.db.models import Attempt as AttemptRow
 from app.db.models import DiagnosticRow, Job, LlmCall, ProblemRevision, new_id
-from app.db.repo import finish_with_history, jobs_sync
+from app.db.repo import finish_with_history
 from app.db.session import make_engine, make_sessionmaker, make_sync_engine, make_sync_sessionmaker
-from app.db.transactions import Transactions
+from app.db.unit_of_work import Transactions
 from app.llm.records import LLMCallRecord
 from app.pipeline.evaluate import PlannerBudget, evaluate_extraction
 from app.pipeline.records import Attempt, FailureReason, System
@@ -89,7 +90,7 @@ async def setup(migrated_db_url: str) -> AsyncIterator[Setup]:
 
 async def _held_job(setup: Setup, owner: str = OWNER) -> str:
     job_id = new_id()
-    await setup.transactions.run(jobs_sync.create_job, tenant="t", domain_id="blocksworld",
+    await setup.transactions.run(repo.create_job.sync, tenant="t", domain_id="blocksworld",
                                  task="b1 is on b2; put b2 on b1", lease_owner=owner,
                                  lease_s=60, job_id=job_id)
     return job_id
@@ -307,7 +308,7 @@ async def test_a_seq_taken_while_the_statement_waited_is_written_again_step_by_s
 async def test_run_one_statement_commits_on_both_backends(setup: Setup) -> None:
     job_id = new_id()
     job = await setup.transactions.run_one_statement(
-        jobs_sync.create_job, tenant="t", domain_id="blocksworld", task="x", job_id=job_id)
+        repo.create_job.sync, tenant="t", domain_id="blocksworld", task="x", job_id=job_id)
     assert job.id == job_id
     engine = make_engine(setup.url)
     try:

@@ -15,14 +15,13 @@ from sqlalchemy.orm import Session
 from app.db import repo
 from app.db.errors import IdempotencyKeyTakenError
 from app.db.models import Job
-from app.db.repo import jobs_sync
 from app.db.session import (
     make_engine,
     make_sessionmaker,
     make_sync_engine,
     make_sync_sessionmaker,
 )
-from app.db.transactions import Transactions
+from app.db.unit_of_work import Transactions
 
 
 @pytest.fixture
@@ -57,7 +56,7 @@ async def test_work_is_committed_and_its_result_returned(
 
     def create(session: Session, *, task: str) -> Job:
         threads.append(threading.current_thread().name)
-        return jobs_sync.create_job(session, tenant="t", domain_id="blocksworld", task=task)
+        return repo.create_job.sync(session, tenant="t", domain_id="blocksworld", task=task)
 
     job = await transactions.run(create, task="stack b1 on b2")
     assert job.task == "stack b1 on b2" and job.version == 1  # readable after the commit
@@ -76,7 +75,7 @@ async def test_an_error_rolls_everything_back(setup: tuple[Transactions, str]) -
     transactions, url = setup
 
     def create_then_fail(session: Session) -> None:
-        jobs_sync.create_job(session, tenant="t", domain_id="blocksworld", task="lost")
+        repo.create_job.sync(session, tenant="t", domain_id="blocksworld", task="lost")
         raise RuntimeError("the work failed after its INSERT")
 
     with pytest.raises(RuntimeError, match="after its INSERT"):
@@ -86,10 +85,10 @@ async def test_an_error_rolls_everything_back(setup: tuple[Transactions, str]) -
 
 async def test_typed_errors_cross_the_thread(setup: tuple[Transactions, str]) -> None:
     transactions, url = setup
-    await transactions.run(jobs_sync.create_job, tenant="t", domain_id="b", task="x",
+    await transactions.run(repo.create_job.sync, tenant="t", domain_id="b", task="x",
                            idempotency_key="k1")
     with pytest.raises(IdempotencyKeyTakenError):
-        await transactions.run(jobs_sync.create_job, tenant="t", domain_id="b", task="x",
+        await transactions.run(repo.create_job.sync, tenant="t", domain_id="b", task="x",
                                idempotency_key="k1")
     assert await _count_jobs(url) == 1
 

@@ -21,9 +21,8 @@ from app.db import repo
 from app.db.enums import JobStatus
 from app.db.errors import IdempotencyKeyTakenError
 from app.db.models import Job, new_id
-from app.db.repo import jobs_sync
 from app.logging_setup import job_id_var
-from app.pipeline.domains import find_domain
+from app.pipeline.domains import resolve_domain
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import NoPlannerSlotError, run_fast
 from app.pipeline.policy import FailedAttempt, NoRepair, next_repair
@@ -84,7 +83,7 @@ async def _create_job(resources: Resources, caller: Caller, spec: DomainSpec, bo
     options = body.options
     # One INSERT: on PostgreSQL it goes without BEGIN and COMMIT around it.
     await resources.transactions.run_one_statement(
-        jobs_sync.create_job, tenant=caller.tenant, domain_id=spec.id, task=body.task,
+        repo.create_job.sync, tenant=caller.tenant, domain_id=spec.id, task=body.task,
         observation=body.observation, options=options.model_dump(mode="json"),
         idempotency_key=idempotency_key,
         webhook_url=str(options.webhook_url) if options.webhook_url else None,
@@ -174,8 +173,8 @@ async def create_plan(
 ) -> JSONResponse:
     settings = resources.settings
     _check_sizes(body, settings.max_task_chars, settings.max_observation_chars)
-    spec = await find_domain(resources.sessions, resources.library, domain_id=body.domain,
-                             tenant=caller.tenant)
+    spec = await resolve_domain(resources.sessions, resources.library,
+                                domain_id=body.domain, tenant=caller.tenant)
     if spec is None:
         raise UnknownDomainError(f"unknown domain '{body.domain}'")
     if idempotency_key:

@@ -12,7 +12,7 @@ from app.api.deps import CallerDep, ResourcesDep
 from app.api.disconnect import cancel_on_disconnect
 from app.api.errors import APIError, PlannerBusy
 from app.api.schemas import SolveRequest, SolveResponse, ValidateRequest, ValidateResponse
-from app.pipeline.domains import find_domain
+from app.pipeline.domains import resolve_domain
 from app.pipeline.fast import NoPlannerSlotError, planner_slot
 from app.planning.domains.spec import DEFAULT_CONFIG, DomainSpec
 from app.planning.downward.solve import Outcome, SolveResult, SolverLimits, available_configs, solve
@@ -30,8 +30,8 @@ async def _domain(resources: ResourcesDep, caller: CallerDep, domain: str | None
         raise APIError("send exactly one of 'domain' (an id) and 'domain_pddl'")
     if domain is None:
         return None
-    spec = await find_domain(resources.sessions, resources.library, domain_id=domain,
-                             tenant=caller.tenant)
+    spec = await resolve_domain(resources.sessions, resources.library, domain_id=domain,
+                                tenant=caller.tenant)
     if spec is None:
         raise UnknownDomainError(f"unknown domain '{domain}'")
     return spec

@@ -1,7 +1,8 @@
 """Apply the alembic migrations in code and report whether a database's schema is current.
 
-``duplex migrate`` and ``duplex serve`` call these; so does ``migrations/env.py`` (for the engine
-it migrates with), so the alembic CLI and the service migrate the same way.
+``duplex migrate`` and ``duplex serve`` call these (``ensure_schema`` is the one start-up
+check); so does ``migrations/env.py`` (for the engine it migrates with), so the alembic CLI and
+the service migrate the same way.
 
 Alembic's command API is synchronous. Instead of a thread with its own event loop, the async
 engine lends alembic one connection through ``run_sync`` (alembic's "connection sharing"
@@ -35,6 +36,10 @@ POSTGRES_MIGRATION_LOCK = 0x6475706C6578  # "duplex" in ASCII
 
 class MigrationsNotFoundError(RuntimeError):
     """The ``migrations/`` folder (alembic's script location) cannot be found."""
+
+
+class SchemaOutOfDateError(RuntimeError):
+    """The database schema is older than the code: run ``duplex migrate``."""
 
 
 @dataclass(frozen=True)
@@ -167,3 +172,17 @@ async def schema_status(database_url: str) -> SchemaStatus:
             return await connection.run_sync(_status, config)
     finally:
         await engine.dispose()
+
+
+async def ensure_schema(database_url: str) -> None:
+    """Make sure the schema is current before serving: the embedded SQLite default migrates
+    itself; a shared PostgreSQL is migrated on purpose, so an old one raises
+    SchemaOutOfDateError."""
+    status = await schema_status(database_url)
+    if status.up_to_date:
+        return
+    if not is_sqlite(database_url):
+        raise SchemaOutOfDateError(
+            f"the database schema is at {status.current or 'nothing'}, the code needs "
+            f"{status.head}: run 'duplex migrate' first")
+    await upgrade_to_head(database_url)

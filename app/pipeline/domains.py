@@ -12,14 +12,20 @@ from app.planning.domains.spec import DomainSpec, load_domain
 
 
 async def resolve_domain(
-    session: AsyncSession, library: DomainLibrary, *, domain_id: str, tenant: str
+    db: AsyncSession | async_sessionmaker[AsyncSession], library: DomainLibrary, *,
+    domain_id: str, tenant: str,
 ) -> DomainSpec | None:
     """Return the domain spec the tenant plans with under this id (the module's order), or
-    None when the tenant knows no domain of that id."""
+    None when the tenant knows no domain of that id. ``db``: the caller's session, or a
+    factory, from which a session is opened only for a registered domain (built-ins are most
+    requests, and a session costs each one its set-up and close)."""
     builtin = library.get(domain_id)
     if builtin is not None:
         return builtin
-    return await _registered(session, domain_id, tenant)
+    if isinstance(db, AsyncSession):
+        return await _registered(db, domain_id, tenant)
+    async with db() as session:
+        return await _registered(session, domain_id, tenant)
 
 
 async def _registered(session: AsyncSession, domain_id: str, tenant: str) -> DomainSpec | None:
@@ -28,17 +34,3 @@ async def _registered(session: AsyncSession, domain_id: str, tenant: str) -> Dom
         return None
     # Registered domains were validated when they were stored; parsing again is milliseconds.
     return load_domain(row.pddl, row.yaml)
-
-
-async def find_domain(
-    sessions: async_sessionmaker[AsyncSession], library: DomainLibrary, *, domain_id: str,
-    tenant: str,
-) -> DomainSpec | None:
-    """``resolve_domain`` for a caller without a session, in the same order: one is opened only
-    for a registered domain. Built-ins are most requests, and a session costs each one its
-    set-up and close."""
-    builtin = library.get(domain_id)
-    if builtin is not None:
-        return builtin
-    async with sessions() as session:
-        return await _registered(session, domain_id, tenant)

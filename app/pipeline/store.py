@@ -2,9 +2,10 @@
 
 One attempt row, its problem revision (parent = the previous revision, if the text changed),
 its LLM calls and its diagnostics: the append-only history a dashboard replays. Written once
-against a synchronous ``Session``: async callers use ``store_attempt``; the fast path ends
-with ``settle_fast``, which runs ``settle_fast_attempt`` whole in one transaction of
-``app.db.transactions`` or, on PostgreSQL, the same write as one statement.
+against a synchronous ``Session``: async callers await ``store_attempt`` (a repository
+function); the fast path ends with ``settle_fast``, which runs ``settle_fast_attempt`` whole in
+one transaction of ``app.db.unit_of_work`` or, on PostgreSQL, the same write as one statement
+(``finish_with_history``, chosen here and nowhere else).
 """
 
 from __future__ import annotations
@@ -18,10 +19,17 @@ from app.db.enums import AttemptOutcome, JobStatus
 from app.db.enums import System as DBSystem
 from app.db.errors import SeqTakenError
 from app.db.models import Job
-from app.db.repo import finish_with_history, history_sync, jobs_sync
-from app.db.repo.bridge import on_async
-from app.db.repo.history_sync import HistoryRows
-from app.db.transactions import Transactions
+from app.db.repo import finish_with_history, history, jobs
+from app.db.repo.function import repo_function
+from app.db.repo.history_rows import (
+    HistoryRows,
+    attempt_values,
+    diagnostic_values,
+    llm_call_values,
+    revision_values,
+)
+from app.db.repo.job_finish import Finish, finish_values, run_finish
+from app.db.unit_of_work import Transactions
 from app.pipeline.policy import NoRepair
 from app.pipeline.records import Attempt, FailureReason
 from app.planning.model.extraction import Extraction
@@ -46,13 +54,13 @@ def history_rows(*, job_id: str, attempt: Attempt, revision_id: str | None,
     without one, a text makes a new revision (child of ``parent_revision_id``)."""
     revision: dict[str, Any] | None = None
     if revision_id is None and attempt.problem_pddl is not None:
-        revision = history_sync.revision_values(
+        revision = revision_values(
             job_id=job_id, source=revision_source(attempt), pddl=attempt.problem_pddl,
             round=attempt.round, parent_id=parent_revision_id,
         )
         revision_id = str(revision["id"])
     solve = attempt.solve
-    row = history_sync.attempt_values(
+    row = attempt_values(
         job_id=job_id,
         system=attempt.system,
         round=attempt.round,
@@ -78,7 +86,7 @@ def history_rows(*, job_id: str, attempt: Attempt, revision_id: str | None,
         timings=dict(attempt.timings),
     )
     calls = tuple(
-        history_sync.llm_call_values(
+        llm_call_values(
             job_id=job_id, attempt_id=row["id"],
             purpose="extract" if attempt.kind == "fast" else "repair",
             model=call.model, base_url=call.base_url, messages=list(call.messages),
@@ -90,8 +98,8 @@ def history_rows(*, job_id: str, attempt: Attempt, revision_id: str | None,
         )
         for call in attempt.llm_calls
     )
-    diagnostics = history_sync.diagnostic_values(job_id=job_id, attempt_id=row["id"],
-                                                 diagnostics=attempt.diagnostics)
+    diagnostics = diagnostic_values(job_id=job_id, attempt_id=row["id"],
+                                    diagnostics=attempt.diagnostics)
     return HistoryRows(revision, row, calls, tuple(diagnostics))
 
 
@@ -101,7 +109,8 @@ def _stored(rows: HistoryRows) -> StoredAttempt:
                          rows.revision is not None)
 
 
-def write_attempt(
+@repo_function
+def store_attempt(
     session: Session, *, job_id: str, attempt: Attempt, parent_revision_id: str | None,
 ) -> StoredAttempt:
     """Insert the attempt's rows. A problem text identical to an earlier revision of the job is
@@ -109,23 +118,20 @@ def write_attempt(
     existing = None
     # With no parent the job has no revision yet: nothing to compare against.
     if attempt.problem_pddl is not None and parent_revision_id is not None:
-        existing = history_sync.find_revision_by_text(session, job_id=job_id,
+        existing = history.find_revision_by_text.sync(session, job_id=job_id,
                                                       pddl=attempt.problem_pddl)
     rows = history_rows(job_id=job_id, attempt=attempt,
                         revision_id=None if existing is None else existing.id,
                         parent_revision_id=parent_revision_id)
-    history_sync.insert_history(session, rows)
+    history.insert_history(session, rows)
     return _stored(rows)
 
 
-store_attempt = on_async(write_attempt)
-
-
 def success_finish(*, job_id: str, owner: str, attempt: Attempt, system: DBSystem,
-                   rounds_used: int | None = None) -> jobs_sync.Finish:
+                   rounds_used: int | None = None) -> Finish:
     """Finishing the job as succeeded with the attempt's validated plan."""
     validation = attempt.validation
-    return jobs_sync.finish_values(
+    return finish_values(
         job_id=job_id, owner=owner, status=JobStatus.SUCCEEDED, system=system,
         plan=list(attempt.plan), plan_words=list(attempt.plan_words),
         plan_cost=float(validation.cost) if validation and validation.cost is not None else None,
@@ -133,32 +139,30 @@ def success_finish(*, job_id: str, owner: str, attempt: Attempt, system: DBSyste
     )
 
 
-def write_success(session: Session, *, job_id: str, owner: str, attempt: Attempt,
+@repo_function
+def store_success(session: Session, *, job_id: str, owner: str, attempt: Attempt,
                   system: DBSystem, rounds_used: int | None = None) -> Job | None:
     """Finish the job as succeeded with the attempt's validated plan (None: the job was
     already final, or no longer ``owner``'s)."""
-    return jobs_sync.run_finish(session, success_finish(
+    return run_finish(session, success_finish(
         job_id=job_id, owner=owner, attempt=attempt, system=system, rounds_used=rounds_used))
 
 
-store_success = on_async(write_success)
-
-
 def _fast_finish(job_id: str, attempt: Attempt, owner: str,
-                 no_repair: NoRepair | None) -> jobs_sync.Finish | None:
+                 no_repair: NoRepair | None) -> Finish | None:
     """How the fast path's attempt finishes its job: succeeded, cancelled when the client
     hung up, or failed with the attempt's own reason when ``no_repair`` says no repair can run;
     None when the job goes on to the slow system."""
     if attempt.succeeded:
         return success_finish(job_id=job_id, owner=owner, attempt=attempt, system=DBSystem.FAST)
     if attempt.failure_reason is FailureReason.CANCELLED:
-        return jobs_sync.finish_values(
+        return finish_values(
             job_id=job_id, owner=owner, status=JobStatus.CANCELLED,
             system=DBSystem.FAST, failure_reason=str(FailureReason.CANCELLED),
             failure_message="the client disconnected before the fast path finished",
         )
     if no_repair is not None:
-        return jobs_sync.finish_values(
+        return finish_values(
             job_id=job_id, owner=owner, status=JobStatus.FAILED, system=DBSystem.FAST,
             failure_reason=attempt.failure_reason, failure_message=attempt.failure_message,
             repair_skipped=no_repair.why, rounds_used=0,
@@ -183,17 +187,17 @@ def settle_fast_attempt(session: Session, *, job_id: str, attempt: Attempt, owne
 
 
 def _settle_step_by_step(session: Session, *, job_id: str, owner: str,
-                         finish: jobs_sync.Finish | None, rows: HistoryRows) -> Job | None:
+                         finish: Finish | None, rows: HistoryRows) -> Job | None:
     # The job's row is changed first: on PostgreSQL that UPDATE also holds the row lock the
-    # history appends need, which then costs no round trip of its own (``row_locks``).
+    # history appends need, which then costs no round trip of its own (``unit_of_work``).
     finished: Job | None = None
     if finish is not None:
-        finished = jobs_sync.run_finish(session, finish)
+        finished = run_finish(session, finish)
     else:
-        jobs_sync.record_progress(session, job_id=job_id, owner=owner, rounds_used=0,
+        jobs.record_progress.sync(session, job_id=job_id, owner=owner, rounds_used=0,
                                   system=DBSystem.FAST)
-        jobs_sync.release_job(session, job_id=job_id, owner=owner)
-    history_sync.insert_history(session, rows)
+        jobs.release_job.sync(session, job_id=job_id, owner=owner)
+    history.insert_history(session, rows)
     return finished
 
 

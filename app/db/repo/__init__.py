@@ -1,14 +1,25 @@
 """Repository functions: every read and write the service and the workers make.
 
-Use them as ``from app.db import repo; await repo.create_job(session, ...)``; they live in
-``jobs``, ``history``, ``keys`` and ``domains`` by subject.
+Use them as ``from app.db import repo; await repo.create_job(session, ...)``. One module per
+subject: ``jobs`` (the INSERT and the state changes), ``job_reads``, ``job_finish`` (the final
+UPDATE), ``history`` (appends and reads) with ``history_rows`` (its rows as values), ``keys``,
+``domains``; ``finish_with_history`` is PostgreSQL's one-statement finish, which only
+``app.pipeline.store`` chooses.
 
-Each takes an ``AsyncSession`` and keyword arguments, does one thing, and leaves committing to
-the caller (one transaction per request or per worker step). The job state changes and the
-history writes are written once, synchronously, in ``jobs_sync`` and ``history_sync``; the
-names here are their ``AsyncSession`` forms (``bridge.on_async``), and the fast path runs the
-synchronous ones whole in a worker thread (``app.db.transactions``). Rules they keep:
+Each function is written once, synchronously, on a ``Session``, and made a repository function
+by ``function.repo_function`` (or ``row_writer``): awaited with an ``AsyncSession`` it runs
+there; ``f.sync`` is the same work for a whole synchronous transaction
+(``app.db.unit_of_work.Transactions``), as the fast path's writes run. Each takes keyword
+arguments, does one thing, and leaves committing to the caller (one transaction per request or
+per worker step). Rules they keep:
 
+- ORM or Core: ORM objects for the rows a caller holds, Core statements for the rest. Every
+  read returns model objects; the inserts that hand their new row back (``create_job``,
+  ``add_domain``, ``create_api_key``) add an object and flush, and ``delete_domain`` deletes the
+  one it read. Every other write is a Core statement with plain values: the job state changes
+  and ``revoke_api_key`` (conditional UPDATE ... RETURNING) and the history appends (INSERT of
+  ``history_rows``' dicts), whose rows no caller holds as objects and where the ORM's unit of
+  work costs more than the statement (bench/RESULTS.md).
 - Tenant scoping: the API's reads take ``tenant`` and never see another tenant's rows.
 - Job state changes are single conditional UPDATE statements (claim, renew, finish, cancel):
   atomic on SQLite and PostgreSQL alike, no read-then-write race. Each bumps ``jobs.version``
@@ -34,23 +45,27 @@ from app.db.repo.history import (
     list_job_diagnostics,
     list_revisions,
     list_webhook_deliveries,
-    pddl_sha256,
 )
-from app.db.repo.jobs import (
+from app.db.repo.history_rows import pddl_sha256
+from app.db.repo.job_finish import finish_job
+from app.db.repo.job_reads import (
     MAX_PAGE_SIZE,
     JobPage,
-    claim_job,
-    create_job,
     find_job_by_idempotency_key,
-    finish_job,
     get_job,
     list_jobs,
     load_job,
+    stale_jobs,
+)
+from app.db.repo.jobs import (
+    claim_job,
+    create_job,
+    end_crashed_claim,
+    fail_crashed_job,
     record_progress,
     release_job,
     renew_lease,
     request_cancel,
-    stale_jobs,
 )
 from app.db.repo.keys import (
     API_KEY_PREFIX,
@@ -79,6 +94,8 @@ __all__ = [
     "create_api_key",
     "create_job",
     "delete_domain",
+    "end_crashed_claim",
+    "fail_crashed_job",
     "find_api_key",
     "find_job_by_idempotency_key",
     "find_revision_by_text",

@@ -11,10 +11,11 @@ from collections.abc import Sequence
 
 from sqlalchemy import ColumnElement, and_, or_, select
 from sqlalchemy.exc import IntegrityError
-from sqlalchemy.ext.asyncio import AsyncSession
+from sqlalchemy.orm import Session
 
 from app.db.errors import DomainExistsError, DomainNotOwnedError
 from app.db.models import Domain
+from app.db.repo.function import repo_function
 from app.db.types import utcnow
 
 
@@ -26,8 +27,9 @@ def _visible_to(tenant: str) -> ColumnElement[bool]:
 _OWN_FIRST = Domain.tenant.is_(None)
 
 
-async def add_domain(
-    session: AsyncSession,
+@repo_function
+def add_domain(
+    session: Session,
     *,
     domain_id: str,
     title: str,
@@ -44,8 +46,8 @@ async def add_domain(
         other_kind = (Domain.tenant == created_by if tenant is None
                       else and_(Domain.tenant.is_(None), Domain.created_by == created_by))
         own = select(Domain.row_id).where(Domain.id == domain_id, other_kind)
-        if (await session.execute(own)).first() is not None:
-            await session.rollback()
+        if session.execute(own).first() is not None:
+            session.rollback()
             raise DomainExistsError(domain_id)
     domain = Domain(
         id=domain_id,
@@ -58,40 +60,43 @@ async def add_domain(
     )
     session.add(domain)
     try:
-        await session.flush()
+        session.flush()
     except IntegrityError as exc:
-        await session.rollback()
+        session.rollback()
         raise DomainExistsError(domain_id) from exc
     return domain
 
 
-async def get_domain(session: AsyncSession, *, domain_id: str, tenant: str) -> Domain | None:
+@repo_function
+def get_domain(session: Session, *, domain_id: str, tenant: str) -> Domain | None:
     """Return the registered domain the tenant plans with under this id: its own private one,
     else a shared one; None if it sees neither."""
     statement = (select(Domain).where(Domain.id == domain_id, _visible_to(tenant))
                  .order_by(_OWN_FIRST).limit(1))
-    return (await session.scalars(statement)).first()
+    return session.scalars(statement).first()
 
 
-async def list_domains(session: AsyncSession, *, tenant: str) -> Sequence[Domain]:
+@repo_function
+def list_domains(session: Session, *, tenant: str) -> Sequence[Domain]:
     """Return the domains the tenant plans with, by id: a shared one its own hides is left out."""
     statement = select(Domain).where(_visible_to(tenant)).order_by(Domain.id, _OWN_FIRST)
     seen: dict[str, Domain] = {}
-    for domain in (await session.scalars(statement)).all():
+    for domain in session.scalars(statement).all():
         seen.setdefault(domain.id, domain)
     return list(seen.values())
 
 
-async def delete_domain(session: AsyncSession, *, domain_id: str, tenant: str) -> bool:
+@repo_function
+def delete_domain(session: Session, *, domain_id: str, tenant: str) -> bool:
     """Delete the registered domain the tenant sees under this id; False if there is none.
     Raise DomainNotOwnedError for a shared domain that another tenant registered: every
     tenant plans with it, so only its own tenant may take it away."""
-    domain = await get_domain(session, domain_id=domain_id, tenant=tenant)
+    domain = get_domain.sync(session, domain_id=domain_id, tenant=tenant)
     if domain is None:
         return False
     # No recorded registrant (rows from before it was recorded): any admin, as before.
     if domain.tenant is None and domain.created_by not in (None, tenant):
         raise DomainNotOwnedError(domain_id)
-    await session.delete(domain)
-    await session.flush()
+    session.delete(domain)
+    session.flush()
     return True

@@ -5,9 +5,10 @@ the attempt, its LLM calls and diagnostics. Statement by statement that is a rou
 after BEGIN and before COMMIT. PostgreSQL runs data-modifying CTEs as one statement, so here it
 is one round trip. Each INSERT selects from the UPDATE's RETURNING: rows are added only when the
 UPDATE matched, and the transaction then holds the job's row lock (an UPDATE locks the row it
-changes), which is what history appends need (``row_locks``). When the UPDATE matches nothing
-(the job is final, or no longer the caller's), nothing is written and the caller appends step by
-step, taking the lock itself.
+changes), which is what history appends need (``unit_of_work.lock_job``). When the UPDATE
+matches nothing (the job is final, or no longer the caller's), nothing is written and the
+caller appends step by step, taking the lock itself. PostgreSQL only: ``app.pipeline.store``
+is where it is chosen.
 
 One gap remains. The statement's snapshot is taken before it waits for that lock, so a history
 row that another transaction committed during the wait is missing from the ``seq`` count. The
@@ -28,8 +29,9 @@ from sqlalchemy.sql.dml import ReturningUpdate
 
 from app.db.errors import SeqTakenError
 from app.db.models import Attempt, DiagnosticRow, Job, LlmCall, ProblemRevision
-from app.db.repo.history_sync import HistoryRows, next_seq
-from app.db.repo.jobs_sync import Finish, finished_job
+from app.db.repo.history import next_seq
+from app.db.repo.history_rows import HistoryRows
+from app.db.repo.job_finish import Finish, finished_job
 
 _REVISIONS = cast(Table, ProblemRevision.__table__)
 _ATTEMPTS = cast(Table, Attempt.__table__)

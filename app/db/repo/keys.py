@@ -8,9 +8,10 @@ from collections.abc import Sequence
 from datetime import datetime
 
 from sqlalchemy import select, update
-from sqlalchemy.ext.asyncio import AsyncSession
+from sqlalchemy.orm import Session
 
 from app.db.models import ApiKey, new_id
+from app.db.repo.function import repo_function
 from app.db.types import utcnow
 
 API_KEY_PREFIX = "dpx_"
@@ -22,8 +23,9 @@ def hash_secret(secret: str) -> str:
     return hashlib.sha256(secret.encode("utf-8")).hexdigest()
 
 
-async def create_api_key(
-    session: AsyncSession, *, tenant: str, name: str, is_admin: bool = False
+@repo_function
+def create_api_key(
+    session: Session, *, tenant: str, name: str, is_admin: bool = False
 ) -> tuple[ApiKey, str]:
     """Create a key; return it and its secret. The secret is shown this once: only its hash
     is stored."""
@@ -38,20 +40,22 @@ async def create_api_key(
         created_at=utcnow(),
     )
     session.add(key)
-    await session.flush()
+    session.flush()
     return key, secret
 
 
-async def find_api_key(session: AsyncSession, secret: str) -> ApiKey | None:
+@repo_function
+def find_api_key(session: Session, secret: str) -> ApiKey | None:
     """Return the unrevoked key whose secret this is, or None."""
     statement = select(ApiKey).where(
         ApiKey.key_hash == hash_secret(secret), ApiKey.revoked_at.is_(None)
     )
-    return (await session.scalars(statement)).first()
+    return session.scalars(statement).first()
 
 
-async def revoke_api_key(
-    session: AsyncSession, *, key_id: str, now: datetime | None = None
+@repo_function
+def revoke_api_key(
+    session: Session, *, key_id: str, now: datetime | None = None
 ) -> bool:
     statement = (
         update(ApiKey)
@@ -60,18 +64,20 @@ async def revoke_api_key(
         .returning(ApiKey.id)
         .execution_options(synchronize_session=False)
     )
-    return (await session.execute(statement)).first() is not None
+    return session.execute(statement).first() is not None
 
 
-async def list_api_keys(session: AsyncSession, *, tenant: str | None = None) -> Sequence[ApiKey]:
+@repo_function
+def list_api_keys(session: Session, *, tenant: str | None = None) -> Sequence[ApiKey]:
     """Return the keys (of one tenant, or all), revoked ones included, oldest first."""
     statement = select(ApiKey).order_by(ApiKey.created_at, ApiKey.id)
     if tenant is not None:
         statement = statement.where(ApiKey.tenant == tenant)
-    return (await session.scalars(statement)).all()
+    return session.scalars(statement).all()
 
 
-async def has_active_api_keys(session: AsyncSession) -> bool:
+@repo_function
+def has_active_api_keys(session: Session) -> bool:
     """Whether any unrevoked key exists (without one, the server binds only to loopback)."""
     statement = select(ApiKey.id).where(ApiKey.revoked_at.is_(None)).limit(1)
-    return (await session.execute(statement)).first() is not None
+    return session.execute(statement).first() is not None
