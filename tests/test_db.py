@@ -22,6 +22,7 @@ from app.db.cursor import Cursor, InvalidCursorError, encode_cursor
 from app.db.enums import AttemptOutcome, FailureReason, JobStatus, System
 from app.db.errors import DomainExistsError, IdempotencyKeyTakenError, JobNotFoundError
 from app.db.models import ApiKey, Attempt, Base, Job
+from app.db.repo.function import RepoFunction
 from app.db.session import is_sqlite, make_engine, make_sessionmaker
 from app.planning.model.diagnostics import Diagnostic, Severity
 
@@ -665,7 +666,7 @@ async def test_registered_domains_are_tenant_scoped(factory: Factory) -> None:
 async def test_webhook_deliveries_are_recorded(factory: Factory) -> None:
     job = await _new_job(factory, webhook_url="https://example.invalid/hook")
     async with factory() as session:
-        await repo.add_webhook_delivery(
+        first = await repo.add_webhook_delivery(
             session,
             job_id=job.id,
             url="https://example.invalid/hook",
@@ -684,6 +685,18 @@ async def test_webhook_deliveries_are_recorded(factory: Factory) -> None:
         await session.commit()
         deliveries = await repo.list_webhook_deliveries(session, job_id=job.id)
     assert [(d.attempt_no, d.status_code) for d in deliveries] == [(1, None), (2, 204)]
+    assert deliveries[0].id == first and deliveries[0].error == "connection refused"
+
+
+def test_every_repository_function_is_written_once_on_a_session() -> None:
+    # The package's rule: one synchronous body on a Session, its AsyncSession face generated.
+    callables = {name: getattr(repo, name) for name in repo.__all__
+                 if callable(getattr(repo, name)) and not isinstance(getattr(repo, name), type)}
+    faces = {name: f for name, f in callables.items() if isinstance(f, RepoFunction)}
+    assert set(callables) - set(faces) == {"hash_secret", "pddl_sha256"}
+    for name, face in faces.items():
+        assert face.sync.__code__.co_varnames[0] == "session", name
+        assert face.__doc__ is None or face.__doc__ == face.sync.__doc__, name
 
 
 async def test_foreign_keys_are_enforced(factory: Factory) -> None:

@@ -25,7 +25,9 @@ from sqlalchemy.pool import NullPool
 from app.db.migrate import (
     MIGRATIONS_DIR_ENV,
     MigrationsNotFoundError,
+    SchemaOutOfDateError,
     downgrade_to,
+    ensure_schema,
     migrations_dir,
     schema_status,
     upgrade_to_head,
@@ -154,6 +156,21 @@ async def test_downgrade_to_base_and_up_again(fresh_url: str) -> None:
     assert not (await schema_status(fresh_url)).up_to_date
     await upgrade_to_head(fresh_url)
     assert (await schema_status(fresh_url)).up_to_date
+
+
+async def test_ensure_schema_migrates_sqlite_and_refuses_an_old_postgresql(fresh_url: str) -> None:
+    # The start-up check (serve, keys, the app's lifespan): the embedded SQLite migrates
+    # itself, a shared PostgreSQL is left as it is and named out of date.
+    if fresh_url.startswith("sqlite"):
+        await ensure_schema(fresh_url)
+        assert (await schema_status(fresh_url)).up_to_date
+    else:
+        with pytest.raises(SchemaOutOfDateError, match=r"is at nothing, the code needs \w+: "
+                           r"run 'duplex migrate' first"):
+            await ensure_schema(fresh_url)
+        assert (await schema_status(fresh_url)).current is None
+        await upgrade_to_head(fresh_url)
+    await ensure_schema(fresh_url)  # current: nothing to do on either backend
 
 
 async def test_a_failed_migration_leaves_nothing_behind(fresh_url: str) -> None:

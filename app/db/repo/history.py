@@ -74,8 +74,9 @@ def _insert_with_next_seq(session: Session, table: Table, values: dict[str, Any]
 
     The seq is computed inside the INSERT itself (one statement: atomic under SQLite's single
     writer). On PostgreSQL two transactions could still compute the same max, so the job row
-    is locked first, once a transaction (``unit_of_work.lock_job``); SQLite has no row locks and needs no
-    round trip for one. The UNIQUE(job_id, seq) constraint is the last guard either way.
+    is locked first, once a transaction (``unit_of_work.lock_job``); SQLite has no row locks
+    and needs no round trip for one. The UNIQUE(job_id, seq) constraint is the last guard
+    either way.
     """
     job_id = values["job_id"]
     lock_job(session, job_id)
