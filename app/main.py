@@ -15,28 +15,9 @@ from app.api.errors import install as install_errors
 from app.api.limits import BodyLimitMiddleware
 from app.api.state import ApiState
 from app.config import Settings
-from app.db.migrate import schema_status, upgrade_to_head
-from app.db.session import is_sqlite
+from app.db.migrate import ensure_schema
 from app.planning import DomainLibrary
 from app.resources import Role, open_resources
-
-
-class SchemaOutOfDateError(RuntimeError):
-    """The database schema is older than the code: run ``duplex migrate``."""
-
-
-async def _check_schema(settings: Settings) -> None:
-    status = await schema_status(settings.database_url)
-    if status.up_to_date:
-        return
-    if is_sqlite(settings.database_url):
-        # The embedded default migrates itself; a shared PostgreSQL is migrated on purpose.
-        await upgrade_to_head(settings.database_url)
-        return
-    raise SchemaOutOfDateError(
-        f"the database schema is at {status.current or 'nothing'}, the code needs {status.head}:"
-        " run 'duplex migrate' first"
-    )
 
 
 def create_app(settings: Settings | None = None, *, library: DomainLibrary | None = None,
@@ -48,7 +29,7 @@ def create_app(settings: Settings | None = None, *, library: DomainLibrary | Non
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        await _check_schema(settings)
+        await ensure_schema(settings.database_url)
         async with open_resources(settings, Role.API, library=library) as resources:
             app.state.resources = resources
             app.state.api = ApiState.open(resources)
