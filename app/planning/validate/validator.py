@@ -230,3 +230,62 @@ def validate_texts(
 ) -> ValidationResult:
     """Parse the domain and problem (``PDDLParseError`` on bad PDDL), then validate the plan."""
     return validate_plan(parse_task(domain_text, problem_text), plan)
+
+
+# --- the steps in detail (for app.planning.export) ---------------------------------------------
+
+
+@dataclass(frozen=True)
+class TracedStep:
+    """One step as the validator applied it: what it needed, what it set, the states around it."""
+
+    step: PlanStep
+    parameters: tuple[tuple[str, tuple[str, ...]], ...]
+    """The action's parameter variables (``?ob``), each with the types it allows."""
+    argument_types: tuple[str, ...]
+    """The declared type of each argument object."""
+    precondition: str
+    """The ground precondition as the validator tested it, in PDDL (``(and (clear b1) ...)``)."""
+    adds: tuple[Fact, ...]
+    """The facts the effects set true: the ``when`` branches taken, every ``forall`` instance."""
+    deletes: tuple[Fact, ...]
+    cost: int
+    """What the step adds to the plan's cost (1 when the domain has no ``total-cost``)."""
+    before: State = field(repr=False)
+    after: State = field(repr=False)
+
+
+def trace_plan(
+    task: ParsedTask, plan: str | Sequence[str] | Sequence[PlanStep]
+) -> tuple[ValidationResult, State, tuple[TracedStep, ...]]:
+    """Simulate the plan as ``execute_plan`` does; return the verdict, the initial state and the
+    detail of every step that applied (all of them when no step failed)."""
+    model = _model(task)
+    steps = _normalise(plan)
+    result = _run(model, steps).result
+    applied = steps if result.failed_step is None else steps[: result.failed_step - 1]
+    traced: list[TracedStep] = []
+    state = model.world.init
+    for step in applied:
+        action = model.actions[step.name]
+        env = dict(zip((v for v, _ in action.parameters), step.args, strict=True))
+        adds: list[Fact] = []
+        deletes: list[Fact] = []
+        for effect in action.effects:
+            (deletes if effect.negated else adds).extend(effect.facts(state, env))
+        cost = _step_cost(action, env, model) if model.uses_costs else 1
+        assert cost is not None  # _run fails a step whose cost the initial state does not set
+        after = _apply(action, state, env)
+        traced.append(TracedStep(
+            step=step,
+            parameters=action.parameters,
+            argument_types=tuple(model.world.object_types[a] for a in step.args),
+            precondition=action.precondition.render(env),
+            adds=tuple(dict.fromkeys(adds)),
+            deletes=tuple(dict.fromkeys(deletes)),
+            cost=cost,
+            before=state,
+            after=after,
+        ))
+        state = after
+    return result, model.world.init, tuple(traced)
