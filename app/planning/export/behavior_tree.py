@@ -4,7 +4,8 @@ The tree is one ``Sequence`` of the plan's steps: each step an ``<Action ID="uns
 underob="b1"/>`` (node ID = the PDDL action, one input port per parameter, the step's objects as
 the values). With ``checks=True`` each step becomes a ``Sequence`` of one ``Condition`` per
 precondition literal, then the action, so the robot checks what the step needs before doing it:
-``<Condition ID="Holds_clear" x="b1"/>``, a negated literal inside an ``Inverter``, and an
+``<Condition ID="Holds_clear" name="(clear b1)" x="b1"/>`` (the instance name is the literal, for
+people and logs), a negated literal inside an ``Inverter``, and an
 ``or``/``forall``/``exists`` part as ``<Condition ID="PddlCondition" pddl="(or ...)"/>``.
 Condition IDs carry the ``Holds_`` prefix because a domain may name an action and a predicate
 alike (floortile's ``up``), and one ID cannot be both kinds; PDDL names are lower-case, so the
@@ -93,7 +94,8 @@ def _action(parent: ET.Element, step: StructuredStep, model: _Model) -> None:
 
 def _check(parent: ET.Element, condition: Condition, plan: StructuredPlan, model: _Model) -> None:
     if isinstance(condition, CompoundCondition):
-        ET.SubElement(parent, "Condition", {"ID": COMPOUND_CONDITION_ID, COMPOUND_PORT: condition.pddl})
+        attributes = {"ID": COMPOUND_CONDITION_ID, "name": condition.pddl, COMPOUND_PORT: condition.pddl}
+        ET.SubElement(parent, "Condition", attributes)
         model.declare("Condition", COMPOUND_CONDITION_ID,
                       ((COMPOUND_PORT, "a ground PDDL condition that must hold"),))
         return
@@ -106,8 +108,8 @@ def _check(parent: ET.Element, condition: Condition, plan: StructuredPlan, model
     ports = port_names(variables)
     node_id = CONDITION_PREFIX + atom.predicate
     if condition.negated:
-        parent = ET.SubElement(parent, "Inverter")
-    attributes = {"ID": node_id}
+        parent = ET.SubElement(parent, "Inverter", {"name": str(condition)})
+    attributes = {"ID": node_id, "name": str(atom)}
     attributes.update((p, _value(v)) for p, v in zip(ports, atom.args, strict=True))
     ET.SubElement(parent, "Condition", attributes)
     model.declare("Condition", node_id, tuple(
