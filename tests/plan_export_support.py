@@ -15,6 +15,42 @@ from app.planning.validate.validator import execute_plan, validate_plan
 BENCH = Path(__file__).resolve().parents[1].parent / "shared" / "bench"
 SUITES = sorted(p for p in (BENCH / "llmp").iterdir() if p.is_dir()) if BENCH.is_dir() else []
 
+# A small ADL domain: conditional effects (one branch each way, and under a forall), an add that
+# meets a delete, a negative and an equality precondition, a forall/or precondition.
+LAMPS_DOMAIN = """
+(define (domain lamps)
+  (:requirements :strips :typing :negative-preconditions :equality :conditional-effects
+                 :universal-preconditions :disjunctive-preconditions)
+  (:types lamp)
+  (:predicates (lit ?l - lamp) (broken ?l - lamp) (checked ?l - lamp) (done))
+  (:action toggle
+    :parameters (?l - lamp)
+    :precondition (not (broken ?l))
+    :effect (and (when (lit ?l) (not (lit ?l))) (when (not (lit ?l)) (lit ?l))))
+  (:action inspect-all
+    :parameters ()
+    :effect (forall (?l - lamp) (when (broken ?l) (checked ?l))))
+  (:action refresh
+    :parameters (?l - lamp)
+    :precondition (lit ?l)
+    :effect (and (not (lit ?l)) (lit ?l)))
+  (:action swap
+    :parameters (?x ?y - lamp)
+    :precondition (and (not (= ?x ?y)) (lit ?x))
+    :effect (and (not (lit ?x)) (lit ?y)))
+  (:action finish
+    :parameters ()
+    :precondition (forall (?l - lamp) (or (lit ?l) (not (broken ?l))))
+    :effect (done)))
+"""
+LAMPS_PROBLEM = """
+(define (problem two) (:domain lamps)
+  (:objects a b - lamp)
+  (:init (lit a) (broken b))
+  (:goal (and (done) (checked b) (not (checked a)))))
+"""
+LAMPS_PLAN = ("(toggle a)", "(toggle a)", "(inspect-all)", "(refresh a)", "(swap a b)", "(finish)")
+
 
 def domain_file(suite: Path) -> Path:
     # tyreworld's domain.pddl uses undeclared constants; its ground truths go with this one.

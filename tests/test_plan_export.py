@@ -11,6 +11,9 @@ from pathlib import Path
 
 import pytest
 from plan_export_support import (
+    LAMPS_DOMAIN,
+    LAMPS_PLAN,
+    LAMPS_PROBLEM,
     SUITES,
     check_against_validator,
     check_tree_conventions,
@@ -43,39 +46,6 @@ from app.planning.validate.validator import validate_plan
 ROOT = Path(__file__).resolve().parents[1]
 needs_bench = pytest.mark.skipif(not SUITES, reason="the shared benchmark suites are not here")
 
-LAMPS_DOMAIN = """
-(define (domain lamps)
-  (:requirements :strips :typing :negative-preconditions :equality :conditional-effects
-                 :universal-preconditions :disjunctive-preconditions)
-  (:types lamp)
-  (:predicates (lit ?l - lamp) (broken ?l - lamp) (checked ?l - lamp) (done))
-  (:action toggle
-    :parameters (?l - lamp)
-    :precondition (not (broken ?l))
-    :effect (and (when (lit ?l) (not (lit ?l))) (when (not (lit ?l)) (lit ?l))))
-  (:action inspect-all
-    :parameters ()
-    :effect (forall (?l - lamp) (when (broken ?l) (checked ?l))))
-  (:action refresh
-    :parameters (?l - lamp)
-    :precondition (lit ?l)
-    :effect (and (not (lit ?l)) (lit ?l)))
-  (:action swap
-    :parameters (?x ?y - lamp)
-    :precondition (and (not (= ?x ?y)) (lit ?x))
-    :effect (and (not (lit ?x)) (lit ?y)))
-  (:action finish
-    :parameters ()
-    :precondition (forall (?l - lamp) (or (lit ?l) (not (broken ?l))))
-    :effect (done)))
-"""
-LAMPS_PROBLEM = """
-(define (problem two) (:domain lamps)
-  (:objects a b - lamp)
-  (:init (lit a) (broken b))
-  (:goal (and (done) (checked b) (not (checked a)))))
-"""
-LAMPS_PLAN = ("(toggle a)", "(toggle a)", "(inspect-all)", "(refresh a)", "(swap a b)", "(finish)")
 
 
 def _lamps() -> ParsedTask:

@@ -16,7 +16,14 @@ import xml.etree.ElementTree as ET
 from typing import Any
 
 import pytest
-from plan_export_support import SUITES, check_tree_conventions, solved
+from plan_export_support import (
+    LAMPS_DOMAIN,
+    LAMPS_PLAN,
+    LAMPS_PROBLEM,
+    SUITES,
+    check_tree_conventions,
+    solved,
+)
 
 from app.planning.export import CompoundCondition, StructuredPlan, structured_plan, to_behavior_tree
 from app.planning.export.behavior_tree import COMPOUND_CONDITION_ID, CONDITION_PREFIX
@@ -28,8 +35,6 @@ bt: Any = pytest.importorskip("behaviortreepy")
 
 
 def _lamps_plan() -> StructuredPlan:
-    from test_plan_export import LAMPS_DOMAIN, LAMPS_PLAN, LAMPS_PROBLEM
-
     return structured_plan(parse_task(LAMPS_DOMAIN, LAMPS_PROBLEM), LAMPS_PLAN)
 
 
