@@ -260,7 +260,7 @@ def trace_plan(
 ) -> tuple[ValidationResult, State, tuple[TracedStep, ...]]:
     """Simulate the plan as ``execute_plan`` does; return the verdict, the initial state and the
     detail of every step that applied (all of them when no step failed)."""
-    model = _model(task)
+    model = compile_task(task)
     steps = _normalise(plan)
     result = _run(model, steps).result
     applied = steps if result.failed_step is None else steps[: result.failed_step - 1]
