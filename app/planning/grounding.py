@@ -163,11 +163,12 @@ def _coverage(
         tokens = {t for t in _TOKEN.findall(lower) if shapes is not None and shapes.fullmatch(t)}
         words = _Text(sentence.text)
         tokens.update(n for n in given if words.names(n))
-        for token in tokens:
+        # In the order the sentence names them, so diagnostics do not vary with the hash seed.
+        for token in sorted(tokens, key=lambda t: (lower.find(t.lower()), t)):
             if squash(token) in have:
                 continue
             (in_goal if sentence.goal else in_init).setdefault(stated.get(squash(token), token))
-    for name in given:
+    for name in sorted(given):
         if squash(name) not in have and name not in in_goal:
             in_init.setdefault(name)
     found: list[Diagnostic] = []
