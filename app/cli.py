@@ -218,7 +218,7 @@ def _auth_notice(mode: AuthMode, keys_exist: bool) -> str:
 def cmd_serve(args: argparse.Namespace, settings: Settings) -> int:
     import uvicorn
 
-    from app.api.deps import AuthConfigError
+    from app.api.auth import AuthConfigError
     from app.logging_setup import configure_logging
     from app.main import create_app
 
@@ -304,7 +304,7 @@ def cmd_keys_list(args: argparse.Namespace, settings: Settings) -> int:
 
 
 def cmd_keys_revoke(args: argparse.Namespace, settings: Settings) -> int:
-    from app.api.keycache import KEY_CACHE_TTL_S
+    from app.api.auth import KEY_CACHE_TTL_S
     from app.db import repo
 
     async def main() -> bool:

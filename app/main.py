@@ -10,11 +10,10 @@ from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
 
-from app.api import dashboard, domains, health, jobs, plans, solve
-from app.api.context import RequestContextMiddleware
-from app.api.deps import resolve_auth_mode
+from app.api.auth import resolve_auth_mode
 from app.api.errors import install as install_errors
-from app.api.limits import BodyLimitMiddleware
+from app.api.middleware import BodyLimitMiddleware, RequestContextMiddleware
+from app.api.routes import ROUTERS
 from app.config import Settings
 from app.db.migrate import schema_status, upgrade_to_head
 from app.db.session import is_sqlite
@@ -103,6 +102,6 @@ def create_app(settings: Settings | None = None, *, library: DomainLibrary | Non
     # Outermost: every response, the body limit's 413 included, gets a request id and is counted.
     app.add_middleware(RequestContextMiddleware)
 
-    for module in (plans, jobs, solve, domains, health, dashboard):
-        app.include_router(module.router)
+    for router in ROUTERS:
+        app.include_router(router)
     return app

@@ -18,9 +18,8 @@ from dataclasses import dataclass
 import httpx
 from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
 
+from app.api.auth import KeyCache, RateLimiter
 from app.api.event_streams import EventHub, StreamLimits
-from app.api.keycache import KeyCache
-from app.api.ratelimit import RateLimiter
 from app.config import Settings
 from app.db.session import (
     make_engine,

@@ -33,8 +33,7 @@ from test_api_support import (
 )
 from test_slow_harness import blocksworld_only
 
-from app.api.deps import AuthConfigError
-from app.api.keycache import KEY_CACHE_TTL_S
+from app.api.auth import KEY_CACHE_TTL_S, AuthConfigError
 from app.config import AuthMode, Settings
 from app.main import create_app
 from app.planning.domains.library import load_library

@@ -15,7 +15,14 @@ from fastapi.responses import JSONResponse
 from sqlalchemy.exc import DataError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from app.api.schemas import INVALID_TEXT, printable
+from app.api.schemas import Problem
+from app.api.text_checks import INVALID_TEXT, printable
+from app.pipeline.submit import (
+    IdempotencyKeyReusedError,
+    PlannerBusyError,
+    PlanTooLargeError,
+    SubmitError,
+)
 from app.planning.model.errors import PlanningError
 
 log = logging.getLogger("duplex.api")
@@ -91,6 +98,18 @@ class PlannerBusy(APIError):
                    headers={"Retry-After": str(max(1, math.ceil(budget_s)))})
 
 
+class IdempotencyKeyReused(APIError):
+    status, code, title = 422, "idempotency_key_reused", "Idempotency key reused"
+
+
+def _refusal(exc: SubmitError) -> APIError:
+    """The problem a refused ``POST /v1/plans`` answers with."""
+    if isinstance(exc, PlannerBusyError):
+        return PlannerBusy.after(exc.budget_s)
+    kind = (PayloadTooLarge if isinstance(exc, PlanTooLargeError) else
+            IdempotencyKeyReused if isinstance(exc, IdempotencyKeyReusedError) else APIError)
+    return kind(str(exc))
+
 
 def _validation_item(error: Mapping[str, Any]) -> dict[str, Any]:
     """One pydantic error as the problem body lists it; the client's keys and words, which may
@@ -120,6 +139,10 @@ def install(app: FastAPI) -> None:
     async def _api(request: Request, exc: APIError) -> JSONResponse:
         return problem(exc.status, exc.code, exc.title, exc.detail, instance=request.url.path,
                        headers=exc.headers, **exc.extra)
+
+    @app.exception_handler(SubmitError)
+    async def _submit(request: Request, exc: SubmitError) -> JSONResponse:
+        return await _api(request, _refusal(exc))
 
     @app.exception_handler(PlanningError)
     async def _planning(request: Request, exc: PlanningError) -> JSONResponse:
@@ -176,3 +199,10 @@ def install(app: FastAPI) -> None:
         return problem(500, "internal_error", "Internal error",
                        "an unexpected error occurred; it has been logged",
                        instance=request.url.path)
+
+
+PROBLEMS: dict[int | str, dict[str, Any]] = {
+    "4XX": {"model": Problem, "description": f"the request was refused ({PROBLEM_JSON})"},
+    "5XX": {"model": Problem, "description": f"the server could not answer ({PROBLEM_JSON})"},
+}
+"""The error responses of every route, for the OpenAPI document: problem details."""

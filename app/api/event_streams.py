@@ -16,11 +16,12 @@ from collections.abc import AsyncGenerator, AsyncIterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from pydantic import BaseModel
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 from starlette.responses import StreamingResponse
 from starlette.types import Receive, Scope, Send
 
-from app.api.views import attempt_view, job_view
+from app.api.views import attempt_out, job_out
 from app.db import repo
 from app.db.enums import JobStatus
 from app.db.models import Attempt, Job
@@ -89,9 +90,11 @@ class JobSnapshot:
     """The ``end`` frame when the job is final, else None."""
 
 
-def sse(event: str, data: dict[str, Any], event_id: str | None = None) -> str:
+def sse(event: str, data: BaseModel | dict[str, Any], event_id: str | None = None) -> str:
     head = f"id: {event_id}\n" if event_id else ""
-    return f"{head}event: {event}\ndata: {json.dumps(data, separators=(',', ':'))}\n\n"
+    text = (data.model_dump_json() if isinstance(data, BaseModel)
+            else json.dumps(data, separators=(",", ":")))
+    return f"{head}event: {event}\ndata: {text}\n\n"
 
 
 class _Feed:
@@ -233,11 +236,11 @@ class EventHub:
 
 
 def _snapshot(job: Job, attempts: Sequence[Attempt]) -> JobSnapshot:
-    frames = tuple(sse("attempt", attempt_view(a), f"{job.id}-a{a.seq}") for a in attempts)
+    frames = tuple(sse("attempt", attempt_out(a), f"{job.id}-a{a.seq}") for a in attempts)
     final = JobStatus(job.status).is_final
     return JobSnapshot(
         version=job.version, attempts=frames,
-        status=sse("status", job_view(job, attempts=len(frames)), f"{job.id}-v{job.version}"),
+        status=sse("status", job_out(job, attempts=len(frames)), f"{job.id}-v{job.version}"),
         end=sse("end", {"status": str(job.status)}) if final else None)
 
 

@@ -2,178 +2,16 @@
 
 from __future__ import annotations
 
-import json
-import re
-from dataclasses import dataclass
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, HttpUrl, field_validator, model_validator
-from pydantic_core import PydanticCustomError
+from pydantic import BaseModel, ConfigDict, Field, HttpUrl, field_validator
 
+from app.api.text_checks import MAX_OBSERVATION_DEPTH, Strict, json_depth, no_nul
 from app.config import environment_webhook_policy
+from app.db.enums import AttemptOutcome, JobStatus, System
 from app.webhook_address import url_refusal
 
 MAX_PDDL = 1_000_000
-# Nesting a free-form observation may have. A scene graph is about five levels deep; JSON nested
-# close to the parser's own limit (~1000) parses, but then overflows the stack where it is
-# serialised again (the database's JSON column), which was a 500 instead of a 422.
-MAX_OBSERVATION_DEPTH = 32
-
-
-def has_nul(value: Any) -> bool:
-    """Tell whether a NUL character (U+0000) is anywhere in ``value``'s strings or keys.
-
-    PostgreSQL cannot store one in text or JSON: refused here with a 422 rather than failing
-    the INSERT with a 500. Iterative, like ``json_depth``."""
-    stack = [value]
-    while stack:
-        item = stack.pop()
-        if isinstance(item, str):
-            if "\x00" in item:
-                return True
-        elif isinstance(item, dict):
-            stack.extend(item.keys())
-            stack.extend(item.values())
-        elif isinstance(item, list):
-            stack.extend(item)
-    return False
-
-
-def _no_nul(value: Any) -> Any:
-    if has_nul(value):
-        raise ValueError("NUL characters (U+0000) are not accepted")
-    return value
-
-
-def json_depth(value: Any, limit: int) -> int:
-    """Return how deeply ``value`` nests lists and dicts, counting no further than ``limit + 1``
-    (iterative, so a deep value cannot overflow the stack here either)."""
-    deepest = 0
-    stack: list[tuple[Any, int]] = [(value, 1)]
-    while stack:
-        item, depth = stack.pop()
-        if not isinstance(item, dict | list):
-            continue
-        deepest = max(deepest, depth)
-        if deepest > limit:
-            return deepest
-        children = item.values() if isinstance(item, dict) else item
-        stack.extend((child, depth + 1) for child in children)
-    return deepest
-
-
-# A JSON "\ud800" escape (or CESU-8 bytes, which the JSON parser lets through) decodes to a lone
-# UTF-16 surrogate: not a character, so no UTF-8 encoder (the databases', the planner files')
-# can write it. A pair of escapes, high then low, decodes to one character and is fine.
-_SURROGATE = re.compile("[\ud800-\udfff]")
-INVALID_TEXT = "invalid_text"
-"""The pydantic error type of such text; ``app.api.errors`` names where it is from its context."""
-
-_Trail = tuple["_Trail", str | int] | None
-"""The keys and indices from the body down to a value, innermost last (no copying per level)."""
-
-
-@dataclass(frozen=True)
-class InvalidText:
-    """Where a request body holds text that is not valid UTF-8: a lone UTF-16 surrogate."""
-
-    loc: tuple[str | int, ...]
-    """Keys and list indices from the body down to the string (for a key: down to the key)."""
-    in_key: bool
-    code_point: int
-    index: int
-    """The character's position in its string."""
-
-    @property
-    def where(self) -> str:
-        """The path as a client writes it, e.g. ``observation.objects[0].name``."""
-        parts: list[str] = []
-        for step in self.loc:
-            if isinstance(step, int):
-                parts.append(f"[{step}]")
-            else:
-                parts.append(("." if parts else "") + printable(step))
-        return "".join(parts) or "the body"
-
-    @property
-    def problem(self) -> str:
-        what = "this key is" if self.in_key else "the text is"
-        return (f"{what} not valid UTF-8: a lone UTF-16 surrogate U+{self.code_point:04X} at "
-                f"character {self.index} (a surrogate is only valid as half of a pair, "
-                "high then low)")
-
-
-def printable(text: str) -> str:
-    """``text`` with any lone surrogate written as its escape: safe to store and to encode."""
-    return text.encode("utf-8", "backslashreplace").decode("utf-8")
-
-
-def _surrogate_in(text: str) -> tuple[int, int] | None:
-    if text.isascii():  # O(1) for Python's compact strings: the common case costs nothing
-        return None
-    match = _SURROGATE.search(text)
-    return None if match is None else (ord(match.group()), match.start())
-
-
-def _unwind(trail: _Trail) -> tuple[str | int, ...]:
-    steps: list[str | int] = []
-    while trail is not None:
-        trail, step = trail
-        steps.append(step)
-    return tuple(reversed(steps))
-
-
-def _may_hold_surrogate(value: Any) -> bool:
-    """Whether ``value``'s strings or keys may hold a lone surrogate: one pass in C over its
-    JSON text, several times faster than the walk that says where."""
-    try:
-        text = json.dumps(value, ensure_ascii=False, default=lambda _: None)
-    except RecursionError:  # nested too deeply to serialise from here: the walk is iterative
-        return True
-    except ValueError:  # a circular value, which no parsed body is: nothing to walk
-        return False
-    return _surrogate_in(text) is not None
-
-
-def find_invalid_text(value: Any) -> InvalidText | None:
-    """Return the first string or dict key found in ``value`` (parsed JSON) that is not valid
-    UTF-8, or None when all of it is. Iterative, like ``json_depth``."""
-    if not _may_hold_surrogate(value):
-        return None
-    stack: list[tuple[Any, _Trail]] = [(value, None)]
-    while stack:
-        item, trail = stack.pop()
-        if isinstance(item, str):
-            found = _surrogate_in(item)
-            if found is not None:
-                return InvalidText(_unwind(trail), False, *found)
-        elif isinstance(item, dict):
-            for key in item:
-                found = _surrogate_in(key) if isinstance(key, str) else None
-                if found is not None:
-                    return InvalidText(_unwind((trail, key)), True, *found)
-            stack.extend((child, (trail, key)) for key, child in reversed(item.items()))
-        elif isinstance(item, list):
-            stack.extend((child, (trail, i)) for i, child in reversed(list(enumerate(item))))
-    return None
-
-
-class Strict(BaseModel):
-    """A request body: unknown fields refused, and no text in it that is not valid UTF-8."""
-
-    model_config = ConfigDict(extra="forbid")
-
-    @model_validator(mode="before")
-    @classmethod
-    def _valid_text(cls, data: Any) -> Any:
-        # The whole body as parsed, keys and free-form values (an observation) included:
-        # such text fails wherever it goes next (the database, the planner, the LLM call).
-        found = find_invalid_text(data)
-        if found is not None:
-            raise PydanticCustomError(INVALID_TEXT, "{where}: {problem}",
-                                      {"where": found.where, "problem": found.problem,
-                                       "path": found.loc})
-        return data
 
 
 class PlanOptions(Strict):
@@ -212,7 +50,7 @@ class PlanRequest(Strict):
         return value
 
     # The task and the observation are stored with the job.
-    _storable = field_validator("task", "observation")(_no_nul)
+    _storable = field_validator("task", "observation")(no_nul)
 
 
 class SolveRequest(Strict):
@@ -223,7 +61,167 @@ class SolveRequest(Strict):
     time_limit: float | None = Field(default=None, gt=0, le=600)
 
     # The domain id is looked up in the database.
-    _storable = field_validator("domain")(_no_nul)
+    _storable = field_validator("domain")(no_nul)
+
+
+# --- responses: each field in the order the body has it; "emitted as null" is a value here, never
+# a missing key (no ``exclude_none`` anywhere).
+
+
+class DiagnosticOut(BaseModel):
+    """A finding of the checks (Level 1 to 3) about an extraction, a problem or a plan."""
+
+    level: int
+    code: str
+    severity: str
+    message: str
+    subject: Any = Field(description="what it is about: names, or a fact")
+
+
+class JobLinks(BaseModel):
+    self: str
+    attempts: str
+    events: str
+
+
+class JobOut(BaseModel):
+    """A planning job: its state and, once it succeeded, its plan."""
+
+    id: str
+    status: JobStatus
+    system: System | None = Field(description="which system holds or finished the job")
+    domain: str
+    task: str
+    failure_reason: str | None
+    failure_message: str | None
+    repair_skipped: str | None = Field(description="why no repair ran after a failed attempt")
+    plan: list[str] | None
+    plan_words: list[str] | None = Field(description="the plan in the domain's words")
+    # A float in the database, an int where the planner's answer is shown before it is stored:
+    # each is shown as it is.
+    cost: float | int | None
+    planner_config: str | None
+    rounds_used: int
+    attempts: int | None = Field(description="how many attempts the job has (not in listings)")
+    cancel_requested: bool
+    version: int = Field(description="grows with every change; the ETag is made of it")
+    created_at: str | None = Field(description="ISO 8601, like every time here")
+    updated_at: str | None
+    started_at: str | None
+    finished_at: str | None
+    links: JobLinks
+
+
+class FastOut(BaseModel):
+    """How the fast system's attempt inside the request went."""
+
+    succeeded: bool
+    failure_reason: str | None
+    failure_message: str | None
+    timings: dict[str, float]
+    diagnostics: list[DiagnosticOut]
+
+
+class PlanOut(JobOut):
+    """``POST /v1/plans``: the job, with the fast attempt of this request (``extractor``,
+    ``fast``), or, answering an earlier request with the same Idempotency-Key, with
+    ``idempotent_replay`` instead."""
+
+    extractor: str | None = None
+    fast: FastOut | None = None
+    idempotent_replay: bool | None = None
+
+
+class JobPage(BaseModel):
+    items: list[JobOut]
+    next_cursor: str | None = Field(description="pass as ``cursor`` for the next page")
+
+
+class RevisionOut(BaseModel):
+    """A PDDL problem a round of the job planned with."""
+
+    id: str
+    seq: int
+    parent_id: str | None
+    source: str
+    round: int
+    pddl: str
+    sha256: str
+
+
+class LlmCallOut(BaseModel):
+    id: str
+    purpose: str
+    model: str
+    base_url: str
+    messages: Any
+    response_format: str | None
+    raw_response: str | None
+    parsed: Any
+    parse_error: str | None
+    prompt_tokens: int | None
+    completion_tokens: int | None
+    latency_s: float | int | None
+    retries: int
+    status_code: int | None
+    error: str | None
+
+
+class AttemptOut(BaseModel):
+    """One attempt at the job: what was extracted, checked, planned and validated."""
+
+    id: str
+    seq: int
+    system: System
+    round: int
+    kind: str
+    extractor: str | None
+    model: str | None
+    outcome: AttemptOutcome
+    failure_reason: str | None
+    failure_message: str | None
+    plan_words: list[str] | None
+    extraction: Any
+    checked_extraction: Any
+    planner_outcome: str | None
+    planner_output: dict[str, Any] | None
+    plan: list[str] | None
+    validation: dict[str, Any] | None
+    timings: dict[str, Any]
+    started_at: str | None
+    finished_at: str | None
+    revision: RevisionOut | None
+    llm_calls: list[LlmCallOut]
+    diagnostics: list[DiagnosticOut]
+
+
+class AttemptList(BaseModel):
+    job_id: str
+    items: list[AttemptOut]
+
+
+class Health(BaseModel):
+    status: str
+    version: str
+
+
+class Readiness(BaseModel):
+    status: str = Field(description="ready or not_ready (then the status code is 503)")
+    checks: dict[str, str]
+
+
+class Problem(BaseModel):
+    """RFC 9457 problem details, the body of every error; some codes add members (``errors``
+    of a validation error, ``scope`` and ``limit`` of a refused event stream)."""
+
+    model_config = ConfigDict(extra="allow")
+
+    type: str
+    title: str
+    status: int
+    detail: str
+    code: str = Field(description="stable: what a client branches on")
+    instance: str | None = Field(default=None, description="the request's path")
 
 
 class SolveResponse(BaseModel):
@@ -234,7 +232,7 @@ class SolveResponse(BaseModel):
     config: str
     planner_time_s: float
     message: str
-    diagnostics: list[dict[str, Any]]
+    diagnostics: list[DiagnosticOut]
 
 
 class ValidateRequest(Strict):
@@ -244,7 +242,7 @@ class ValidateRequest(Strict):
     plan: list[str] | str = Field(description="steps like '(pick-up b1)' or sas_plan text")
 
     # The domain id is looked up in the database.
-    _storable = field_validator("domain")(_no_nul)
+    _storable = field_validator("domain")(no_nul)
 
 
 class ValidateResponse(BaseModel):
@@ -256,7 +254,7 @@ class ValidateResponse(BaseModel):
     cost: int | None
     steps: int
     explanation: str | None = None
-    diagnostics: list[dict[str, Any]] = []
+    diagnostics: list[DiagnosticOut] = []
 
 
 class DomainSummary(BaseModel):
@@ -265,6 +263,10 @@ class DomainSummary(BaseModel):
     description: str
     planner_config: str
     builtin: bool
+
+
+class DomainList(BaseModel):
+    items: list[DomainSummary]
 
 
 class DomainDetail(DomainSummary):
@@ -284,4 +286,4 @@ class DomainCreate(Strict):
     public: bool = Field(default=False, description="visible to every tenant")
 
     # Both texts are stored with the domain.
-    _storable = field_validator("pddl", "yaml")(_no_nul)
+    _storable = field_validator("pddl", "yaml")(no_nul)

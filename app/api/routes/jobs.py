@@ -3,43 +3,46 @@ cancel, listing."""
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Annotated
 
-from fastapi import APIRouter, Header, Query, Request
-from fastapi.responses import JSONResponse, Response, StreamingResponse
+from fastapi import APIRouter, Header, Query, Request, Response
+from fastapi.responses import StreamingResponse
 
-from app.api.deps import Caller, CallerDep, ResourcesDep, SessionDep
-from app.api.errors import APIError, NotFound, TooManyStreams
+from app.api.auth import Caller
+from app.api.deps import CallerDep, ResourcesDep, SessionDep
+from app.api.errors import PROBLEMS, APIError, NotFound, TooManyStreams
 from app.api.event_streams import CAP_RETRY_AFTER_S, EventStreamResponse, StreamRefusal
-from app.api.views import attempt_view, etag, job_view
+from app.api.schemas import AttemptList, JobOut, JobPage
+from app.api.views import attempt_out, etag, job_headers, job_out
 from app.db import repo
 from app.db.cursor import InvalidCursorError
 from app.db.enums import JobStatus
+from app.db.models import Job
 
-router = APIRouter(prefix="/v1/jobs", tags=["jobs"])
+router = APIRouter(prefix="/v1/jobs", tags=["jobs"], responses=PROBLEMS)
 
 
-async def _job_or_404(session: SessionDep, job_id: str, tenant: str) -> Any:
+async def _job_or_404(session: SessionDep, job_id: str, tenant: str) -> Job:
     job = await repo.get_job(session, job_id=job_id, tenant=tenant)
     if job is None:
         raise NotFound(f"no job '{job_id}'")
     return job
 
 
-@router.get("")
+@router.get("", response_model=JobPage)
 async def list_jobs(
     session: SessionDep, caller: CallerDep,
     status: Annotated[JobStatus | None, Query()] = None,
     domain: Annotated[str | None, Query(max_length=64)] = None,
     limit: Annotated[int, Query(ge=1, le=200)] = 50,
     cursor: Annotated[str | None, Query(max_length=500)] = None,
-) -> dict[str, Any]:
+) -> JobPage:
     try:
         page = await repo.list_jobs(session, tenant=caller.tenant, status=status,
                                     domain_id=domain, limit=limit, cursor=cursor)
     except InvalidCursorError as exc:
         raise APIError(f"invalid cursor: {exc}") from exc
-    return {"items": [job_view(j) for j in page.jobs], "next_cursor": page.next_cursor}
+    return JobPage(items=[job_out(j) for j in page.jobs], next_cursor=page.next_cursor)
 
 
 def _matches(if_none_match: str, tag: str) -> bool:
@@ -49,27 +52,31 @@ def _matches(if_none_match: str, tag: str) -> bool:
                for t in if_none_match.split(","))
 
 
-@router.get("/{job_id}")
-async def get_job(job_id: str, session: SessionDep, caller: CallerDep,
-                  if_none_match: Annotated[str | None, Header()] = None) -> Response:
+@router.get("/{job_id}", response_model=JobOut,
+            responses={304: {"description": "unchanged since the ETag in If-None-Match"}})
+async def get_job(job_id: str, session: SessionDep, caller: CallerDep, response: Response,
+                  if_none_match: Annotated[str | None, Header()] = None) -> JobOut | Response:
     job = await _job_or_404(session, job_id, caller.tenant)
     tag = etag(job)
     if if_none_match and _matches(if_none_match, tag):
         return Response(status_code=304, headers={"ETag": tag})
     count = await repo.count_attempts(session, job_id=job.id)
-    return JSONResponse(job_view(job, attempts=count), headers={"ETag": tag})
+    response.headers["ETag"] = tag
+    return job_out(job, attempts=count)
 
 
-@router.get("/{job_id}/attempts")
-async def get_attempts(job_id: str, session: SessionDep, caller: CallerDep) -> dict[str, Any]:
+@router.get("/{job_id}/attempts", response_model=AttemptList)
+async def get_attempts(job_id: str, session: SessionDep, caller: CallerDep) -> AttemptList:
     job = await _job_or_404(session, job_id, caller.tenant)
     attempts = await repo.list_attempts(session, job.id)
-    return {"job_id": job.id, "items": [attempt_view(a) for a in attempts]}
+    return AttemptList(job_id=job.id, items=[attempt_out(a) for a in attempts])
 
 
-@router.delete("/{job_id}")
+@router.delete("/{job_id}", response_model=JobOut,
+               responses={202: {"model": JobOut, "description": "cancel requested: the job "
+                                "ends at its next step"}})
 async def cancel_job(job_id: str, session: SessionDep, caller: CallerDep,
-                     resources: ResourcesDep) -> JSONResponse:
+                     resources: ResourcesDep, response: Response) -> JobOut:
     before = await repo.get_job(session, job_id=job_id, tenant=caller.tenant)
     was_final = before is not None and JobStatus(before.status).is_final
     job = await repo.request_cancel(session, job_id=job_id, tenant=caller.tenant)
@@ -80,8 +87,8 @@ async def cancel_job(job_id: str, session: SessionDep, caller: CallerDep,
     if final and not was_final and job.webhook_url and resources.slow.notify is not None:
         # A queued job cancelled here never reaches a worker: notify from the API.
         resources.spawn(resources.slow.notify(job.id))
-    return JSONResponse(job_view(job), status_code=200 if final else 202,
-                        headers={"ETag": etag(job)})
+    job_headers(response, job)
+    return job_out(job)
 
 
 def _stream_key(caller: Caller, request: Request) -> str:
@@ -91,7 +98,9 @@ def _stream_key(caller: Caller, request: Request) -> str:
     return f"anon:{request.client.host if request.client else ''}"
 
 
-@router.get("/{job_id}/events")
+@router.get("/{job_id}/events", response_class=StreamingResponse,
+            responses={200: {"content": {"text/event-stream": {}},
+                             "description": "attempt, status and end events (SSE)"}})
 async def job_events(job_id: str, request: Request, resources: ResourcesDep,
                      session: SessionDep, caller: CallerDep) -> StreamingResponse:
     # Admission first: a refused stream costs no database read.

@@ -10,8 +10,14 @@ from fastapi import APIRouter, Request
 
 from app.api.deps import CallerDep, ResourcesDep
 from app.api.disconnect import cancel_on_disconnect
-from app.api.errors import APIError, PlannerBusy
-from app.api.schemas import SolveRequest, SolveResponse, ValidateRequest, ValidateResponse
+from app.api.errors import PROBLEMS, APIError, PlannerBusy
+from app.api.schemas import (
+    DiagnosticOut,
+    SolveRequest,
+    SolveResponse,
+    ValidateRequest,
+    ValidateResponse,
+)
 from app.pipeline.domains import find_domain
 from app.pipeline.fast import NoPlannerSlotError, planner_slot
 from app.planning.domains.spec import DEFAULT_CONFIG, DomainSpec
@@ -20,7 +26,7 @@ from app.planning.render import say_failure, say_plan, say_unmet_goals
 from app.planning.validate.validator import ValidationResult, validate_texts
 from app.problem_input import PreparedProblem, UnknownDomainError, prepare
 
-router = APIRouter(prefix="/v1", tags=["planner"])
+router = APIRouter(prefix="/v1", tags=["planner"], responses=PROBLEMS)
 
 
 async def _domain(resources: ResourcesDep, caller: CallerDep, domain: str | None,
@@ -85,7 +91,7 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
         status=str(result.outcome), plan=list(result.plan),
         plan_words=say_plan(spec.glossary, result.plan) if spec else None,
         cost=result.cost, config=result.config, planner_time_s=round(result.planner_time_s, 4),
-        message=result.message, diagnostics=[d.to_json() for d in prepared.diagnostics],
+        message=result.message, diagnostics=[DiagnosticOut(**d.to_json()) for d in prepared.diagnostics],
     )
 
 
@@ -109,4 +115,4 @@ async def validate_plan(body: ValidateRequest, resources: ResourcesDep,
     elif spec is not None and verdict.unmet_goals:
         explanation = say_unmet_goals(spec.glossary, verdict.unmet_goals)
     return ValidateResponse(**verdict.to_json(), explanation=explanation,
-                            diagnostics=[d.to_json() for d in prepared.diagnostics])
+                            diagnostics=[DiagnosticOut(**d.to_json()) for d in prepared.diagnostics])

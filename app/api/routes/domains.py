@@ -3,14 +3,12 @@
 from __future__ import annotations
 
 import asyncio
-from typing import Any
 
-from fastapi import APIRouter
-from fastapi.responses import JSONResponse, Response
+from fastapi import APIRouter, Response
 
 from app.api.deps import AdminDep, CallerDep, ResourcesDep, SessionDep
-from app.api.errors import Conflict, Forbidden, NotFound
-from app.api.schemas import DomainCreate, DomainDetail, DomainSummary
+from app.api.errors import PROBLEMS, Conflict, Forbidden, NotFound
+from app.api.schemas import DomainCreate, DomainDetail, DomainList, DomainSummary
 from app.db import repo
 from app.db.errors import DomainExistsError, DomainNotOwnedError
 from app.pipeline.domains import resolve_domain
@@ -18,7 +16,7 @@ from app.planning.domains.library import validate_spec
 from app.planning.domains.schema import extraction_schema
 from app.planning.domains.spec import DomainSpec, load_domain
 
-router = APIRouter(prefix="/v1/domains", tags=["domains"])
+router = APIRouter(prefix="/v1/domains", tags=["domains"], responses=PROBLEMS)
 
 
 def _summary(spec: DomainSpec, *, builtin: bool) -> DomainSummary:
@@ -49,14 +47,14 @@ def _detail(spec: DomainSpec, *, builtin: bool) -> DomainDetail:
     )
 
 
-@router.get("")
+@router.get("", response_model=DomainList)
 async def list_domains(resources: ResourcesDep, session: SessionDep,
-                       caller: CallerDep) -> dict[str, Any]:
-    items = [_summary(s, builtin=True).model_dump() for s in resources.library]
+                       caller: CallerDep) -> DomainList:
+    items = [_summary(s, builtin=True) for s in resources.library]
     for row in await repo.list_domains(session, tenant=caller.tenant):
         spec = load_domain(row.pddl, row.yaml)
-        items.append(_summary(spec, builtin=False).model_dump())
-    return {"items": items}
+        items.append(_summary(spec, builtin=False))
+    return DomainList(items=items)
 
 
 @router.get("/{domain_id}", response_model=DomainDetail)
@@ -71,7 +69,7 @@ async def get_domain(domain_id: str, resources: ResourcesDep, session: SessionDe
 
 @router.post("", status_code=201, response_model=DomainDetail)
 async def register_domain(body: DomainCreate, resources: ResourcesDep, session: SessionDep,
-                          caller: AdminDep) -> JSONResponse:
+                          caller: AdminDep, response: Response) -> DomainDetail:
     spec = load_domain(body.pddl, body.yaml)
     if resources.library.get(spec.id) is not None:
         raise Conflict(f"'{spec.id}' is a built-in domain")
@@ -84,8 +82,8 @@ async def register_domain(body: DomainCreate, resources: ResourcesDep, session: 
         await session.commit()
     except DomainExistsError as exc:
         raise Conflict(str(exc)) from exc
-    return JSONResponse(_detail(spec, builtin=False).model_dump(), status_code=201,
-                        headers={"Location": f"/v1/domains/{spec.id}"})
+    response.headers["Location"] = f"/v1/domains/{spec.id}"
+    return _detail(spec, builtin=False)
 
 
 @router.delete("/{domain_id}", status_code=204)

@@ -4,13 +4,14 @@
 from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
-from typing import Any
 
-from fastapi import APIRouter, Depends
-from fastapi.responses import JSONResponse, PlainTextResponse
+from fastapi import APIRouter, Depends, Response
+from fastapi.responses import PlainTextResponse
 from sqlalchemy import func, select, text
 
 from app.api.deps import ResourcesDep, require_metrics_reader
+from app.api.errors import PROBLEMS
+from app.api.schemas import Health, Readiness
 from app.db.models import Job
 from app.planning.downward.solve import planner_paths
 from app.planning.model.errors import PlannerUnavailableError
@@ -25,14 +26,15 @@ def service_version() -> str:
         return "0+unknown"
 
 
-@router.get("/healthz")
-async def healthz() -> dict[str, str]:
-    return {"status": "ok", "version": service_version()}
+@router.get("/healthz", response_model=Health)
+async def healthz() -> Health:
+    return Health(status="ok", version=service_version())
 
 
-@router.get("/readyz")
-async def readyz(resources: ResourcesDep) -> JSONResponse:
-    checks: dict[str, Any] = {}
+@router.get("/readyz", response_model=Readiness,
+            responses={503: {"model": Readiness, "description": "not ready"}})
+async def readyz(resources: ResourcesDep, response: Response) -> Readiness:
+    checks: dict[str, str] = {}
     try:
         async with resources.engine.connect() as conn:
             await conn.execute(text("SELECT 1"))
@@ -47,13 +49,13 @@ async def readyz(resources: ResourcesDep) -> JSONResponse:
     except PlannerUnavailableError as exc:
         checks["planner"] = f"error: {exc}"
     ready = all(checks[k] == "ok" for k in ("database", "queue", "planner"))
-    return JSONResponse({"status": "ready" if ready else "not_ready", "checks": checks},
-                        status_code=200 if ready else 503)
+    response.status_code = 200 if ready else 503
+    return Readiness(status="ready" if ready else "not_ready", checks=checks)
 
 
 # Job counts are every tenant's: a key is needed unless the operator made them public.
 @router.get("/metrics", response_class=PlainTextResponse,
-            dependencies=[Depends(require_metrics_reader)])
+            dependencies=[Depends(require_metrics_reader)], responses=PROBLEMS)
 async def metrics(resources: ResourcesDep) -> PlainTextResponse:
     gauges: dict[str, tuple[str, float]] = {}
     depth = await resources.queue.depth()

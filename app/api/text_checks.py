@@ -1,0 +1,173 @@
+"""The checks every request body gets: text that no encoder can write (a lone UTF-16 surrogate, a
+NUL), and how deeply a free-form value nests; ``Strict`` is the base of every request body."""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, model_validator
+from pydantic_core import PydanticCustomError
+
+# Nesting a free-form observation may have. A scene graph is about five levels deep; JSON nested
+# close to the parser's own limit (~1000) parses, but then overflows the stack where it is
+# serialised again (the database's JSON column), which was a 500 instead of a 422.
+MAX_OBSERVATION_DEPTH = 32
+
+
+def has_nul(value: Any) -> bool:
+    """Tell whether a NUL character (U+0000) is anywhere in ``value``'s strings or keys.
+
+    PostgreSQL cannot store one in text or JSON: refused here with a 422 rather than failing
+    the INSERT with a 500. Iterative, like ``json_depth``."""
+    stack = [value]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, str):
+            if "\x00" in item:
+                return True
+        elif isinstance(item, dict):
+            stack.extend(item.keys())
+            stack.extend(item.values())
+        elif isinstance(item, list):
+            stack.extend(item)
+    return False
+
+
+def no_nul(value: Any) -> Any:
+    if has_nul(value):
+        raise ValueError("NUL characters (U+0000) are not accepted")
+    return value
+
+
+def json_depth(value: Any, limit: int) -> int:
+    """Return how deeply ``value`` nests lists and dicts, counting no further than ``limit + 1``
+    (iterative, so a deep value cannot overflow the stack here either)."""
+    deepest = 0
+    stack: list[tuple[Any, int]] = [(value, 1)]
+    while stack:
+        item, depth = stack.pop()
+        if not isinstance(item, dict | list):
+            continue
+        deepest = max(deepest, depth)
+        if deepest > limit:
+            return deepest
+        children = item.values() if isinstance(item, dict) else item
+        stack.extend((child, depth + 1) for child in children)
+    return deepest
+
+
+# A JSON "\ud800" escape (or CESU-8 bytes, which the JSON parser lets through) decodes to a lone
+# UTF-16 surrogate: not a character, so no UTF-8 encoder (the databases', the planner files')
+# can write it. A pair of escapes, high then low, decodes to one character and is fine.
+_SURROGATE = re.compile("[\ud800-\udfff]")
+INVALID_TEXT = "invalid_text"
+"""The pydantic error type of such text; ``app.api.errors`` names where it is from its context."""
+
+_Trail = tuple["_Trail", str | int] | None
+"""The keys and indices from the body down to a value, innermost last (no copying per level)."""
+
+
+@dataclass(frozen=True)
+class InvalidText:
+    """Where a request body holds text that is not valid UTF-8: a lone UTF-16 surrogate."""
+
+    loc: tuple[str | int, ...]
+    """Keys and list indices from the body down to the string (for a key: down to the key)."""
+    in_key: bool
+    code_point: int
+    index: int
+    """The character's position in its string."""
+
+    @property
+    def where(self) -> str:
+        """The path as a client writes it, e.g. ``observation.objects[0].name``."""
+        parts: list[str] = []
+        for step in self.loc:
+            if isinstance(step, int):
+                parts.append(f"[{step}]")
+            else:
+                parts.append(("." if parts else "") + printable(step))
+        return "".join(parts) or "the body"
+
+    @property
+    def problem(self) -> str:
+        what = "this key is" if self.in_key else "the text is"
+        return (f"{what} not valid UTF-8: a lone UTF-16 surrogate U+{self.code_point:04X} at "
+                f"character {self.index} (a surrogate is only valid as half of a pair, "
+                "high then low)")
+
+
+def printable(text: str) -> str:
+    """``text`` with any lone surrogate written as its escape: safe to store and to encode."""
+    return text.encode("utf-8", "backslashreplace").decode("utf-8")
+
+
+def _surrogate_in(text: str) -> tuple[int, int] | None:
+    if text.isascii():  # O(1) for Python's compact strings: the common case costs nothing
+        return None
+    match = _SURROGATE.search(text)
+    return None if match is None else (ord(match.group()), match.start())
+
+
+def _unwind(trail: _Trail) -> tuple[str | int, ...]:
+    steps: list[str | int] = []
+    while trail is not None:
+        trail, step = trail
+        steps.append(step)
+    return tuple(reversed(steps))
+
+
+def _may_hold_surrogate(value: Any) -> bool:
+    """Whether ``value``'s strings or keys may hold a lone surrogate: one pass in C over its
+    JSON text, several times faster than the walk that says where."""
+    try:
+        text = json.dumps(value, ensure_ascii=False, default=lambda _: None)
+    except RecursionError:  # nested too deeply to serialise from here: the walk is iterative
+        return True
+    except ValueError:  # a circular value, which no parsed body is: nothing to walk
+        return False
+    return _surrogate_in(text) is not None
+
+
+def find_invalid_text(value: Any) -> InvalidText | None:
+    """Return the first string or dict key found in ``value`` (parsed JSON) that is not valid
+    UTF-8, or None when all of it is. Iterative, like ``json_depth``."""
+    if not _may_hold_surrogate(value):
+        return None
+    stack: list[tuple[Any, _Trail]] = [(value, None)]
+    while stack:
+        item, trail = stack.pop()
+        if isinstance(item, str):
+            found = _surrogate_in(item)
+            if found is not None:
+                return InvalidText(_unwind(trail), False, *found)
+        elif isinstance(item, dict):
+            for key in item:
+                found = _surrogate_in(key) if isinstance(key, str) else None
+                if found is not None:
+                    return InvalidText(_unwind((trail, key)), True, *found)
+            stack.extend((child, (trail, key)) for key, child in reversed(item.items()))
+        elif isinstance(item, list):
+            stack.extend((child, (trail, i)) for i, child in reversed(list(enumerate(item))))
+    return None
+
+
+class Strict(BaseModel):
+    """A request body: unknown fields refused, and no text in it that is not valid UTF-8."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _valid_text(cls, data: Any) -> Any:
+        # The whole body as parsed, keys and free-form values (an observation) included:
+        # such text fails wherever it goes next (the database, the planner, the LLM call).
+        found = find_invalid_text(data)
+        if found is not None:
+            raise PydanticCustomError(INVALID_TEXT, "{where}: {problem}",
+                                      {"where": found.where, "problem": found.problem,
+                                       "path": found.loc})
+        return data
