@@ -41,6 +41,8 @@ from test_api_support import (
     wait_up,
 )
 
+from app.api.schemas import AttemptList, JobOut, PlanOut, Problem
+
 # Markers in a task that make the scripted slow model take its time, so a test can watch a job
 # while it runs.
 PAUSE, HOLD = "Ticket PAUSE.", "Ticket HOLD."
@@ -154,11 +156,73 @@ def test_metrics_count_requests_planner_runs_and_jobs(client: httpx.Client) -> N
 
 def test_docs_and_openapi(client: httpx.Client) -> None:
     assert client.get("/docs").status_code == 200
-    paths = client.get("/openapi.json").json()["paths"]
+    spec = client.get("/openapi.json").json()
+    paths = spec["paths"]
     for path in ("/v1/plans", "/v1/jobs", "/v1/jobs/{job_id}", "/v1/jobs/{job_id}/attempts",
                  "/v1/jobs/{job_id}/events", "/v1/solve", "/v1/validate", "/v1/domains",
                  "/v1/domains/{domain_id}", "/healthz", "/readyz", "/metrics"):
         assert path in paths
+
+    def named(path: str, method: str, status: str = "200") -> str:
+        content = paths[path][method]["responses"][status]["content"]
+        return str(content["application/json"]["schema"]["$ref"]).rsplit("/", 1)[-1]
+
+    assert named("/v1/jobs/{job_id}", "get") == "JobOut"
+    assert named("/v1/plans", "post") == named("/v1/plans", "post", "202") == "PlanOut"
+    assert named("/v1/jobs/{job_id}/attempts", "get") == "AttemptList"
+    assert named("/v1/jobs", "get") == "JobPage"
+    assert named("/v1/jobs/{job_id}", "get", "4XX") == "Problem"
+    schemas = spec["components"]["schemas"]
+    assert schemas["AttemptList"]["properties"]["items"]["items"]["$ref"].endswith("/AttemptOut")
+    # The documented fields are the served ones, in the same order.
+    assert list(schemas["JobOut"]["properties"]) == list(JOB_KEYS)
+    assert list(schemas["AttemptOut"]["properties"]) == list(ATTEMPT_KEYS)
+    assert set(schemas["JobOut"]["required"]) == set(JOB_KEYS)
+
+
+JOB_KEYS = ("id", "status", "system", "domain", "task", "failure_reason", "failure_message",
+            "repair_skipped", "plan", "plan_words", "cost", "planner_config", "rounds_used",
+            "attempts", "cancel_requested", "version", "created_at", "updated_at", "started_at",
+            "finished_at", "links")
+"""A job's body, every key always there (null when it has no value), in this order."""
+ATTEMPT_KEYS = ("id", "seq", "system", "round", "kind", "extractor", "model", "outcome",
+                "failure_reason", "failure_message", "plan_words", "extraction",
+                "checked_extraction", "planner_outcome", "planner_output", "plan", "validation",
+                "timings", "started_at", "finished_at", "revision", "llm_calls", "diagnostics")
+
+
+def test_bodies_keep_their_keys_and_match_their_schemas(client: httpx.Client) -> None:
+    key = "keys-" + uuid.uuid4().hex
+    fresh = _plan(client, _tagged(P02_TASK), headers={"Idempotency-Key": key})
+    job = fresh.json()
+    assert tuple(job) == (*JOB_KEYS, "extractor", "fast"), list(job)
+    assert list(job["fast"]) == ["succeeded", "failure_reason", "failure_message", "timings",
+                                 "diagnostics"]
+    assert list(job["links"]) == ["self", "attempts", "events"]
+    # Nulls are values, not missing keys.
+    assert job["failure_reason"] is None and job["fast"]["failure_reason"] is None
+    replay = _plan(client, job["task"], headers={"Idempotency-Key": key}).json()
+    assert tuple(replay) == (*JOB_KEYS, "idempotent_replay")
+    failed = _plan(client, _tagged(UNREAD_GOAL_TASK)).json()
+    assert tuple(failed) == (*JOB_KEYS, "extractor", "fast") and failed["plan"] is None
+    assert failed["fast"]["diagnostics"], failed
+    for job_id in (job["id"], failed["id"]):
+        stored = client.get(f"/v1/jobs/{job_id}").json()
+        assert tuple(stored) == JOB_KEYS
+        attempts = client.get(f"/v1/jobs/{job_id}/attempts").json()
+        assert list(attempts) == ["job_id", "items"]
+        assert [tuple(a) for a in attempts["items"]] == [ATTEMPT_KEYS]
+        # The response models describe the bodies exactly: nothing added, dropped or changed.
+        assert JobOut.model_validate(stored).model_dump(mode="json") == stored
+        assert AttemptList.model_validate(attempts).model_dump(mode="json") == attempts
+    revision = client.get(f"/v1/jobs/{job['id']}/attempts").json()["items"][0]["revision"]
+    assert list(revision) == ["id", "seq", "parent_id", "source", "round", "pddl", "sha256"]
+    listed = client.get("/v1/jobs", params={"limit": 2}).json()
+    assert list(listed) == ["items", "next_cursor"]
+    assert all(tuple(j) == JOB_KEYS and j["attempts"] is None for j in listed["items"])
+    assert PlanOut.model_validate(job).model_dump(mode="json", exclude_unset=True) == job
+    missing = client.get("/v1/jobs/no-such-job").json()
+    assert Problem.model_validate(missing).model_dump(mode="json", exclude_unset=True) == missing
 
 
 # --- POST /v1/plans --------------------------------------------------------------------------

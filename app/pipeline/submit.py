@@ -6,6 +6,8 @@ an earlier request already used is answered with that request's job (``Submitted
 checked in one place (``_replay``), whether the earlier job was found before the fast path or
 won the INSERT while it ran."""
 
+# Kept whole past 300 lines: one use case, read top to bottom in the order a request runs it.
+
 from __future__ import annotations
 
 import asyncio
