@@ -8,9 +8,8 @@ from dataclasses import dataclass
 
 from fastapi import Request
 
+from app.api.auth import KeyCache, RateLimiter
 from app.api.event_streams import EventHub, StreamLimits
-from app.api.keycache import KeyCache
-from app.api.ratelimit import RateLimiter
 from app.resources import Resources
 
 

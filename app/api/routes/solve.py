@@ -10,8 +10,14 @@ from fastapi import APIRouter, Request
 
 from app.api.deps import CallerDep, ResourcesDep
 from app.api.disconnect import cancel_on_disconnect
-from app.api.errors import APIError, PlannerBusy
-from app.api.schemas import SolveRequest, SolveResponse, ValidateRequest, ValidateResponse
+from app.api.errors import PROBLEMS, APIError, PlannerBusy
+from app.api.schemas import (
+    DiagnosticOut,
+    SolveRequest,
+    SolveResponse,
+    ValidateRequest,
+    ValidateResponse,
+)
 from app.pipeline.domains import resolve_domain
 from app.pipeline.fast import NoPlannerSlotError, planner_slot
 from app.planning import (
@@ -32,7 +38,7 @@ from app.planning import (
 from app.planning.domains import DEFAULT_CONFIG
 from app.planning.downward.solve import available_configs
 
-router = APIRouter(prefix="/v1", tags=["planner"])
+router = APIRouter(prefix="/v1", tags=["planner"], responses=PROBLEMS)
 
 
 async def _domain(resources: ResourcesDep, caller: CallerDep, domain: str | None,
@@ -97,7 +103,7 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
         status=str(result.outcome), plan=list(result.plan),
         plan_words=say_plan(spec.glossary, result.plan) if spec else None,
         cost=result.cost, config=result.config, planner_time_s=round(result.planner_time_s, 4),
-        message=result.message, diagnostics=[d.to_json() for d in prepared.diagnostics],
+        message=result.message, diagnostics=[DiagnosticOut(**d.to_json()) for d in prepared.diagnostics],
     )
 
 
@@ -121,4 +127,4 @@ async def validate_plan(body: ValidateRequest, resources: ResourcesDep,
     elif spec is not None and verdict.unmet_goals:
         explanation = say_unmet_goals(spec.glossary, verdict.unmet_goals)
     return ValidateResponse(**verdict.to_json(), explanation=explanation,
-                            diagnostics=[d.to_json() for d in prepared.diagnostics])
+                            diagnostics=[DiagnosticOut(**d.to_json()) for d in prepared.diagnostics])
