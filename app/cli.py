@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from app.config import AuthMode, Settings
+from app.planning.diagnose import outcome_diagnostics
 from app.planning.domains.library import DomainLibrary, load_library
 from app.planning.domains.spec import DomainSpec
 from app.planning.downward.solve import SolverLimits, available_configs, solve
@@ -72,7 +73,8 @@ def cmd_solve(args: argparse.Namespace, settings: Settings) -> int:
         "config": result.config,
         "planner_time_s": round(result.planner_time_s, 4),
         "message": result.message,
-        "diagnostics": [d.to_json() for d in prepared.diagnostics],
+        "diagnostics": [d.to_json() for d in (*prepared.diagnostics, *outcome_diagnostics(
+            prepared.domain_text, prepared.problem_text, result.outcome))],
     }
     lines = [f"{result.outcome}: {result.message}".rstrip(": ")]
     lines += [*result.plan]

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from app.planning.diagnose.unsolvable import (
+from app.planning.diagnose import (
     MAX_DIAGNOSTICS,
     diagnose_unsolved,
     invariant_groups,

@@ -14,6 +14,7 @@ from app.api.errors import APIError, PlannerBusy
 from app.api.schemas import SolveRequest, SolveResponse, ValidateRequest, ValidateResponse
 from app.pipeline.domains import find_domain
 from app.pipeline.fast import NoPlannerSlotError, planner_slot
+from app.planning.diagnose import outcome_diagnostics
 from app.planning.domains.spec import DEFAULT_CONFIG, DomainSpec
 from app.planning.downward.solve import Outcome, SolveResult, SolverLimits, available_configs, solve
 from app.planning.render import say_failure, say_plan, say_unmet_goals
@@ -85,7 +86,9 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
         status=str(result.outcome), plan=list(result.plan),
         plan_words=say_plan(spec.glossary, result.plan) if spec else None,
         cost=result.cost, config=result.config, planner_time_s=round(result.planner_time_s, 4),
-        message=result.message, diagnostics=[d.to_json() for d in prepared.diagnostics],
+        message=result.message, diagnostics=[d.to_json() for d in (*prepared.diagnostics, *(
+            await asyncio.to_thread(outcome_diagnostics, prepared.domain_text,
+                                    prepared.problem_text, result.outcome)))],
     )
 
 

@@ -13,14 +13,13 @@ from typing import Any
 
 from app.pipeline.records import Attempt, FailureReason, System
 from app.planning.check import check_extraction
-from app.planning.diagnose.unsolvable import diagnose_unsolved
+from app.planning.diagnose import outcome_diagnostics
 from app.planning.domains.spec import DomainSpec
 from app.planning.downward.solve import Outcome, SolverLimits, solve
 from app.planning.grounding import TaskSource, ground_extraction
 from app.planning.mapper import to_problem_pddl
 from app.planning.model.diagnostics import Diagnostic, Severity
-from app.planning.model.errors import ExtractionFormatError, PlanningError
-from app.planning.model.pddl import parse_task
+from app.planning.model.errors import ExtractionFormatError
 from app.planning.render import say_failure, say_plan
 from app.planning.validate.validator import validate_texts
 
@@ -110,7 +109,7 @@ def evaluate_extraction(
             attempt,
             failure_reason=_OUTCOME_FAILURE.get(result.outcome, FailureReason.PLANNER_ERROR),
             failure_message=result.message,
-            diagnostics=(*attempt.diagnostics, *_planner_diagnostics(spec, problem, result.outcome)),
+            diagnostics=(*attempt.diagnostics, *outcome_diagnostics(spec.pddl_text, problem, result.outcome)),
         )
     started = time.perf_counter()
     verdict = validate_texts(spec.pddl_text, problem, list(result.plan))
@@ -127,20 +126,3 @@ def evaluate_extraction(
         )
     return replace(attempt, plan=result.plan, plan_words=tuple(say_plan(spec.glossary, result.plan)))
 
-
-def _planner_diagnostics(spec: DomainSpec, problem: str, outcome: Outcome) -> tuple[Diagnostic, ...]:
-    if outcome in (Outcome.TIMEOUT, Outcome.MEMOUT):
-        # The analysis grounds the task as the planner does: after the planner ran out of time
-        # or memory it would too, with no bound of its own. Say what happened instead; the
-        # slow system first re-plans with its full budget.
-        what = "time" if outcome is Outcome.TIMEOUT else "memory"
-        return (Diagnostic(3, f"planner_{outcome}", f"the planner ran out of {what} before it "
-                           "finished: the problem may be solvable with a larger budget",
-                           Severity.WARNING),)
-    if outcome is not Outcome.UNSOLVABLE:
-        return ()
-    try:
-        return diagnose_unsolved(parse_task(spec.pddl_text, problem))
-    except PlanningError as exc:
-        return (Diagnostic(3, "diagnosis_failed", f"could not analyse the problem: {exc}",
-                           Severity.WARNING),)
