@@ -3,6 +3,8 @@
 The public face of the subpackage; its modules import each other's public names only.
 """
 
+from app.planning.diagnose.reachability import goal_relaxed_reachable
+from app.planning.diagnose.root_cause import RootCause, find_root_cause
 from app.planning.diagnose.solve_report import outcome_diagnostics
 from app.planning.diagnose.unsolvable import (
     MAX_DIAGNOSTICS,
@@ -13,7 +15,10 @@ from app.planning.diagnose.unsolvable import (
 
 __all__ = [
     "MAX_DIAGNOSTICS",
+    "RootCause",
     "diagnose_unsolved",
+    "find_root_cause",
+    "goal_relaxed_reachable",
     "invariant_groups",
     "outcome_diagnostics",
     "relaxed_reachable_atoms",

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from app.planning.diagnose.common import LEVEL, _diag, _holds, _object_types
+from app.planning.diagnose.common import LEVEL, capped_diagnostic, holds, object_types
 from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.pddl import ParsedTask
 
 # --- bookkeeping checks -----------------------------------------------------------------------
 
 
-def _undeclared_types(task: ParsedTask, limit: int) -> list[Diagnostic]:
+def undeclared_types(task: ParsedTask, limit: int) -> list[Diagnostic]:
     declared = task.domain.types
     bad = sorted(
         f"{name} - {kind}" for name, kind in task.problem.objects.items() if kind not in declared
@@ -17,7 +17,7 @@ def _undeclared_types(task: ParsedTask, limit: int) -> list[Diagnostic]:
     if not bad:
         return []
     return [
-        _diag(
+        capped_diagnostic(
             "undeclared",
             f"{len(bad)} object(s) have a type the domain does not declare: "
             + ", ".join(bad[:limit]),
@@ -28,8 +28,8 @@ def _undeclared_types(task: ParsedTask, limit: int) -> list[Diagnostic]:
     ]
 
 
-def _type_mismatches(task: ParsedTask, limit: int) -> list[Diagnostic]:
-    types = _object_types(task)
+def type_mismatches(task: ParsedTask, limit: int) -> list[Diagnostic]:
+    types = object_types(task)
     predicates = task.domain.predicates
     goal_atoms = [lit.atom for lit in task.problem.goal or ()]
     bad: list[str] = []
@@ -50,7 +50,7 @@ def _type_mismatches(task: ParsedTask, limit: int) -> list[Diagnostic]:
     if not bad:
         return []
     return [
-        _diag(
+        capped_diagnostic(
             "type_mismatch",
             f"{len(bad)} fact(s) give a predicate an argument of the wrong type; "
             "no action can use them",
@@ -61,13 +61,13 @@ def _type_mismatches(task: ParsedTask, limit: int) -> list[Diagnostic]:
     ]
 
 
-def _goal_already_true(task: ParsedTask) -> bool:
+def goal_already_true(task: ParsedTask) -> bool:
     goal = task.problem.goal
     init = set(task.problem.init)
-    return bool(goal) and all(_holds(lit, init) for lit in goal or ())
+    return bool(goal) and all(holds(lit, init) for lit in goal or ())
 
 
-def _goal_shape(task: ParsedTask, limit: int) -> list[Diagnostic]:
+def goal_shape(task: ParsedTask, limit: int) -> list[Diagnostic]:
     goal = task.problem.goal
     if goal is None:
         return []
@@ -79,7 +79,7 @@ def _goal_shape(task: ParsedTask, limit: int) -> list[Diagnostic]:
                 message="the problem has no goal; the task text surely asks for something",
             )
         ]
-    if _goal_already_true(task):
+    if goal_already_true(task):
         return [
             Diagnostic(
                 level=LEVEL,
@@ -93,7 +93,7 @@ def _goal_shape(task: ParsedTask, limit: int) -> list[Diagnostic]:
     return []
 
 
-def _objects_without_state(task: ParsedTask, limit: int) -> list[Diagnostic]:
+def objects_without_state(task: ParsedTask, limit: int) -> list[Diagnostic]:
     mentioned = {arg for atom in task.problem.init for arg in atom.args}
     in_goal = {arg for lit in task.problem.goal or () for arg in lit.atom.args}
     missing = [name for name in task.problem.objects if name not in mentioned]
@@ -104,7 +104,7 @@ def _objects_without_state(task: ParsedTask, limit: int) -> list[Diagnostic]:
     goal_count = sum(1 for name in missing if name in in_goal)
     note = f", {goal_count} of them named in the goal" if goal_count else ""
     return [
-        _diag(
+        capped_diagnostic(
             "object_without_state",
             f"{len(missing)} object(s) appear in no initial fact{note}; "
             "their position or state was probably left out",

@@ -18,7 +18,7 @@ def _listed(items: Sequence[str], limit: int) -> tuple[tuple[str, ...], str]:
     return shown, (f" (and {left} more)" if left else "")
 
 
-def _diag(
+def capped_diagnostic(
     code: str, message: str, subject: Sequence[str], limit: int, severity: Severity
 ) -> Diagnostic:
     shown, more = _listed(subject, limit)
@@ -27,12 +27,18 @@ def _diag(
     )
 
 
-def _object_types(task: ParsedTask) -> dict[str, str]:
+def object_types(task: ParsedTask) -> dict[str, str]:
     return {**task.domain.constants, **task.problem.objects}
 
 
-def _holds(lit: Literal, state: AbstractSet[Atom]) -> bool:
+def holds(lit: Literal, state: AbstractSet[Atom]) -> bool:
     """Tell whether a literal holds in a state (equality holds between equal names only)."""
     equality = lit.atom.predicate == "="
     true = len(set(lit.atom.args)) == 1 if equality else lit.atom in state
     return true != lit.negated
+
+
+def parse_atom(text: str) -> Atom:
+    """Read back an atom this package wrote, ``(on b1 b2)``."""
+    predicate, *args = text.strip().removeprefix("(").removesuffix(")").split()
+    return Atom(predicate, tuple(args))

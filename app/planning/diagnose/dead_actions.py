@@ -8,8 +8,8 @@ from typing import Any
 
 from fast_downward.translate import pddl as fd_pddl
 
-from app.planning.diagnose.common import _diag
-from app.planning.diagnose.reachability import _Exploration
+from app.planning.diagnose.common import capped_diagnostic
+from app.planning.diagnose.reachability import Exploration
 from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.pddl import ParsedTask
 
@@ -24,7 +24,7 @@ _TYPE_PREFIX = "type@"
 # --- actions that never fire -------------------------------------------------------------------
 
 
-def _positive_literals(condition: Any) -> list[Any]:
+def positive_literals(condition: Any) -> list[Any]:
     """The positive literals of a normalised precondition (a conjunction of literals)."""
     if isinstance(condition, fd_pddl.ExistentialCondition):
         condition = condition.parts[0]
@@ -32,7 +32,7 @@ def _positive_literals(condition: Any) -> list[Any]:
     return [p for p in parts if isinstance(p, fd_pddl.Literal) and not p.negated]
 
 
-def _never_applicable(task: ParsedTask, exploration: _Exploration, limit: int) -> list[Diagnostic]:
+def never_applicable(task: ParsedTask, exploration: Exploration, limit: int) -> list[Diagnostic]:
     variants: dict[str, list[Any]] = defaultdict(list)
     fired: set[str] = set()
     for action, params in exploration.action_params.items():
@@ -67,7 +67,7 @@ def _never_applicable(task: ParsedTask, exploration: _Exploration, limit: int) -
                 "cost or a quantified condition has no initial value"
             )
         # An action that never fires is a symptom, not proof: many solvable problems have one.
-        found.append(_diag("action_never_applicable", message, blockers, limit, Severity.WARNING))
+        found.append(capped_diagnostic("action_never_applicable", message, blockers, limit, Severity.WARNING))
     return found
 
 
@@ -108,7 +108,7 @@ def _conjunction(action: Any) -> list[Any]:
     if isinstance(action.precondition, fd_pddl.ExistentialCondition):
         params.extend(action.precondition.parameters)
     atoms: list[Any] = [p.get_atom() for p in params]
-    atoms.extend(_positive_literals(action.precondition))
+    atoms.extend(positive_literals(action.precondition))
     if isinstance(action.precondition, fd_pddl.Falsity):
         atoms.append(fd_pddl.Atom("@always-false", []))
     return atoms

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
+from dataclasses import replace
 from typing import Any
 
-from app.planning.diagnose.common import _diag, _object_types
-from app.planning.diagnose.dead_actions import _positive_literals
-from app.planning.diagnose.invariants import _Group
-from app.planning.diagnose.reachability import _added_predicates, _Exploration
+from app.planning.diagnose.common import capped_diagnostic, object_types
+from app.planning.diagnose.dead_actions import positive_literals
+from app.planning.diagnose.invariants import InvariantGroup
+from app.planning.diagnose.reachability import Exploration, added_predicates
 from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.pddl import Atom, ParsedTask
 
@@ -26,19 +27,19 @@ def _precondition_predicates(fd_task: Any) -> frozenset[str]:
     return frozenset(
         lit.predicate
         for action in fd_task.actions
-        for lit in _positive_literals(action.precondition)
+        for lit in positive_literals(action.precondition)
     )
 
 
-def _invariant_violations(
-    task: ParsedTask, exploration: _Exploration, groups: Sequence[_Group], limit: int
+def invariant_violations(
+    task: ParsedTask, exploration: Exploration, groups: Sequence[InvariantGroup], limit: int
 ) -> list[Diagnostic]:
     found: list[Diagnostic] = []
-    added = _added_predicates(exploration.fd_task)
+    added = added_predicates(exploration.fd_task)
     needed = _precondition_predicates(exploration.fd_task)
     goal_atoms = [lit.atom for lit in task.problem.goal or () if not lit.negated]
     static = frozenset(task.domain.predicates) - _effect_predicates(task)
-    objects = sorted(_object_types(task))
+    objects = sorted(object_types(task))
     for group in groups:
         # A group no action adds to is just "these atoms only ever go away": no invariant of
         # the world, and an empty one is no mistake.
@@ -58,7 +59,7 @@ def _invariant_violations(
         crowded = _crowded_atoms(task, group)
         if crowded:
             found.append(
-                _diag(
+                capped_diagnostic(
                     "invariant_violation",
                     "these initial facts hold together although the domain allows at most one "
                     "of " + ", ".join(group.schematic(_placeholders(group.arity))) + " at a time",
@@ -77,7 +78,7 @@ def _placeholders(arity: int) -> tuple[str, ...]:
 
 
 def _orphans(
-    group: _Group,
+    group: InvariantGroup,
     position: int,
     objects: Sequence[str],
     roles: frozenset[str],
@@ -96,7 +97,7 @@ def _orphans(
     if allowed is None:
         return []
     classes = _static_classes(task)
-    types = _object_types(task)
+    types = object_types(task)
     fitting = [
         name
         for name in objects
@@ -124,12 +125,12 @@ def _static_classes(task: ParsedTask) -> dict[str, frozenset[str]]:
     return {name: frozenset(c) for name, c in classes.items()}
 
 
-def _roles(group: _Group, position: int, fd_task: Any, static: frozenset[str]) -> frozenset[str]:
+def _roles(group: InvariantGroup, position: int, fd_task: Any, static: frozenset[str]) -> frozenset[str]:
     """Return the static unary predicates every action adding a group atom requires of the
     object at parameter ``position`` (``(item_loadable ?c)`` before something is put in ?c)."""
     result: set[str] | None = None
     for action in fd_task.actions:
-        conditions = _positive_literals(action.precondition)
+        conditions = positive_literals(action.precondition)
         for eff in action.effects:
             part = group.invariant.predicate_to_part.get(eff.literal.predicate)
             if part is None or eff.literal.negated:
@@ -139,14 +140,14 @@ def _roles(group: _Group, position: int, fd_task: Any, static: frozenset[str]) -
             }
             required = {
                 lit.predicate
-                for lit in (*conditions, *_positive_literals(eff.condition))
+                for lit in (*conditions, *positive_literals(eff.condition))
                 if lit.predicate in static and len(lit.args) == 1 and str(lit.args[0]) in variables
             }
             result = required if result is None else result & required
     return frozenset(result or ())
 
 
-def _allowed_types(task: ParsedTask, group: _Group, position: int) -> list[tuple[str, ...]] | None:
+def _allowed_types(task: ParsedTask, group: InvariantGroup, position: int) -> list[tuple[str, ...]] | None:
     """Return the declared argument types the parameter must fit in every part of the group."""
     result: list[tuple[str, ...]] = []
     for part in group.parts():
@@ -172,12 +173,12 @@ def _consequence(blocked_goal: Sequence[Atom], required: bool, whom: str) -> str
 
 
 def _empty_group(
-    group: _Group, goal_atoms: Sequence[Atom], needed: frozenset[str], limit: int
+    group: InvariantGroup, goal_atoms: Sequence[Atom], needed: frozenset[str], limit: int
 ) -> Diagnostic:
     atoms = group.schematic(())
     blocked = [a for a in goal_atoms if group.matches(a, ())]
     required = bool(blocked) or bool(group.predicates() & needed)
-    return _diag(
+    found = capped_diagnostic(
         "invariant_violation",
         f"none of {', '.join(atoms)} holds in the initial state, and no action can make one "
         f"true from none; {_consequence(blocked, required, '')}",
@@ -185,10 +186,11 @@ def _empty_group(
         limit,
         Severity.ERROR if blocked else Severity.WARNING,
     )
+    return _suggesting(found, _ground(atoms), limit, "")
 
 
 def _stateless_objects(
-    group: _Group,
+    group: InvariantGroup,
     position: int,
     orphans: Sequence[str],
     goal_atoms: Sequence[Atom],
@@ -202,7 +204,7 @@ def _stateless_objects(
     pattern = ", ".join(group.schematic(placeholders))
     role = f" as {placeholders[position]}" if group.arity > 1 else ""
     peers = "other objects of their kind have one" if group.counts else "nor for their peers"
-    return _diag(
+    found = capped_diagnostic(
         "invariant_violation",
         f"{len(orphans)} object(s) have no state: for them{role} none of {pattern} holds "
         f"initially ({peers}), and no action can make one "
@@ -211,9 +213,27 @@ def _stateless_objects(
         limit,
         Severity.ERROR if blocked else Severity.WARNING,
     )
+    # With one parameter every member is ground for a given object: each is a possible fix.
+    members = ([atom for name in orphans[:limit] for atom in _ground(group.schematic((name,)))]
+               if group.arity == 1 else [])
+    return _suggesting(found, members, limit, " for each object" if len(orphans) > 1 else "")
 
 
-def _mentions_at(group: _Group, atom: Atom, position: int, names: set[str]) -> bool:
+def _ground(atoms: Sequence[str]) -> list[str]:
+    return [atom for atom in atoms if "?" not in atom]
+
+
+def _suggesting(found: Diagnostic, members: Sequence[str], limit: int, whom: str) -> Diagnostic:
+    """Add the group's ground members as suggestions (any one of them per object fixes it)."""
+    if not members:
+        return found
+    shown = list(members[: 3 * limit])
+    which = shown[0] if len(shown) == 1 else f"one of {', '.join(shown)}"
+    message = f"{found.message}. Suggestion: add {which}{whom}"
+    return replace(found, message=message, suggest=tuple(shown))
+
+
+def _mentions_at(group: InvariantGroup, atom: Atom, position: int, names: set[str]) -> bool:
     """Tell whether ``atom`` is in the group with one of ``names`` as parameter ``position``."""
     part = group.invariant.predicate_to_part.get(atom.predicate)
     if part is None:
@@ -221,7 +241,7 @@ def _mentions_at(group: _Group, atom: Atom, position: int, names: set[str]) -> b
     return any(arg == position and atom.args[pos] in names for pos, arg in enumerate(part.args))
 
 
-def _crowded_atoms(task: ParsedTask, group: _Group) -> list[str]:
+def _crowded_atoms(task: ParsedTask, group: InvariantGroup) -> list[str]:
     """Return initial atoms of instances holding two or more at once, where that is unusual.
 
     Some invariants only say "never more than now" (many clear tiles); two at once is a

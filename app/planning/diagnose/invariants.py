@@ -15,7 +15,7 @@ from fast_downward.translate import invariant_finder
 from fast_downward.translate import invariants as fd_invariants
 from fast_downward.translate import pddl as fd_pddl
 
-from app.planning.diagnose.reachability import _TRANSLATOR_LOCK, _domain_atoms, _Exploration, _explore
+from app.planning.diagnose.reachability import TRANSLATOR_LOCK, Exploration, domain_atoms, explore
 from app.planning.model.pddl import Atom, ParsedTask
 
 # Invariant synthesis is a search over candidate invariants; on the benchmark domains it ends in
@@ -31,7 +31,7 @@ _ANY = "?any"
 # --- invariants --------------------------------------------------------------------------------
 
 
-def _find_invariants(exploration: _Exploration) -> tuple[Any, ...]:
+def _find_invariants(exploration: Exploration) -> tuple[Any, ...]:
     """Synthesise the domain's "count never increases" invariants, within a time budget.
 
     Each returned candidate has passed the translator's balance check in full; stopping early
@@ -42,7 +42,7 @@ def _find_invariants(exploration: _Exploration) -> tuple[Any, ...]:
         reachable_params[action].extend(tuples)
     fd_task = exploration.fd_task
     found: list[Any] = []
-    with _TRANSLATOR_LOCK, contextlib.redirect_stdout(io.StringIO()):
+    with TRANSLATOR_LOCK, contextlib.redirect_stdout(io.StringIO()):
         candidates = deque(
             itertools.islice(
                 invariant_finder.get_initial_invariants(fd_task), _INVARIANT_MAX_CANDIDATES
@@ -65,7 +65,7 @@ def _find_invariants(exploration: _Exploration) -> tuple[Any, ...]:
 
 
 @dataclass(frozen=True)
-class _Group:
+class InvariantGroup:
     """One synthesised invariant and how many of its atoms hold initially, per instance."""
 
     invariant: Any
@@ -107,15 +107,15 @@ class _Group:
         )
 
 
-def _groups(task: ParsedTask, exploration: _Exploration) -> tuple[_Group, ...]:
-    groups: list[_Group] = []
+def find_groups(task: ParsedTask, exploration: Exploration) -> tuple[InvariantGroup, ...]:
+    groups: list[InvariantGroup] = []
     for invariant in _find_invariants(exploration):
         counts: Counter[tuple[str, ...]] = Counter()
         for atom in task.problem.init:
             if atom.predicate in invariant.predicates:
                 values = invariant.get_parameters(fd_pddl.Atom(atom.predicate, atom.args))
                 counts[tuple(values[i] for i in range(invariant.arity()))] += 1
-        groups.append(_Group(invariant, dict(counts)))
+        groups.append(InvariantGroup(invariant, dict(counts)))
     return tuple(groups)
 
 
@@ -125,13 +125,13 @@ def invariant_groups(task: ParsedTask) -> tuple[tuple[str, ...], ...]:
     Like the translator, only instances with exactly one true initial atom count as groups; each
     lists its relaxed-reachable atoms. Singletons are left out.
     """
-    exploration = _explore(task)
-    reachable = _domain_atoms(task, exploration)
+    exploration = explore(task)
+    reachable = domain_atoms(task, exploration)
     by_predicate: dict[str, list[Atom]] = defaultdict(list)
     for atom in reachable:
         by_predicate[atom.predicate].append(atom)
     result: set[tuple[str, ...]] = set()
-    for group in _groups(task, exploration):
+    for group in find_groups(task, exploration):
         for params, count in group.counts.items():
             if count != 1:
                 continue

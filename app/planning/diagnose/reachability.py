@@ -7,7 +7,7 @@ import copy
 import io
 import threading
 from collections import defaultdict
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 from typing import Any
@@ -15,20 +15,20 @@ from typing import Any
 from fast_downward.translate import build_model, normalize, pddl_to_prolog
 from fast_downward.translate import pddl as fd_pddl
 
-from app.planning.diagnose.common import LEVEL, _diag, _holds
+from app.planning.diagnose.common import LEVEL, capped_diagnostic, holds
 from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.pddl import Atom, Literal, ParsedTask
 
 # The translator keeps module-level state (option globals, name counters) and prints progress
 # to stdout; one pass at a time keeps both sane when callers use worker threads.
-_TRANSLATOR_LOCK = threading.Lock()
+TRANSLATOR_LOCK = threading.Lock()
 
 
 # --- the translator pass ----------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
-class _Exploration:
+class Exploration:
     """What one delete-relaxed exploration of a (normalised copy of a) task yields."""
 
     fd_task: Any
@@ -40,9 +40,11 @@ class _Exploration:
     goal_reachable: bool
 
 
-def _explore(task: ParsedTask) -> _Exploration:
+def explore(task: ParsedTask, extra_init: Iterable[Atom] = ()) -> Exploration:
+    """Run the delete-relaxed exploration, optionally with facts added to the initial state."""
     fd_task = _fresh_copy(task)
-    with _TRANSLATOR_LOCK, contextlib.redirect_stdout(io.StringIO()):
+    fd_task.init.extend(fd_pddl.Atom(atom.predicate, atom.args) for atom in extra_init)
+    with TRANSLATOR_LOCK, contextlib.redirect_stdout(io.StringIO()):
         normalize.normalize(fd_task)
         model = build_model.compute_model(pddl_to_prolog.translate(fd_task))
     facts: dict[str, set[tuple[str, ...]]] = defaultdict(set)
@@ -56,7 +58,7 @@ def _explore(task: ParsedTask) -> _Exploration:
             goal_reachable = True
         elif isinstance(predicate, str) and "$" not in predicate:
             facts[predicate].add(tuple(str(a) for a in atom.args))
-    return _Exploration(
+    return Exploration(
         fd_task=fd_task,
         facts={p: frozenset(v) for p, v in facts.items()},
         action_params={a: tuple(v) for a, v in params.items()},
@@ -84,11 +86,17 @@ def relaxed_reachable_atoms(task: ParsedTask) -> frozenset[Atom]:
     That is the initial atoms plus every atom some sequence of actions could add if no action
     ever deleted anything; an atom outside this set can never be true.
     """
-    exploration = _explore(task)
-    return _domain_atoms(task, exploration)
+    exploration = explore(task)
+    return domain_atoms(task, exploration)
 
 
-def _domain_atoms(task: ParsedTask, exploration: _Exploration) -> frozenset[Atom]:
+def goal_relaxed_reachable(task: ParsedTask) -> bool:
+    """Tell whether the goal holds in some delete-relaxed state (the translator's own test:
+    when it does not, the task is unsolvable)."""
+    return explore(task).goal_reachable
+
+
+def domain_atoms(task: ParsedTask, exploration: Exploration) -> frozenset[Atom]:
     predicates = task.domain.predicates
     return frozenset(
         Atom(predicate, args)
@@ -110,7 +118,7 @@ def _deleted_predicates(fd_task: Any) -> frozenset[str]:
     )
 
 
-def _added_predicates(fd_task: Any) -> frozenset[str]:
+def added_predicates(fd_task: Any) -> frozenset[str]:
     return frozenset(
         eff.literal.predicate
         for action in fd_task.actions
@@ -119,8 +127,8 @@ def _added_predicates(fd_task: Any) -> frozenset[str]:
     )
 
 
-def _unreachable_goal(
-    task: ParsedTask, exploration: _Exploration, reachable: frozenset[Atom], limit: int
+def unreachable_goal(
+    task: ParsedTask, exploration: Exploration, reachable: frozenset[Atom], limit: int
 ) -> list[Diagnostic]:
     goal = task.problem.goal
     if goal is None:
@@ -135,7 +143,7 @@ def _unreachable_goal(
             }
         )
         return [
-            _diag(
+            capped_diagnostic(
                 "goal_unreachable",
                 "the goal formula cannot be satisfied even ignoring delete effects; "
                 "these ground atoms in it can never hold",
@@ -150,7 +158,7 @@ def _unreachable_goal(
     if not unreachable:
         return []
     return [
-        _diag(
+        capped_diagnostic(
             "goal_unreachable",
             f"{len(unreachable)} of {len(goal)} goal literal(s) can never hold, even ignoring "
             "delete effects: no initial fact leads to them",
@@ -170,7 +178,7 @@ def _reachable(
     atom of its predicate (the schematic test; conditional deletes count as deletes).
     """
     if lit.atom.predicate == "=":
-        return _holds(lit, init)
+        return holds(lit, init)
     if lit.negated:
         return lit.atom not in init or lit.atom.predicate in deleted
     return lit.atom in reachable
@@ -184,7 +192,7 @@ def _condition_atoms(condition: Any) -> Iterator[Atom]:
         yield from _condition_atoms(part)
 
 
-def _goal_relaxed_reachable() -> Diagnostic:
+def relaxed_reachable_goal_note() -> Diagnostic:
     return Diagnostic(
         level=LEVEL,
         code="goal_relaxed_reachable",

@@ -23,25 +23,27 @@ from __future__ import annotations
 from collections import Counter
 
 from app.planning.diagnose.bookkeeping import (
-    _goal_already_true,
-    _goal_shape,
-    _objects_without_state,
-    _type_mismatches,
-    _undeclared_types,
+    goal_already_true,
+    goal_shape,
+    objects_without_state,
+    type_mismatches,
+    undeclared_types,
 )
-from app.planning.diagnose.common import LEVEL
-from app.planning.diagnose.dead_actions import _never_applicable
-from app.planning.diagnose.invariant_findings import _invariant_violations
-from app.planning.diagnose.invariants import _groups, invariant_groups
+from app.planning.diagnose.common import LEVEL, parse_atom
+from app.planning.diagnose.dead_actions import never_applicable
+from app.planning.diagnose.invariant_findings import invariant_violations
+from app.planning.diagnose.invariants import find_groups, invariant_groups
 from app.planning.diagnose.reachability import (
-    _domain_atoms,
-    _explore,
-    _goal_relaxed_reachable,
-    _unreachable_goal,
+    Exploration,
+    domain_atoms,
+    explore,
     relaxed_reachable_atoms,
+    relaxed_reachable_goal_note,
+    unreachable_goal,
 )
+from app.planning.diagnose.root_cause import missing_initial_facts
 from app.planning.model.diagnostics import Diagnostic, Severity
-from app.planning.model.pddl import ParsedTask
+from app.planning.model.pddl import Atom, ParsedTask
 
 __all__ = [
     "MAX_DIAGNOSTICS",
@@ -68,35 +70,46 @@ def diagnose_unsolved(task: ParsedTask, *, limit: int = 10) -> tuple[Diagnostic,
     if limit < 1:
         raise ValueError("limit must be at least 1")
     found: list[Diagnostic] = []
-    found.extend(_undeclared_types(task, limit))
-    found.extend(_type_mismatches(task, limit))
-    found.extend(_goal_shape(task, limit))
+    found.extend(undeclared_types(task, limit))
+    found.extend(type_mismatches(task, limit))
+    found.extend(goal_shape(task, limit))
     try:
-        exploration = _explore(task)
+        exploration = explore(task)
     except (Exception, SystemExit) as exc:  # the translator exits on some malformed inputs
         found.append(_analysis_failed("reachability", exc))
-        found.extend(_objects_without_state(task, limit))
+        found.extend(objects_without_state(task, limit))
         return _cap(found)
-    reachable = _domain_atoms(task, exploration)
-    goal_found = _unreachable_goal(task, exploration, reachable, limit)
+    reachable = domain_atoms(task, exploration)
+    goal_found = unreachable_goal(task, exploration, reachable, limit)
     try:
-        groups = _groups(task, exploration)
+        groups = find_groups(task, exploration)
     except (Exception, SystemExit) as exc:
         groups = ()
         found.append(_analysis_failed("invariant", exc))
-    invariant_found = _invariant_violations(task, exploration, groups, limit)
+    invariant_found = invariant_violations(task, exploration, groups, limit)
     found.extend(goal_found)
+    if goal_found:
+        preferred = {parse_atom(f) for d in invariant_found for f in d.suggest}
+        found.extend(_root_cause(task, exploration, limit, frozenset(preferred)))
     found.extend(invariant_found)
-    found.extend(_objects_without_state(task, limit))
-    found.extend(_never_applicable(task, exploration, limit))
+    found.extend(objects_without_state(task, limit))
+    found.extend(never_applicable(task, exploration, limit))
     if (
         not goal_found
         and task.problem.goal != ()
-        and not _goal_already_true(task)
+        and not goal_already_true(task)
         and not any(d.severity is Severity.ERROR for d in invariant_found)
     ):
-        found.append(_goal_relaxed_reachable())
+        found.append(relaxed_reachable_goal_note())
     return _cap(found)
+
+
+def _root_cause(task: ParsedTask, exploration: Exploration, limit: int,
+                preferred: frozenset[Atom]) -> list[Diagnostic]:
+    try:
+        return missing_initial_facts(task, exploration, limit, preferred)
+    except (Exception, SystemExit) as exc:  # the translator exits on some malformed inputs
+        return [_analysis_failed("root-cause", exc)]
 
 
 def _analysis_failed(what: str, exc: BaseException) -> Diagnostic:

@@ -29,15 +29,21 @@ class Diagnostic:
     severity: Severity = Severity.ERROR
     subject: tuple[str, ...] = ()
     """The facts, atoms or objects concerned, in PDDL notation (``(on b1 b2)``, ``b1``)."""
+    suggest: tuple[str, ...] = ()
+    """Ground facts whose addition to the initial state would remove the cause; never applied
+    without the slow model (JSON ``"suggest": [{"add": "(clean shot2)"}]``, only when any)."""
 
     def to_json(self) -> dict[str, Any]:
-        return {
+        data: dict[str, Any] = {
             "level": self.level,
             "code": self.code,
             "severity": str(self.severity),
             "message": self.message,
             "subject": list(self.subject),
         }
+        if self.suggest:
+            data["suggest"] = [{"add": fact} for fact in self.suggest]
+        return data
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> Diagnostic:
@@ -47,4 +53,5 @@ class Diagnostic:
             message=str(data["message"]),
             severity=Severity(data.get("severity", "error")),
             subject=tuple(str(s) for s in data.get("subject", ())),
+            suggest=tuple(str(s["add"]) for s in data.get("suggest", ())),
         )
