@@ -44,6 +44,9 @@ def test_cli_solve_json_explains_an_unsolvable_problem(
     assert "goal_unreachable" in codes and "invariant_violation" in codes
     goal = next(d for d in data["diagnostics"] if d["code"] == "goal_unreachable")
     assert goal["level"] == 3 and goal["subject"] == ["(on a b)"]
+    root = next(d for d in data["diagnostics"] if d["code"] == "missing_initial_facts")
+    (suggestion,) = root["suggest"]
+    assert suggestion["add"] in {"(on-table a)", "(holding a)"} and suggestion["add"] in root["message"]
 
 
 def test_cli_solve_json_warns_of_a_timeout_and_says_nothing_when_solved(
@@ -62,6 +65,8 @@ def test_http_solve_explains_an_unsolvable_problem(server: Server) -> None:
         body = response.json()
         assert body["status"] == "unsolvable"
         assert "goal_unreachable" in _codes(body["diagnostics"])
+        root = next(d for d in body["diagnostics"] if d["code"] == "missing_initial_facts")
+        assert root["suggest"] and all(set(s) == {"add"} for s in root["suggest"])
         solved = client.post("/v1/solve", json={"domain": "blocksworld",
                                                 "problem_pddl": SOLVABLE}).json()
         assert solved["status"] == "solved" and solved["diagnostics"] == []
