@@ -17,21 +17,23 @@ States are frozensets of flat tuples ``(predicate, arg, ...)``.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from app.planning.model.pddl import ParsedTask, parse_task
 from app.planning.validate.actions import _Action, _Model, _model
 from app.planning.validate.conditions import Env, Fact, State, _dedupe, _ground
-from app.planning.validate.plan_text import PlanStep, parse_plan
+from app.planning.validate.plan_text import PlanForm, PlanStep, ReadPlan, parse_plan, read_plan
 
 __all__ = [
     "Execution",
+    "PlanForm",
     "PlanStep",
     "State",
     "ValidationResult",
     "execute_plan",
     "parse_plan",
+    "read_plan",
     "validate_plan",
     "validate_texts",
 ]
@@ -58,9 +60,11 @@ class ValidationResult:
     None when a step cannot be applied."""
     steps: int = 0
     """Number of steps in the plan."""
+    plan_form: PlanForm = field(default=PlanForm.PLAIN, compare=False)
+    """How the plan was written; JSON names it only when it was timestamped."""
 
     def to_json(self) -> dict[str, Any]:
-        return {
+        data: dict[str, Any] = {
             "valid": self.valid,
             "failed_step": self.failed_step,
             "reason": self.reason,
@@ -69,6 +73,9 @@ class ValidationResult:
             "cost": self.cost,
             "steps": self.steps,
         }
+        if self.plan_form is PlanForm.TIMESTAMPED:
+            data["plan_form"] = str(self.plan_form)
+        return data
 
 
 @dataclass(frozen=True)
@@ -138,12 +145,12 @@ def _apply(action: _Action, state: State, env: Env) -> State:
     return state.difference(deletes).union(adds)
 
 
-def _normalise(plan: str | Sequence[str] | Sequence[PlanStep]) -> tuple[PlanStep, ...]:
+def _normalise(plan: str | Sequence[str] | Sequence[PlanStep]) -> ReadPlan:
     if isinstance(plan, str):
-        return parse_plan(plan)
+        return read_plan(plan)
     if all(isinstance(s, PlanStep) for s in plan):
-        return tuple(s for s in plan if isinstance(s, PlanStep))
-    return parse_plan([str(s) for s in plan])
+        return ReadPlan(tuple(s for s in plan if isinstance(s, PlanStep)), PlanForm.LIST)
+    return read_plan([str(s) for s in plan])
 
 
 def _check_step(
@@ -215,7 +222,9 @@ def execute_plan(task: ParsedTask, plan: str | Sequence[str] | Sequence[PlanStep
     Raises ``PlanSyntaxError`` when plan text is not a sequence of ground actions, and
     ``PlanningError`` for a domain the validator cannot evaluate (derived predicates).
     """
-    return _run(_model(task), _normalise(plan))
+    read = _normalise(plan)
+    execution = _run(_model(task), read.steps)
+    return replace(execution, result=replace(execution.result, plan_form=read.form))
 
 
 def validate_plan(
