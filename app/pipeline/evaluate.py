@@ -15,7 +15,8 @@ from app.pipeline.records import Attempt, FailureReason, System
 from app.planning.check import check_extraction
 from app.planning.diagnose import outcome_diagnostics
 from app.planning.domains.spec import DomainSpec
-from app.planning.downward.solve import Outcome, SolverLimits, solve
+from app.planning.downward.portfolio import solve_with
+from app.planning.downward.solve import Outcome, SolverLimits
 from app.planning.grounding import TaskSource, ground_extraction
 from app.planning.mapper import to_problem_pddl
 from app.planning.model.diagnostics import Diagnostic, Severity
@@ -39,7 +40,7 @@ _TRUSTED_EXTRACTORS = frozenset({"rules", "oracle"})
 @dataclass(frozen=True)
 class PlannerBudget:
     config: str | None = None
-    """None: the domain's own planner config."""
+    """None: the domain's own planner config; a portfolio name runs that portfolio."""
     limits: SolverLimits = field(default_factory=SolverLimits)
 
 
@@ -101,7 +102,7 @@ def evaluate_extraction(
     if cancel is not None and cancel.is_set():
         return replace(attempt, failure_reason=FailureReason.CANCELLED, failure_message="cancelled")
     config = budget.config or spec.planner_config
-    result = solve(spec.pddl_text, problem, config=config, limits=budget.limits, cancel=cancel)
+    result = solve_with(spec.pddl_text, problem, config=config, limits=budget.limits, cancel=cancel)
     timings["planner_s"] = result.planner_time_s
     attempt = replace(attempt, solve=result, timings=timings)
     if result.outcome is not Outcome.SOLVED:

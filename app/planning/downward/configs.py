@@ -4,7 +4,11 @@ Each name maps to the ``--search`` string the search binary gets. The strings of
 ``seq-opt-lmcut`` and ``seq-opt-bjolp`` are the ones the driver's aliases of Fast Downward 26.x
 expand to, so a plan we find is the plan the driver would find; ``lazy-greedy-ff`` is the
 plain greedy search with the FF heuristic, a cheap second opinion when the landmark
-heuristic is slow to set up.
+heuristic is slow to set up. ``wastar-ff-add`` is a component of Fast Downward's Stone Soup
+portfolios, the one ``PORTFOLIOS`` runs after lama-first.
+
+A portfolio (``PORTFOLIOS``) is an ordered list of configs with time shares, run one after
+another inside one budget by ``app.planning.downward.portfolio``; the first plan wins.
 """
 
 from __future__ import annotations
@@ -75,6 +79,25 @@ _CONFIG_LIST = (
         summary="A* with the iPDB pattern-database heuristic (optimal)",
     ),
     PlannerConfig(
+        # Component fdss-2018-29 of the Fast Downward Stone Soup 2018 portfolio (Seipp and
+        # Röger, IPC 2018), kept in seq-sat-fdss-2023 with a 90 s share: lazy weighted A*
+        # over 4g + 5h with FF and additive heuristics and preferred operators. A low weight
+        # keeps it out of the dead ends greedy search walks into (floortile: a painted tile can
+        # never be entered again). Written as the 2023 portfolio writes it, without its bound.
+        name="wastar-ff-add",
+        search=(
+            "let(hadd,eval_modify_costs(add(),cost_type=plusone),let(hff,ff(),"
+            "lazy(alt([tiebreaking([sum([weight(g(),4),weight(hff,5)]),hff]),"
+            "tiebreaking([sum([weight(g(),4),weight(hff,5)]),hff],pref_only=true),"
+            "tiebreaking([sum([weight(g(),4),weight(hadd,5)]),hadd]),"
+            "tiebreaking([sum([weight(g(),4),weight(hadd,5)]),hadd],pref_only=true)],"
+            "boost=2537),preferred=[hff,hadd],reopen_closed=true)))"
+        ),
+        optimal=False,
+        summary="lazy weighted A* (4g + 5h) over FF and add with preferred operators "
+        "(Stone Soup 2018 component; slower, avoids dead ends)",
+    ),
+    PlannerConfig(
         name="lazy-greedy-ff",
         search="let(hff,ff(),lazy_greedy([hff],preferred=[hff]))",
         optimal=False,
@@ -89,5 +112,46 @@ def get_config(name: str) -> PlannerConfig:
     """Return the configuration called ``name``; raise ``UnknownPlannerConfigError`` if none is."""
     try:
         return CONFIGS[name]
+    except KeyError:
+        raise UnknownPlannerConfigError(name) from None
+
+
+@dataclass(frozen=True)
+class PortfolioComponent:
+    config: str
+    """A name in ``CONFIGS``."""
+    share: float
+    """Relative share of the budget; what a component leaves unused goes to the next ones."""
+
+
+@dataclass(frozen=True)
+class Portfolio:
+    name: str
+    components: tuple[PortfolioComponent, ...]
+    summary: str
+
+
+DEFAULT_PORTFOLIO = "portfolio"
+
+_PORTFOLIO_LIST = (
+    Portfolio(
+        name=DEFAULT_PORTFOLIO,
+        components=(
+            # lama-first first, with more time than the fast path gives it (a fifth of the slow
+            # budget, 100 s of 500): whatever it solves there the portfolio solves the same way.
+            PortfolioComponent("lama-first", 1.0),
+            PortfolioComponent("wastar-ff-add", 4.0),
+        ),
+        summary="lama-first, then weighted A* (4g + 5h) with the rest of the budget",
+    ),
+)
+
+PORTFOLIOS: Mapping[str, Portfolio] = MappingProxyType({p.name: p for p in _PORTFOLIO_LIST})
+
+
+def get_portfolio(name: str) -> Portfolio:
+    """Return the portfolio called ``name``; raise ``UnknownPlannerConfigError`` if none is."""
+    try:
+        return PORTFOLIOS[name]
     except KeyError:
         raise UnknownPlannerConfigError(name) from None

@@ -1,0 +1,115 @@
+"""The planner portfolio: components in order inside one budget, the first plan wins."""
+
+from __future__ import annotations
+
+import threading
+from pathlib import Path
+
+import pytest
+
+from app.planning.downward import portfolio as portfolio_module
+from app.planning.downward.configs import (
+    CONFIGS,
+    DEFAULT_PORTFOLIO,
+    PORTFOLIOS,
+    Portfolio,
+    PortfolioComponent,
+    UnknownPlannerConfigError,
+)
+from app.planning.downward.portfolio import is_portfolio, solve_portfolio, solve_with
+from app.planning.downward.solve import Outcome, SolveResult, SolverLimits
+from app.planning.validate.validator import validate_texts
+
+ROOT = Path(__file__).resolve().parents[1]
+FLOORTILE = ROOT.parent / "shared" / "bench" / "llmp" / "floortile"
+DOMAIN = (ROOT / "domains" / "blocksworld" / "domain.pddl").read_text()
+PROBLEM = """(define (problem two) (:domain blocksworld) (:objects a b)
+  (:init (arm-empty) (on-table a) (on-table b) (clear a) (clear b)) (:goal (on a b)))"""
+
+
+def _result(outcome: Outcome, config: str, seconds: float) -> SolveResult:
+    plan = ("(pickup a)", "(stack a b)") if outcome is Outcome.SOLVED else ()
+    return SolveResult(outcome=outcome, plan=plan, cost=len(plan) or None, config=config,
+                       planner_time_s=seconds, translate_time_s=seconds / 2,
+                       search_time_s=seconds / 2, exit_code=0, message=f"{outcome} by {config}",
+                       stdout="", stderr="")
+
+
+class _FakeSolve:
+    """Stands in for ``solve``: records each component's budget, answers from a script."""
+
+    def __init__(self, answers: dict[str, Outcome]) -> None:
+        self.answers = answers
+        self.calls: list[tuple[str, float]] = []
+
+    def __call__(self, domain: str, problem: str, *, config: str, limits: SolverLimits,
+                 cancel: threading.Event | None = None) -> SolveResult:
+        self.calls.append((config, limits.time_limit_s))
+        return _result(self.answers[config], config, 0.5)
+
+
+THREE = Portfolio("three", (PortfolioComponent("lama-first", 1.0),
+                            PortfolioComponent("lazy-greedy-ff", 1.0),
+                            PortfolioComponent("wastar-ff-add", 2.0)), "a test portfolio")
+
+
+def test_components_run_in_order_with_their_shares_and_the_first_plan_wins(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    fake = _FakeSolve({"lama-first": Outcome.TIMEOUT, "lazy-greedy-ff": Outcome.SOLVED,
+                       "wastar-ff-add": Outcome.SOLVED})
+    monkeypatch.setattr(portfolio_module, "solve", fake)
+    result = solve_portfolio(DOMAIN, PROBLEM, portfolio=THREE,
+                             limits=SolverLimits(time_limit_s=100.0))
+    assert [config for config, _ in fake.calls] == ["lama-first", "lazy-greedy-ff"]
+    (_, first), (_, second) = fake.calls
+    # A quarter of 100 s, then a third of what is left (the fake returns at once).
+    assert first == pytest.approx(25.0, abs=0.5) and second == pytest.approx(100 / 3, abs=0.5)
+    assert result.outcome is Outcome.SOLVED and result.config == "three/lazy-greedy-ff"
+    assert result.planner_time_s == pytest.approx(1.0) and "lama-first: timeout" in result.message
+
+
+@pytest.mark.parametrize("outcome", [Outcome.UNSOLVABLE, Outcome.INVALID_INPUT, Outcome.CANCELLED])
+def test_a_proof_or_a_cancel_ends_the_portfolio(monkeypatch: pytest.MonkeyPatch,
+                                                outcome: Outcome) -> None:
+    fake = _FakeSolve({"lama-first": outcome})
+    monkeypatch.setattr(portfolio_module, "solve", fake)
+    result = solve_portfolio(DOMAIN, PROBLEM, portfolio=THREE)
+    assert len(fake.calls) == 1 and result.outcome is outcome
+
+
+def test_when_every_component_fails_the_last_answer_stands(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    fake = _FakeSolve(dict.fromkeys(("lama-first", "lazy-greedy-ff", "wastar-ff-add"),
+                                    Outcome.MEMOUT))
+    monkeypatch.setattr(portfolio_module, "solve", fake)
+    result = solve_portfolio(DOMAIN, PROBLEM, portfolio=THREE)
+    assert len(fake.calls) == 3 and result.outcome is Outcome.MEMOUT
+    assert result.config == "three/wastar-ff-add" and result.planner_time_s == pytest.approx(1.5)
+
+
+def test_the_default_portfolio_names_known_configs_and_lama_first_comes_first() -> None:
+    chosen = PORTFOLIOS[DEFAULT_PORTFOLIO]
+    assert chosen.components[0].config == "lama-first"
+    assert all(c.config in CONFIGS and c.share > 0 for c in chosen.components)
+    assert is_portfolio(DEFAULT_PORTFOLIO) and not is_portfolio("lama-first")
+    with pytest.raises(UnknownPlannerConfigError):
+        solve_portfolio(DOMAIN, PROBLEM, portfolio="no-such-portfolio")
+
+
+def test_solve_with_runs_a_config_or_a_portfolio_for_real() -> None:
+    single = solve_with(DOMAIN, PROBLEM, config="wastar-ff-add")
+    assert single.outcome is Outcome.SOLVED and single.config == "wastar-ff-add"
+    both = solve_with(DOMAIN, PROBLEM, config=DEFAULT_PORTFOLIO)
+    assert both.outcome is Outcome.SOLVED and both.config == "portfolio/lama-first"
+    assert validate_texts(DOMAIN, PROBLEM, list(both.plan)).valid
+
+
+@pytest.mark.skipif(not FLOORTILE.is_dir(), reason="benchmark data not present")
+def test_the_portfolio_gets_past_lama_first_on_floortile() -> None:
+    # p01 is one lama-first cannot solve in a few seconds; the weighted A* component can.
+    domain = (FLOORTILE / "domain.pddl").read_text()
+    problem = (FLOORTILE / "p01.pddl").read_text()
+    result = solve_with(domain, problem, config=DEFAULT_PORTFOLIO,
+                        limits=SolverLimits(time_limit_s=30.0))
+    assert result.outcome is Outcome.SOLVED, result.message
+    assert validate_texts(domain, problem, list(result.plan)).valid
