@@ -386,7 +386,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="benchmark systems on suite folders")
     p.add_argument("suite", nargs="+", help="suite folder(s): domain.pddl + pNN.nl/pNN.pddl")
     p.add_argument("--system", action="append", metavar="S",
-                   help="oracle|rules|fast|full|llm-as-planner|llm+p (repeatable; default oracle)")
+                   help="oracle|rules|fast|full|llm-as-planner|llm+p (repeatable; default oracle), "
+                        "or diagnose alone (Level-3 diagnostics on deleted init facts)")
     p.add_argument("--domain", help="built-in domain id (default: each suite folder's name)")
     p.add_argument("--time-limit", type=float, default=60.0, help="planner seconds per task")
     p.add_argument("--out", help="folder for JSON, Markdown and PNG reports; resumes a run there")

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from app.bench import prompt_tokens
+from app.bench.diagnosis import DIAGNOSE, run_diagnosis
 from app.bench.outcome import FULL, BenchReport
 from app.bench.progress import Progress
 from app.bench.report import reports_json, success_table, write_outputs
@@ -152,6 +153,11 @@ def run_bench(options: BenchOptions, settings: Settings, library: DomainLibrary,
         raise BenchUsageError(f"--repeat must be at least 1, not {options.repeat}")
     if options.prompt_tokens:
         return _prompt_tokens(options, library)
+    if DIAGNOSE in options.systems:
+        if len(options.systems) > 1:
+            raise BenchUsageError(f"--system {DIAGNOSE} runs alone")
+        return run_diagnosis(options.suites, time_limit_s=options.time_limit_s,
+                             memory_limit_mb=settings.planner_memory_limit_mb, out=options.out)
     check_systems(options.systems, settings)
     jobs = _jobs(options, library)
     total = sum(len(job.suite.tasks) for job in jobs) * options.repeat
