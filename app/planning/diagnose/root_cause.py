@@ -12,8 +12,8 @@ reachable, and drops any the others make unnecessary.
 
 from __future__ import annotations
 
-from collections import defaultdict, deque
-from collections.abc import Mapping, Sequence
+from collections import Counter, defaultdict, deque
+from collections.abc import Iterable, Mapping, Sequence
 from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 from typing import Any
@@ -32,7 +32,7 @@ _MAX_ATOMS = 400
 _BINDINGS_PER_ACHIEVER = 3
 _BINDING_NODE_BUDGET = 4_000
 _ROUNDS = 3
-_MINIMISE_UP_TO = 8
+_MINIMISE_UP_TO = 4
 
 # The price of adding an atom to the initial state, by what kind of atom it is. Atoms no action
 # adds are the root causes the back-chaining looks for; a kind the initial state already states
@@ -47,6 +47,8 @@ _REPEAT_PENALTY = 0.5
 """A member of an invariant group that is empty for its object is a likelier omission."""
 
 _TYPE_PREFIX = "type@"
+_FIT_WEIGHT = 0.01
+"""Fitting the initial state's pattern only breaks ties between equally good facts."""
 _CHAIN_SHOWN = 3
 """Intermediate atoms the message names: the nearest to the goal say the most."""
 
@@ -89,8 +91,13 @@ class _Graph:
         self.initial_kinds = frozenset(a.predicate for a in task.problem.init)
         self.repeating_kinds = frozenset(a.predicate for a in task.problem.init
                                          if len(set(a.args)) < len(a.args))
+        self.values: dict[tuple[str, int], Counter[str]] = defaultdict(Counter)
+        for init_atom in task.problem.init:
+            for pos, value in enumerate(init_atom.args):
+                self.values[(init_atom.predicate, pos)][value] += 1
         self.goal_atoms = frozenset(
             lit.atom for lit in task.problem.goal or () if not lit.negated)
+        self.goal_arg_sets = frozenset(frozenset(a.args) for a in self.goal_atoms)
 
     def reached(self, predicate: str, args: tuple[str, ...]) -> bool:
         if predicate == "=":
@@ -109,6 +116,22 @@ class _Graph:
         if len(set(atom.args)) < len(atom.args) and atom.predicate not in self.repeating_kinds:
             cost += _REPEAT_PENALTY
         return cost
+
+    def fit(self, atoms: Iterable[Atom]) -> float:
+        """How well atoms fit the initial state's pattern of their predicate, position by
+        position: where each value occurs at most once (a successor relation, one height per
+        cell) a value not yet there fills the gap; elsewhere a frequent value is the likelier."""
+        total = 0.0
+        for atom in atoms:
+            # Objects the goal names together belong together (the nut of that hub).
+            total += 0.5 * (len(atom.args) > 1 and frozenset(atom.args) in self.goal_arg_sets)
+            for pos, value in enumerate(atom.args):
+                seen = self.values.get((atom.predicate, pos))
+                if not seen:
+                    continue
+                most = max(seen.values())
+                total += (seen[value] == 0) if most == 1 else seen[value] / most
+        return total
 
     def options(self, atom: Atom) -> list[_Option]:
         found: list[_Option] = []
@@ -141,46 +164,52 @@ class _Graph:
             return []
         # Most constrained first: the variable in the most conditions, then the fewest values.
         free.sort(key=lambda v: (-sum(v in map(str, c.args) for c in conditions), len(domains[v])))
-        best: list[tuple[int, dict[str, str], tuple[Atom, ...]]] = []
+        position = {v: i for i, v in enumerate(free)}
+        # Each condition is checked once, when the last of its free variables is bound.
+        ready: list[list[Any]] = [[] for _ in range(len(free) + 1)]
+        for cond in conditions:
+            args = [str(a) for a in cond.args]
+            if any(a.startswith("?") and a not in binding and a not in position for a in args):
+                return []
+            ready[1 + max((position[a] for a in args if a in position), default=-1)].append(cond)
+        best: list[tuple[int, float, dict[str, str], tuple[Atom, ...]]] = []
         nodes = 0
 
-        def missing_of(current: dict[str, str], complete: bool) -> tuple[Atom, ...] | None:
-            out: list[Atom] = []
-            for cond in conditions:
+        def check(level: int, current: dict[str, str], missing: list[Atom]) -> list[Atom] | None:
+            out = list(missing)
+            for cond in ready[level]:
                 args = tuple(current.get(str(a), str(a)) for a in cond.args)
-                if any(a.startswith("?") for a in args):
-                    if complete:
-                        return None
-                    continue
                 if not self.reached(cond.predicate, args):
                     if cond.predicate == "=" or cond.predicate.startswith(_TYPE_PREFIX):
                         return None
                     out.append(Atom(cond.predicate, args))
-            return tuple(dict.fromkeys(out))
+            return out
 
-        def search(index: int, current: dict[str, str]) -> None:
+        def search(index: int, current: dict[str, str], missing: list[Atom]) -> None:
             nonlocal nodes
             nodes += 1
             if nodes > _BINDING_NODE_BUDGET:
                 return
-            missing = missing_of(current, index == len(free))
-            if missing is None:
-                return
-            if len(best) >= _BINDINGS_PER_ACHIEVER and len(missing) >= best[-1][0]:
+            if len(best) >= _BINDINGS_PER_ACHIEVER and len(missing) > best[-1][0]:
                 return
             if index == len(free):
-                best.append((len(missing), dict(current), missing))
-                best.sort(key=lambda item: item[0])
+                unique = tuple(dict.fromkeys(missing))
+                best.append((len(unique), -self.fit(unique), dict(current), unique))
+                best.sort(key=lambda item: (item[0], item[1]))
                 del best[_BINDINGS_PER_ACHIEVER:]
                 return
             variable = free[index]
             for value in domains[variable]:
                 current[variable] = value
-                search(index + 1, current)
+                more = check(index + 1, current, missing)
+                if more is not None:
+                    search(index + 1, current, more)
                 del current[variable]
 
-        search(0, dict(binding))
-        return [(chosen, missing) for _, chosen, missing in best]
+        start = check(0, binding, [])
+        if start is not None:
+            search(0, dict(binding), start)
+        return [(chosen, missing) for _, _, chosen, missing in best]
 
 
 def _unify(pattern: Sequence[Any], values: Sequence[str]) -> dict[str, str] | None:
@@ -216,13 +245,22 @@ def _back_chain(graph: _Graph, goals: Sequence[Atom]) -> tuple[list[Atom], list[
             if candidate in closure.reached:
                 continue
             gained = closure.gain(candidate)
-            score = (len(gained) + 2 * len(gained & wanted)) / graph.direct_cost(candidate)
+            score = ((len(gained) + 2 * len(gained & wanted)) / graph.direct_cost(candidate)
+                     + _FIT_WEIGHT * graph.fit((candidate,)))
             if best is None or score > best[0] + 1e-9:
                 best = (score, candidate, gained)
         if best is None:
             break
         chosen.append(best[1])
         closure.add(best[1])
+    if len(chosen) > 1:
+        # Greedy can take two facts where one does both (a nut neither tight nor anywhere).
+        fresh = _Closure(options)
+        singles = [c for c in fresh.atoms if wanted <= fresh.gain(c)]
+        if singles:
+            chosen = [min(singles, key=lambda c: (graph.direct_cost(c), -graph.fit((c,))))]
+            closure = fresh
+            closure.add(chosen[0])
     passed = [a for a in options if a in closure.reached and a not in chosen]
     return chosen, passed
 
