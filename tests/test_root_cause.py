@@ -102,3 +102,33 @@ def test_suggestions_survive_the_json_round_trip() -> None:
     assert Diagnostic.from_json(root.to_json()) == root
     plain = Diagnostic(3, "x", "y")
     assert "suggest" not in plain.to_json() and Diagnostic.from_json(plain.to_json()) == plain
+
+
+def test_a_dispenser_left_out_is_suggested_not_a_new_recipe() -> None:
+    # Changing cocktail2's recipe would also reach the goal; a second part2 for a cocktail that
+    # has one breaks the pattern, a dispenser with nothing to dispense fills a gap.
+    task = _deleted("barman", "p02", "(dispenses dispenser2 ingredient2)")
+    found = diagnose_unsolved(task)
+    assert _by_code(found, "missing_initial_facts").suggest == ("(dispenses dispenser2 ingredient2)",)
+    stateless = _by_code(found, "object_without_state")
+    assert stateless.subject == ("dispenser2",) and "(dispenses dispenser2 ?)" in stateless.message
+
+
+@pytest.mark.parametrize("suite, problem, fact, pattern", [
+    ("storage", "p04", "(connected loadarea depot48-2-1)", "(connected ?x ?y) with (connected ?y ?x)"),
+    ("floortile", "p01", "(up tile_1-1 tile_0-1)", "(down ?x ?y) with (up ?y ?x)"),
+])
+def test_a_one_way_link_in_a_two_way_map_is_a_relation_gap(suite: str, problem: str, fact: str,
+                                                            pattern: str) -> None:
+    task = _deleted(suite, problem, fact)
+    # Relaxed reachability sees nothing: the way there exists, the way back does not.
+    assert goal_relaxed_reachable(task)
+    gap = _by_code(diagnose_unsolved(task), "relation_gap")
+    assert gap.suggest == (fact,) and pattern in gap.message and str(gap.severity) == "warning"
+
+
+def test_a_complete_two_way_map_has_no_relation_gap() -> None:
+    for suite in ("storage", "floortile"):
+        task = parse_task((LLMP / suite / "domain.pddl").read_text(),
+                          (LLMP / suite / "p01.pddl").read_text())
+        assert all(d.code != "relation_gap" for d in diagnose_unsolved(task))

@@ -103,13 +103,35 @@ def objects_without_state(task: ParsedTask, limit: int) -> list[Diagnostic]:
     ordered = sorted(missing, key=lambda name: (name not in in_goal, name))
     goal_count = sum(1 for name in missing if name in in_goal)
     note = f", {goal_count} of them named in the goal" if goal_count else ""
+    patterns = _peer_patterns(task, ordered[0])
+    peers = f"; objects of the same type appear in {', '.join(patterns)}" if patterns else ""
     return [
         capped_diagnostic(
             "object_without_state",
             f"{len(missing)} object(s) appear in no initial fact{note}; "
-            "their position or state was probably left out",
+            f"their position or state was probably left out{peers}",
             ordered,
             limit,
             Severity.WARNING,
         )
     ]
+
+
+_PEER_PATTERNS = 4
+
+
+def _peer_patterns(task: ParsedTask, name: str) -> list[str]:
+    """The initial facts other objects of ``name``'s type are in, written for ``name``:
+    ``(dispenses dispenser2 ?)`` where ``dispenser1`` is in ``(dispenses dispenser1 ...)``."""
+    types = object_types(task)
+    kind = types.get(name)
+    patterns: list[str] = []
+    for atom in task.problem.init:
+        for pos, arg in enumerate(atom.args):
+            if arg != name and types.get(arg) == kind:
+                args = ["?"] * len(atom.args)
+                args[pos] = name
+                pattern = "(" + " ".join((atom.predicate, *args)) + ")"
+                if pattern not in patterns:
+                    patterns.append(pattern)
+    return patterns[:_PEER_PATTERNS]

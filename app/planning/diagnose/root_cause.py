@@ -29,7 +29,7 @@ from app.planning.model.pddl import Atom, ParsedTask
 # Bounds that keep a diagnosis instant on large tasks; hitting one only makes the suggestion less
 # small (the translator check still says whether it suffices).
 _MAX_ATOMS = 400
-_BINDINGS_PER_ACHIEVER = 3
+_BINDINGS_PER_ACHIEVER = 6
 _BINDING_NODE_BUDGET = 4_000
 _ROUNDS = 3
 _MINIMISE_UP_TO = 4
@@ -117,20 +117,28 @@ class _Graph:
             cost += _REPEAT_PENALTY
         return cost
 
-    def fit(self, atoms: Iterable[Atom]) -> float:
+    def fit(self, atoms: Iterable[Atom], *, as_initial: bool = True) -> float:
         """How well atoms fit the initial state's pattern of their predicate, position by
         position: where each value occurs at most once (a successor relation, one height per
-        cell) a value not yet there fills the gap; elsewhere a frequent value is the likelier."""
+        cell) a value not yet there fills the gap; elsewhere a frequent value is the likelier.
+        With ``as_initial`` false only atoms no action adds are judged so (the others are
+        needed on the way, not added to the initial state)."""
         total = 0.0
         for atom in atoms:
             # Objects the goal names together belong together (the nut of that hub).
             total += 0.5 * (len(atom.args) > 1 and frozenset(atom.args) in self.goal_arg_sets)
+            if not as_initial and atom.predicate in self.achievers:
+                continue
             for pos, value in enumerate(atom.args):
                 seen = self.values.get((atom.predicate, pos))
                 if not seen:
                     continue
                 most = max(seen.values())
-                total += (seen[value] == 0) if most == 1 else seen[value] / most
+                if most == 1:
+                    # A one-to-one position: a gap fills it, a value already there doubles it.
+                    total += 1.0 if seen[value] == 0 else -2.0
+                else:
+                    total += seen[value] / most
         return total
 
     def options(self, atom: Atom) -> list[_Option]:
@@ -194,7 +202,8 @@ class _Graph:
                 return
             if index == len(free):
                 unique = tuple(dict.fromkeys(missing))
-                best.append((len(unique), -self.fit(unique), dict(current), unique))
+                best.append((len(unique), -self.fit(unique, as_initial=False), dict(current),
+                             unique))
                 best.sort(key=lambda item: (item[0], item[1]))
                 del best[_BINDINGS_PER_ACHIEVER:]
                 return

@@ -41,6 +41,7 @@ from app.planning.diagnose.reachability import (
     relaxed_reachable_goal_note,
     unreachable_goal,
 )
+from app.planning.diagnose.relations import relation_gaps
 from app.planning.diagnose.root_cause import missing_initial_facts
 from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.pddl import Atom, ParsedTask
@@ -93,6 +94,7 @@ def diagnose_unsolved(task: ParsedTask, *, limit: int = 10) -> tuple[Diagnostic,
         found.extend(_root_cause(task, exploration, limit, frozenset(preferred)))
     found.extend(invariant_found)
     found.extend(objects_without_state(task, limit))
+    found.extend(relation_gaps(task, limit))
     found.extend(never_applicable(task, exploration, limit))
     if (
         not goal_found
