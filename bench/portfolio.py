@@ -21,7 +21,7 @@ from app.bench.suite import load_suite
 from app.bench.systems import ground_truth_text
 from app.planning.downward.configs import DEFAULT_PORTFOLIO
 from app.planning.downward.portfolio import solve_with
-from app.planning.downward.solve import SolverLimits
+from app.planning.downward.solve import Outcome, SolverLimits
 from app.planning.validate.validator import validate_texts
 
 
@@ -41,7 +41,9 @@ def _run(suite_name: str, domain: str, task_id: str, problem: str, config: str,
          limit_s: float) -> Row:
     result = solve_with(domain, problem, config=config,
                         limits=SolverLimits(time_limit_s=limit_s, memory_limit_mb=4096))
-    valid = bool(result.plan) and validate_texts(domain, problem, list(result.plan)).valid
+    # An empty plan is a plan where the goal already holds; the validator says so.
+    solved = result.outcome is Outcome.SOLVED
+    valid = solved and validate_texts(domain, problem, list(result.plan)).valid
     return Row(suite_name, task_id, config, str(result.outcome), valid,
                round(result.planner_time_s, 1), result.cost, result.config)
 
