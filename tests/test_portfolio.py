@@ -113,3 +113,19 @@ def test_the_portfolio_gets_past_lama_first_on_floortile() -> None:
                         limits=SolverLimits(time_limit_s=30.0))
     assert result.outcome is Outcome.SOLVED, result.message
     assert validate_texts(domain, problem, list(result.plan)).valid
+
+
+def test_an_attempt_plans_with_a_portfolio_when_its_budget_names_one() -> None:
+    from app.config import BUILTIN_DOMAINS_DIR
+    from app.pipeline.evaluate import PlannerBudget, evaluate_extraction
+    from app.pipeline.records import Attempt, System
+    from app.planning.domains.spec import load_domain_dir
+    from app.planning.grounding import TaskSource
+
+    spec = load_domain_dir(BUILTIN_DOMAINS_DIR / "blocksworld")
+    start = Attempt(system=System.SLOW, round=1, kind="replan", extractor="stored")
+    attempt = evaluate_extraction(spec, start, spec.example_extraction.to_json(),
+                                  source=TaskSource(spec.example_task),
+                                  budget=PlannerBudget(config=DEFAULT_PORTFOLIO))
+    assert attempt.succeeded, attempt.failure_message
+    assert attempt.solve is not None and attempt.solve.config == "portfolio/lama-first"
