@@ -23,6 +23,7 @@ from app.planning import (
     solve,
     validate_texts,
 )
+from app.planning.diagnose import outcome_diagnostics
 from app.planning.downward.solve import available_configs
 
 if TYPE_CHECKING:
@@ -78,7 +79,8 @@ def cmd_solve(args: argparse.Namespace, settings: Settings) -> int:
         "config": result.config,
         "planner_time_s": round(result.planner_time_s, 4),
         "message": result.message,
-        "diagnostics": [d.to_json() for d in prepared.diagnostics],
+        "diagnostics": [d.to_json() for d in (*prepared.diagnostics, *outcome_diagnostics(
+            prepared.domain_text, prepared.problem_text, result.outcome))],
     }
     lines = [f"{result.outcome}: {result.message}".rstrip(": ")]
     lines += [*result.plan]
@@ -373,7 +375,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="benchmark systems on suite folders")
     p.add_argument("suite", nargs="+", help="suite folder(s): domain.pddl + pNN.nl/pNN.pddl")
     p.add_argument("--system", action="append", metavar="S",
-                   help="oracle|rules|fast|full|llm-as-planner|llm+p (repeatable; default oracle)")
+                   help="oracle|rules|fast|full|llm-as-planner|llm+p (repeatable; default oracle), "
+                        "or diagnose alone (Level-3 diagnostics on deleted init facts)")
     p.add_argument("--domain", help="built-in domain id (default: each suite folder's name)")
     p.add_argument("--time-limit", type=float, default=60.0, help="planner seconds per task")
     p.add_argument("--out", help="folder for JSON, Markdown and PNG reports; resumes a run there")

@@ -17,20 +17,19 @@ from app.planning import (
     Diagnostic,
     DomainSpec,
     Outcome,
-    PlanningError,
     Severity,
     SolverLimits,
     TaskSource,
     check_extraction,
-    diagnose_unsolved,
     ground_extraction,
     say_failure,
     say_plan,
-    solve,
     to_problem_pddl,
     validate_texts,
 )
-from app.planning.model import ExtractionFormatError, parse_task
+from app.planning.diagnose import outcome_diagnostics
+from app.planning.downward.portfolio import solve_with
+from app.planning.model import ExtractionFormatError
 
 _OUTCOME_FAILURE = {
     Outcome.UNSOLVABLE: FailureReason.UNSOLVABLE,
@@ -48,7 +47,7 @@ _TRUSTED_EXTRACTORS = frozenset({Extractor.RULES, Extractor.ORACLE})
 @dataclass(frozen=True)
 class PlannerBudget:
     config: str | None = None
-    """None: the domain's own planner config."""
+    """None: the domain's own planner config; a portfolio name runs that portfolio."""
     limits: SolverLimits = field(default_factory=SolverLimits)
 
 
@@ -110,7 +109,7 @@ def evaluate_extraction(
     if cancel is not None and cancel.is_set():
         return replace(attempt, failure_reason=FailureReason.CANCELLED, failure_message="cancelled")
     config = budget.config or spec.planner_config
-    result = solve(spec.pddl_text, problem, config=config, limits=budget.limits, cancel=cancel)
+    result = solve_with(spec.pddl_text, problem, config=config, limits=budget.limits, cancel=cancel)
     timings["planner_s"] = result.planner_time_s
     attempt = replace(attempt, solve=result, timings=timings)
     if result.outcome is not Outcome.SOLVED:
@@ -118,7 +117,7 @@ def evaluate_extraction(
             attempt,
             failure_reason=_OUTCOME_FAILURE.get(result.outcome, FailureReason.PLANNER_ERROR),
             failure_message=result.message,
-            diagnostics=(*attempt.diagnostics, *_planner_diagnostics(spec, problem, result.outcome)),
+            diagnostics=(*attempt.diagnostics, *outcome_diagnostics(spec.pddl_text, problem, result.outcome)),
         )
     started = time.perf_counter()
     verdict = validate_texts(spec.pddl_text, problem, list(result.plan))
@@ -135,20 +134,3 @@ def evaluate_extraction(
         )
     return replace(attempt, plan=result.plan, plan_words=tuple(say_plan(spec.glossary, result.plan)))
 
-
-def _planner_diagnostics(spec: DomainSpec, problem: str, outcome: Outcome) -> tuple[Diagnostic, ...]:
-    if outcome in (Outcome.TIMEOUT, Outcome.MEMOUT):
-        # The analysis grounds the task as the planner does: after the planner ran out of time
-        # or memory it would too, with no bound of its own. Say what happened instead; the
-        # slow system first re-plans with its full budget.
-        what = "time" if outcome is Outcome.TIMEOUT else "memory"
-        return (Diagnostic(3, f"planner_{outcome}", f"the planner ran out of {what} before it "
-                           "finished: the problem may be solvable with a larger budget",
-                           Severity.WARNING),)
-    if outcome is not Outcome.UNSOLVABLE:
-        return ()
-    try:
-        return diagnose_unsolved(parse_task(spec.pddl_text, problem))
-    except PlanningError as exc:
-        return (Diagnostic(3, "diagnosis_failed", f"could not analyse the problem: {exc}",
-                           Severity.WARNING),)

@@ -177,7 +177,10 @@ async def run_round(history: History, kind: RoundKind, *, llm: LLMClient | None,
     """Run one round of the given kind and return its attempt (not yet stored)."""
     attempt = Attempt(system=System.SLOW, round=history.slow_rounds + 1, kind=kind,
                       extractor=_EXTRACTORS[kind])
-    budget = PlannerBudget(limits=planner_limits)
+    # A re-plan is for a problem the fast config could not finish: the domain's portfolio gets
+    # the slow budget (floortile p04-p10: perf/README.md).
+    budget = PlannerBudget(limits=planner_limits,
+                           config=history.spec.replan_portfolio if kind is RoundKind.REPLAN else None)
     raw: Any
     if kind is RoundKind.LLM_REPAIR:
         if llm is None:

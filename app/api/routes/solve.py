@@ -35,6 +35,7 @@ from app.planning import (
     solve,
     validate_texts,
 )
+from app.planning.diagnose import outcome_diagnostics
 from app.planning.domains import DEFAULT_CONFIG
 from app.planning.downward.solve import available_configs
 
@@ -103,7 +104,9 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
         status=str(result.outcome), plan=list(result.plan),
         plan_words=say_plan(spec.glossary, result.plan) if spec else None,
         cost=result.cost, config=result.config, planner_time_s=round(result.planner_time_s, 4),
-        message=result.message, diagnostics=[DiagnosticOut(**d.to_json()) for d in prepared.diagnostics],
+        message=result.message, diagnostics=[DiagnosticOut(**d.to_json()) for d in (*prepared.diagnostics, *(
+            await asyncio.to_thread(outcome_diagnostics, prepared.domain_text,
+                                    prepared.problem_text, result.outcome)))],
     )
 
 

@@ -16,7 +16,7 @@ from typing import Any
 import yaml
 
 from app.planning.domains.glossary import Glossary, GlossaryError, parse_glossary, template_slots
-from app.planning.downward.configs import CONFIGS
+from app.planning.downward.configs import CONFIGS, DEFAULT_PORTFOLIO, PORTFOLIOS
 from app.planning.model.errors import ExtractionFormatError, PDDLParseError
 from app.planning.model.extraction import Extraction
 from app.planning.model.pddl import DomainModel, parse_domain
@@ -46,6 +46,9 @@ class DomainSpec:
     scene_graph: Mapping[str, Any] | None = None
     aliases: tuple[str, ...] = ()
     """Other names the domain is known by (a benchmark suite's folder or PDDL name)."""
+    replan_portfolio: str | None = DEFAULT_PORTFOLIO
+    """The portfolio the slow system re-plans a timed-out problem with (``planner.portfolio``);
+    None: its own config again (the default for a domain whose config is not lama-first)."""
     pddl_text: str = field(default="", repr=False)
     yaml_text: str = field(default="", repr=False)
 
@@ -145,6 +148,12 @@ def load_domain(pddl_text: str, yaml_text: str, *, expected_id: str | None = Non
         raise DomainSpecError(
             f"domain.yaml: planner.config {config!r} is not one of {', '.join(CONFIGS)}"
         )
+    # A domain that chose another config (an optimal one, say) keeps it unless it names a portfolio.
+    portfolio = planner.get("portfolio", DEFAULT_PORTFOLIO if config == DEFAULT_CONFIG else None)
+    if portfolio is not None and (not isinstance(portfolio, str) or portfolio not in PORTFOLIOS):
+        raise DomainSpecError(
+            f"domain.yaml: planner.portfolio {portfolio!r} is not one of {', '.join(PORTFOLIOS)}"
+        )
     example = data.get("example")
     if not isinstance(example, Mapping):
         raise DomainSpecError("domain.yaml: 'example' with 'task' and 'extraction' is required")
@@ -169,6 +178,7 @@ def load_domain(pddl_text: str, yaml_text: str, *, expected_id: str | None = Non
         example_extraction=example_extraction,
         scene_graph=scene_graph,
         aliases=tuple(aliases),
+        replan_portfolio=portfolio,
         pddl_text=pddl_text,
         yaml_text=yaml_text,
     )
