@@ -512,6 +512,12 @@ def test_validate_valid_and_invalid_plans(client: httpx.Client) -> None:
                                                 "problem_pddl": P02_PROBLEM,
                                                 "plan": "\n".join(plan) + "\n; cost = 6\n"})
     assert as_text.json()["valid"] is True
+    assert ok["plan_form"] == "list" and as_text.json()["plan_form"] == "plain"
+    # Temporal planners' lines, read in start-time order as VAL does.
+    timed = "\n".join(f"{i}.000: {step} [1.000]" for i, step in enumerate(plan))
+    stamped = client.post("/v1/validate", json={"domain": "blocksworld",
+                                                "problem_pddl": P02_PROBLEM, "plan": timed}).json()
+    assert stamped["valid"] is True and stamped["plan_form"] == "timestamped"
 
     # In p02 only b1 is clear: picking up b2 first breaks a precondition at step 1.
     bad = client.post("/v1/validate", json={"domain": "blocksworld", "problem_pddl": P02_PROBLEM,

@@ -253,6 +253,9 @@ class ValidateResponse(BaseModel):
     unmet_goals: list[str]
     cost: int | None
     steps: int
+    plan_form: str = "plain"
+    """How the plan was written: ``plain`` lines, ``timestamped`` ones (``0.000: (a b) [1.000]``)
+    or a JSON ``list``."""
     explanation: str | None = None
     diagnostics: list[DiagnosticOut] = []
 

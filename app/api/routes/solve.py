@@ -129,5 +129,6 @@ async def validate_plan(body: ValidateRequest, resources: ResourcesDep,
         explanation = say_failure(spec.glossary, verdict.failed_step, verdict.unsatisfied)
     elif spec is not None and verdict.unmet_goals:
         explanation = say_unmet_goals(spec.glossary, verdict.unmet_goals)
-    return ValidateResponse(**verdict.to_json(), explanation=explanation,
+    return ValidateResponse(**{**verdict.to_json(), "plan_form": str(verdict.plan_form)},
+                            explanation=explanation,
                             diagnostics=[DiagnosticOut(**d.to_json()) for d in prepared.diagnostics])
