@@ -22,6 +22,7 @@ from typing import Any
 import pytest
 from test_slow_harness import wait_for
 
+from app.planning.downward import exitcodes, process
 from app.planning.downward import solve as solve_module
 from app.planning.downward.configs import UnknownPlannerConfigError
 from app.planning.downward.process_guard import sweep_stale_work_dirs
@@ -288,12 +289,12 @@ def test_memout_is_reported_and_leaves_nothing(
     ids=["MemoryError", "ENOMEM"],
 )
 def test_an_interpreter_that_cannot_start_under_the_limit_is_a_memout(stderr: str) -> None:
-    run = solve_module._Run(solve_module._Stop.EXITED, 1, 0.05, "", stderr)
-    verdict = solve_module._translate_verdict(run, SolverLimits(memory_limit_mb=8))
+    run = process.Run(process.Stop.EXITED, 1, 0.05, "", stderr)
+    verdict = exitcodes.translate_verdict(run, SolverLimits(memory_limit_mb=8))
     assert verdict is not None and verdict.outcome is Outcome.MEMOUT
     # Any other exit-1 failure of the translator stays an error.
-    other = solve_module._Run(solve_module._Stop.EXITED, 1, 0.05, "", "OSError: [Errno 2] gone\n")
-    verdict = solve_module._translate_verdict(other, SolverLimits(memory_limit_mb=8))
+    other = process.Run(process.Stop.EXITED, 1, 0.05, "", "OSError: [Errno 2] gone\n")
+    verdict = exitcodes.translate_verdict(other, SolverLimits(memory_limit_mb=8))
     assert verdict is not None and verdict.outcome is Outcome.ERROR
 
 
@@ -373,14 +374,14 @@ def test_the_translator_runs_under_a_cpu_limit_too(spawned: Spawned) -> None:
 def test_a_translator_stopped_by_its_cpu_limit_is_a_timeout(tmp_path: Path) -> None:
     (tmp_path / "domain.pddl").write_text(GROUNDING_DOMAIN)
     (tmp_path / "problem.pddl").write_text(GROUNDING_PROBLEM)
-    argv = planner_paths().translator_argv(
-        512 * 1024 * 1024, 1, "domain.pddl", "problem.pddl", "--sas-file", "output.sas")
-    run = solve_module._run_component("translate", argv, work=tmp_path, stdin_name=None,
+    argv = process.translator_argv(
+        planner_paths(), 512 * 1024 * 1024, 1, "domain.pddl", "problem.pddl", "--sas-file", "output.sas")
+    run = process.run_component("translate", argv, work=tmp_path, stdin_name=None,
                                       deadline=time.monotonic() + 60, cancel=None)
     # SIGXCPU, which Fast Downward's translator turns into its "out of time" exit code.
-    assert run.stop is solve_module._Stop.EXITED and run.exit_code == 21, run.stderr
+    assert run.stop is process.Stop.EXITED and run.exit_code == 21, run.stderr
     assert run.wall_s < 30
-    verdict = solve_module._translate_verdict(run, SolverLimits(time_limit_s=1))
+    verdict = exitcodes.translate_verdict(run, SolverLimits(time_limit_s=1))
     assert verdict is not None and verdict.outcome is Outcome.TIMEOUT
 
 
@@ -483,7 +484,7 @@ def test_limits_refuse_nonsense(limits: dict[str, float]) -> None:
 
 def test_output_is_bounded_and_keeps_the_tail() -> None:
     long = "x" * OUTPUT_TAIL_BYTES + "the end\n"
-    kept = solve_module._tail_text(long, "")
+    kept = solve_module.tail_text(long, "")
     assert len(kept.encode()) == OUTPUT_TAIL_BYTES and kept.endswith("the end\n")
 
 
@@ -505,13 +506,13 @@ def test_a_component_that_writes_a_lot_neither_blocks_nor_keeps_it_all(
         def no_pidfd(pid: int) -> int:
             raise OSError("pidfd_open is not allowed here")
 
-        monkeypatch.setattr(solve_module.os, "pidfd_open", no_pidfd)
+        monkeypatch.setattr(process.os, "pidfd_open", no_pidfd)
     started = time.monotonic()
-    run = solve_module._run_component(
+    run = process.run_component(
         "chatty", (sys.executable, "-c", CHATTY), work=tmp_path,
         stdin_name=None, deadline=time.monotonic() + 30, cancel=None,
     )
-    assert run.stop is solve_module._Stop.EXITED and run.exit_code == 0
+    assert run.stop is process.Stop.EXITED and run.exit_code == 0
     assert time.monotonic() - started < 10  # nowhere near the deadline: it never stalled
     assert run.stdout.endswith("the end\n") and run.stderr.endswith("last error")
     assert len(run.stdout.encode()) == OUTPUT_TAIL_BYTES
