@@ -1,8 +1,9 @@
 """No planner process and no planner work dir outlives the process that started it.
 
 ``solve`` runs Fast Downward's translator and search in their own sessions (so a timeout can kill
-the whole group); a SIGKILL of the API or of a worker must still take them down at once, and the
-next start-up must remove the work dirs the dead process left. Real ``duplex serve``, ``duplex
+the whole group), forked by the warm translator's helper or started cold; a SIGKILL of the API or
+of a worker must still take them down (helper included) at once, and the next start-up must
+remove the work dirs the dead process left. Real ``duplex serve``, ``duplex
 worker``, redis-server, Fast Downward and SIGKILL throughout; no LLM at all (the rule extractor).
 """
 
@@ -35,7 +36,11 @@ from test_slow_harness import (
 )
 from test_solve import GROUNDING_DOMAIN, GROUNDING_PROBLEM
 
+from app.planning.downward.fork_server import CHILD_NAMES, HELPER_NAME
 from app.planning.downward.process_guard import sweep_stale_work_dirs
+
+WARM_HELPER = HELPER_NAME.decode()
+WARM_TRANSLATOR = CHILD_NAMES["translate"].decode()
 
 ORPHAN_GRACE_S = 3.0
 """How long after the SIGKILL no planner may be left."""
@@ -115,18 +120,35 @@ def _parent(pid: int) -> int:
     return int(stat.rpartition(")")[2].split()[1])
 
 
+def _comm(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/comm").read_text().strip()
+    except OSError:
+        return ""
+
+
+def _started_by(pid: int, parent: int | None) -> bool:
+    """Whether ``parent`` started the planner ``pid``: cold, itself; warm, through its helper."""
+    if parent is None:
+        return True
+    up = _parent(pid)
+    return up == parent or (_comm(up) == WARM_HELPER and _parent(up) == parent)
+
+
 def translators(mark: str, parent: int | None = None) -> list[int]:
+    # A cold translator is an interpreter told to run the module; a warm one a child of the
+    # helper (whose command line names the module too) that calls itself fd-translate.
     return [pid for pid in marked_processes(mark)
-            if b"fast_downward.translate" in _cmdline(pid)
-            and (parent is None or _parent(pid) == parent)]
+            if (_comm(pid) == WARM_TRANSLATOR
+                or (b"fast_downward.translate" in _cmdline(pid) and _comm(pid) != WARM_HELPER))
+            and _started_by(pid, parent)]
 
 
 def searches(mark: str, parent: int | None = None) -> list[int]:
     found = []
     for pid in marked_processes(mark):
         with contextlib.suppress(OSError):
-            if (os.readlink(f"/proc/{pid}/exe").endswith("/downward")
-                    and (parent is None or _parent(pid) == parent)):
+            if os.readlink(f"/proc/{pid}/exe").endswith("/downward") and _started_by(pid, parent):
                 found.append(pid)
     return found
 

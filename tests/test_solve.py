@@ -1,7 +1,8 @@
 """The planner runner, against the real Fast Downward of the up-fast-downward wheel.
 
-Every test that lets the planner run records the processes ``solve`` starts and checks that
-none of their process groups survives, whatever the outcome.
+Every test that lets the planner run does so twice: through the warm translator (the default; the
+test fails should a component fall back to a cold start) and cold. It records the processes
+``solve`` starts and checks that none of their process groups survives, whatever the outcome.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ import fcntl
 import importlib.util
 import math
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -22,7 +24,7 @@ from typing import Any
 import pytest
 from test_slow_harness import wait_for
 
-from app.planning.downward import exitcodes, process
+from app.planning.downward import exitcodes, process, warm
 from app.planning.downward import solve as solve_module
 from app.planning.downward.configs import UnknownPlannerConfigError
 from app.planning.downward.process_guard import sweep_stale_work_dirs
@@ -155,8 +157,37 @@ class Spawned:
         return alive
 
 
+@pytest.fixture(scope="module", params=["warm", "cold"])
+def planner_mode(request: pytest.FixtureRequest) -> Iterator[str]:
+    """Components forked by the warm translator (one helper for all the module's warm tests:
+    the tests run grouped by mode), or started cold."""
+    wanted = request.param == "warm"
+    warm.configure(wanted)
+    if wanted:
+        assert warm.start(planner_paths()), "the warm translator did not start"
+    yield str(request.param)
+
+
 @pytest.fixture
-def spawned(monkeypatch: pytest.MonkeyPatch) -> Iterator[Spawned]:
+def no_fallback(planner_mode: str) -> Iterator[None]:
+    before = warm.stats()
+    yield
+    if planner_mode == "warm":
+        assert warm.stats().fallbacks == before.fallbacks, "a component ran cold"
+
+
+@pytest.fixture
+def own_helper() -> Iterator[None]:
+    """For a test that starts helpers of its own: the module's mode is back afterwards."""
+    enabled = warm.stats().enabled
+    yield
+    warm.configure(enabled)
+    if enabled:
+        assert warm.start(planner_paths())
+
+
+@pytest.fixture
+def spawned(monkeypatch: pytest.MonkeyPatch, no_fallback: None) -> Iterator[Spawned]:
     record = Spawned()
 
     class RecordingPopen(subprocess.Popen[bytes]):
@@ -164,7 +195,15 @@ def spawned(monkeypatch: pytest.MonkeyPatch) -> Iterator[Spawned]:
             super().__init__(*args, **kwargs)
             record.pids.append(self.pid)
 
-    monkeypatch.setattr(subprocess, "Popen", RecordingPopen)  # the module solve uses
+    real_read_pid = warm._read_pid
+
+    def recording_read_pid(conn: Any) -> int:
+        pid = real_read_pid(conn)
+        record.pids.append(pid)
+        return pid
+
+    monkeypatch.setattr(subprocess, "Popen", RecordingPopen)  # what a cold start uses
+    monkeypatch.setattr(warm, "_read_pid", recording_read_pid)  # a child of the warm helper
     yield record
     assert not record.survivors()
 
@@ -371,13 +410,15 @@ def test_the_translator_runs_under_a_cpu_limit_too(spawned: Spawned) -> None:
         worker.join(timeout=10)
 
 
-def test_a_translator_stopped_by_its_cpu_limit_is_a_timeout(tmp_path: Path) -> None:
+def test_a_translator_stopped_by_its_cpu_limit_is_a_timeout(
+    spawned: Spawned, tmp_path: Path
+) -> None:
     (tmp_path / "domain.pddl").write_text(GROUNDING_DOMAIN)
     (tmp_path / "problem.pddl").write_text(GROUNDING_PROBLEM)
-    argv = process.translator_argv(
-        planner_paths(), 512 * 1024 * 1024, 1, "domain.pddl", "problem.pddl", "--sas-file", "output.sas")
-    run = process.run_component("translate", argv, work=tmp_path, stdin_name=None,
-                                      deadline=time.monotonic() + 60, cancel=None)
+    run = warm.run_planner_component(
+        "translate", ("domain.pddl", "problem.pddl", "--sas-file", "output.sas"),
+        paths=planner_paths(), work=tmp_path, stdin_name=None, memory=512 * 1024 * 1024,
+        cpu_s=1, deadline=time.monotonic() + 60, cancel=None)
     # SIGXCPU, which Fast Downward's translator turns into its "out of time" exit code.
     assert run.stop is process.Stop.EXITED and run.exit_code == 21, run.stderr
     assert run.wall_s < 30
@@ -542,3 +583,71 @@ def test_missing_wheel_raises_planner_unavailable(monkeypatch: pytest.MonkeyPatc
         monkeypatch.undo()
         planner_paths.cache_clear()
     assert planner_paths().search_binary.is_file()
+
+
+@pytest.mark.parametrize("component", ["translate", "search"])
+def test_a_helper_killed_mid_solve_costs_a_cold_start_not_the_answer(
+    own_helper: None, monkeypatch: pytest.MonkeyPatch, component: str
+) -> None:
+    warm.configure(True)
+    assert warm.start(planner_paths())
+    before = warm.stats()
+    assert before.running and before.starts == 1
+    started: list[int] = []
+    real_read_pid = warm._read_pid
+
+    def kill_the_helper_once_the_component_runs(conn: Any) -> int:
+        pid = real_read_pid(conn)
+        started.append(pid)
+        if len(started) == (1 if component == "translate" else 2):
+            helper = warm.stats().helper_pid
+            assert helper is not None
+            os.kill(helper, signal.SIGKILL)
+        return pid
+
+    monkeypatch.setattr(warm, "_read_pid", kill_the_helper_once_the_component_runs)
+    result = solve(TOKENS_DOMAIN, tokens_problem(4, 4))
+    assert result.outcome is Outcome.SOLVED and len(result.plan) == 4, result.message
+    after = warm.stats()
+    assert after.fallbacks == before.fallbacks + 1
+    # Forked children die with the helper (their parent-death signal); a new helper comes up.
+    wait_for(lambda: not any(Path(f"/proc/{pid}").exists() for pid in started), 5,
+             "a child of the killed helper lives on")
+    wait_for(lambda: warm.stats().running and warm.stats().starts == before.starts + 1, 30,
+             "no new helper started")
+    assert solve(TOKENS_DOMAIN, tokens_problem(4, 4)).outcome is Outcome.SOLVED
+    assert warm.stats().fallbacks == after.fallbacks  # the new helper serves
+
+
+def test_a_helper_that_cannot_start_leaves_every_solve_cold_but_answered(
+    own_helper: None, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    monkeypatch.setattr(warm, "_SERVER_SCRIPT", tmp_path / "missing.py")
+    warm.configure(True)
+    assert not warm.start(planner_paths())
+    first = solve(TOKENS_DOMAIN, tokens_problem(4, 4))
+    second = solve(TOKENS_DOMAIN, tokens_problem(4, 4))
+    assert first.outcome is second.outcome is Outcome.SOLVED
+    stats = warm.stats()
+    assert stats.fallbacks == 4 and stats.starts == 0 and not stats.running
+
+
+def test_a_forked_child_of_the_service_does_not_share_its_helper(own_helper: None) -> None:
+    warm.configure(True)
+    assert warm.start(planner_paths())
+    parent_helper = warm.stats().helper_pid
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: report its own helper and leave at once
+        try:
+            ok = warm.start(planner_paths()) and (
+                solve(TOKENS_DOMAIN, tokens_problem(4, 4)).outcome is Outcome.SOLVED)
+            os.write(write_end, f"{int(ok)} {warm.stats().helper_pid}".encode())
+        finally:
+            os._exit(0)
+    os.close(write_end)
+    answer = os.read(read_end, 100).decode().split()
+    os.close(read_end)
+    os.waitpid(pid, 0)
+    assert answer[0] == "1" and answer[1] not in {"None", str(parent_helper)}
+    assert warm.stats().helper_pid == parent_helper

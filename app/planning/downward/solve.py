@@ -25,11 +25,9 @@ from app.planning.downward.process import (
     OUTPUT_TAIL_BYTES,
     Run,
     SolverLimits,
-    run_component,
-    search_argv,
-    translator_argv,
 )
 from app.planning.downward.process_guard import work_dir
+from app.planning.downward.warm import run_planner_component
 from app.planning.model.errors import PlanSyntaxError
 from app.planning.validate.plan_text import parse_plan
 
@@ -154,24 +152,19 @@ def solve(
     with work_dir() as work:
         (work / "domain.pddl").write_text(domain_text, encoding="utf-8")
         (work / "problem.pddl").write_text(problem_text, encoding="utf-8")
-        translate = run_component(
-            "translate",
-            translator_argv(
-                paths, memory, math.ceil(limits.time_limit_s),
-                "domain.pddl", "problem.pddl", "--sas-file", "output.sas",
-            ),
-            work=work, stdin_name=None, deadline=deadline, cancel=cancel,
+        translate = run_planner_component(
+            "translate", ("domain.pddl", "problem.pddl", "--sas-file", "output.sas"),
+            paths=paths, work=work, stdin_name=None, memory=memory,
+            cpu_s=math.ceil(limits.time_limit_s), deadline=deadline, cancel=cancel,
         )
         stopped = translate_verdict(translate, limits)
         if stopped is not None:
             return _result(stopped, chosen, (translate,))
         cpu_s = max(1, math.ceil(deadline - time.monotonic()))
-        search = run_component(
-            "search",
-            search_argv(
-                paths, memory, cpu_s, "--search", chosen.search, "--internal-plan-file", "sas_plan"
-            ),
-            work=work, stdin_name="output.sas", deadline=deadline, cancel=cancel,
+        search = run_planner_component(
+            "search", ("--search", chosen.search, "--internal-plan-file", "sas_plan"),
+            paths=paths, work=work, stdin_name="output.sas", memory=memory, cpu_s=cpu_s,
+            deadline=deadline, cancel=cancel,
         )
         verdict = search_verdict(search, chosen, limits)
         if verdict.outcome is Outcome.SOLVED:
