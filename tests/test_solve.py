@@ -609,7 +609,9 @@ def test_a_helper_killed_mid_solve_costs_a_cold_start_not_the_answer(
     result = solve(TOKENS_DOMAIN, tokens_problem(4, 4))
     assert result.outcome is Outcome.SOLVED and len(result.plan) == 4, result.message
     after = warm.stats()
-    assert after.fallbacks == before.fallbacks + 1
+    # The component ran again cold; after a translate, the search too unless the new helper
+    # was up by then.
+    assert after.fallbacks - before.fallbacks in ({1, 2} if component == "translate" else {1})
     # Forked children die with the helper (their parent-death signal); a new helper comes up.
     wait_for(lambda: not any(Path(f"/proc/{pid}").exists() for pid in started), 5,
              "a child of the killed helper lives on")
