@@ -153,12 +153,25 @@ def searches(mark: str, parent: int | None = None) -> list[int]:
     return found
 
 
+def _helper_of_a_live_service(pid: int) -> bool:
+    """An idle warm helper still the child of the service that started it (which names itself
+    in the helper's command line): a process that is alive, not an orphan."""
+    words = _cmdline(pid).split(b"\0")
+    return (_comm(pid) == WARM_HELPER and len(words) > 4 and words[4].isdigit()
+            and _parent(pid) == int(words[4]))
+
+
+def orphans(mark: str) -> list[int]:
+    return [pid for pid in marked_processes(mark) if not _helper_of_a_live_service(pid)]
+
+
 def assert_no_planner_left(mark: str) -> None:
-    """Within ORPHAN_GRACE_S of the kill, no planner of this test is alive."""
+    """Within ORPHAN_GRACE_S of the kill, no planner of this test is alive but the idle helpers
+    of the processes not killed."""
     try:
-        wait_for(lambda: not marked_processes(mark), ORPHAN_GRACE_S, "")
+        wait_for(lambda: not orphans(mark), ORPHAN_GRACE_S, "")
     except AssertionError:
-        left = {pid: _cmdline(pid)[:120] for pid in marked_processes(mark)}
+        left = {pid: _cmdline(pid)[:120] for pid in orphans(mark)}
         raise AssertionError(f"planner processes outlived their parent: {left}") from None
 
 
