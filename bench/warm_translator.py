@@ -25,6 +25,7 @@ import argparse
 import itertools
 import json
 import os
+import queue
 import random
 import statistics
 import subprocess
@@ -32,7 +33,6 @@ import sys
 import tempfile
 import threading
 import time
-import types
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -111,21 +111,53 @@ def tasks() -> dict[str, tuple[str, str]]:
     }
 
 
+FLOOR_SCRIPT = """
+import os, subprocess, sys, types
+root, binary, search = sys.argv[1:4]
+sys.path.insert(0, root)
+import importlib.util
+import fast_downward.translate.main, fast_downward.translate.options
+spec = importlib.util.find_spec("fast_downward.translate.__main__")
+code = spec.loader.get_code("fast_downward.translate.__main__")
+print("ready", flush=True)
+for line in sys.stdin:
+    work = line.strip()
+    pid = os.fork()
+    if pid == 0:
+        status = 1
+        try:
+            os.chdir(work)
+            os.dup2(os.open(os.devnull, os.O_WRONLY), 1)
+            sys.argv = [spec.origin, "domain.pddl", "problem.pddl", "--sas-file", "output.sas"]
+            exec(code, types.ModuleType("__main__").__dict__)
+            status = 0
+        except SystemExit as stop:
+            status = stop.code if isinstance(stop.code, int) else 1
+        finally:
+            os._exit(status)
+    ok = os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1]) == 0
+    if ok:
+        with open(os.path.join(work, "output.sas"), "rb") as sas:
+            ok = subprocess.run([binary, "--search", search, "--internal-plan-file", "sas_plan"],
+                                cwd=work, stdin=sas, stdout=subprocess.DEVNULL).returncode == 0
+    print("ok" if ok else "failed", flush=True)
+"""
+
+
 class Floor:
-    """The translator imported here once, run in a fork per task; then the search binary."""
+    """A lean process that imported the translator once and, per task, runs it in a fork of
+    itself, then the search binary: the least any way of running the two can cost."""
 
     def __init__(self) -> None:
         paths = planner_paths()
-        sys.path.insert(0, str(paths.translator_root))
-        __import__("fast_downward.translate.main")
-        __import__("fast_downward.translate.options")
-        import importlib.util
-        spec = importlib.util.find_spec("fast_downward.translate.__main__")
-        assert spec is not None and spec.loader is not None and spec.origin is not None
-        self.main_file = spec.origin
-        self.code = spec.loader.get_code("fast_downward.translate.__main__")  # type: ignore[attr-defined]
-        self.binary = str(paths.search_binary)
-        self.search = get_config(CONFIG).search
+        self.process = subprocess.Popen(
+            [paths.python, "-I", "-S", "-c", FLOOR_SCRIPT, str(paths.translator_root),
+             str(paths.search_binary), get_config(CONFIG).search],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        assert self.process.stdin is not None and self.process.stdout is not None
+        self.stdin, self.stdout = self.process.stdin, self.process.stdout
+        if self.stdout.readline().strip() != "ready":
+            raise RuntimeError("the floor process did not start")
 
     def run(self, domain: str, problem: str) -> int:
         """Return the plan's length."""
@@ -133,32 +165,38 @@ class Floor:
             work = Path(tmp)
             (work / "domain.pddl").write_text(domain)
             (work / "problem.pddl").write_text(problem)
-            sys.stdout.flush()
-            pid = os.fork()
-            if pid == 0:
-                code = 1
-                try:
-                    os.chdir(work)
-                    null = os.open(os.devnull, os.O_WRONLY)
-                    os.dup2(null, 1)
-                    sys.argv = [self.main_file, "domain.pddl", "problem.pddl", "--sas-file",
-                                "output.sas"]
-                    main = types.ModuleType("__main__")
-                    exec(self.code, main.__dict__)
-                    code = 0
-                except SystemExit as stop:
-                    code = stop.code if isinstance(stop.code, int) else 1
-                finally:
-                    os._exit(code)
-            _, status = os.waitpid(pid, 0)
-            if os.waitstatus_to_exitcode(status) != 0:
-                raise RuntimeError("floor: the translator failed")
-            with (work / "output.sas").open("rb") as sas:
-                subprocess.run([self.binary, "--search", self.search, "--internal-plan-file",
-                                "sas_plan"], cwd=work, stdin=sas, stdout=subprocess.DEVNULL,
-                               check=True)
+            self.stdin.write(f"{work}\n")
+            self.stdin.flush()
+            if self.stdout.readline().strip() != "ok":
+                raise RuntimeError("floor: the planner failed")
             plan = (work / "sas_plan").read_text().splitlines()
             return sum(1 for line in plan if line.startswith("("))
+
+    def close(self) -> None:
+        self.stdin.close()
+        self.process.wait()
+
+
+class Floors:
+    """Floor processes started up front, one per concurrent caller (each serves one task at a
+    time)."""
+
+    def __init__(self, count: int) -> None:
+        self.all = [Floor() for _ in range(count)]
+        self.free: queue.SimpleQueue[Floor] = queue.SimpleQueue()
+        for floor in self.all:
+            self.free.put(floor)
+
+    def run(self, domain: str, problem: str) -> int:
+        floor = self.free.get()
+        try:
+            return floor.run(domain, problem)
+        finally:
+            self.free.put(floor)
+
+    def close(self) -> None:
+        for floor in self.all:
+            floor.close()
 
 
 def run_driver(domain: str, problem: str) -> int:
@@ -200,7 +238,7 @@ class Http:
         response = self.client().post("/v1/solve", json={
             "domain_pddl": domain, "problem_pddl": problem, "config": CONFIG, "time_limit": 60})
         body = response.json()
-        if response.status_code != 200 or body.get("outcome") != "solved":
+        if response.status_code != 200 or body.get("status") != "solved":
             raise RuntimeError(f"POST /v1/solve: {response.status_code} {response.text[:300]}")
         return len(body["plan"])
 
@@ -211,21 +249,29 @@ def timed(call: Callable[[str, str], int], domain: str, problem: str) -> tuple[f
     return time.perf_counter() - started, steps
 
 
-def throughput(call: Callable[[str, str], int], domain: str, problem: str, workers: int,
-               seconds: float) -> float:
-    """Solves per second with ``workers`` callers back to back for ``seconds``."""
-    end = time.monotonic() + seconds
-    counts = [0] * workers
-
-    def loop(index: int) -> None:
-        while time.monotonic() < end:
-            call(domain, problem)
-            counts[index] += 1
-
-    started = time.monotonic()
+def throughput(ways: dict[str, Callable[[str, str], int]], domain: str, problem: str,
+               workers: int, seconds: float, windows: int = 4) -> dict[str, float]:
+    """Solves per second of each way with ``workers`` callers back to back, in ``windows``
+    alternating windows of ``seconds / windows`` each (a shared machine's load drifts)."""
+    counts = dict.fromkeys(ways, 0)
+    spent = dict.fromkeys(ways, 0.0)
     with ThreadPoolExecutor(workers) as pool:
-        list(pool.map(loop, range(workers)))
-    return sum(counts) / (time.monotonic() - started)
+        for window in range(windows):
+            for name in (list(ways) if window % 2 == 0 else list(ways)[::-1]):
+                end = time.monotonic() + seconds / windows
+
+                def loop(_: int, call: Callable[[str, str], int] = ways[name],
+                         end: float = end) -> int:
+                    done = 0
+                    while time.monotonic() < end:
+                        call(domain, problem)
+                        done += 1
+                    return done
+
+                started = time.monotonic()
+                counts[name] += sum(pool.map(loop, range(workers)))
+                spent[name] += time.monotonic() - started
+    return {name: counts[name] / spent[name] for name in ways}
 
 
 def rss_kb(pid: int) -> int:
@@ -260,7 +306,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     work = tasks()
     cores = os.cpu_count() or 1
-    floor = Floor()
+    floor = Floors(cores)
     report: dict[str, Any] = {"planner": planner_version(), "config": CONFIG, "cores": cores,
                               "rounds": args.rounds}
     small_domain, small_problem = work["blocksworld-10 (small)"]
@@ -313,10 +359,9 @@ def main(argv: list[str] | None = None) -> int:
                     "plan_lengths": sorted(steps[name]),
                 }
             report["tasks"] = rows
-            floor_tput = throughput(floor.run, small_domain, small_problem, cores,
-                                    args.throughput_s)
-            http_tput = throughput(http.run, small_domain, small_problem, cores,
-                                   args.throughput_s)
+            rates = throughput({"floor": floor.run, "http": http.run}, small_domain,
+                               small_problem, cores, 2 * args.throughput_s)
+            floor_tput, http_tput = rates["floor"], rates["http"]
             report["throughput"] = {"concurrency": cores, "floor_per_s": round(floor_tput, 2),
                                     "http_per_s": round(http_tput, 2),
                                     "http_over_floor": round(http_tput / floor_tput, 3)}
@@ -330,6 +375,7 @@ def main(argv: list[str] | None = None) -> int:
                                      "total": round((server_kb + helper_kb) / 1024, 1)}
         finally:
             procs.stop()
+            floor.close()
     report["warm_stats"] = warm.stats().__dict__
     if args.json:
         print(json.dumps(report, indent=2))

@@ -116,13 +116,16 @@ class _Server:
         os.close(fds[2])
         try:
             pidfd = os.pidfd_open(pid)
-        except OSError:
-            pidfd = -1
+        except OSError as err:  # out of descriptors: the child is not watched, so not run
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+            _send(conn, f"error {err}".encode())
+            conn.close()
+            return True
         child = _Child(pid, pidfd, conn)
         _send(conn, f"pid {pid}".encode())
-        if pidfd >= 0:
-            self.by_fd[pidfd] = child
-            self.poller.register(pidfd, select.POLLIN)
+        self.by_fd[pidfd] = child
+        self.poller.register(pidfd, select.POLLIN)
         self.by_fd[conn.fileno()] = child
         self.poller.register(conn.fileno(), select.POLLIN)
         return True
@@ -147,8 +150,7 @@ class _Server:
             if fd in self.by_fd:
                 self.poller.unregister(fd)
                 del self.by_fd[fd]
-        if child.pidfd >= 0:
-            os.close(child.pidfd)
+        os.close(child.pidfd)
         child.conn.close()
 
     def _shut_down(self) -> None:
@@ -246,6 +248,8 @@ def main(argv: list[str]) -> int:
         return 1
     _prctl(_PR_SET_NAME, HELPER_NAME)
     control = socket.socket(fileno=control_fd)
+    # A child's end is seen through its pidfd (Linux 5.3): without one, refuse to serve.
+    os.close(os.pidfd_open(os.getpid()))
     sys.path.insert(0, root)
     # The imports the translator's __main__ makes, done once here; its code runs in each child.
     __import__(f"{module}.main")

@@ -2,9 +2,10 @@
 
 We run the two components ourselves instead of the ``fast-downward.py`` driver: the translator
 writes ``output.sas``, the search binary reads it and writes ``sas_plan``. That saves the
-driver's own interpreter start and imports on every call. How each component is started,
-limited and stopped is ``process``; what its exit means is ``exitcodes``; the plan is read by
-``validate.plan_text``, the one plan reader.
+driver's own interpreter start and imports on every call, and the warm translator (``warm``)
+saves ours: a helper that imported the translator once forks each component. How a component
+is limited, watched and stopped is ``process``; what its exit means is ``exitcodes``; the plan is
+read by ``validate.plan_text``, the one plan reader.
 
 ``solve`` blocks; the service calls it in a worker thread and sets ``cancel`` to stop it.
 """
