@@ -119,6 +119,9 @@ import importlib.util
 import fast_downward.translate.main, fast_downward.translate.options
 spec = importlib.util.find_spec("fast_downward.translate.__main__")
 code = spec.loader.get_code("fast_downward.translate.__main__")
+import gc
+gc.collect()
+gc.freeze()  # as the warm helper does: the children's collections skip what was imported
 print("ready", flush=True)
 for line in sys.stdin:
     work = line.strip()
