@@ -1,4 +1,6 @@
-"""Solve at the speed of the planner: ``solve()`` and ``POST /v1/solve`` against the floor.
+"""(Whole: one benchmark run, its five ways and its report.)
+
+Solve at the speed of the planner: ``solve()`` and ``POST /v1/solve`` against the floor.
 
 In one run, interleaved (each round rotates the order of the ways), on each task:
 
@@ -302,7 +304,7 @@ def descendants(pid: int) -> list[int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[2])
     parser.add_argument("--rounds", type=int, default=7)
     parser.add_argument("--throughput-s", type=float, default=10.0)
     parser.add_argument("--json", action="store_true")

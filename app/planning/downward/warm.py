@@ -1,4 +1,6 @@
-"""The service's side of the warm translator (``fork_server.py``): start it on first use, hand it
+"""(Whole: the helper's lifecycle and its request protocol share one lock and one state.)
+
+The service's side of the warm translator (``fork_server.py``): start it on first use, hand it
 each planner component, and fall back to a cold start whenever it cannot serve.
 
 A solve never depends on the helper's health: a helper that is not there, cannot be started in
