@@ -37,7 +37,10 @@ from app.pipeline.fast import FastContext, PlannerSlots
 from app.pipeline.jobs import release_orphans, run_with_retries, sweep, sweep_forever
 from app.pipeline.slow import SlowContext
 from app.planning import DomainLibrary, SolverLimits, load_library
+from app.planning.downward import warm
+from app.planning.downward.installation import planner_paths
 from app.planning.downward.process_guard import sweep_stale_work_dirs
+from app.planning.model.errors import PlannerUnavailableError
 from app.queue import ArqQueue, InProcessQueue, JobQueue
 from app.webhooks.deliver import WebhookSender, deliver
 
@@ -101,7 +104,23 @@ class SlotMetrics(Metrics):
             "duplex_planner_slots": ("Planner slots (DUPLEX_PLANNER_CONCURRENCY)",
                                      float(self._slots.size)),
         }
+        translator = warm.stats()
+        own |= {
+            "duplex_warm_translator_up": ("1 while the warm translator's helper is ready",
+                                          float(translator.running)),
+            "duplex_warm_translator_starts": ("Warm translator helpers started (restarts included)",
+                                              float(translator.starts)),
+            "duplex_warm_translator_fallbacks": ("Planner components run cold while the warm "
+                                                 "path was enabled", float(translator.fallbacks)),
+        }
         return super().render(own | (gauges or {}))
+
+
+def _start_warm_translator() -> None:
+    """Start the planner's warm translator in the background so the first solve is warm too;
+    solves run cold until it is ready (app/planning/downward/warm.py)."""
+    with contextlib.suppress(PlannerUnavailableError):  # the first solve reports it
+        warm.start(planner_paths(), wait_s=0)
 
 
 def instance_name(role: str) -> str:
@@ -142,6 +161,8 @@ async def open_resources(settings: Settings, role: Role, queue: JobQueue | None 
         stack.push_async_callback(webhooks.aclose)
         http = await stack.enter_async_context(httpx.AsyncClient())
         slots = PlannerSlots(settings.planner_concurrency)
+        if role in (Role.API, Role.WORKER):
+            _start_warm_translator()
         fast_cfg = settings.fast_llm() if llm else None
         slow_cfg = settings.slow_llm() if llm else None
 

@@ -250,3 +250,18 @@ def test_planner_slots_count_waiters_and_holders() -> None:
         return seen
 
     assert asyncio.run(scenario()) == [(1, 1), (1, 0), (0, 0)]
+
+
+def test_the_service_starts_its_warm_translator_and_shows_it_on_metrics(
+    client: httpx.Client,
+) -> None:
+    # Started with the service, in the background: it is up without any solve asking for it.
+    _until(lambda: _gauge(client, "duplex_warm_translator_up") == 1, "the warm translator is up")
+    starts = _gauge(client, "duplex_warm_translator_starts")
+    fallbacks = _gauge(client, "duplex_warm_translator_fallbacks")
+    assert starts >= 1
+    solved = client.post("/v1/solve", json={"domain": "blocksworld", "problem_pddl": P02_PROBLEM})
+    assert solved.status_code == 200 and solved.json()["status"] == "solved"
+    # The solve ran warm: no component fell back to a cold start, no helper was restarted.
+    assert _gauge(client, "duplex_warm_translator_fallbacks") == fallbacks
+    assert _gauge(client, "duplex_warm_translator_starts") == starts
