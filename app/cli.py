@@ -149,7 +149,7 @@ def cmd_plan(args: argparse.Namespace, settings: Settings) -> int:
 
 
 def cmd_bench(args: argparse.Namespace, settings: Settings) -> int:
-    from app.bench.command import BenchOptions, BenchUsageError, run_bench
+    from app.benchmark.command import BenchOptions, BenchUsageError, run_bench
 
     options = BenchOptions(
         suites=tuple(Path(s) for s in args.suite),

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import httpx
 import pytest
-from fake_llm import fake_llm  # noqa: F401  (the scripted OpenAI-compatible server fixture)
+from fakes.fake_llm import fake_llm  # noqa: F401  (the scripted OpenAI-compatible server fixture)
 from sqlalchemy import delete
 from sqlalchemy.engine import make_url
 from sqlalchemy.ext.asyncio import AsyncEngine, create_async_engine

@@ -4,7 +4,7 @@ the job rows that transaction holds locked (``lock_job``, ``note_updated``).
 With aiosqlite every statement is several hand-offs between the event loop and the driver's
 thread (open a cursor, execute, fetch, close), each a thread wake-up. On an SQLite file the
 work instead runs whole in a worker thread on the standard library's driver: one hand-off for
-the transaction. That is what makes the fast path's final write cheap (bench/RESULTS.md).
+the transaction. That is what makes the fast path's final write cheap (perf/RESULTS.md).
 Elsewhere (PostgreSQL, in-memory SQLite) it runs in an async session through ``run_sync``.
 Either way it commits at the end and rolls back on an exception.
 

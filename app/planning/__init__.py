@@ -1,4 +1,4 @@
-"""The planning core: pure and synchronous, no web, database or queue (tests/test_layering.py).
+"""The planning core: pure and synchronous, no web, database or queue (tests/planning/test_layering.py).
 
 Its public face, what the rest of the service uses: a domain (``domains``), a task text read by
 rules (``rules``) or an observation (``observe``) into an ``Extraction`` (``model``), checked

@@ -19,7 +19,7 @@ per worker step). Rules they keep:
   one it read. Every other write is a Core statement with plain values: the job state changes
   and ``revoke_api_key`` (conditional UPDATE ... RETURNING) and the history appends (INSERT of
   ``history_rows``' dicts), whose rows no caller holds as objects and where the ORM's unit of
-  work costs more than the statement (bench/RESULTS.md).
+  work costs more than the statement (perf/RESULTS.md).
 - Tenant scoping: the API's reads take ``tenant`` and never see another tenant's rows.
 - Job state changes are single conditional UPDATE statements (claim, renew, finish, cancel):
   atomic on SQLite and PostgreSQL alike, no read-then-write race. Each bumps ``jobs.version``

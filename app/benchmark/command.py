@@ -1,0 +1,187 @@
+"""``duplex bench`` behind the CLI: resolve suites, domains and systems, run, write the outputs.
+
+``app.cli.cmd_bench`` only reads its arguments into ``BenchOptions`` and prints what
+``run_bench`` returns; a ``BenchUsageError`` becomes the CLI's one-line error (exit 2).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import sys
+from collections.abc import AsyncIterator, Sequence
+from contextlib import AsyncExitStack, asynccontextmanager, suppress
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TextIO
+
+from app.benchmark import prompt_tokens
+from app.benchmark.diagnosis import DIAGNOSE, run_diagnosis
+from app.benchmark.outcome import FULL, BenchReport
+from app.benchmark.progress import Progress
+from app.benchmark.report import reports_json, success_table, write_outputs
+from app.benchmark.runner import LLM_SYSTEMS, SYSTEMS, BenchJob, run_jobs
+from app.benchmark.scores import SECTIONS
+from app.benchmark.slow_db import open_slow_store
+from app.benchmark.store import TaskStore
+from app.benchmark.suite import Suite, load_suite
+from app.benchmark.systems import BenchContext
+from app.config import Settings
+from app.pipeline.evaluate import PlannerBudget
+from app.planning import DomainLibrary, DomainSpec, SolverLimits
+from app.planning.model import PDDLParseError, parse_domain
+
+PROMPT_TOKENS_MD = "prompt_tokens.md"
+PROMPT_TOKENS_JSON = "prompt_tokens.json"
+
+
+class BenchUsageError(Exception):
+    """The bench command was asked for something it cannot do (unknown system, no LLM...)."""
+
+
+@dataclass(frozen=True)
+class BenchOptions:
+    suites: tuple[Path, ...]
+    systems: tuple[str, ...] = ("oracle",)
+    domain: str | None = None
+    """Built-in domain id for every suite; None: each suite folder's name (or PDDL name)."""
+    time_limit_s: float = 60.0
+    out: Path | None = None
+    repeat: int = 1
+    prompt_tokens: bool = False
+    progress: bool = True
+
+
+def check_systems(systems: Sequence[str], settings: Settings) -> None:
+    """Raise ``BenchUsageError`` for an unknown system or an LLM system without an LLM."""
+    for system in systems:
+        if system not in SYSTEMS:
+            raise BenchUsageError(
+                f"unknown system '{system}'; choose from {', '.join(SYSTEMS)}"
+            )
+    needing = [s for s in systems if s in LLM_SYSTEMS]
+    if needing and settings.fast_llm() is None:
+        raise BenchUsageError(
+            f"system '{needing[0]}' needs an LLM: set DUPLEX_FAST_LLM_BASE_URL (an "
+            "OpenAI-compatible server, e.g. http://localhost:8000/v1), and DUPLEX_FAST_LLM_MODEL "
+            "and DUPLEX_FAST_LLM_API_KEY where it needs them"
+        )
+
+
+def resolve_spec(library: DomainLibrary, suite: Suite, domain: str | None) -> DomainSpec:
+    """The built-in domain a suite is run with: ``domain``, else the folder name, else the
+    suite's PDDL domain name (ids and aliases both count)."""
+    names = [domain] if domain else [suite.name]
+    if not domain:
+        with suppress(PDDLParseError):  # a broken domain.pddl fails later, with its reason
+            names.append(parse_domain(suite.domain_text).name)
+    for name in names:
+        spec = library.get(name)
+        if spec is not None:
+            return spec
+    raise BenchUsageError(
+        f"suite '{suite.path}': no built-in domain '{names[0]}'; name one with --domain"
+    )
+
+
+def _jobs(options: BenchOptions, library: DomainLibrary) -> list[BenchJob]:
+    suites = [load_suite(path) for path in options.suites]
+    pairs = [(suite, resolve_spec(library, suite, options.domain)) for suite in suites]
+    return [BenchJob(suite, spec, system) for suite, spec in pairs for system in options.systems]
+
+
+@asynccontextmanager
+async def _context(settings: Settings, options: BenchOptions,
+                   library: DomainLibrary) -> AsyncIterator[BenchContext]:
+    from app.resources import Role, open_resources
+
+    memory = settings.planner_memory_limit_mb
+    budget = PlannerBudget(limits=SolverLimits(time_limit_s=options.time_limit_s,
+                                               memory_limit_mb=memory))
+    # The slow system plans with its own (the paper's) budget, as in the service.
+    slow_budget = PlannerBudget(limits=SolverLimits(
+        time_limit_s=settings.slow_planner_time_limit_s, memory_limit_mb=memory))
+    async with AsyncExitStack() as stack:
+        # Offline systems only: no model client at all, whatever DUPLEX_*_LLM_* say.
+        resources = await stack.enter_async_context(open_resources(
+            settings, Role.BENCH, llm=bool(LLM_SYSTEMS & set(options.systems)), library=library))
+        store = None
+        if FULL in options.systems:  # only full needs the database
+            store = await stack.enter_async_context(
+                open_slow_store(options.out, library, lease_s=settings.job_lease_s))
+        yield BenchContext(
+            llm=resources.fast.llm, slow_llm=resources.slow.slow_llm,
+            planner_slots=resources.fast.planner_slots, budget=budget, slow_budget=slow_budget,
+            max_rounds=settings.max_repair_rounds, slow_store=store,
+        )
+
+
+def _summary_line(report: BenchReport) -> str:
+    data = report.to_json()
+    line = (f"{report.suite} [{report.system}]: {data['solved']}/{report.total} solved "
+            f"({report.success_rate:.0%})")
+    if "fast_solved" in data:
+        line += f"; fast alone {data['fast_solved']}/{report.total}"
+    line += f"; {report.wrong_successes} wrong successes"
+    scores = report.extraction_scores
+    if scores is not None:
+        line += "; extraction P/R " + ", ".join(
+            f"{name} {getattr(scores, name).precision:.2f}/{getattr(scores, name).recall:.2f}"
+            for name in SECTIONS)
+    return line
+
+
+def _summary(reports: Sequence[BenchReport]) -> str:
+    lines = [_summary_line(r) for r in reports]
+    if len(reports) > 1:
+        table = success_table(reports)
+        lines += [f"average [{s}]: {100 * (table.average(s) or 0.0):.1f} %"
+                  for s in table.systems]
+    return "\n".join(lines)
+
+
+def run_bench(options: BenchOptions, settings: Settings, library: DomainLibrary, *,
+              stderr: TextIO | None = None) -> tuple[Any, str]:
+    """Run the benchmark; return (the --json data, the text summary)."""
+    err = stderr if stderr is not None else sys.stderr
+    if options.repeat < 1:
+        raise BenchUsageError(f"--repeat must be at least 1, not {options.repeat}")
+    if options.prompt_tokens:
+        return _prompt_tokens(options, library)
+    if DIAGNOSE in options.systems:
+        if len(options.systems) > 1:
+            raise BenchUsageError(f"--system {DIAGNOSE} runs alone")
+        return run_diagnosis(options.suites, time_limit_s=options.time_limit_s,
+                             memory_limit_mb=settings.planner_memory_limit_mb, out=options.out)
+    check_systems(options.systems, settings)
+    jobs = _jobs(options, library)
+    total = sum(len(job.suite.tasks) for job in jobs) * options.repeat
+    progress = Progress(total, stream=err, enabled=options.progress)
+    store = TaskStore(options.out)
+
+    async def main() -> list[BenchReport]:
+        async with _context(settings, options, library) as ctx:
+            return await run_jobs(ctx, jobs, repeat=options.repeat, store=store,
+                                  progress=progress)
+
+    reports = asyncio.run(main())
+    if options.out is not None:
+        write_outputs(options.out, reports,
+                      warn=lambda message: print(f"duplex: warning: {message}", file=err))
+    return reports_json(reports), _summary(reports)
+
+
+def _prompt_tokens(options: BenchOptions, library: DomainLibrary) -> tuple[Any, str]:
+    import json
+
+    sizes = []
+    for path in options.suites:
+        suite = load_suite(path)
+        sizes.append(prompt_tokens.measure(suite, resolve_spec(library, suite, options.domain)))
+    text = prompt_tokens.markdown(sizes)
+    data = [s.to_json() for s in sizes]
+    if options.out is not None:
+        options.out.mkdir(parents=True, exist_ok=True)
+        (options.out / PROMPT_TOKENS_MD).write_text(text, encoding="utf-8")
+        (options.out / PROMPT_TOKENS_JSON).write_text(json.dumps(data, indent=2),
+                                                      encoding="utf-8")
+    return data, text.rstrip("\n")

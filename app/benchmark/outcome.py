@@ -1,0 +1,214 @@
+"""What a benchmark run records: one ``TaskOutcome`` per run of a task, judged on the ground truth.
+
+A task run ``--repeat N`` times becomes one ``TaskResult`` (its runs and their mean); a suite run
+by one system becomes one ``BenchReport``, whose ``to_json`` is the ``duplex bench --json`` shape
+of DESIGN.md: ``{"suite", "system", "total", "solved", "success_rate", "problems": [...]}``, plus
+``wrong_successes`` and the micro-averaged ``extraction_scores`` (``app.benchmark.scores``).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, fields
+from statistics import fmean
+from typing import Any
+
+from app.benchmark.scores import ExtractionScores, total
+
+SOLVED = "solved"
+INVALID_ON_GROUND_TRUTH = "invalid_on_ground_truth"
+ERROR = "error"
+"""The runner itself failed for this task (bad suite file, system unavailable): rerun on resume."""
+FULL = "full"
+"""The system whose report also tells how the fast half did alone (the paper compares them)."""
+
+
+@dataclass(frozen=True)
+class TaskOutcome:
+    """One run of one task by one system."""
+
+    id: str
+    status: str
+    """solved | invalid_on_ground_truth | <the system's failure reason> | error"""
+    valid: bool
+    """The plan is valid on the ground-truth problem with the suite's own domain."""
+    time_s: float
+    message: str = ""
+    system_used: str | None = None
+    extraction_s: float = 0.0
+    planning_s: float = 0.0
+    repair_s: float = 0.0
+    llm_calls: int = 0
+    """Every LLM call of the run, both systems' (so too the tokens)."""
+    prompt_tokens: int = 0
+    completion_tokens: int = 0
+    rounds: int = 0
+    slow_llm_calls: int = 0
+    """The slow system's part of ``llm_calls`` (``full`` only; so too its tokens)."""
+    slow_prompt_tokens: int = 0
+    slow_completion_tokens: int = 0
+    fast_status: str | None = None
+    """``full`` only: ``ok`` when the fast attempt validated a plan, else its failure reason."""
+    job_id: str | None = None
+    """``full`` only: the slow job in the bench database (``--out DIR``), to replay it."""
+    plan_length: int | None = None
+    plan_cost: int | None = None
+    """The plan's cost on the ground truth (its length in unit-cost domains)."""
+    gt_cost: int | None = None
+    """The optimal plan length where the suite knows it (DELTA's ``gt_cost``)."""
+    extraction_scores: ExtractionScores | None = None
+    """The facts the system planned with against the ground truth's; None where the system
+    writes no facts (``llm-as-planner``) or the runner failed."""
+
+    @property
+    def wrong_success(self) -> bool:
+        """The system answered a plan as its success and that plan is invalid on the ground
+        truth: the one outcome a planning service must never give."""
+        return self.status == INVALID_ON_GROUND_TRUTH
+
+    def to_json(self) -> dict[str, Any]:
+        data = {f.name: _rounded(getattr(self, f.name)) for f in fields(self)}
+        scores = self.extraction_scores
+        return {**data, "wrong_success": self.wrong_success,
+                "extraction_scores": None if scores is None else scores.to_json()}
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> TaskOutcome:
+        """Read back what ``to_json`` wrote (unknown keys ignored). Raises ``KeyError``/
+        ``TypeError``/``ValueError``."""
+        known = {f.name for f in fields(cls)}
+        values = {k: v for k, v in data.items() if k in known}
+        scores = values.get("extraction_scores")
+        values["extraction_scores"] = None if scores is None else ExtractionScores.from_json(scores)
+        return cls(**values)
+
+
+def _rounded(value: Any) -> Any:
+    return round(value, 4) if isinstance(value, float) else value
+
+
+@dataclass(frozen=True)
+class TaskResult:
+    """Every run of one task; the JSON entry is the first run's record with the runs' means."""
+
+    id: str
+    runs: tuple[TaskOutcome, ...]
+
+    @property
+    def successes(self) -> int:
+        return sum(1 for r in self.runs if r.valid)
+
+    @property
+    def success_rate(self) -> float:
+        return self.successes / len(self.runs) if self.runs else 0.0
+
+    @property
+    def wrong_successes(self) -> int:
+        return sum(1 for r in self.runs if r.wrong_success)
+
+    @property
+    def extraction_scores(self) -> ExtractionScores | None:
+        """The runs' scores summed (micro-averaged over the runs)."""
+        return total(r.extraction_scores for r in self.runs)
+
+    @property
+    def fast_success_rate(self) -> float:
+        """Of ``full``'s runs, those the fast half solved alone: a plan valid on the ground
+        truth, answered before any repair (the same fast attempt, so the comparison is paired)."""
+        fast = sum(1 for r in self.runs if r.valid and r.system_used == "fast")
+        return fast / len(self.runs) if self.runs else 0.0
+
+    @property
+    def status(self) -> str:
+        """The most frequent status over the runs (``solved`` wins a tie)."""
+        counts = Counter(r.status for r in self.runs)
+        return max(counts, key=lambda s: (counts[s], s == SOLVED))
+
+    def mean(self, name: str) -> float:
+        return fmean(float(getattr(r, name)) for r in self.runs) if self.runs else 0.0
+
+    def to_json(self) -> dict[str, Any]:
+        first = self.runs[0].to_json()
+        if len(self.runs) == 1:
+            return {**first, "runs": 1, "successes": self.successes, "wrong_successes":
+                    self.wrong_successes}
+        scores = self.extraction_scores
+        means = ("time_s", "extraction_s", "planning_s", "repair_s", "llm_calls",
+                 "prompt_tokens", "completion_tokens", "rounds", "slow_llm_calls",
+                 "slow_prompt_tokens", "slow_completion_tokens")
+        lengths = [r.plan_length for r in self.runs if r.plan_length is not None and r.valid]
+        return {
+            **first,
+            "status": self.status,
+            "valid": self.successes == len(self.runs),
+            **{name: round(self.mean(name), 4) for name in means},
+            "plan_length": round(fmean(lengths), 2) if lengths else first["plan_length"],
+            "runs": len(self.runs),
+            "successes": self.successes,
+            "success_rate": round(self.success_rate, 4),
+            "wrong_success": self.wrong_successes > 0,
+            "wrong_successes": self.wrong_successes,
+            "extraction_scores": None if scores is None else scores.to_json(),
+        }
+
+
+@dataclass(frozen=True)
+class BenchReport:
+    """One suite run by one system."""
+
+    suite: str
+    system: str
+    domain: str
+    problems: tuple[TaskResult, ...] = ()
+
+    @property
+    def total(self) -> int:
+        return len(self.problems)
+
+    @property
+    def solved(self) -> float:
+        """Tasks solved; with repeats, the mean over the runs (so it may be fractional)."""
+        return sum(p.success_rate for p in self.problems)
+
+    @property
+    def success_rate(self) -> float:
+        return self.solved / self.total if self.total else 0.0
+
+    @property
+    def wrong_successes(self) -> int:
+        """Runs whose answered plan is invalid on the ground truth (every run counts)."""
+        return sum(p.wrong_successes for p in self.problems)
+
+    @property
+    def extraction_scores(self) -> ExtractionScores | None:
+        """Micro-averaged over the tasks (and runs) that have scores."""
+        return total(p.extraction_scores for p in self.problems)
+
+    @property
+    def fast_solved(self) -> float | None:
+        """``full`` only: the tasks its fast half solved alone (None for any other system)."""
+        if self.system != FULL:
+            return None
+        return sum(p.fast_success_rate for p in self.problems)
+
+    def to_json(self) -> dict[str, Any]:
+        data = {
+            "suite": self.suite,
+            "system": self.system,
+            "domain": self.domain,
+            "total": self.total,
+            "solved": _count(self.solved),
+            "success_rate": round(self.success_rate, 4),
+            "wrong_successes": self.wrong_successes,
+        }
+        scores = self.extraction_scores
+        data["extraction_scores"] = None if scores is None else scores.to_json()
+        fast = self.fast_solved
+        if fast is not None:
+            data["fast_solved"] = _count(fast)
+            data["fast_success_rate"] = round(fast / self.total, 4) if self.total else 0.0
+        return {**data, "problems": [p.to_json() for p in self.problems]}
+
+
+def _count(solved: float) -> int | float:
+    return int(solved) if float(solved).is_integer() else round(solved, 2)
