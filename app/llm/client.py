@@ -1,4 +1,6 @@
-"""One async client for OpenAI-compatible chat-completions servers (OpenAI, vLLM, Ollama,
+"""(Whole: the output-mode fallback, retries and the call record share one request's state.)
+
+One async client for OpenAI-compatible chat-completions servers (OpenAI, vLLM, Ollama,
 llama.cpp server, LM Studio).
 
 Structured output degrades gracefully: JSON Schema where the server supports it, else
