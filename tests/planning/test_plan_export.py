@@ -40,7 +40,7 @@ from app.planning.export import (
 )
 from app.planning.model.errors import PlanSyntaxError
 from app.planning.model.pddl import Atom, Literal, ParsedTask, parse_task, rename_problem_domain
-from app.planning.validate.plan_text import parse_plan
+from app.planning.model.plan_text import parse_plan
 from app.planning.validate.validator import validate_plan
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -30,7 +30,7 @@ from app.planning.downward.process import (
 from app.planning.downward.process_guard import work_dir
 from app.planning.downward.warm import run_planner_component
 from app.planning.model.errors import PlanSyntaxError
-from app.planning.validate.plan_text import parse_plan
+from app.planning.model.plan_text import parse_plan
 
 __all__ = [
     "OUTPUT_TAIL_BYTES",

@@ -1,6 +1,6 @@
 """A plan checked against its parsed task step by step, with VAL's semantics (``validator``)."""
 
-from app.planning.validate.plan_text import PlanStep, parse_plan
+from app.planning.model.plan_text import PlanStep, parse_plan
 from app.planning.validate.validator import (
     Execution,
     ValidationResult,

@@ -21,9 +21,9 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from app.planning.model.pddl import ParsedTask, parse_task
+from app.planning.model.plan_text import PlanForm, PlanStep, ReadPlan, parse_plan, read_plan
 from app.planning.validate.actions import Action, CompiledTask, compile_task
 from app.planning.validate.conditions import Env, Fact, State, dedupe, ground
-from app.planning.validate.plan_text import PlanForm, PlanStep, ReadPlan, parse_plan, read_plan
 
 __all__ = [
     "Execution",
