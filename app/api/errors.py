@@ -70,6 +70,10 @@ class Conflict(APIError):
     status, code, title = 409, "conflict", "Conflict"
 
 
+class NotAcceptable(APIError):
+    status, code, title = 406, "not_acceptable", "Not acceptable"
+
+
 class PayloadTooLarge(APIError):
     status, code, title = 413, "payload_too_large", "Payload too large"
 

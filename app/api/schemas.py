@@ -9,6 +9,7 @@ from pydantic import BaseModel, ConfigDict, Field, HttpUrl, field_validator
 from app.api.text_checks import MAX_OBSERVATION_DEPTH, Strict, json_depth, no_nul
 from app.config import environment_webhook_policy
 from app.db.enums import AttemptOutcome, JobStatus, System
+from app.planning.export import PLAN_JSON_SCHEMA
 from app.webhooks.address import url_refusal
 
 MAX_PDDL = 1_000_000
@@ -59,6 +60,8 @@ class SolveRequest(Strict):
     problem_pddl: str = Field(min_length=1, max_length=MAX_PDDL)
     config: str | None = Field(default=None, max_length=64)
     time_limit: float | None = Field(default=None, gt=0, le=600)
+    structured: bool = Field(default=False, description="add the plan step by step "
+                             "(``structured_plan``, as ``GET /v1/jobs/{id}/plan`` serves it)")
 
     # The domain id is looked up in the database.
     _storable = field_validator("domain")(no_nul)
@@ -82,6 +85,8 @@ class JobLinks(BaseModel):
     self: str
     attempts: str
     events: str
+    plan: str | None = Field(description="the plan as JSON, PDDL or a behaviour tree; null "
+                             "until the job succeeded")
 
 
 class JobOut(BaseModel):
@@ -233,6 +238,9 @@ class SolveResponse(BaseModel):
     planner_time_s: float
     message: str
     diagnostics: list[DiagnosticOut]
+    structured_plan: dict[str, Any] | None = Field(
+        default=None, description="only when the request asked (``structured``): the plan step "
+        "by step (the StructuredPlan schema of ``GET /v1/jobs/{id}/plan``), null unless solved")
 
 
 class ValidateRequest(Strict):
@@ -290,3 +298,19 @@ class DomainCreate(Strict):
 
     # Both texts are stored with the domain.
     _storable = field_validator("pddl", "yaml")(no_nul)
+
+
+def _inlined(schema: Any, defs: dict[str, Any]) -> Any:
+    if isinstance(schema, dict):
+        ref = schema.get("$ref")
+        if isinstance(ref, str) and ref.startswith("#/$defs/"):
+            return _inlined(defs[ref.removeprefix("#/$defs/")], defs)
+        return {k: _inlined(v, defs) for k, v in schema.items() if k not in ("$defs", "$schema")}
+    if isinstance(schema, list):
+        return [_inlined(v, defs) for v in schema]
+    return schema
+
+
+STRUCTURED_PLAN_SCHEMA: dict[str, Any] = _inlined(PLAN_JSON_SCHEMA, PLAN_JSON_SCHEMA["$defs"])
+"""``PLAN_JSON_SCHEMA`` with its ``$defs`` written in place: its ``#/$defs/`` references would
+point into the OpenAPI document, not the schema, once inside it."""

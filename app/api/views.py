@@ -54,7 +54,9 @@ def _job_fields(job: Job, attempts: int | None) -> dict[str, Any]:
         "started_at": _ts(job.started_at),
         "finished_at": _ts(job.finished_at),
         "links": JobLinks(self=f"/v1/jobs/{job.id}", attempts=f"/v1/jobs/{job.id}/attempts",
-                          events=f"/v1/jobs/{job.id}/events"),
+                          events=f"/v1/jobs/{job.id}/events",
+                          plan=f"/v1/jobs/{job.id}/plan" if job.status == JobStatus.SUCCEEDED
+                          else None),
     }
 
 

@@ -1,24 +1,27 @@
-"""``/v1/jobs``: a job's state (with ETag), its attempts, its events (SSE, see event_streams),
-cancel, listing."""
+"""``/v1/jobs``: a job's state (with ETag), its attempts, its plan (JSON, PDDL or a behaviour
+tree), its events (SSE, see event_streams), cancel, listing."""
 
 from __future__ import annotations
 
-from typing import Annotated
+import asyncio
+from typing import Annotated, Any
 
 from fastapi import APIRouter, Header, Query, Request, Response
-from fastapi.responses import StreamingResponse
+from fastapi.responses import JSONResponse, StreamingResponse
 
 from app.api.auth import Caller
 from app.api.deps import CallerDep, ResourcesDep, SessionDep
-from app.api.errors import PROBLEMS, APIError, NotFound, TooManyStreams
+from app.api.errors import PROBLEMS, APIError, Conflict, NotAcceptable, NotFound, TooManyStreams
 from app.api.event_streams import CAP_RETRY_AFTER_S, EventStreamResponse, StreamRefusal
-from app.api.schemas import AttemptList, JobOut, JobPage
+from app.api.schemas import STRUCTURED_PLAN_SCHEMA, AttemptList, JobOut, JobPage
 from app.api.state import api_state
 from app.api.views import attempt_out, etag, job_headers, job_out
 from app.db import repo
 from app.db.cursor import InvalidCursorError
 from app.db.enums import JobStatus
 from app.db.models import Job
+from app.pipeline.job_plan import JobPlanUnavailableError, job_structured_plan
+from app.planning.export import NotAcceptableError, PlanFormat, export, media_types, negotiate
 
 router = APIRouter(prefix="/v1/jobs", tags=["jobs"], responses=PROBLEMS)
 
@@ -71,6 +74,47 @@ async def get_attempts(job_id: str, session: SessionDep, caller: CallerDep) -> A
     job = await _job_or_404(session, job_id, caller.tenant)
     attempts = await repo.list_attempts(session, job.id)
     return AttemptList(job_id=job.id, items=[attempt_out(a) for a in attempts])
+
+
+def _plan_content() -> dict[str, Any]:
+    """The plan's media types for the OpenAPI document: the structured plan's schema for JSON."""
+    content: dict[str, Any] = {"application/json": {"schema": STRUCTURED_PLAN_SCHEMA}}
+    for fmt in (PlanFormat.PDDL, PlanFormat.BT):
+        for media in media_types(fmt):
+            content[media] = {"schema": {"type": "string"}}
+    return content
+
+
+@router.get("/{job_id}/plan", response_class=Response,
+            responses={200: {"content": _plan_content(),
+                             "description": "the plan: ``json`` (the structured plan), ``pddl`` "
+                             "(an IPC plan file) or ``bt`` (BehaviorTree.CPP v4 XML)"},
+                       409: {"description": "the job has not succeeded (its ``status`` is in "
+                             "problem's ``job_status``), or its plan no longer runs on its domain"}})
+async def get_plan(
+    job_id: str, session: SessionDep, caller: CallerDep, resources: ResourcesDep,
+    named: Annotated[PlanFormat | None, Query(
+        alias="format", description="json, pddl or bt; wins over Accept (application/json, text/plain or "
+        "application/x-pddl-plan, application/xml)")] = None,
+    checks: Annotated[bool, Query(description="bt: check each step's preconditions "
+                                  "(Condition nodes) before its action")] = False,
+    accept: Annotated[str | None, Header(include_in_schema=False)] = None,
+) -> Response:
+    try:
+        fmt, content_type = negotiate(None if named is None else named.value, accept)
+    except NotAcceptableError as exc:
+        raise NotAcceptable(str(exc)) from exc
+    job = await _job_or_404(session, job_id, caller.tenant)
+    try:
+        plan = await job_structured_plan(session, resources.library, job)
+    except JobPlanUnavailableError as exc:
+        raise Conflict(str(exc), extra={"job_status": str(exc.status)}) from exc
+    await session.close()
+    body = await asyncio.to_thread(export, plan, fmt, checks=checks)
+    headers = {"Vary": "Accept"}
+    if isinstance(body, str):
+        return Response(body, media_type=content_type, headers=headers)
+    return JSONResponse(body, media_type=content_type, headers=headers)
 
 
 @router.delete("/{job_id}", response_model=JobOut,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import threading
 import time
+from typing import Any
 
 from fastapi import APIRouter, Request
 
@@ -38,6 +39,8 @@ from app.planning import (
 from app.planning.diagnose import outcome_diagnostics
 from app.planning.domains import DEFAULT_CONFIG
 from app.planning.downward.solve import available_configs
+from app.planning.export import structured_plan, to_json
+from app.planning.model.pddl import parse_task
 
 router = APIRouter(prefix="/v1", tags=["planner"], responses=PROBLEMS)
 
@@ -75,7 +78,7 @@ def _parse_and_solve(spec: DomainSpec | None, domain_pddl: str | None, problem_p
                            cancel=cancel)
 
 
-@router.post("/solve", response_model=SolveResponse)
+@router.post("/solve", response_model=SolveResponse, response_model_exclude_unset=True)
 async def solve_problem(body: SolveRequest, request: Request, resources: ResourcesDep,
                         caller: CallerDep) -> SolveResponse:
     spec = await _domain(resources, caller, body.domain, body.domain_pddl)
@@ -100,7 +103,7 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
             raise PlannerBusy.after(limit) from exc
     resources.metrics.observe("duplex_planner_seconds", "Planner wall time",
                               result.planner_time_s, endpoint="solve")
-    return SolveResponse(
+    answer = SolveResponse(
         status=str(result.outcome), plan=list(result.plan),
         plan_words=say_plan(spec.glossary, result.plan) if spec else None,
         cost=result.cost, config=result.config, planner_time_s=round(result.planner_time_s, 4),
@@ -108,6 +111,18 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
             await asyncio.to_thread(outcome_diagnostics, prepared.domain_text,
                                     prepared.problem_text, result.outcome)))],
     )
+    if body.structured:
+        # Set only when asked: the answer is served without unset fields, as before.
+        answer.structured_plan = (
+            await asyncio.to_thread(_structured, spec, prepared, result.plan)
+            if result.outcome is Outcome.SOLVED else None)
+    return answer
+
+
+def _structured(spec: DomainSpec | None, prepared: PreparedProblem, plan: tuple[str, ...]
+                ) -> dict[str, Any]:
+    task = parse_task(prepared.domain_text, prepared.problem_text)
+    return to_json(structured_plan(task, plan, spec.glossary if spec else None))
 
 
 def _parse_and_validate(spec: DomainSpec | None, domain_pddl: str | None, problem_pddl: str,

@@ -2,10 +2,21 @@
 
 ``structured_plan`` steps a plan with the validator and keeps everything it saw; ``to_json``,
 ``to_pddl_plan`` and ``to_behavior_tree`` write it as JSON (``PLAN_JSON_SCHEMA``), an IPC plan
-file, and BehaviorTree.CPP v4 XML.
+file, and BehaviorTree.CPP v4 XML; ``formats`` chooses among them by name or media type.
 """
 
 from app.planning.export.behavior_tree import BehaviorTreeExportError, port_names, to_behavior_tree
+from app.planning.export.formats import (
+    DEFAULT_FORMAT,
+    NotAcceptableError,
+    PlanFormat,
+    UnknownPlanFormatError,
+    content_type,
+    export,
+    media_types,
+    negotiate,
+    parse_format,
+)
 from app.planning.export.json_plan import PLAN_JSON_SCHEMA, to_json
 from app.planning.export.pddl_plan import to_pddl_plan
 from app.planning.export.preconditions import CompoundCondition, Condition, split_precondition
@@ -18,14 +29,23 @@ from app.planning.export.structured import (
 )
 
 __all__ = [
+    "DEFAULT_FORMAT",
     "PLAN_JSON_SCHEMA",
     "Argument",
     "BehaviorTreeExportError",
     "CompoundCondition",
     "Condition",
     "InvalidPlanError",
+    "NotAcceptableError",
+    "PlanFormat",
     "StructuredPlan",
     "StructuredStep",
+    "UnknownPlanFormatError",
+    "content_type",
+    "export",
+    "media_types",
+    "negotiate",
+    "parse_format",
     "port_names",
     "split_precondition",
     "structured_plan",
