@@ -25,11 +25,13 @@ from app.planning import (
 )
 from app.planning.diagnose import outcome_diagnostics
 from app.planning.downward.solve import available_configs
+from app.planning.export.formats import PlanFormat
 
 if TYPE_CHECKING:
     from sqlalchemy.ext.asyncio import AsyncSession
 
 EXIT_OK, EXIT_NOT_FOUND, EXIT_USAGE = 0, 1, 2
+PLAN_FORMATS = [f.value for f in PlanFormat]
 
 
 class CLIError(Exception):
@@ -128,6 +130,8 @@ def cmd_plan(args: argparse.Namespace, settings: Settings) -> int:
             return await run_fast(resources.fast, spec, args.task, observation, budget=budget)
 
     attempt = asyncio.run(main())
+    if args.format is not None:
+        return _print_plan_export(args, spec, attempt)
     data = {
         "domain": spec.id,
         "status": "succeeded" if attempt.succeeded else "failed",
@@ -146,6 +150,24 @@ def cmd_plan(args: argparse.Namespace, settings: Settings) -> int:
                           *problems])
     _emit(args.json, data, text)
     return EXIT_OK if attempt.succeeded else EXIT_NOT_FOUND
+
+
+def _print_plan_export(args: argparse.Namespace, spec: DomainSpec, attempt: Any) -> int:
+    """``duplex plan --format``: the plan alone, as ``GET /v1/jobs/{id}/plan`` serves it."""
+    from app.planning.export import export, parse_format, structured_plan
+    from app.planning.model.pddl import parse_task
+
+    if not attempt.succeeded or attempt.problem_pddl is None:
+        print(f"duplex: error: no plan to print ({attempt.failure_reason}): "
+              f"{attempt.failure_message}", file=sys.stderr)
+        return EXIT_NOT_FOUND
+    fmt = parse_format(args.format)
+    plan = structured_plan(parse_task(spec.pddl_text, attempt.problem_pddl), attempt.plan,
+                           spec.glossary)
+    body = export(plan, fmt, checks=args.checks)
+    # The text formats end with their own newline.
+    sys.stdout.write(body if isinstance(body, str) else json.dumps(body, indent=2) + "\n")
+    return EXIT_OK
 
 
 def cmd_bench(args: argparse.Namespace, settings: Settings) -> int:
@@ -354,7 +376,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("task", help="the task in plain language")
     p.add_argument("--observation", help="file: text, extraction-format facts, or a scene graph")
     p.add_argument("--time-limit", type=float, default=10.0, help="planner seconds (default 10)")
-    p.add_argument("--json", action="store_true", help="print the structured result")
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--json", action="store_true", help="print the structured result")
+    out.add_argument("--format", choices=PLAN_FORMATS,
+                     help="print only the plan: json (step by step), pddl (a plan file) or bt "
+                     "(a BehaviorTree.CPP v4 tree)")
+    p.add_argument("--checks", action="store_true",
+                   help="with --format bt: check each step's preconditions before its action")
     p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser("solve", help="run the planner only")

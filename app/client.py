@@ -9,6 +9,10 @@
 slow system, the client polls the job (with ``If-None-Match``, so unchanged polls cost a 304)
 until it is final or ``wait`` seconds have passed.
 
+``plan_export(job_id, format="json"|"pddl"|"bt", checks=False)`` returns a succeeded job's plan:
+the structured plan (a dict) for ``json``, the text of an IPC plan file for ``pddl``, and
+BehaviorTree.CPP v4 XML for ``bt`` (``checks=True``: with its precondition checks).
+
 A webhook receiver checks a delivery with ``verify_webhook(secret, body, headers)``.
 """
 
@@ -39,13 +43,18 @@ class DuplexError(Exception):
         super().__init__(f"{status} {self.code}: {problem.get('detail', '')}")
 
 
-def _check(response: httpx.Response) -> Any:
+def _check_raw(response: httpx.Response) -> httpx.Response:
     if response.status_code >= 400:
         try:
             body = response.json()
         except ValueError:
             body = {"detail": response.text[:500]}
         raise DuplexError(response.status_code, body if isinstance(body, dict) else {})
+    return response
+
+
+def _check(response: httpx.Response) -> Any:
+    _check_raw(response)
     if response.status_code == 204:
         return None
     return response.json()
@@ -76,6 +85,22 @@ def _problem_body(domain: str | None, domain_pddl: str | None, problem_pddl: str
     else:
         body["domain"] = domain
     return body
+
+
+def _plan_params(format: str, checks: bool) -> dict[str, str]:
+    # Imported here: the planning core is a heavy import a client that never exports skips.
+    from app.planning.export.formats import PlanFormat, parse_format
+
+    fmt = parse_format(format)
+    return {"format": fmt.value, **({"checks": "true"} if checks and fmt is PlanFormat.BT else {})}
+
+
+def _exported(response: httpx.Response) -> dict[str, Any] | str:
+    body = _check_raw(response)
+    if body.headers.get("content-type", "").startswith("application/json"):
+        data: dict[str, Any] = body.json()
+        return data
+    return body.text
 
 
 def _solve_body(domain: str | None, domain_pddl: str | None, problem_pddl: str,
@@ -147,6 +172,15 @@ class DuplexClient:
     def cancel(self, job_id: str) -> dict[str, Any]:
         result: dict[str, Any] = _check(self._http.delete(f"/v1/jobs/{job_id}"))
         return result
+
+    def plan_export(self, job_id: str, *, format: str = "json", checks: bool = False
+                    ) -> dict[str, Any] | str:
+        """The succeeded job's plan in ``format``: a dict for ``json``, text for ``pddl`` and
+        ``bt``. ``DuplexError`` 409 (``conflict``) while the job has no plan;
+        ``app.planning.export.UnknownPlanFormatError`` for an unknown format, before any
+        request. A method of its own, not a ``plan(format=)``: ``plan`` submits a task."""
+        return _exported(self._http.get(f"/v1/jobs/{job_id}/plan",
+                                        params=_plan_params(format, checks)))
 
     def solve(self, problem_pddl: str, *, domain: str | None = None,
               domain_pddl: str | None = None, config: str | None = None,
@@ -229,6 +263,11 @@ class AsyncDuplexClient:
     async def cancel(self, job_id: str) -> dict[str, Any]:
         result: dict[str, Any] = _check(await self._http.delete(f"/v1/jobs/{job_id}"))
         return result
+
+    async def plan_export(self, job_id: str, *, format: str = "json", checks: bool = False
+                          ) -> dict[str, Any] | str:
+        return _exported(await self._http.get(f"/v1/jobs/{job_id}/plan",
+                                              params=_plan_params(format, checks)))
 
     async def solve(self, problem_pddl: str, *, domain: str | None = None,
                     domain_pddl: str | None = None, config: str | None = None,
