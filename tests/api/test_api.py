@@ -159,7 +159,7 @@ def test_docs_and_openapi(client: httpx.Client) -> None:
     spec = client.get("/openapi.json").json()
     paths = spec["paths"]
     for path in ("/v1/plans", "/v1/jobs", "/v1/jobs/{job_id}", "/v1/jobs/{job_id}/attempts",
-                 "/v1/jobs/{job_id}/events", "/v1/solve", "/v1/validate", "/v1/domains",
+                 "/v1/jobs/{job_id}/events", "/v1/jobs/{job_id}/plan", "/v1/solve", "/v1/validate", "/v1/domains",
                  "/v1/domains/{domain_id}", "/healthz", "/readyz", "/metrics"):
         assert path in paths
 
@@ -198,13 +198,15 @@ def test_bodies_keep_their_keys_and_match_their_schemas(client: httpx.Client) ->
     assert tuple(job) == (*JOB_KEYS, "extractor", "fast"), list(job)
     assert list(job["fast"]) == ["succeeded", "failure_reason", "failure_message", "timings",
                                  "diagnostics"]
-    assert list(job["links"]) == ["self", "attempts", "events"]
+    assert list(job["links"]) == ["self", "attempts", "events", "plan"]
+    assert job["links"]["plan"] == f"/v1/jobs/{job['id']}/plan"  # null until it succeeded
     # Nulls are values, not missing keys.
     assert job["failure_reason"] is None and job["fast"]["failure_reason"] is None
     replay = _plan(client, job["task"], headers={"Idempotency-Key": key}).json()
     assert tuple(replay) == (*JOB_KEYS, "idempotent_replay")
     failed = _plan(client, _tagged(UNREAD_GOAL_TASK)).json()
     assert tuple(failed) == (*JOB_KEYS, "extractor", "fast") and failed["plan"] is None
+    assert failed["links"]["plan"] is None
     assert failed["fast"]["diagnostics"], failed
     for job_id in (job["id"], failed["id"]):
         stored = client.get(f"/v1/jobs/{job_id}").json()
