@@ -159,8 +159,9 @@ def test_docs_and_openapi(client: httpx.Client) -> None:
     spec = client.get("/openapi.json").json()
     paths = spec["paths"]
     for path in ("/v1/plans", "/v1/jobs", "/v1/jobs/{job_id}", "/v1/jobs/{job_id}/attempts",
-                 "/v1/jobs/{job_id}/events", "/v1/jobs/{job_id}/plan", "/v1/solve", "/v1/validate", "/v1/domains",
-                 "/v1/domains/{domain_id}", "/healthz", "/readyz", "/metrics"):
+                 "/v1/jobs/{job_id}/events", "/v1/jobs/{job_id}/plan", "/v1/solve",
+                 "/v1/validate", "/v1/domains", "/v1/domains/{domain_id}", "/healthz", "/readyz",
+                 "/metrics"):
         assert path in paths
 
     def named(path: str, method: str, status: str = "200") -> str:

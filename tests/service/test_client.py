@@ -30,6 +30,7 @@ from support.slow import (
 )
 
 from app.client import AsyncDuplexClient, DuplexClient, DuplexError
+from app.planning.export import UnknownPlanFormatError
 
 SLOW_DELAY_S = 1.6
 """How long the slow model thinks: a few of the client's 0.5 s polls fall inside it."""
@@ -191,6 +192,27 @@ async def test_plan_with_wait_follows_the_slow_system(duplex: Duplex, service: S
     assert history[0]["failure_reason"] == "unsolvable"
     assert history[1]["llm_calls"][0]["model"] == "large"
     assert "(arm-empty)" in history[1]["revision"]["pddl"]
+
+
+async def test_plan_export_in_each_format(duplex: Duplex) -> None:
+    # A plan the slow system found: exported from the problem of the attempt that found it.
+    job = await duplex.call("plan", "blocksworld", task_text(_marker()))
+    assert job["status"] in ("queued", "running"), job
+    with pytest.raises(DuplexError) as early:
+        await duplex.call("plan_export", job["id"], format="pddl")
+    assert (early.value.status, early.value.code) == (409, "conflict"), early.value.problem
+    job = await duplex.call("wait", job["id"], timeout=30)
+    assert (job["status"], job["system"]) == ("succeeded", "slow"), job
+    structured = await duplex.call("plan_export", job["id"])
+    assert [s["pddl"] for s in structured["steps"]] == job["plan"]
+    assert [s["text"] for s in structured["steps"]] == job["plan_words"]
+    pddl = await duplex.call("plan_export", job["id"], format="pddl")
+    assert pddl.splitlines() == [*job["plan"], f"; cost = {len(job['plan'])} (unit cost)"]
+    tree = await duplex.call("plan_export", job["id"], format="BT", checks=True)
+    assert tree.startswith("<?xml") and '<Condition ID="Holds_arm-empty"' in tree
+    assert tree.count("<Action ID=") >= len(job["plan"])
+    with pytest.raises(UnknownPlanFormatError):
+        await duplex.call("plan_export", job["id"], format="yaml")
 
 
 async def test_plan_without_wait_returns_the_queued_job(duplex: Duplex) -> None:
