@@ -16,8 +16,7 @@ import httpx
 import jsonschema_rs
 import pytest
 from conftest import ROOT, Server
-from test_api_security import LAMPS_PDDL, LAMPS_TASK, LAMPS_YAML
-from test_api_support import (
+from support.api import (
     P02_PROBLEM,
     P02_TASK,
     UNREAD_GOAL_TASK,
@@ -28,6 +27,7 @@ from test_api_support import (
     new_database,
     wait_up,
 )
+from test_api_security import LAMPS_PDDL, LAMPS_TASK, LAMPS_YAML
 
 
 @dataclass
