@@ -20,11 +20,10 @@ from app.planning import (
     UnknownDomainError,
     load_library,
     prepare,
-    solve,
     validate_texts,
 )
 from app.planning.diagnose import outcome_diagnostics
-from app.planning.downward.solve import available_configs
+from app.planning.downward.portfolio import planner_choices, solve_with
 from app.planning.export.formats import PlanFormat
 
 if TYPE_CHECKING:
@@ -69,9 +68,9 @@ def cmd_solve(args: argparse.Namespace, settings: Settings) -> int:
     problem = _read(args.problem, "problem")
     prepared = prepare(spec=spec, domain_text=domain_text, problem_text=problem)
     config = args.config or prepared.default_config
-    if config not in available_configs():
-        raise CLIError(f"unknown config '{config}'; known: {', '.join(available_configs())}")
-    result = solve(prepared.domain_text, prepared.problem_text, config=config,
+    if config not in planner_choices():
+        raise CLIError(f"unknown config '{config}'; known: {', '.join(planner_choices())}")
+    result = solve_with(prepared.domain_text, prepared.problem_text, config=config,
                    limits=SolverLimits(time_limit_s=args.time_limit,
                                        memory_limit_mb=settings.planner_memory_limit_mb))
     data = {

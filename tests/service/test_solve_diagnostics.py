@@ -83,3 +83,17 @@ def test_other_outcomes_get_nothing_and_a_bad_text_a_warning() -> None:
         assert outcome_diagnostics("(define (domain broken", STUCK, outcome) == ()
     (failed,) = outcome_diagnostics("(define (domain broken", STUCK, Outcome.UNSOLVABLE)
     assert failed.code == "diagnosis_failed"
+
+
+def test_a_portfolio_is_a_config_at_both_edges(
+        server: Server, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # The components run in order; lama-first solves this at once, so it wins.
+    cli = _cli_solve(tmp_path, capsys, SOLVABLE, "--config", "portfolio")
+    assert cli["status"] == "solved" and cli["config"] == "portfolio/lama-first"
+    with server.client() as client:
+        body = client.post("/v1/solve", json={"domain": "blocksworld", "problem_pddl": SOLVABLE,
+                                              "config": "portfolio"}).json()
+        assert body["status"] == "solved" and body["config"] == "portfolio/lama-first"
+        refused = client.post("/v1/solve", json={"domain": "blocksworld",
+                                                 "problem_pddl": SOLVABLE, "config": "fastest"})
+        assert refused.status_code == 400 and "portfolio" in refused.json()["detail"]

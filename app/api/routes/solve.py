@@ -33,12 +33,11 @@ from app.planning import (
     say_failure,
     say_plan,
     say_unmet_goals,
-    solve,
     validate_texts,
 )
 from app.planning.diagnose import outcome_diagnostics
 from app.planning.domains import DEFAULT_CONFIG
-from app.planning.downward.solve import available_configs
+from app.planning.downward.portfolio import planner_choices, solve_with
 from app.planning.export import structured_plan, to_json
 from app.planning.model.pddl import parse_task
 
@@ -73,7 +72,7 @@ def _parse_and_solve(spec: DomainSpec | None, domain_pddl: str | None, problem_p
             message="the time limit ran out before the planner started (waiting for a "
                     "planner slot and parsing the PDDL count against it)",
             stdout="", stderr="")
-    return prepared, solve(prepared.domain_text, prepared.problem_text, config=config,
+    return prepared, solve_with(prepared.domain_text, prepared.problem_text, config=config,
                            limits=SolverLimits(time_limit_s=left, memory_limit_mb=memory_limit_mb),
                            cancel=cancel)
 
@@ -83,8 +82,8 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
                         caller: CallerDep) -> SolveResponse:
     spec = await _domain(resources, caller, body.domain, body.domain_pddl)
     config = body.config or (spec.planner_config if spec is not None else DEFAULT_CONFIG)
-    if config not in available_configs():
-        raise APIError(f"unknown config '{config}'; known: {', '.join(available_configs())}")
+    if config not in planner_choices():
+        raise APIError(f"unknown config '{config}'; known: {', '.join(planner_choices())}")
     settings = resources.settings
     limit = settings.fast_planner_limit_s(body.time_limit)
     # The request's time limit covers the wait for a planner slot, the parse and the planner.

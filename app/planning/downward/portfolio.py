@@ -12,10 +12,10 @@ import threading
 import time
 from dataclasses import replace
 
-from app.planning.downward.configs import PORTFOLIOS, Portfolio, get_portfolio
+from app.planning.downward.configs import CONFIGS, PORTFOLIOS, Portfolio, get_portfolio
 from app.planning.downward.solve import Outcome, SolveResult, SolverLimits, solve
 
-__all__ = ["is_portfolio", "solve_portfolio", "solve_with"]
+__all__ = ["is_portfolio", "planner_choices", "solve_portfolio", "solve_with"]
 
 _FINAL = frozenset({Outcome.SOLVED, Outcome.UNSOLVABLE, Outcome.INVALID_INPUT, Outcome.CANCELLED})
 _DEFAULT_LIMITS = SolverLimits()  # frozen, so one shared default is safe
@@ -25,6 +25,11 @@ _MIN_SHARE_S = 1.0
 
 def is_portfolio(name: str) -> bool:
     return name in PORTFOLIOS
+
+
+def planner_choices() -> tuple[str, ...]:
+    """The names ``solve_with`` accepts: every single config, then every portfolio."""
+    return (*CONFIGS, *PORTFOLIOS)
 
 
 def solve_portfolio(
