@@ -71,6 +71,10 @@ class SolveRequest(Strict):
 # a missing key (no ``exclude_none`` anywhere).
 
 
+class Suggestion(BaseModel):
+    add: str = Field(description="a fact, in PDDL: (clean shot2)")
+
+
 class DiagnosticOut(BaseModel):
     """A finding of the checks (Level 1 to 3) about an extraction, a problem or a plan."""
 
@@ -79,6 +83,10 @@ class DiagnosticOut(BaseModel):
     severity: str
     message: str
     subject: Any = Field(description="what it is about: names, or a fact")
+    suggest: list[Suggestion] | None = Field(
+        default=None, exclude_if=lambda value: value is None,
+        description="initial facts whose addition would make the goal reachable (Level 3 root "
+                    "causes); absent when there are none")
 
 
 class JobLinks(BaseModel):
