@@ -17,6 +17,7 @@ from app.api.schemas import (
     LlmCallOut,
     PlanOut,
     RevisionOut,
+    Suggestion,
 )
 from app.db.enums import JobStatus
 from app.db.models import Attempt, Job
@@ -114,7 +115,8 @@ def attempt_out(attempt: Attempt) -> AttemptOut:
         ],
         diagnostics=[
             DiagnosticOut(level=d.level, code=d.code, severity=d.severity, message=d.message,
-                          subject=d.subject)
+                          subject=d.subject,
+                          suggest=[Suggestion(add=fact) for fact in d.suggest] if d.suggest else None)
             for d in attempt.diagnostics
         ],
     )

@@ -265,6 +265,8 @@ class DiagnosticRow(Base):
     severity: Mapped[str] = mapped_column(String(16))
     message: Mapped[str] = mapped_column(Text)
     subject: Mapped[Any | None] = mapped_column(JSONValue)
+    suggest: Mapped[list[str] | None] = mapped_column(JSONValue)
+    """Facts whose addition would remove the cause (Level-3 root causes); None: no suggestion."""
     created_at: Mapped[datetime] = _created_at()
 
 

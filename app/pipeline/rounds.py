@@ -84,7 +84,8 @@ async def load_history(session: AsyncSession, job: Job, spec: DomainSpec, *, max
     failed = FailedAttempt(None)
     if last is not None and basis is not None:
         diagnostics = tuple(Diagnostic(d.level, d.code, d.message, Severity(d.severity),
-                                       tuple(d.subject or ())) for d in basis.diagnostics)
+                                       tuple(d.subject or ()), tuple(d.suggest or ()))
+                            for d in basis.diagnostics)
         extraction = _extraction(basis.checked_extraction)
         last_attempt = LastAttempt(
             stored_extraction=basis.checked_extraction, extraction=extraction,

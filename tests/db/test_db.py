@@ -581,6 +581,7 @@ async def test_attempts_come_with_calls_diagnostics_and_revision(factory: Factor
                 code="goal_unreachable",
                 message="(on b1 b2) unreachable",
                 subject=("(on b1 b2)",),
+                suggest=("(clear b2)", "(holding b1)"),
             ),
             Diagnostic(level=1, code="name_case", message="B1 -> b1", severity=Severity.INFO),
         ]
@@ -606,6 +607,9 @@ async def test_attempts_come_with_calls_diagnostics_and_revision(factory: Factor
     assert stored.llm_calls[0].parsed == {"objects": []}
     assert [d.code for d in stored.diagnostics] == ["goal_unreachable", "name_case"]
     assert stored.diagnostics[0].subject == ["(on b1 b2)"]
+    # Root-cause suggestions are kept as facts; a diagnostic without any stores none.
+    assert stored.diagnostics[0].suggest == ["(clear b2)", "(holding b1)"]
+    assert stored.diagnostics[1].suggest is None
     assert stored.planner_output == {"exit_code": 11, "stdout": "..."}
     assert repeat is not None and repeat.id == first.id
     assert [(r.id, r.seq, r.parent_id) for r in revisions] == [

@@ -97,3 +97,19 @@ def test_a_portfolio_is_a_config_at_both_edges(
         refused = client.post("/v1/solve", json={"domain": "blocksworld",
                                                  "problem_pddl": SOLVABLE, "config": "fastest"})
         assert refused.status_code == 400 and "portfolio" in refused.json()["detail"]
+
+
+def test_a_stored_attempt_keeps_its_root_cause_suggestions(server: Server) -> None:
+    # b1 is nowhere (not on the table, on a block, nor held): unsolvable, with a root cause.
+    task = ("You have 2 blocks, b1 and b2. b2 is on the table. b1 is clear. b2 is clear. "
+            "The arm is empty. Your goal is to have b1 on b2.")
+    with server.client() as client:
+        job = client.post("/v1/plans", json={"domain": "blocksworld", "task": task}).json()
+        assert job["status"] == "failed" and job["failure_reason"] == "unsolvable", job
+        (attempt,) = client.get(f"/v1/jobs/{job['id']}/attempts").json()["items"]
+        root = next(d for d in attempt["diagnostics"] if d["code"] == "missing_initial_facts")
+        assert root["suggest"] and {s["add"] for s in root["suggest"]} & {
+            "(on-table b1)", "(holding b1)"}
+        # A diagnostic without suggestions has no key (it is never an empty list).
+        assert all(d.get("suggest", True) for d in attempt["diagnostics"])
+        assert any("suggest" not in d for d in attempt["diagnostics"])

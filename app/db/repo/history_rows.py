@@ -158,6 +158,7 @@ def diagnostic_values(
             "severity": str(diagnostic.severity),
             "message": diagnostic.message,
             "subject": list(diagnostic.subject),
+            "suggest": list(diagnostic.suggest) or None,
             "created_at": now,
         }
         for index, diagnostic in enumerate(diagnostics)
