@@ -9,50 +9,28 @@ import sys
 import uuid
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
-from dataclasses import dataclass
 from typing import Any
 
 import httpx
 import jsonschema_rs
 import pytest
-from conftest import ROOT, Server
+from conftest import ROOT
 from support.api import (
     P02_PROBLEM,
     P02_TASK,
     UNREAD_GOAL_TASK,
+    Keyed,
     assert_problem,
     backend_params,
-    create_keys,
-    launch,
-    new_database,
-    wait_up,
+    serve_keyed,
 )
 from test_api_security import LAMPS_PDDL, LAMPS_TASK, LAMPS_YAML
-
-
-@dataclass
-class Keyed:
-    server: Server
-    alpha: str
-    beta: str
-    admin: str
-    """An admin key of tenant alpha (registers a domain)."""
-
-    def client(self, key: str) -> httpx.Client:
-        return self.server.client(headers={"Authorization": f"Bearer {key}"})
 
 
 @pytest.fixture(scope="module", params=backend_params())
 def keyed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
           ) -> Iterator[Keyed]:
-    folder = tmp_path_factory.mktemp(f"plan-export-{request.param}")
-    url = new_database(str(request.param), folder)
-    server = launch(folder, url, {"DUPLEX_AUTH": "keys"})
-    try:
-        alpha, beta, admin = create_keys(url, ("alpha", False), ("beta", False), ("alpha", True))
-        yield Keyed(wait_up(server), alpha, beta, admin)
-    finally:
-        server.stop()
+    yield from serve_keyed(request, tmp_path_factory, "plan-export")
 
 
 @pytest.fixture(scope="module")

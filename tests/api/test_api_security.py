@@ -18,12 +18,13 @@ import pytest
 from conftest import Server
 from support.api import (
     P02_TASK,
+    Keyed,
     assert_problem,
     backend_params,
     create_keys,
     launch,
-    new_database,
     new_databases,
+    serve_keyed,
     sse_events,
     wait_up,
 )
@@ -70,33 +71,10 @@ LAMPS_TASK = ("You have 2 lamps. l1 is dark. l2 is dark. Your goal is to light t
               "l1 should be lit. l2 should be lit.")
 
 
-@dataclass
-class Keyed:
-    server: Server
-    alpha: str
-    beta: str
-    admin: str
-    """An admin key of tenant alpha."""
-    beta_admin: str
-
-    def client(self, key: str | None) -> httpx.Client:
-        headers = {"Authorization": f"Bearer {key}"} if key else {}
-        return self.server.client(headers=headers)
-
-
 @pytest.fixture(scope="module", params=backend_params())
 def keyed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
           ) -> Iterator[Keyed]:
-    folder = tmp_path_factory.mktemp(f"keyed-{request.param}")
-    url = new_database(str(request.param), folder)
-    # Keys are looked up on every request: they can be made while the server starts.
-    server = launch(folder, url, {"DUPLEX_AUTH": "keys"})
-    try:
-        alpha, beta, admin, beta_admin = create_keys(
-            url, ("alpha", False), ("beta", False), ("alpha", True), ("beta", True))
-        yield Keyed(wait_up(server), alpha, beta, admin, beta_admin)
-    finally:
-        server.stop()
+    yield from serve_keyed(request, tmp_path_factory, "keyed")
 
 
 def _plan(client: httpx.Client, task: str, domain: str = "blocksworld",

@@ -207,3 +207,34 @@ def sse_events(client: httpx.Client, path: str, timeout_s: float = 30.0) -> Iter
                 data.append(value)
             else:
                 fields[name] = value
+
+
+@dataclass
+class Keyed:
+    """A server in ``keys`` mode with plain keys of tenants alpha and beta and an admin key of each."""
+
+    server: Server
+    alpha: str
+    beta: str
+    admin: str
+    """An admin key of tenant alpha."""
+    beta_admin: str
+
+    def client(self, key: str | None) -> httpx.Client:
+        headers = {"Authorization": f"Bearer {key}"} if key else {}
+        return self.server.client(headers=headers)
+
+
+def serve_keyed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory,
+                prefix: str) -> Iterator[Keyed]:
+    """Serve a ``keys``-mode server on the backend ``request.param`` for a module's tests."""
+    folder = tmp_path_factory.mktemp(f"{prefix}-{request.param}")
+    url = new_database(str(request.param), folder)
+    # Keys are looked up on every request: they can be made while the server starts.
+    server = launch(folder, url, {"DUPLEX_AUTH": "keys"})
+    try:
+        alpha, beta, admin, beta_admin = create_keys(
+            url, ("alpha", False), ("beta", False), ("alpha", True), ("beta", True))
+        yield Keyed(wait_up(server), alpha, beta, admin, beta_admin)
+    finally:
+        server.stop()
