@@ -27,6 +27,8 @@ import httpx
 import pytest
 from conftest import ROOT, Server, free_port, start_server
 
+from app.planning.downward.fork_server import HELPER_NAME
+
 SHARED_REDIS_URL = os.environ.get("DUPLEX_TEST_REDIS_URL")
 SHARED_REDIS_DB = 9
 """The database number these tests use on the shared test Redis (flushed before use)."""
@@ -208,7 +210,9 @@ def wait_for(check: Callable[[], Any], seconds: float, message: str, poll_s: flo
 
 def marked_processes(mark: str, name: str = "downward") -> list[int]:
     """Processes whose command line mentions ``name`` and whose environment carries ``mark``:
-    the planners that the processes started by these tests started."""
+    the planners that the processes started by these tests started. The warm translator's idle
+    helper (``fd-warm``, app/planning/downward/fork_server.py) lives as long as its service and
+    runs no planner itself: its forked children, which do, are found."""
     found = []
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit():
@@ -216,7 +220,10 @@ def marked_processes(mark: str, name: str = "downward") -> list[int]:
         try:
             cmdline = (entry / "cmdline").read_bytes()
             environ = (entry / "environ").read_bytes()
+            comm = (entry / "comm").read_bytes().strip()
         except OSError:
+            continue
+        if comm == HELPER_NAME:
             continue
         if name.encode() in cmdline and mark.encode() in environ:
             found.append(int(entry.name))
