@@ -40,7 +40,7 @@ from app.planning.model.pddl import parse_task
 
 fake_llm = fake_llm_server.fake_llm
 
-BENCH = Path("/work/shared/bench")
+BENCH = Path(__file__).resolve().parents[3] / "shared" / "bench"
 BUDGET = PlannerBudget(limits=SolverLimits(time_limit_s=20.0))
 # (suite folder, built-in domain id, tasks): a few tasks a suite keeps the file fast. floortile's
 # ground truths are hard for the planner itself; p01 and p02 are among those that solve quickly.

@@ -19,7 +19,7 @@ from app.planning.model.pddl import parse_domain, parse_task, rename_problem_dom
 
 fake_llm = fake_llm_server.fake_llm
 
-BENCH = Path("/work/shared/bench")
+BENCH = Path(__file__).resolve().parents[3] / "shared" / "bench"
 BLOCKS = BENCH / "llmp" / "blocksworld"
 SHARED_SUITES = [
     *(BENCH / "llmp" / d for d in ("barman", "blocksworld", "floortile", "grippers", "storage",

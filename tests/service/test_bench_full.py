@@ -22,7 +22,7 @@ from app.planning.model.pddl import parse_domain, parse_task, rename_problem_dom
 
 fake_llm = fake_llm_server.fake_llm
 
-BLOCKS = Path("/work/shared/bench/llmp/blocksworld")
+BLOCKS = Path(__file__).resolve().parents[3] / "shared" / "bench" / "llmp" / "blocksworld"
 TASKS = ("p02", "p03")
 """The fast model answers p03 truthfully (the fast path solves it); p02 needs the arm, so its
 extraction without ``arm-empty`` cannot be solved. (Not p01: its goal already holds, which a

@@ -161,7 +161,7 @@ def test_an_outcome_with_scores_survives_the_task_store(
 
 # --- wrong successes, end to end -----------------------------------------------------------
 
-BLOCKS = Path("/work/shared/bench/llmp/blocksworld")
+BLOCKS = Path(__file__).resolve().parents[3] / "shared" / "bench" / "llmp" / "blocksworld"
 TEXT_GOAL = "(on b2 b3)\n(on b3 b1))"
 """p02's goal as its ground truth writes it; the text says the same."""
 
