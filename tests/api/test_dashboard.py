@@ -179,7 +179,7 @@ def test_dashboard_follows_a_job_from_fast_failure_to_slow_success(
     expect(diagnostics.nth(0)).to_contain_text(f"{first['code']}: {first['message']}")
 
     # The plan in plain words, step by step, as the API gives it.
-    steps = page.locator("#plan li")
+    steps = page.locator("#steps li .words")
     expect(steps).to_have_text(job["plan_words"])
     assert len(job["plan_words"]) == len(job["plan"]) == 4
 
