@@ -107,7 +107,8 @@ function stepItem(step, select) {
     chips("adds", step.effects.add.map(factText), "add"),
     chips("deletes", step.effects.delete.map(factText), "del"));
 }
-function planView(job, plan) {
+// ``at``: the step shown first; ``moved`` hears of every step chosen (a re-render keeps it).
+function planView(job, plan, at, moved) {
   const states = planStates(plan), last = plan.steps.length;
   const slider = el("input", { type: "range", id: "step-slider", min: 0, max: last, value: 0, "aria-label": "step" });
   const label = el("div", { id: "state-label" }), stateView = el("div", { id: "state-view" });
@@ -115,6 +116,7 @@ function planView(job, plan) {
   function select(k) {
     k = Math.max(0, Math.min(last, k));
     slider.value = String(k);
+    moved(k);
     for (const li of steps.children) li.classList.toggle("current", Number(li.dataset.step) === k);
     label.textContent = k === 0 ? "Initial state" : `After step ${k}: ${plan.steps[k - 1].text || plan.steps[k - 1].pddl}`;
     const { facts, added } = states[k];
@@ -127,7 +129,7 @@ function planView(job, plan) {
   const stepper = el("div", { class: "stepper" },
     el("button", { id: "step-prev", type: "button", onclick: () => select(Number(slider.value) - 1) }, "◀"),
     slider, el("button", { id: "step-next", type: "button", onclick: () => select(Number(slider.value) + 1) }, "▶"));
-  select(0);
+  select(at);
   return el("div", { class: "card", id: "plan-card" },
     el("h3", {}, `Plan · ${last} step(s) · cost ${plan.cost}${plan.unit_cost ? " (unit cost)" : ""}`),
     el("div", { class: "plan-grid" }, steps, el("div", {}, stepper, label, stateView)));
@@ -135,7 +137,7 @@ function planView(job, plan) {
 
 // ---- the page, live ---------------------------------------------------------------------------
 async function showJob(id, gen, signal) {
-  const page = { job: null, attempts: new Map(), plan: null, planError: null, planAsked: false };
+  const page = { job: null, attempts: new Map(), plan: null, planError: null, planAsked: false, step: 0 };
   const live = el("span", { id: "live", class: "muted" });
   function render() {
     const job = page.job, attempts = [...page.attempts.values()].sort((a, b) => a.seq - b.seq);
@@ -146,7 +148,7 @@ async function showJob(id, gen, signal) {
       [...new Set(marks.map((m) => m.cls + "|" + m.label))].map((k) => el("mark", { class: k.split("|")[0] }, k.split("|")[1])), " ",
       marked.elsewhere.length ? `(${marked.elsewhere.length} in the observation: ${marked.elsewhere.map((m) => m.text).join("; ")})` : "") : null;
     let plan = null;
-    if (page.plan) plan = planView(job, page.plan);
+    if (page.plan) plan = planView(job, page.plan, page.step, (k) => { page.step = k; });
     else if (page.planError) plan = el("p", { class: "error" }, "plan: " + page.planError);
     else if (job.plan_words) plan = el("ol", { class: "plan", id: "plan" }, job.plan_words.map((w) => el("li", {}, w)));
     view.replaceChildren(
@@ -175,7 +177,7 @@ async function showJob(id, gen, signal) {
       if (event === "attempt") page.attempts.set(data.seq, data);
       else if (event === "status") page.job = data;
       else if (event === "error") page.planError = data.detail;
-      else if (event !== "end") return;
+      else return;  // "end" says what the last status did
       render();
       if (page.job.status === "succeeded" && !page.planAsked) loadPlan();
       if (FINAL.includes(page.job.status)) live.textContent = "";

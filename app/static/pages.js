@@ -1,6 +1,11 @@
 // The pages: the job list, a new task, a job (live through SSE), the overview; and the router.
 "use strict";
-keyInput.addEventListener("change", () => { localStorage.setItem("duplex-api-key", keyInput.value); route(); });
+// A change event also comes when the field loses focus: reload the page only for a new key.
+keyInput.addEventListener("change", () => {
+  if (keyInput.value === (localStorage.getItem("duplex-api-key") || "")) return;
+  localStorage.setItem("duplex-api-key", keyInput.value);
+  route();
+});
 document.getElementById("nav-jobs").addEventListener("click", (e) => { e.preventDefault(); location.hash = ""; });
 
 let timer = null;
