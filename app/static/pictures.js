@@ -37,7 +37,7 @@ function blocksPicture(facts, added) {
     parts.push(block(name, 30 + i * (W + 18), floor - (level + 1) * H, level ? tower[level - 1] : "table"))));
   const armX = width - W - 30;
   parts.push(svg("line", { x1: armX + W / 2, y1: 0, x2: armX + W / 2, y2: held.length ? 30 : 22, stroke: "#24292f", "stroke-width": 3 }),
-    svg("text", { x: armX + W / 2 + 8, y: 14, "font-size": 11, fill: "#57606a" }, held.length ? "arm" : "arm (empty)"));
+    svg("text", { x: armX + W / 2 - 8, y: 14, "text-anchor": "end", "font-size": 11, fill: "#57606a" }, held.length ? "arm" : "arm (empty)"));
   held.forEach((name) => parts.push(block(name, armX, 30, "arm")));
   return svg("svg", { class: "picture blocks", width, height, viewBox: `0 0 ${width} ${height}`, role: "img",
     "aria-label": "blocks" }, parts);
@@ -62,9 +62,11 @@ function gridPicture(facts, added) {
   const graph = [...place.values()].some((p) => p === null);
   if (graph) place = layers(cells, links, robots[0][1]);
   const rows = Math.max(...[...place.values()].map((p) => p.row)) + 1;
+  // (up a b): a lies above b. Where a's row number is the larger one, row 0 is drawn at the bottom.
+  const flipped = !graph && of("up").some(([a, b]) => place.get(a).row > place.get(b).row);
   const cols = Math.max(...[...place.values()].map((p) => p.col)) + 1;
   const S = graph ? 70 : 56, pad = 26, width = Math.max(260, cols * S + 2 * pad), height = rows * S + 2 * pad;
-  const at = (c) => ({ x: pad + place.get(c).col * S, y: pad + place.get(c).row * S });
+  const at = (c) => ({ x: pad + place.get(c).col * S, y: pad + (flipped ? rows - 1 - place.get(c).row : place.get(c).row) * S });
   const painted = new Map(of("painted").map(([c, colour]) => [c, colour]));
   const visited = new Set(of("visited").map((a) => a[0]));
   const changed = changedNames(added);
@@ -79,7 +81,7 @@ function gridPicture(facts, added) {
     parts.push(svg("g", { class: "cell", "data-name": c, "data-visited": visited.has(c) ? "yes" : "no",
       "data-painted": colour || "" },
       svg("rect", { x, y, width: S - 8, height: S - 8, rx: graph ? 14 : 3,
-        fill: colour ? paintColour(colour) : visited.has(c) ? "#aceebb" : "#fff",
+        fill: colour ? paintColour(colour) : visited.has(c) ? "#aceebb" : painted.size || of("clear").length ? "#d0d7de" : "#fff",
         stroke: changed.has(c) ? "#0969da" : "#8c959f", "stroke-width": changed.has(c) ? 2.5 : 1 }),
       svg("text", { x: x + (S - 8) / 2, y: y + S - 12, "text-anchor": "middle", "font-size": 9,
         fill: colour && /black|blue|dark/.test(colour) ? "#fff" : "#57606a" }, c)));
