@@ -155,11 +155,11 @@ async function showJob(id, gen, signal) {
       el("h2", {}, "Job ", el("code", {}, job.id)),
       el("div", { class: "card" },
         el("div", {}, "status: ", el("span", { class: "status " + job.status, id: "job-status" }, job.status),
-          job.system ? ` · solved by the ${job.system} system` : "", job.failure_reason ? ` · ${job.failure_reason}` : "", " ", live),
+          job.system ? ` · ${job.status === "succeeded" ? "solved by" : FINAL.includes(job.status) ? "ended in" : "with"} the ${job.system} system` : "", job.failure_reason ? ` · ${job.failure_reason}` : "", " ", live),
         el("div", { class: "muted" }, `domain ${job.domain} · ${job.attempts ?? attempts.length} attempt(s) · rounds ${job.rounds_used} · created ${ago(job.created_at)}`),
         job.failure_message ? el("p", { class: "error" }, job.failure_message) : null),
       el("div", { class: "card", id: "task-card" }, el("h3", {}, "Task"), marked.text, legend),
-      plan, el("h3", {}, "Timeline"), ...cards);
+      ...(plan ? [plan] : []), el("h3", {}, "Timeline"), ...cards);
   }
   async function loadPlan() {
     page.planAsked = true;

@@ -92,6 +92,9 @@ def test_submit_the_example_watch_it_live_and_step_through_the_towers(live: Live
     status = page.locator("#job-status")
     expect(status).to_have_text(re.compile("^(queued|running)$"))
     expect(page.locator("#live")).to_have_text("· following live")
+    expect(page.locator("#job-status").locator("..")).to_contain_text(
+        re.compile("with the (fast|slow) system"))
+    assert "null" not in page.locator("#view").inner_text().split("\n")  # no plan yet: nothing
     shot(page, "pages-job-running.png")
 
     live.release.set()
