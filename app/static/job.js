@@ -108,8 +108,8 @@ function stepItem(step, select) {
     chips("deletes", step.effects.delete.map(factText), "del"));
 }
 // ``at``: the step shown first; ``moved`` hears of every step chosen (a re-render keeps it).
-function planView(job, plan, at, moved) {
-  const states = planStates(plan), last = plan.steps.length;
+function planView(plan, at, moved) {
+  const states = planStates(plan), last = plan.steps.length, seen = states.flatMap((s) => s.facts);
   const slider = el("input", { type: "range", id: "step-slider", min: 0, max: last, value: 0, "aria-label": "step" });
   const label = el("div", { id: "state-label" }), stateView = el("div", { id: "state-view" });
   const steps = el("ol", { class: "steps", id: "steps" });
@@ -120,7 +120,7 @@ function planView(job, plan, at, moved) {
     for (const li of steps.children) li.classList.toggle("current", Number(li.dataset.step) === k);
     label.textContent = k === 0 ? "Initial state" : `After step ${k}: ${plan.steps[k - 1].text || plan.steps[k - 1].pddl}`;
     const { facts, added } = states[k];
-    const drawn = picture(job.domain, facts, added);
+    const drawn = picture(facts, added, seen);
     const table = factsTable(facts, added);
     stateView.replaceChildren(...(drawn ? [drawn, el("details", {}, el("summary", {}, `${facts.length} facts`), table)] : [table]));
   }
@@ -148,7 +148,7 @@ async function showJob(id, gen, signal) {
       [...new Set(marks.map((m) => m.cls + "|" + m.label))].map((k) => el("mark", { class: k.split("|")[0] }, k.split("|")[1])), " ",
       marked.elsewhere.length ? `(${marked.elsewhere.length} in the observation: ${marked.elsewhere.map((m) => m.text).join("; ")})` : "") : null;
     let plan = null;
-    if (page.plan) plan = planView(job, page.plan, page.step, (k) => { page.step = k; });
+    if (page.plan) plan = planView(page.plan, page.step, (k) => { page.step = k; });
     else if (page.planError) plan = el("p", { class: "error" }, "plan: " + page.planError);
     else if (job.plan_words) plan = el("ol", { class: "plan", id: "plan" }, job.plan_words.map((w) => el("li", {}, w)));
     view.replaceChildren(

@@ -51,13 +51,13 @@ function coordinates(name) {
   m = name.match(/(\d+)[-_](\d+)$/);
   return m ? { row: Number(m[1]), col: Number(m[2]) } : null;
 }
-function gridPicture(facts, added) {
-  const of = byPredicate(facts);
+function gridPicture(facts, added, seen) {
+  const of = byPredicate(facts), ever = byPredicate(seen);
   const links = [...of("connected"), ...of("up"), ...of("down"), ...of("left"), ...of("right")];
   const robots = [...of("at-robot").map((a) => ["robot", a[0]]), ...of("robot-at").map((a) => [a[0], a[1]])];
   if (!links.length || !robots.length) return null;
-  const cells = [...new Set([...links.flat(), ...of("visited").map((a) => a[0]), ...robots.map((r) => r[1]),
-    ...of("painted").map((a) => a[0]), ...of("clear").map((a) => a[0])])];
+  const cells = [...new Set([...links.flat(), ...ever("visited").map((a) => a[0]), ...ever("at-robot").map((a) => a[0]),
+    ...ever("robot-at").map((a) => a[1]), ...ever("painted").map((a) => a[0]), ...ever("clear").map((a) => a[0])])];
   let place = new Map(cells.map((c) => [c, coordinates(c)]));
   const graph = [...place.values()].some((p) => p === null);
   if (graph) place = layers(cells, links, robots[0][1]);
@@ -115,12 +115,12 @@ function layers(cells, links, start) {
 }
 
 // ---- grippers -----------------------------------------------------------------------------
-function grippersPicture(facts, added) {
-  const of = byPredicate(facts);
+function grippersPicture(facts, added, seen) {
+  const of = byPredicate(facts), ever = byPredicate(seen);
   const robots = of("at-robby");
   if (!robots.length) return null;
   const lying = of("at"), carried = of("carry"), free = of("free");
-  const rooms = [...new Set([...robots.map((a) => a[1]), ...lying.map((a) => a[1])])].sort();
+  const rooms = [...new Set([...ever("at-robby").map((a) => a[1]), ...ever("at").map((a) => a[1])])].sort();
   const changed = changedNames(added);
   const R = 150, width = Math.max(260, rooms.length * (R + 14) + 20), height = 200;
   const parts = [];
@@ -152,10 +152,11 @@ function ballShape(name, cx, cy, changed, where) {
     svg("text", { x: cx, y: cy + 3, "text-anchor": "middle", "font-size": 8 }, name));
 }
 
-function picture(domain, facts, added) {
-  if (facts.some((f) => f.predicate === "at-robby")) return grippersPicture(facts, added);
+// ``seen``: every fact of every state of the plan, so that a room or cell empty now is still drawn.
+function picture(facts, added, seen) {
+  if (facts.some((f) => f.predicate === "at-robby")) return grippersPicture(facts, added, seen);
   if (facts.some((f) => ["on-table", "ontable", "holding"].includes(f.predicate))) return blocksPicture(facts, added);
-  if (facts.some((f) => GRID_PREDICATES.includes(f.predicate))) return gridPicture(facts, added);
+  if (facts.some((f) => GRID_PREDICATES.includes(f.predicate))) return gridPicture(facts, added, seen);
   return null;
 }
 

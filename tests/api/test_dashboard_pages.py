@@ -211,7 +211,8 @@ def test_pages_under_keys_mark_unread_sentences_and_draw_grids_rooms_and_charts(
     expect(ball).to_have_attribute("data-at", "room2")
     shot(page, "pages-grippers-initial.png")
     _last_step(page)
-    expect(ball).not_to_have_attribute("data-at", "room2")
+    expect(ball).to_have_attribute("data-at", "room3")
+    expect(page.locator("svg.grippers g.room")).to_have_count(3)  # room2, empty now, still drawn
     shot(page, "pages-grippers-final.png")
 
     places = _submit(keyed, "visitall")
