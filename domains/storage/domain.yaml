@@ -148,3 +148,10 @@ example:
       - {predicate: available, args: [hoist0]}
     goal:
       - {predicate: in, args: [crate0, depot48]}
+
+# The depot map: store areas drawn next to each other (in a row or a column) are connected
+# both ways, where the text says so ("adjacent depot storeareas are connected").
+layout:
+  stated_by: "adjacent depot storeareas are connected"
+  right: "{0} and {1} are connected"
+  below: "{0} and {1} are connected"

@@ -45,6 +45,7 @@ from app.planning.rules.implied import (
     name_counted,
     name_parts,
 )
+from app.planning.rules.layout import Layout, apply_layout, join_bare_lists, read_layout
 from app.planning.rules.naming import Counted, CountNaming, learn_count_naming, placeholder
 from app.planning.rules.object_types import ROOT, infer_type
 from app.planning.rules.objects import (
@@ -89,6 +90,7 @@ class _Prepared:
 
     reader: Reader
     naming: Mapping[str, CountNaming]
+    layout: Layout | None
 
 
 PREPARED: TextCache[_Prepared] = TextCache(max_chars=4_000_000, max_entry_chars=1_000_000)
@@ -99,12 +101,13 @@ half the cost of one task (barman: 40 of 80 ms under cProfile)."""
 def _prepare(spec: DomainSpec) -> _Prepared:
     vocab = vocabulary(spec)
     reader = Reader(vocab, compile_templates(spec, vocab))
+    layout = read_layout(spec.yaml_text)
     # The worked example, read with stand-ins for what it only counts, shows how such objects
     # are named in this domain's tasks.
-    example = _run(spec, reader, spec.example_task, placeholder)
+    example = _run(spec, reader, layout, spec.example_task, placeholder)
     naming = learn_count_naming(spec.example_extraction, example.result.extraction,
                                 example.counted)
-    return _Prepared(reader, naming)
+    return _Prepared(reader, naming, layout)
 
 
 def _read(spec: DomainSpec, text: str) -> _Run:
@@ -118,7 +121,7 @@ def _read(spec: DomainSpec, text: str) -> _Run:
         pattern = naming.get(key)
         return None if pattern is None else pattern.name(index)
 
-    return _run(spec, prepared.reader, text, namer)
+    return _run(spec, prepared.reader, prepared.layout, text, namer)
 
 
 @dataclass(frozen=True)
@@ -130,10 +133,10 @@ class _Run:
     """The names the domain's naming rule gives every counted object (see ``text_names``)."""
 
 
-def _run(spec: DomainSpec, reader: Reader, text: str, namer: Namer) -> _Run:
+def _run(spec: DomainSpec, reader: Reader, layout: Layout | None, text: str, namer: Namer) -> _Run:
     diagnostics: list[Diagnostic] = []
     model = spec.model
-    sentences = read_sentences(text)  # 1. split
+    sentences = apply_layout(layout, join_bare_lists(read_sentences(text)), diagnostics)  # 1. split
     read = _read_sentences(reader, sentences)  # 2. read
     gathered = _gather_objects(reader, read, diagnostics)  # 3. gather
     chosen, types = _settle_readings(model, gathered, diagnostics)  # 4. settle
