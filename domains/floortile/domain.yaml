@@ -131,3 +131,9 @@ example:
       - {predicate: painted, args: [tile_2-1, white]}
       - {predicate: painted, args: [tile_1-1, white]}
       - {predicate: painted, args: [tile_1-2, black]}
+
+# The grid as tasks draw it, one row a line: a tile drawn below another is up from it (row
+# numbers grow downwards in the drawing and upwards on the floor).
+layout:
+  right: ["{1} is right of {0}", "{0} is left of {1}"]
+  below: ["{1} is up from {0}", "{0} is down from {1}"]

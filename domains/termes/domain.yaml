@@ -124,3 +124,9 @@ example:
       - {predicate: height, args: [pos-1-1, n2]}
       - {predicate: height, args: [pos-1-2, n0]}
       - {predicate: has-block, args: [], negated: true}
+
+# The grid as tasks draw it, one row a line: positions drawn side by side or one above the
+# other are neighbours, both ways.
+layout:
+  right: ["{0} is a neighbor of {1}", "{1} is a neighbor of {0}"]
+  below: ["{0} is a neighbor of {1}", "{1} is a neighbor of {0}"]
