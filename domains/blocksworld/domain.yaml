@@ -21,12 +21,21 @@ predicates:
       - "{0} is stacked on {1}"
       - "{0} sits on top of {1}"
       - "{0} is on {1}"
+      - "{0} sits on {1}"
+      - "put {0} on top of {1}"
+      - "put {0} on {1}"
+      - "stack {0} on top of {1}"
+      - "stack {0} on {1}"
+      - "move {0} onto {1}"
+      - "move {0} on top of {1}"
   on-table:
     meaning: "{0} sits directly on the table"
     templates:
       - "{0} is on the table"
       - "{0} sits on the table"
       - "{0} is on top of the table"
+      - "put {0} on the table"
+      - "move {0} to the table"
   clear:
     meaning: "nothing is on top of {0} and the arm is not holding it"
     templates:
@@ -53,6 +62,10 @@ predicates:
       - "the arm is empty"
       - "your hand is empty"
       - "the hand is empty"
+      - "the arm holds nothing"
+      - "your arm holds nothing"
+      - "the hand holds nothing"
+      - "your hand holds nothing"
     negated_templates:
       - "your arm is not empty"
       - "the arm is not empty"

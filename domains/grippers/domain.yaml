@@ -28,12 +28,22 @@ predicates:
     templates:
       - "{0} is in {1}"
       - "{0} is at {1}"
+      - "move {0} to {1}"
+      - "bring {0} to {1}"
+      - "deliver {0} to {1}"
+      - "take {0} to {1}"
+      - "carry {0} to {1}"
   at:
     meaning: "{0} lies in room {1}"
     templates:
       - "{0} is in {1}"
       - "{0} is at {1}"
       - "{0} lies in {1}"
+      - "move {0} to {1}"
+      - "bring {0} to {1}"
+      - "deliver {0} to {1}"
+      - "take {0} to {1}"
+      - "carry {0} to {1}"
   free:
     meaning: "gripper {1} of robot {0} holds nothing"
     # "The robots' grippers are free" reads as every robot's own grippers (the plural nouns

@@ -183,6 +183,8 @@ class _Gathered:
     objects: TaskObjects
     readings: list[Reading]
     parts_decls: list[PartsDecl]
+    unread_words: frozenset[str]
+    """The words of the sentences no reading covers: names there are the text's, only unread."""
 
 
 def _gather_objects(
@@ -194,8 +196,10 @@ def _gather_objects(
     readings: list[Reading] = []
     parts_decls: list[PartsDecl] = []
     unread_cues: list[Sentence] = []
+    unread_words: set[str] = set()
     for sentence, pieces in read:
         if pieces is None:
+            unread_words.update(_names_in(sentence.text, None))
             if sentence.cue:
                 unread_cues.append(sentence)
             elif sentence.goal:
@@ -241,11 +245,11 @@ def _gather_objects(
                            f"'{sentence.text}'; the goal is not understood", Severity.ERROR,
                            sentence.text)
             )
-    return _Gathered(objects, readings, parts_decls)
+    return _Gathered(objects, readings, parts_decls, frozenset(unread_words))
 
 
-def _names_in(text: str, known: set[str]) -> list[str]:
-    return [w for w in re.findall(r"[a-z0-9][a-z0-9_\-]*", text.lower()) if w in known]
+def _names_in(text: str, known: set[str] | None) -> list[str]:
+    return [w for w in re.findall(r"[a-z0-9][a-z0-9_\-]*", text.lower()) if known is None or w in known]
 
 
 # --- step 4: settle --------------------------------------------------------------------------
@@ -296,7 +300,7 @@ def _name_implied(
         gathered.parts_decls, learn_part_naming(spec, reader.vocab), objects, types, model,
         diagnostics,
     )
-    name_by_nouns(chosen, objects, types, model)
+    name_by_nouns(chosen, objects, types, model, gathered.unread_words)
     for name in objects.order:
         types.setdefault(name, objects.declared.get(name, ROOT))
     return _Implied(chosen, parts, counted, derivable)

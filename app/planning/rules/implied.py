@@ -57,12 +57,14 @@ def name_parts(
 
 
 def name_by_nouns(
-    chosen: list[Chosen], objects: TaskObjects, types: dict[str, str], model: DomainModel
+    chosen: list[Chosen], objects: TaskObjects, types: dict[str, str], model: DomainModel,
+    unread_words: frozenset[str] = frozenset(),
 ) -> None:
     """Let "the boot" name the one object of its type when the text names none otherwise.
 
     A text with a single thing of a kind often calls it by its noun alone ("The boot is closed",
-    "connected to loadarea"); that noun is then the object's name.
+    "connected to loadarea"); that noun is then the object's name. Not where an unread sentence
+    names one after the noun ("robot1"): the object has a name, only it was not read.
     """
     for reading in chosen:
         for slots in reading.slots:
@@ -73,6 +75,8 @@ def name_by_nouns(
                     if any(fits(model, t, (item.type_name,)) for t in types.values()):
                         continue
                     if any(fits(model, t, (item.type_name,)) for t in model.constants.values()):
+                        continue
+                    if any(w != item.word and w.startswith(item.word) for w in unread_words):
                         continue
                     objects.declared.setdefault(item.word, item.type_name)
                     objects.mention(item.word)

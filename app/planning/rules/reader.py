@@ -3,6 +3,7 @@ matches, split at its commas and "and"s into clauses when no reading covers it w
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 from app.planning.rules.declarations import Declaration, read_counts, read_declaration
@@ -14,6 +15,7 @@ from app.planning.rules.templates import (
     has_or,
     match_clause,
     normalise_clause,
+    split_items,
 )
 from app.planning.rules.vocabulary import Vocabulary
 
@@ -39,6 +41,8 @@ class Reading:
 
 
 Piece = Reading | Declaration
+
+_QUANTIFIED_WORD = re.compile(r"^(?:all|each|every|both)\s+(?:of\s+)?(?:(?:the|a|an)\s+)?(.+)$")
 Slots = tuple[tuple[Item, ...], ...]
 """Per argument of one template match, the items its slot lists."""
 
@@ -59,6 +63,7 @@ class Reader:
         matches = match_clause(self.templates, clause, implied=sentence.cue)
         if sentence.goal:
             matches = [m for m in matches if not has_or(m)]
+        matches = [m for m in matches if self._quantifies_nouns(m)]
         if matches:
             groups: dict[str, list[TemplateMatch]] = {}
             for match in matches:
@@ -66,6 +71,16 @@ class Reader:
             return [Reading(sentence, tuple(tuple(g) for g in groups.values()))]
         declared = read_declaration(clause, self.vocab)
         return None if declared is None else list(declared)
+
+    def _quantifies_nouns(self, match: TemplateMatch) -> bool:
+        """A quantifier ranges over a type noun: "all balls" where balls are no type is unread,
+        not an object named "balls"."""
+        for slot in match.slots:
+            for item in split_items(slot):
+                found = _QUANTIFIED_WORD.match(item)
+                if found is not None and self.vocab.nouns.get(found.group(1).strip()) is None:
+                    return False
+        return True
 
     def read(self, sentence: Sentence) -> list[Piece] | None:
         clause = normalise_clause(sentence.body)

@@ -7,7 +7,8 @@ generic cue phrase ("Your goal is ...", "Goal:", "I want ...", "Make sure ..."):
 after it is a goal sentence. Before any cue, a sentence worded as an obligation ("b1 should be on
 b2", "must be", "needs to be") is a goal sentence too. The clause right after a cue may leave its
 copula out ("I want b1 on top of b2"): its sentence is marked ``cue`` so that the templates'
-copula-less variants read it.
+copula-less variants read it. A sentence that opens with a command ("Put b1 on b2") is a goal
+sentence and opens the goal part too.
 """
 
 from __future__ import annotations
@@ -45,13 +46,18 @@ _CUE_FILLER = re.compile(
     r"^(?:that|to\s+have|to\s+get|to\s+make|to\s+see|to\s+end\s+up\s+with|to|:)\s+",
     re.IGNORECASE,
 )
+# A sentence that opens with a command states a goal ("Put b1 on b2", "Please move ball1 to
+# room2"); the verb stays in its body, for the templates worded as commands.
+_IMPERATIVE = re.compile(
+    r"^(?:please\s+)?((?:put|move|stack|bring|deliver|visit|take|carry|place)\s.*)$", re.IGNORECASE
+)
 # Obligation wording marks a goal sentence even before any cue.
 # Where a sentence may be cut into clauses when no reading covers it whole.
 _CLAUSE_CUT = re.compile(r"\s*,?\s+(?:and|but|while)\s+|\s*,\s*|\s*:\s+")
 # Beyond this many cut points a sentence is not split (the search is quadratic in them).
 MAX_CUTS = 40
 _OBLIGATION = re.compile(
-    r"\b(?:should|must|shall|needs?\s+to|has\s+to|have\s+to|ought\s+to)\b", re.IGNORECASE
+    r"\b(?:should|must|shall|needs?\s+to|has\s+to|have\s+to|ought\s+to|ends?\s+up)\b", re.IGNORECASE
 )
 
 
@@ -83,6 +89,10 @@ def read_sentences(text: str) -> tuple[Sentence, ...]:
         body = raw
         if cue is not None and cue.end() > 0:
             body = _CUE_FILLER.sub("", raw[cue.end():].strip()).strip()
+            in_goal = True
+        command = _IMPERATIVE.match(raw) if cue is None or cue.end() == 0 else None
+        if command is not None:
+            body = command.group(1)
             in_goal = True
         goal = in_goal or bool(_OBLIGATION.search(raw))
         sentences.append(Sentence(index, raw, body, goal, cue is not None and cue.end() > 0))

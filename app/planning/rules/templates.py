@@ -37,7 +37,8 @@ _COPULA = (
     "should be", "should all be", "should both be", "should have been", "should remain",
     "should stay", "must be", "must have been", "must remain", "must stay", "needs to be",
     "need to be", "has to be", "have to be", "ought to be", "will be", "shall be", "are all",
-    "are both", "to be", "to stay", "to remain",
+    "are both", "to be", "to stay", "to remain", "ends up", "end up", "should end up",
+    "must end up", "needs to end up", "has to end up", "to end up", "should all end up",
 )
 _NEGATED_COPULA = (
     "is not", "are not", "isn't", "aren't", "was not", "were not", "has not been",
