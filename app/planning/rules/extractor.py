@@ -45,6 +45,7 @@ from app.planning.rules.implied import (
     name_counted,
     name_parts,
 )
+from app.planning.rules.layout import Layout, apply_layout, join_bare_lists, read_layout
 from app.planning.rules.naming import Counted, CountNaming, learn_count_naming, placeholder
 from app.planning.rules.object_types import ROOT, infer_type
 from app.planning.rules.objects import (
@@ -89,6 +90,7 @@ class _Prepared:
 
     reader: Reader
     naming: Mapping[str, CountNaming]
+    layout: Layout | None
 
 
 PREPARED: TextCache[_Prepared] = TextCache(max_chars=4_000_000, max_entry_chars=1_000_000)
@@ -99,12 +101,13 @@ half the cost of one task (barman: 40 of 80 ms under cProfile)."""
 def _prepare(spec: DomainSpec) -> _Prepared:
     vocab = vocabulary(spec)
     reader = Reader(vocab, compile_templates(spec, vocab))
+    layout = read_layout(spec.yaml_text)
     # The worked example, read with stand-ins for what it only counts, shows how such objects
     # are named in this domain's tasks.
-    example = _run(spec, reader, spec.example_task, placeholder)
+    example = _run(spec, reader, layout, spec.example_task, placeholder)
     naming = learn_count_naming(spec.example_extraction, example.result.extraction,
                                 example.counted)
-    return _Prepared(reader, naming)
+    return _Prepared(reader, naming, layout)
 
 
 def _read(spec: DomainSpec, text: str) -> _Run:
@@ -118,7 +121,7 @@ def _read(spec: DomainSpec, text: str) -> _Run:
         pattern = naming.get(key)
         return None if pattern is None else pattern.name(index)
 
-    return _run(spec, prepared.reader, text, namer)
+    return _run(spec, prepared.reader, prepared.layout, text, namer)
 
 
 @dataclass(frozen=True)
@@ -130,10 +133,10 @@ class _Run:
     """The names the domain's naming rule gives every counted object (see ``text_names``)."""
 
 
-def _run(spec: DomainSpec, reader: Reader, text: str, namer: Namer) -> _Run:
+def _run(spec: DomainSpec, reader: Reader, layout: Layout | None, text: str, namer: Namer) -> _Run:
     diagnostics: list[Diagnostic] = []
     model = spec.model
-    sentences = read_sentences(text)  # 1. split
+    sentences = apply_layout(layout, join_bare_lists(read_sentences(text)), diagnostics)  # 1. split
     read = _read_sentences(reader, sentences)  # 2. read
     gathered = _gather_objects(reader, read, diagnostics)  # 3. gather
     chosen, types = _settle_readings(model, gathered, diagnostics)  # 4. settle
@@ -180,6 +183,8 @@ class _Gathered:
     objects: TaskObjects
     readings: list[Reading]
     parts_decls: list[PartsDecl]
+    unread_words: frozenset[str]
+    """The words of the sentences no reading covers: names there are the text's, only unread."""
 
 
 def _gather_objects(
@@ -191,8 +196,10 @@ def _gather_objects(
     readings: list[Reading] = []
     parts_decls: list[PartsDecl] = []
     unread_cues: list[Sentence] = []
+    unread_words: set[str] = set()
     for sentence, pieces in read:
         if pieces is None:
+            unread_words.update(_names_in(sentence.text, None))
             if sentence.cue:
                 unread_cues.append(sentence)
             elif sentence.goal:
@@ -238,11 +245,11 @@ def _gather_objects(
                            f"'{sentence.text}'; the goal is not understood", Severity.ERROR,
                            sentence.text)
             )
-    return _Gathered(objects, readings, parts_decls)
+    return _Gathered(objects, readings, parts_decls, frozenset(unread_words))
 
 
-def _names_in(text: str, known: set[str]) -> list[str]:
-    return [w for w in re.findall(r"[a-z0-9][a-z0-9_\-]*", text.lower()) if w in known]
+def _names_in(text: str, known: set[str] | None) -> list[str]:
+    return [w for w in re.findall(r"[a-z0-9][a-z0-9_\-]*", text.lower()) if known is None or w in known]
 
 
 # --- step 4: settle --------------------------------------------------------------------------
@@ -293,7 +300,7 @@ def _name_implied(
         gathered.parts_decls, learn_part_naming(spec, reader.vocab), objects, types, model,
         diagnostics,
     )
-    name_by_nouns(chosen, objects, types, model)
+    name_by_nouns(chosen, objects, types, model, gathered.unread_words)
     for name in objects.order:
         types.setdefault(name, objects.declared.get(name, ROOT))
     return _Implied(chosen, parts, counted, derivable)
