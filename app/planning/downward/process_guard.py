@@ -63,11 +63,32 @@ def parent_argument() -> str:
     return str(os.getpid())
 
 
+RAM_DIR = Path("/dev/shm")
+"""Where work dirs go when no temporary directory is set: making and removing a dir on a disk
+file system costs ms under load (its journal), on this tmpfs a tenth (perf/RESULTS.md)."""
+
+
+def work_root(min_free_bytes: int = 0) -> Path:
+    """The folder for work dirs: the temporary directory when one is set (``TMPDIR``,
+    ``tempfile.tempdir``), else ``RAM_DIR`` if it is writable with ``min_free_bytes`` free
+    (a small container /dev/shm is passed over), else the default temporary directory."""
+    if tempfile.tempdir is None and not any(os.environ.get(v) for v in ("TMPDIR", "TEMP", "TMP")):
+        try:
+            free = os.statvfs(RAM_DIR)
+            if os.access(RAM_DIR, os.W_OK | os.X_OK) and free.f_bavail * free.f_frsize >= min_free_bytes:
+                return RAM_DIR
+        except OSError:
+            pass
+    return Path(tempfile.gettempdir())
+
+
 @contextlib.contextmanager
-def work_dir() -> Iterator[Path]:
-    """Make a fresh temporary directory, held for as long as the block runs, then remove it."""
+def work_dir(min_free_bytes: int = 0) -> Iterator[Path]:
+    """Make a fresh temporary directory in ``work_root(min_free_bytes)``, held for as long as
+    the block runs, then remove it."""
     # Made under a hidden name and renamed once locked: the sweep never sees it unlocked.
-    made = Path(tempfile.mkdtemp(prefix=f".{WORK_DIR_PREFIX}{os.getpid()}-"))
+    made = Path(tempfile.mkdtemp(prefix=f".{WORK_DIR_PREFIX}{os.getpid()}-",
+                                 dir=work_root(min_free_bytes)))
     work = made
     lock = os.open(made, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
     try:
@@ -84,16 +105,18 @@ def work_dir() -> Iterator[Path]:
 
 
 def sweep_stale_work_dirs(root: Path | None = None) -> list[Path]:
-    """Remove the work dirs in ``root`` (default: the temporary directory) that no live
+    """Remove the work dirs in ``root`` (default: the temporary directory and ``work_root()``) that no live
     process holds, and return them. Dirs of other users and anything not a plain directory
     (a symlink) are left alone."""
-    base = Path(tempfile.gettempdir()) if root is None else root
+    if root is None:
+        roots = dict.fromkeys((Path(tempfile.gettempdir()), work_root()))
+        return [path for base in roots for path in sweep_stale_work_dirs(base)]
     try:
-        names = sorted(entry.name for entry in os.scandir(base)
+        names = sorted(entry.name for entry in os.scandir(root)
                        if _LOCKED_NAME.match(entry.name))
     except OSError:
         return []
-    return [base / name for name in names if _remove_unless_held(base / name)]
+    return [root / name for name in names if _remove_unless_held(root / name)]
 
 
 def _remove_unless_held(path: Path) -> bool:

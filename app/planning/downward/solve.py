@@ -150,7 +150,7 @@ def solve(
                        chosen, ())
     deadline = time.monotonic() + limits.time_limit_s
     memory = limits.memory_limit_mb * 1024 * 1024
-    with work_dir() as work:
+    with work_dir(min_free_bytes=memory) as work:  # the SAS text stays within the memory limit
         (work / "domain.pddl").write_text(domain_text, encoding="utf-8")
         (work / "problem.pddl").write_text(problem_text, encoding="utf-8")
         translate = run_planner_component(
