@@ -14,7 +14,6 @@ import contextlib
 import logging
 import os
 import socket
-import threading
 import uuid
 from collections.abc import AsyncIterator, Awaitable
 from contextlib import asynccontextmanager
@@ -41,7 +40,6 @@ from app.planning import DomainLibrary, SolverLimits, load_library
 from app.planning.downward import warm
 from app.planning.downward.installation import planner_paths
 from app.planning.downward.process_guard import sweep_stale_work_dirs
-from app.planning.grounding import prepare_grounding
 from app.planning.model.errors import PlannerUnavailableError
 from app.queue import ArqQueue, InProcessQueue, JobQueue
 from app.webhooks.deliver import WebhookSender, deliver
@@ -125,18 +123,6 @@ def _start_warm_translator() -> None:
         warm.start(planner_paths(), wait_s=0)
 
 
-_READERS_PREPARED = threading.Event()
-
-
-def _prepare_readers(library: DomainLibrary) -> None:
-    """Compile the domains' text readers in the background, once a process: the first task of
-    each domain then does not pay it, and start-up does not wait for it."""
-    if not _READERS_PREPARED.is_set():
-        _READERS_PREPARED.set()
-        threading.Thread(target=prepare_grounding, args=(list(library),), daemon=True,
-                         name="duplex-prepare-readers").start()
-
-
 def instance_name(role: str) -> str:
     return f"{role}-{socket.gethostname()}-{os.getpid()}-{uuid.uuid4().hex[:6]}"
 
@@ -177,7 +163,6 @@ async def open_resources(settings: Settings, role: Role, queue: JobQueue | None 
         slots = PlannerSlots(settings.planner_concurrency)
         if role in (Role.API, Role.WORKER):
             _start_warm_translator()
-            _prepare_readers(library)
         fast_cfg = settings.fast_llm() if llm else None
         slow_cfg = settings.slow_llm() if llm else None
 

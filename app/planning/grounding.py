@@ -100,13 +100,6 @@ def _numeral_names(spec: DomainSpec, text: str) -> frozenset[str]:
     return frozenset(p.format(k) for p in patterns for k in range(top + 1))
 
 
-def prepare_grounding(specs: Iterable[DomainSpec]) -> None:
-    """Compile each domain's text reader now (its templates, its worked example), which the
-    first grounding of that domain would otherwise pay (~0.3 s a domain, quiet)."""
-    for spec in specs:
-        text_names(spec, spec.example_task)
-
-
 def ground_extraction(
     spec: DomainSpec, extraction: Extraction, source: TaskSource, *,
     renamed: Mapping[str, str] | None = None,
