@@ -103,6 +103,13 @@ def _exported(response: httpx.Response) -> dict[str, Any] | str:
     return body.text
 
 
+def _progress_body(step: int, status: str, observation: Any) -> dict[str, Any]:
+    body: dict[str, Any] = {"step": step, "status": status}
+    if observation is not None:
+        body["observation"] = observation
+    return body
+
+
 def _solve_body(domain: str | None, domain_pddl: str | None, problem_pddl: str,
                 config: str | None, time_limit: float | None) -> dict[str, Any]:
     body = _problem_body(domain, domain_pddl, problem_pddl)
@@ -181,6 +188,16 @@ class DuplexClient:
         request. A method of its own, not a ``plan(format=)``: ``plan`` submits a task."""
         return _exported(self._http.get(f"/v1/jobs/{job_id}/plan",
                                         params=_plan_params(format, checks)))
+
+    def report_progress(self, job_id: str, step: int, status: str = "done", *,
+                        observation: Any = None) -> dict[str, Any]:
+        """Report step ``step`` (1-based) of the job's plan as ``done`` or ``failed``, with the
+        observed state (extraction-format facts or a scene graph). Returns what the service did
+        (``replanned``, ``repeated``, ``missing``, ``unexpected`` and the ``job``, whose plan is
+        the new one after a replan)."""
+        result: dict[str, Any] = _check(self._http.post(
+            f"/v1/jobs/{job_id}/progress", json=_progress_body(step, status, observation)))
+        return result
 
     def solve(self, problem_pddl: str, *, domain: str | None = None,
               domain_pddl: str | None = None, config: str | None = None,
@@ -268,6 +285,12 @@ class AsyncDuplexClient:
                           ) -> dict[str, Any] | str:
         return _exported(await self._http.get(f"/v1/jobs/{job_id}/plan",
                                               params=_plan_params(format, checks)))
+
+    async def report_progress(self, job_id: str, step: int, status: str = "done", *,
+                              observation: Any = None) -> dict[str, Any]:
+        result: dict[str, Any] = _check(await self._http.post(
+            f"/v1/jobs/{job_id}/progress", json=_progress_body(step, status, observation)))
+        return result
 
     async def solve(self, problem_pddl: str, *, domain: str | None = None,
                     domain_pddl: str | None = None, config: str | None = None,

@@ -50,6 +50,8 @@ class RoundKind(StrEnum):
     """No LLM: the Level-1-checked extraction, with the facts Level 1 could not fix dropped."""
     LLM_REPAIR = "llm_repair"
     """The slow model revises the extraction from the diagnostics."""
+    EXECUTION_REPLAN = "execution_replan"
+    """A plan from the state a robot observed while executing (``POST /v1/jobs/{id}/progress``)."""
 
 
 class Extractor(StrEnum):

@@ -102,6 +102,12 @@ class PlannerBusy(APIError):
                    headers={"Retry-After": str(max(1, math.ceil(budget_s)))})
 
 
+class InvalidProgress(APIError):
+    """A progress report that does not fit the job's plan or domain."""
+
+    status, code, title = 422, "invalid_progress", "Invalid progress report"
+
+
 class IdempotencyKeyReused(APIError):
     status, code, title = 422, "idempotency_key_reused", "Idempotency key reused"
 

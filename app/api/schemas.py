@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, HttpUrl, field_validator
 
@@ -97,6 +97,16 @@ class JobLinks(BaseModel):
                              "until the job succeeded")
 
 
+class ProgressRecordOut(BaseModel):
+    """The last execution report of a job (``POST /v1/jobs/{id}/progress``)."""
+
+    step: int
+    status: Literal["done", "failed"]
+    at: str = Field(description="when the report was taken")
+    replanned: bool = Field(description="whether it started a replan attempt")
+    attempt: int | None = Field(description="the replan attempt's seq, when there was one")
+
+
 class JobOut(BaseModel):
     """A planning job: its state and, once it succeeded, its plan."""
 
@@ -117,12 +127,43 @@ class JobOut(BaseModel):
     rounds_used: int
     attempts: int | None = Field(description="how many attempts the job has (not in listings)")
     cancel_requested: bool
+    progress: ProgressRecordOut | None = Field(
+        default=None, description="the last execution report, None before any")
     version: int = Field(description="grows with every change; the ETag is made of it")
     created_at: str | None = Field(description="ISO 8601, like every time here")
     updated_at: str | None
     started_at: str | None
     finished_at: str | None
     links: JobLinks
+
+
+class ProgressRequest(Strict):
+    """A robot's report on one step of a succeeded job's current plan."""
+
+    step: int = Field(ge=1, le=1_000_000, description="1-based, in the job's current plan")
+    status: Literal["done", "failed"]
+    observation: str | dict[str, Any] | None = Field(
+        default=None, description="the whole observed state now: extraction-format facts "
+        "({\"objects\": [...], \"init\": [...]}, the job's objects need not be repeated) or a "
+        "scene graph; text is refused. None: the state the plan expects")
+
+    @field_validator("observation")
+    @classmethod
+    def _shallow(cls, value: str | dict[str, Any] | None) -> str | dict[str, Any] | None:
+        if json_depth(value, MAX_OBSERVATION_DEPTH) > MAX_OBSERVATION_DEPTH:
+            raise ValueError(f"the observation nests more than {MAX_OBSERVATION_DEPTH} levels")
+        return value
+
+
+class ProgressOut(BaseModel):
+    """What a progress report did: recorded it, and replanned when the world differed."""
+
+    job: JobOut
+    replanned: bool = Field(description="a replan attempt ran (the job's plan or status changed)")
+    repeated: bool = Field(description="the same report as the last one: nothing changed")
+    attempt: int | None = Field(description="the replan attempt's seq")
+    missing: list[str] = Field(description="facts expected after the step but not observed")
+    unexpected: list[str] = Field(description="facts observed but not expected")
 
 
 class FastOut(BaseModel):

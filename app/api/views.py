@@ -31,6 +31,13 @@ def etag(job: Job) -> str:
     return f'W/"{job.id}-{job.version}"'
 
 
+def _progress(record: dict[str, Any] | None) -> dict[str, Any] | None:
+    """The shown part of a job's progress record (its report fingerprint stays inside)."""
+    if record is None:
+        return None
+    return {k: record.get(k) for k in ("step", "status", "at", "replanned", "attempt")}
+
+
 def _job_fields(job: Job, attempts: int | None) -> dict[str, Any]:
     return {
         "id": job.id,
@@ -48,6 +55,7 @@ def _job_fields(job: Job, attempts: int | None) -> dict[str, Any]:
         "rounds_used": job.rounds_used,
         "attempts": attempts,
         "cancel_requested": job.cancel_requested,
+        "progress": _progress(job.progress),
         "version": job.version,
         "created_at": _ts(job.created_at),
         "updated_at": _ts(job.updated_at),

@@ -145,6 +145,8 @@ class Job(Base):
     lease_owner: Mapped[str | None] = mapped_column(String(128))
     lease_expires_at: Mapped[datetime | None]
     cancel_requested: Mapped[bool] = mapped_column(Boolean, default=False, server_default=false())
+    progress: Mapped[dict[str, Any] | None] = mapped_column(JSONValue)
+    """The last execution report (``POST /v1/jobs/{id}/progress``); None before any."""
     version: Mapped[int] = mapped_column(Integer, default=1, server_default="1")
     """Bumped on every change of this row; the job's ETag."""
     created_at: Mapped[datetime] = _created_at()

@@ -188,8 +188,15 @@ async def send_once(sender: WebhookSender, url: str, body: bytes,
 
 
 def job_payload(job: Any) -> dict[str, Any]:
+    """The delivery's body: ``job.replanned`` (with the progress record) once an execution
+    report replanned the job, else ``job.finished``."""
+    progress = getattr(job, "progress", None)
+    extra: dict[str, Any] = {}
+    if isinstance(progress, dict) and progress.get("replanned"):
+        extra = {"progress": {k: v for k, v in progress.items() if k != "report"}}
     return {
-        "event": "job.finished",
+        **extra,
+        "event": "job.replanned" if extra else "job.finished",
         "job_id": job.id,
         "status": str(job.status),
         "system": str(job.system) if job.system else None,

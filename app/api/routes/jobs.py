@@ -11,16 +11,40 @@ from fastapi.responses import JSONResponse, StreamingResponse
 
 from app.api.auth import Caller
 from app.api.deps import CallerDep, ResourcesDep, SessionDep
-from app.api.errors import PROBLEMS, APIError, Conflict, NotAcceptable, NotFound, TooManyStreams
+from app.api.errors import (
+    PROBLEMS,
+    APIError,
+    Conflict,
+    InvalidProgress,
+    NotAcceptable,
+    NotFound,
+    PlannerBusy,
+    TooManyStreams,
+)
 from app.api.event_streams import CAP_RETRY_AFTER_S, EventStreamResponse, StreamRefusal
-from app.api.schemas import STRUCTURED_PLAN_SCHEMA, AttemptList, JobOut, JobPage
+from app.api.schemas import (
+    STRUCTURED_PLAN_SCHEMA,
+    AttemptList,
+    JobOut,
+    JobPage,
+    ProgressOut,
+    ProgressRequest,
+)
 from app.api.state import api_state
 from app.api.views import attempt_out, etag, job_headers, job_out
 from app.db import repo
 from app.db.cursor import InvalidCursorError
 from app.db.enums import JobStatus
 from app.db.models import Job
+from app.pipeline.fast import NoPlannerSlotError
 from app.pipeline.job_plan import JobPlanUnavailableError, job_structured_plan
+from app.pipeline.progress import (
+    InvalidReportError,
+    ProgressRefusedError,
+    ProgressReport,
+    StepStatus,
+    report_progress,
+)
 from app.planning.export import NotAcceptableError, PlanFormat, export, media_types, negotiate
 
 router = APIRouter(prefix="/v1/jobs", tags=["jobs"], responses=PROBLEMS)
@@ -115,6 +139,35 @@ async def get_plan(
     if isinstance(body, str):
         return Response(body, media_type=content_type, headers=headers)
     return JSONResponse(body, media_type=content_type, headers=headers)
+
+
+@router.post("/{job_id}/progress", response_model=ProgressOut,
+             responses={409: {"description": "the job has no plan to execute (not succeeded, "
+                              "cancelled), or it changed while the report was taken"},
+                        503: {"description": "no planner slot came free for the replan"}})
+async def post_progress(job_id: str, body: ProgressRequest, caller: CallerDep,
+                        resources: ResourcesDep, response: Response) -> ProgressOut:
+    """Report a step of the job's plan as done or failed, with the observed state: a failed
+    step or a state other than the plan expects replans from the observed state."""
+    report = ProgressReport(body.step, StepStatus(body.status), body.observation)
+    try:
+        outcome = await report_progress(resources, job_id=job_id, tenant=caller.tenant,
+                                        report=report)
+    except InvalidReportError as exc:
+        raise InvalidProgress(str(exc)) from exc
+    except ProgressRefusedError as exc:
+        raise Conflict(str(exc), extra={"job_status": str(exc.status)}) from exc
+    except NoPlannerSlotError as exc:
+        raise PlannerBusy.after(exc.waited_s) from exc
+    if outcome is None:
+        raise NotFound(f"no job '{job_id}'")
+    response.headers["ETag"] = etag(outcome.job)
+    difference = outcome.difference
+    return ProgressOut(job=job_out(outcome.job, attempts=outcome.attempts),
+                       replanned=outcome.replanned, repeated=outcome.repeated,
+                       attempt=outcome.attempt_seq,
+                       missing=list(difference.missing) if difference else [],
+                       unexpected=list(difference.unexpected) if difference else [])
 
 
 @router.delete("/{job_id}", response_model=JobOut,

@@ -2,7 +2,8 @@
 
 Use them as ``from app.db import repo; await repo.create_job(session, ...)``. One module per
 subject: ``jobs`` (the INSERT and the state changes), ``job_reads``, ``job_finish`` (the final
-UPDATE), ``history`` (appends and reads) with ``history_rows`` (its rows as values), ``keys``,
+UPDATE), ``job_progress`` (execution reports), ``history`` (appends and reads) with
+``history_rows`` (its rows as values), ``keys``,
 ``domains``; ``finish_with_history`` is PostgreSQL's one-statement finish, which only
 ``app.pipeline.store`` chooses.
 
@@ -48,6 +49,7 @@ from app.db.repo.history import (
 )
 from app.db.repo.history_rows import pddl_sha256
 from app.db.repo.job_finish import finish_job
+from app.db.repo.job_progress import record_execution
 from app.db.repo.job_reads import (
     MAX_PAGE_SIZE,
     JobPage,
@@ -114,6 +116,7 @@ __all__ = [
     "list_webhook_deliveries",
     "load_job",
     "pddl_sha256",
+    "record_execution",
     "record_progress",
     "release_job",
     "release_running_jobs",
