@@ -235,6 +235,20 @@ async def report_progress(resources: Resources, *, job_id: str, tenant: str,
     return await _settle(resources, job, version, report, difference, (attempt, revision_id))
 
 
+async def _raced(session: AsyncSession, job: Job, report: ProgressReport) -> ProgressOutcome:
+    """The job changed while the report was taken: the same report taken by a concurrent
+    request is a repeat; anything else is a 409 (read the job, report again)."""
+    fresh = await repo.get_job(session, job_id=job.id, tenant=job.tenant)
+    if fresh is not None and fresh.progress is not None \
+            and fresh.progress.get("report") == fingerprint(report):
+        return ProgressOutcome(fresh, await repo.count_attempts(session, job_id=job.id),
+                               replanned=False, repeated=True, difference=None,
+                               attempt_seq=fresh.progress.get("attempt"))
+    status = JobStatus.SUCCEEDED if fresh is None else JobStatus(fresh.status)
+    raise ProgressRefusedError(f"job '{job.id}' changed while the report was taken: read it and "
+                               "report again", status)
+
+
 async def _settle(resources: Resources, job: Job, version: int, report: ProgressReport,
                   difference: StateDifference, replan: tuple[Attempt, str | None] | None
                   ) -> ProgressOutcome:
@@ -248,10 +262,9 @@ async def _settle(resources: Resources, job: Job, version: int, report: Progress
             try:
                 await store_attempt(session, job_id=job.id, attempt=attempt,
                                     parent_revision_id=revision_id)
-            except SeqTakenError as exc:
+            except SeqTakenError:
                 await session.rollback()
-                raise ProgressRefusedError(f"job '{job.id}' changed while the report was taken: "
-                                           "read it and report again", JobStatus.SUCCEEDED) from exc
+                return await _raced(session, job, report)
             seq = await repo.count_attempts(session, job_id=job.id)
             if attempt.succeeded:
                 cost = attempt.validation.cost if attempt.validation else None
@@ -267,8 +280,7 @@ async def _settle(resources: Resources, job: Job, version: int, report: Progress
                                               progress=record, plan=plan, failure=failure)
         if not written:
             await session.rollback()
-            raise ProgressRefusedError(f"job '{job.id}' changed while the report was taken: read "
-                                       "it and report again", JobStatus.SUCCEEDED)
+            return await _raced(session, job, report)
         await session.commit()
         fresh = await repo.get_job(session, job_id=job.id, tenant=job.tenant)
         count = await repo.count_attempts(session, job_id=job.id)

@@ -315,3 +315,29 @@ def test_client_report_progress(keyed: Keyed, alpha: httpx.Client) -> None:
     failed = asyncio.run(async_report())
     assert failed["replanned"] is True and failed["job"]["attempts"] == 3
     assert failed["job"]["progress"]["status"] == "failed"
+
+
+def test_the_same_report_at_once_replans_once(alpha: httpx.Client) -> None:
+    job = _solved(alpha)
+    problem = _problem(alpha, job["id"])
+    sent = {"step": 1, "status": "done",
+            "observation": _facts(_dropped(_state_after(problem, job["plan"], 1)))}
+    answers: list[httpx.Response] = []
+    start = threading.Barrier(3)
+
+    def report() -> None:
+        start.wait()
+        answers.append(alpha.post(f"/v1/jobs/{job['id']}/progress", json=sent))
+
+    threads = [threading.Thread(target=report) for _ in range(3)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert [a.status_code for a in answers] == [200, 200, 200], [a.text for a in answers]
+    bodies = [a.json() for a in answers]
+    assert sum(b["replanned"] for b in bodies) == 1
+    assert sum(b["repeated"] for b in bodies) == 2
+    stored = alpha.get(f"/v1/jobs/{job['id']}").json()
+    assert stored["attempts"] == 2 and stored["version"] == job["version"] + 1
+    assert {b["job"]["plan"] == stored["plan"] for b in bodies} == {True}

@@ -142,8 +142,11 @@ async def get_plan(
 
 
 @router.post("/{job_id}/progress", response_model=ProgressOut,
-             responses={409: {"description": "the job has no plan to execute (not succeeded, "
+             responses={404: {"description": "no such job of this tenant"},
+                        409: {"description": "the job has no plan to execute (not succeeded, "
                               "cancelled), or it changed while the report was taken"},
+                        422: {"description": "the step is not in the plan, or the observation "
+                              "is text or does not fit the domain"},
                         503: {"description": "no planner slot came free for the replan"}})
 async def post_progress(job_id: str, body: ProgressRequest, caller: CallerDep,
                         resources: ResourcesDep, response: Response) -> ProgressOut:
