@@ -128,7 +128,7 @@ class JobOut(BaseModel):
     attempts: int | None = Field(description="how many attempts the job has (not in listings)")
     cancel_requested: bool
     progress: ProgressRecordOut | None = Field(
-        default=None, description="the last execution report, None before any")
+        description="the last execution report (POST /v1/jobs/{id}/progress), null before any")
     version: int = Field(description="grows with every change; the ETag is made of it")
     created_at: str | None = Field(description="ISO 8601, like every time here")
     updated_at: str | None

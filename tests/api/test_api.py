@@ -159,7 +159,8 @@ def test_docs_and_openapi(client: httpx.Client) -> None:
     spec = client.get("/openapi.json").json()
     paths = spec["paths"]
     for path in ("/v1/plans", "/v1/jobs", "/v1/jobs/{job_id}", "/v1/jobs/{job_id}/attempts",
-                 "/v1/jobs/{job_id}/events", "/v1/jobs/{job_id}/plan", "/v1/solve",
+                 "/v1/jobs/{job_id}/events", "/v1/jobs/{job_id}/plan", "/v1/jobs/{job_id}/progress",
+                 "/v1/solve",
                  "/v1/validate", "/v1/domains", "/v1/domains/{domain_id}", "/healthz", "/readyz",
                  "/metrics"):
         assert path in paths
@@ -183,7 +184,7 @@ def test_docs_and_openapi(client: httpx.Client) -> None:
 
 JOB_KEYS = ("id", "status", "system", "domain", "task", "failure_reason", "failure_message",
             "repair_skipped", "plan", "plan_words", "cost", "planner_config", "rounds_used",
-            "attempts", "cancel_requested", "version", "created_at", "updated_at", "started_at",
+            "attempts", "cancel_requested", "progress", "version", "created_at", "updated_at", "started_at",
             "finished_at", "links")
 """A job's body, every key always there (null when it has no value), in this order."""
 ATTEMPT_KEYS = ("id", "seq", "system", "round", "kind", "extractor", "model", "outcome",
