@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import socket
 import uuid
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import httpx
@@ -28,8 +28,10 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Server, s
     srv.stop()
 
 
-def _hang_up(url: str, path: str, body: dict[str, object], mark: str) -> None:
-    """Send the request on a raw socket, wait until the server's planner runs, then close."""
+def _hang_up(url: str, path: str, body: dict[str, object], mark: str,
+             ready: Callable[[], object] = lambda: True) -> None:
+    """Send the request on a raw socket, wait until the server's planner runs (and ``ready``
+    holds), then close."""
     host, port = url.removeprefix("http://").split(":")
     payload = json.dumps(body).encode()
     head = (f"POST {path} HTTP/1.1\r\nHost: {host}\r\nContent-Type: application/json\r\n"
@@ -37,6 +39,7 @@ def _hang_up(url: str, path: str, body: dict[str, object], mark: str) -> None:
     with socket.create_connection((host, int(port))) as conn:
         conn.sendall(head + payload)
         wait_for(lambda: marked_processes(mark), 20.0, "no planner started")
+        wait_for(ready, 20.0, "not ready to hang up")
     # Leaving the block closed the connection while the planner was running.
 
 
@@ -64,7 +67,9 @@ def test_plans_fast_path_stops_and_the_job_is_cancelled(server: tuple[Server, st
     body = {"domain": "floortile", "task": f"Your goal is to paint the tiles. {goal_words}",
             "observation": {"objects": facts["objects"], "init": facts["init"]},
             "options": {"time_limit": 60}}
-    _hang_up(srv.url, "/v1/plans", body, mark)
+    # The job's row is written alongside the fast path: hang up once it is there.
+    _hang_up(srv.url, "/v1/plans", body, mark,
+             ready=lambda: httpx.get(srv.url + "/v1/jobs").json()["items"])
     wait_for(lambda: not marked_processes(mark), 5.0, "a planner outlived its client")
     jobs = httpx.get(srv.url + "/v1/jobs").json()["items"]
     assert jobs, "the job was stored"

@@ -138,15 +138,16 @@ def _started_by(pid: int, parent: int | None) -> bool:
 def translators(mark: str, parent: int | None = None) -> list[int]:
     # A cold translator is an interpreter told to run the module; a warm one a child of the
     # helper (whose command line names the module too) that calls itself fd-translate.
-    return [pid for pid in marked_processes(mark)
+    return [pid for pid in marked_processes(mark, helpers=True)
             if (_comm(pid) == WARM_TRANSLATOR
-                or (b"fast_downward.translate" in _cmdline(pid) and _comm(pid) != WARM_HELPER))
+                or (b"fast_downward.translate" in _cmdline(pid) and _comm(pid) != WARM_HELPER
+                    and b"fork_server.py" not in _cmdline(pid)))  # a helper still starting
             and _started_by(pid, parent)]
 
 
 def searches(mark: str, parent: int | None = None) -> list[int]:
     found = []
-    for pid in marked_processes(mark):
+    for pid in marked_processes(mark, helpers=True):
         with contextlib.suppress(OSError):
             if os.readlink(f"/proc/{pid}/exe").endswith("/downward") and _started_by(pid, parent):
                 found.append(pid)
@@ -162,7 +163,7 @@ def _helper_of_a_live_service(pid: int) -> bool:
 
 
 def orphans(mark: str) -> list[int]:
-    return [pid for pid in marked_processes(mark) if not _helper_of_a_live_service(pid)]
+    return [pid for pid in marked_processes(mark, helpers=True) if not _helper_of_a_live_service(pid)]
 
 
 def assert_no_planner_left(mark: str) -> None:
@@ -220,7 +221,7 @@ def mark() -> Iterator[str]:
     value = f"orphans-{uuid.uuid4().hex[:8]}"
     yield value
     # Whatever the outcome, leave no runaway planner on a shared machine.
-    for pid in marked_processes(value):
+    for pid in marked_processes(value, helpers=True):
         with contextlib.suppress(ProcessLookupError):
             os.kill(pid, signal.SIGKILL)
 
@@ -376,7 +377,7 @@ def test_api_killed_mid_solve_leaves_no_planner_and_its_job_completes(
     finally:
         restarted.stop()
     assert_redone_once(job, history)
-    assert not marked_processes(mark) and work_dirs(tmp_path) == []
+    assert not marked_processes(mark, helpers=True) and work_dirs(tmp_path) == []
 
 
 def assert_redone_once(job: dict[str, Any], history: list[dict[str, Any]]) -> None:
@@ -423,4 +424,4 @@ def test_worker_killed_mid_solve_leaves_no_planner_and_its_job_completes(
     for redis_url in redis_url_for_tests(tmp_path / "redis"):
         job, history = _kill_the_worker_mid_replan(tmp_path, mark, redis_url)
     assert_redone_once(job, history)
-    assert not marked_processes(mark) and work_dirs(tmp_path) == []
+    assert not marked_processes(mark, helpers=True) and work_dirs(tmp_path) == []

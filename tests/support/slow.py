@@ -27,7 +27,7 @@ import httpx
 import pytest
 from conftest import ROOT, Server, free_port, start_server
 
-from app.planning.downward.fork_server import HELPER_NAME
+from app.planning.downward.fork_server import CHILD_NAMES
 
 SHARED_REDIS_URL = os.environ.get("DUPLEX_TEST_REDIS_URL")
 SHARED_REDIS_DB = 9
@@ -208,11 +208,15 @@ def wait_for(check: Callable[[], Any], seconds: float, message: str, poll_s: flo
     raise AssertionError(message)
 
 
-def marked_processes(mark: str, name: str = "downward") -> list[int]:
+_PLANNER_CHILDREN = frozenset(CHILD_NAMES.values())
+
+
+def marked_processes(mark: str, name: str = "downward", *, helpers: bool = False) -> list[int]:
     """Processes whose command line mentions ``name`` and whose environment carries ``mark``:
-    the planners that the processes started by these tests started. The warm translator's idle
-    helper (``fd-warm``, app/planning/downward/fork_server.py) lives as long as its service and
-    runs no planner itself: its forked children, which do, are found."""
+    the planners that the processes started by these tests started. The warm translator's
+    helper (``fork_server.py``, while it starts and while it idles) runs no planner itself and
+    lives as long as its service: it is left out unless ``helpers``; the planners it forks
+    (``fd-translate``, ``fd-search``) are always found."""
     found = []
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit():
@@ -223,7 +227,7 @@ def marked_processes(mark: str, name: str = "downward") -> list[int]:
             comm = (entry / "comm").read_bytes().strip()
         except OSError:
             continue
-        if comm == HELPER_NAME:
+        if not helpers and b"fork_server.py" in cmdline and comm not in _PLANNER_CHILDREN:
             continue
         if name.encode() in cmdline and mark.encode() in environ:
             found.append(int(entry.name))
