@@ -34,6 +34,7 @@ from app.planning import (
     Severity,
     TaskSource,
     extract_with_rules,
+    with_text_names,
 )
 from app.planning.domains import extraction_schema
 
@@ -129,12 +130,21 @@ def _read_with_rules(spec: DomainSpec, task: str, observation: Observation
     return result, with_observation(result.extraction, observation)
 
 
+@dataclass(frozen=True)
+class Extracted:
+    """The fast extractor's attempt so far and its raw extraction (None when it failed)."""
+
+    attempt: Attempt
+    raw: Any
+    names: frozenset[str] | None = None
+    """The object names the rules found in the text (grounding reuses them); None for a model."""
+
+
 async def extract(
     ctx: FastContext, spec: DomainSpec, task: str, observation: Observation, *,
     on_waiting: Callable[[], None] | None = None,
-) -> tuple[Attempt, Any]:
-    """Run the fast extractor. Returns the attempt so far and the raw extraction (or None).
-    ``on_waiting``: as ``LLMClient.complete_json``'s."""
+) -> Extracted:
+    """Run the fast extractor. ``on_waiting``: as ``LLMClient.complete_json``'s."""
     started = time.perf_counter()
     if ctx.llm is None:
         # The rules read the whole text, CPU-bound: not on the event loop, which every request
@@ -145,7 +155,7 @@ async def extract(
             diagnostics=result.diagnostics,
             timings={"extract_s": time.perf_counter() - started},
         )
-        return attempt, raw
+        return Extracted(attempt, raw, result.names)
     messages = extraction_messages(
         spec, task, observation_text=observation.text, known=observation.facts
     )
@@ -159,12 +169,12 @@ async def extract(
     )
     if record.parsed is None:
         reason = record.error or record.parse_error or "the model returned no JSON"
-        return replace(
+        return Extracted(replace(
             attempt, failure_reason=FailureReason.EXTRACTION_ERROR, failure_message=reason,
             diagnostics=(Diagnostic(1, "llm_no_extraction", reason),),
-        ), None
+        ), None)
     # A scene graph is pruned to the goal here: work in proportion to the graph.
-    return attempt, await asyncio.to_thread(with_observation, record.parsed, observation)
+    return Extracted(attempt, await asyncio.to_thread(with_observation, record.parsed, observation))
 
 
 async def run_fast(
@@ -197,10 +207,29 @@ async def run_fast(
             failure_reason=FailureReason.EXTRACTION_ERROR, failure_message=str(exc),
             diagnostics=(Diagnostic(1, "invalid_observation", str(exc)),),
         )
-    attempt, raw = await extract(ctx, spec, task, known, on_waiting=say_waiting)
-    if attempt.failure_reason is not None:
-        return attempt
     source = task_source(task, known)
+    reading: asyncio.Future[TaskSource] | None = None
+
+    def model_asked() -> None:
+        nonlocal reading
+        if reading is None:
+            # Grounding needs the names the text gives: read them while the model answers.
+            reading = asyncio.ensure_future(asyncio.to_thread(with_text_names, spec, source))
+            reading.add_done_callback(_retrieved)
+        say_waiting()
+
+    try:
+        extracted = await extract(ctx, spec, task, known, on_waiting=model_asked)
+        attempt, raw = extracted.attempt, extracted.raw
+        if attempt.failure_reason is not None:
+            return attempt
+        if extracted.names is not None:
+            source = replace(source, names=extracted.names)
+        elif reading is not None:
+            source = await reading
+    finally:
+        if reading is not None and not reading.done():
+            reading.cancel()  # the thread finishes its read; nothing waits for it
     try:
         return await run_planner_step(ctx.planner_slots, spec, attempt, raw, source=source,
                                       budget=budget, cancel=cancel, bounded_wait=bounded_wait,
@@ -209,6 +238,12 @@ async def run_fast(
         if not said:
             raise
         return await asyncio.to_thread(_unplanned, spec, attempt, raw, source, budget, exc)
+
+
+def _retrieved(future: asyncio.Future[Any]) -> None:
+    """Mark a future's exception as seen: a read nobody waits for any more may fail quietly."""
+    if not future.cancelled():
+        future.exception()
 
 
 def _unplanned(spec: DomainSpec, attempt: Attempt, raw: Any, source: TaskSource,

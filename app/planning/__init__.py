@@ -12,7 +12,7 @@ from app.planning.check import CheckResult, check_extraction
 from app.planning.diagnose.unsolvable import diagnose_unsolved
 from app.planning.domains import DomainLibrary, DomainSpec, load_library
 from app.planning.downward.solve import Outcome, SolveResult, SolverLimits, solve
-from app.planning.grounding import TaskSource, ground_extraction
+from app.planning.grounding import TaskSource, ground_extraction, with_text_names
 from app.planning.mapper import to_problem_pddl
 from app.planning.model import Diagnostic, Extraction, PlanningError, Severity
 from app.planning.observe import is_scene_graph, scene_graph_facts
@@ -27,5 +27,5 @@ __all__ = [
     "TaskSource", "UnknownDomainError", "ValidationResult", "check_extraction", "diagnose_unsolved",
     "extract_with_rules", "ground_extraction", "is_scene_graph", "load_library", "prepare",
     "say_failure", "say_plan", "say_unmet_goals", "scene_graph_facts", "solve", "to_problem_pddl",
-    "validate_texts",
+    "validate_texts", "with_text_names",
 ]

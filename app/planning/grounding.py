@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from app.planning.check import MAX_OBJECTS
 from app.planning.domains.spec import DomainSpec
@@ -46,6 +46,15 @@ class TaskSource:
     """The task text, with the observation's text when it has one."""
     observed: frozenset[str] = frozenset()
     """Object names a structured observation (facts, a scene graph) states."""
+    names: frozenset[str] | None = None
+    """The object names the rule reader finds in ``text`` (``text_names``) when they were read
+    beforehand (``with_text_names``), else None: grounding reads them."""
+
+
+def with_text_names(spec: DomainSpec, source: TaskSource) -> TaskSource:
+    """``source`` with the names its text gives read now: the fast path reads them while its
+    model answers, so that grounding after the answer does not (7 ms a task, perf/RESULTS.md)."""
+    return replace(source, names=text_names(spec, source.text))
 
 
 class _Text:
@@ -110,7 +119,7 @@ def ground_extraction(
     extractor wrote as well as by the safe name it became.
     """
     text = _Text(source.text)
-    given = text_names(spec, source.text)
+    given = source.names if source.names is not None else text_names(spec, source.text)
     numerals = _numeral_names(spec, source.text)
     constants = {c.lower() for c in spec.model.constants}
     written: dict[str, set[str]] = {}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -19,11 +20,12 @@ from app.planning.check import check_extraction
 from app.planning.domains.library import load_library
 from app.planning.domains.spec import DomainSpec
 from app.planning.downward.solve import SolverLimits
-from app.planning.grounding import TaskSource, ground_extraction
+from app.planning.grounding import TaskSource, ground_extraction, with_text_names
 from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.extraction import Extraction
 from app.planning.model.pddl import parse_task
 from app.planning.render import GOAL_ALREADY_HOLDS
+from app.planning.rules import extract_with_rules, text_names
 
 BENCH = Path(__file__).resolve().parents[3] / "shared" / "bench"
 SUITES = sorted(p for p in [*BENCH.glob("llmp/*"), BENCH / "visitall", *BENCH.glob("delta/*")]
@@ -80,6 +82,40 @@ def test_every_ground_truth_is_grounded_in_its_own_text(
         found = ground_extraction(spec, checked.extraction, task_source(task.text, observation),
                                   renamed=checked.renamed)
         assert not _errors(found), (task.id, _errors(found))
+
+
+def _without(extraction: Extraction, name: str) -> Extraction:
+    """``extraction`` less the object ``name`` and every fact about it."""
+    return Extraction(
+        objects=tuple(o for o in extraction.objects if o.name != name),
+        init=tuple(f for f in extraction.init if name not in f.args),
+        goal=tuple(f for f in extraction.goal if name not in f.args),
+    )
+
+
+@pytest.mark.skipif(not SUITES, reason="../shared/bench is not here")
+@pytest.mark.parametrize("suite_dir", SUITES, ids=lambda p: p.name)
+def test_names_read_beforehand_ground_alike(library: dict[str, DomainSpec], suite_dir: Path) -> None:
+    """The fast path reads the text's names while its model answers, the rules with their own
+    reading: grounding finds the same as when it reads them, faithful extraction or not."""
+    suite = load_suite(suite_dir)
+    spec = next(s for s in library.values() if suite_dir.name in (s.id, *s.aliases))
+    for task in suite.tasks[:3]:
+        truth = Extraction.from_problem(parse_task(suite.domain_text, task.ground_truth).problem)
+        source = task_source(task.text, read_observation(spec, task.observation))
+        read = with_text_names(spec, source)
+        assert read.names == text_names(spec, source.text)
+        assert read.names == extract_with_rules(spec, source.text).names
+        last = truth.objects[-1]
+        invented = replace(truth, objects=(*truth.objects, replace(last, name=f"{last.name}x9")))
+        found_any = False
+        for extraction in (truth, _without(truth, truth.objects[0].name), invented):
+            checked = check_extraction(spec.model, extraction.to_json())
+            findings = ground_extraction(spec, checked.extraction, source, renamed=checked.renamed)
+            found_any = found_any or bool(findings)
+            assert ground_extraction(spec, checked.extraction, read,
+                                     renamed=checked.renamed) == findings, task.id
+        assert found_any, task.id
 
 
 def test_a_faithful_extraction_has_no_grounding_finding(library: dict[str, DomainSpec]) -> None:

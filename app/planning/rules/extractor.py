@@ -69,6 +69,8 @@ __all__ = ["MAX_COUNTED_OBJECTS", "PREPARED", "RulesResult", "extract_with_rules
 class RulesResult:
     extraction: Extraction
     diagnostics: tuple[Diagnostic, ...]
+    names: frozenset[str] = frozenset()
+    """The object names the text gives, as ``text_names`` says: grounding reuses them."""
 
 
 def extract_with_rules(spec: DomainSpec, text: str) -> RulesResult:
@@ -80,8 +82,7 @@ def text_names(spec: DomainSpec, text: str) -> frozenset[str]:
     """Return the object names a task text gives, as this reader sees them: the names it
     states, the names its counts and implied parts get by the domain's naming rule, every
     index of a count included (the text may name some of its objects and count the rest)."""
-    run = _read(spec, text)
-    return frozenset(o.name for o in run.result.extraction.objects) | run.derivable
+    return _read(spec, text).result.names
 
 
 @dataclass(frozen=True)
@@ -129,8 +130,6 @@ class _Run:
     result: RulesResult
     counted: Mapping[str, Counted] = field(default_factory=dict)
     """The objects created for counts the text does not name, by noun phrase key."""
-    derivable: frozenset[str] = frozenset()
-    """The names the domain's naming rule gives every counted object (see ``text_names``)."""
 
 
 def _run(spec: DomainSpec, reader: Reader, layout: Layout | None, text: str, namer: Namer) -> _Run:
@@ -150,7 +149,9 @@ def _run(spec: DomainSpec, reader: Reader, layout: Layout | None, text: str, nam
         init=tuple(init),
         goal=tuple(goal),
     )
-    return _Run(RulesResult(extraction, tuple(diagnostics)), implied.counted, implied.derivable)
+    # The names the domain's naming rule gives every counted object count as the text's too.
+    names = frozenset(objects.order) | implied.derivable
+    return _Run(RulesResult(extraction, tuple(diagnostics), names), implied.counted)
 
 
 # --- step 2: read ----------------------------------------------------------------------------
