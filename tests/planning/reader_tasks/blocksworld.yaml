@@ -97,3 +97,101 @@ tasks:
     objects: [b1 - object, b2 - object, b3 - object]
     init: ["(on b1 b2)", "(on b2 b3)", "(on-table b3)", "(clear b1)", "(arm-empty)"]
     goal: ["(on b3 b1)"]
+  - id: plain-unseen-8-blocks
+    solved: true
+    text: |
+      You have 8 blocks.
+      b3 is on top of b7.
+      b5 is on top of b2.
+      b7 is on top of b1.
+      b8 is on top of b4.
+      b1 is on the table.
+      b4 is on top of b6.
+      b2 is on the table.
+      b6 is on the table.
+      b3 is clear.
+      b5 is clear.
+      b8 is clear.
+      Your arm is empty.
+      Your goal is to move the blocks.
+      b1 should be on top of b5.
+      b5 should be on top of b8.
+      b2 should be on top of b6.
+      b7 should be on top of b4.
+      b4 should be on top of b3.
+    objects: [b1 - object, b2 - object, b3 - object, b4 - object, b5 - object, b6 - object, b7 - object,
+              b8 - object]
+    init: ["(arm-empty)", "(clear b3)", "(clear b5)", "(clear b8)", "(on b3 b7)", "(on b4 b6)", "(on b5 b2)",
+           "(on b7 b1)", "(on b8 b4)", "(on-table b1)", "(on-table b2)", "(on-table b6)"]
+    goal: ["(on b1 b5)", "(on b2 b6)", "(on b4 b3)", "(on b5 b8)", "(on b7 b4)"]
+  - id: plain-unseen-9-blocks
+    solved: true
+    text: |
+      You have 9 blocks.
+      b9 is on top of b4.
+      b6 is on top of b8.
+      b4 is on top of b2.
+      b5 is on top of b3.
+      b3 is on top of b7.
+      b2 is on the table.
+      b8 is on the table.
+      b1 is on the table.
+      b7 is on the table.
+      b9 is clear.
+      b6 is clear.
+      b1 is clear.
+      b5 is clear.
+      Your arm is empty.
+      Your goal is to move the blocks.
+      b4 should be on top of b1.
+      b1 should be on top of b6.
+      b6 should be on top of b9.
+      b3 should be on top of b5.
+      b8 should be on top of b2.
+      b7 should be on top of b8.
+    objects: [b1 - object, b2 - object, b3 - object, b4 - object, b5 - object, b6 - object, b7 - object,
+              b8 - object, b9 - object]
+    init: ["(arm-empty)", "(clear b1)", "(clear b5)", "(clear b6)", "(clear b9)", "(on b3 b7)", "(on b4 b2)",
+           "(on b5 b3)", "(on b6 b8)", "(on b9 b4)", "(on-table b1)", "(on-table b2)", "(on-table b7)",
+           "(on-table b8)"]
+    goal: ["(on b1 b6)", "(on b3 b5)", "(on b4 b1)", "(on b6 b9)", "(on b7 b8)", "(on b8 b2)"]
+  - id: free-engineer-terse
+    text: |
+      3 blocks: b1 b2 b3. b2 on b1. b1, b3 on table. b2, b3 clear. Arm empty.
+      Target: b1 on b3, b3 on b2.
+    objects: [b1 - object, b2 - object, b3 - object]
+    init: ["(on b2 b1)", "(on-table b1)", "(on-table b3)", "(clear b2)", "(clear b3)", "(arm-empty)"]
+    goal: ["(on b1 b3)", "(on b3 b2)"]
+  - id: free-non-native
+    text: |
+      We are having 3 blocks, they are called b1, b2 and b3. The block b1 is staying on the table,
+      also b2 is staying on the table. b3 is put on the b2. Over b1 and over b3 there is nothing.
+      The arm is not holding anything.
+      Please make that b2 is on the b3.
+    objects: [b1 - object, b2 - object, b3 - object]
+    init: ["(on-table b1)", "(on-table b2)", "(on b3 b2)", "(clear b1)", "(clear b3)", "(arm-empty)"]
+    goal: ["(on b2 b3)"]
+  - id: free-bullets
+    text: |
+      Blocks:
+      - b1: on the table, clear
+      - b2: on the table
+      - b3: on b2, clear
+      - b4: on the table, clear
+      The arm is empty.
+      Goal:
+      - b2 on top of b1
+      - b4 on top of b2
+      - b3 on the table
+    objects: [b1 - object, b2 - object, b3 - object, b4 - object]
+    init: ["(on-table b1)", "(on-table b2)", "(on b3 b2)", "(on-table b4)", "(clear b1)", "(clear b3)",
+           "(clear b4)", "(arm-empty)"]
+    goal: ["(on b2 b1)", "(on b4 b2)", "(on-table b3)"]
+  - id: free-mixed-passive
+    text: |
+      Three blocks are given: c1, c2 and c3. c1 has been placed on the table, c2 is stacked on c1,
+      and the table also holds c3. Nothing is on c2 or on c3, and nothing is being held by the arm.
+      c1 is to be put on c3, and c3 is to be put on c2.
+    objects: [c1 - object, c2 - object, c3 - object]
+    init: ["(on-table c1)", "(on c2 c1)", "(on-table c3)", "(clear c2)", "(clear c3)", "(arm-empty)"]
+    goal: ["(on c1 c3)", "(on c3 c2)"]

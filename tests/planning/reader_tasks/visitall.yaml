@@ -101,3 +101,94 @@ tasks:
     init: ["(connected t1 t2)", "(connected t2 t1)", "(connected t2 t3)", "(connected t3 t2)",
            "(at-robot t1)", "(visited t1)"]
     goal: ["(visited t3)"]
+  - id: plain-unseen-5-places
+    solved: true
+    text: |
+      There are 5 places: place_0, place_1, place_2, place_3, place_4.
+      place_0 and place_3 are connected.
+      place_3 and place_1 are connected.
+      place_1 and place_4 are connected.
+      place_4 and place_2 are connected.
+      place_2 and place_0 are connected.
+      place_3 and place_4 are connected.
+      The robot is at place_3.
+      place_3 has been visited.
+      Your goal is to visit places.
+      place_0, place_1, place_2, place_3 and place_4 should be visited.
+    objects: [place_0 - place, place_1 - place, place_2 - place, place_3 - place, place_4 - place]
+    init: ["(at-robot place_3)", "(connected place_0 place_2)", "(connected place_0 place_3)",
+           "(connected place_1 place_3)", "(connected place_1 place_4)", "(connected place_2 place_0)",
+           "(connected place_2 place_4)", "(connected place_3 place_0)", "(connected place_3 place_1)",
+           "(connected place_3 place_4)", "(connected place_4 place_1)", "(connected place_4 place_2)",
+           "(connected place_4 place_3)", "(visited place_3)"]
+    goal: ["(visited place_0)", "(visited place_1)", "(visited place_2)", "(visited place_3)",
+           "(visited place_4)"]
+  - id: plain-unseen-9-places
+    solved: true
+    text: |
+      There are 9 places: place_0, place_1, place_2, place_3, place_4, place_5, place_6, place_7, place_8.
+      place_0 and place_1 are connected.
+      place_4 and place_1 are connected.
+      place_2 and place_1 are connected.
+      place_3 and place_0 are connected.
+      place_4 and place_3 are connected.
+      place_5 and place_4 are connected.
+      place_2 and place_5 are connected.
+      place_6 and place_3 are connected.
+      place_7 and place_4 are connected.
+      place_6 and place_7 are connected.
+      place_8 and place_7 are connected.
+      place_5 and place_8 are connected.
+      The robot is at place_4.
+      place_4 has been visited.
+      Your goal is to visit places.
+      place_8, place_0, place_6 and place_2 should be visited.
+    objects: [place_0 - place, place_1 - place, place_2 - place, place_3 - place, place_4 - place,
+              place_5 - place, place_6 - place, place_7 - place, place_8 - place]
+    init: ["(at-robot place_4)", "(connected place_0 place_1)", "(connected place_0 place_3)",
+           "(connected place_1 place_0)", "(connected place_1 place_2)", "(connected place_1 place_4)",
+           "(connected place_2 place_1)", "(connected place_2 place_5)", "(connected place_3 place_0)",
+           "(connected place_3 place_4)", "(connected place_3 place_6)", "(connected place_4 place_1)",
+           "(connected place_4 place_3)", "(connected place_4 place_5)", "(connected place_4 place_7)",
+           "(connected place_5 place_2)", "(connected place_5 place_4)", "(connected place_5 place_8)",
+           "(connected place_6 place_3)", "(connected place_6 place_7)", "(connected place_7 place_4)",
+           "(connected place_7 place_6)", "(connected place_7 place_8)", "(connected place_8 place_5)",
+           "(connected place_8 place_7)", "(visited place_4)"]
+    goal: ["(visited place_0)", "(visited place_2)", "(visited place_6)", "(visited place_8)"]
+  - id: free-chat-casual
+    text: |
+      hey, quick one: there are 4 places, p1, p2, p3 and p4. p1 and p2 are connected, p2 and p3 too,
+      and p3 and p4 as well. robot is at p1 right now and p1 is already visited.
+      can you get it to visit p3 and p4? thanks
+    objects: [p1 - place, p2 - place, p3 - place, p4 - place]
+    init: ["(connected p1 p2)", "(connected p2 p1)", "(connected p2 p3)", "(connected p3 p2)",
+           "(connected p3 p4)", "(connected p4 p3)", "(at-robot p1)", "(visited p1)"]
+    goal: ["(visited p3)", "(visited p4)"]
+  - id: free-passive
+    text: |
+      Four places are given: v1, v2, v3 and v4. v1 is connected with v2 and with v3, and v4 is
+      connected with v3. The robot has been placed at v2, and v2 has already been visited.
+      It is required that v1 and v4 be visited.
+    objects: [v1 - place, v2 - place, v3 - place, v4 - place]
+    init: ["(connected v1 v2)", "(connected v2 v1)", "(connected v1 v3)", "(connected v3 v1)",
+           "(connected v4 v3)", "(connected v3 v4)", "(at-robot v2)", "(visited v2)"]
+    goal: ["(visited v1)", "(visited v4)"]
+  - id: free-bullets-edges
+    text: |
+      - places: g1, g2, g3
+      - connections: g1 <-> g2, g2 <-> g3, g3 <-> g1
+      - robot: at g3 (already visited)
+      - to visit: g1, g2
+    objects: [g1 - place, g2 - place, g3 - place]
+    init: ["(connected g1 g2)", "(connected g2 g1)", "(connected g2 g3)", "(connected g3 g2)",
+           "(connected g3 g1)", "(connected g1 g3)", "(at-robot g3)", "(visited g3)"]
+    goal: ["(visited g1)", "(visited g2)"]
+  - id: free-operator-log
+    text: |
+      Map: w1, w2, w3, w4, w5. Links (both ways): w1 w2; w2 w3; w3 w4; w4 w5.
+      Robot at w3, w3 visited. Task: visit every place.
+    objects: [w1 - place, w2 - place, w3 - place, w4 - place, w5 - place]
+    init: ["(connected w1 w2)", "(connected w2 w1)", "(connected w2 w3)", "(connected w3 w2)",
+           "(connected w3 w4)", "(connected w4 w3)", "(connected w4 w5)", "(connected w5 w4)",
+           "(at-robot w3)", "(visited w3)"]
+    goal: ["(visited w1)", "(visited w2)", "(visited w3)", "(visited w4)", "(visited w5)"]
