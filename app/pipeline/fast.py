@@ -173,6 +173,8 @@ async def extract(
             attempt, failure_reason=FailureReason.EXTRACTION_ERROR, failure_message=reason,
             diagnostics=(Diagnostic(1, "llm_no_extraction", reason),),
         ), None)
+    if observation.facts is None:
+        return Extracted(attempt, record.parsed)
     # A scene graph is pruned to the goal here: work in proportion to the graph.
     return Extracted(attempt, await asyncio.to_thread(with_observation, record.parsed, observation))
 
@@ -199,8 +201,9 @@ async def run_fast(
             on_waiting()
 
     try:
-        # A large scene graph takes a while to read: off the event loop.
-        known = await asyncio.to_thread(read_observation, spec, observation)
+        # A large scene graph takes a while to read: off the event loop (none needs no thread).
+        known = (Observation() if observation is None
+                 else await asyncio.to_thread(read_observation, spec, observation))
     except PlanningError as exc:
         return Attempt(
             system=System.FAST, round=0, kind=RoundKind.FAST, extractor=Extractor.OBSERVATION,

@@ -17,6 +17,7 @@ Glued and undeclared arguments are refused earlier, by Level 1 (``check``).
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, replace
@@ -90,10 +91,16 @@ def _listed(names: Iterable[str]) -> str:
 
 def _name_shapes(spec: DomainSpec) -> re.Pattern[str] | None:
     """A pattern for the worked example's numbered names ("b1" → b<digits>), or None."""
+    return _shapes_of(tuple(o.name for o in spec.example_extraction.objects))
+
+
+@functools.lru_cache(maxsize=256)
+def _shapes_of(names: tuple[str, ...]) -> re.Pattern[str] | None:
+    # Cached: building the pattern was a sixth of grounding a faithful extraction.
     shapes = sorted({
         "".join(r"\d+" if part.isdigit() else re.escape(part)
-                for part in re.split(r"(\d+)", o.name.lower()))
-        for o in spec.example_extraction.objects if re.search(r"\d", o.name)
+                for part in re.split(r"(\d+)", name.lower()))
+        for name in names if re.search(r"\d", name)
     })
     return re.compile("|".join(f"(?:{s})" for s in shapes)) if shapes else None
 
@@ -167,15 +174,17 @@ def _coverage(
     in_goal: dict[str, None] = {}
     in_init: dict[str, None] = {}
     stated = {squash(n): n for n in given}
+    # Only names the extraction lacks can be reported: a faithful one looks up none.
+    lacking = [n for n in given if squash(n) not in have]
     for sentence in read_sentences(source.text):
         lower = sentence.text.lower()
-        tokens = {t for t in _TOKEN.findall(lower) if shapes is not None and shapes.fullmatch(t)}
-        words = _Text(sentence.text)
-        tokens.update(n for n in given if words.names(n))
+        tokens = {t for t in _TOKEN.findall(lower) if shapes is not None and shapes.fullmatch(t)
+                  and squash(t) not in have}
+        if lacking:
+            words = _Text(sentence.text)
+            tokens.update(n for n in lacking if words.names(n))
         # In the order the sentence names them, so diagnostics do not vary with the hash seed.
         for token in sorted(tokens, key=lambda t: (lower.find(t.lower()), t)):
-            if squash(token) in have:
-                continue
             (in_goal if sentence.goal else in_init).setdefault(stated.get(squash(token), token))
     for name in sorted(given):
         if squash(name) not in have and name not in in_goal:
