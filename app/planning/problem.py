@@ -39,17 +39,19 @@ def prepare(
     *, spec: DomainSpec | None, domain_text: str | None, problem_text: str,
 ) -> PreparedProblem:
     """Return the texts to hand to the planner, for a domain chosen by id (``spec``, already
-    resolved by the caller) or sent as text. Raises ``UnknownDomainError``,
+    resolved by the caller) or sent as text, parsed. Raises ``UnknownDomainError``,
     ``DomainMismatchError`` or ``PDDLParseError``."""
+    prepared = prepare_texts(spec=spec, domain_text=domain_text, problem_text=problem_text)
+    check_prepared(prepared)
+    return prepared
+
+
+def prepare_texts(
+    *, spec: DomainSpec | None, domain_text: str | None, problem_text: str,
+) -> PreparedProblem:
+    """``prepare`` without the parse (``check_prepared``), which can then run beside the
+    planner: a regular expression's work on the problem text. Raises ``UnknownDomainError``."""
     if domain_text is not None:
-        model = parse_domain(domain_text)
-        declared = problem_domain_name(problem_text)
-        if declared is not None and declared != model.name:
-            raise DomainMismatchError(
-                f"the problem declares (:domain {declared}) but the domain is named "
-                f"'{model.name}'; make them agree"
-            )
-        parse_task(domain_text, problem_text)
         return PreparedProblem(domain_text, problem_text, DEFAULT_CONFIG, (), None)
     if spec is None:
         raise UnknownDomainError("name a known domain id or send the domain PDDL")
@@ -63,7 +65,19 @@ def prepare(
                        f"the problem's (:domain {declared}) was rewritten to (:domain {name})",
                        Severity.WARNING, (declared, name)),
         )
-    # Parse before the planner sees it: malformed or hostile text is the client's error (422),
-    # not a planner failure.
-    parse_task(spec.pddl_text, problem_text)
     return PreparedProblem(spec.pddl_text, problem_text, spec.planner_config, diagnostics, spec.id)
+
+
+def check_prepared(prepared: PreparedProblem) -> None:
+    """Parse what ``prepare_texts`` gave, as the planner will: malformed or hostile text is the
+    client's error (422), not a planner failure. Raises ``DomainMismatchError`` (texts sent
+    with different domain names) or ``PDDLParseError``."""
+    if prepared.domain_id is None:
+        model = parse_domain(prepared.domain_text)
+        declared = problem_domain_name(prepared.problem_text)
+        if declared is not None and declared != model.name:
+            raise DomainMismatchError(
+                f"the problem declares (:domain {declared}) but the domain is named "
+                f"'{model.name}'; make them agree"
+            )
+    parse_task(prepared.domain_text, prepared.problem_text)

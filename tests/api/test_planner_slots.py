@@ -138,7 +138,7 @@ def _wide_problem(count: int) -> str:
             f"(:init (arm-empty) {init})\n(:goal (and (on b0 b1))))")
 
 
-def test_pddl_is_parsed_off_the_event_loop_and_inside_the_time_limit(
+def test_pddl_is_parsed_off_the_event_loop_beside_the_planner(
     client: httpx.Client, server_url: str,
 ) -> None:
     problem = _wide_problem(23_000)
@@ -147,15 +147,15 @@ def test_pddl_is_parsed_off_the_event_loop_and_inside_the_time_limit(
         solving = pool.submit(_post, server_url, "/v1/solve", {
             "domain": "blocksworld", "problem_pddl": problem, "time_limit": 0.5})
         slowest, polls = _poll_health(client, solving)
-        response, _ = solving.result()
+        response, elapsed = solving.result()
     assert polls >= 3, "the solve ended too soon to tell"
     assert slowest < HEALTH_S, f"/healthz took {slowest:.2f} s during the parse"
     result = response.json()
     assert response.status_code == 200, response.text
-    # The parse used up the 0.5 s: the planner never started.
+    # The planner ran its 0.5 s while the text was parsed, and the answer waited for the parse.
     assert result["status"] == "timeout", result
-    assert result["planner_time_s"] == 0, result
-    assert "before the planner started" in result["message"]
+    assert 0 < result["planner_time_s"] < elapsed, (result, elapsed)
+    assert result.get("plan_words") is None, result  # no plan: nothing to say, above all not "done"
 
 
 def test_validate_parses_off_the_event_loop(client: httpx.Client, server_url: str) -> None:

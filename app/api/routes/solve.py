@@ -22,6 +22,7 @@ from app.api.schemas import (
 from app.pipeline.domains import resolve_domain
 from app.pipeline.fast import NoPlannerSlotError, planner_slot
 from app.planning import (
+    Diagnostic,
     DomainSpec,
     Outcome,
     PreparedProblem,
@@ -40,6 +41,7 @@ from app.planning.domains import DEFAULT_CONFIG
 from app.planning.downward.portfolio import planner_choices, solve_with
 from app.planning.export import structured_plan, to_json
 from app.planning.model.pddl import parse_task
+from app.planning.problem import check_prepared, prepare_texts
 
 router = APIRouter(prefix="/v1", tags=["planner"], responses=PROBLEMS)
 
@@ -58,23 +60,35 @@ async def _domain(resources: ResourcesDep, caller: CallerDep, domain: str | None
     return spec
 
 
-def _parse_and_solve(spec: DomainSpec | None, domain_pddl: str | None, problem_pddl: str, *,
-                     config: str, deadline: float, memory_limit_mb: int,
-                     cancel: threading.Event) -> tuple[PreparedProblem, SolveResult]:
-    """Parse (a megabyte of PDDL takes seconds) and plan in what is left of the request's
-    time limit, which ends at ``deadline`` (``time.monotonic``)."""
-    prepared = prepare(spec=spec, domain_text=domain_pddl, problem_text=problem_pddl)
+async def _parse_beside_solve(
+    spec: DomainSpec | None, domain_pddl: str | None, problem_pddl: str, *, config: str,
+    deadline: float, memory_limit_mb: int, cancel: threading.Event,
+) -> tuple[PreparedProblem, SolveResult]:
+    """Plan in what is left of the request's time limit, which ends at ``deadline``
+    (``time.monotonic``), while the texts are parsed beside the planner (the parse was the whole
+    gap between this route and ``solve()``, 58 ms on a large task: perf/RESULTS.md). A parse
+    error is the answer, and stops the planner."""
+    prepared = await asyncio.to_thread(prepare_texts, spec=spec, domain_text=domain_pddl,
+                                       problem_text=problem_pddl)
     left = deadline - time.monotonic()
     if left <= 0:
+        await asyncio.to_thread(check_prepared, prepared)  # a malformed text is still a 422
         return prepared, SolveResult(
             outcome=Outcome.TIMEOUT, plan=(), cost=None, config=config, planner_time_s=0.0,
             translate_time_s=0.0, search_time_s=0.0, exit_code=None,
             message="the time limit ran out before the planner started (waiting for a "
-                    "planner slot and parsing the PDDL count against it)",
+                    "planner slot counts against it)",
             stdout="", stderr="")
-    return prepared, solve_with(prepared.domain_text, prepared.problem_text, config=config,
-                           limits=SolverLimits(time_limit_s=left, memory_limit_mb=memory_limit_mb),
-                           cancel=cancel)
+    planning = asyncio.ensure_future(asyncio.to_thread(
+        solve_with, prepared.domain_text, prepared.problem_text, config=config,
+        limits=SolverLimits(time_limit_s=left, memory_limit_mb=memory_limit_mb), cancel=cancel))
+    try:
+        await asyncio.to_thread(check_prepared, prepared)
+    except BaseException:
+        cancel.set()  # this request's own event: its planner stops, and nothing else uses it
+        await asyncio.gather(planning, return_exceptions=True)
+        raise
+    return prepared, await planning
 
 
 @router.post("/solve", response_model=SolveResponse, response_model_exclude_unset=True)
@@ -91,10 +105,9 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
     async with cancel_on_disconnect(request) as cancel:
         try:
             async with planner_slot(resources.fast.planner_slots, within_s=limit):
-                prepared, result = await asyncio.to_thread(
-                    _parse_and_solve, spec, body.domain_pddl, body.problem_pddl, config=config,
-                    deadline=deadline, memory_limit_mb=settings.planner_memory_limit_mb,
-                    cancel=cancel)
+                prepared, result = await _parse_beside_solve(
+                    spec, body.domain_pddl, body.problem_pddl, config=config, deadline=deadline,
+                    memory_limit_mb=settings.planner_memory_limit_mb, cancel=cancel)
         except NoPlannerSlotError as exc:
             resources.metrics.inc("duplex_planner_busy_total",
                                   "Requests refused because no planner slot came free",
@@ -104,11 +117,12 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
                               result.planner_time_s, endpoint="solve")
     answer = SolveResponse(
         status=str(result.outcome), plan=list(result.plan),
-        plan_words=say_plan(spec.glossary, result.plan) if spec else None,
+        # Only a plan is said in words: an empty one that is no plan is not "nothing to do".
+        plan_words=(say_plan(spec.glossary, result.plan)
+                    if spec and result.outcome is Outcome.SOLVED else None),
         cost=result.cost, config=result.config, planner_time_s=round(result.planner_time_s, 4),
-        message=result.message, diagnostics=[DiagnosticOut(**d.to_json()) for d in (*prepared.diagnostics, *(
-            await asyncio.to_thread(outcome_diagnostics, prepared.domain_text,
-                                    prepared.problem_text, result.outcome)))],
+        message=result.message, diagnostics=[DiagnosticOut(**d.to_json()) for d in (
+            *prepared.diagnostics, *await _outcome_diagnostics(prepared, result.outcome))],
     )
     if body.structured:
         # Set only when asked: the answer is served without unset fields, as before.
@@ -116,6 +130,15 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
             await asyncio.to_thread(_structured, spec, prepared, result.plan)
             if result.outcome is Outcome.SOLVED else None)
     return answer
+
+
+async def _outcome_diagnostics(prepared: PreparedProblem, outcome: Outcome
+                               ) -> tuple[Diagnostic, ...]:
+    if outcome is not Outcome.UNSOLVABLE:
+        return outcome_diagnostics(prepared.domain_text, prepared.problem_text, outcome)  # no parse
+    # Why no plan exists: the task is grounded and analysed, work in proportion to it.
+    return await asyncio.to_thread(outcome_diagnostics, prepared.domain_text,
+                                   prepared.problem_text, outcome)
 
 
 def _structured(spec: DomainSpec | None, prepared: PreparedProblem, plan: tuple[str, ...]
