@@ -132,8 +132,17 @@ example:
       - {predicate: painted, args: [tile_1-1, white]}
       - {predicate: painted, args: [tile_1-2, black]}
 
+# Unless the text says otherwise: a tile no robot stands on and not painted is clear, robot1
+# starts with white paint and robot2 with black.
+defaults:
+  init:
+    - {states: "every tile is clear", unless: [robot-at, painted]}
+    - {states: "robot1 has white paint", unless: [free-color]}
+    - {states: "robot2 has black paint", unless: [free-color]}
+
 # The grid as tasks draw it, one row a line: a tile drawn below another is up from it (row
 # numbers grow downwards in the drawing and upwards on the floor).
 layout:
+  sized_by: "you have {rows} rows and {columns} columns of unpainted floor tiles"
   right: ["{1} is right of {0}", "{0} is left of {1}"]
   below: ["{1} is up from {0}", "{0} is down from {1}"]

@@ -18,6 +18,8 @@ types:
     meaning: a height in blocks; n0 is ground level, nK is K blocks high
     nouns: [height, heights, number, numbers]
     numerals: "n{}"
+    up_to: ["the maximum height of blocks is {}", "the maximum height is {}"]
+    chain: "{1} is one block higher than {0}"
   position:
     meaning: a cell of the grid, named pos-R-C for row R and column C
     nouns: [position, positions, cell, cells]
@@ -125,8 +127,14 @@ example:
       - {predicate: height, args: [pos-1-2, n0]}
       - {predicate: has-block, args: [], negated: true}
 
+# Every position starts at ground level; a goal height the text does not name is ground level.
+defaults:
+  init: ["the height at every position is 0"]
+  goal: ["the height at every position is 0"]
+
 # The grid as tasks draw it, one row a line: positions drawn side by side or one above the
 # other are neighbours, both ways.
 layout:
+  sized_by: "the robot is on a grid with {rows} rows and {columns} columns"
   right: ["{0} is a neighbor of {1}", "{1} is a neighbor of {0}"]
   below: ["{0} is a neighbor of {1}", "{1} is a neighbor of {0}"]

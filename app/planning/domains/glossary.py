@@ -31,6 +31,11 @@ class TypeGloss:
     nouns: tuple[str, ...]
     numerals: str | None = None
     """A name pattern ("n{}") for objects that stand for numbers: the text's numbers name them."""
+    up_to: tuple[str, ...] = ()
+    """Sentences ("the maximum height is {}") that give the largest number K: objects 0..K."""
+    chain: tuple[str, ...] = ()
+    """Sentences ("{1} is one block higher than {0}") each pair of consecutively numbered
+    objects of the type states: {0} is numbered k, {1} k + 1."""
 
 
 @dataclass(frozen=True)
@@ -39,6 +44,19 @@ class PredicateGloss:
     meaning: str
     templates: tuple[str, ...]
     negated_templates: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class DefaultGloss:
+    """A fact that holds unless the text says otherwise, stated in the templates' wording."""
+
+    states: str
+    """A sentence read like the text's ("every tile is clear"); a type noun ranges over the
+    task's objects of that type, and a name the task lacks makes it state nothing."""
+    goal: bool = False
+    unless: tuple[str, ...] = ()
+    """Predicates whose stated facts about the default fact's first argument (in any argument
+    position) cancel it; a stated fact of its own predicate with that first argument always does."""
 
 
 @dataclass(frozen=True)
@@ -54,6 +72,7 @@ class Glossary:
     constants: Mapping[str, str]
     predicates: Mapping[str, PredicateGloss]
     actions: Mapping[str, ActionGloss]
+    defaults: tuple[DefaultGloss, ...] = ()
 
 
 def template_slots(template: str) -> list[int]:
@@ -99,16 +118,59 @@ def _numerals(value: Any, where: str) -> str | None:
     return value
 
 
+def _up_to(value: Any, numerals: str | None, where: str) -> tuple[str, ...]:
+    phrases = _strs(value, where)
+    if phrases and numerals is None:
+        raise GlossaryError(f"{where} needs 'numerals', the name pattern of the numbered objects")
+    for phrase in phrases:
+        if phrase.count("{}") != 1 or template_slots(phrase):
+            raise GlossaryError(f"{where}: {phrase!r} must have one '{{}}' for the largest number")
+    return phrases
+
+
+def _chain(value: Any, where: str) -> tuple[str, ...]:
+    phrases = _strs(value, where)
+    for phrase in phrases:
+        if sorted(template_slots(phrase)) != [0, 1]:
+            raise GlossaryError(f"{where}: {phrase!r} must name {{0}} (numbered k) and {{1}} "
+                                "(numbered k + 1) once each")
+    return phrases
+
+
+def _defaults(data: Mapping[str, Any]) -> tuple[DefaultGloss, ...]:
+    section = _section(data, "defaults")
+    unknown = sorted(set(section) - {"init", "goal"})
+    if unknown:
+        raise GlossaryError(f"defaults: only 'init' and 'goal' lists, not {', '.join(unknown)}")
+    found: list[DefaultGloss] = []
+    for part in ("init", "goal"):
+        entries = section.get(part) or []
+        if not isinstance(entries, list):
+            raise GlossaryError(f"defaults.{part} must be a list")
+        for position, raw in enumerate(entries):
+            where = f"defaults.{part}[{position}]"
+            entry = {"states": raw} if isinstance(raw, str) else raw
+            if not isinstance(entry, Mapping) or set(entry) - {"states", "unless"}:
+                raise GlossaryError(f"{where} must be a sentence or a mapping of 'states' and "
+                                    "'unless'")
+            found.append(DefaultGloss(_str(entry.get("states"), f"{where}.states"), part == "goal",
+                                      _strs(entry.get("unless"), f"{where}.unless")))
+    return tuple(found)
+
+
 def parse_glossary(data: Mapping[str, Any]) -> Glossary:
     """Read the glossary sections of a ``domain.yaml`` mapping. Raises ``GlossaryError``."""
     types: dict[str, TypeGloss] = {}
     for name, raw in _section(data, "types").items():
         entry = _entry(raw, f"types.{name}")
+        numerals = _numerals(entry.get("numerals"), f"types.{name}.numerals")
         types[str(name)] = TypeGloss(
             str(name),
             _str(entry.get("meaning"), f"types.{name}.meaning"),
             _strs(entry.get("nouns"), f"types.{name}.nouns") or (str(name),),
-            _numerals(entry.get("numerals"), f"types.{name}.numerals"),
+            numerals,
+            _up_to(entry.get("up_to"), numerals, f"types.{name}.up_to"),
+            _chain(entry.get("chain"), f"types.{name}.chain"),
         )
     constants = {
         str(name): _str(raw, f"constants.{name}")
@@ -136,4 +198,5 @@ def parse_glossary(data: Mapping[str, Any]) -> Glossary:
         constants=MappingProxyType(constants),
         predicates=MappingProxyType(predicates),
         actions=MappingProxyType(actions),
+        defaults=_defaults(data),
     )

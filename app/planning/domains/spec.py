@@ -84,6 +84,11 @@ def _check_glossary(model: DomainModel, glossary: Glossary) -> None:
         _check_templates(name, arity, gloss.negated_templates, "predicate")
     for name, action in glossary.actions.items():
         _check_templates(name, model.actions[name].arity, (action.template,), "action")
+    for default in glossary.defaults:
+        unknown = sorted(set(default.unless) - set(model.predicates))
+        if unknown:
+            raise DomainSpecError(f"domain.yaml: default {default.states!r} names predicates the "
+                                  f"PDDL does not declare: {', '.join(unknown)}")
 
 
 def _same_names(section: str, in_pddl: set[str], in_yaml: set[str]) -> None:

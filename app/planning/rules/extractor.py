@@ -17,7 +17,13 @@ its tasks are worded. The steps, one function each in ``_run`` (the modules of `
    gripper ...") as the worked example does (``implied``, ``naming``, ``parts``); a counted
    noun phrase with a modifier the glossary reads as a fact ("2 intact tyres") states it;
 6. expand quantified slots over the objects ("the robots' grippers"); two slots that range over
-   as many objects each pair them up in order ("The nuts are tight on the hubs") (``expansion``).
+   as many objects each pair them up in order ("The nuts are tight on the hubs") (``expansion``);
+7. add what the glossary says holds without being said: numbered objects that follow each other
+   (``chains``), and facts that hold unless the text says otherwise (``defaults``).
+
+Numbers read as the objects of a numbered type ("the height at pos-1-2 is 3": n3), and a
+sentence giving the largest one declares them all (``numerals``); a sentence giving a drawn
+grid's size is checked against it (``grid_size``).
 
 A sentence it cannot place is reported as a diagnostic, never guessed at. The output order is the
 text's order, so the same text always gives the same extraction.
@@ -31,11 +37,14 @@ from dataclasses import dataclass, field, replace
 
 from app.planning.domains.spec import DomainSpec
 from app.planning.model.diagnostics import Diagnostic, Severity
-from app.planning.model.extraction import Extraction, ObjectDecl
+from app.planning.model.extraction import Extraction, Fact, ObjectDecl
 from app.planning.model.pddl import DomainModel
 from app.planning.model.text_cache import TextCache
+from app.planning.rules.chains import chain_facts
 from app.planning.rules.declarations import CountDecl, PartsDecl
+from app.planning.rules.defaults import default_facts
 from app.planning.rules.expansion import expand_facts
+from app.planning.rules.grid_size import read_grid_sizes
 from app.planning.rules.implied import (
     Namer,
     derivable_names,
@@ -47,6 +56,7 @@ from app.planning.rules.implied import (
 )
 from app.planning.rules.layout import Layout, apply_layout, join_bare_lists, read_layout
 from app.planning.rules.naming import Counted, CountNaming, learn_count_naming, placeholder
+from app.planning.rules.numerals import Numbering, numbering, read_numbers
 from app.planning.rules.object_types import ROOT, infer_type
 from app.planning.rules.objects import (
     MAX_COUNTED_OBJECTS,
@@ -59,6 +69,7 @@ from app.planning.rules.parts import learn_part_naming
 from app.planning.rules.reader import Piece, Reader, Reading
 from app.planning.rules.sentences import Sentence, read_sentences
 from app.planning.rules.settling import Chosen, TypeKnowledge, settle
+from app.planning.rules.stated import TaskView
 from app.planning.rules.templates import compile_templates
 from app.planning.rules.vocabulary import vocabulary
 
@@ -91,6 +102,7 @@ class _Prepared:
     reader: Reader
     naming: Mapping[str, CountNaming]
     layout: Layout | None
+    numbers: Numbering
 
 
 PREPARED: TextCache[_Prepared] = TextCache(max_chars=4_000_000, max_entry_chars=1_000_000)
@@ -102,12 +114,13 @@ def _prepare(spec: DomainSpec) -> _Prepared:
     vocab = vocabulary(spec)
     reader = Reader(vocab, compile_templates(spec, vocab))
     layout = read_layout(spec.yaml_text)
+    numbers = numbering(spec)
     # The worked example, read with stand-ins for what it only counts, shows how such objects
     # are named in this domain's tasks.
-    example = _run(spec, reader, layout, spec.example_task, placeholder)
+    example = _run(spec, reader, layout, numbers, spec.example_task, placeholder)
     naming = learn_count_naming(spec.example_extraction, example.result.extraction,
                                 example.counted)
-    return _Prepared(reader, naming, layout)
+    return _Prepared(reader, naming, layout, numbers)
 
 
 def _read(spec: DomainSpec, text: str) -> _Run:
@@ -121,7 +134,7 @@ def _read(spec: DomainSpec, text: str) -> _Run:
         pattern = naming.get(key)
         return None if pattern is None else pattern.name(index)
 
-    return _run(spec, prepared.reader, prepared.layout, text, namer)
+    return _run(spec, prepared.reader, prepared.layout, prepared.numbers, text, namer)
 
 
 @dataclass(frozen=True)
@@ -133,17 +146,21 @@ class _Run:
     """The names the domain's naming rule gives every counted object (see ``text_names``)."""
 
 
-def _run(spec: DomainSpec, reader: Reader, layout: Layout | None, text: str, namer: Namer) -> _Run:
+def _run(spec: DomainSpec, reader: Reader, layout: Layout | None, numbers: Numbering, text: str,
+         namer: Namer) -> _Run:
     diagnostics: list[Diagnostic] = []
     model = spec.model
-    sentences = apply_layout(layout, join_bare_lists(read_sentences(text)), diagnostics)  # 1. split
-    read = _read_sentences(reader, sentences)  # 2. read
+    sentences = read_grid_sizes(layout, join_bare_lists(read_sentences(text)), diagnostics)  # 1. split
+    sentences = apply_layout(layout, sentences, diagnostics)
+    read = read_numbers(numbers, _read_sentences(reader, sentences), diagnostics)  # 2. read
     gathered = _gather_objects(reader, read, diagnostics)  # 3. gather
     chosen, types = _settle_readings(model, gathered, diagnostics)  # 4. settle
     implied = _name_implied(spec, reader, gathered, types, chosen, namer, diagnostics)  # 5. name
     objects = gathered.objects
     init, goal = expand_facts(model, objects, types, implied.chosen, implied.parts,  # 6. expand
                               diagnostics)
+    init, goal = _add_unsaid(spec, TaskView(reader, numbers, model, objects, types),  # 7. unsaid
+                             implied.chosen, init, goal, diagnostics)
     diagnostics.extend(count_checks(objects, types, model))
     extraction = Extraction(
         objects=tuple(ObjectDecl(n, types[n]) for n in objects.order),
@@ -304,3 +321,16 @@ def _name_implied(
     for name in objects.order:
         types.setdefault(name, objects.declared.get(name, ROOT))
     return _Implied(chosen, parts, counted, derivable)
+
+
+# --- step 7: what holds without being said ----------------------------------------------------
+
+
+def _add_unsaid(
+    spec: DomainSpec, task: TaskView, chosen: list[Chosen], init: list[Fact], goal: list[Fact],
+    diagnostics: list[Diagnostic],
+) -> tuple[list[Fact], list[Fact]]:
+    """The chains of numbered objects, then the defaults the text does not contradict."""
+    init = init + chain_facts(spec.glossary, task, init, diagnostics)
+    more_init, more_goal = default_facts(spec.glossary.defaults, task, chosen, init, goal, diagnostics)
+    return init + more_init, goal + more_goal

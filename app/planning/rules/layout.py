@@ -6,7 +6,8 @@ one row of a grid a line. The domain's glossary says what neighbouring cells sta
 own template wording with ``{0}`` the cell and ``{1}`` its neighbour. Those sentences are read
 like any other, so a layout states nothing a template does not. With ``stated_by``, the grid
 means something only where the text says so ("adjacent depot storeareas are connected"); that
-sentence is then read as the layout's facts.
+sentence is then read as the layout's facts. A sentence of ``sized_by`` ("a grid with 4 rows
+and 3 columns") gives the size of the grid drawn after it (``grid_size``).
 
 A *bare list* is a run of names with no separator before a plural copula ("depot48-2-2
 depot48-2-1 are clear"): it reads as the list "depot48-2-2 and depot48-2-1".
@@ -41,6 +42,8 @@ class Layout:
     """Direction → sentences a neighbouring pair states."""
     stated_by: str = ""
     """The sentence (normalised) without which a drawn grid states nothing."""
+    sized_by: tuple[str, ...] = ()
+    """Sentences that give a drawn grid's size, with ``{rows}`` and ``{columns}`` slots."""
 
 
 def read_layout(yaml_text: str) -> Layout | None:
@@ -58,7 +61,10 @@ def read_layout(yaml_text: str) -> Layout | None:
         if isinstance(listed, list) and all(isinstance(p, str) for p in listed) and listed:
             phrases[direction] = tuple(listed)
     stated = section.get("stated_by")
-    return Layout(phrases, normalise_clause(stated) if isinstance(stated, str) else "")
+    sized = section.get("sized_by") or []
+    sized_by = tuple(normalise_clause(p) for p in ([sized] if isinstance(sized, str) else sized)
+                     if isinstance(p, str))
+    return Layout(phrases, normalise_clause(stated) if isinstance(stated, str) else "", sized_by)
 
 
 def _row(sentence: Sentence) -> list[str] | None:
@@ -79,17 +85,13 @@ def join_bare_lists(sentences: tuple[Sentence, ...]) -> tuple[Sentence, ...]:
     return tuple(out)
 
 
-def apply_layout(
-    layout: Layout | None, sentences: tuple[Sentence, ...], diagnostics: list[Diagnostic]
-) -> tuple[Sentence, ...]:
-    """Add the sentences each drawn grid states after its rows; drop a consumed ``stated_by``."""
-    if layout is None or not layout.phrases:
-        return sentences
-    stated = [s for s in sentences if layout.stated_by
-              and normalise_clause(s.body).endswith(layout.stated_by)]
-    if layout.stated_by and not stated:
-        return sentences
-    grids: list[list[tuple[Sentence, list[str]]]] = []
+Grid = list[tuple[Sentence, list[str]]]
+"""A drawn grid: its rows in order, each the line that draws it and the names on it."""
+
+
+def drawn_grids(sentences: tuple[Sentence, ...]) -> list[Grid]:
+    """The grids the text draws: runs of consecutive lines of names only."""
+    grids: list[Grid] = []
     previous = -2
     for position, sentence in enumerate(sentences):
         row = _row(sentence)
@@ -100,8 +102,21 @@ def apply_layout(
         else:
             grids.append([(sentence, row)])
         previous = position
+    return grids
+
+
+def apply_layout(
+    layout: Layout | None, sentences: tuple[Sentence, ...], diagnostics: list[Diagnostic]
+) -> tuple[Sentence, ...]:
+    """Add the sentences each drawn grid states after its rows; drop a consumed ``stated_by``."""
+    if layout is None or not layout.phrases:
+        return sentences
+    stated = [s for s in sentences if layout.stated_by
+              and normalise_clause(s.body).endswith(layout.stated_by)]
+    if layout.stated_by and not stated:
+        return sentences
     added: dict[int, list[Sentence]] = {}
-    for grid in grids:
+    for grid in drawn_grids(sentences):
         widths = {len(row) for _, row in grid}
         if len(widths) != 1:
             diagnostics.append(

@@ -41,9 +41,11 @@ _GOAL_CUE = re.compile(
     r")\s*",
     re.IGNORECASE,
 )
-# Words after a cue that only introduce the goal clause ("... is that b1 is clear").
+# Words after a cue that only introduce the goal clause ("... is that b1 is clear"); a purpose
+# of plain words before "so that" too ("... is to build blocks so that the height at ...").
 _CUE_FILLER = re.compile(
-    r"^(?:that|to\s+have|to\s+get|to\s+make|to\s+see|to\s+end\s+up\s+with|to|:)\s+",
+    r"^(?:(?:to\s+)?[a-z]+(?:\s+[a-z]+){0,5}?\s+so\s+that|"
+    r"that|to\s+have|to\s+get|to\s+make|to\s+see|to\s+end\s+up\s+with|to|:)\s+",
     re.IGNORECASE,
 )
 # A sentence that opens with a command states a goal ("Put b1 on b2", "Please move ball1 to

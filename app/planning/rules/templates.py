@@ -26,7 +26,7 @@ article and slot patterns above; apart, each half would import the other's priva
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from app.planning.domains.spec import DomainSpec
 from app.planning.rules.vocabulary import ITEM, STOP_WORDS, Vocabulary
@@ -106,6 +106,8 @@ class CompiledTemplate:
     """The argument index each capture group fills, in order of appearance."""
     implied: bool = False
     """The template with its copula left out: only tried on a clause right after a goal cue."""
+    numbered: frozenset[int] = frozenset()
+    """The arguments of a numbered type (``numerals``): a bare number may fill them ("is 3")."""
 
 
 @dataclass(frozen=True)
@@ -280,14 +282,20 @@ def compile_templates(spec: DomainSpec, vocab: Vocabulary) -> tuple[CompiledTemp
                                              auto_negate=False, implied=True))
         for template in gloss.negated_templates:
             compiled.append(_compile(name, template, slot, negated=True, auto_negate=False))
-    return tuple(compiled)
+    numbered_types = {t for t, g in spec.glossary.types.items() if g.numerals is not None}
+    numbered = {
+        name: frozenset(i for i, allowed in enumerate(sig.arg_types) if numbered_types & set(allowed))
+        for name, sig in spec.model.predicates.items()
+    }
+    return tuple(replace(c, numbered=numbered[c.predicate]) if numbered.get(c.predicate) else c
+                 for c in compiled)
 
 
-def _slot_ok(text: str) -> bool:
+def _slot_ok(text: str, numbered: bool) -> bool:
     for item in split_items(text):
         words = item.split()
         head = words[-1] if words else ""
-        if not head or head in STOP_WORDS or head.isdigit():
+        if not head or head in STOP_WORDS or (head.isdigit() and not (numbered and len(words) == 1)):
             return False
     return True
 
@@ -307,7 +315,7 @@ def match_clause(
         if m is None:
             continue
         captured = [m.group(i + 1) for i in range(len(compiled.slots))]
-        if not all(_slot_ok(c) for c in captured):
+        if not all(_slot_ok(c, compiled.slots[k] in compiled.numbered) for k, c in enumerate(captured)):
             continue
         by_arg = [""] * len(compiled.slots)
         for position, arg in enumerate(compiled.slots):
