@@ -125,7 +125,7 @@ async def run_planner_step(
 def _read_with_rules(spec: DomainSpec, task: str, observation: Observation
                      ) -> tuple[RulesResult, Any]:
     text = task if not observation.text else f"{task}\n{observation.text}"
-    result = extract_with_rules(spec, text)
+    result = extract_with_rules(spec, text, known=observation.facts)
     return result, with_observation(result.extraction, observation)
 
 

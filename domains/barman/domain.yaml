@@ -21,6 +21,7 @@ types:
   level:
     meaning: a fill level of the shaker; l0 is empty, each next level holds one shot more
     nouns: [level, levels]
+    chain: "{1} is the level after {0}"
   beverage:
     meaning: anything a container can hold, an ingredient or a cocktail
     nouns: [beverage, beverages, drink, drinks]
@@ -133,6 +134,12 @@ actions:
   pour-shaker-to-shot:
     meaning: pour one shot of the shaken cocktail into a clean empty shot glass
     template: "pour {0} from {3} in the {2} hand into {1}, lowering it from {4} to {5}"
+
+# Unless the text says otherwise a shaker is empty at l0 and starts there (not when it holds a drink).
+defaults:
+  init:
+    - "the empty level of every shaker is l0"
+    - {states: "the level of every shaker is l0", unless: [contains]}
 
 example:
   task: |

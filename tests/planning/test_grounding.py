@@ -212,11 +212,14 @@ async def test_no_termes_task_is_a_success_when_its_goal_sentence_is_not_read(
     library: dict[str, DomainSpec]
 ) -> None:
     """The rules used to read only "You cannot have an unplaced block at the end", a goal that
-    already holds, and answer every termes task with the empty plan."""
+    already holds, and answer every termes task with the empty plan. They read the heights now;
+    a goal worded past the glossary ("the tower at") must still fail, not plan for the rest."""
     ctx = FastContext(llm=None, planner_slots=asyncio.Semaphore(2))
     suite = load_suite(BENCH / "llmp" / "termes")
     for task in suite.tasks:
-        attempt = await run_fast(ctx, library["termes"], task.text,
+        text = task.text.replace("the height at", "the tower at")
+        assert text != task.text, task.id
+        attempt = await run_fast(ctx, library["termes"], text,
                                  budget=PlannerBudget(limits=SolverLimits(time_limit_s=20)))
         assert not attempt.succeeded, task.id
         assert attempt.failure_reason is FailureReason.INVALID_EXTRACTION, task.id

@@ -466,7 +466,11 @@ def test_group_statements_and_counts_named_as_the_worked_example_does() -> None:
     }
     assert set(result.extraction.init) == {
         Fact(p, (v,)) for p in ("clean", "empty", "ontable") for v in vessels
-    } | {Fact("handempty", ("left",)), Fact("handempty", ("right",))}
+    } | {Fact("handempty", ("left",)), Fact("handempty", ("right",))} | {
+        # The glossary's level chain and shaker defaults (rules/chains.py, rules/defaults.py).
+        Fact("next", ("l0", "l1")), Fact("shaker-empty-level", ("shaker1", "l0")),
+        Fact("shaker-level", ("shaker1", "l0")),
+    }
     assert _warnings(result) == []
 
 

@@ -82,9 +82,11 @@ class RulesResult:
     diagnostics: tuple[Diagnostic, ...]
 
 
-def extract_with_rules(spec: DomainSpec, text: str) -> RulesResult:
-    """Read a plainly worded task into an extraction, with a diagnostic per unplaced sentence."""
-    return _read(spec, text).result
+def extract_with_rules(spec: DomainSpec, text: str, *, known: Extraction | None = None) -> RulesResult:
+    """Read a plainly worded task into an extraction, with a diagnostic per unplaced sentence.
+
+    ``known``: initial facts stated elsewhere (an observation): no default contradicts them."""
+    return _read(spec, text, known).result
 
 
 def text_names(spec: DomainSpec, text: str) -> frozenset[str]:
@@ -123,7 +125,7 @@ def _prepare(spec: DomainSpec) -> _Prepared:
     return _Prepared(reader, naming, layout, numbers)
 
 
-def _read(spec: DomainSpec, text: str) -> _Run:
+def _read(spec: DomainSpec, text: str, known: Extraction | None = None) -> _Run:
     # Keyed by both texts the spec is read from; a spec built in code (no texts) is not kept.
     key = f"{spec.id}\0{spec.pddl_text}\0{spec.yaml_text}"
     prepared = (PREPARED.get(key, lambda _: _prepare(spec)) if spec.yaml_text and spec.pddl_text
@@ -134,7 +136,7 @@ def _read(spec: DomainSpec, text: str) -> _Run:
         pattern = naming.get(key)
         return None if pattern is None else pattern.name(index)
 
-    return _run(spec, prepared.reader, prepared.layout, prepared.numbers, text, namer)
+    return _run(spec, prepared.reader, prepared.layout, prepared.numbers, text, namer, known)
 
 
 @dataclass(frozen=True)
@@ -147,7 +149,7 @@ class _Run:
 
 
 def _run(spec: DomainSpec, reader: Reader, layout: Layout | None, numbers: Numbering, text: str,
-         namer: Namer) -> _Run:
+         namer: Namer, known: Extraction | None = None) -> _Run:
     diagnostics: list[Diagnostic] = []
     model = spec.model
     sentences = read_grid_sizes(layout, join_bare_lists(read_sentences(text)), diagnostics)  # 1. split
@@ -160,7 +162,7 @@ def _run(spec: DomainSpec, reader: Reader, layout: Layout | None, numbers: Numbe
     init, goal = expand_facts(model, objects, types, implied.chosen, implied.parts,  # 6. expand
                               diagnostics)
     init, goal = _add_unsaid(spec, TaskView(reader, numbers, model, objects, types),  # 7. unsaid
-                             implied.chosen, init, goal, diagnostics)
+                             implied.chosen, init, goal, known, diagnostics)
     diagnostics.extend(count_checks(objects, types, model))
     extraction = Extraction(
         objects=tuple(ObjectDecl(n, types[n]) for n in objects.order),
@@ -328,9 +330,12 @@ def _name_implied(
 
 def _add_unsaid(
     spec: DomainSpec, task: TaskView, chosen: list[Chosen], init: list[Fact], goal: list[Fact],
-    diagnostics: list[Diagnostic],
+    known: Extraction | None, diagnostics: list[Diagnostic],
 ) -> tuple[list[Fact], list[Fact]]:
-    """The chains of numbered objects, then the defaults the text does not contradict."""
-    init = init + chain_facts(spec.glossary, task, init, diagnostics)
-    more_init, more_goal = default_facts(spec.glossary.defaults, task, chosen, init, goal, diagnostics)
-    return init + more_init, goal + more_goal
+    """The chains of numbered objects, then the defaults neither the text nor ``known``
+    contradicts; what ``known`` states already is not added again."""
+    given = list(known.init) if known is not None else []
+    chained = chain_facts(spec.glossary, task, init + given, diagnostics)
+    more_init, more_goal = default_facts(spec.glossary.defaults, task, chosen, init + chained + given,
+                                         goal, diagnostics)
+    return init + chained + more_init, goal + more_goal
