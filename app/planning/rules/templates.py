@@ -19,7 +19,7 @@ variant without it (and one with a bare "not" for its negation), which only such
 A match's score is the number of literal letters its template has: when several templates match
 one clause, the most literal one wins ("b1 is on the table" is ``on-table``, not ``on`` a "table").
 
-Kept whole (~330 lines): compiling a template and matching a clause share the one set of copula,
+Kept whole (~340 lines): compiling a template and matching a clause share the one set of copula,
 article and slot patterns above; apart, each half would import the other's private pieces.
 """
 
