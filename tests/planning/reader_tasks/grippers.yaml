@@ -191,3 +191,29 @@ tasks:
     init: ["(at-robby robot1 room2)", "(free robot1 lgripper1)", "(free robot1 rgripper1)",
            "(at ball1 room2)", "(at ball2 room2)"]
     goal: ["(at ball1 room1)", "(at ball2 room1)"]
+  - id: free-verbose-manager
+    # reader bug: (at ball2 room2) in init, read from the goal sentence's wrapped second line
+    text: |
+      Good morning team, a quick update on the ball logistics before our sync. As discussed, we have
+      a single robot, robot1, which is equipped with a left gripper and a right gripper, and both
+      grippers are currently free. The facility consists of three rooms: room1, room2 and room3.
+      robot1 is currently stationed in room2. Regarding inventory, ball1 is located in room1 and
+      ball2 is located in room3. The expected outcome by end of day is that ball1 is in room3 and
+      ball2 is in room2. Let me know if anything is unclear. Best regards.
+    objects: [robot1 - robot, lgripper1 - gripper, rgripper1 - gripper, room1 - room, room2 - room,
+              room3 - room, ball1 - object, ball2 - object]
+    init: ["(free robot1 lgripper1)", "(free robot1 rgripper1)", "(at-robby robot1 room2)",
+           "(at ball1 room1)", "(at ball2 room3)"]
+    goal: ["(at ball1 room3)", "(at ball2 room2)"]
+  - id: free-non-native
+    # reader bug: (at robot1 room1), (at room1 room1), (at room2 room1) in init, read from
+    # "room1 and room2, and robot1 stay in room1"
+    text: |
+      Robot robot1 have two grippers, one left and one right, both of them is free. There is 2 room,
+      room1 and room2, and robot1 stay in room1. The balls ball1 and ball2 is also in room1.
+      I want that you bring ball1 and ball2 to room2, please.
+    objects: [robot1 - robot, lgripper1 - gripper, rgripper1 - gripper, room1 - room, room2 - room,
+              ball1 - object, ball2 - object]
+    init: ["(free robot1 lgripper1)", "(free robot1 rgripper1)", "(at-robby robot1 room1)",
+           "(at ball1 room1)", "(at ball2 room1)"]
+    goal: ["(at ball1 room2)", "(at ball2 room2)"]
