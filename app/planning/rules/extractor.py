@@ -70,7 +70,7 @@ from app.planning.rules.objects import (
 from app.planning.rules.parts import learn_part_naming
 from app.planning.rules.reader import Piece, Reader, Reading
 from app.planning.rules.sentences import Sentence, read_sentences
-from app.planning.rules.settling import Chosen, TypeKnowledge, settle
+from app.planning.rules.settling import Chosen, TypeKnowledge, refuse_mixed_lists, settle
 from app.planning.rules.stated import TaskView
 from app.planning.rules.templates import compile_templates
 from app.planning.rules.vocabulary import vocabulary
@@ -294,6 +294,8 @@ def _settle_readings(
                 diagnostic("type_conflict", f"'{name}' fills argument positions no single type "
                            f"fits; typed {verdict.type_name}", Severity.WARNING, name)
             )
+    chosen, refused = refuse_mixed_lists(model, chosen, types)
+    diagnostics.extend(refused)
     return chosen, types
 
 

@@ -25,6 +25,16 @@ T = TypeVar("T")
 # "tile_1.2" keep theirs.
 _SENTENCE_END = re.compile(r"(?<=[.!?])\s+|[;\n\r]+")
 _TRAILING = re.compile(r"[\s.!?,;:]+$")
+# A line break inside a sentence (prose wrapped at a width): the line ends with a word no
+# sentence ends with, or the next opens with a conjunction (not a comma: grids may be drawn so).
+# Joined before the split, so the rest of a wrapped goal sentence is no fact of its own.
+_OPEN_ENDS = ("and", "or", "but", "that", "which", "while", "is", "are", "of", "to", "in", "on",
+              "at", "with", "from", "the", "a", "an", "both", "its", "their", "by", "into", "onto")
+_WRAPPED = re.compile(
+    r"(?P<end>(?<![\w\-])(?:" + "|".join(_OPEN_ENDS) + r"))[ \t]*\r?\n[ \t]*(?=\S)"
+    r"|[ \t]*\r?\n[ \t]*(?=(?:and|or|but|which|while)\b)",
+    re.IGNORECASE,
+)
 
 # Cue phrases that open the goal part. Matched at the start of a sentence (after an optional
 # "now"/"then"); what follows the cue is the first goal clause, if any.
@@ -78,7 +88,8 @@ class Sentence:
 
 def split_sentences(text: str) -> list[str]:
     """Return the text's sentences, without final punctuation; empty ones are dropped."""
-    parts = (_TRAILING.sub("", p.strip()) for p in _SENTENCE_END.split(text))
+    joined = _WRAPPED.sub(lambda m: f"{m.group('end') or ''} ", text)
+    parts = (_TRAILING.sub("", p.strip()) for p in _SENTENCE_END.split(joined))
     return [p for p in parts if p]
 
 

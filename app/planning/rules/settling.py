@@ -252,3 +252,35 @@ def settle(
         )
     return [chosen[i] for i in sorted(chosen)]
 
+
+
+def refuse_mixed_lists(
+    model: DomainModel, chosen: list[Chosen], types: dict[str, str]
+) -> tuple[list[Chosen], list[Diagnostic]]:
+    """Drop the readings that list objects of different types in an argument only the root
+    type takes ("room1 and room2, and robot1 stay in room1": two phrases read as one subject,
+    which gave rooms inside a room). A list under a real common supertype keeps its reading
+    (barman's "shaker1 and shot1 are clean": both containers)."""
+    kept: list[Chosen] = []
+    found: list[Diagnostic] = []
+    for reading in chosen:
+        mixed = next((kinds for match, slots in zip(reading.matches, reading.slots, strict=True)
+                      if (kinds := _mixed_kinds(model, match, slots, types))), None)
+        if mixed is None:
+            kept.append(reading)
+            continue
+        found.append(diagnostic(
+            "mixed_list", f"could not read '{reading.sentence.text}': it lists objects of "
+            f"different types ({', '.join(mixed)}) where the domain takes any object; state "
+            "each kind in a sentence of its own", Severity.WARNING, reading.sentence.text))
+    return kept, found
+
+
+def _mixed_kinds(model: DomainModel, match: TemplateMatch, slots: Slots, types: dict[str, str]
+                 ) -> list[str]:
+    signature = model.predicates[match.predicate].arg_types
+    for index, items in enumerate(slots):
+        kinds = sorted({types[i.name] for i in items if i.name is not None and i.name in types})
+        if len(kinds) > 1 and signature[index] == (ROOT,):
+            return kinds
+    return []

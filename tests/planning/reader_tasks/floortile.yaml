@@ -3,7 +3,7 @@
 domain: floortile
 tasks:
   - id: plain-unseen-3x3-one-robot
-    # reader bug: a wrong success: no warning, yet it leaves out (clear ...) of the 8 robot-free tiles, (robot-has robot1 white)
+    solved: true
     text: |
       You have 3 rows and 3 columns of unpainted floor tiles.
       tile_0-1 tile_0-2 tile_0-3
@@ -31,7 +31,7 @@ tasks:
     goal: ["(painted tile_1-1 white)", "(painted tile_1-2 black)", "(painted tile_1-3 white)",
            "(painted tile_2-1 black)", "(painted tile_2-2 white)", "(painted tile_2-3 black)"]
   - id: plain-unseen-4x4
-    # reader bug: a wrong success: no warning, yet it leaves out (clear ...) of the 14 robot-free tiles, (robot-has robot1 white), (robot-has robot2 black)
+    solved: true
     text: |
       You have 4 rows and 4 columns of unpainted floor tiles.
       tile_0-1 tile_0-2 tile_0-3 tile_0-4
@@ -74,7 +74,7 @@ tasks:
            "(painted tile_2-3 black)", "(painted tile_2-4 white)", "(painted tile_3-1 white)",
            "(painted tile_3-2 black)", "(painted tile_3-3 white)", "(painted tile_3-4 black)"]
   - id: plain-unseen-5x2-stripes
-    # reader bug: a wrong success: no warning, yet it leaves out (clear ...) of the 8 robot-free tiles, (robot-has robot1 white), (robot-has robot2 black)
+    solved: true
     text: |
       You have 5 rows and 2 columns of unpainted floor tiles.
       tile_0-1 tile_0-2

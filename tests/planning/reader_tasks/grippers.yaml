@@ -192,7 +192,6 @@ tasks:
            "(at ball1 room2)", "(at ball2 room2)"]
     goal: ["(at ball1 room1)", "(at ball2 room1)"]
   - id: free-verbose-manager
-    # reader bug: (at ball2 room2) in init, read from the goal sentence's wrapped second line
     text: |
       Good morning team, a quick update on the ball logistics before our sync. As discussed, we have
       a single robot, robot1, which is equipped with a left gripper and a right gripper, and both
@@ -206,8 +205,6 @@ tasks:
            "(at ball1 room1)", "(at ball2 room3)"]
     goal: ["(at ball1 room3)", "(at ball2 room2)"]
   - id: free-non-native
-    # reader bug: (at robot1 room1), (at room1 room1), (at room2 room1) in init, read from
-    # "room1 and room2, and robot1 stay in room1"
     text: |
       Robot robot1 have two grippers, one left and one right, both of them is free. There is 2 room,
       room1 and room2, and robot1 stay in room1. The balls ball1 and ball2 is also in room1.

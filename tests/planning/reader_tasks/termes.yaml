@@ -3,6 +3,7 @@
 domain: termes
 tasks:
   - id: plain-unseen-3x4
+    solved: true
     text: |
       The robot is on a grid with 3 rows and 4 columns.
       pos-0-0 pos-0-1 pos-0-2 pos-0-3
@@ -38,6 +39,7 @@ tasks:
            "(height pos-2-0 n0)", "(height pos-2-1 n0)", "(height pos-2-2 n0)", "(height pos-2-3 n2)",
            "(not (has-block))"]
   - id: plain-unseen-4x4
+    solved: true
     text: |
       The robot is on a grid with 4 rows and 4 columns.
       pos-0-0 pos-0-1 pos-0-2 pos-0-3
@@ -82,6 +84,7 @@ tasks:
            "(height pos-3-0 n0)", "(height pos-3-1 n0)", "(height pos-3-2 n0)", "(height pos-3-3 n0)",
            "(not (has-block))"]
   - id: plain-unseen-2x5-away-from-depot
+    solved: true
     text: |
       The robot is on a grid with 2 rows and 5 columns.
       pos-0-0 pos-0-1 pos-0-2 pos-0-3 pos-0-4

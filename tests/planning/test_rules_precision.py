@@ -1,0 +1,48 @@
+"""Two shapes of free wording that used to give false facts: a goal sentence wrapped onto a second
+line, and two phrases read as one list subject."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from app.planning.domains.spec import load_domain_dir
+from app.planning.rules import extract_with_rules, split_sentences
+
+DOMAINS = Path(__file__).resolve().parents[2] / "domains"
+
+
+def _read(domain: str, text: str) -> tuple[set[str], set[str], list[str]]:
+    result = extract_with_rules(load_domain_dir(DOMAINS / domain), text)
+    return ({str(f) for f in result.extraction.init}, {str(f) for f in result.extraction.goal},
+            [d.code for d in result.diagnostics])
+
+
+def test_a_goal_sentence_wrapped_onto_a_second_line_stays_one_goal_sentence() -> None:
+    text = ("robot1 is in room1. Its left and right grippers are free. ball1 is in room1 and\n"
+            "ball2 is in room1. Your goal is that ball1 is in room2 and\nball2 is in room2.")
+    init, goal, _ = _read("grippers", text)
+    assert "(at ball2 room2)" not in init
+    assert goal == {"(at ball1 room2)", "(at ball2 room2)"}
+    assert "(at ball2 room1)" in init
+
+
+def test_lines_that_end_a_sentence_are_still_sentences() -> None:
+    assert split_sentences("b1 is clear\nb2 is on b1\ntile_0-1 tile_0-2\ntile_1-1 tile_1-2") == [
+        "b1 is clear", "b2 is on b1", "tile_0-1 tile_0-2", "tile_1-1 tile_1-2"]
+    # A line that ends with a name or opens with one is no continuation; one opening with "and" is.
+    assert split_sentences("ball1 is in room1\nand ball2 is in room2") == [
+        "ball1 is in room1 and ball2 is in room2"]
+    assert split_sentences("ball1 is in\nroom1\nball2 is in room2") == [
+        "ball1 is in room1", "ball2 is in room2"]
+
+
+def test_a_list_of_different_kinds_where_any_object_fits_is_refused_not_read() -> None:
+    init, _, codes = _read("grippers", "There is 2 room, room1 and room2, and robot1 stay in room1.")
+    assert init == set()  # not (at room1 room1), (at room2 room1), (at robot1 room1)
+    assert "mixed_list" in codes
+
+
+def test_a_list_under_a_common_supertype_is_read() -> None:
+    init, _, codes = _read("barman", "shaker1 and shot1 are clean.")
+    assert init == {"(clean shaker1)", "(clean shot1)"}
+    assert "mixed_list" not in codes
