@@ -14,6 +14,9 @@ In one run, interleaved (each round rotates the order of the ways), on each task
 
 Tasks: blocksworld with 10 blocks (small; generated, fixed seed, against the LLM+P domain), the
 LLM+P barman and storage p10 (medium), visitall on a 12x12 grid (large; generated). Also: the
+The gap between ``POST /v1/solve`` and ``solve()`` is also given paired ("paired"): per round,
+(the request's time - the planner time it reports) - (``solve()``'s time - its planner time),
+median over rounds, so that the planner's own variance, larger than the gap, cancels. Also: the
 first ``solve()`` of the process (the helper is started, the components run cold meanwhile),
 throughput at concurrency = cores (floor and ``POST /v1/solve``, on the small task), and the idle
 server's memory with its helper.
@@ -24,6 +27,7 @@ server's memory with its helper.
 from __future__ import annotations
 
 import argparse
+import asyncio
 import itertools
 import json
 import os
@@ -39,12 +43,12 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
-
-import httpx
+from urllib.parse import urlsplit
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from lean_http import Connection  # noqa: E402
 from load import Processes, domains_subset, start_service  # noqa: E402
 
 from app.planning.downward import warm  # noqa: E402
@@ -216,11 +220,18 @@ def run_driver(domain: str, problem: str) -> int:
         return sum(1 for line in plan if line.startswith("("))
 
 
-def run_solve(domain: str, problem: str) -> int:
-    result = solve(domain, problem, config=CONFIG)
-    if result.outcome is not Outcome.SOLVED:
-        raise RuntimeError(f"solve(): {result.message}")
-    return len(result.plan)
+class Solve:
+    """``solve()`` as the service calls it; keeps the planner time of its last result."""
+
+    def __init__(self) -> None:
+        self.planner_s = 0.0
+
+    def run(self, domain: str, problem: str) -> int:
+        result = solve(domain, problem, config=CONFIG)
+        if result.outcome is not Outcome.SOLVED:
+            raise RuntimeError(f"solve(): {result.message}")
+        self.planner_s = result.planner_time_s
+        return len(result.plan)
 
 
 def _set_warm(enabled: bool) -> None:
@@ -229,22 +240,31 @@ def _set_warm(enabled: bool) -> None:
 
 
 class Http:
-    def __init__(self, url: str) -> None:
-        self.url = url
-        self.local = threading.local()
+    """``POST /v1/solve`` through the load test's lean client (``lean_http``: httpx's own time
+    per request, 3 ms here, would count as the service's), one keep-alive connection per
+    calling thread."""
 
-    def client(self) -> httpx.Client:
-        if not hasattr(self.local, "client"):
-            self.local.client = httpx.Client(base_url=self.url, timeout=120)
-        client: httpx.Client = self.local.client
-        return client
+    def __init__(self, url: str) -> None:
+        address = urlsplit(url)
+        self.host, self.port = address.hostname or "127.0.0.1", address.port or 80
+        self.local = threading.local()
+        self.planner_s = 0.0
+        """The planner time the last answer reported (read between runs of one caller)."""
+
+    def _connection(self) -> tuple[asyncio.AbstractEventLoop, Connection]:
+        if not hasattr(self.local, "connection"):
+            self.local.loop = asyncio.new_event_loop()
+            self.local.connection = Connection(self.host, self.port)
+        return self.local.loop, self.local.connection
 
     def run(self, domain: str, problem: str) -> int:
-        response = self.client().post("/v1/solve", json={
-            "domain_pddl": domain, "problem_pddl": problem, "config": CONFIG, "time_limit": 60})
+        loop, connection = self._connection()
+        response = loop.run_until_complete(connection.request("POST", "/v1/solve", json_body={
+            "domain_pddl": domain, "problem_pddl": problem, "config": CONFIG, "time_limit": 60}))
         body = response.json()
         if response.status_code != 200 or body.get("status") != "solved":
-            raise RuntimeError(f"POST /v1/solve: {response.status_code} {response.text[:300]}")
+            raise RuntimeError(f"POST /v1/solve: {response.status_code} {response.text()[:300]}")
+        self.planner_s = float(body["planner_time_s"])
         return len(body["plan"])
 
 
@@ -317,7 +337,8 @@ def main(argv: list[str] | None = None) -> int:
     small_domain, small_problem = work["blocksworld-10 (small)"]
     # The very first solve() of the process: it starts the helper and runs cold meanwhile.
     warm.configure(True)
-    first_s, _ = timed(run_solve, small_domain, small_problem)
+    solver = Solve()
+    first_s, _ = timed(solver.run, small_domain, small_problem)
     report["first_solve_ms"] = round(1000 * first_s, 1)
     if not warm.start(planner_paths()):
         raise RuntimeError("the warm translator did not start")
@@ -335,10 +356,14 @@ def main(argv: list[str] | None = None) -> int:
             http.run(small_domain, small_problem)  # its helper starts; wait until it serves
             time.sleep(1.0)
             ways: dict[str, Callable[[str, str], int]] = {
-                "floor": floor.run, "solve": run_solve, "solve_cold": run_solve,
+                "floor": floor.run, "solve": solver.run, "solve_cold": solver.run,
                 "driver": run_driver, "http": http.run}
             times: dict[str, dict[str, list[float]]] = {t: {w: [] for w in WAYS} for t in work}
             steps: dict[str, set[int]] = {t: set() for t in work}
+            # Per round, each way's time beyond the planner time it reported: their difference
+            # is the service's cost over solve() with the planner's own variance cancelled.
+            beyond: dict[str, dict[str, list[float]]] = {t: {"solve": [], "http": []} for t in work}
+            reporters: dict[str, Solve | Http] = {"solve": solver, "http": http}
             for domain, problem in work.values():
                 for way in WAYS:  # untimed: disk caches, the server's first parse
                     _set_warm(way != "solve_cold")
@@ -351,6 +376,8 @@ def main(argv: list[str] | None = None) -> int:
                         elapsed, length = timed(ways[way], domain, problem)
                         times[name][way].append(elapsed)
                         steps[name].add(length)
+                        if way in reporters:
+                            beyond[name][way].append(elapsed - reporters[way].planner_s)
             _set_warm(True)
             rows = {}
             for name in work:
@@ -360,6 +387,9 @@ def main(argv: list[str] | None = None) -> int:
                     "solve_over_floor": round(med["solve"] / med["floor"], 3),
                     "driver_over_solve": round(med["driver"] / med["solve"], 2),
                     "http_minus_solve_ms": round(med["http"] - med["solve"], 1),
+                    "http_over_solve_paired_ms": round(1000 * statistics.median(
+                        h - v for h, v in zip(beyond[name]["http"], beyond[name]["solve"],
+                                              strict=True)), 1),
                     "cold_over_solve": round(med["solve_cold"] / med["solve"], 2),
                     "plan_lengths": sorted(steps[name]),
                 }
@@ -389,12 +419,13 @@ def main(argv: list[str] | None = None) -> int:
     print(f"first solve() of the process (helper starting, components cold): "
           f"{report['first_solve_ms']} ms")
     head = (f"{'task':<24} {'floor':>7} {'solve':>7} {'cold':>7} {'driver':>7} {'http':>7}"
-            f" {'solve/floor':>11} {'driver/solve':>12} {'http-solve':>10}")
+            f" {'solve/floor':>11} {'driver/solve':>12} {'http-solve':>10} {'paired':>7}")
     print(head)
     for name, row in report["tasks"].items():
         print(f"{name:<24} {row['floor_ms']:>7} {row['solve_ms']:>7} {row['solve_cold_ms']:>7}"
               f" {row['driver_ms']:>7} {row['http_ms']:>7} {row['solve_over_floor']:>11}"
-              f" {row['driver_over_solve']:>12} {row['http_minus_solve_ms']:>10}")
+              f" {row['driver_over_solve']:>12} {row['http_minus_solve_ms']:>10}"
+              f" {row['http_over_solve_paired_ms']:>7}")
     tput = report["throughput"]
     print(f"throughput at concurrency {cores} (small task): floor {tput['floor_per_s']}/s, "
           f"POST /v1/solve {tput['http_per_s']}/s ({tput['http_over_floor']:.0%} of the floor)")
