@@ -74,6 +74,8 @@ predicates:
   dispenses:
     meaning: "dispenser {0} pours ingredient {1}"
     templates: ["{0} dispenses {1}", "{0} is the dispenser for {1}"]
+    # "3 dispensers for 3 ingredients": dispenser1 dispenses ingredient1, and so on.
+    count_templates: ["{0} for {1}"]
   shaker-empty-level:
     meaning: "{1} is the level of {0} when it is empty"
     templates: ["the empty level of {0} is {1}", "{0} is empty at level {1}"]

@@ -39,6 +39,9 @@ class PredicateGloss:
     meaning: str
     templates: tuple[str, ...]
     negated_templates: tuple[str, ...] = ()
+    count_templates: tuple[str, ...] = ()
+    """Phrases of a count that pair two counted nouns ("{0} for {1}": "3 dispensers for 3
+    ingredients"): the fact holds of the i-th object of each."""
 
 
 @dataclass(frozen=True)
@@ -122,6 +125,7 @@ def parse_glossary(data: Mapping[str, Any]) -> Glossary:
             _str(entry.get("meaning"), f"predicates.{name}.meaning"),
             _strs(entry.get("templates"), f"predicates.{name}.templates"),
             _strs(entry.get("negated_templates"), f"predicates.{name}.negated_templates"),
+            _strs(entry.get("count_templates"), f"predicates.{name}.count_templates"),
         )
     actions: dict[str, ActionGloss] = {}
     for name, raw in _section(data, "actions").items():

@@ -82,6 +82,7 @@ def _check_glossary(model: DomainModel, glossary: Glossary) -> None:
             raise DomainSpecError(f"domain.yaml: predicate '{name}' needs at least one template")
         _check_templates(name, arity, gloss.templates, "predicate")
         _check_templates(name, arity, gloss.negated_templates, "predicate")
+        _check_templates(name, arity, gloss.count_templates, "predicate")
     for name, action in glossary.actions.items():
         _check_templates(name, model.actions[name].arity, (action.template,), "action")
 

@@ -11,6 +11,9 @@ Recognised shapes (case-insensitive; the nouns are the glossary's, so they are d
 - parts: "each robot has a left gripper and a right gripper": every object of the owner type has
   one object of the part type per modifier. The parts' names are not in the text; the extractor
   derives them from the naming its domain's worked example uses (``rules_parts``).
+- count facts: a count item a predicate's count template reads ("3 dispensers for 3
+  ingredients" with ``{0} for {1}``) states that fact of the i-th object of each count
+  (``series``).
 
 A count whose noun the glossary does not know ("6 balls" where balls are plain objects) is still
 a declaration: the objects are then found from the facts that mention them.
@@ -21,7 +24,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from app.planning.rules.templates import split_items
+from app.planning.rules.templates import CompiledTemplate, split_items
 from app.planning.rules.vocabulary import ITEM, NUMBER_WORDS, STOP_WORDS, Vocabulary
 
 _COUNT_OPENERS = re.compile(
@@ -78,7 +81,19 @@ class PartsDecl:
     """One word group per part ("left", "right"), in the order the text gives them."""
 
 
-Declaration = CountDecl | TypeDecl | NameList | PartsDecl
+@dataclass(frozen=True)
+class CountFact:
+    """A count item that states a predicate's fact of the counted objects, paired by index."""
+
+    predicate: str
+    template: str
+    nouns: tuple[str, ...]
+    """Per argument, the counted noun phrase as written ("dispensers")."""
+    type_names: tuple[str, ...]
+    counts: tuple[int, ...]
+
+
+Declaration = CountDecl | TypeDecl | NameList | PartsDecl | CountFact
 
 
 def _names(text: str, vocab: Vocabulary) -> tuple[str, ...] | None:
@@ -215,6 +230,36 @@ def _bare_names(clause: str, vocab: Vocabulary) -> NameList | None:
 def read_counts(clause: str, vocab: Vocabulary) -> tuple[CountDecl, ...] | None:
     """Read a normalised clause as counts ("You have 3 blocks"), or return None."""
     return _counts(clause, vocab)
+
+
+def read_count_facts(
+    clause: str, templates: tuple[CompiledTemplate, ...], vocab: Vocabulary
+) -> tuple[CountFact, ...]:
+    """The facts a count clause's items state by the predicates' count templates."""
+    match = _COUNT_OPENERS.match(clause)
+    if match is None:
+        return ()
+    found: list[CountFact] = []
+    for item in split_items(_split_names(match.group("rest"))[0]):
+        for compiled in templates:
+            read = compiled.pattern.match(item) if compiled.counts else None
+            if read is None:
+                continue
+            by_arg = [""] * len(compiled.slots)
+            for position, arg in enumerate(compiled.slots):
+                by_arg[arg] = read.group(position + 1)
+            counted = [_COUNT_ITEM.match(text) for text in by_arg]
+            nouns = [None if c is None else vocab.noun(c.group("noun").strip()) for c in counted]
+            if any(c is None for c in counted) or any(n is None for n in nouns):
+                continue
+            numbers = [c.group("n") for c in counted if c is not None]
+            found.append(CountFact(
+                compiled.predicate, compiled.template,
+                tuple(c.group("noun").strip() for c in counted if c is not None),
+                tuple(n.type_name for n in nouns if n is not None),
+                tuple(int(n) if n.isdigit() else NUMBER_WORDS[n] for n in numbers),
+            ))
+    return tuple(found)
 
 
 def read_declaration(clause: str, vocab: Vocabulary) -> tuple[Declaration, ...] | None:

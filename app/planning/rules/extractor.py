@@ -14,8 +14,10 @@ its tasks are worded. The steps, one function each in ``_run`` (the modules of `
 4. settle sentences that several predicates' templates read alike ("robot1 is in room1":
    ``at-robby`` or ``at``) by the argument types, surest first (``settling``);
 5. name objects the text only counts ("2 hubs") and implied parts ("each robot has a left
-   gripper ...") as the worked example does (``implied``, ``naming``, ``parts``); a counted
-   noun phrase with a modifier the glossary reads as a fact ("2 intact tyres") states it;
+   gripper ...") as the worked example does (``implied``, ``naming``, ``parts``), and the rest
+   of a count whose start the text names (``series``); a counted noun phrase with a modifier
+   the glossary reads as a fact ("2 intact tyres") states it, as does a count template ("3
+   dispensers for 3 ingredients");
 6. expand quantified slots over the objects ("the robots' grippers"); two slots that range over
    as many objects each pair them up in order ("The nuts are tight on the hubs") (``expansion``).
 
@@ -58,6 +60,7 @@ from app.planning.rules.objects import (
 from app.planning.rules.parts import learn_part_naming
 from app.planning.rules.reader import Piece, Reader, Reading
 from app.planning.rules.sentences import Sentence, read_sentences
+from app.planning.rules.series import complete_series, count_facts, count_sizes
 from app.planning.rules.settling import Chosen, TypeKnowledge, settle
 from app.planning.rules.templates import compile_templates
 from app.planning.rules.vocabulary import vocabulary
@@ -106,7 +109,7 @@ def _prepare(spec: DomainSpec) -> _Prepared:
     # are named in this domain's tasks.
     example = _run(spec, reader, layout, spec.example_task, placeholder)
     naming = learn_count_naming(spec.example_extraction, example.result.extraction,
-                                example.counted)
+                                example.counted, example.sizes)
     return _Prepared(reader, naming, layout)
 
 
@@ -131,6 +134,8 @@ class _Run:
     """The objects created for counts the text does not name, by noun phrase key."""
     derivable: frozenset[str] = frozenset()
     """The names the domain's naming rule gives every counted object (see ``text_names``)."""
+    sizes: Mapping[str, tuple[str, int]] = field(default_factory=dict)
+    """Every counted noun phrase's type and count."""
 
 
 def _run(spec: DomainSpec, reader: Reader, layout: Layout | None, text: str, namer: Namer) -> _Run:
@@ -150,7 +155,8 @@ def _run(spec: DomainSpec, reader: Reader, layout: Layout | None, text: str, nam
         init=tuple(init),
         goal=tuple(goal),
     )
-    return _Run(RulesResult(extraction, tuple(diagnostics)), implied.counted, implied.derivable)
+    return _Run(RulesResult(extraction, tuple(diagnostics)), implied.counted, implied.derivable,
+                count_sizes(objects))
 
 
 # --- step 2: read ----------------------------------------------------------------------------
@@ -294,8 +300,10 @@ def _name_implied(
     """Create the counted and implied objects (``types`` gains theirs, then every object's)."""
     objects, model = gathered.objects, spec.model
     counted = name_counted(objects, types, model, namer)
+    complete_series(objects, types, model, namer, diagnostics)
     derivable = derivable_names(objects, types, model, namer)
-    chosen = merge_in_text_order(chosen, modifier_facts(reader, objects, counted))
+    chosen = merge_in_text_order(chosen, modifier_facts(reader, objects, counted)
+                                 + count_facts(objects, types, model, namer, diagnostics))
     parts = name_parts(
         gathered.parts_decls, learn_part_naming(spec, reader.vocab), objects, types, model,
         diagnostics,

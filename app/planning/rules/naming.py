@@ -12,8 +12,11 @@ not name either:
   ``(in r1 boot)`` put r1 with "intact tyres").
 
 The names must then be one pattern with a running number ("the-hub1", "the-hub2"; "l0", "l1",
-with its offset); the task's i-th counted object of that phrase is named the same way. Without
-such an example, a count names nothing and the extractor says so.
+with its offset); the task's i-th counted object of that phrase is named the same way. A count
+whose objects the example's text names in part ("2 shot glasses", then only "shot2 contains
+cocktail1") shows its series in the extraction: all its objects of that type, exactly as many
+as the count (two or more), in one such pattern. Without such an example, a count names nothing and the
+extractor says so.
 """
 
 from __future__ import annotations
@@ -134,15 +137,36 @@ def _assign(
     return given
 
 
+def _series(
+    example: Extraction, read: Extraction, counted: Mapping[str, Counted],
+    sizes: Mapping[str, tuple[str, int]],
+) -> dict[str, CountNaming]:
+    """The namings of counts the example's text names some objects of (no placeholders)."""
+    learned: dict[str, CountNaming] = {}
+    for key, (type_name, size) in sizes.items():
+        # A type counted under several phrases: which of its objects is whose is not shown.
+        if key in counted or sum(t == type_name for t, _ in sizes.values()) != 1:
+            continue
+        series = sorted((o.name for o in example.objects if o.type == type_name), key=_natural)
+        named = {o.name for o in read.objects if o.type == type_name}
+        pattern = _pattern(series)
+        # One named object shows no running number ("There is 1 lamp: l1").
+        if len(series) == size > 1 and named <= set(series) and pattern is not None:
+            learned[key] = pattern
+    return learned
+
+
 def learn_count_naming(
-    example: Extraction, read: Extraction, counted: Mapping[str, Counted]
+    example: Extraction, read: Extraction, counted: Mapping[str, Counted],
+    sizes: Mapping[str, tuple[str, int]] = MappingProxyType({}),
 ) -> Mapping[str, CountNaming]:
     """Learn, per counted noun phrase, how the example names its objects; {} when it cannot.
 
-    ``read`` is the example's text as the extractor read it, with ``counted`` placeholders.
+    ``read`` is the example's text as the extractor read it, with ``counted`` placeholders;
+    ``sizes`` is every counted phrase's type and count there.
     """
     read_names = {o.name for o in read.objects}
-    learned: dict[str, CountNaming] = {}
+    learned = _series(example, read, counted, sizes)
     for type_name in sorted({c.type_name for c in counted.values()}):
         keys = [k for k, c in counted.items() if c.type_name == type_name]
         candidates = sorted(

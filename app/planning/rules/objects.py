@@ -8,7 +8,7 @@ from collections.abc import Mapping
 
 from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.pddl import DomainModel
-from app.planning.rules.declarations import CountDecl, Declaration, NameList, TypeDecl
+from app.planning.rules.declarations import CountDecl, CountFact, Declaration, NameList, TypeDecl
 from app.planning.rules.naming import phrase_key
 from app.planning.rules.object_types import fits
 from app.planning.rules.reader import Item, Slots
@@ -41,6 +41,7 @@ class TaskObjects:
         self.counted: list[tuple[CountDecl, Sentence]] = []
         self.members: dict[str, tuple[str, ...]] = {}
         """Noun phrase key → the objects created for its count: what that phrase ranges over."""
+        self.count_facts: list[tuple[CountFact, Sentence]] = []
 
     def mention(self, name: str) -> None:
         if name not in self._seen and name not in self.vocab.constants:
@@ -71,6 +72,8 @@ class TaskObjects:
         elif isinstance(decl, NameList):
             for name in decl.names:
                 self.mention(name)
+        elif isinstance(decl, CountFact):
+            self.count_facts.append((decl, sentence))
 
     def _group(self, noun: str, names: tuple[str, ...]) -> None:
         """Let a noun with a modifier range over the objects declared under it only.

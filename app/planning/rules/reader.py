@@ -6,7 +6,12 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from app.planning.rules.declarations import Declaration, read_counts, read_declaration
+from app.planning.rules.declarations import (
+    Declaration,
+    read_count_facts,
+    read_counts,
+    read_declaration,
+)
 from app.planning.rules.sentences import Sentence, segment
 from app.planning.rules.templates import (
     COPULA_RE,
@@ -59,7 +64,7 @@ class Reader:
         # whose loose wording ("the hubs are fastened") a template may state better.
         counts = read_counts(clause, self.vocab)
         if counts is not None:
-            return list(counts)
+            return [*counts, *read_count_facts(clause, self.templates, self.vocab)]
         matches = match_clause(self.templates, clause, implied=sentence.cue)
         if sentence.goal:
             matches = [m for m in matches if not has_or(m)]

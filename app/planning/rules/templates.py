@@ -16,6 +16,9 @@ A goal clause right after a cue phrase may leave its copula out ("I want b1 on t
 goal is to have the balls in room2"): each template with a copula also compiles to an *implied*
 variant without it (and one with a bare "not" for its negation), which only such clauses try.
 
+A predicate's *count templates* ("{0} for {1}") compile with a counted noun in each slot ("3
+dispensers"); only a count's items try them (``declarations.read_count_facts``).
+
 A match's score is the number of literal letters its template has: when several templates match
 one clause, the most literal one wins ("b1 is on the table" is ``on-table``, not ``on`` a "table").
 
@@ -26,10 +29,10 @@ article and slot patterns above; apart, each half would import the other's priva
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from app.planning.domains.spec import DomainSpec
-from app.planning.rules.vocabulary import ITEM, STOP_WORDS, Vocabulary
+from app.planning.rules.vocabulary import ITEM, NUMBER_WORDS, STOP_WORDS, Vocabulary
 
 _COPULA = (
     "is", "are", "was", "were", "be", "been", "has been", "have been", "is being", "are being",
@@ -106,6 +109,8 @@ class CompiledTemplate:
     """The argument index each capture group fills, in order of appearance."""
     implied: bool = False
     """The template with its copula left out: only tried on a clause right after a goal cue."""
+    counts: bool = False
+    """A count template: each slot is a counted noun ("3 dispensers"), tried on count items only."""
 
 
 @dataclass(frozen=True)
@@ -262,12 +267,21 @@ def _without_copula(template: str) -> tuple[str, str] | None:
     return None
 
 
+COUNTED_SLOT = (
+    r"(?:\d+|" + "|".join(NUMBER_WORDS) + r")\s+[a-z][a-z0-9\-]*(?:\s+[a-z][a-z0-9\-]*)*?"
+)
+"""What a count template's slot captures: a number and a noun phrase ("3 dispensers")."""
+
+
 def compile_templates(spec: DomainSpec, vocab: Vocabulary) -> tuple[CompiledTemplate, ...]:
     """Compile every predicate template (and its automatic negation) of a domain's glossary."""
     slot = slot_pattern(vocab)
     compiled: list[CompiledTemplate] = []
     for name in sorted(spec.glossary.predicates):
         gloss = spec.glossary.predicates[name]
+        for template in gloss.count_templates:
+            plain = _compile(name, template, COUNTED_SLOT, negated=False, auto_negate=False)
+            compiled.append(replace(plain, counts=True))
         for template in gloss.templates:
             compiled.append(_compile(name, template, slot, negated=False, auto_negate=False))
             if _has_copula(template) and not _is_negative(template):
@@ -301,7 +315,7 @@ def match_clause(
     """
     found: list[TemplateMatch] = []
     for compiled in templates:
-        if compiled.implied and not implied:
+        if (compiled.implied and not implied) or compiled.counts:
             continue
         m = compiled.pattern.match(clause)
         if m is None:
