@@ -128,6 +128,9 @@ def name_counted(
         key = phrase_key(decl.noun, objects.vocab)
         if decl.names or key in created or any(fits(model, t, (decl.type_name,)) for t in named):
             continue
+        # An object only known as a wider kind ("glass_a" a container) may be one of them.
+        if any(t not in (decl.type_name, ROOT) and fits(model, decl.type_name, (t,)) for t in named):
+            continue
         # No name for the first: this count is passed over below, whatever its size.
         if decl.count > MAX_COUNTED_OBJECTS or namer(key, 1) is None:
             continue

@@ -13,7 +13,7 @@ from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.pddl import DomainModel
 from app.planning.rules.implied import Namer
 from app.planning.rules.naming import phrase_key
-from app.planning.rules.object_types import fits
+from app.planning.rules.object_types import ROOT, fits
 from app.planning.rules.objects import MAX_COUNTED_OBJECTS, TaskObjects, diagnostic
 from app.planning.rules.reader import Item
 from app.planning.rules.settling import Chosen
@@ -54,7 +54,9 @@ def complete_series(
             continue
         named = [n for n in objects.order if fits(model, types[n], (type_name,))]
         series = _series(namer, key, size)
-        if not named or len(named) >= size or series is None:
+        # An object only known as a wider kind ("glass_c" a container) may be one of them.
+        wider = any(t not in (type_name, ROOT) and fits(model, type_name, (t,)) for t in types.values())
+        if not named or len(named) >= size or series is None or wider:
             continue
         start, rest = series[:len(named)], series[len(named):]
         if set(named) != set(start) or any(n in types for n in rest):
