@@ -3,7 +3,8 @@
 Recognised shapes (case-insensitive; the nouns are the glossary's, so they are domain-neutral):
 
 - counts: "You have 3 blocks", "There are 2 rooms and 2 balls", "You control 2 robots", with
-  optional names: "There are 6 places: place_0, place_1, ...", "3 blocks called b1, b2 and b3";
+  optional names: "There are 6 places: place_0, place_1, ...", "3 blocks called b1, b2 and b3",
+  and facts about them after the names ("2 blocks, b1 and b2, both clear": ``read_apposition``);
   a detail that counts another known noun counts it too ("1 shaker with 3 levels");
 - typings: "b1 is a block", "b1 and b2 are blocks", "The blocks are b1 and b2", "Rooms: r1, r2";
 - a bare list of names, one line of a grid listing ("tile_0-1 tile_0-2 tile_0-3"): each item must
@@ -29,7 +30,7 @@ from app.planning.rules.vocabulary import ITEM, NUMBER_WORDS, STOP_WORDS, Vocabu
 
 _COUNT_OPENERS = re.compile(
     r"^(?:you\s+(?:have|control|own|see|are\s+given)|there\s+(?:is|are|exists?)|"
-    r"we\s+have|the\s+world\s+has|it\s+has)\s+(?P<rest>.+)$"
+    r"(?:we|i)\s+have|the\s+world\s+has|it\s+has)\s+(?P<rest>.+)$"
 )
 _COUNT_ITEM = re.compile(
     r"^(?P<n>\d+|" + "|".join(NUMBER_WORDS) + r")\s+(?P<noun>[a-z][a-z0-9\- ]*)$"
@@ -260,6 +261,34 @@ def read_count_facts(
                 tuple(int(n) if n.isdigit() else NUMBER_WORDS[n] for n in numbers),
             ))
     return tuple(found)
+
+
+_APPOSITION = re.compile(
+    rf"^(?P<count>.+?),\s+(?P<names>{ITEM}(?:(?:\s*,\s*(?:and\s+)?|\s+and\s+){ITEM})*),\s+"
+    r"(?P<facts>(?:both|all|each)\s+.+)$"
+)
+_LATER_QUANTIFIER = re.compile(r"(?:\s*,\s*(?:and\s+)?|\s+and\s+)(?:both|all|each)\s+")
+
+
+def read_apposition(clause: str, vocab: Vocabulary) -> tuple[CountDecl, tuple[str, ...]] | None:
+    """Read "There are 2 blocks, b1 and b2, both on the table and both clear" as a count with
+    its names, and one clause per fact about them ("b1 and b2 are on the table", "b1 and b2
+    are clear"); only where the names are as many as the count."""
+    match = _APPOSITION.match(clause)
+    if match is None:
+        return None
+    counts = _counts(match.group("count"), vocab)
+    names = _names(match.group("names"), vocab)
+    if counts is None or len(counts) != 1 or names is None or counts[0].names:
+        return None
+    count = counts[0]
+    parts = _LATER_QUANTIFIER.split(re.sub(r"^(?:both|all|each)\s+", "", match.group("facts")))
+    # Each fact is quantified on its own: "on the table and clear" could read "clear" as a name.
+    if count.count != len(names) or any(re.search(r",|\band\b", p) for p in parts):
+        return None
+    subject = names[0] if len(names) == 1 else f"{', '.join(names[:-1])} and {names[-1]}"
+    return (CountDecl(count.noun, count.type_name, count.count, names),
+            tuple(f"{subject} are {part}" for part in parts))
 
 
 def read_declaration(clause: str, vocab: Vocabulary) -> tuple[Declaration, ...] | None:

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 from app.planning.rules.declarations import (
     Declaration,
+    read_apposition,
     read_count_facts,
     read_counts,
     read_declaration,
@@ -65,7 +66,7 @@ class Reader:
         counts = read_counts(clause, self.vocab)
         if counts is not None:
             return [*counts, *read_count_facts(clause, self.templates, self.vocab)]
-        matches = match_clause(self.templates, clause, implied=sentence.cue)
+        matches = match_clause(self.templates, clause, implied=sentence.cue, goal=sentence.goal)
         if sentence.goal:
             matches = [m for m in matches if not has_or(m)]
         matches = [m for m in matches if self._quantifies_nouns(m)]
@@ -88,8 +89,46 @@ class Reader:
         return True
 
     def read(self, sentence: Sentence) -> list[Piece] | None:
-        clause = normalise_clause(sentence.body)
+        clause = _TRAILING_TIME.sub("", normalise_clause(sentence.body))
         if not clause:
             return []
-        return segment(clause, lambda c: self.recognise(sentence, c), COPULA_RE)
+
+        def recognise(text: str) -> list[Piece] | None:
+            return self.recognise(sentence, text)
+
+        found = segment(clause, recognise, COPULA_RE)
+        if found is not None:
+            return found
+        repeated = _repeat_predicate(clause)
+        if repeated is not None:
+            return segment(repeated, recognise, COPULA_RE)
+        apposition = read_apposition(clause, self.vocab)
+        if apposition is None:
+            return None
+        facts = [recognise(part) for part in apposition[1]]
+        if any(f is None or not all(isinstance(p, Reading) for p in f) for f in facts):
+            return None
+        return [apposition[0], *(p for f in facts if f is not None for p in f)]
+
+
+# When the facts hold adds nothing the sentence's place does not say ("... when you are done").
+_TRAILING_TIME = re.compile(
+    r"(?:\s*,)?\s+(?:when\s+(?:you\s+are|you're|you\s+have|it\s+is|it's|we\s+are)\s+"
+    r"(?:done|finished|through)|(?:at|in|by)\s+the\s+end|right\s+now|at\s+the\s+moment|"
+    r"to\s+begin\s+with|at\s+first|initially|currently)$"
+)
+_SO_ARE = re.compile(r"^(?P<first>.+?)(?:\s*,)?\s+and\s+so\s+(?:is|are)\s+(?P<subject>.+)$")
+_SUBJECT_REST = re.compile(rf"^(?P<subject>.+?)\s+(?P<rest>(?:{COPULA_RE})\s+.+)$")
+
+
+def _repeat_predicate(clause: str) -> str | None:
+    """Spell out "t1 and t2 are connected, and so are t2 and t3" with the first clause's words
+    after the new subject ("..., and t2 and t3 are connected"); None for any other clause."""
+    match = _SO_ARE.match(clause)
+    if match is None:
+        return None
+    first = _SUBJECT_REST.match(match.group("first"))
+    if first is None:
+        return None
+    return f"{match.group('first')}, and {match.group('subject')} {first.group('rest')}"
 

@@ -16,6 +16,9 @@ A goal clause right after a cue phrase may leave its copula out ("I want b1 on t
 goal is to have the balls in room2"): each template with a copula also compiles to an *implied*
 variant without it (and one with a bare "not" for its negation), which only such clauses try.
 
+A one-slot template worded with a participle ("{0} has been visited") also reads the command
+"visit {0}", in goal clauses only.
+
 A predicate's *count templates* ("{0} for {1}") compile with a counted noun in each slot ("3
 dispensers"); only a count's items try them (``declarations.read_count_facts``).
 
@@ -111,6 +114,8 @@ class CompiledTemplate:
     """The template with its copula left out: only tried on a clause right after a goal cue."""
     counts: bool = False
     """A count template: each slot is a counted noun ("3 dispensers"), tried on count items only."""
+    command: bool = False
+    """A command derived from a participle ("{0} has been visited": "visit {0}"): goals only."""
 
 
 @dataclass(frozen=True)
@@ -273,9 +278,31 @@ COUNTED_SLOT = (
 """What a count template's slot captures: a number and a noun phrase ("3 dispensers")."""
 
 
+_PARTICIPLE = re.compile(r"^\{(\d+)\}\s+(?:is|are|has\s+been|have\s+been)\s+(?P<done>[a-z]{3,}ed)$")
+
+
+def _commands(template: str) -> tuple[str, ...]:
+    """The commands a one-slot participle template implies: "{0} has been visited" → "visit
+    {0}" (the verb's stems: visit-ed, use-d, stop-p-ed); () for any other template."""
+    match = _PARTICIPLE.match(normalise_clause(template))
+    if match is None:
+        return ()
+    done, slot = match.group("done"), "{" + match.group(1) + "}"
+    stems = {done[:-2], done[:-1]} | ({done[:-3]} if done[-3] == done[-4] else set())
+    return tuple(f"{stem} {slot}" for stem in sorted(stems))
+
+
+def _names_pattern(vocab: Vocabulary) -> str:
+    """A slot of object names only: "Your goal is to visit places" names no place to visit."""
+    nouns = "|".join(re.escape(n) for n in sorted(vocab.nouns, key=lambda n: (-len(n), n)))
+    item = f"(?!(?:{nouns}|all|each|every|both|the)(?:\\s|,|$)){ITEM}" if nouns else ITEM
+    return f"{item}(?:{_SEPARATOR}{item})*"
+
+
 def compile_templates(spec: DomainSpec, vocab: Vocabulary) -> tuple[CompiledTemplate, ...]:
     """Compile every predicate template (and its automatic negation) of a domain's glossary."""
     slot = slot_pattern(vocab)
+    names = _names_pattern(vocab)
     compiled: list[CompiledTemplate] = []
     for name in sorted(spec.glossary.predicates):
         gloss = spec.glossary.predicates[name]
@@ -284,6 +311,10 @@ def compile_templates(spec: DomainSpec, vocab: Vocabulary) -> tuple[CompiledTemp
             compiled.append(replace(plain, counts=True))
         for template in gloss.templates:
             compiled.append(_compile(name, template, slot, negated=False, auto_negate=False))
+            for command in _commands(template):
+                # Below the written-out readings and the copula-less ones.
+                plain = _compile(name, command, names, negated=False, auto_negate=False)
+                compiled.append(replace(plain, score=plain.score - 3, command=True))
             if _has_copula(template) and not _is_negative(template):
                 compiled.append(_compile(name, template, slot, negated=True, auto_negate=True))
                 implied = _without_copula(template)
@@ -307,15 +338,17 @@ def _slot_ok(text: str) -> bool:
 
 
 def match_clause(
-    templates: tuple[CompiledTemplate, ...], clause: str, *, implied: bool = False
+    templates: tuple[CompiledTemplate, ...], clause: str, *, implied: bool = False,
+    goal: bool = False,
 ) -> list[TemplateMatch]:
     """Return the best-scoring template matches of a normalised clause (maybe several).
 
-    ``implied`` lets the copula-less variants read it: for a goal clause right after a cue.
+    ``implied`` lets the copula-less variants read it: for a goal clause right after a cue;
+    ``goal`` lets the commands derived from participles read it.
     """
     found: list[TemplateMatch] = []
     for compiled in templates:
-        if (compiled.implied and not implied) or compiled.counts:
+        if (compiled.implied and not implied) or compiled.counts or (compiled.command and not goal):
             continue
         m = compiled.pattern.match(clause)
         if m is None:

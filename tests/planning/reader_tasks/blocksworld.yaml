@@ -39,6 +39,7 @@ tasks:
            "(arm-empty)"]
     goal: ["(on a1 a2)", "(on a2 a3)"]
   - id: free-imperative
+    solved: true
     text: |
       There are 2 blocks, b1 and b2, both on the table and both clear. Your hand is empty.
       Put b1 on b2.

@@ -27,6 +27,7 @@ tasks:
            "(at-robot p1)", "(visited p1)"]
     goal: ["(visited p3)"]
   - id: free-visit-imperative
+    solved: true
     text: |
       There are 3 places: c1, c2, c3. c1 and c2 are connected. c2 and c3 are connected.
       The robot is in c2. c2 has been visited.
@@ -93,6 +94,7 @@ tasks:
            "(at-robot s1)", "(visited s1)"]
     goal: ["(visited s1)", "(visited s2)", "(visited s3)"]
   - id: free-chain
+    solved: true
     text: |
       There are 3 places: t1, t2, t3. t1 and t2 are connected, and so are t2 and t3.
       The robot is at t1. t1 has been visited.
