@@ -21,6 +21,7 @@ from app.planning.rules.templates import (
     has_or,
     match_clause,
     normalise_clause,
+    property_words,
     split_items,
 )
 from app.planning.rules.vocabulary import Vocabulary
@@ -59,6 +60,7 @@ class Reader:
     def __init__(self, vocab: Vocabulary, templates: tuple[CompiledTemplate, ...]) -> None:
         self.vocab = vocab
         self.templates = templates
+        self.properties = property_words(templates)
 
     def recognise(self, sentence: Sentence, clause: str) -> list[Piece] | None:
         # Counts have their own syntax; templates come before the other declaration shapes,
@@ -66,7 +68,8 @@ class Reader:
         counts = read_counts(clause, self.vocab)
         if counts is not None:
             return [*counts, *read_count_facts(clause, self.templates, self.vocab)]
-        matches = match_clause(self.templates, clause, implied=sentence.cue, goal=sentence.goal)
+        matches = match_clause(self.templates, clause, implied=sentence.cue, goal=sentence.goal,
+                               properties=self.properties)
         if sentence.goal:
             matches = [m for m in matches if not has_or(m)]
         matches = [m for m in matches if self._quantifies_nouns(m)]
@@ -89,7 +92,7 @@ class Reader:
         return True
 
     def read(self, sentence: Sentence) -> list[Piece] | None:
-        clause = _TRAILING_TIME.sub("", normalise_clause(sentence.body))
+        clause = normalise_clause(sentence.body)
         if not clause:
             return []
 
@@ -97,6 +100,11 @@ class Reader:
             return self.recognise(sentence, text)
 
         found = segment(clause, recognise, COPULA_RE)
+        if found is not None:
+            return found
+        # Only where the words do not read as they are ("... an unplaced block at the end").
+        clause = _TRAILING_TIME.sub("", clause)
+        found = segment(clause, recognise, COPULA_RE) if clause else None
         if found is not None:
             return found
         repeated = _repeat_predicate(clause)

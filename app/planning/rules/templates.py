@@ -328,23 +328,34 @@ def compile_templates(spec: DomainSpec, vocab: Vocabulary) -> tuple[CompiledTemp
     return tuple(compiled)
 
 
-def _slot_ok(text: str) -> bool:
+def _slot_ok(text: str, properties: frozenset[str]) -> bool:
     for item in split_items(text):
         words = item.split()
         head = words[-1] if words else ""
-        if not head or head in STOP_WORDS or head.isdigit():
+        if not head or head in STOP_WORDS or head.isdigit() or (len(words) == 1 and head in properties):
             return False
     return True
 
 
+_PROPERTY = re.compile(r"^\{\d+\}\s+(?:is|are|has\s+been|have\s+been)(?:\s+not)?\s+(?P<word>[a-z][a-z\-]*)$")
+
+
+def property_words(templates: tuple[CompiledTemplate, ...]) -> frozenset[str]:
+    """The words a template states a property with ("{0} is clear"): never an object's name, so
+    "b1 and b2 are on the table and clear" is not ``on`` of b1 and "clear"."""
+    found = (_PROPERTY.match(normalise_clause(t.template)) for t in templates if not t.counts)
+    return frozenset(m.group("word") for m in found if m is not None)
+
+
 def match_clause(
     templates: tuple[CompiledTemplate, ...], clause: str, *, implied: bool = False,
-    goal: bool = False,
+    goal: bool = False, properties: frozenset[str] = frozenset(),
 ) -> list[TemplateMatch]:
     """Return the best-scoring template matches of a normalised clause (maybe several).
 
     ``implied`` lets the copula-less variants read it: for a goal clause right after a cue;
-    ``goal`` lets the commands derived from participles read it.
+    ``goal`` lets the commands derived from participles read it; a slot item that is one of
+    ``properties`` (``property_words``) is no name.
     """
     found: list[TemplateMatch] = []
     for compiled in templates:
@@ -354,7 +365,7 @@ def match_clause(
         if m is None:
             continue
         captured = [m.group(i + 1) for i in range(len(compiled.slots))]
-        if not all(_slot_ok(c) for c in captured):
+        if not all(_slot_ok(c, properties) for c in captured):
             continue
         by_arg = [""] * len(compiled.slots)
         for position, arg in enumerate(compiled.slots):
@@ -376,5 +387,6 @@ __all__ = [
     "has_or",
     "match_clause",
     "normalise_clause",
+    "property_words",
     "split_items",
 ]
