@@ -91,3 +91,15 @@ def test_when_the_facts_hold_is_dropped_only_where_the_words_do_not_read() -> No
     termes = _read("termes", "Your goal is that the robot has no block. "
                              "You cannot have an unplaced block at the end.")
     assert Fact("has-block", (), negated=True) in termes.extraction.goal
+
+
+def test_properties_after_a_noun_are_no_names_of_it() -> None:
+    # "The shaker is clean, empty" once declared shakers named "clean" and "empty".
+    result = _read("barman", "You have 1 shaker with 3 levels, 2 shot glasses. The shaker is "
+                             "clean, empty and on the table, and so are the shot glasses. "
+                             "Your left and right hands are empty. shot1 contains cocktail1.")
+    names = {o.name for o in result.extraction.objects}
+    assert not names & {"clean", "empty"}
+    assert {Fact(p, (v,)) for p in ("clean", "empty", "ontable")
+            for v in ("shaker1", "shot1", "shot2")} <= set(result.extraction.init)
+    assert _warned(result) == []

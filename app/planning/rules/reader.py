@@ -7,7 +7,10 @@ import re
 from dataclasses import dataclass
 
 from app.planning.rules.declarations import (
+    CountDecl,
     Declaration,
+    NameList,
+    TypeDecl,
     read_apposition,
     read_count_facts,
     read_counts,
@@ -79,7 +82,13 @@ class Reader:
                 groups.setdefault(match.predicate, []).append(match)
             return [Reading(sentence, tuple(tuple(g) for g in groups.values()))]
         declared = read_declaration(clause, self.vocab)
-        return None if declared is None else list(declared)
+        # "The shaker is clean, empty" states properties; it does not name objects "clean", "empty".
+        if declared is None or any(
+            n in self.properties for d in declared if isinstance(d, CountDecl | TypeDecl | NameList)
+            for n in d.names
+        ):
+            return None
+        return list(declared)
 
     def _quantifies_nouns(self, match: TemplateMatch) -> bool:
         """A quantifier ranges over a type noun: "all balls" where balls are no type is unread,
@@ -109,7 +118,9 @@ class Reader:
             return found
         repeated = _repeat_predicate(clause)
         if repeated is not None:
-            return segment(repeated, recognise, COPULA_RE)
+            # Each read on its own: a clause of the second must not take the first's subject.
+            both = [segment(part, recognise, COPULA_RE) for part in repeated]
+            return None if any(b is None for b in both) else [p for b in both if b for p in b]
         apposition = read_apposition(clause, self.vocab)
         if apposition is None:
             return None
@@ -129,14 +140,14 @@ _SO_ARE = re.compile(r"^(?P<first>.+?)(?:\s*,)?\s+and\s+so\s+(?:is|are)\s+(?P<su
 _SUBJECT_REST = re.compile(rf"^(?P<subject>.+?)\s+(?P<rest>(?:{COPULA_RE})\s+.+)$")
 
 
-def _repeat_predicate(clause: str) -> str | None:
-    """Spell out "t1 and t2 are connected, and so are t2 and t3" with the first clause's words
-    after the new subject ("..., and t2 and t3 are connected"); None for any other clause."""
+def _repeat_predicate(clause: str) -> tuple[str, str] | None:
+    """Split "t1 and t2 are connected, and so are t2 and t3" into its first clause and the same
+    words after the new subject ("t2 and t3 are connected"); None for any other clause."""
     match = _SO_ARE.match(clause)
     if match is None:
         return None
     first = _SUBJECT_REST.match(match.group("first"))
     if first is None:
         return None
-    return f"{match.group('first')}, and {match.group('subject')} {first.group('rest')}"
+    return match.group("first"), f"{match.group('subject')} {first.group('rest')}"
 
