@@ -103,3 +103,29 @@ def test_properties_after_a_noun_are_no_names_of_it() -> None:
     assert {Fact(p, (v,)) for p in ("clean", "empty", "ontable")
             for v in ("shaker1", "shot1", "shot2")} <= set(result.extraction.init)
     assert _warned(result) == []
+
+
+GRIPPERS_HEAD = ("You control 1 robots, each robot has a left gripper and a right gripper. "
+                 "There are 2 rooms and {balls} balls. robot1 is in room1. ")
+
+
+def test_all_of_a_counted_noun_the_glossary_does_not_know() -> None:
+    # Balls are plain objects in grippers: "all balls" are the counted balls, named as the text
+    # names them, or as the worked example names its 2 balls when the text names none.
+    named = _read("grippers", GRIPPERS_HEAD.format(balls=2) + "ball1 and ball2 are in room2. "
+                  "The robots' grippers are free. Both balls should be in room1 when you are done.")
+    assert set(named.extraction.goal) == {Fact("at", (b, "room1")) for b in ("ball1", "ball2")}
+    unnamed = _read("grippers", GRIPPERS_HEAD.format(balls=2) + "All balls are in room1. "
+                    "The robots' grippers are free. I need all balls in room2.")
+    assert {f for f in unnamed.extraction.init if f.predicate == "at"} == {
+        Fact("at", (b, "room1")) for b in ("ball1", "ball2")
+    }
+    assert set(unnamed.extraction.goal) == {Fact("at", (b, "room2")) for b in ("ball1", "ball2")}
+    assert _warned(named) == [] and _warned(unnamed) == []
+
+
+def test_all_of_an_unknown_noun_named_in_part_is_not_read() -> None:
+    result = _read("grippers", GRIPPERS_HEAD.format(balls=3) + "ball1 and ball2 are in room2. "
+                   "All balls should be in room1.")
+    assert result.extraction.goal == ()
+    assert "unread_goal_sentence" in _warned(result)

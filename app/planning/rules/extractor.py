@@ -4,7 +4,8 @@ It is the service's embedded default when no fast LLM is configured, a real base
 by the domain's glossary and schema, so it works for any domain whose glossary is written the way
 its tasks are worded. The steps, one function each in ``_run`` (the modules of ``rules`` named):
 
-1. split the text into sentences and mark the goal part (``sentences``);
+1. split the text into sentences and mark the goal part (``sentences``); spell out "all balls"
+   where the text counts a noun the glossary does not know (``untyped``);
 2. read each sentence as object declarations (``declarations``) or as facts by matching the
    predicate templates (``templates``); a sentence no reading covers whole is split at its
    commas and "and"s into clauses that are read one by one (``reader``);
@@ -63,6 +64,7 @@ from app.planning.rules.sentences import Sentence, read_sentences
 from app.planning.rules.series import complete_series, count_facts, count_sizes
 from app.planning.rules.settling import Chosen, TypeKnowledge, settle
 from app.planning.rules.templates import compile_templates
+from app.planning.rules.untyped import spell_untyped_counts
 from app.planning.rules.vocabulary import vocabulary
 
 __all__ = ["MAX_COUNTED_OBJECTS", "PREPARED", "RulesResult", "extract_with_rules", "text_names"]
@@ -142,6 +144,7 @@ def _run(spec: DomainSpec, reader: Reader, layout: Layout | None, text: str, nam
     diagnostics: list[Diagnostic] = []
     model = spec.model
     sentences = apply_layout(layout, join_bare_lists(read_sentences(text)), diagnostics)  # 1. split
+    sentences = spell_untyped_counts(sentences, reader.vocab, namer)
     read = _read_sentences(reader, sentences)  # 2. read
     gathered = _gather_objects(reader, read, diagnostics)  # 3. gather
     chosen, types = _settle_readings(model, gathered, diagnostics)  # 4. settle

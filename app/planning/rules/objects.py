@@ -42,6 +42,8 @@ class TaskObjects:
         self.members: dict[str, tuple[str, ...]] = {}
         """Noun phrase key → the objects created for its count: what that phrase ranges over."""
         self.count_facts: list[tuple[CountFact, Sentence]] = []
+        self.untyped_counts: dict[str, int] = {}
+        """Nouns the glossary does not know, by how many the text counts ("2 balls")."""
 
     def mention(self, name: str) -> None:
         if name not in self._seen and name not in self.vocab.constants:
@@ -58,6 +60,8 @@ class TaskObjects:
                                f"are named from counts of at most {MAX_COUNTED_OBJECTS}",
                                Severity.WARNING, decl.noun)
                 )
+            if decl.type_name is None and not decl.names and decl.noun not in self.vocab.constants:
+                self.untyped_counts.setdefault(decl.noun, decl.count)
             if decl.type_name is not None:
                 self.counted.append((decl, sentence))
                 self.counts[decl.type_name] = self.counts.get(decl.type_name, 0) + decl.count

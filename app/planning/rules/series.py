@@ -21,9 +21,9 @@ from app.planning.rules.templates import TemplateMatch
 
 
 def count_sizes(objects: TaskObjects) -> dict[str, tuple[str, int]]:
-    """Every counted noun phrase of a known type: its type and count (the largest, where the
-    text counts it again)."""
-    sizes: dict[str, tuple[str, int]] = {}
+    """Every counted noun phrase: its type (``object`` for a noun the glossary does not know)
+    and count (the largest, where the text counts it again)."""
+    sizes: dict[str, tuple[str, int]] = {n: (ROOT, c) for n, c in objects.untyped_counts.items()}
     for decl, _ in objects.counted:
         if decl.type_name is None:
             continue
@@ -50,7 +50,8 @@ def complete_series(
     for key, (type_name, size) in sizes.items():
         # Several phrases of one type (flat and intact tyres): whose the named ones are is not
         # said; a count listing its names ("4 shot glasses: shot1, shot2") is the text's own.
-        if key in listed or sum(t == type_name for t, _ in sizes.values()) != 1:
+        # A noun the glossary does not know is spelled out where it is read (``untyped``).
+        if key in listed or type_name == ROOT or sum(t == type_name for t, _ in sizes.values()) != 1:
             continue
         named = [n for n in objects.order if fits(model, types[n], (type_name,))]
         series = _series(namer, key, size)

@@ -68,6 +68,7 @@ tasks:
            "(free robot1 rgripper1)"]
     goal: ["(at ball1 room1)"]
   - id: free-all-balls
+    solved: true
     text: |
       You control 1 robots, each robot has a left gripper and a right gripper.
       There are 2 rooms and 2 balls. robot1 is in room1. All balls are in room1.
@@ -101,6 +102,7 @@ tasks:
            "(free robot1 rgripper1)"]
     goal: ["(at ball1 room2)", "(at ball2 room1)"]
   - id: free-should-be
+    solved: true
     text: |
       You control 1 robots, each robot has a left gripper and a right gripper.
       There are 2 rooms and 2 balls. robot1 is in room1. ball1 and ball2 are in room2.
