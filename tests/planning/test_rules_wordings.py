@@ -129,3 +129,23 @@ def test_all_of_an_unknown_noun_named_in_part_is_not_read() -> None:
                    "All balls should be in room1.")
     assert result.extraction.goal == ()
     assert "unread_goal_sentence" in _warned(result)
+
+
+def test_a_pronoun_that_can_only_mean_the_names_before_it() -> None:
+    result = _read("blocksworld", "I have 3 blocks: a1, a2 and a3. a1, a2 and a3 are on the table. "
+                                  "All of them are clear and the arm is empty. I want a1 on top of a2.")
+    assert {f for f in result.extraction.init if f.predicate == "clear"} == {
+        Fact("clear", (b,)) for b in ("a1", "a2", "a3")
+    }
+    assert _warned(result) == []
+
+
+def test_a_pronoun_that_could_mean_more_is_not_read() -> None:
+    # "They" after "b1 and b2 are on b3" could mean b1 and b2, or all three.
+    result = _read("blocksworld", "b1 and b2 are on b3. They are clear. Your goal is that b1 is on b2.")
+    assert not [f for f in result.extraction.init if f.predicate == "clear"]
+    assert "unplaced_sentence" in _warned(result)
+    # "Both" means two.
+    three = _read("blocksworld", "b1, b2 and b3 are on the table. Both of them are clear. "
+                                 "Your goal is that b1 is on b2.")
+    assert not [f for f in three.extraction.init if f.predicate == "clear"]

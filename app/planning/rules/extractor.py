@@ -5,7 +5,8 @@ by the domain's glossary and schema, so it works for any domain whose glossary i
 its tasks are worded. The steps, one function each in ``_run`` (the modules of ``rules`` named):
 
 1. split the text into sentences and mark the goal part (``sentences``); spell out "all balls"
-   where the text counts a noun the glossary does not know (``untyped``);
+   where the text counts a noun the glossary does not know (``untyped``), and a pronoun that
+   can only mean the names the sentence before opens with (``pronouns``);
 2. read each sentence as object declarations (``declarations``) or as facts by matching the
    predicate templates (``templates``); a sentence no reading covers whole is split at its
    commas and "and"s into clauses that are read one by one (``reader``);
@@ -59,6 +60,7 @@ from app.planning.rules.objects import (
     slot_items,
 )
 from app.planning.rules.parts import learn_part_naming
+from app.planning.rules.pronouns import spell_pronouns
 from app.planning.rules.reader import Piece, Reader, Reading
 from app.planning.rules.sentences import Sentence, read_sentences
 from app.planning.rules.series import complete_series, count_facts, count_sizes
@@ -144,7 +146,7 @@ def _run(spec: DomainSpec, reader: Reader, layout: Layout | None, text: str, nam
     diagnostics: list[Diagnostic] = []
     model = spec.model
     sentences = apply_layout(layout, join_bare_lists(read_sentences(text)), diagnostics)  # 1. split
-    sentences = spell_untyped_counts(sentences, reader.vocab, namer)
+    sentences = spell_pronouns(spell_untyped_counts(sentences, reader.vocab, namer))
     read = _read_sentences(reader, sentences)  # 2. read
     gathered = _gather_objects(reader, read, diagnostics)  # 3. gather
     chosen, types = _settle_readings(model, gathered, diagnostics)  # 4. settle

@@ -30,6 +30,7 @@ tasks:
     init: ["(on-table b1)", "(on-table b2)", "(on b3 b1)", "(clear b2)", "(clear b3)", "(arm-empty)"]
     goal: ["(on b1 b2)"]
   - id: free-list-table
+    solved: true
     text: |
       I have 3 blocks: a1, a2 and a3. a1, a2 and a3 are on the table.
       All of them are clear and the arm is empty.
