@@ -149,3 +149,12 @@ def test_a_pronoun_that_could_mean_more_is_not_read() -> None:
     three = _read("blocksworld", "b1, b2 and b3 are on the table. Both of them are clear. "
                                  "Your goal is that b1 is on b2.")
     assert not [f for f in three.extraction.init if f.predicate == "clear"]
+
+
+def test_what_i_would_like_introduces_a_goal_only() -> None:
+    goal = _read("blocksworld", "b1 is on the table. b2 is on the table. "
+                                "What I would like is that b1 ends up on top of b2.")
+    assert goal.extraction.goal == (Fact("on", ("b1", "b2")),)
+    # Not worded as a goal, the sentence is no fact either: reported, not read as the start.
+    plain = _read("blocksworld", "b1 is on the table. What I would like is that b1 is on b2.")
+    assert Fact("on", ("b1", "b2")) not in plain.extraction.init

@@ -102,6 +102,8 @@ class Reader:
 
     def read(self, sentence: Sentence) -> list[Piece] | None:
         clause = normalise_clause(sentence.body)
+        if sentence.goal:
+            clause = _GOAL_LEAD.sub("", clause)
         if not clause:
             return []
 
@@ -130,6 +132,10 @@ class Reader:
         return [apposition[0], *(p for f in facts if f is not None for p in f)]
 
 
+# Words that only introduce a goal sentence's facts ("What I would like is that b1 ends up ...").
+_GOAL_LEAD = re.compile(
+    r"^what\s+(?:i|we)\s+(?:would\s+like|'d\s+like|want|need|wish\s+for)\s+is\s+(?:that\s+|for\s+)?"
+)
 # When the facts hold adds nothing the sentence's place does not say ("... when you are done").
 _TRAILING_TIME = re.compile(
     r"(?:\s*,)?\s+(?:when\s+(?:you\s+are|you're|you\s+have|it\s+is|it's|we\s+are)\s+"

@@ -74,6 +74,7 @@ tasks:
            "(arm-empty)"]
     goal: ["(on a b)", "(on b c)"]
   - id: free-verbose
+    solved: true
     text: |
       Imagine a table with 2 blocks on it, called b1 and b2. b1 is on the table. b2 is on top of b1.
       b2 is clear, and your arm is empty right now.
