@@ -63,7 +63,7 @@ from app.planning.rules.parts import learn_part_naming
 from app.planning.rules.pronouns import spell_pronouns
 from app.planning.rules.reader import Piece, Reader, Reading
 from app.planning.rules.sentences import Sentence, read_sentences
-from app.planning.rules.series import complete_series, count_facts, count_sizes
+from app.planning.rules.series import complete_series, count_facts, text_counts
 from app.planning.rules.settling import Chosen, TypeKnowledge, settle
 from app.planning.rules.templates import compile_templates
 from app.planning.rules.untyped import spell_untyped_counts
@@ -113,7 +113,7 @@ def _prepare(spec: DomainSpec) -> _Prepared:
     # are named in this domain's tasks.
     example = _run(spec, reader, layout, spec.example_task, placeholder)
     naming = learn_count_naming(spec.example_extraction, example.result.extraction,
-                                example.counted, example.sizes)
+                                example.counted, text_counts(reader, spec.example_task))
     return _Prepared(reader, naming, layout)
 
 
@@ -138,8 +138,6 @@ class _Run:
     """The objects created for counts the text does not name, by noun phrase key."""
     derivable: frozenset[str] = frozenset()
     """The names the domain's naming rule gives every counted object (see ``text_names``)."""
-    sizes: Mapping[str, tuple[str, int]] = field(default_factory=dict)
-    """Every counted noun phrase's type and count."""
 
 
 def _run(spec: DomainSpec, reader: Reader, layout: Layout | None, text: str, namer: Namer) -> _Run:
@@ -160,8 +158,7 @@ def _run(spec: DomainSpec, reader: Reader, layout: Layout | None, text: str, nam
         init=tuple(init),
         goal=tuple(goal),
     )
-    return _Run(RulesResult(extraction, tuple(diagnostics)), implied.counted, implied.derivable,
-                count_sizes(objects))
+    return _Run(RulesResult(extraction, tuple(diagnostics)), implied.counted, implied.derivable)
 
 
 # --- step 2: read ----------------------------------------------------------------------------

@@ -11,11 +11,13 @@ from dataclasses import replace
 
 from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.pddl import DomainModel
+from app.planning.rules.declarations import CountDecl
 from app.planning.rules.implied import Namer
 from app.planning.rules.naming import phrase_key
 from app.planning.rules.object_types import ROOT, fits
 from app.planning.rules.objects import MAX_COUNTED_OBJECTS, TaskObjects, diagnostic
-from app.planning.rules.reader import Item
+from app.planning.rules.reader import Item, Reader
+from app.planning.rules.sentences import read_sentences
 from app.planning.rules.settling import Chosen
 from app.planning.rules.templates import TemplateMatch
 
@@ -31,6 +33,16 @@ def count_sizes(objects: TaskObjects) -> dict[str, tuple[str, int]]:
         _, known = sizes.get(key, (decl.type_name, 0))
         sizes[key] = (decl.type_name, max(known, decl.count))
     return sizes
+
+
+def text_counts(reader: Reader, text: str) -> dict[str, tuple[str, int]]:
+    """``count_sizes`` of a text's counts, read the way the extractor reads them."""
+    objects = TaskObjects(reader.vocab)
+    for sentence in read_sentences(text):
+        for piece in reader.read(sentence) or ():
+            if isinstance(piece, CountDecl):
+                objects.declare(piece, sentence, [])
+    return count_sizes(objects)
 
 
 def _series(namer: Namer, key: str, size: int) -> list[str] | None:
