@@ -3,7 +3,8 @@
 Recognised shapes (case-insensitive; the nouns are the glossary's, so they are domain-neutral):
 
 - counts: "You have 3 blocks", "There are 2 rooms and 2 balls", "You control 2 robots", with
-  optional names: "There are 6 places: place_0, place_1, ...", "3 blocks called b1, b2 and b3";
+  optional names: "There are 6 places: place_0, place_1, ...", "3 blocks called b1, b2 and b3",
+  and facts about them after the names ("2 blocks, b1 and b2, both clear": ``read_apposition``);
   a detail that counts another known noun counts it too ("1 shaker with 3 levels");
 - typings: "b1 is a block", "b1 and b2 are blocks", "The blocks are b1 and b2", "Rooms: r1, r2";
 - a bare list of names, one line of a grid listing ("tile_0-1 tile_0-2 tile_0-3"): each item must
@@ -11,6 +12,9 @@ Recognised shapes (case-insensitive; the nouns are the glossary's, so they are d
 - parts: "each robot has a left gripper and a right gripper": every object of the owner type has
   one object of the part type per modifier. The parts' names are not in the text; the extractor
   derives them from the naming its domain's worked example uses (``rules_parts``).
+- count facts: a count item a predicate's count template reads ("3 dispensers for 3
+  ingredients" with ``{0} for {1}``) states that fact of the i-th object of each count
+  (``series``).
 
 A count whose noun the glossary does not know ("6 balls" where balls are plain objects) is still
 a declaration: the objects are then found from the facts that mention them.
@@ -21,12 +25,12 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from app.planning.rules.templates import split_items
+from app.planning.rules.templates import CompiledTemplate, split_items
 from app.planning.rules.vocabulary import ITEM, NUMBER_WORDS, STOP_WORDS, Vocabulary
 
 _COUNT_OPENERS = re.compile(
     r"^(?:you\s+(?:have|control|own|see|are\s+given)|there\s+(?:is|are|exists?)|"
-    r"we\s+have|the\s+world\s+has|it\s+has)\s+(?P<rest>.+)$"
+    r"(?:we|i)\s+have|the\s+world\s+has|it\s+has)\s+(?P<rest>.+)$"
 )
 _COUNT_ITEM = re.compile(
     r"^(?P<n>\d+|" + "|".join(NUMBER_WORDS) + r")\s+(?P<noun>[a-z][a-z0-9\- ]*)$"
@@ -78,7 +82,19 @@ class PartsDecl:
     """One word group per part ("left", "right"), in the order the text gives them."""
 
 
-Declaration = CountDecl | TypeDecl | NameList | PartsDecl
+@dataclass(frozen=True)
+class CountFact:
+    """A count item that states a predicate's fact of the counted objects, paired by index."""
+
+    predicate: str
+    template: str
+    nouns: tuple[str, ...]
+    """Per argument, the counted noun phrase as written ("dispensers")."""
+    type_names: tuple[str, ...]
+    counts: tuple[int, ...]
+
+
+Declaration = CountDecl | TypeDecl | NameList | PartsDecl | CountFact
 
 
 def _names(text: str, vocab: Vocabulary) -> tuple[str, ...] | None:
@@ -215,6 +231,64 @@ def _bare_names(clause: str, vocab: Vocabulary) -> NameList | None:
 def read_counts(clause: str, vocab: Vocabulary) -> tuple[CountDecl, ...] | None:
     """Read a normalised clause as counts ("You have 3 blocks"), or return None."""
     return _counts(clause, vocab)
+
+
+def read_count_facts(
+    clause: str, templates: tuple[CompiledTemplate, ...], vocab: Vocabulary
+) -> tuple[CountFact, ...]:
+    """The facts a count clause's items state by the predicates' count templates."""
+    match = _COUNT_OPENERS.match(clause)
+    if match is None:
+        return ()
+    found: list[CountFact] = []
+    for item in split_items(_split_names(match.group("rest"))[0]):
+        for compiled in templates:
+            read = compiled.pattern.match(item) if compiled.counts else None
+            if read is None:
+                continue
+            by_arg = [""] * len(compiled.slots)
+            for position, arg in enumerate(compiled.slots):
+                by_arg[arg] = read.group(position + 1)
+            counted = [_COUNT_ITEM.match(text) for text in by_arg]
+            nouns = [None if c is None else vocab.noun(c.group("noun").strip()) for c in counted]
+            if any(c is None for c in counted) or any(n is None for n in nouns):
+                continue
+            numbers = [c.group("n") for c in counted if c is not None]
+            found.append(CountFact(
+                compiled.predicate, compiled.template,
+                tuple(c.group("noun").strip() for c in counted if c is not None),
+                tuple(n.type_name for n in nouns if n is not None),
+                tuple(int(n) if n.isdigit() else NUMBER_WORDS[n] for n in numbers),
+            ))
+    return tuple(found)
+
+
+_APPOSITION = re.compile(
+    rf"^(?P<count>.+?),\s+(?P<names>{ITEM}(?:(?:\s*,\s*(?:and\s+)?|\s+and\s+){ITEM})*),\s+"
+    r"(?P<facts>(?:both|all|each)\s+.+)$"
+)
+_LATER_QUANTIFIER = re.compile(r"(?:\s*,\s*(?:and\s+)?|\s+and\s+)(?:both|all|each)\s+")
+
+
+def read_apposition(clause: str, vocab: Vocabulary) -> tuple[CountDecl, tuple[str, ...]] | None:
+    """Read "There are 2 blocks, b1 and b2, both on the table and both clear" as a count with
+    its names, and one clause per fact about them ("b1 and b2 are on the table", "b1 and b2
+    are clear"); only where the names are as many as the count."""
+    match = _APPOSITION.match(clause)
+    if match is None:
+        return None
+    counts = _counts(match.group("count"), vocab)
+    names = _names(match.group("names"), vocab)
+    if counts is None or len(counts) != 1 or names is None or counts[0].names:
+        return None
+    count = counts[0]
+    parts = _LATER_QUANTIFIER.split(re.sub(r"^(?:both|all|each)\s+", "", match.group("facts")))
+    # Each fact is quantified on its own: "on the table and clear" could read "clear" as a name.
+    if count.count != len(names) or any(re.search(r",|\band\b", p) for p in parts):
+        return None
+    subject = names[0] if len(names) == 1 else f"{', '.join(names[:-1])} and {names[-1]}"
+    return (CountDecl(count.noun, count.type_name, count.count, names),
+            tuple(f"{subject} are {part}" for part in parts))
 
 
 def read_declaration(clause: str, vocab: Vocabulary) -> tuple[Declaration, ...] | None:

@@ -4,7 +4,9 @@ It is the service's embedded default when no fast LLM is configured, a real base
 by the domain's glossary and schema, so it works for any domain whose glossary is written the way
 its tasks are worded. The steps, one function each in ``_run`` (the modules of ``rules`` named):
 
-1. split the text into sentences and mark the goal part (``sentences``);
+1. split the text into sentences and mark the goal part (``sentences``); spell out "all balls"
+   where the text counts a noun the glossary does not know (``untyped``), and a pronoun that
+   can only mean the names the sentence before opens with (``pronouns``);
 2. read each sentence as object declarations (``declarations``) or as facts by matching the
    predicate templates (``templates``); a sentence no reading covers whole is split at its
    commas and "and"s into clauses that are read one by one (``reader``);
@@ -14,8 +16,10 @@ its tasks are worded. The steps, one function each in ``_run`` (the modules of `
 4. settle sentences that several predicates' templates read alike ("robot1 is in room1":
    ``at-robby`` or ``at``) by the argument types, surest first (``settling``);
 5. name objects the text only counts ("2 hubs") and implied parts ("each robot has a left
-   gripper ...") as the worked example does (``implied``, ``naming``, ``parts``); a counted
-   noun phrase with a modifier the glossary reads as a fact ("2 intact tyres") states it;
+   gripper ...") as the worked example does (``implied``, ``naming``, ``parts``), and the rest
+   of a count whose start the text names (``series``); a counted noun phrase with a modifier
+   the glossary reads as a fact ("2 intact tyres") states it, as does a count template ("3
+   dispensers for 3 ingredients");
 6. expand quantified slots over the objects ("the robots' grippers"); two slots that range over
    as many objects each pair them up in order ("The nuts are tight on the hubs") (``expansion``);
 7. add what the glossary says holds without being said: numbered objects that follow each other
@@ -68,11 +72,14 @@ from app.planning.rules.objects import (
     slot_items,
 )
 from app.planning.rules.parts import learn_part_naming
+from app.planning.rules.pronouns import spell_pronouns
 from app.planning.rules.reader import Piece, Reader, Reading
 from app.planning.rules.sentences import Sentence, read_sentences
+from app.planning.rules.series import complete_series, count_facts, text_counts
 from app.planning.rules.settling import Chosen, TypeKnowledge, refuse_mixed_lists, settle
 from app.planning.rules.stated import TaskView
 from app.planning.rules.templates import compile_templates
+from app.planning.rules.untyped import spell_untyped_counts
 from app.planning.rules.vocabulary import vocabulary
 
 __all__ = ["MAX_COUNTED_OBJECTS", "PREPARED", "RulesResult", "extract_with_rules", "text_names"]
@@ -124,7 +131,7 @@ def _prepare(spec: DomainSpec) -> _Prepared:
     # are named in this domain's tasks.
     example = _run(spec, reader, layout, numbers, spec.example_task, placeholder)
     naming = learn_count_naming(spec.example_extraction, example.result.extraction,
-                                example.counted)
+                                example.counted, text_counts(reader, spec.example_task))
     return _Prepared(reader, naming, layout, numbers)
 
 
@@ -155,6 +162,7 @@ def _run(spec: DomainSpec, reader: Reader, layout: Layout | None, numbers: Numbe
     model = spec.model
     sentences = read_grid_sizes(layout, join_bare_lists(read_sentences(text)), diagnostics)  # 1. split
     sentences = apply_layout(layout, sentences, diagnostics)
+    sentences = spell_pronouns(spell_untyped_counts(sentences, reader.vocab, namer))
     read = read_numbers(numbers, _read_sentences(reader, sentences), diagnostics)  # 2. read
     gathered = _gather_objects(reader, read, diagnostics)  # 3. gather
     chosen, types = _settle_readings(model, gathered, diagnostics)  # 4. settle
@@ -318,8 +326,10 @@ def _name_implied(
     """Create the counted and implied objects (``types`` gains theirs, then every object's)."""
     objects, model = gathered.objects, spec.model
     counted = name_counted(objects, types, model, namer)
+    complete_series(objects, types, model, namer, diagnostics)
     derivable = derivable_names(objects, types, model, namer)
-    chosen = merge_in_text_order(chosen, modifier_facts(reader, objects, counted))
+    chosen = merge_in_text_order(chosen, modifier_facts(reader, objects, counted)
+                                 + count_facts(objects, types, model, namer, diagnostics))
     parts = name_parts(
         gathered.parts_decls, learn_part_naming(spec, reader.vocab), objects, types, model,
         diagnostics,

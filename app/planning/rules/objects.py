@@ -8,7 +8,7 @@ from collections.abc import Mapping
 
 from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.pddl import DomainModel
-from app.planning.rules.declarations import CountDecl, Declaration, NameList, TypeDecl
+from app.planning.rules.declarations import CountDecl, CountFact, Declaration, NameList, TypeDecl
 from app.planning.rules.naming import phrase_key
 from app.planning.rules.object_types import fits
 from app.planning.rules.reader import Item, Slots
@@ -41,6 +41,9 @@ class TaskObjects:
         self.counted: list[tuple[CountDecl, Sentence]] = []
         self.members: dict[str, tuple[str, ...]] = {}
         """Noun phrase key → the objects created for its count: what that phrase ranges over."""
+        self.count_facts: list[tuple[CountFact, Sentence]] = []
+        self.untyped_counts: dict[str, int] = {}
+        """Nouns the glossary does not know, by how many the text counts ("2 balls")."""
 
     def mention(self, name: str) -> None:
         if name not in self._seen and name not in self.vocab.constants:
@@ -57,6 +60,8 @@ class TaskObjects:
                                f"are named from counts of at most {MAX_COUNTED_OBJECTS}",
                                Severity.WARNING, decl.noun)
                 )
+            if decl.type_name is None and not decl.names and decl.noun not in self.vocab.constants:
+                self.untyped_counts.setdefault(decl.noun, decl.count)
             if decl.type_name is not None:
                 self.counted.append((decl, sentence))
                 self.counts[decl.type_name] = self.counts.get(decl.type_name, 0) + decl.count
@@ -71,6 +76,8 @@ class TaskObjects:
         elif isinstance(decl, NameList):
             for name in decl.names:
                 self.mention(name)
+        elif isinstance(decl, CountFact):
+            self.count_facts.append((decl, sentence))
 
     def _group(self, noun: str, names: tuple[str, ...]) -> None:
         """Let a noun with a modifier range over the objects declared under it only.

@@ -6,7 +6,16 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from app.planning.rules.declarations import Declaration, read_counts, read_declaration
+from app.planning.rules.declarations import (
+    CountDecl,
+    Declaration,
+    NameList,
+    TypeDecl,
+    read_apposition,
+    read_count_facts,
+    read_counts,
+    read_declaration,
+)
 from app.planning.rules.sentences import Sentence, segment
 from app.planning.rules.templates import (
     COPULA_RE,
@@ -15,6 +24,7 @@ from app.planning.rules.templates import (
     has_or,
     match_clause,
     normalise_clause,
+    property_words,
     split_items,
 )
 from app.planning.rules.vocabulary import Vocabulary
@@ -53,14 +63,16 @@ class Reader:
     def __init__(self, vocab: Vocabulary, templates: tuple[CompiledTemplate, ...]) -> None:
         self.vocab = vocab
         self.templates = templates
+        self.properties = property_words(templates)
 
     def recognise(self, sentence: Sentence, clause: str) -> list[Piece] | None:
         # Counts have their own syntax; templates come before the other declaration shapes,
         # whose loose wording ("the hubs are fastened") a template may state better.
         counts = read_counts(clause, self.vocab)
         if counts is not None:
-            return list(counts)
-        matches = match_clause(self.templates, clause, implied=sentence.cue)
+            return [*counts, *read_count_facts(clause, self.templates, self.vocab)]
+        matches = match_clause(self.templates, clause, implied=sentence.cue, goal=sentence.goal,
+                               properties=self.properties)
         if sentence.goal:
             matches = [m for m in matches if not has_or(m)]
         matches = [m for m in matches if self._quantifies_nouns(m)]
@@ -70,7 +82,13 @@ class Reader:
                 groups.setdefault(match.predicate, []).append(match)
             return [Reading(sentence, tuple(tuple(g) for g in groups.values()))]
         declared = read_declaration(clause, self.vocab)
-        return None if declared is None else list(declared)
+        # "The shaker is clean, empty" states properties; it does not name objects "clean", "empty".
+        if declared is None or any(
+            n in self.properties for d in declared if isinstance(d, CountDecl | TypeDecl | NameList)
+            for n in d.names
+        ):
+            return None
+        return list(declared)
 
     def _quantifies_nouns(self, match: TemplateMatch) -> bool:
         """A quantifier ranges over a type noun: "all balls" where balls are no type is unread,
@@ -84,7 +102,58 @@ class Reader:
 
     def read(self, sentence: Sentence) -> list[Piece] | None:
         clause = normalise_clause(sentence.body)
+        if sentence.goal:
+            clause = _GOAL_LEAD.sub("", clause)
         if not clause:
             return []
-        return segment(clause, lambda c: self.recognise(sentence, c), COPULA_RE)
+
+        def recognise(text: str) -> list[Piece] | None:
+            return self.recognise(sentence, text)
+
+        found = segment(clause, recognise, COPULA_RE)
+        if found is not None:
+            return found
+        # Only where the words do not read as they are ("... an unplaced block at the end").
+        clause = _TRAILING_TIME.sub("", clause)
+        found = segment(clause, recognise, COPULA_RE) if clause else None
+        if found is not None:
+            return found
+        repeated = _repeat_predicate(clause)
+        if repeated is not None:
+            # Each read on its own: a clause of the second must not take the first's subject.
+            both = [segment(part, recognise, COPULA_RE) for part in repeated]
+            return None if any(b is None for b in both) else [p for b in both if b for p in b]
+        apposition = read_apposition(clause, self.vocab)
+        if apposition is None:
+            return None
+        facts = [recognise(part) for part in apposition[1]]
+        if any(f is None or not all(isinstance(p, Reading) for p in f) for f in facts):
+            return None
+        return [apposition[0], *(p for f in facts if f is not None for p in f)]
+
+
+# Words that only introduce a goal sentence's facts ("What I would like is that b1 ends up ...").
+_GOAL_LEAD = re.compile(
+    r"^what\s+(?:i|we)\s+(?:would\s+like|'d\s+like|want|need|wish\s+for)\s+is\s+(?:that\s+|for\s+)?"
+)
+# When the facts hold adds nothing the sentence's place does not say ("... when you are done").
+_TRAILING_TIME = re.compile(
+    r"(?:\s*,)?\s+(?:when\s+(?:you\s+are|you're|you\s+have|it\s+is|it's|we\s+are)\s+"
+    r"(?:done|finished|through)|(?:at|in|by)\s+the\s+end|right\s+now|at\s+the\s+moment|"
+    r"to\s+begin\s+with|at\s+first|initially|currently)$"
+)
+_SO_ARE = re.compile(r"^(?P<first>.+?)(?:\s*,)?\s+and\s+so\s+(?:is|are)\s+(?P<subject>.+)$")
+_SUBJECT_REST = re.compile(rf"^(?P<subject>.+?)\s+(?P<rest>(?:{COPULA_RE})\s+.+)$")
+
+
+def _repeat_predicate(clause: str) -> tuple[str, str] | None:
+    """Split "t1 and t2 are connected, and so are t2 and t3" into its first clause and the same
+    words after the new subject ("t2 and t3 are connected"); None for any other clause."""
+    match = _SO_ARE.match(clause)
+    if match is None:
+        return None
+    first = _SUBJECT_REST.match(match.group("first"))
+    if first is None:
+        return None
+    return match.group("first"), f"{match.group('subject')} {first.group('rest')}"
 

@@ -16,6 +16,12 @@ A goal clause right after a cue phrase may leave its copula out ("I want b1 on t
 goal is to have the balls in room2"): each template with a copula also compiles to an *implied*
 variant without it (and one with a bare "not" for its negation), which only such clauses try.
 
+A one-slot template worded with a participle ("{0} has been visited") also reads the command
+"visit {0}", in goal clauses only.
+
+A predicate's *count templates* ("{0} for {1}") compile with a counted noun in each slot ("3
+dispensers"); only a count's items try them (``declarations.read_count_facts``).
+
 A match's score is the number of literal letters its template has: when several templates match
 one clause, the most literal one wins ("b1 is on the table" is ``on-table``, not ``on`` a "table").
 
@@ -29,7 +35,7 @@ import re
 from dataclasses import dataclass, replace
 
 from app.planning.domains.spec import DomainSpec
-from app.planning.rules.vocabulary import ITEM, STOP_WORDS, Vocabulary
+from app.planning.rules.vocabulary import ITEM, NUMBER_WORDS, STOP_WORDS, Vocabulary
 
 _COPULA = (
     "is", "are", "was", "were", "be", "been", "has been", "have been", "is being", "are being",
@@ -108,6 +114,10 @@ class CompiledTemplate:
     """The template with its copula left out: only tried on a clause right after a goal cue."""
     numbered: frozenset[int] = frozenset()
     """The arguments of a numbered type (``numerals``): a bare number may fill them ("is 3")."""
+    counts: bool = False
+    """A count template: each slot is a counted noun ("3 dispensers"), tried on count items only."""
+    command: bool = False
+    """A command derived from a participle ("{0} has been visited": "visit {0}"): goals only."""
 
 
 @dataclass(frozen=True)
@@ -264,14 +274,49 @@ def _without_copula(template: str) -> tuple[str, str] | None:
     return None
 
 
+COUNTED_SLOT = (
+    r"(?:\d+|" + "|".join(NUMBER_WORDS) + r")\s+[a-z][a-z0-9\-]*(?:\s+[a-z][a-z0-9\-]*)*?"
+)
+"""What a count template's slot captures: a number and a noun phrase ("3 dispensers")."""
+
+
+_PARTICIPLE = re.compile(r"^\{(\d+)\}\s+(?:is|are|has\s+been|have\s+been)\s+(?P<done>[a-z]{3,}ed)$")
+
+
+def _commands(template: str) -> tuple[str, ...]:
+    """The commands a one-slot participle template implies: "{0} has been visited" → "visit
+    {0}" (the verb's stems: visit-ed, use-d, stop-p-ed); () for any other template."""
+    match = _PARTICIPLE.match(normalise_clause(template))
+    if match is None:
+        return ()
+    done, slot = match.group("done"), "{" + match.group(1) + "}"
+    stems = {done[:-2], done[:-1]} | ({done[:-3]} if done[-3] == done[-4] else set())
+    return tuple(f"{stem} {slot}" for stem in sorted(stems))
+
+
+def _names_pattern(vocab: Vocabulary) -> str:
+    """A slot of object names only: "Your goal is to visit places" names no place to visit."""
+    nouns = "|".join(re.escape(n) for n in sorted(vocab.nouns, key=lambda n: (-len(n), n)))
+    item = f"(?!(?:{nouns}|all|each|every|both|the)(?:\\s|,|$)){ITEM}" if nouns else ITEM
+    return f"{item}(?:{_SEPARATOR}{item})*"
+
+
 def compile_templates(spec: DomainSpec, vocab: Vocabulary) -> tuple[CompiledTemplate, ...]:
     """Compile every predicate template (and its automatic negation) of a domain's glossary."""
     slot = slot_pattern(vocab)
+    names = _names_pattern(vocab)
     compiled: list[CompiledTemplate] = []
     for name in sorted(spec.glossary.predicates):
         gloss = spec.glossary.predicates[name]
+        for template in gloss.count_templates:
+            plain = _compile(name, template, COUNTED_SLOT, negated=False, auto_negate=False)
+            compiled.append(replace(plain, counts=True))
         for template in gloss.templates:
             compiled.append(_compile(name, template, slot, negated=False, auto_negate=False))
+            for command in _commands(template):
+                # Below the written-out readings and the copula-less ones.
+                plain = _compile(name, command, names, negated=False, auto_negate=False)
+                compiled.append(replace(plain, score=plain.score - 3, command=True))
             if _has_copula(template) and not _is_negative(template):
                 compiled.append(_compile(name, template, slot, negated=True, auto_negate=True))
                 implied = _without_copula(template)
@@ -291,31 +336,46 @@ def compile_templates(spec: DomainSpec, vocab: Vocabulary) -> tuple[CompiledTemp
                  for c in compiled)
 
 
-def _slot_ok(text: str, numbered: bool) -> bool:
+def _slot_ok(text: str, numbered: bool, properties: frozenset[str]) -> bool:
     for item in split_items(text):
         words = item.split()
         head = words[-1] if words else ""
-        if not head or head in STOP_WORDS or (head.isdigit() and not (numbered and len(words) == 1)):
+        if (not head or head in STOP_WORDS or (head.isdigit() and not (numbered and len(words) == 1))
+                or (len(words) == 1 and head in properties)):
             return False
     return True
 
 
+_PROPERTY = re.compile(r"^\{\d+\}\s+(?:is|are|has\s+been|have\s+been)(?:\s+not)?\s+(?P<word>[a-z][a-z\-]*)$")
+
+
+def property_words(templates: tuple[CompiledTemplate, ...]) -> frozenset[str]:
+    """The words a template states a property with ("{0} is clear"): never an object's name, so
+    "b1 and b2 are on the table and clear" is not ``on`` of b1 and "clear"."""
+    found = (_PROPERTY.match(normalise_clause(t.template)) for t in templates if not t.counts)
+    return frozenset(m.group("word") for m in found if m is not None)
+
+
 def match_clause(
-    templates: tuple[CompiledTemplate, ...], clause: str, *, implied: bool = False
+    templates: tuple[CompiledTemplate, ...], clause: str, *, implied: bool = False,
+    goal: bool = False, properties: frozenset[str] = frozenset(),
 ) -> list[TemplateMatch]:
     """Return the best-scoring template matches of a normalised clause (maybe several).
 
-    ``implied`` lets the copula-less variants read it: for a goal clause right after a cue.
+    ``implied`` lets the copula-less variants read it: for a goal clause right after a cue;
+    ``goal`` lets the commands derived from participles read it; a slot item that is one of
+    ``properties`` (``property_words``) is no name.
     """
     found: list[TemplateMatch] = []
     for compiled in templates:
-        if compiled.implied and not implied:
+        if (compiled.implied and not implied) or compiled.counts or (compiled.command and not goal):
             continue
         m = compiled.pattern.match(clause)
         if m is None:
             continue
         captured = [m.group(i + 1) for i in range(len(compiled.slots))]
-        if not all(_slot_ok(c, compiled.slots[k] in compiled.numbered) for k, c in enumerate(captured)):
+        if not all(_slot_ok(c, compiled.slots[k] in compiled.numbered, properties)
+                   for k, c in enumerate(captured)):
             continue
         by_arg = [""] * len(compiled.slots)
         for position, arg in enumerate(compiled.slots):
@@ -337,5 +397,6 @@ __all__ = [
     "has_or",
     "match_clause",
     "normalise_clause",
+    "property_words",
     "split_items",
 ]

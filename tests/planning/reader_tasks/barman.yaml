@@ -24,6 +24,7 @@ tasks:
            "(shaker-empty-level shaker1 l0)", "(shaker-level shaker1 l0)"]
     goal: ["(contains shot1 cocktail1)", "(contains shot3 cocktail2)"]
   - id: plain-unseen-4-levels
+    solved: true
     text: |
       You have 1 shaker with 4 levels, 5 shot glasses, 4 dispensers for 4 ingredients.
       The shaker and shot glasses are clean, empty, and on the table. Your left and right hands are empty.
@@ -54,6 +55,7 @@ tasks:
     goal: ["(contains shot1 cocktail3)", "(contains shot2 cocktail1)", "(contains shot3 cocktail4)",
            "(contains shot4 cocktail2)"]
   - id: plain-unseen-7-shots
+    solved: true
     text: |
       You have 1 shaker with 3 levels, 7 shot glasses, 3 dispensers for 3 ingredients.
       The shaker and shot glasses are clean, empty, and on the table. Your left and right hands are empty.

@@ -30,6 +30,7 @@ tasks:
     init: ["(on-table b1)", "(on-table b2)", "(on b3 b1)", "(clear b2)", "(clear b3)", "(arm-empty)"]
     goal: ["(on b1 b2)"]
   - id: free-list-table
+    solved: true
     text: |
       I have 3 blocks: a1, a2 and a3. a1, a2 and a3 are on the table.
       All of them are clear and the arm is empty.
@@ -39,6 +40,7 @@ tasks:
            "(arm-empty)"]
     goal: ["(on a1 a2)", "(on a2 a3)"]
   - id: free-imperative
+    solved: true
     text: |
       There are 2 blocks, b1 and b2, both on the table and both clear. Your hand is empty.
       Put b1 on b2.
@@ -72,6 +74,7 @@ tasks:
            "(arm-empty)"]
     goal: ["(on a b)", "(on b c)"]
   - id: free-verbose
+    solved: true
     text: |
       Imagine a table with 2 blocks on it, called b1 and b2. b1 is on the table. b2 is on top of b1.
       b2 is clear, and your arm is empty right now.
