@@ -71,7 +71,7 @@ from app.planning.rules.objects import (
     diagnostic,
     slot_items,
 )
-from app.planning.rules.parts import learn_part_naming
+from app.planning.rules.parts import PartNaming, learn_part_naming
 from app.planning.rules.pronouns import spell_pronouns
 from app.planning.rules.reader import Piece, Reader, Reading
 from app.planning.rules.sentences import Sentence, read_sentences
@@ -115,6 +115,8 @@ class _Prepared:
     naming: Mapping[str, CountNaming]
     layout: Layout | None
     numbers: Numbering
+    parts: tuple[PartNaming, ...]
+    """How the worked example names implied parts (learning it was a sixth of a task's read)."""
 
 
 PREPARED: TextCache[_Prepared] = TextCache(max_chars=4_000_000, max_entry_chars=1_000_000)
@@ -129,15 +131,18 @@ def _prepare(spec: DomainSpec) -> _Prepared:
     numbers = numbering(spec)
     # The worked example, read with stand-ins for what it only counts, shows how such objects
     # are named in this domain's tasks.
-    example = _run(spec, reader, layout, numbers, spec.example_task, placeholder)
+    bare = _Prepared(reader, {}, layout, numbers, learn_part_naming(spec, vocab))
+    example = _run(spec, bare, spec.example_task, placeholder)
     naming = learn_count_naming(spec.example_extraction, example.result.extraction,
                                 example.counted, text_counts(reader, spec.example_task))
-    return _Prepared(reader, naming, layout, numbers)
+    return replace(bare, naming=naming)
 
 
 def _read(spec: DomainSpec, text: str, known: Extraction | None = None) -> _Run:
-    # Keyed by both texts the spec is read from; a spec built in code (no texts) is not kept.
-    key = f"{spec.id}\0{spec.pddl_text}\0{spec.yaml_text}"
+    # Keyed by both texts the spec is read from and its worked example (a spec may be given
+    # another one in code); a spec built in code (no texts) is not kept.
+    key = (f"{spec.id}\0{spec.pddl_text}\0{spec.yaml_text}\0{spec.example_task}\0"
+           f"{spec.example_extraction!r}")
     prepared = (PREPARED.get(key, lambda _: _prepare(spec)) if spec.yaml_text and spec.pddl_text
                 else _prepare(spec))
     naming = prepared.naming
@@ -146,7 +151,7 @@ def _read(spec: DomainSpec, text: str, known: Extraction | None = None) -> _Run:
         pattern = naming.get(key)
         return None if pattern is None else pattern.name(index)
 
-    return _run(spec, prepared.reader, prepared.layout, prepared.numbers, text, namer, known)
+    return _run(spec, prepared, text, namer, known)
 
 
 @dataclass(frozen=True)
@@ -156,17 +161,19 @@ class _Run:
     """The objects created for counts the text does not name, by noun phrase key."""
 
 
-def _run(spec: DomainSpec, reader: Reader, layout: Layout | None, numbers: Numbering, text: str,
-         namer: Namer, known: Extraction | None = None) -> _Run:
+def _run(spec: DomainSpec, prepared: _Prepared, text: str, namer: Namer,
+         known: Extraction | None = None) -> _Run:
     diagnostics: list[Diagnostic] = []
     model = spec.model
+    reader, layout, numbers = prepared.reader, prepared.layout, prepared.numbers
     sentences = read_grid_sizes(layout, join_bare_lists(read_sentences(text)), diagnostics)  # 1. split
     sentences = apply_layout(layout, sentences, diagnostics)
     sentences = spell_pronouns(spell_untyped_counts(sentences, reader.vocab, namer))
     read = read_numbers(numbers, _read_sentences(reader, sentences), diagnostics)  # 2. read
     gathered = _gather_objects(reader, read, diagnostics)  # 3. gather
     chosen, types = _settle_readings(model, gathered, diagnostics)  # 4. settle
-    implied = _name_implied(spec, reader, gathered, types, chosen, namer, diagnostics)  # 5. name
+    implied = _name_implied(spec, reader, prepared.parts, gathered, types, chosen, namer,  # 5. name
+                            diagnostics)
     objects = gathered.objects
     init, goal = expand_facts(model, objects, types, implied.chosen, implied.parts,  # 6. expand
                               diagnostics)
@@ -320,7 +327,8 @@ class _Implied:
 
 
 def _name_implied(
-    spec: DomainSpec, reader: Reader, gathered: _Gathered, types: dict[str, str],
+    spec: DomainSpec, reader: Reader, part_naming: tuple[PartNaming, ...], gathered: _Gathered,
+    types: dict[str, str],
     chosen: list[Chosen], namer: Namer, diagnostics: list[Diagnostic],
 ) -> _Implied:
     """Create the counted and implied objects (``types`` gains theirs, then every object's)."""
@@ -331,7 +339,7 @@ def _name_implied(
     chosen = merge_in_text_order(chosen, modifier_facts(reader, objects, counted)
                                  + count_facts(objects, types, model, namer, diagnostics))
     parts = name_parts(
-        gathered.parts_decls, learn_part_naming(spec, reader.vocab), objects, types, model,
+        gathered.parts_decls, part_naming, objects, types, model,
         diagnostics,
     )
     name_by_nouns(chosen, objects, types, model, gathered.unread_words)

@@ -118,6 +118,9 @@ class CompiledTemplate:
     """A count template: each slot is a counted noun ("3 dispensers"), tried on count items only."""
     command: bool = False
     """A command derived from a participle ("{0} has been visited": "visit {0}"): goals only."""
+    words: frozenset[str] = frozenset()
+    """Words the pattern matches only as themselves, each a whole word of any clause it reads:
+    a clause lacking one is not tried (most of a reading's regex matches, perf/RESULTS.md)."""
 
 
 @dataclass(frozen=True)
@@ -139,10 +142,13 @@ class _Piece:
     """An optional article: it carries its own trailing white space."""
 
 
-def _literal(words: list[str], negate: bool, after_slot: bool) -> tuple[list[_Piece], int]:
-    """Compile literal words into pieces; return them and their score (letters matched)."""
+def _literal(words: list[str], negate: bool, after_slot: bool
+             ) -> tuple[list[_Piece], int, set[str]]:
+    """Compile literal words into pieces; return them, their score (letters matched) and the
+    words matched only as themselves."""
     pieces: list[_Piece] = []
     score = 0
+    plain: set[str] = set()
     i = 0
     while i < len(words):
         size, replacement = _copula_at(words, i, negate)
@@ -162,8 +168,9 @@ def _literal(words: list[str], negate: bool, after_slot: bool) -> tuple[list[_Pi
         else:
             pieces.append(_Piece(re.escape(word)))
             score += sum(ch.isalpha() for ch in word)
+            plain.add(word)
         i += 1
-    return pieces, score
+    return pieces, score, plain
 
 
 _MODAL = r"(?:should|must|will|shall|needs?\s+to|has\s+to|have\s+to)\s+"
@@ -228,20 +235,24 @@ def _compile(
     pieces: list[_Piece] = []
     score = 0
     slots: list[int] = []
+    words: set[str] = set()
     for index, part in enumerate(_SLOT_TOKEN.split(text)):
         if index % 2 == 1:
             pieces.append(_Piece(f"({slot})"))
             slots.append(int(part))
         else:
-            literal, literal_score = _literal(part.split(), auto_negate, after_slot=index > 0)
+            literal, literal_score, plain = _literal(part.split(), auto_negate,
+                                                     after_slot=index > 0)
             pieces.extend(literal)
             score += literal_score
+            words |= plain
     pattern = re.compile("^" + _join(pieces) + "$")
     # Scores count letters twice so that a template written out beats an automatic negation of
     # the same words ("{0} is not inflated" of `not-inflated` over a negated `inflated`).
     # An implied variant ranks below every written-out reading.
     score = 2 * score - (1 if auto_negate else 0) - (2 if implied else 0)
-    return CompiledTemplate(predicate, template, negated, pattern, score, tuple(slots), implied)
+    return CompiledTemplate(predicate, template, negated, pattern, score, tuple(slots), implied,
+                            words=frozenset(words))
 
 
 def _has_copula(template: str) -> bool:
@@ -367,8 +378,11 @@ def match_clause(
     ``properties`` (``property_words``) is no name.
     """
     found: list[TemplateMatch] = []
+    tokens = frozenset(clause.split())
     for compiled in templates:
         if (compiled.implied and not implied) or compiled.counts or (compiled.command and not goal):
+            continue
+        if not compiled.words <= tokens:
             continue
         m = compiled.pattern.match(clause)
         if m is None:
