@@ -46,3 +46,11 @@ def test_a_list_under_a_common_supertype_is_read() -> None:
     init, _, codes = _read("barman", "shaker1 and shot1 are clean.")
     assert init == {"(clean shaker1)", "(clean shot1)"}
     assert "mixed_list" not in codes
+
+
+def test_a_sentence_about_every_object_of_a_type_the_task_does_not_name_is_reported() -> None:
+    init, _, codes = _read("barman", "Both hands are empty. shaker1 is clean.")
+    assert init == {"(clean shaker1)"}
+    assert "no_objects_for_noun" in codes  # was silent: a sentence read as nothing
+    _, _, named = _read("barman", "Your left and right hands are empty. shaker1 is clean.")
+    assert "no_objects_for_noun" not in named

@@ -38,6 +38,14 @@ def _expand(
                     o for o in pool
                     if fits(model, types[o], (item.type_name,)) and fits(model, types[o], allowed)
                 ]
+                if item.every and not members:
+                    # "Both hands are empty" where the task names no hand: nothing to say it of.
+                    diagnostics.append(
+                        diagnostic("no_objects_for_noun", f"'{chosen.sentence.text}' speaks of "
+                                   f"every {item.type_name} but the task names none",
+                                   Severity.WARNING, chosen.sentence.text)
+                    )
+                    continue
                 if not item.every and len(members) != 1:
                     diagnostics.append(
                         diagnostic("unresolved_reference", f"'{chosen.sentence.text}': 'the "
