@@ -57,11 +57,19 @@ def test_a_count_named_from_the_start_of_its_series_is_completed() -> None:
     assert "count_mismatch" not in _codes(result, Severity.WARNING)
 
 
+def test_a_count_named_out_of_order_and_with_gaps_is_completed_from_its_series() -> None:
+    result = extract_with_rules(_barman(), _task("shot3 contains cocktail1. shot1 contains "
+                                                 "cocktail2."))
+    assert _shots(result) == {"shot1", "shot2", "shot3", "shot4"}
+    completed = [d for d in result.diagnostics if d.code == "count_completed"]
+    assert len(completed) == 1 and completed[0].subject == ("shot2", "shot4")
+
+
 @pytest.mark.parametrize(
     ("goal", "named"),
     [
-        # shot1 and shot3 of 4: not the start of shot1 .. shot4.
-        ("shot1 contains cocktail1. shot3 contains cocktail2.", {"shot1", "shot3"}),
+        # shot7 is no shot of 4: not of the series shot1 .. shot4.
+        ("shot1 contains cocktail1. shot7 contains cocktail2.", {"shot1", "shot7"}),
         # Names of the text's own, not the example's series.
         ("glass_a contains cocktail1. glass_b contains cocktail2.", {"glass_a", "glass_b"}),
     ],

@@ -56,7 +56,8 @@ def complete_series(
     objects: TaskObjects, types: dict[str, str], model: DomainModel, namer: Namer,
     diagnostics: list[Diagnostic],
 ) -> None:
-    """Name the rest of a count whose named objects are exactly the start of its series."""
+    """Name the rest of a count whose named objects are all of its series (the first of them,
+    or any: "3 shot glasses" and shot3, shot1 named leave shot2)."""
     sizes = count_sizes(objects)
     listed = {phrase_key(d.noun, objects.vocab) for d, _ in objects.counted if d.names}
     for key, (type_name, size) in sizes.items():
@@ -71,8 +72,10 @@ def complete_series(
         wider = any(t not in (type_name, ROOT) and fits(model, type_name, (t,)) for t in types.values())
         if not named or len(named) >= size or series is None or wider:
             continue
-        start, rest = series[:len(named)], series[len(named):]
-        if set(named) != set(start) or any(n in types for n in rest):
+        if not set(named) <= set(series):
+            continue
+        rest = [n for n in series if n not in named]
+        if any(n in types for n in rest):
             continue
         for name in rest:
             objects.declared[name] = type_name
@@ -82,8 +85,8 @@ def complete_series(
             objects.members[key] += tuple(rest)
         diagnostics.append(
             diagnostic("count_completed", f"the text counts {size} {objects.count_nouns[type_name]} "
-                       f"and names {', '.join(start)}, the start of the series the domain's "
-                       f"example names them by; added {', '.join(rest)}", Severity.INFO, *rest)
+                       f"and names {', '.join(named)}, of the series the domain's example names "
+                       f"them by; added {', '.join(rest)}", Severity.INFO, *rest)
         )
 
 
