@@ -301,14 +301,14 @@ def test_a_cue_with_no_object_names_states_nothing_and_is_no_error() -> None:
 def test_counted_but_unnamed_objects_are_not_invented() -> None:
     text = (
         "You control 1 robot, each robot has a left gripper and a right gripper. "
-        "There are 3 rooms. robot1 is in room1. ball1 is in room3. "
-        "Your goal is that ball1 is in room1."
+        "There are 3 rooms. robot1 is in hall. ball1 is in room3. "
+        "Your goal is that ball1 is in hall."
     )
     result = extract_with_rules(_spec("grippers"), text)
     names = [o.name for o in result.extraction.objects]
-    # room1 and room3 are not the start of the series room1, room2, room3 (tests/planning/
-    # test_rules_series.py has the start of one completed).
-    assert "room2" not in names
+    # hall is not of the series room1, room2, room3 (tests/planning/test_rules_series.py has
+    # counts completed from their series).
+    assert "room1" not in names and "room2" not in names
     mismatch = [d for d in result.diagnostics if d.code == "count_mismatch"]
     assert len(mismatch) == 1 and "3 rooms" in mismatch[0].message
 
