@@ -13,6 +13,7 @@ from typing import Any
 from app.planning import Diagnostic, DomainSpec, Extraction
 from app.planning.domains import schema_text
 from app.planning.model import Fact
+from app.planning.rules import SENTENCE_ACCOUNT
 
 Message = dict[str, str]
 
@@ -100,9 +101,11 @@ def repair_messages(
 
 
 def diagnostics_in_words(diagnostics: Sequence[Diagnostic], limit: int = 20) -> list[str]:
-    """One line per diagnostic, errors first, bounded for the prompt."""
+    """One line per diagnostic, errors first, bounded for the prompt; the rules' account of
+    each sentence they read is left out (a line a sentence would crowd out the findings)."""
     order = {"error": 0, "warning": 1, "info": 2}
-    ranked = sorted(diagnostics, key=lambda d: order.get(str(d.severity), 3))
+    findings = [d for d in diagnostics if d.code not in SENTENCE_ACCOUNT]
+    ranked = sorted(findings, key=lambda d: order.get(str(d.severity), 3))
     lines = [f"[{d.code}] {d.message}" for d in ranked[:limit]]
     if len(ranked) > limit:
         lines.append(f"... and {len(ranked) - limit} more")

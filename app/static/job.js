@@ -9,6 +9,12 @@ const SENTENCE_MARKS = {
   ambiguous_sentence: ["ambiguous", "ambiguous"],
   unresolved_reference: ["ambiguous", "unresolved reference"],
 };
+// The rules' account of every other sentence (app/planning/rules/accounting.py): its title says
+// which facts it gave, or why none.
+const SENTENCE_NOTES = {
+  sentence_read: ["read", "read"],
+  sentence_filler: ["filler", "no fact"],
+};
 const FINAL = ["succeeded", "failed", "cancelled"];
 
 function lineDiff(a, b) {
@@ -58,10 +64,10 @@ function attemptCard(a, previousRevision) {
 function sentenceMarks(attempts) {
   const marks = [];
   for (const a of attempts) for (const d of a.diagnostics) {
-    const kind = SENTENCE_MARKS[d.code];
+    const kind = SENTENCE_MARKS[d.code] || SENTENCE_NOTES[d.code];
     const text = Array.isArray(d.subject) ? d.subject[0] : d.subject;
     if (kind && typeof text === "string" && text && !marks.some((m) => m.text === text && m.code === d.code))
-      marks.push({ text, code: d.code, cls: kind[0], label: kind[1], message: d.message });
+      marks.push({ text, code: d.code, cls: kind[0], label: kind[1], message: d.message, problem: d.code in SENTENCE_MARKS });
   }
   return marks;
 }
@@ -144,9 +150,10 @@ async function showJob(id, gen, signal) {
     let previous = null;
     const cards = attempts.map((a) => { const card = attemptCard(a, previous); if (a.revision) previous = a.revision; return card; });
     const marks = sentenceMarks(attempts), marked = markedTask(job.task, marks);
-    const legend = marks.length ? el("p", { class: "legend muted", id: "task-legend" }, `${marks.length} part(s) the extractor did not read: `,
-      [...new Set(marks.map((m) => m.cls + "|" + m.label))].map((k) => el("mark", { class: k.split("|")[0] }, k.split("|")[1])), " ",
-      marked.elsewhere.length ? `(${marked.elsewhere.length} in the observation: ${marked.elsewhere.map((m) => m.text).join("; ")})` : "") : null;
+    const problems = marks.filter((m) => m.problem), unplaced = marked.elsewhere.filter((m) => m.problem);
+    const legend = problems.length ? el("p", { class: "legend muted", id: "task-legend" }, `${problems.length} part(s) the extractor did not read: `,
+      [...new Set(problems.map((m) => m.cls + "|" + m.label))].map((k) => el("mark", { class: k.split("|")[0] }, k.split("|")[1])), " ",
+      unplaced.length ? `(${unplaced.length} in the observation: ${unplaced.map((m) => m.text).join("; ")})` : "") : null;
     let plan = null;
     if (page.plan) plan = planView(page.plan, page.step, (k) => { page.step = k; });
     else if (page.planError) plan = el("p", { class: "error" }, "plan: " + page.planError);

@@ -21,6 +21,7 @@ from app.planning.domains.spec import DomainSpec, load_domain, load_domain_dir
 from app.planning.model.diagnostics import Severity
 from app.planning.model.extraction import Extraction, Fact, ObjectDecl
 from app.planning.model.pddl import parse_task, rename_problem_domain
+from app.planning.rules import SENTENCE_ACCOUNT
 from app.planning.rules.extractor import RulesResult, extract_with_rules
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -286,7 +287,7 @@ def test_unplaced_sentences_are_reported_not_guessed() -> None:
 def test_goal_cue_naming_objects_it_cannot_read_is_an_error() -> None:
     text = "b1 is on the table. b1 is clear. Your goal is to juggle b1."
     result = extract_with_rules(_spec("blocksworld"), text)
-    assert [(d.code, d.severity) for d in result.diagnostics] == [
+    assert [(d.code, d.severity) for d in result.diagnostics if d.code not in SENTENCE_ACCOUNT] == [
         ("unread_goal_sentence", Severity.ERROR)]
 
 
@@ -446,7 +447,8 @@ def test_or_lists_state_each_fact_but_a_goal_choice_is_not_guessed() -> None:
     available = {f for f in result.extraction.init if f.predicate == "available-color"}
     assert available == {Fact("available-color", (c,)) for c in ("red", "green", "blue")}
     assert result.extraction.goal == ()
-    assert [d.code for d in result.diagnostics] == ["unread_goal_sentence"]
+    assert [d.code for d in result.diagnostics if d.code not in SENTENCE_ACCOUNT] == [
+        "unread_goal_sentence"]
 
 
 def test_group_statements_and_counts_named_as_the_worked_example_does() -> None:

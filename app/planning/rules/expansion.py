@@ -186,9 +186,10 @@ def _owned_product(choices: list[list[_ArgOption]], parts: _OwnedParts) -> list[
 def expand_facts(
     model: DomainModel, objects: TaskObjects, types: Mapping[str, str], chosen: list[Chosen],
     parts: Mapping[str, list[str]], diagnostics: list[Diagnostic],
+    by_sentence: dict[int, list[Fact]] | None = None,
 ) -> tuple[list[Fact], list[Fact]]:
     """The initial and goal facts of the chosen readings, each once, in text order; ``parts``
-    is each owner's implied parts."""
+    is each owner's implied parts; ``by_sentence`` gains each sentence's facts (by index)."""
     in_scope = list(objects.order) + sorted(c for c in model.constants if c not in types)
     init: list[Fact] = []
     goal: list[Fact] = []
@@ -207,6 +208,8 @@ def expand_facts(
                                "by the closed world and is dropped", Severity.INFO, str(fact))
                 )
                 continue
+            if by_sentence is not None:
+                by_sentence.setdefault(reading.sentence.index, []).append(fact)
             if fact not in seen:
                 seen.add(fact)
                 target.append(fact)

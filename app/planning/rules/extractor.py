@@ -46,6 +46,7 @@ from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.extraction import Extraction, Fact, ObjectDecl
 from app.planning.model.pddl import DomainModel
 from app.planning.model.text_cache import TextCache
+from app.planning.rules.accounting import account_sentences
 from app.planning.rules.chains import chain_facts
 from app.planning.rules.declarations import CountDecl, PartsDecl
 from app.planning.rules.defaults import default_facts
@@ -166,7 +167,8 @@ def _run(spec: DomainSpec, prepared: _Prepared, text: str, namer: Namer,
     diagnostics: list[Diagnostic] = []
     model = spec.model
     reader, layout, numbers = prepared.reader, prepared.layout, prepared.numbers
-    sentences = read_grid_sizes(layout, join_bare_lists(read_sentences(text)), diagnostics)  # 1. split
+    original = read_sentences(text)
+    sentences = read_grid_sizes(layout, join_bare_lists(original), diagnostics)  # 1. split
     sentences = apply_layout(layout, sentences, diagnostics)
     sentences = spell_pronouns(spell_untyped_counts(sentences, reader.vocab, namer))
     read = read_numbers(numbers, _read_sentences(reader, sentences), diagnostics)  # 2. read
@@ -175,11 +177,13 @@ def _run(spec: DomainSpec, prepared: _Prepared, text: str, namer: Namer,
     implied = _name_implied(spec, reader, prepared.parts, gathered, types, chosen, namer,  # 5. name
                             diagnostics)
     objects = gathered.objects
+    by_sentence: dict[int, list[Fact]] = {}
     init, goal = expand_facts(model, objects, types, implied.chosen, implied.parts,  # 6. expand
-                              diagnostics)
+                              diagnostics, by_sentence)
     init, goal = _add_unsaid(spec, TaskView(reader, numbers, model, objects, types),  # 7. unsaid
                              implied.chosen, init, goal, known, diagnostics)
     diagnostics.extend(count_checks(objects, types, model))
+    diagnostics.extend(account_sentences(original, read, by_sentence, diagnostics))  # 8. account
     extraction = Extraction(
         objects=tuple(ObjectDecl(n, types[n]) for n in objects.order),
         init=tuple(init),
