@@ -201,6 +201,9 @@ def test_pages_under_keys_mark_unread_sentences_and_draw_grids_rooms_and_charts(
     expect(mark).to_have_text(odd)
     expect(mark).to_have_attribute("data-code", "unplaced_sentence")
     expect(page.locator("#task-legend")).to_contain_text("1 part(s) the extractor did not read")
+    # The other sentences carry the rules' account: the facts each gave, as the mark's title.
+    read = page.locator('#task-text mark.read[data-code="sentence_read"]')
+    expect(read.first).to_have_attribute("title", re.compile(r"read as .*facts \("))
     expect(page.locator("svg.blocks")).to_be_visible()
     shot(page, "pages-unread-marked.png")
 
