@@ -48,7 +48,7 @@ from urllib.parse import urlsplit
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from lean_http import Connection  # noqa: E402
+from lean_http import Connection, TransportError  # noqa: E402
 from load import Processes, domains_subset, start_service  # noqa: E402
 
 from app.planning.downward import warm  # noqa: E402
@@ -259,8 +259,13 @@ class Http:
 
     def run(self, domain: str, problem: str) -> int:
         loop, connection = self._connection()
-        response = loop.run_until_complete(connection.request("POST", "/v1/solve", json_body={
-            "domain_pddl": domain, "problem_pddl": problem, "config": CONFIG, "time_limit": 60}))
+        body = {"domain_pddl": domain, "problem_pddl": problem, "config": CONFIG, "time_limit": 60}
+        try:
+            response = loop.run_until_complete(connection.request("POST", "/v1/solve", json_body=body))
+        except TransportError:
+            # The server closed the kept-alive connection while it sat idle (between throughput
+            # windows): the client has reconnected, and the request is safe to repeat.
+            response = loop.run_until_complete(connection.request("POST", "/v1/solve", json_body=body))
         body = response.json()
         if response.status_code != 200 or body.get("status") != "solved":
             raise RuntimeError(f"POST /v1/solve: {response.status_code} {response.text()[:300]}")
