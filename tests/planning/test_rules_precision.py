@@ -54,3 +54,14 @@ def test_a_sentence_about_every_object_of_a_type_the_task_does_not_name_is_repor
     assert "no_objects_for_noun" in codes  # was silent: a sentence read as nothing
     _, _, named = _read("barman", "Your left and right hands are empty. shaker1 is clean.")
     assert "no_objects_for_noun" not in named
+
+
+def test_a_one_cell_map_still_consumes_the_sentence_that_gives_its_meaning() -> None:
+    text = ("You have 1 depot storeareas, 1 container storeareas, 1 hoists, 1 crates, 1 container0, "
+            "1 depot48, 1 loadarea.\nDepot storeareas are: depot48-1-1\nContainer storeareas are: "
+            "container-0-0\nHere is a map of depot storeareas:\n\ndepot48-1-1\n\nAccording to the "
+            "map, adjacent depot storeareas are connected.\nAll depot storeareas are in depot48.")
+    result = extract_with_rules(load_domain_dir(DOMAINS / "storage"), text)
+    unread = [d.subject[0] for d in result.diagnostics if d.code == "unplaced_sentence"]
+    assert "According to the map, adjacent depot storeareas are connected" not in unread
+    assert not [f for f in result.extraction.init if f.predicate == "connected"]

@@ -22,6 +22,7 @@ def _expand(
 ) -> list[Fact]:
     """Ground a chosen reading into facts: lists give one fact each, type nouns range over."""
     facts: list[Fact] = []
+    told: set[str] = set()  # type nouns reported as naming no object: once a reading
     for match, slots in zip(chosen.matches, chosen.slots, strict=True):
         signature = model.predicates[match.predicate].arg_types
         choices: list[list[tuple[str, bool]]] = []
@@ -40,6 +41,9 @@ def _expand(
                 ]
                 if item.every and not members:
                     # "Both hands are empty" where the task names no hand: nothing to say it of.
+                    if item.type_name in told:
+                        continue
+                    told.add(item.type_name)
                     diagnostics.append(
                         diagnostic("no_objects_for_noun", f"'{chosen.sentence.text}' speaks of "
                                    f"every {item.type_name} but the task names none",

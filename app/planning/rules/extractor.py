@@ -32,7 +32,7 @@ grid's size is checked against it (``grid_size``).
 A sentence it cannot place is reported as a diagnostic, never guessed at. The output order is the
 text's order, so the same text always gives the same extraction.
 
-Kept whole (~340 lines): it is the one list of steps; each step's work lives in its own module.
+Kept whole (~370 lines): it is the one list of steps; each step's work lives in its own module.
 """
 
 from __future__ import annotations

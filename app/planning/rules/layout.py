@@ -138,7 +138,8 @@ def apply_layout(
                     other = neighbours[direction]
                     if other is not None:
                         facts.extend(replace(sentence, body=p.format(cell, other)) for p in phrases)
-    consumed = {s.index for s in stated} if any(added.values()) else set()
+    # A grid read (one cell too: "adjacent areas are connected" then states nothing) consumes it.
+    consumed = {s.index for s in stated} if added else set()
     out: list[Sentence] = []
     for sentence in sentences:
         if sentence.index not in consumed:

@@ -25,7 +25,7 @@ dispensers"); only a count's items try them (``declarations.read_count_facts``).
 A match's score is the number of literal letters its template has: when several templates match
 one clause, the most literal one wins ("b1 is on the table" is ``on-table``, not ``on`` a "table").
 
-Kept whole (~340 lines): compiling a template and matching a clause share the one set of copula,
+Kept whole (~420 lines): compiling a template and matching a clause share the one set of copula,
 article and slot patterns above; apart, each half would import the other's private pieces.
 """
 
