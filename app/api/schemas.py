@@ -6,7 +6,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, HttpUrl, field_validator
 
-from app.api.text_checks import MAX_OBSERVATION_DEPTH, Strict, json_depth, no_nul
+from app.api.text_checks import MAX_OBSERVATION_DEPTH, Strict, no_nul, shallow_observation
 from app.config import environment_webhook_policy
 from app.db.enums import AttemptOutcome, JobStatus, System
 from app.planning.export import PLAN_JSON_SCHEMA
@@ -43,12 +43,7 @@ class PlanRequest(Strict):
         f"(at most {MAX_OBSERVATION_DEPTH} levels of nesting)")
     options: PlanOptions = Field(default_factory=PlanOptions)
 
-    @field_validator("observation")
-    @classmethod
-    def _shallow(cls, value: str | dict[str, Any] | None) -> str | dict[str, Any] | None:
-        if json_depth(value, MAX_OBSERVATION_DEPTH) > MAX_OBSERVATION_DEPTH:
-            raise ValueError(f"the observation nests more than {MAX_OBSERVATION_DEPTH} levels")
-        return value
+    _shallow = field_validator("observation")(shallow_observation)
 
     # The task and the observation are stored with the job.
     _storable = field_validator("task", "observation")(no_nul)
@@ -147,12 +142,7 @@ class ProgressRequest(Strict):
         "({\"objects\": [...], \"init\": [...]}, the job's objects need not be repeated) or a "
         "scene graph; text is refused. None: the state the plan expects")
 
-    @field_validator("observation")
-    @classmethod
-    def _shallow(cls, value: str | dict[str, Any] | None) -> str | dict[str, Any] | None:
-        if json_depth(value, MAX_OBSERVATION_DEPTH) > MAX_OBSERVATION_DEPTH:
-            raise ValueError(f"the observation nests more than {MAX_OBSERVATION_DEPTH} levels")
-        return value
+    _shallow = field_validator("observation")(shallow_observation)
 
 
 class ProgressOut(BaseModel):

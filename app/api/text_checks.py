@@ -42,6 +42,13 @@ def no_nul(value: Any) -> Any:
     return value
 
 
+def shallow_observation(value: Any) -> Any:
+    """Refuse an observation nesting deeper than ``MAX_OBSERVATION_DEPTH`` (plans and progress)."""
+    if json_depth(value, MAX_OBSERVATION_DEPTH) > MAX_OBSERVATION_DEPTH:
+        raise ValueError(f"the observation nests more than {MAX_OBSERVATION_DEPTH} levels")
+    return value
+
+
 def json_depth(value: Any, limit: int) -> int:
     """Return how deeply ``value`` nests lists and dicts, counting no further than ``limit + 1``
     (iterative, so a deep value cannot overflow the stack here either)."""
