@@ -32,6 +32,7 @@ from app.db.session import (
 )
 from app.db.unit_of_work import Transactions
 from app.llm.client import LLMClient
+from app.llm.transport import open_llm_http
 from app.metrics import Metrics
 from app.pipeline.fast import FastContext, PlannerSlots
 from app.pipeline.jobs import release_orphans, run_with_retries, sweep, sweep_forever
@@ -159,7 +160,7 @@ async def open_resources(settings: Settings, role: Role, queue: JobQueue | None 
                                       deadline_s=settings.webhook_timeout_s,
                                       default_secret=settings.webhook_secret)
         stack.push_async_callback(webhooks.aclose)
-        http = await stack.enter_async_context(httpx.AsyncClient())
+        http = await stack.enter_async_context(open_llm_http())
         slots = PlannerSlots(settings.planner_concurrency)
         if role in (Role.API, Role.WORKER):
             _start_warm_translator()

@@ -37,6 +37,7 @@ from app.llm.tokens import (
     DEFAULT_MAX_COMPLETION_TOKENS,
     completion_token_bound,
 )
+from app.llm.transport import KeepAliveTransport
 
 # The server's own fixture, bound here so this file runs without a conftest importing it.
 fake_llm = fake_llm_server.fake_llm
@@ -76,9 +77,13 @@ class SleepRecorder:
 SSL_CONTEXT = ssl.create_default_context()
 
 
-@pytest.fixture
-async def http() -> AsyncIterator[httpx.AsyncClient]:
-    async with httpx.AsyncClient(verify=SSL_CONTEXT) as client:
+@pytest.fixture(params=["keepalive", "httpx"])
+async def http(request: pytest.FixtureRequest) -> AsyncIterator[httpx.AsyncClient]:
+    """Every client test runs on the service's transport and on httpx's own: the client's
+    behaviour must not depend on which carries it."""
+    transport = (KeepAliveTransport(fallback=httpx.AsyncHTTPTransport(verify=SSL_CONTEXT))
+                 if request.param == "keepalive" else None)
+    async with httpx.AsyncClient(verify=SSL_CONTEXT, transport=transport) as client:
         yield client
 
 
