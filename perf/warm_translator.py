@@ -268,7 +268,7 @@ class Http:
             response = loop.run_until_complete(connection.request("POST", "/v1/solve", json_body=body))
         body = response.json()
         if response.status_code != 200 or body.get("status") != "solved":
-            raise RuntimeError(f"POST /v1/solve: {response.status_code} {response.text()[:300]}")
+            raise RuntimeError(f"POST /v1/solve: {response.status_code} {response.text[:300]}")
         self.planner_s = float(body["planner_time_s"])
         return len(body["plan"])
 

@@ -82,6 +82,15 @@ class PlannerSlots(asyncio.Semaphore):
         super().release()
 
 
+async def first_of(waiting: asyncio.Event, work: asyncio.Future[Any]) -> None:
+    """Return once ``waiting`` is set or ``work`` has ended, whichever comes first."""
+    waiter = asyncio.ensure_future(waiting.wait())
+    try:
+        await asyncio.wait((waiter, work), return_when=asyncio.FIRST_COMPLETED)
+    finally:
+        waiter.cancel()
+
+
 @asynccontextmanager
 async def planner_slot(slots: asyncio.Semaphore, *, within_s: float | None
                        ) -> AsyncIterator[float]:

@@ -27,7 +27,7 @@ from app.logging_setup import job_id_var
 from app.outcomes import FailureReason
 from app.pipeline.domains import resolve_domain
 from app.pipeline.evaluate import PlannerBudget
-from app.pipeline.fast import NoPlannerSlotError, run_fast
+from app.pipeline.fast import NoPlannerSlotError, first_of, run_fast
 from app.pipeline.policy import FailedAttempt, NoRepair, next_repair
 from app.pipeline.records import Attempt
 from app.pipeline.store import settle_fast
@@ -161,15 +161,6 @@ async def _create_job(resources: Resources, spec: DomainSpec, submission: PlanSu
     )
 
 
-async def _first_wait(waiting: asyncio.Event, fast: asyncio.Future[Any]) -> None:
-    """Return once the fast path waits on something slow (``waiting``) or has ended."""
-    waiter = asyncio.ensure_future(waiting.wait())
-    try:
-        await asyncio.wait((waiter, fast), return_when=asyncio.FIRST_COMPLETED)
-    finally:
-        waiter.cancel()
-
-
 async def _timed(work: Awaitable[Attempt]) -> tuple[Attempt, float]:
     started = time.perf_counter()
     attempt = await work
@@ -258,7 +249,7 @@ async def _plan_new(resources: Resources, spec: DomainSpec, submission: PlanSubm
             # once the LLM request is sent: its work would otherwise hold up the sending, and
             # the LLM's time counts from its arrival. The row is committed before anything of
             # the attempt is stored.
-            await _first_wait(waiting, fast)
+            await first_of(waiting, fast)  # the fast path waits on something slow, or ended
             busy = _no_slot(fast)
             if busy is not None:
                 # Every planner slot stayed busy before anything was stored: nothing to keep.

@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import re
 import threading
+from collections.abc import Callable
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
@@ -53,8 +54,11 @@ class _FakeSolve:
         self.calls: list[tuple[str, float]] = []
 
     def __call__(self, domain: str, problem: str, *, config: str, limits: SolverLimits,
-                 cancel: threading.Event | None = None) -> SolveResult:
+                 cancel: threading.Event | None = None,
+                 on_running: Callable[[], None] | None = None) -> SolveResult:
         self.calls.append((config, limits.time_limit_s))
+        if on_running is not None:
+            on_running()
         return _result(self.answers[config], config, 0.5)
 
 
@@ -68,9 +72,12 @@ def test_components_run_in_order_with_their_shares_and_the_first_plan_wins(
     fake = _FakeSolve({"lama-first": Outcome.TIMEOUT, "lazy-greedy-ff": Outcome.SOLVED,
                        "wastar-ff-add": Outcome.SOLVED})
     monkeypatch.setattr(portfolio_module, "solve", fake)
+    running: list[None] = []
     result = solve_portfolio(DOMAIN, PROBLEM, portfolio=THREE,
-                             limits=SolverLimits(time_limit_s=100.0))
+                             limits=SolverLimits(time_limit_s=100.0),
+                             on_running=lambda: running.append(None))
     assert [config for config, _ in fake.calls] == ["lama-first", "lazy-greedy-ff"]
+    assert len(running) == 2  # each component that ran says so
     (_, first), (_, second) = fake.calls
     # A quarter of 100 s, then a third of what is left (the fake returns at once).
     assert first == pytest.approx(25.0, abs=0.5) and second == pytest.approx(100 / 3, abs=0.5)

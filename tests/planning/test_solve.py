@@ -254,6 +254,29 @@ def test_every_config_solves_and_the_optimal_ones_are_no_longer(
 
 
 @needs_bench
+def test_on_running_is_called_once_the_translator_runs_and_before_the_search(
+    spawned: Spawned,
+) -> None:
+    # The API parses a request's PDDL only from then on: its own thread is idle by then.
+    folder = LLMP / "blocksworld"
+    started: list[list[int]] = []
+    result = solve(read(folder / "domain.pddl"), read(folder / "p02.pddl"),
+                   on_running=lambda: started.append(list(spawned.pids)))
+    assert result.outcome is Outcome.SOLVED, result.message
+    assert len(started) == 1 and len(started[0]) == 1  # the translator, not yet the search
+    assert len(spawned.pids) == 2
+
+
+def test_on_running_is_not_called_when_nothing_runs(spawned: Spawned) -> None:
+    cancel = threading.Event()
+    cancel.set()
+    started: list[None] = []
+    result = solve("(define (domain d))", "(define (problem p))", cancel=cancel,
+                   on_running=lambda: started.append(None))
+    assert result.outcome is Outcome.CANCELLED and not started and not spawned.pids
+
+
+@needs_bench
 def test_goal_that_already_holds_gives_the_empty_plan(spawned: Spawned) -> None:
     folder = LLMP / "blocksworld"
     result = solve(read(folder / "domain.pddl"), read(folder / "p01.pddl"))

@@ -20,7 +20,7 @@ from app.api.schemas import (
     ValidateResponse,
 )
 from app.pipeline.domains import resolve_domain
-from app.pipeline.fast import NoPlannerSlotError, planner_slot
+from app.pipeline.fast import NoPlannerSlotError, first_of, planner_slot
 from app.planning import (
     Diagnostic,
     DomainSpec,
@@ -67,7 +67,11 @@ async def _parse_beside_solve(
     """Plan in what is left of the request's time limit, which ends at ``deadline``
     (``time.monotonic``), while the texts are parsed beside the planner (the parse was the whole
     gap between this route and ``solve()``, 58 ms on a large task: perf/RESULTS.md). A parse
-    error is the answer, and stops the planner."""
+    error is the answer, and stops the planner.
+
+    The parse starts once the planner runs in its own process: beside the planner's start it
+    held the GIL that the planner's thread needs to write the task and hand it over, at every
+    switch (17 ms of a visitall 12x12 answer, perf/RESULTS.md round 4)."""
     prepared = await asyncio.to_thread(prepare_texts, spec=spec, domain_text=domain_pddl,
                                        problem_text=problem_pddl)
     left = deadline - time.monotonic()
@@ -79,10 +83,18 @@ async def _parse_beside_solve(
             message="the time limit ran out before the planner started (waiting for a "
                     "planner slot counts against it)",
             stdout="", stderr="")
+    loop = asyncio.get_running_loop()
+    running = asyncio.Event()
+
+    def planner_running() -> None:  # called on the planner's thread
+        loop.call_soon_threadsafe(running.set)
+
     planning = asyncio.ensure_future(asyncio.to_thread(
         solve_with, prepared.domain_text, prepared.problem_text, config=config,
-        limits=SolverLimits(time_limit_s=left, memory_limit_mb=memory_limit_mb), cancel=cancel))
+        limits=SolverLimits(time_limit_s=left, memory_limit_mb=memory_limit_mb), cancel=cancel,
+        on_running=planner_running))
     try:
+        await first_of(running, planning)
         await asyncio.to_thread(check_prepared, prepared)
     except BaseException:
         cancel.set()  # this request's own event: its planner stops, and nothing else uses it

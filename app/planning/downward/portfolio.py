@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import replace
 
 from app.planning.downward.configs import CONFIGS, PORTFOLIOS, Portfolio, get_portfolio
@@ -39,8 +40,10 @@ def solve_portfolio(
     portfolio: str | Portfolio,
     limits: SolverLimits = _DEFAULT_LIMITS,
     cancel: threading.Event | None = None,
+    on_running: Callable[[], None] | None = None,
 ) -> SolveResult:
     """Run the portfolio's components in order within ``limits.time_limit_s`` in all.
+    ``on_running``: as ``solve``'s, called for each component that runs.
 
     The result is the winning (or last) component's, with ``config`` written
     ``portfolio/component``, the planner times summed over the components that ran, and a
@@ -57,7 +60,8 @@ def solve_portfolio(
         if budget < _MIN_SHARE_S and not (last and not ran):
             continue
         result = solve(domain_text, problem_text, config=component.config,
-                       limits=replace(limits, time_limit_s=max(budget, 0.001)), cancel=cancel)
+                       limits=replace(limits, time_limit_s=max(budget, 0.001)), cancel=cancel,
+                       on_running=on_running)
         ran.append(result)
         if result.outcome in _FINAL:
             break
@@ -85,9 +89,11 @@ def solve_with(
     config: str,
     limits: SolverLimits = _DEFAULT_LIMITS,
     cancel: threading.Event | None = None,
+    on_running: Callable[[], None] | None = None,
 ) -> SolveResult:
     """``solve`` for a config name, ``solve_portfolio`` for a portfolio name."""
     if is_portfolio(config):
         return solve_portfolio(domain_text, problem_text, portfolio=config, limits=limits,
-                               cancel=cancel)
-    return solve(domain_text, problem_text, config=config, limits=limits, cancel=cancel)
+                               cancel=cancel, on_running=on_running)
+    return solve(domain_text, problem_text, config=config, limits=limits, cancel=cancel,
+                 on_running=on_running)

@@ -238,8 +238,10 @@ def run_component(
     stdin_name: str | None,
     deadline: float,
     cancel: threading.Event | None,
+    on_running: Callable[[], None] | None = None,
 ) -> Run:
-    """Run ``argv`` (a fresh process) in ``work`` until it exits, the deadline or ``cancel``."""
+    """Run ``argv`` (a fresh process) in ``work`` until it exits, the deadline or ``cancel``.
+    ``on_running`` is called once the process is started."""
     started = time.monotonic()
     stdin_path = work / stdin_name if stdin_name is not None else os.devnull
     with contextlib.ExitStack() as opened:
@@ -260,6 +262,8 @@ def run_component(
         stop = Stop.TIMED_OUT
         watch = _ExitWatch(proc.pid)
         try:
+            if on_running is not None:
+                on_running()
             stop = await_exit(watch, deadline, cancel, tails)
         finally:
             watch.close()

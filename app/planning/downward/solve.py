@@ -16,6 +16,7 @@ import math
 import re
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -137,8 +138,11 @@ def solve(
     config: str = DEFAULT_CONFIG,
     limits: SolverLimits = _DEFAULT_LIMITS,
     cancel: threading.Event | None = None,
+    on_running: Callable[[], None] | None = None,
 ) -> SolveResult:
     """Translate and search; return what happened, never raise for a bad or hard task.
+    ``on_running`` is called once the translator runs in its own process (the task's files
+    are written by then): the caller's process has its CPU to itself again.
 
     Raises UnknownPlannerConfigError for an unknown ``config`` and PlannerUnavailableError
     when Fast Downward is not installed or cannot be started.
@@ -157,6 +161,7 @@ def solve(
             "translate", ("domain.pddl", "problem.pddl", "--sas-file", "output.sas"),
             paths=paths, work=work, stdin_name=None, memory=memory,
             cpu_s=math.ceil(limits.time_limit_s), deadline=deadline, cancel=cancel,
+            on_running=on_running,
         )
         stopped = translate_verdict(translate, limits)
         if stopped is not None:

@@ -303,6 +303,7 @@ class _ExitReport:
 def _run_warm(
     helper: _Helper, kind: Kind, args: Sequence[str], *, work: Path, stdin_name: str | None,
     memory: int, cpu_s: int, deadline: float, cancel: threading.Event | None,
+    on_running: Callable[[], None] | None,
 ) -> Run:
     started = time.monotonic()
     request = json.dumps({
@@ -325,6 +326,8 @@ def _run_warm(
         report = _ExitReport(conn)
         stop = Stop.TIMED_OUT
         try:
+            if on_running is not None:
+                on_running()
             stop = await_exit(report, deadline, cancel, tails)
         finally:
             # Whatever happened, nothing of the group survives (the helper kills it before
@@ -340,9 +343,11 @@ def _run_warm(
 def run_planner_component(
     kind: Kind, args: Sequence[str], *, paths: PlannerPaths, work: Path, stdin_name: str | None,
     memory: int, cpu_s: int, deadline: float, cancel: threading.Event | None,
+    on_running: Callable[[], None] | None = None,
 ) -> Run:
     """Run the translator or the search binary on ``args`` in ``work`` under the limits: forked
-    by the warm helper, or cold when it cannot serve."""
+    by the warm helper, or cold when it cannot serve. ``on_running`` is called once the
+    component runs in its own process."""
     translator = _translator()
     if translator.enabled:
         helper = translator.helper(paths)
@@ -355,7 +360,8 @@ def run_planner_component(
             try:
                 argv = (str(paths.search_binary), *args) if kind == "search" else tuple(args)
                 return _run_warm(helper, kind, argv, work=work, stdin_name=stdin_name,
-                                 memory=memory, cpu_s=cpu_s, deadline=deadline, cancel=cancel)
+                                 memory=memory, cpu_s=cpu_s, deadline=deadline, cancel=cancel,
+                                 on_running=on_running)
             except _HelperLost as err:
                 translator.lose(helper, paths)
                 translator.fell_back(kind, str(err))
@@ -364,7 +370,7 @@ def run_planner_component(
     else:
         argv = search_argv(paths, memory, cpu_s, *args)
     return run_component(kind, argv, work=work, stdin_name=stdin_name, deadline=deadline,
-                         cancel=cancel)
+                         cancel=cancel, on_running=on_running)
 
 
 def _enabled_by_default() -> bool:
