@@ -86,7 +86,8 @@ STARTUP_S = 90.0
 # The service limits each API key (here: the anonymous loopback client) to 600 requests a
 # minute by default; one load client would hit that in seconds and measure 429s, not the service.
 RATE_LIMIT = "100000000"
-TARGET_OVERHEAD_MS = 15.0
+TARGET_OVERHEAD_MS = 10.0
+"""The service's own time a request may add, p50 (the warm-translator issue's target)."""
 TARGET_RATIO = 0.8
 
 
@@ -620,7 +621,7 @@ def targets(report: dict[str, Any]) -> dict[str, Any]:
         overhead = (scenarios.get(name) or {}).get("overhead_ms")
         if overhead:
             out[f"{name}_overhead_p50_ms"] = {"value": overhead["p50"], "target": TARGET_OVERHEAD_MS,
-                                              "met": overhead["p50"] < TARGET_OVERHEAD_MS}
+                                              "met": overhead["p50"] <= TARGET_OVERHEAD_MS}
     ratio = report.get("solve_vs_raw")
     if ratio is not None:
         out["solve_vs_raw"] = {"value": ratio, "target": TARGET_RATIO, "met": ratio >= TARGET_RATIO}
