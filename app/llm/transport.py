@@ -9,8 +9,10 @@ streams, httptools' C parser (uvicorn's), one request at a time on each pooled c
 - ``https`` URLs go to httpx's own transport (its TLS settings, certificates and HTTP/2).
 - Failures raise httpx's own exceptions (``ConnectError``, ``ReadTimeout``,
   ``RemoteProtocolError`` ...), with the phase timeouts httpx's ``timeout`` sets.
-- A request that went out on a pooled connection the server had already closed is sent once
-  more on a new one, as httpcore does, when not a byte of an answer came back.
+- A pooled connection the server has closed is seen closed before it is used again and
+  dropped; one closed just as a request goes out fails that request, which is never sent
+  twice here (the server may have read it: a chat completion is not idempotent). The LLM
+  client retries it as the transient fault it is, as under httpcore.
 - An answer's body is bounded (``max_response_bytes``): a server cannot make the service hold
   more than that.
 - The ``trace`` extension hears ``http11.send_request_body.complete`` once the request is
@@ -114,10 +116,6 @@ class _Answer:
         return b"content-length" in names or b"transfer-encoding" in names
 
 
-class _Retry(Exception):
-    """The pooled connection was closed by the server before it answered a byte."""
-
-
 class KeepAliveTransport(httpx.AsyncBaseTransport):
     """Plain-HTTP requests on pooled keep-alive connections; the rest to ``fallback``."""
 
@@ -134,16 +132,10 @@ class KeepAliveTransport(httpx.AsyncBaseTransport):
         trace: Trace | None = request.extensions.get("trace")
         origin = (request.url.host, request.url.port or 80)
         message = _message(request, await request.aread())
-        pooled = self._pooled(origin)
-        if pooled is not None:
-            try:
-                return await self._exchange(pooled, origin, request, message, timeouts, trace,
-                                            reused=True)
-            except _Retry:
-                pass
-        fresh = await _connect(origin, request, timeouts.get("connect"))
-        return await self._exchange(fresh, origin, request, message, timeouts, trace,
-                                    reused=False)
+        connection = self._pooled(origin)
+        if connection is None:
+            connection = await _connect(origin, request, timeouts.get("connect"))
+        return await self._exchange(connection, origin, request, message, timeouts, trace)
 
     async def aclose(self) -> None:
         for connections in self._idle.values():
@@ -172,16 +164,14 @@ class KeepAliveTransport(httpx.AsyncBaseTransport):
 
     async def _exchange(self, connection: _Connection, origin: tuple[str, int],
                         request: httpx.Request, message: bytes,
-                        timeouts: dict[str, float | None], trace: Trace | None, *,
-                        reused: bool) -> httpx.Response:
+                        timeouts: dict[str, float | None], trace: Trace | None
+                        ) -> httpx.Response:
         """Send ``message`` and read the answer; the connection goes back to the pool when
-        both ends keep it alive, and is closed on anything else (cancellation included).
-        ``reused``: the connection came from the pool, so a close before any answer raises
-        ``_Retry``."""
+        both ends keep it alive, and is closed on anything else (cancellation included)."""
         kept = False
         try:
             answer, keep_alive = await self._send_and_read(connection, request, message,
-                                                           timeouts, trace, reused=reused)
+                                                           timeouts, trace)
             if keep_alive:
                 self._keep(origin, connection)
                 kept = True
@@ -192,8 +182,7 @@ class KeepAliveTransport(httpx.AsyncBaseTransport):
 
     async def _send_and_read(self, connection: _Connection, request: httpx.Request,
                              message: bytes, timeouts: dict[str, float | None],
-                             trace: Trace | None, *, reused: bool
-                             ) -> tuple[httpx.Response, bool]:
+                             trace: Trace | None) -> tuple[httpx.Response, bool]:
         try:
             connection.writer.write(message)
             async with asyncio.timeout(timeouts.get("write")):
@@ -201,16 +190,13 @@ class KeepAliveTransport(httpx.AsyncBaseTransport):
         except TimeoutError:
             raise httpx.WriteTimeout("timed out sending the request", request=request) from None
         except OSError as exc:
-            if reused:
-                raise _Retry() from exc
             raise httpx.WriteError(_said(exc), request=request) from exc
         if trace is not None:
             await trace("http11.send_request_body.complete", {"request": request})
         answer = _Answer(self._max_response_bytes)
         parser = answer.parser = httptools.HttpResponseParser(answer)
         try:
-            await self._read(connection, parser, answer, request, timeouts.get("read"),
-                             reused=reused)
+            await self._read(connection, parser, answer, request, timeouts.get("read"))
         except TimeoutError:
             raise httpx.ReadTimeout("timed out reading the answer", request=request) from None
         response = httpx.Response(
@@ -220,8 +206,7 @@ class KeepAliveTransport(httpx.AsyncBaseTransport):
         return response, answer.done and answer.framed() and answer.keep_alive
 
     async def _read(self, connection: _Connection, parser: httptools.HttpResponseParser,
-                    answer: _Answer, request: httpx.Request, read_s: float | None, *,
-                    reused: bool) -> None:
+                    answer: _Answer, request: httpx.Request, read_s: float | None) -> None:
         """Feed the answer to ``parser`` until it is complete; ``read_s`` bounds each read
         (TimeoutError past it)."""
         received = 0
@@ -232,12 +217,8 @@ class KeepAliveTransport(httpx.AsyncBaseTransport):
                 try:
                     data = await connection.reader.read(READ_CHUNK)
                 except OSError as exc:
-                    if reused and not received:
-                        raise _Retry() from exc
                     raise httpx.ReadError(_said(exc), request=request) from exc
                 if not data:
-                    if reused and not received:
-                        raise _Retry()
                     if answer.head_done and not answer.framed():
                         return  # the close ends a body sent without a length
                     raise httpx.RemoteProtocolError(

@@ -102,16 +102,17 @@ async def test_connection_closed_while_pooled_is_replaced(client: httpx.AsyncCli
     assert server.connections == 2
 
 
-async def test_connection_closed_on_reuse_before_any_answer_is_retried_once(
+async def test_a_pooled_connection_closed_after_the_request_is_an_error_not_a_resend(
         client: httpx.AsyncClient) -> None:
-    # The second request reaches the server on the pooled connection, which closes it unread
-    # (a keep-alive timeout racing the request): sent again on a fresh connection.
+    # The server read the second request and closed without a word: it may have acted on it,
+    # so it is not sent again here (the LLM client decides, as under httpcore).
     async with raw_server(lambda n: None if n == 1 else ok()) as server:
         await client.post(server.url, json={})
-        again = await client.post(server.url, json={})
-    assert again.status_code == 200
-    assert server.connections == 2
-    assert len(server.requests) == 3
+        with pytest.raises(httpx.RemoteProtocolError, match="before the answer"):
+            await client.post(server.url, json={})
+        after = await client.post(server.url, json={})
+    assert after.status_code == 200
+    assert len(server.requests) == 3 and server.connections == 2
 
 
 async def test_fresh_connection_closed_without_answer_is_an_error(
@@ -119,7 +120,7 @@ async def test_fresh_connection_closed_without_answer_is_an_error(
     async with raw_server(lambda n: None) as server:
         with pytest.raises(httpx.RemoteProtocolError, match="before the answer"):
             await client.post(server.url, json={})
-    assert len(server.requests) == 1  # not sent twice: it was a fresh connection
+    assert len(server.requests) == 1  # not sent twice
 
 
 async def test_close_mid_body_is_an_error_and_not_retried(client: httpx.AsyncClient) -> None:
