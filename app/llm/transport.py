@@ -70,7 +70,8 @@ class _Answer:
 
     limit: int
     parser: httptools.HttpResponseParser | None = None
-    """Set once made: its state answers keep-alive and status only inside the callbacks."""
+    """Set once made: it answers status and keep-alive only inside its callbacks (the head's
+    are final: llhttp's answer is the same at the message's end)."""
     status: int = 0
     keep_alive: bool = False
     status_phrase: bytes = b""
@@ -107,8 +108,6 @@ class _Answer:
 
     def on_message_complete(self) -> None:
         self.done = True
-        if self.parser is not None:
-            self.keep_alive = self.parser.should_keep_alive()
 
     def framed(self) -> bool:
         """Whether the body's end is marked (a length or chunks) rather than the close."""
