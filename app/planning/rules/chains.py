@@ -16,7 +16,7 @@ from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.extraction import Fact
 from app.planning.rules.object_types import fits
 from app.planning.rules.objects import diagnostic
-from app.planning.rules.stated import TaskView, Unread, read_stated
+from app.planning.rules.stated import TaskView, Unread, added_facts, read_stated
 
 _STEM = re.compile(r"^(.*?)(\d+)$")
 
@@ -81,9 +81,7 @@ def chain_facts(
         facts = [f for f in dict.fromkeys(facts) if f not in init]
         if facts:
             added.extend(facts)
-            diagnostics.append(
-                diagnostic("chained_objects", f"the {type_name} objects follow each other by "
-                           f"number: {', '.join(str(f) for f in facts)}", Severity.INFO,
-                           *(str(f) for f in facts))
-            )
+            diagnostics.append(added_facts(
+                "chained_objects", f"the {type_name} objects follow each other by number",
+                facts))
     return added

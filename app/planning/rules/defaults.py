@@ -18,7 +18,7 @@ from app.planning.model.extraction import Fact
 from app.planning.rules.object_types import fits
 from app.planning.rules.objects import diagnostic
 from app.planning.rules.settling import Chosen
-from app.planning.rules.stated import TaskView, Unread, read_stated
+from app.planning.rules.stated import TaskView, Unread, added_facts, read_stated
 
 _Said = dict[tuple[bool, str], tuple[set[str], set[str]]]
 """(goal part, predicate) → the objects the text says something of: as the first argument,
@@ -78,9 +78,7 @@ def default_facts(
         facts = [f for f in dict.fromkeys(facts) if f not in have and not _cancelled(f, default, said)]
         if facts:
             target.extend(facts)
-            diagnostics.append(
-                diagnostic("defaulted_fact", f"'{default.states}' holds unless the text says "
-                           f"otherwise: {', '.join(str(f) for f in facts)}", Severity.INFO,
-                           *(str(f) for f in facts))
-            )
+            diagnostics.append(added_facts(
+                "defaulted_fact", f"'{default.states}' holds unless the text says otherwise",
+                facts))
     return added

@@ -6,15 +6,16 @@ unlike them it names no new objects: a name the task lacks makes it state nothin
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.extraction import Fact
 from app.planning.model.pddl import DomainModel
 from app.planning.rules.expansion import expand_facts
 from app.planning.rules.numerals import Numbering, number_reading
 from app.planning.rules.object_types import fits, overlaps
-from app.planning.rules.objects import TaskObjects, slot_items
+from app.planning.rules.objects import TaskObjects, diagnostic, slot_items
 from app.planning.rules.reader import Reader, Reading, Slots
 from app.planning.rules.sentences import Sentence
 from app.planning.rules.settling import Chosen
@@ -76,3 +77,9 @@ def read_stated(task: TaskView, text: str, *, goal: bool) -> list[Fact]:
         chosen.extend(fitting)
     init, goal_facts = expand_facts(task.model, task.objects, task.types, chosen, {}, [])
     return goal_facts if goal else init
+
+
+def added_facts(code: str, lead: str, facts: Sequence[Fact]) -> Diagnostic:
+    """The info that glossary sentences added ``facts`` to a task: ``lead``, then the facts."""
+    said = tuple(str(f) for f in facts)
+    return diagnostic(code, f"{lead}: {', '.join(said)}", Severity.INFO, *said)
