@@ -9,17 +9,21 @@ from collections.abc import AsyncIterator
 
 from fastapi import Request
 
-POLL_S = 0.25
+GUARD_S = 0.25
+"""The pause after a message that is not the hang-up: a server that answers ``receive`` at once
+with empty body messages must not make the watcher spin."""
 
 
 async def _watch(request: Request, cancel: threading.Event) -> None:
-    # Each check costs about half a millisecond (a cancelled receive): none at the start, when
-    # the client has only just sent its request, so most short requests make one or none.
+    # The body is read, so the server's next message is the hang-up (ASGI: ``http.disconnect``
+    # once the connection is closed). One wait, no polling: ``Request.is_disconnected`` costs
+    # about half a millisecond a check (perf/RESULTS.md, round 5) and sees a hang-up late.
     while not cancel.is_set():
-        await asyncio.sleep(POLL_S)
-        if await request.is_disconnected():
+        message = await request.receive()
+        if message["type"] == "http.disconnect":
             cancel.set()
             return
+        await asyncio.sleep(GUARD_S)
 
 
 @contextlib.asynccontextmanager

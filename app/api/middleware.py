@@ -1,6 +1,6 @@
 """The app's ASGI middleware, plain ASGI (not ``BaseHTTPMiddleware``) so the app's ``receive`` is
-passed through untouched: routes can still see the client hang up (``request.is_disconnected``)
-and stop the planner.
+passed through untouched: routes can still see the client hang up (the ``http.disconnect`` a
+receive after the body gets) and stop the planner.
 
 ``RequestContextMiddleware``: per-request context: request id, access log, HTTP metrics.
 
