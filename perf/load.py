@@ -22,6 +22,10 @@ The clients time their requests with the lean HTTP/1.1 client of ``lean_http.py`
 keep-alive connection of its own), so that the overhead is the service's and not the client
 library's; ``--http-client httpx`` measures through httpx instead.
 
+Where the plans overhead goes: ``--trace DIR`` times each step of every ``POST /v1/plans``
+inside the server (``perf/phase_trace``, ``perf/phases.py``) and adds the median of each
+phase to the report; ``--profile DIR`` samples the server with py-spy instead.
+
     python perf/load.py [--scenario solve plans] [--duration 30] [--concurrency 8] [--json]
 """
 
@@ -56,6 +60,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from lean_http import Connection, HttpxConnection, Reply, Requester, TransportError  # noqa: E402
+from phases import FILE_NAME, phase_report, phase_table, read_lines, trace_env  # noqa: E402
 
 from app.config import BUILTIN_DOMAINS_DIR  # noqa: E402  (after the path insert)
 from app.llm.client import LLMClient, LLMConfig  # noqa: E402
@@ -665,6 +670,8 @@ def table(report: dict[str, Any]) -> str:
                      f"{report['llm_floor_beyond_delay_ms']} ms")
     for name, t in report["targets"].items():
         lines.append(f"target {name}: {t['value']} -> {'met' if t['met'] else 'MISSED'}")
+    if "phases" in report:
+        lines.append(phase_table(report["phases"]))
     return "\n".join(lines)
 
 
@@ -697,6 +704,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                    "collapsed stacks; needs 'pip install py-spy')")
     p.add_argument("--profile-gil", action="store_true",
                    help="with --profile: sample only the thread holding the GIL (CPU, not waits)")
+    p.add_argument("--trace", metavar="DIR", type=Path,
+                   help="time the phases of each POST /v1/plans inside the server "
+                   "(perf/phase_trace; DIR/plans.jsonl) and report their medians")
     args = p.parse_args(argv)
     if args.workers and not args.redis:
         p.error("--workers needs --redis")
@@ -734,6 +744,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             stack.callback(procs.stop)
             env = _service_env(database_url, args.redis, llm_url,
                                domains_subset(tmp, args.domains))
+            if args.trace is not None:
+                env = trace_env(env, args.trace)
             url, server_pid = start_service(tmp, env, args.workers, procs)
             report["scenarios"] = {}
             for name in args.scenario:
@@ -747,6 +759,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             if solve_stats and solve_stats["throughput_per_s"]:
                 report["solve_vs_raw"] = round(
                     solve_stats["throughput_per_s"] / report["raw"]["throughput_per_s"], 3)
+        if args.trace is not None and "plans" in args.scenario:
+            report["phases"] = phase_report(read_lines(args.trace / FILE_NAME), args.llm_delay)
         report["targets"] = targets(report)
     finally:
         procs.stop()

@@ -32,10 +32,15 @@ def run_load(*args: str) -> dict[str, Any]:
     return report
 
 
+@pytest.fixture(scope="module")
+def report(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    trace = tmp_path_factory.mktemp("trace")
+    return run_load("--duration", "2.5", "--concurrency", "2", "--pollers", "1",
+                    "--llm-delay", "0.05", "--raw-duration", "1", "--trace", str(trace))
+
+
 @pytest.mark.timeout(110)
-def test_short_load_has_no_errors_and_loses_no_jobs() -> None:
-    report = run_load("--duration", "2.5", "--concurrency", "2", "--pollers", "1",
-                      "--llm-delay", "0.05", "--raw-duration", "1")
+def test_short_load_has_no_errors_and_loses_no_jobs(report: dict[str, Any]) -> None:
     assert report["backend"] == "sqlite"
     solve, plans = report["scenarios"]["solve"], report["scenarios"]["plans"]
 
@@ -61,3 +66,18 @@ def test_short_load_has_no_errors_and_loses_no_jobs() -> None:
     assert raw["runs"] > 0 and raw["unsolved"] == 0
     assert report["solve_vs_raw"] > 0
     assert report["targets"]["zero_errors"]["met"] and report["targets"]["zero_lost_jobs"]["met"]
+
+
+def test_the_phase_trace_times_every_step_of_every_plans_request(report: dict[str, Any]) -> None:
+    phases = report["phases"]
+    assert phases["missing_steps"] == []  # a renamed step would leave the trace blind to it
+    assert phases["requests"] == report["scenarios"]["plans"]["ok"] > 0
+    pairs = {(p["from"], p["to"]) for p in phases["phases"]}
+    marks = {mark for pair in pairs for mark in pair}
+    for step in ("check_extraction", "ground_extraction", "solve_with", "validate_texts",
+                 "_settle_step_by_step", "_post_once", "_create_job"):
+        assert {f"{step}>", f"{step}<"} <= marks, step
+    assert ("request>", "run_fast>") in pairs and ("response>", "request<") in pairs
+    for value in ("server_share_p50_ms", "llm_call_beyond_delay_p50_ms",
+                  "solve_beyond_planner_p50_ms"):
+        assert phases[value] is not None and phases[value] > 0, value
