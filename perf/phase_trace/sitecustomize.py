@@ -39,6 +39,8 @@ STEPS: tuple[tuple[str, str], ...] = (
     ("app.pipeline.evaluate", "ground_extraction"),
     ("app.pipeline.evaluate", "to_problem_pddl"),
     ("app.pipeline.evaluate", "solve_with"),
+    ("app.planning.downward.solve", "run_planner_component"),
+    ("app.planning.downward.solve", "_solved"),
     ("app.pipeline.evaluate", "validate_texts"),
     ("app.pipeline.evaluate", "say_plan"),
 )
