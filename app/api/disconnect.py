@@ -16,8 +16,8 @@ with empty body messages must not make the watcher spin."""
 
 async def _watch(request: Request, cancel: threading.Event) -> None:
     # The body is read, so the server's next message is the hang-up (ASGI: ``http.disconnect``
-    # once the connection is closed). One wait, no polling: ``Request.is_disconnected`` costs
-    # about half a millisecond a check (perf/RESULTS.md, round 5) and sees a hang-up late.
+    # once the connection is closed). One wait, no polling: ``Request.is_disconnected`` is a
+    # cancelled receive per check and sees a hang-up only at the next one.
     while not cancel.is_set():
         message = await request.receive()
         if message["type"] == "http.disconnect":
