@@ -11,7 +11,6 @@ import unicodedata
 
 SAFE_NAME = re.compile(r"^[a-z][a-z0-9_-]*$")
 MAX_NAME_LEN = 64
-_SEPARATORS = str.maketrans("_-", "  ")
 
 # Words with a meaning in PDDL syntax; an object named so would change how the text parses.
 RESERVED = frozenset(
@@ -31,14 +30,14 @@ def is_safe(name: str) -> bool:
 def normalise(name: str) -> str:
     """Case and whitespace normalisation only: what a person would call the same name."""
     # ``str.split()`` cuts at exactly the characters ``\s`` matches (both are str.isspace), at a
-    # tenth of ``re.sub``'s cost: a check and its grounding normalise ~125 names a task.
+    # sixth of ``re.sub``'s cost (timeit): a check and its grounding normalise ~125 names a task.
     return "_".join(name.split()).lower()
 
 
 def squash(name: str) -> str:
     """Lower-case ``name`` and drop its spaces, ``_`` and ``-``: the key under which spellings
     that differ only in separators meet ("at-robby", "At_Robby", "atrobby")."""
-    return "".join(name.lower().translate(_SEPARATORS).split())
+    return "".join(name.lower().replace("_", "").replace("-", "").split())
 
 
 def make_safe(name: str) -> str:
