@@ -309,13 +309,17 @@ def test_the_same_domain_with_enough_tokens_solves(spawned: Spawned) -> None:
 @needs_bench
 def test_timeout_kills_the_whole_group_on_time(spawned: Spawned) -> None:
     folder = LLMP / "floortile"  # its ground truths are hard for the planner itself
+    started = time.monotonic()
     result = solve(
         read(folder / "domain.pddl"), read(folder / "p10.pddl"),
         limits=SolverLimits(time_limit_s=1.0),
     )
+    elapsed = time.monotonic() - started
     assert result.outcome is Outcome.TIMEOUT, result.message
     assert result.exit_code is None and result.plan == ()
-    assert 1.0 <= result.planner_time_s < 1.6
+    assert 1.0 <= elapsed < 1.6  # the deadline counts from solve's start, not from a component's
+    # The components' own walls leave out writing the task and the hop between them.
+    assert elapsed - 0.05 <= result.planner_time_s <= elapsed
     assert "1 s time limit" in result.message
     assert len(spawned.pids) == 2  # the translator finished; the search was killed
 
