@@ -9,7 +9,7 @@ import asyncio
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.db import repo
-from app.db.enums import AttemptOutcome, JobStatus
+from app.db.enums import JobStatus
 from app.db.models import Job
 from app.pipeline.domains import resolve_domain
 from app.planning import DomainLibrary, DomainSpec, PlanningError
@@ -37,9 +37,8 @@ async def job_structured_plan(session: AsyncSession, library: DomainLibrary, job
     if status is not JobStatus.SUCCEEDED or job.plan is None:
         raise JobPlanUnavailableError(f"job '{job.id}' is {status}: only a succeeded job has a plan",
                                       status)
-    attempts = await repo.list_attempts(session, job.id)
-    found = next((a for a in reversed(attempts) if a.outcome == AttemptOutcome.SUCCEEDED
-                  and a.plan == job.plan and a.revision is not None), None)
+    attempts = await repo.list_plan_attempts(session, job_id=job.id, plan=job.plan)
+    found = next((a for a in attempts if a.revision is not None), None)
     if found is None or found.revision is None:
         raise JobPlanUnavailableError(f"job '{job.id}' keeps no problem its plan was found on",
                                       status)

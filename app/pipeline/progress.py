@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from app.db import repo
-from app.db.enums import AttemptOutcome, JobStatus
+from app.db.enums import JobStatus
 from app.db.errors import SeqTakenError
 from app.db.models import Job
 from app.db.types import utcnow
@@ -169,9 +169,9 @@ def _replan_extraction(found: Extraction, facts: Extraction, observed: frozenset
 
 
 async def _found_extraction(session: AsyncSession, job: Job) -> tuple[Extraction, str | None]:
-    attempts = await repo.list_attempts(session, job.id)
-    found = next((a for a in reversed(attempts) if a.outcome == AttemptOutcome.SUCCEEDED
-                  and a.plan == job.plan and a.checked_extraction is not None), None)
+    attempts = ([] if job.plan is None else
+                await repo.list_plan_attempts(session, job_id=job.id, plan=job.plan))
+    found = next((a for a in attempts if a.checked_extraction is not None), None)
     if found is None or found.checked_extraction is None:
         raise ProgressRefusedError(f"job '{job.id}' keeps no extraction its plan was found on",
                                    JobStatus(job.status))

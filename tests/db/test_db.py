@@ -14,7 +14,7 @@ from typing import Any
 import pytest
 from conftest import emptied_engine
 from sqlalchemy import event, insert, inspect, select, text
-from sqlalchemy.exc import IntegrityError
+from sqlalchemy.exc import IntegrityError, InvalidRequestError
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
 from app.db import repo
@@ -616,6 +616,45 @@ async def test_attempts_come_with_calls_diagnostics_and_revision(factory: Factor
         (first.id, 1, None), (second.id, 2, first.id)]
     assert len(revisions[0].sha256) == 64 and revisions[0].sha256 != revisions[1].sha256
     assert len(every) == 3
+
+
+async def test_plan_attempts_are_the_succeeded_ones_with_that_plan_newest_first(
+    factory: Factory,
+) -> None:
+    job = await _new_job(factory)
+    problem = "(define (problem p) (:domain blocksworld) (:objects b1) (:init) (:goal (and)))"
+    plan, other = ["(pick-up b1)", "(stack b1 b2)"], ["(pick-up b2)"]
+    async with factory() as session:
+        revision = await repo.add_revision(session, job_id=job.id, source="mapper", pddl=problem)
+        made = [
+            await repo.add_attempt(session, job_id=job.id, system=System.FAST, round=0,
+                                   kind="fast", outcome=outcome, plan=found,
+                                   revision_id=revision.id if with_revision else None)
+            for outcome, found, with_revision in [
+                (AttemptOutcome.SUCCEEDED, plan, True),
+                (AttemptOutcome.FAILED, plan, True),  # found it, then failed validation
+                (AttemptOutcome.SUCCEEDED, other, True),
+                (AttemptOutcome.SUCCEEDED, plan, False),
+                (AttemptOutcome.SUCCEEDED, [], True),  # an empty plan is a plan, not a match
+            ]
+        ]
+        await repo.add_llm_call(
+            session, job_id=job.id, attempt_id=made[0].id, purpose="extract", model="small",
+            base_url="http://127.0.0.1:9/v1", messages=[{"role": "user", "content": "hi"}],
+            response_format="json_schema", raw_response="{}", parsed={}, prompt_tokens=1,
+            completion_tokens=1, latency_s=0.1,
+        )
+        await session.commit()
+
+    async with factory() as session:
+        found = await repo.list_plan_attempts(session, job_id=job.id, plan=tuple(plan))
+        none = await repo.list_plan_attempts(session, job_id=job.id, plan=["(pick-up b9)"])
+    assert [a.id for a in found] == [made[3].id, made[0].id] and none == []
+    # Read after the session closed: the revision was loaded, the LLM calls were not.
+    assert found[0].revision is None
+    assert found[1].revision is not None and found[1].revision.pddl == problem
+    with pytest.raises(InvalidRequestError, match="lazy='raise'"):
+        _ = found[1].llm_calls
 
 
 async def test_api_key_secret_is_shown_once_and_stored_hashed(factory: Factory) -> None:

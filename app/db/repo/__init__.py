@@ -44,6 +44,7 @@ from app.db.repo.history import (
     find_revision_by_text,
     list_attempts,
     list_job_diagnostics,
+    list_plan_attempts,
     list_revisions,
     list_webhook_deliveries,
 )
@@ -112,6 +113,7 @@ __all__ = [
     "list_domains",
     "list_job_diagnostics",
     "list_jobs",
+    "list_plan_attempts",
     "list_revisions",
     "list_webhook_deliveries",
     "load_job",

@@ -14,6 +14,7 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, selectinload
 from sqlalchemy.sql.dml import ReturningInsert
 
+from app.db.enums import AttemptOutcome
 from app.db.errors import JobNotFoundError
 from app.db.models import (
     Attempt,
@@ -183,6 +184,22 @@ def list_attempts(session: Session, job_id: str) -> Sequence[Attempt]:
         )
     )
     return session.scalars(statement).all()
+
+
+@repo_function
+def list_plan_attempts(session: Session, *, job_id: str, plan: Sequence[str]
+                       ) -> list[Attempt]:
+    """Return the succeeded attempts that found ``plan``, newest first, each with its revision
+    loaded and not its LLM calls or diagnostics: a progress report reads them for each step a
+    robot takes, and a repaired job's calls hold every prompt of every round."""
+    statement = (
+        select(Attempt)
+        .where(Attempt.job_id == job_id, Attempt.outcome == AttemptOutcome.SUCCEEDED)
+        .order_by(Attempt.seq.desc())
+        .options(selectinload(Attempt.revision))
+    )
+    wanted = list(plan)  # the plan column is JSON: compared here, alike on every backend
+    return [a for a in session.scalars(statement) if a.plan == wanted]
 
 
 @repo_function
