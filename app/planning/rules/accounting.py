@@ -18,6 +18,11 @@ from app.planning.rules.sentences import Sentence
 _LISTED = 8
 """Facts named in one sentence's message; the subject lists them all."""
 
+UNPLACED_SENTENCE = "unplaced_sentence"
+UNREAD_GOAL_SENTENCE = "unread_goal_sentence"
+UNREAD = frozenset({UNPLACED_SENTENCE, UNREAD_GOAL_SENTENCE})
+"""The codes the reader reports a sentence it could not read with (the dashboard marks them)."""
+
 SENTENCE_READ = "sentence_read"
 SENTENCE_FILLER = "sentence_filler"
 SENTENCE_ACCOUNT = frozenset({SENTENCE_READ, SENTENCE_FILLER})
@@ -31,7 +36,7 @@ def account_sentences(
     """One info per sentence of ``original`` not already reported as unread: the facts it gave
     (``sentence_read``), or why it gives none (``sentence_filler``)."""
     unread = {d.subject[0] for d in reported if d.subject and d.severity is not Severity.INFO
-              and d.code in ("unplaced_sentence", "unread_goal_sentence")}
+              and d.code in UNREAD}
     pieces_at: dict[int, list[Piece]] = {}
     seen_at: set[int] = set()
     for sentence, pieces in read:

@@ -46,7 +46,7 @@ from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.extraction import Extraction, Fact, ObjectDecl
 from app.planning.model.pddl import DomainModel
 from app.planning.model.text_cache import TextCache
-from app.planning.rules.accounting import account_sentences
+from app.planning.rules.accounting import UNPLACED_SENTENCE, UNREAD_GOAL_SENTENCE, account_sentences
 from app.planning.rules.chains import chain_facts
 from app.planning.rules.declarations import CountDecl, PartsDecl
 from app.planning.rules.defaults import default_facts
@@ -246,13 +246,13 @@ def _gather_objects(
             elif sentence.goal:
                 # A goal read in part is a different task: the plan would be wrong, not partial.
                 diagnostics.append(
-                    diagnostic("unread_goal_sentence", f"could not read the goal sentence "
+                    diagnostic(UNREAD_GOAL_SENTENCE, f"could not read the goal sentence "
                                f"'{sentence.text}'; the goal is not understood", Severity.ERROR,
                                sentence.text)
                 )
             else:
                 diagnostics.append(
-                    diagnostic("unplaced_sentence", f"could not read '{sentence.text}' as facts "
+                    diagnostic(UNPLACED_SENTENCE, f"could not read '{sentence.text}' as facts "
                                "or objects of this domain", Severity.WARNING, sentence.text)
                 )
             continue
@@ -282,7 +282,7 @@ def _gather_objects(
         # unplaced when it names objects of the task.
         if _names_in(sentence.body, known_names):
             diagnostics.append(
-                diagnostic("unread_goal_sentence", f"could not read the goal in "
+                diagnostic(UNREAD_GOAL_SENTENCE, f"could not read the goal in "
                            f"'{sentence.text}'; the goal is not understood", Severity.ERROR,
                            sentence.text)
             )
