@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import asyncio
-import threading
 import time
-from typing import Any
 
 from fastapi import APIRouter, Request
 
@@ -19,29 +17,24 @@ from app.api.schemas import (
     ValidateRequest,
     ValidateResponse,
 )
+from app.pipeline.direct import (
+    diagnose_outcome,
+    parse_and_validate,
+    parse_beside_solve,
+    structured_json,
+)
 from app.pipeline.domains import resolve_domain
-from app.pipeline.fast import NoPlannerSlotError, first_of, planner_slot
+from app.pipeline.fast import NoPlannerSlotError, planner_slot
 from app.planning import (
-    Diagnostic,
     DomainSpec,
     Outcome,
-    PreparedProblem,
-    SolveResult,
-    SolverLimits,
     UnknownDomainError,
-    ValidationResult,
-    prepare,
     say_failure,
     say_plan,
     say_unmet_goals,
-    validate_texts,
 )
-from app.planning.diagnose import outcome_diagnostics
 from app.planning.domains import DEFAULT_CONFIG
-from app.planning.downward.portfolio import planner_choices, solve_with
-from app.planning.export import structured_plan, to_json
-from app.planning.model.pddl import parse_task
-from app.planning.problem import check_prepared, prepare_texts
+from app.planning.downward.portfolio import planner_choices
 
 router = APIRouter(prefix="/v1", tags=["planner"], responses=PROBLEMS)
 
@@ -60,49 +53,6 @@ async def _domain(resources: ResourcesDep, caller: CallerDep, domain: str | None
     return spec
 
 
-async def _parse_beside_solve(
-    spec: DomainSpec | None, domain_pddl: str | None, problem_pddl: str, *, config: str,
-    deadline: float, memory_limit_mb: int, cancel: threading.Event,
-) -> tuple[PreparedProblem, SolveResult]:
-    """Plan in what is left of the request's time limit, which ends at ``deadline``
-    (``time.monotonic``), while the texts are parsed beside the planner (the parse was the whole
-    gap between this route and ``solve()``, 58 ms on a large task: perf/RESULTS.md). A parse
-    error is the answer, and stops the planner.
-
-    The parse starts once the planner runs in its own process: beside the planner's start it
-    held the GIL that the planner's thread needs to write the task and hand it over, at every
-    switch (17 ms of a visitall 12x12 answer, perf/RESULTS.md round 4)."""
-    prepared = await asyncio.to_thread(prepare_texts, spec=spec, domain_text=domain_pddl,
-                                       problem_text=problem_pddl)
-    left = deadline - time.monotonic()
-    if left <= 0:
-        await asyncio.to_thread(check_prepared, prepared)  # a malformed text is still a 422
-        return prepared, SolveResult(
-            outcome=Outcome.TIMEOUT, plan=(), cost=None, config=config, planner_time_s=0.0,
-            translate_time_s=0.0, search_time_s=0.0, exit_code=None,
-            message="the time limit ran out before the planner started (waiting for a "
-                    "planner slot counts against it)",
-            stdout="", stderr="")
-    loop = asyncio.get_running_loop()
-    running = asyncio.Event()
-
-    def planner_running() -> None:  # called on the planner's thread
-        loop.call_soon_threadsafe(running.set)
-
-    planning = asyncio.ensure_future(asyncio.to_thread(
-        solve_with, prepared.domain_text, prepared.problem_text, config=config,
-        limits=SolverLimits(time_limit_s=left, memory_limit_mb=memory_limit_mb), cancel=cancel,
-        on_running=planner_running))
-    try:
-        await first_of(running, planning)
-        await asyncio.to_thread(check_prepared, prepared)
-    except BaseException:
-        cancel.set()  # this request's own event: its planner stops, and nothing else uses it
-        await asyncio.gather(planning, return_exceptions=True)
-        raise
-    return prepared, await planning
-
-
 @router.post("/solve", response_model=SolveResponse, response_model_exclude_unset=True)
 async def solve_problem(body: SolveRequest, request: Request, resources: ResourcesDep,
                         caller: CallerDep) -> SolveResponse:
@@ -117,7 +67,7 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
     async with cancel_on_disconnect(request) as cancel:
         try:
             async with planner_slot(resources.fast.planner_slots, within_s=limit):
-                prepared, result = await _parse_beside_solve(
+                prepared, result = await parse_beside_solve(
                     spec, body.domain_pddl, body.problem_pddl, config=config, deadline=deadline,
                     memory_limit_mb=settings.planner_memory_limit_mb, cancel=cancel)
         except NoPlannerSlotError as exc:
@@ -134,35 +84,14 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
                     if spec and result.outcome is Outcome.SOLVED else None),
         cost=result.cost, config=result.config, planner_time_s=round(result.planner_time_s, 4),
         message=result.message, diagnostics=[DiagnosticOut(**d.to_json()) for d in (
-            *prepared.diagnostics, *await _outcome_diagnostics(prepared, result.outcome))],
+            *prepared.diagnostics, *await diagnose_outcome(prepared, result.outcome))],
     )
     if body.structured:
         # Set only when asked: the answer is served without unset fields, as before.
         answer.structured_plan = (
-            await asyncio.to_thread(_structured, spec, prepared, result.plan)
+            await asyncio.to_thread(structured_json, spec, prepared, result.plan)
             if result.outcome is Outcome.SOLVED else None)
     return answer
-
-
-async def _outcome_diagnostics(prepared: PreparedProblem, outcome: Outcome
-                               ) -> tuple[Diagnostic, ...]:
-    if outcome is not Outcome.UNSOLVABLE:
-        return outcome_diagnostics(prepared.domain_text, prepared.problem_text, outcome)  # no parse
-    # Why no plan exists: the task is grounded and analysed, work in proportion to it.
-    return await asyncio.to_thread(outcome_diagnostics, prepared.domain_text,
-                                   prepared.problem_text, outcome)
-
-
-def _structured(spec: DomainSpec | None, prepared: PreparedProblem, plan: tuple[str, ...]
-                ) -> dict[str, Any]:
-    task = parse_task(prepared.domain_text, prepared.problem_text)
-    return to_json(structured_plan(task, plan, spec.glossary if spec else None))
-
-
-def _parse_and_validate(spec: DomainSpec | None, domain_pddl: str | None, problem_pddl: str,
-                        plan: str | list[str]) -> tuple[PreparedProblem, ValidationResult]:
-    prepared = prepare(spec=spec, domain_text=domain_pddl, problem_text=problem_pddl)
-    return prepared, validate_texts(prepared.domain_text, prepared.problem_text, plan)
 
 
 @router.post("/validate", response_model=ValidateResponse)
@@ -171,7 +100,7 @@ async def validate_plan(body: ValidateRequest, resources: ResourcesDep,
     spec = await _domain(resources, caller, body.domain, body.domain_pddl)
     plan = body.plan if isinstance(body.plan, str) else list(body.plan)
     # Parsed in the thread too: a megabyte of PDDL would hold the event loop for seconds.
-    prepared, verdict = await asyncio.to_thread(_parse_and_validate, spec, body.domain_pddl,
+    prepared, verdict = await asyncio.to_thread(parse_and_validate, spec, body.domain_pddl,
                                                 body.problem_pddl, plan)
     explanation = None
     if spec is not None and verdict.failed_step is not None:
