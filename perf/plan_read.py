@@ -1,7 +1,7 @@
 """What reading the attempt that found a job's plan costs: ``GET /v1/jobs/{id}/plan`` and each
-``POST /v1/jobs/{id}/progress`` do it. ``list_plan_attempts`` (the attempts with that plan and
-their revisions) against ``list_attempts`` (every attempt with its LLM calls, diagnostics and
-revision, filtered here), alternately on one SQLite job, median ms.
+``POST /v1/jobs/{id}/progress`` do it. ``list_attempts`` (every attempt with its LLM calls,
+diagnostics and revision, filtered here) against ``list_plan_attempts`` with the revisions (the
+plan's export) and without (a progress report), in turn on one SQLite job, median ms.
 
 The job is a fast attempt and ``--rounds`` failed repair rounds before the attempt that succeeds;
 each attempt holds ``--calls`` LLM calls whose prompt and answer are ``--prompt-kb`` kB each, and
@@ -77,12 +77,17 @@ async def _measure(rounds: int, args: argparse.Namespace, folder: Path) -> dict[
                 next(a for a in reversed(attempts)
                      if a.outcome == AttemptOutcome.SUCCEEDED and a.plan == PLAN)
 
-        async def plan_attempts() -> None:
+        async def with_revisions() -> None:
+            async with sessions() as session:
+                (await repo.list_plan_attempts(session, job_id=job_id, plan=PLAN,
+                                               with_revisions=True))[0]
+
+        async def bare() -> None:
             async with sessions() as session:
                 (await repo.list_plan_attempts(session, job_id=job_id, plan=PLAN))[0]
 
         reads: dict[str, Callable[[], Awaitable[None]]] = {
-            "list_attempts": every_attempt, "list_plan_attempts": plan_attempts}
+            "list_attempts": every_attempt, "with_revisions": with_revisions, "bare": bare}
         times: dict[str, list[float]] = {name: [] for name in reads}
         for _ in range(args.repeats):
             for name, read in reads.items():
@@ -97,13 +102,13 @@ async def _measure(rounds: int, args: argparse.Namespace, folder: Path) -> dict[
 async def _main(args: argparse.Namespace) -> None:
     with tempfile.TemporaryDirectory() as folder:
         print(f"{args.calls} LLM calls of {args.prompt_kb} kB an attempt, median of "
-              f"{args.repeats} reads each, alternating\n\n"
-              "| repair rounds | list_attempts ms | list_plan_attempts ms | ratio |\n"
-              "|---:|---:|---:|---:|")
+              f"{args.repeats} reads each, in turn\n\n"
+              "| repair rounds | list_attempts ms | list_plan_attempts, with revisions (plan) "
+              "| without (progress) |\n|---:|---:|---:|---:|")
         for rounds in args.rounds:
             ms = await _measure(rounds, args, Path(folder))
-            old, new = ms["list_attempts"], ms["list_plan_attempts"]
-            print(f"| {rounds} | {old:.2f} | {new:.2f} | {old / new:.1f} |")
+            print(f"| {rounds} | {ms['list_attempts']:.2f} | {ms['with_revisions']:.2f} "
+                  f"| {ms['bare']:.2f} |")
 
 
 def main() -> None:

@@ -37,7 +37,8 @@ async def job_structured_plan(session: AsyncSession, library: DomainLibrary, job
     if status is not JobStatus.SUCCEEDED or job.plan is None:
         raise JobPlanUnavailableError(f"job '{job.id}' is {status}: only a succeeded job has a plan",
                                       status)
-    attempts = await repo.list_plan_attempts(session, job_id=job.id, plan=job.plan)
+    attempts = await repo.list_plan_attempts(session, job_id=job.id, plan=job.plan,
+                                             with_revisions=True)
     found = next((a for a in attempts if a.revision is not None), None)
     if found is None or found.revision is None:
         raise JobPlanUnavailableError(f"job '{job.id}' keeps no problem its plan was found on",

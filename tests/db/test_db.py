@@ -647,14 +647,21 @@ async def test_plan_attempts_are_the_succeeded_ones_with_that_plan_newest_first(
         await session.commit()
 
     async with factory() as session:
-        found = await repo.list_plan_attempts(session, job_id=job.id, plan=tuple(plan))
+        found = await repo.list_plan_attempts(session, job_id=job.id, plan=tuple(plan),
+                                              with_revisions=True)
         none = await repo.list_plan_attempts(session, job_id=job.id, plan=["(pick-up b9)"])
+    async with factory() as session:  # its own identity map: the loads above are not seen
+        bare = await repo.list_plan_attempts(session, job_id=job.id, plan=plan)
     assert [a.id for a in found] == [made[3].id, made[0].id] and none == []
     # Read after the session closed: the revision was loaded, the LLM calls were not.
     assert found[0].revision is None
     assert found[1].revision is not None and found[1].revision.pddl == problem
     with pytest.raises(InvalidRequestError, match="lazy='raise'"):
         _ = found[1].llm_calls
+    # Without revisions (a progress report): the same attempts, their revision ids only.
+    assert [(a.id, a.revision_id) for a in bare] == [(made[3].id, None), (made[0].id, revision.id)]
+    with pytest.raises(InvalidRequestError, match="lazy='raise'"):
+        _ = bare[1].revision
 
 
 async def test_api_key_secret_is_shown_once_and_stored_hashed(factory: Factory) -> None:

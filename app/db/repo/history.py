@@ -187,17 +187,19 @@ def list_attempts(session: Session, job_id: str) -> Sequence[Attempt]:
 
 
 @repo_function
-def list_plan_attempts(session: Session, *, job_id: str, plan: Sequence[str]
-                       ) -> list[Attempt]:
-    """Return the succeeded attempts that found ``plan``, newest first, each with its revision
-    loaded and not its LLM calls or diagnostics: a progress report reads them for each step a
-    robot takes, and a repaired job's calls hold every prompt of every round."""
+def list_plan_attempts(session: Session, *, job_id: str, plan: Sequence[str],
+                       with_revisions: bool = False) -> list[Attempt]:
+    """Return the succeeded attempts that found ``plan``, newest first, without their LLM calls
+    or diagnostics, and their revisions only ``with_revisions``: a progress report reads them
+    for each step a robot takes, and a repaired job's calls hold every prompt of every round
+    (the revisions' query is 2 of 4.8 ms: perf/plan_read.py, perf/RESULTS.md)."""
     statement = (
         select(Attempt)
         .where(Attempt.job_id == job_id, Attempt.outcome == AttemptOutcome.SUCCEEDED)
         .order_by(Attempt.seq.desc())
-        .options(selectinload(Attempt.revision))
     )
+    if with_revisions:
+        statement = statement.options(selectinload(Attempt.revision))
     wanted = list(plan)  # the plan column is JSON: compared here, alike on every backend
     return [a for a in session.scalars(statement) if a.plan == wanted]
 
