@@ -60,6 +60,23 @@ def _check(response: httpx.Response) -> Any:
     return response.json()
 
 
+def _job_state(response: httpx.Response, etag: str | None) -> tuple[dict[str, Any] | None, str | None]:
+    """A job's body and ETag, or None when the server answers 304 (unchanged since etag)."""
+    if response.status_code == 304:
+        return None, etag
+    body = _check(response)
+    if not isinstance(body, dict):
+        raise DuplexError(response.status_code, {"detail": "the job's body is not a JSON object"})
+    return body, response.headers.get("ETag")
+
+
+def _first_state(job: dict[str, Any] | None) -> dict[str, Any]:
+    """A first read sends no If-None-Match, so a 304 to it is the server's error."""
+    if job is None:
+        raise DuplexError(304, {"detail": "304 Not Modified to a request without If-None-Match"})
+    return job
+
+
 def _headers(api_key: str | None) -> dict[str, str]:
     return {"Authorization": f"Bearer {api_key}"} if api_key else {}
 
@@ -152,25 +169,21 @@ class DuplexClient:
     def wait(self, job_id: str, *, timeout: float) -> dict[str, Any]:
         """Poll the job until it is final or ``timeout`` passes; return its last state."""
         deadline = time.monotonic() + timeout
-        job: dict[str, Any]
-        job, tag = self._get_job(job_id, None)
+        first, tag = self._get_job(job_id, None)
+        job = _first_state(first)
         while job["status"] not in FINAL and time.monotonic() < deadline:
             time.sleep(POLL_S)
             fresh, tag = self._get_job(job_id, tag)
             job = fresh or job
         return job
 
-    def _get_job(self, job_id: str, etag: str | None) -> tuple[Any, str | None]:
+    def _get_job(self, job_id: str, etag: str | None) -> tuple[dict[str, Any] | None, str | None]:
         headers = {"If-None-Match": etag} if etag else {}
-        response = self._http.get(f"/v1/jobs/{job_id}", headers=headers)
-        if response.status_code == 304:
-            return None, etag
-        return _check(response), response.headers.get("ETag")
+        return _job_state(self._http.get(f"/v1/jobs/{job_id}", headers=headers), etag)
 
     def get_job(self, job_id: str) -> dict[str, Any]:
         job, _ = self._get_job(job_id, None)
-        result: dict[str, Any] = job
-        return result
+        return _first_state(job)
 
     def attempts(self, job_id: str) -> list[dict[str, Any]]:
         items: list[dict[str, Any]] = _check(self._http.get(f"/v1/jobs/{job_id}/attempts"))["items"]
@@ -252,25 +265,21 @@ class AsyncDuplexClient:
 
     async def wait(self, job_id: str, *, timeout: float) -> dict[str, Any]:
         deadline = time.monotonic() + timeout
-        job: dict[str, Any]
-        job, tag = await self._get_job(job_id, None)
+        first, tag = await self._get_job(job_id, None)
+        job = _first_state(first)
         while job["status"] not in FINAL and time.monotonic() < deadline:
             await asyncio.sleep(POLL_S)
             fresh, tag = await self._get_job(job_id, tag)
             job = fresh or job
         return job
 
-    async def _get_job(self, job_id: str, etag: str | None) -> tuple[Any, str | None]:
+    async def _get_job(self, job_id: str, etag: str | None) -> tuple[dict[str, Any] | None, str | None]:
         headers = {"If-None-Match": etag} if etag else {}
-        response = await self._http.get(f"/v1/jobs/{job_id}", headers=headers)
-        if response.status_code == 304:
-            return None, etag
-        return _check(response), response.headers.get("ETag")
+        return _job_state(await self._http.get(f"/v1/jobs/{job_id}", headers=headers), etag)
 
     async def get_job(self, job_id: str) -> dict[str, Any]:
         job, _ = await self._get_job(job_id, None)
-        result: dict[str, Any] = job
-        return result
+        return _first_state(job)
 
     async def attempts(self, job_id: str) -> list[dict[str, Any]]:
         body = _check(await self._http.get(f"/v1/jobs/{job_id}/attempts"))

@@ -14,15 +14,17 @@ RUN python -m venv /opt/venv
 ENV PATH=/opt/venv/bin:$PATH
 WORKDIR /src
 
-# Dependencies first, read from pyproject.toml alone: a change to the code then reuses this
-# layer instead of downloading the planner wheel again.
-COPY pyproject.toml ./
-RUN python -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml', 'rb'))['project']['dependencies']))" > /tmp/requirements.txt \
-    && pip install -r /tmp/requirements.txt
+# Dependencies first, exactly the locked set that ./run installs (pinned with hashes, see
+# tools/lock.py): a change to the code then reuses this layer instead of downloading the
+# planner wheel again, and the image's versions do not depend on the day it is built.
+COPY requirements/service.lock ./requirements/service.lock
+RUN pip install --require-hashes --no-deps -r requirements/service.lock
 
+COPY pyproject.toml ./
 COPY app ./app
 COPY workers ./workers
-RUN pip install --no-deps .
+# Built with the locked setuptools from the layer above, not a fresh download.
+RUN pip install --no-deps --no-build-isolation .
 
 # ---- runtime ------------------------------------------------------------------------------
 FROM python:3.11-slim

@@ -218,6 +218,22 @@ def test_the_project_is_installed_with_pip_install_dot(instructions: list[Instru
     assert any("pip" in argv and "install" in argv and "." in argv for argv in runs)
 
 
+def test_the_dependencies_are_the_service_lock_installed_with_hashes(
+    instructions: list[Instruction],
+) -> None:
+    runs = [shlex.split(ins.args) for ins in instructions if ins.keyword == "RUN"]
+    installs = [argv for argv in runs if argv[:2] == ["pip", "install"]]
+    locked = [argv for argv in installs if "requirements/service.lock" in argv]
+    assert locked and all("--require-hashes" in argv for argv in locked), installs
+    # Everything else installs only the project itself, nothing resolved on the build day.
+    for argv in installs:
+        assert argv in locked or ("--no-deps" in argv and "--no-build-isolation" in argv), argv
+    first_lock_run = next(i for i, ins in enumerate(instructions)
+                          if ins.keyword == "RUN" and "requirements/service.lock" in ins.args)
+    copied = {src for c in copies(instructions[:first_lock_run]) for src in c.sources}
+    assert "requirements/service.lock" in copied
+
+
 def test_every_package_of_the_project_is_copied_before_the_install(
     instructions: list[Instruction],
 ) -> None:

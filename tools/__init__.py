@@ -1,0 +1,1 @@
+"""Developer tools: the locked installs (lock.py)."""

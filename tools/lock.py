@@ -1,0 +1,172 @@
+"""The locked installs: what `./run` and `./test` put into .venv, pinned with hashes.
+
+`pyproject.toml` keeps the compatible ranges for people who install the package into their own
+environment; the files under requirements/ pin exactly what the two README commands install:
+
+- `service.lock`: the service (what `./run` and the Docker image install);
+- `test.lock`: the service with the test and bench extras (what `./test` installs);
+- `uv.lock`: the installer alone, put into a new .venv by pip before uv installs the rest.
+
+Each lock's first line records a hash of its inputs (the dependency tables of pyproject.toml and
+requirements/tools.in), so `check` needs only the standard library and no network, and fails the
+moment a range changes without `./test --update-lock`.
+
+Usage (Python >= 3.11, standard library only):
+  python3 tools/lock.py check              # exit 1, naming the refresh command, when stale
+  python3 tools/lock.py compile OUT_DIR    # resolve today's versions into OUT_DIR/*.lock (needs uv)
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import subprocess
+import sys
+import tempfile
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+REQUIREMENTS = ROOT / "requirements"
+TOOLS_IN = REQUIREMENTS / "tools.in"
+LOCKS = ("service.lock", "test.lock", "uv.lock")
+HEADER = "# inputs-sha256: "
+REFRESH_COMMAND = "./test --update-lock"
+# The interpreter the locks are resolved for: the one ./run, ./test, CI and the image use.
+PYTHON_VERSION = "3.11"
+
+
+@dataclass(frozen=True)
+class Staleness:
+    """A lock file that does not match today's inputs, and why."""
+
+    lock: str
+    reason: str
+
+
+def inputs_digest(root: Path = ROOT) -> str:
+    """A hash of everything a lock is resolved from: pyproject's dependency tables and tools.in."""
+    project = tomllib.loads((root / "pyproject.toml").read_text(encoding="utf-8"))
+    tables = {
+        "build-system.requires": sorted(project.get("build-system", {}).get("requires", [])),
+        "requires-python": project["project"].get("requires-python", ""),
+        "dependencies": sorted(project["project"].get("dependencies", [])),
+        "optional-dependencies": {
+            extra: sorted(reqs)
+            for extra, reqs in sorted(project["project"].get("optional-dependencies", {}).items())
+        },
+        "tools.in": sorted(
+            line.strip()
+            for line in (root / "requirements" / "tools.in").read_text(encoding="utf-8").splitlines()
+            if line.strip() and not line.lstrip().startswith("#")
+        ),
+    }
+    canonical = json.dumps(tables, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(canonical.encode()).hexdigest()
+
+
+def stale_locks(root: Path = ROOT) -> list[Staleness]:
+    """The locks under root/requirements that are missing or were resolved from other inputs."""
+    digest = inputs_digest(root)
+    found: list[Staleness] = []
+    for name in LOCKS:
+        path = root / "requirements" / name
+        if not path.is_file():
+            found.append(Staleness(name, "missing"))
+            continue
+        first = path.read_text(encoding="utf-8").split("\n", 1)[0]
+        if not first.startswith(HEADER):
+            found.append(Staleness(name, f"its first line is not '{HEADER}<hex>'"))
+        elif first[len(HEADER) :].strip() != digest:
+            found.append(
+                Staleness(name, "pyproject.toml's dependencies or requirements/tools.in changed since")
+            )
+    return found
+
+
+def check(root: Path = ROOT) -> int:
+    stale = stale_locks(root)
+    for item in stale:
+        print(f"requirements/{item.lock} is not current: {item.reason}", file=sys.stderr)
+    if stale:
+        print(
+            f"refresh the lock with `{REFRESH_COMMAND}` (resolves, runs the whole suite, "
+            "and writes the new lock only if it is green)",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
+
+
+def _uv_compile(uv: str, out: Path, inputs: list[Path | str], extra: list[str]) -> None:
+    # No "via" notes: they would name this run's temporary files.
+    command = [
+        uv, "pip", "compile", *map(str, inputs), *extra,
+        "--generate-hashes", "--no-annotate", "--python-version", PYTHON_VERSION,
+        "--python-platform", "x86_64-unknown-linux-gnu",
+        "--no-header", "--quiet", "-o", str(out),
+    ]  # fmt: skip
+    subprocess.run(command, check=True, cwd=ROOT)
+
+
+def _pins(lock: Path) -> list[str]:
+    return [
+        line.split(" ", 1)[0]
+        for line in lock.read_text(encoding="utf-8").splitlines()
+        if "==" in line and not line.startswith((" ", "#"))
+    ]
+
+
+def _with_header(path: Path, digest: str, what: str) -> None:
+    body = path.read_text(encoding="utf-8")
+    path.write_text(
+        f"{HEADER}{digest}\n"
+        f"# {what}\n"
+        f"# Generated by `{REFRESH_COMMAND}` (tools/lock.py); do not edit by hand.\n" + body,
+        encoding="utf-8",
+    )
+
+
+def compile_locks(uv: str, out_dir: Path) -> None:
+    """Resolve today's versions: the test set first, then the service and the installer within it.
+
+    Each set carries the build backend of pyproject.toml, so the editable install builds with a
+    locked setuptools instead of downloading one; the test set also carries uv (tools.in), which
+    `uv pip sync` would otherwise remove from the .venv it runs in.
+    """
+    out_dir.mkdir(parents=True, exist_ok=True)
+    digest = inputs_digest()
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    with tempfile.TemporaryDirectory() as tmp:
+        build = Path(tmp) / "build.in"
+        build.write_text("\n".join(project["build-system"]["requires"]) + "\n", encoding="utf-8")
+        test = out_dir / "test.lock"
+        _uv_compile(uv, test, ["pyproject.toml", build, TOOLS_IN], ["--extra", "test", "--extra", "bench"])
+        # Constrained by the test set, so ./run and ./test install the same version of each package.
+        pins = Path(tmp) / "pins.txt"
+        pins.write_text("\n".join(_pins(test)) + "\n", encoding="utf-8")
+        _uv_compile(uv, out_dir / "service.lock", ["pyproject.toml", build], ["-c", str(pins)])
+        _uv_compile(uv, out_dir / "uv.lock", [TOOLS_IN], ["-c", str(pins)])
+    _with_header(test, digest, "The service with its test and bench extras: what ./test installs.")
+    _with_header(out_dir / "service.lock", digest, "The service: what ./run and docker/Dockerfile install.")
+    _with_header(out_dir / "uv.lock", digest, "The installer: pip puts it into a new .venv first.")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="tools/lock.py", description=__doc__.split("\n\n")[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    commands.add_parser("check", help="exit 1 when a lock does not match pyproject.toml")
+    compile_parser = commands.add_parser("compile", help="resolve today's versions into a folder")
+    compile_parser.add_argument("out_dir", type=Path)
+    compile_parser.add_argument("--uv", default="uv", help="the uv executable (default: on PATH)")
+    args = parser.parse_args(argv)
+    if args.command == "check":
+        return check()
+    compile_locks(args.uv, args.out_dir)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
