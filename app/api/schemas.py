@@ -110,8 +110,12 @@ class JobOut(BaseModel):
     system: System | None = Field(description="which system holds or finished the job")
     domain: str
     task: str
-    failure_reason: str | None
-    failure_message: str | None
+    failure_reason: str | None = Field(description=(
+        "why the job failed, e.g. extraction_error (no JSON answer), llm_timeout (no answer in "
+        "time), invalid_extraction, unsolvable, slow_llm_error, rounds_exhausted"))
+    failure_message: str | None = Field(description=(
+        "the failure in words: for llm_timeout the wait and the setting to raise; after slow "
+        "rounds, each round's reason and cause"))
     repair_skipped: str | None = Field(description="why no repair ran after a failed attempt")
     plan: list[str] | None
     plan_words: list[str] | None = Field(description="the plan in the domain's words")
@@ -119,6 +123,10 @@ class JobOut(BaseModel):
     # each is shown as it is.
     cost: float | int | None
     planner_config: str | None
+    corroborated: bool | None = Field(description=(
+        "the plan also holds on a second, complete reading of the task text (the offline "
+        "reader); false: that reading was incomplete, so only the model's reading stands; "
+        "null: no second reading ran (the offline reader or the ground truth read the task)"))
     rounds_used: int
     attempts: int | None = Field(description="how many attempts the job has (not in listings)")
     cancel_requested: bool
@@ -232,8 +240,11 @@ class AttemptOut(BaseModel):
     plan: list[str] | None
     validation: dict[str, Any] | None
     timings: dict[str, Any]
-    started_at: str | None
-    finished_at: str | None
+    corroboration: dict[str, Any] | None = Field(default=None, description=(
+        "a model's extraction beside the offline reader's: whether that reading was complete, "
+        "the facts only in one of them (objects, init, goal), and whether the plan holds on it"))
+    started_at: str | None = Field(description="when the attempt began, before its extraction")
+    finished_at: str | None = Field(description="when the attempt ended")
     revision: RevisionOut | None
     llm_calls: list[LlmCallOut]
     diagnostics: list[DiagnosticOut]

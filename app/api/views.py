@@ -53,6 +53,7 @@ def _job_fields(job: Job, attempts: int | None) -> dict[str, Any]:
         "plan_words": job.plan_words,
         "cost": job.plan_cost,
         "planner_config": job.planner_config,
+        "corroborated": job.corroborated,
         "rounds_used": job.rounds_used,
         "attempts": attempts,
         "cancel_requested": job.cancel_requested,
@@ -106,6 +107,7 @@ def attempt_out(attempt: Attempt) -> AttemptOut:
         extraction=attempt.extraction, checked_extraction=attempt.checked_extraction,
         planner_outcome=attempt.planner_outcome, planner_output=attempt.planner_output,
         plan=attempt.plan, validation=attempt.validation, timings=attempt.timings or {},
+        corroboration=attempt.corroboration,
         started_at=_ts(attempt.started_at), finished_at=_ts(attempt.finished_at),
         revision=None if revision is None else RevisionOut(
             id=revision.id, seq=revision.seq, parent_id=revision.parent_id,

@@ -94,7 +94,8 @@ def _slow_run(fast: SystemRun, job: Job, attempts: list[AttemptRow], repair_s: f
         common = replace(common, extraction=extraction)
     status = JobStatus(job.status)
     if status is JobStatus.SUCCEEDED:
-        return replace(common, plan=tuple(job.plan or ()), failure="", message="")
+        return replace(common, plan=tuple(job.plan or ()), failure="", message="",
+                       corroborated=job.corroborated)
     if not status.is_final:
         return replace(common, plan=None, failure=JOB_NOT_FINAL,
                        message=f"the slow job {job.id} is still {status}")

@@ -19,6 +19,9 @@ SOLVED = "solved"
 INVALID_ON_GROUND_TRUTH = "invalid_on_ground_truth"
 ERROR = "error"
 """The runner itself failed for this task (bad suite file, system unavailable): rerun on resume."""
+READINGS_DISAGREE = "readings_disagree"
+TRUST_REFUSALS = frozenset({READINGS_DISAGREE, "copied_example", "goal_already_true"})
+"""The failure reasons of the trust gates (``app.outcomes.FailureReason``'s values)."""
 FULL = "full"
 """The system whose report also tells how the fast half did alone (the paper compares them)."""
 
@@ -59,12 +62,29 @@ class TaskOutcome:
     extraction_scores: ExtractionScores | None = None
     """The facts the system planned with against the ground truth's; None where the system
     writes no facts (``llm-as-planner``) or the runner failed."""
+    corroborated: bool | None = None
+    """The answered plan also held on a complete second reading (the job's ``corroborated``);
+    None where no second reading ran."""
 
     @property
     def wrong_success(self) -> bool:
         """The system answered a plan as its success and that plan is invalid on the ground
         truth: the one outcome a planning service must never give."""
         return self.status == INVALID_ON_GROUND_TRUTH
+
+    @property
+    def cross_validation_refusal(self) -> bool:
+        """Refused because the plan did not hold on the second reading."""
+        return self.status == READINGS_DISAGREE
+
+    @property
+    def false_failure(self) -> bool:
+        """Refused by a trust gate although the facts were the ground truth's exactly: the
+        cost of the gates, which should be 0."""
+        scores = self.extraction_scores
+        return (self.status in TRUST_REFUSALS and scores is not None
+                and all(getattr(scores, name).precision == getattr(scores, name).recall == 1.0
+                        for name in ("objects", "init", "goal")))
 
     def to_json(self) -> dict[str, Any]:
         data = {f.name: _rounded(getattr(self, f.name)) for f in fields(self)}
@@ -184,6 +204,22 @@ class BenchReport:
         """Micro-averaged over the tasks (and runs) that have scores."""
         return total(p.extraction_scores for p in self.problems)
 
+    def _runs(self) -> list[TaskOutcome]:
+        return [run for p in self.problems for run in p.runs]
+
+    @property
+    def corroborated_successes(self) -> int:
+        """Runs solved with a plan that also held on a complete second reading."""
+        return sum(1 for r in self._runs() if r.valid and r.corroborated is True)
+
+    @property
+    def cross_validation_refusals(self) -> int:
+        return sum(1 for r in self._runs() if r.cross_validation_refusal)
+
+    @property
+    def false_failures(self) -> int:
+        return sum(1 for r in self._runs() if r.false_failure)
+
     @property
     def fast_solved(self) -> float | None:
         """``full`` only: the tasks its fast half solved alone (None for any other system)."""
@@ -200,6 +236,9 @@ class BenchReport:
             "solved": _count(self.solved),
             "success_rate": round(self.success_rate, 4),
             "wrong_successes": self.wrong_successes,
+            "corroborated_successes": self.corroborated_successes,
+            "cross_validation_refusals": self.cross_validation_refusals,
+            "false_failures": self.false_failures,
         }
         scores = self.extraction_scores
         data["extraction_scores"] = None if scores is None else scores.to_json()

@@ -131,15 +131,19 @@ def _pr_cells(scores: ExtractionScores | None, *, pair: bool = False) -> list[st
 def trust_table(reports: Sequence[BenchReport]) -> list[str]:
     """Wrong successes (an answered plan invalid on the ground truth, counted over every run)
     and extraction precision/recall against the ground truth, micro-averaged per suite."""
-    lines = ["Wrong successes (a plan answered as success, invalid on the ground truth) and "
-             "extraction precision (P) / recall (R) against the ground-truth problem, "
-             "micro-averaged over the suite's tasks.", "",
-             "| suite | system | tasks | wrong successes | objects P | objects R | init P | "
-             "init R | goal P | goal R |",
-             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    lines = ["Wrong successes (a plan answered as success, invalid on the ground truth); "
+             "successes corroborated by a complete second reading; refusals because the plan "
+             "did not hold on it (cross-validation); false failures (a trust gate refused the "
+             "ground truth's own facts); and extraction precision (P) / recall (R) against the "
+             "ground-truth problem, micro-averaged over the suite's tasks.", "",
+             "| suite | system | tasks | wrong successes | corroborated | cross-validation "
+             "refusals | false failures | objects P | objects R | init P | init R | goal P | "
+             "goal R |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for report in reports:
         cells = [report.suite, report.system, str(report.total), str(report.wrong_successes),
-                 *_pr_cells(report.extraction_scores)]
+                 str(report.corroborated_successes), str(report.cross_validation_refusals),
+                 str(report.false_failures), *_pr_cells(report.extraction_scores)]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 

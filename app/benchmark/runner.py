@@ -108,6 +108,7 @@ def judge(job: BenchJob, task: SuiteTask, run: SystemRun, elapsed: float) -> Tas
         slow_llm_calls=slow.calls, slow_prompt_tokens=slow.prompt_tokens,
         slow_completion_tokens=slow.completion_tokens, fast_status=run.fast_status,
         job_id=run.job_id, gt_cost=task.gt_cost, extraction_scores=score(job, task, run),
+        corroborated=run.corroborated,
     )
     if run.plan is None:
         return base

@@ -100,6 +100,8 @@ class SystemRun:
     extraction: Extraction | None = None
     """The facts the answer was planned from (after Level 1), scored against the ground truth;
     empty when the extractor produced none; None for a system that writes no facts."""
+    corroborated: bool | None = None
+    """As the job's ``corroborated``: the plan held on a complete second reading too."""
 
     @property
     def usage(self) -> LLMUsage:
@@ -120,6 +122,7 @@ def from_attempt(attempt: Attempt, *, system_used: str | None = None) -> SystemR
         planning_s=attempt.timings.get("planner_s", 0.0),
         # An extractor that produced nothing scores as an empty extraction, not as no score.
         extraction=attempt.extraction if attempt.extraction is not None else Extraction(),
+        corroborated=None if attempt.corroboration is None else attempt.corroboration.corroborated,
     )
 
 

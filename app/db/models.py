@@ -132,6 +132,9 @@ class Job(Base):
     plan: Mapped[list[str] | None] = mapped_column(JSONValue)
     plan_words: Mapped[list[str] | None] = mapped_column(JSONValue)
     plan_cost: Mapped[float | None] = mapped_column(Float)
+    corroborated: Mapped[bool | None] = mapped_column(Boolean)
+    """The plan holds on a complete second reading too; False: that reading was incomplete or
+    disagreed; None: no second reading ran (the rules or the ground truth read the task)."""
     planner_config: Mapped[str | None] = mapped_column(String(64))
     rounds_used: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
     crashes: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
@@ -215,6 +218,8 @@ class Attempt(Base):
     started_at: Mapped[datetime] = _created_at()
     finished_at: Mapped[datetime] = _created_at()
     timings: Mapped[dict[str, Any] | None]
+    corroboration: Mapped[dict[str, Any] | None]
+    """The model's extraction beside the offline reading (``Corroboration.to_json``)."""
 
     revision: Mapped[ProblemRevision | None] = relationship(lazy="raise")
     llm_calls: Mapped[list[LlmCall]] = relationship(

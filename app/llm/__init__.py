@@ -3,7 +3,7 @@
 from app.llm.client import LLMClient, LLMConfig
 from app.llm.errors import JSONExtractionError, LLMCallError, LLMError, LLMTransientError
 from app.llm.json_repair import extract_json
-from app.llm.records import LLMCallRecord, ResponseFormat
+from app.llm.records import LLMCallRecord, LLMTimeout, ResponseFormat
 from app.llm.tokens import estimate_tokens
 
 __all__ = [
@@ -13,6 +13,7 @@ __all__ = [
     "LLMClient",
     "LLMConfig",
     "LLMError",
+    "LLMTimeout",
     "LLMTransientError",
     "ResponseFormat",
     "estimate_tokens",

@@ -29,7 +29,7 @@ import httpx
 
 from app.llm.errors import JSONExtractionError
 from app.llm.json_repair import extract_json
-from app.llm.records import LLMCallRecord, ResponseFormat
+from app.llm.records import LLMCallRecord, LLMTimeout, ResponseFormat
 from app.llm.retry import MIN_TRY_S, backoff_delay, is_transient_status, retry_after_delay
 from app.llm.tokens import DEFAULT_MAX_COMPLETION_TOKENS, completion_token_bound, estimate_tokens
 
@@ -110,7 +110,8 @@ class _Answer:
     content: str | None = None
     error: str | None = None
     transient: bool = False
-    timed_out: bool = False
+    timeout: LLMTimeout | None = None
+    """Set when no answer came within the try's (possibly budget-cut) timeout."""
     retry_after_s: float | None = None
     prompt_tokens: int | None = None
     completion_tokens: int | None = None
@@ -270,7 +271,7 @@ class LLMClient:
                                            timeout_s=max(min(self._config.timeout_s, left), 0.01))
             if not answer.transient or retries >= self._config.max_retries:
                 return answer, retries
-            if answer.timed_out and not self._config.retry_timeouts:
+            if answer.timeout is not None and not self._config.retry_timeouts:
                 return replace(answer, error=f"{answer.error}; a timed-out try is not "
                                "repeated within this call"), retries
             delay = answer.retry_after_s
@@ -308,10 +309,15 @@ class LLMClient:
                     extensions=extensions,
                 )
         except (httpx.TimeoutException, TimeoutError):
-            error = (f"timeout after {timeout_s:.1f} s, the end of the call's "
-                     f"{self._config.budget_s:g} s budget" if cut
-                     else f"timeout after {timeout_s:g} s")
-            return _Answer(None, error=error, transient=True, timed_out=True)
+            budget_s = self._config.budget_s
+            if cut and budget_s is not None:
+                error = (f"timeout after {timeout_s:.1f} s, the end of the call's "
+                         f"{budget_s:g} s budget")
+                timeout = LLMTimeout(limit_s=budget_s, budget=True)
+            else:
+                error = f"timeout after {timeout_s:g} s"
+                timeout = LLMTimeout(limit_s=self._config.timeout_s, budget=False)
+            return _Answer(None, error=error, transient=True, timeout=timeout)
         except (httpx.UnsupportedProtocol, httpx.LocalProtocolError, httpx.InvalidURL) as exc:
             return _Answer(None, error=f"bad request to {self._url}: {exc}")
         except httpx.TransportError as exc:
@@ -364,6 +370,7 @@ class LLMClient:
             transient=answer.transient,
             finish_reason=answer.finish_reason,
             max_tokens=max_tokens,
+            timeout=answer.timeout,
         )
 
 

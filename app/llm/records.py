@@ -15,6 +15,21 @@ ResponseFormat = Literal["json_schema", "json_object", "text"]
 
 
 @dataclass(frozen=True)
+class LLMTimeout:
+    """How a call that ended on a timeout (its last try got no answer in time) ran out of time."""
+
+    limit_s: float
+    """The limit that ran out: the call's ``budget_s`` where ``budget``, else a try's
+    ``timeout_s``."""
+    budget: bool
+    """True: the call's whole budget ran out, cutting its last try short; False: the try's own
+    timeout did."""
+
+    def to_json(self) -> dict[str, Any]:
+        return {"limit_s": self.limit_s, "budget": self.budget}
+
+
+@dataclass(frozen=True)
 class LLMCallRecord:
     model: str
     base_url: str
@@ -41,6 +56,8 @@ class LLMCallRecord:
     finish_reason: str | None = None
     max_tokens: int | None = None
     """The completion-token bound the call sent."""
+    timeout: LLMTimeout | None = None
+    """Set when the call ended because no answer came in time; None otherwise."""
 
     @property
     def ok(self) -> bool:
@@ -71,5 +88,6 @@ class LLMCallRecord:
             "transient": self.transient,
             "finish_reason": self.finish_reason,
             "max_tokens": self.max_tokens,
+            "timeout": None if self.timeout is None else self.timeout.to_json(),
             "started_at": self.started_at.isoformat(),
         }

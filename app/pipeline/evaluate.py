@@ -16,17 +16,26 @@ from app.pipeline.records import Attempt
 from app.planning import (
     Diagnostic,
     DomainSpec,
+    Extraction,
     Outcome,
+    SecondReading,
     Severity,
     SolverLimits,
     TaskSource,
     check_extraction,
+    compare,
+    confirms_goal,
+    copied_example,
+    cross_validate,
+    example_similarity,
     ground_extraction,
+    readings_disagree,
     say_failure,
     say_plan,
     to_problem_pddl,
     validate_texts,
 )
+from app.planning.corroborate import COPIED_EXAMPLE_SIMILARITY
 from app.planning.diagnose import outcome_diagnostics
 from app.planning.downward.portfolio import solve_with
 from app.planning.model import ExtractionFormatError
@@ -42,6 +51,8 @@ _OUTCOME_FAILURE = {
 
 
 _TRUSTED_EXTRACTORS = frozenset({Extractor.RULES, Extractor.ORACLE})
+_UNREAD_BY_A_MODEL = frozenset({*_TRUSTED_EXTRACTORS, Extractor.OBSERVATION})
+"""Extractors whose facts no model read: no second reading is held against them."""
 
 
 @dataclass(frozen=True)
@@ -60,6 +71,24 @@ def confirms_true_goal(attempt: Attempt) -> bool:
     return attempt.system is System.SLOW and attempt.kind is RoundKind.LLM_REPAIR
 
 
+GOAL_HOLDS_MESSAGE = ("the goal already holds in the initial state, and a second reading of "
+                      "the task confirms it: nothing to do, the plan is empty")
+
+
+def _model_answer(spec: DomainSpec, attempt: Attempt, checked: Extraction) -> Extraction:
+    """What the model itself answered, Level-1 checked: before an observation's facts were
+    merged in (a scene graph's facts would hide a copied example), else ``checked``."""
+    if attempt.extractor is not Extractor.LLM or not attempt.llm_calls:
+        return checked
+    answer = attempt.llm_calls[0].parsed
+    if attempt.kind is RoundKind.LLM_REPAIR and isinstance(answer, dict):
+        answer = answer.get("extraction")
+    try:
+        return check_extraction(spec.model, answer).extraction
+    except ExtractionFormatError:
+        return checked
+
+
 def evaluate_extraction(
     spec: DomainSpec,
     attempt: Attempt,
@@ -68,10 +97,17 @@ def evaluate_extraction(
     source: TaskSource,
     budget: PlannerBudget,
     cancel: threading.Event | None = None,
+    reading: SecondReading | None = None,
+    goal_confirmed: bool = False,
 ) -> Attempt:
     """Run Level 1, grounding against ``source``, the mapper, the planner and the validator on
     ``raw``; return the attempt filled in with every step's record and, on failure, the typed
-    reason."""
+    reason.
+
+    ``reading``: the offline reader's reading of the same text, held against a model's
+    extraction (copied example, cross-validation of the plan); ignored for an extraction no
+    model made. ``goal_confirmed``: a second model call re-read the goal part and gave the same
+    goal, so a goal that already holds is answered with the empty plan."""
     timings = dict(attempt.timings)
     started = time.perf_counter()
     try:
@@ -93,9 +129,24 @@ def evaluate_extraction(
         errors = [d.message for d in diagnosed if d.severity is Severity.ERROR]
         if errors:
             return replace(attempt, failure_reason=reason, failure_message="; ".join(errors[:5]))
+    by_model = attempt.extractor not in _UNREAD_BY_A_MODEL
+    if not by_model:
+        reading = None
+    corroboration = None if reading is None else compare(checked.extraction, reading)
+    attempt = replace(attempt, corroboration=corroboration)
+    similarity = (example_similarity(spec, _model_answer(spec, attempt, checked.extraction),
+                                     source.text) if by_model else None)
+    # A complete reading that states the same facts is the text's word that they are this task's.
+    if (similarity is not None and similarity >= COPIED_EXAMPLE_SIMILARITY
+            and not (corroboration is not None and corroboration.complete and corroboration.agrees)):
+        finding = copied_example(similarity)
+        return replace(attempt, failure_reason=FailureReason.COPIED_EXAMPLE,
+                       failure_message=finding.message, diagnostics=(*attempt.diagnostics, finding))
     problem = to_problem_pddl(spec.model, checked.extraction)
     attempt = replace(attempt, problem_pddl=problem)
-    if checked.extraction.goal_holds_initially() and not confirms_true_goal(attempt):
+    holds_initially = checked.extraction.goal_holds_initially()
+    confirmed = goal_confirmed or confirms_goal(reading, checked.extraction)
+    if holds_initially and not confirmed and not confirms_true_goal(attempt):
         message = ("the goal already holds in the initial state as extracted, so the answer "
                    "would be the empty plan; a model's reading of such a task is confirmed "
                    "before it is answered: re-read the goal part of the task and correct the "
@@ -132,5 +183,19 @@ def evaluate_extraction(
             diagnostics=(*attempt.diagnostics,
                          Diagnostic(0, "invalid_plan", message, subject=verdict.unsatisfied)),
         )
+    if reading is not None and corroboration is not None:
+        started = time.perf_counter()
+        corroboration, _ = cross_validate(spec, corroboration, reading, result.plan)
+        timings["cross_validate_s"] = time.perf_counter() - started
+        attempt = replace(attempt, corroboration=corroboration, timings=timings)
+        if corroboration.plan_holds is False:
+            finding = readings_disagree(corroboration)
+            return replace(attempt, failure_reason=FailureReason.READINGS_DISAGREE,
+                           failure_message=finding.message,
+                           diagnostics=(*attempt.diagnostics, finding))
+    if holds_initially:
+        attempt = replace(attempt, diagnostics=(*attempt.diagnostics, Diagnostic(
+            2, "goal_already_true", GOAL_HOLDS_MESSAGE, Severity.INFO,
+            tuple(str(f) for f in checked.extraction.goal))))
     return replace(attempt, plan=result.plan, plan_words=tuple(say_plan(spec.glossary, result.plan)))
 

@@ -25,16 +25,18 @@ from app.pipeline.observation import (
     with_observation,
 )
 from app.pipeline.prompts import extraction_messages
-from app.pipeline.records import Attempt
+from app.pipeline.records import Attempt, ended, now
+from app.pipeline.second_reading import RulesReading, read_with_rules, reread_goal
+from app.pipeline.timeouts import timeout_message
 from app.planning import (
     Diagnostic,
     DomainSpec,
     PlanningError,
     RulesResult,
+    SecondReading,
     Severity,
     TaskSource,
     extract_with_rules,
-    with_text_names,
 )
 from app.planning.domains import extraction_schema
 
@@ -115,21 +117,26 @@ async def run_planner_step(
     ctx_slots: asyncio.Semaphore, spec: DomainSpec, attempt: Attempt, raw: Any, *,
     source: TaskSource, budget: PlannerBudget, cancel: threading.Event | None,
     bounded_wait: bool = False, on_slot: Callable[[], None] | None = None,
+    reading: SecondReading | None = None, goal_confirmed: bool = False,
 ) -> Attempt:
     """Evaluate an extraction (grounded in ``source``) in a worker thread under the planner
     semaphore. ``bounded_wait``: the wait for a slot is part of the planner's time limit (a
     request's budget), and past it ``NoPlannerSlotError`` is raised; else it is unbounded.
-    ``on_slot`` is called once a slot is held."""
+    ``on_slot`` is called once a slot is held. ``reading``, ``goal_confirmed``: as
+    ``evaluate_extraction``'s."""
     limit = budget.limits.time_limit_s
+    # An attempt that had no extraction step of its own (a replan) starts with its planning.
+    attempt = attempt if attempt.started_at is not None else replace(attempt, started_at=now())
     async with planner_slot(ctx_slots, within_s=limit if bounded_wait else None) as waited:
         if bounded_wait and waited > 0:
             left = max(limit - waited, MIN_PLANNER_S)
             budget = replace(budget, limits=replace(budget.limits, time_limit_s=left))
         if on_slot is not None:
             on_slot()
-        return await asyncio.to_thread(
-            evaluate_extraction, spec, attempt, raw, source=source, budget=budget, cancel=cancel
-        )
+        return ended(await asyncio.to_thread(
+            evaluate_extraction, spec, attempt, raw, source=source, budget=budget, cancel=cancel,
+            reading=reading, goal_confirmed=goal_confirmed,
+        ))
 
 
 def _read_with_rules(spec: DomainSpec, task: str, observation: Observation
@@ -155,6 +162,7 @@ async def extract(
 ) -> Extracted:
     """Run the fast extractor. ``on_waiting``: as ``LLMClient.complete_json``'s."""
     started = time.perf_counter()
+    started_at = now()
     if ctx.llm is None:
         # The rules read the whole text, CPU-bound: not on the event loop, which every request
         # shares.
@@ -162,7 +170,7 @@ async def extract(
         attempt = Attempt(
             system=System.FAST, round=0, kind=RoundKind.FAST, extractor=Extractor.RULES,
             diagnostics=result.diagnostics,
-            timings={"extract_s": time.perf_counter() - started},
+            timings={"extract_s": time.perf_counter() - started}, started_at=started_at,
         )
         return Extracted(attempt, raw, result.names)
     messages = extraction_messages(
@@ -175,13 +183,21 @@ async def extract(
     attempt = Attempt(
         system=System.FAST, round=0, kind=RoundKind.FAST, extractor=Extractor.LLM, model=record.model,
         llm_calls=(record,), timings={"extract_s": time.perf_counter() - started},
+        started_at=started_at,
     )
+    timed_out = timeout_message(record, ctx.llm.config, model="fast")
+    if timed_out is not None:
+        # A model that may answer given more time gave no bad answer: its own reason says so.
+        return Extracted(ended(replace(
+            attempt, failure_reason=FailureReason.LLM_TIMEOUT, failure_message=timed_out,
+            diagnostics=(Diagnostic(1, "llm_timeout", timed_out),),
+        )), None)
     if record.parsed is None:
         reason = record.error or record.parse_error or "the model returned no JSON"
-        return Extracted(replace(
+        return Extracted(ended(replace(
             attempt, failure_reason=FailureReason.EXTRACTION_ERROR, failure_message=reason,
             diagnostics=(Diagnostic(1, "llm_no_extraction", reason),),
-        ), None)
+        )), None)
     if observation.facts is None:
         return Extracted(attempt, record.parsed)
     # A scene graph is pruned to the goal here: work in proportion to the graph.
@@ -220,13 +236,15 @@ async def run_fast(
             diagnostics=(Diagnostic(1, "invalid_observation", str(exc)),),
         )
     source = task_source(task, known)
-    reading: asyncio.Future[TaskSource] | None = None
+    reading: asyncio.Future[RulesReading] | None = None
+    second: SecondReading | None = None
 
     def model_asked() -> None:
         nonlocal reading
         if reading is None:
-            # Grounding needs the names the text gives: read them while the model answers.
-            reading = asyncio.ensure_future(asyncio.to_thread(with_text_names, spec, source))
+            # Grounding needs the names the text gives, and the model's answer is held against
+            # the rules' reading: both come from one read, done while the model answers.
+            reading = asyncio.ensure_future(asyncio.to_thread(read_with_rules, spec, task, known))
             reading.add_done_callback(_retrieved)
         say_waiting()
 
@@ -238,18 +256,48 @@ async def run_fast(
         if extracted.names is not None:
             source = replace(source, names=extracted.names)
         elif reading is not None:
-            source = await reading
+            read = await reading
+            source, second = replace(source, names=read.names), read.reading
     finally:
         if reading is not None and not reading.done():
             reading.cancel()  # the thread finishes its read; nothing waits for it
     try:
-        return await run_planner_step(ctx.planner_slots, spec, attempt, raw, source=source,
-                                      budget=budget, cancel=cancel, bounded_wait=bounded_wait,
-                                      on_slot=say_waiting)
+        attempt = await run_planner_step(ctx.planner_slots, spec, attempt, raw, source=source,
+                                         budget=budget, cancel=cancel, bounded_wait=bounded_wait,
+                                         on_slot=say_waiting, reading=second)
     except NoPlannerSlotError as exc:
         if not said:
             raise
-        return await asyncio.to_thread(_unplanned, spec, attempt, raw, source, budget, exc)
+        return await asyncio.to_thread(_unplanned, spec, attempt, raw, source, budget, exc, second)
+    if (attempt.failure_reason is FailureReason.GOAL_ALREADY_TRUE and ctx.llm is not None
+            and attempt.extraction is not None and (second is None or not second.goal_complete)):
+        return await _confirm_goal(ctx, spec, task, attempt, raw, source=source, budget=budget,
+                                   cancel=cancel, reading=second)
+    return attempt
+
+
+async def _confirm_goal(ctx: FastContext, spec: DomainSpec, task: str, attempt: Attempt,
+                        raw: Any, *, source: TaskSource, budget: PlannerBudget,
+                        cancel: threading.Event | None, reading: SecondReading | None) -> Attempt:
+    """A model's goal that already holds, where the offline reader could not read the goal:
+    answered with the empty plan only if a second call on the goal sentences alone gives the
+    same goal; else the refusal stands, with the second call and why it did not confirm."""
+    assert ctx.llm is not None and attempt.extraction is not None
+    reread = await reread_goal(ctx.llm, spec, task, attempt.extraction)
+    if reread is None:
+        return attempt
+    calls = (*attempt.llm_calls, reread.record)
+    if not reread.confirmed:
+        note = Diagnostic(2, "goal_not_confirmed",
+                          f"a second reading of the goal sentences did not confirm it: {reread.why}",
+                          Severity.WARNING)
+        return replace(attempt, llm_calls=calls, diagnostics=(*attempt.diagnostics, note))
+    first = replace(attempt, raw_extraction=None, extraction=None, problem_pddl=None,
+                    diagnostics=(), failure_reason=None, failure_message="", corroboration=None)
+    again = await run_planner_step(ctx.planner_slots, spec, first, raw, source=source,
+                                   budget=budget, cancel=cancel, reading=reading,
+                                   goal_confirmed=True)
+    return replace(again, llm_calls=calls)
 
 
 def _retrieved(future: asyncio.Future[Any]) -> None:
@@ -259,12 +307,14 @@ def _retrieved(future: asyncio.Future[Any]) -> None:
 
 
 def _unplanned(spec: DomainSpec, attempt: Attempt, raw: Any, source: TaskSource,
-               budget: PlannerBudget, busy: NoPlannerSlotError) -> Attempt:
+               budget: PlannerBudget, busy: NoPlannerSlotError,
+               reading: SecondReading | None) -> Attempt:
     """The attempt's extraction checked, grounded and mapped, and failed as a planner timeout
     because no planner slot came free (the slow system re-plans it with its own budget)."""
     stop = threading.Event()
     stop.set()  # evaluate_extraction stops right before the planner
-    checked = evaluate_extraction(spec, attempt, raw, source=source, budget=budget, cancel=stop)
+    checked = evaluate_extraction(spec, attempt, raw, source=source, budget=budget, cancel=stop,
+                                  reading=reading)
     if checked.failure_reason is not FailureReason.CANCELLED:
         return checked
     message = (f"{busy}, the request's planner budget: the problem is well-formed and was not "

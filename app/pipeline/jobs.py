@@ -15,7 +15,6 @@ from app.db import repo
 from app.db.enums import JobStatus
 from app.db.repo.jobs import end_crashed_claim, fail_crashed_job
 from app.logging_setup import job_id_var
-from app.outcomes import FailureReason
 from app.pipeline.slow import SlowContext, TransientJobError, run_slow_job
 from app.queue import JobQueue
 
@@ -53,7 +52,7 @@ async def handle_slow_job(ctx: SlowContext, job_id: str, *, owner: str, try_no: 
             if try_no >= MAX_TRANSIENT_TRIES:
                 await repo.finish_job(
                     session, job_id=job_id, owner=owner, status=JobStatus.FAILED,
-                    failure_reason=FailureReason.SLOW_LLM_ERROR,
+                    failure_reason=exc.reason,
                     failure_message=f"the slow model kept failing ({try_no} tries): {exc}",
                 )
                 await session.commit()

@@ -12,7 +12,7 @@ own reason.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -94,6 +94,69 @@ def next_repair(model: DomainModel, failed: FailedAttempt, *, done: frozenset[Ro
 
 
 @dataclass(frozen=True)
+class RoundOutcome:
+    """What one stored slow round met, for the job's failure message."""
+
+    round: int
+    reason: FailureReason | None
+    """None: a reason this version does not know."""
+    message: str
+    asked_model: bool
+    """Whether the round called the slow model (``llm_repair``)."""
+
+    @classmethod
+    def of(cls, attempt: Attempt) -> RoundOutcome:
+        return cls(attempt.round, attempt.failure_reason, attempt.failure_message,
+                   attempt.kind is RoundKind.LLM_REPAIR)
+
+
+ROUND_CAUSE_CHARS = 100
+"""A round's cause in the job's summary: the first clause of its message, clipped to this."""
+SUMMARY_CHARS = 1000
+"""The whole summary of a job's rounds, at most (20 rounds of long causes would be 2 KB)."""
+
+
+def rounds_summary(rounds: Sequence[RoundOutcome]) -> str:
+    """Each round's reason and a short cause, alike neighbours merged: "rounds 1-2
+    llm_timeout (the slow model gave no answer within 60 s, raise DUPLEX_LLM_TIMEOUT_S);
+    round 3 unsolvable (...)". Empty for no rounds."""
+    groups: list[tuple[int, int, str, str]] = []
+    for outcome in rounds:
+        reason = str(outcome.reason) if outcome.reason is not None else "failed"
+        cause = _clip(outcome.message.split("; ", 1)[0].strip(), ROUND_CAUSE_CHARS)
+        if groups and groups[-1][2:] == (reason, cause) and groups[-1][1] + 1 == outcome.round:
+            groups[-1] = (groups[-1][0], outcome.round, reason, cause)
+        else:
+            groups.append((outcome.round, outcome.round, reason, cause))
+    parts = [(f"round {first}" if first == last else f"rounds {first}-{last}")
+             + f" {reason}" + (f" ({cause})" if cause else "")
+             for first, last, reason, cause in groups]
+    return _clip("; ".join(parts), SUMMARY_CHARS)
+
+
+def _clip(text: str, limit: int) -> str:
+    return text if len(text) <= limit else text[:limit - 1].rstrip() + "…"
+
+
+def slow_model_failure(rounds: Sequence[RoundOutcome], last: FailureReason | None
+                       ) -> FailureReason:
+    """Why the slow model gave no usable revision: ``llm_timeout`` when every round that asked
+    it timed out (more time is the fix), else ``slow_llm_error``. Without the rounds, ``last``."""
+    asked = [outcome for outcome in rounds if outcome.asked_model]
+    if not asked:
+        return FailureReason.LLM_TIMEOUT if last is FailureReason.LLM_TIMEOUT else (
+            FailureReason.SLOW_LLM_ERROR)
+    timed_out = all(outcome.reason is FailureReason.LLM_TIMEOUT for outcome in asked)
+    return FailureReason.LLM_TIMEOUT if timed_out else FailureReason.SLOW_LLM_ERROR
+
+
+def with_summary(message: str, rounds: Sequence[RoundOutcome]) -> str:
+    """``message`` (the root cause) followed by what each round met, where the job had several
+    rounds: after one, the message is that round's own."""
+    return f"{message}; rounds: {rounds_summary(rounds)}" if len(rounds) > 1 else message
+
+
+@dataclass(frozen=True)
 class JobState:
     """What the slow system's decision reads of a job's stored history."""
 
@@ -109,6 +172,8 @@ class JobState:
     kinds_done: frozenset[RoundKind]
     slow_model: bool
     """Whether a slow model is configured."""
+    rounds: tuple[RoundOutcome, ...] = ()
+    """The slow rounds stored so far, in order (for the failure message)."""
 
 
 @dataclass(frozen=True)
@@ -128,20 +193,23 @@ def decide(state: JobState) -> RoundKind | Stop:
     if reason is FailureReason.CANCELLED:
         return Stop(FailureReason.CANCELLED, "cancelled")
     if state.slow_rounds and state.slow_rounds >= state.max_rounds:
-        if reason is FailureReason.SLOW_LLM_ERROR:
-            return Stop(FailureReason.SLOW_LLM_ERROR,
-                        f"the slow model gave no usable revision in {state.slow_rounds} round(s)")
+        summary = rounds_summary(state.rounds)
+        said = f": {summary}" if summary else ""
+        if reason in (FailureReason.SLOW_LLM_ERROR, FailureReason.LLM_TIMEOUT):
+            return Stop(slow_model_failure(state.rounds, reason),
+                        f"the slow model gave no usable revision in {state.slow_rounds} "
+                        f"round(s){said}")
         return Stop(FailureReason.ROUNDS_EXHAUSTED,
-                    f"no valid plan after {state.slow_rounds} repair round(s); "
-                    f"last failure: {reason}")
+                    f"no valid plan after {state.slow_rounds} repair round(s)"
+                    + (said or f"; last failure: {reason}"))
     decision = next_repair(state.model, state.last, done=state.kinds_done,
                            slow_model=state.slow_model,
                            rounds_left=state.max_rounds - state.slow_rounds)
     if isinstance(decision, Repair):
         return decision.kind
     # The root cause stays the last attempt's; only a job with no attempt has none to give.
-    return Stop(reason or FailureReason.SLOW_MODEL_REQUIRED, state.last_message or decision.why,
-                decision.why)
+    return Stop(reason or FailureReason.SLOW_MODEL_REQUIRED,
+                with_summary(state.last_message or decision.why, state.rounds), decision.why)
 
 
 def _level_one_repairs(model: DomainModel, failed: FailedAttempt) -> bool:

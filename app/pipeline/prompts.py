@@ -74,6 +74,23 @@ def extraction_messages(
     return [{"role": "system", "content": system}, {"role": "user", "content": user}]
 
 
+GOAL_REREAD_SYSTEM = (
+    "Re-read the goal of a planning task; never plan. Below are only the sentences that state "
+    'what must hold at the end. Answer with one JSON object {"objects", "init", "goal"} using '
+    "only the types and predicates below: objects: those the goal names; init: []; goal: every "
+    "fact those sentences require, nothing else. Names: lower case, letters, digits, - and _."
+)
+
+
+def goal_reread_messages(spec: DomainSpec, goal_text: str) -> list[Message]:
+    """Messages for the second model call that confirms a goal which already holds: the goal
+    sentences alone (no worked example, no initial state it could copy the goal from)."""
+    system = (f"{GOAL_REREAD_SYSTEM}\n\nDomain '{spec.id}': {spec.description}\n"
+              f"{schema_text(spec.model, spec.glossary)}")
+    return [{"role": "system", "content": system},
+            {"role": "user", "content": f"Goal sentences:\n{goal_text.strip()}"}]
+
+
 REPAIR_SYSTEM = (
     "You repair a fact extraction for a classical planner. The planner or the checker found the "
     "problems listed under Diagnostics. Revise the extraction so it states the task faithfully. "

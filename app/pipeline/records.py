@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from datetime import UTC, datetime
 from types import MappingProxyType
 from typing import Any
 
 from app.llm.client import LLMCallRecord
 from app.outcomes import Extractor, FailureReason, RoundKind, System
 from app.planning import Diagnostic, Extraction, SolveResult, ValidationResult
+from app.planning.corroborate import Corroboration
 
 __all__ = ["Attempt", "Extractor", "FailureReason", "RoundKind", "System"]
 
@@ -33,6 +35,12 @@ class Attempt:
     plan: tuple[str, ...] = ()
     plan_words: tuple[str, ...] = ()
     timings: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
+    corroboration: Corroboration | None = None
+    """A model's extraction held against the offline reader's (None: no second reading ran)."""
+    started_at: datetime | None = None
+    """When the attempt began, before its extraction (None: taken as when it finished)."""
+    finished_at: datetime | None = None
+    """When it ended (None: taken as when it is stored)."""
 
     @property
     def succeeded(self) -> bool:
@@ -62,4 +70,15 @@ class Attempt:
             "diagnostics": [d.to_json() for d in self.diagnostics],
             "llm_calls": [c.to_json() for c in self.llm_calls],
             "timings": {k: round(v, 4) for k, v in self.timings.items()},
+            "corroboration": None if self.corroboration is None else self.corroboration.to_json(),
         }
+
+
+def now() -> datetime:
+    """The wall clock an attempt's ``started_at`` and ``finished_at`` are read on (aware UTC)."""
+    return datetime.now(UTC)
+
+
+def ended(attempt: Attempt) -> Attempt:
+    """The attempt, finished now."""
+    return replace(attempt, finished_at=now())

@@ -24,9 +24,11 @@ from app.pipeline.observation import (
     task_source,
     with_observation,
 )
-from app.pipeline.policy import FailedAttempt, JobState, repair_kinds
+from app.pipeline.policy import FailedAttempt, JobState, RoundOutcome, repair_kinds
 from app.pipeline.prompts import diagnostics_in_words, repair_messages
-from app.pipeline.records import Attempt
+from app.pipeline.records import Attempt, ended, now
+from app.pipeline.second_reading import read_with_rules
+from app.pipeline.timeouts import timeout_message
 from app.planning.check import check_extraction
 from app.planning.domains.schema import extraction_schema
 from app.planning.domains.spec import DomainSpec
@@ -105,7 +107,10 @@ async def load_history(session: AsyncSession, job: Job, spec: DomainSpec, *, max
             last_message=last.failure_message if last is not None else None,
             slow_rounds=sum(1 for a in attempts if a.system == System.SLOW),
             max_rounds=max_rounds, kinds_done=repair_kinds(a.kind for a in attempts),
-            slow_model=slow_model),
+            slow_model=slow_model,
+            rounds=tuple(RoundOutcome(a.round, _failure_reason(a.failure_reason),
+                                      a.failure_message or "", a.kind == RoundKind.LLM_REPAIR)
+                         for a in attempts if a.system == System.SLOW)),
         last_revision_id=revisions[-1].id if revisions else None,
         # A revision mapped but never planned (a goal that already held, awaiting the slow
         # model's confirmation; a cancelled round) is no repeat of planning work.
@@ -151,6 +156,12 @@ async def _llm_round(llm: LLMClient, history: History, attempt: Attempt) -> tupl
     record = await llm.complete_json(messages, schema=_repair_schema(history.spec),
                                      schema_name="repair")
     attempt = replace(attempt, llm_calls=(record,), model=record.model)
+    timed_out = timeout_message(record, llm.config, model="slow")
+    if timed_out is not None:
+        # Its own reason: the fix is more time (the setting named), not a better model.
+        return replace(attempt, failure_reason=FailureReason.LLM_TIMEOUT,
+                       failure_message=timed_out,
+                       diagnostics=(Diagnostic(2, "repair_llm_timeout", timed_out),)), None
     if record.transient and record.parsed is None:
         # Stored like any round (the call is part of the history, and the round count bounds
         # a model that keeps timing out); the caller then defers the next round.
@@ -177,7 +188,7 @@ async def run_round(history: History, kind: RoundKind, *, llm: LLMClient | None,
                     cancel: threading.Event) -> Attempt:
     """Run one round of the given kind and return its attempt (not yet stored)."""
     attempt = Attempt(system=System.SLOW, round=history.slow_rounds + 1, kind=kind,
-                      extractor=_EXTRACTORS[kind])
+                      extractor=_EXTRACTORS[kind], started_at=now())
     # A re-plan is for a problem the fast config could not finish: the domain's portfolio gets
     # the slow budget (floortile p04-p10: perf/README.md).
     budget = PlannerBudget(limits=planner_limits,
@@ -188,17 +199,20 @@ async def run_round(history: History, kind: RoundKind, *, llm: LLMClient | None,
             raise ValueError("an llm_repair round needs the slow model")
         attempt, raw = await _llm_round(llm, history, attempt)
         if raw is None:
-            return attempt
+            return ended(attempt)
     else:
         raw = history.last.stored_extraction if history.last else None
     # The replan plans the same problem again on purpose, with the slow system's budget.
     repeat = (None if kind is RoundKind.REPLAN
               else await asyncio.to_thread(_repeated, history, attempt, raw))
     if repeat is not None:
-        return repeat
-    return await run_planner_step(planner_slots, history.spec, attempt, raw,
-                                  source=task_source(history.job.task, history.observation),
-                                  budget=budget, cancel=cancel)
+        return ended(repeat)
+    # Held against the offline reading like the fast model's answer (ms: read per round).
+    reading = await asyncio.to_thread(read_with_rules, history.spec, history.job.task,
+                                      history.observation)
+    source = replace(task_source(history.job.task, history.observation), names=reading.names)
+    return await run_planner_step(planner_slots, history.spec, attempt, raw, source=source,
+                                  budget=budget, cancel=cancel, reading=reading.reading)
 
 
 def _repeated(history: History, attempt: Attempt, raw: Any) -> Attempt | None:

@@ -34,7 +34,14 @@ from app.db.enums import JobStatus
 from app.llm.client import LLMClient
 from app.outcomes import FailureReason, RoundKind, System
 from app.pipeline.domains import resolve_domain
-from app.pipeline.policy import Stop, decide
+from app.pipeline.policy import (
+    RoundOutcome,
+    Stop,
+    decide,
+    rounds_summary,
+    slow_model_failure,
+    with_summary,
+)
 from app.pipeline.records import Attempt
 from app.pipeline.rounds import History, load_history, run_round
 from app.pipeline.store import store_attempt, store_success
@@ -42,7 +49,13 @@ from app.planning import DomainLibrary, SolverLimits
 
 
 class TransientJobError(Exception):
-    """A fault worth retrying later (LLM 429/5xx/timeout, database gone): the queue retries."""
+    """A fault worth retrying later (LLM 429/5xx/timeout, database gone): the queue retries.
+    ``reason``: the job's failure reason should the retries run out."""
+
+    def __init__(self, message: str,
+                 reason: FailureReason = FailureReason.SLOW_LLM_ERROR) -> None:
+        super().__init__(message)
+        self.reason = reason
 
 
 class _LeaseLostError(Exception):
@@ -163,7 +176,9 @@ async def run_slow_job(ctx: SlowContext, job_id: str, *, owner: str) -> str | No
         if final is not None:
             return await _finished(ctx, job_id, final)
         if _unavailable(attempt) and state.slow_rounds + 1 < ctx.max_rounds:
-            raise TransientJobError(attempt.failure_message)
+            rounds = (*state.decision.rounds, RoundOutcome.of(attempt))
+            raise TransientJobError(rounds_summary(rounds),
+                                    slow_model_failure(rounds, attempt.failure_reason))
 
 
 def _unavailable(attempt: Attempt) -> bool:
@@ -203,8 +218,10 @@ async def _store_round(ctx: SlowContext, state: History, attempt: Attempt, owner
             await repo.finish_job(
                 session, job_id=job_id, owner=owner, status=JobStatus.FAILED,
                 system=System.SLOW, failure_reason=FailureReason.NO_PROGRESS,
-                failure_message=attempt.failure_message if stopped else
-                "the repair produced a problem identical to an earlier revision",
+                failure_message=with_summary(
+                    attempt.failure_message if stopped else
+                    "the repair produced a problem identical to an earlier revision",
+                    (*state.decision.rounds, RoundOutcome.of(attempt))),
                 rounds_used=rounds,
             )
             await session.commit()

@@ -28,6 +28,7 @@ from app.db.repo.history_rows import (
     revision_values,
 )
 from app.db.repo.job_finish import Finish, finish_values, run_finish
+from app.db.types import utcnow
 from app.db.unit_of_work import Transactions
 from app.outcomes import FailureReason, System
 from app.pipeline.policy import NoRepair
@@ -60,6 +61,9 @@ def history_rows(*, job_id: str, attempt: Attempt, revision_id: str | None,
         )
         revision_id = str(revision["id"])
     solve = attempt.solve
+    # An attempt that kept no times of its own (a step that sets none) is dated when stored.
+    finished_at = attempt.finished_at or utcnow()
+    started_at = min(attempt.started_at or finished_at, finished_at)
     row = attempt_values(
         job_id=job_id,
         system=attempt.system,
@@ -84,6 +88,9 @@ def history_rows(*, job_id: str, attempt: Attempt, revision_id: str | None,
         failure_message=attempt.failure_message or None,
         plan_words=list(attempt.plan_words) or None,
         timings=dict(attempt.timings),
+        started_at=started_at,
+        finished_at=finished_at,
+        corroboration=None if attempt.corroboration is None else attempt.corroboration.to_json(),
     )
     calls = tuple(
         llm_call_values(
@@ -136,6 +143,7 @@ def success_finish(*, job_id: str, owner: str, attempt: Attempt, system: System,
         plan=list(attempt.plan), plan_words=list(attempt.plan_words),
         plan_cost=float(validation.cost) if validation and validation.cost is not None else None,
         planner_config=attempt.solve.config if attempt.solve else None, rounds_used=rounds_used,
+        corroborated=None if attempt.corroboration is None else attempt.corroboration.corroborated,
     )
 
 

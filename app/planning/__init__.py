@@ -9,6 +9,17 @@ face has the rest; modules inside the core import modules or subpackage faces, n
 """
 
 from app.planning.check import CheckResult, check_extraction
+from app.planning.corroborate import (
+    Corroboration,
+    SecondReading,
+    compare,
+    confirms_goal,
+    copied_example,
+    cross_validate,
+    example_similarity,
+    readings_disagree,
+    second_reading,
+)
 from app.planning.diagnose.unsolvable import diagnose_unsolved
 from app.planning.domains import DomainLibrary, DomainSpec, load_library
 from app.planning.downward.solve import Outcome, SolveResult, SolverLimits, solve
@@ -22,10 +33,12 @@ from app.planning.rules import RulesResult, extract_with_rules
 from app.planning.validate import ValidationResult, validate_texts
 
 __all__ = [
-    "CheckResult", "Diagnostic", "DomainLibrary", "DomainSpec", "Extraction", "Outcome",
-    "PlanningError", "PreparedProblem", "RulesResult", "Severity", "SolveResult", "SolverLimits",
-    "TaskSource", "UnknownDomainError", "ValidationResult", "check_extraction", "diagnose_unsolved",
-    "extract_with_rules", "ground_extraction", "is_scene_graph", "load_library", "prepare",
-    "say_failure", "say_plan", "say_unmet_goals", "scene_graph_facts", "solve", "to_problem_pddl",
+    "CheckResult", "Corroboration", "Diagnostic", "DomainLibrary", "DomainSpec", "Extraction",
+    "Outcome", "PlanningError", "PreparedProblem", "RulesResult", "SecondReading", "Severity",
+    "SolveResult", "SolverLimits", "TaskSource", "UnknownDomainError", "ValidationResult",
+    "check_extraction", "compare", "confirms_goal", "copied_example", "cross_validate",
+    "diagnose_unsolved", "example_similarity", "extract_with_rules", "ground_extraction",
+    "is_scene_graph", "load_library", "prepare", "readings_disagree", "say_failure", "say_plan",
+    "say_unmet_goals", "scene_graph_facts", "second_reading", "solve", "to_problem_pddl",
     "validate_texts", "with_text_names",
 ]

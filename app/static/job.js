@@ -42,6 +42,8 @@ function attemptCard(a, previousRevision) {
     a.failure_reason ? " · " + a.failure_reason : "")];
   parts.push(el("div", { class: "muted" }, `extractor: ${a.extractor || "?"}${a.model ? " · model " + a.model : ""} · planner: ${a.planner_outcome || "not run"}`));
   if (a.failure_message) parts.push(el("p", {}, a.failure_message));
+  const corroboration = corroborationView(a.corroboration);
+  if (corroboration) parts.push(corroboration);
   if (a.plan_words && a.plan_words.length) parts.push(el("ol", { class: "plan" }, a.plan_words.map((w) => el("li", {}, w))));
   for (const c of a.llm_calls) parts.push(el("details", { class: "llm-call" },
     el("summary", {}, `LLM call · ${c.model} · ${c.prompt_tokens ?? "?"} + ${c.completion_tokens ?? "?"} tokens · ${(c.latency_s ?? 0).toFixed(2)} s${c.error ? " · " + c.error : ""}`),
@@ -69,7 +71,24 @@ function sentenceMarks(attempts) {
     if (kind && typeof text === "string" && text && !marks.some((m) => m.text === text && m.code === d.code))
       marks.push({ text, code: d.code, cls: kind[0], label: kind[1], message: d.message, problem: d.code in SENTENCE_MARKS });
   }
+  // A second reading's facts the model's lacks, marked where the text states them.
+  for (const a of attempts) for (const [fact, text] of Object.entries((a.corroboration || {}).stated_in || {})) {
+    const mark = marks.find((m) => m.text === text && m.code === "readings_disagree");
+    if (mark) mark.message += `, ${fact}`;
+    else marks.push({ text, code: "readings_disagree", cls: "disagree", label: "model's reading lacks it",
+      message: `the text states ${fact}; attempt #${a.seq}'s model reading lacks it`, problem: true });
+  }
   return marks;
+}
+function corroborationView(c) {
+  if (!c) return null;
+  const holds = c.plan_holds === true ? "the plan holds on it" : c.plan_holds === false ? "the plan does not hold on it" : "the plan not checked on it";
+  const rows = [];
+  for (const part of ["goal", "init", "objects"]) for (const [side, who] of [["only_model", "only the model's"], ["only_reader", "only the text's"]])
+    if (c[part][side].length) rows.push(chips(`${part}, ${who}`, c[part][side], side === "only_model" ? "del" : "add"));
+  return el("div", { class: "corroboration" + (c.corroborated ? " agreed" : ""), "data-corroborated": String(c.corroborated) },
+    el("div", { class: "muted" }, `second reading (${c.reader}): ${c.complete ? "complete" : "incomplete"} · ${c.agrees ? "same facts" : "facts differ"} · ${holds}`),
+    ...rows);
 }
 function markedTask(task, marks) {
   const lower = task.toLowerCase(), ranges = [], elsewhere = [];
@@ -163,7 +182,9 @@ async function showJob(id, gen, signal) {
       el("div", { class: "card" },
         el("div", {}, "status: ", el("span", { class: "status " + job.status, id: "job-status" }, job.status),
           job.system ? ` · ${job.status === "succeeded" ? "solved by" : FINAL.includes(job.status) ? "ended in" : "with"} the ${job.system} system` : "", job.failure_reason ? ` · ${job.failure_reason}` : "", " ", live),
-        el("div", { class: "muted" }, `domain ${job.domain} · ${job.attempts ?? attempts.length} attempt(s) · rounds ${job.rounds_used} · created ${ago(job.created_at)}`),
+        el("div", { class: "muted" }, `domain ${job.domain} · ${job.attempts ?? attempts.length} attempt(s) · rounds ${job.rounds_used} · created ${ago(job.created_at)}`,
+          job.corroborated === null || job.corroborated === undefined ? "" : el("span", { id: "job-corroborated" },
+            job.corroborated ? " · corroborated by a second reading" : " · not corroborated: the second reading was incomplete")),
         job.failure_message ? el("p", { class: "error" }, job.failure_message) : null),
       el("div", { class: "card", id: "task-card" }, el("h3", {}, "Task"), marked.text, legend),
       ...(plan ? [plan] : []), el("h3", {}, "Timeline"), ...cards);

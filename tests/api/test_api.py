@@ -183,14 +183,15 @@ def test_docs_and_openapi(client: httpx.Client) -> None:
 
 
 JOB_KEYS = ("id", "status", "system", "domain", "task", "failure_reason", "failure_message",
-            "repair_skipped", "plan", "plan_words", "cost", "planner_config", "rounds_used",
-            "attempts", "cancel_requested", "progress", "version", "created_at", "updated_at", "started_at",
-            "finished_at", "links")
+            "repair_skipped", "plan", "plan_words", "cost", "planner_config", "corroborated",
+            "rounds_used", "attempts", "cancel_requested", "progress", "version", "created_at",
+            "updated_at", "started_at", "finished_at", "links")
 """A job's body, every key always there (null when it has no value), in this order."""
 ATTEMPT_KEYS = ("id", "seq", "system", "round", "kind", "extractor", "model", "outcome",
                 "failure_reason", "failure_message", "plan_words", "extraction",
                 "checked_extraction", "planner_outcome", "planner_output", "plan", "validation",
-                "timings", "started_at", "finished_at", "revision", "llm_calls", "diagnostics")
+                "timings", "corroboration", "started_at", "finished_at", "revision", "llm_calls",
+                "diagnostics")
 
 
 def test_bodies_keep_their_keys_and_match_their_schemas(client: httpx.Client) -> None:

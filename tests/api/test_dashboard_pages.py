@@ -99,6 +99,14 @@ def test_submit_the_example_watch_it_live_and_step_through_the_towers(live: Live
 
     live.release.set()
     expect(status).to_have_text("succeeded")  # pushed by the stream: nothing polls
+    # The fast model's facts lacked (arm-empty): the second reading's fact is marked where the
+    # text states it, and the job's plan (the slow model's) held on that reading.
+    disagree = page.locator('#task-text mark.disagree[data-code="readings_disagree"]')
+    expect(disagree).to_have_count(1)
+    expect(disagree).to_have_attribute("title", re.compile(r"states \(arm-empty\)"))
+    expect(page.locator("#job-corroborated")).to_have_text(" · corroborated by a second reading")
+    expect(page.locator('.attempt[data-seq="1"] .corroboration')).to_contain_text(
+        "second reading (rules): complete · facts differ")
     plan = httpx.get(f"{url}/v1/jobs/{job_id}/plan?format=json").json()
     steps = page.locator("#steps li")
     expect(steps).to_have_count(len(plan["steps"]))

@@ -20,7 +20,9 @@ picks a free one; the first stdout line is ``listening on <url>``). The script f
 ``{"queue": [answer...], "rules": [{"match": "text", "answer": answer, "times": 1}],
 "default": answer, "reject_json_schema": false, "reject_json_object": false}``, each answer one of
 ``{"json": ...}``, ``{"text": "..."}``, ``{"error": 503, "body": "...", "retry_after": "1"}``,
-``{"drop": true}``, ``{"truncated": ...}``, ``{"malformed": true}``, any with ``"delay_s"`` and
+``{"drop": true}``, ``{"truncated": ...}``, ``{"malformed": true}``, ``{"copy_example": true}``
+(the worked example's answer, copied from the prompt, as small models copy a few-shot example:
+``copy_worked_example``), any with ``"delay_s"`` and
 ``"usage": [prompt, completion]``. ``GET /_fake/stats`` answers ``{"served": N}``.
 """
 
@@ -382,8 +384,8 @@ class _Handler(BaseHTTPRequestHandler):
         pass
 
 
-def reply_from_json(spec: Mapping[str, Any]) -> Reply:
-    """Build a Reply from its JSON-file form (see the module docstring)."""
+def reply_from_json(spec: Mapping[str, Any]) -> Answer:
+    """Build an answer from its JSON-file form (see the module docstring)."""
     delay = float(spec.get("delay_s", 0.0))
     reply: Reply
     if "json" in spec:
@@ -400,6 +402,8 @@ def reply_from_json(spec: Mapping[str, Any]) -> Reply:
         reply = Reply.truncated(spec["truncated"])
     elif spec.get("malformed"):
         reply = Reply.malformed()
+    elif spec.get("copy_example"):
+        return _copying(delay)
     else:
         raise ValueError(f"unknown answer {dict(spec)!r}")
     if "usage" in spec:
@@ -408,9 +412,51 @@ def reply_from_json(spec: Mapping[str, Any]) -> Reply:
     return reply.with_delay(delay) if delay else reply
 
 
+def _short_fact(text: str) -> dict[str, Any]:
+    text = text.strip()
+    negated = text.startswith("not ")
+    if negated:
+        text = text[4:].strip()
+    name, _, rest = text.partition("(")
+    args = [a.strip() for a in rest.rstrip(")").split(",") if a.strip()]
+    fact: dict[str, Any] = {"predicate": name.strip(), "args": args}
+    if negated:
+        fact["negated"] = True
+    return fact
+
+
+def copy_worked_example(request: Mapping[str, Any]) -> Reply:
+    """The worked example's answer, read back from the prompt's short form ("Example answer:"),
+    whatever the task: a weak model copying its few-shot example. 500 when the prompt has none."""
+    prompt = _prompt_text(request)
+    _, found, after = prompt.partition("Example answer:\n")
+    if not found:
+        return Reply.error(500, "copy_worked_example: the prompt has no worked example")
+    answer: dict[str, Any] = {"objects": [], "init": [], "goal": []}
+    for line in after.splitlines():
+        part, colon, rest = line.partition(": ")
+        if not colon or part not in answer:
+            break
+        if part == "objects":
+            for group in rest.split("; "):
+                kind, _, names = group.partition(": ")
+                answer["objects"] += [{"name": n.strip(), "type": kind.strip()}
+                                      for n in names.split(",") if n.strip()]
+        else:
+            answer[part] = [_short_fact(f) for f in rest.split("; ") if f.strip()]
+    return Reply.json(answer)
+
+
 def estimate_usage_tokens(text: str) -> int:
     """The fake's own token count: about four characters a token (not the client's estimator)."""
     return (len(text) + 3) // 4
+
+
+def _copying(delay_s: float) -> Callable[[Mapping[str, Any]], Reply]:
+    def answer(request: Mapping[str, Any]) -> Reply:
+        reply = copy_worked_example(request)
+        return reply.with_delay(delay_s) if delay_s else reply
+    return answer
 
 
 def _resolve(answer: Answer, body: dict[str, Any]) -> Reply:

@@ -145,8 +145,10 @@ def test_a_stalled_model_gets_the_request_answered_202_within_12_s(tmp_path: Pat
 
     assert response.status_code == 202, response.text
     assert 5.0 <= elapsed < 12.0, elapsed
-    assert body["fast"]["failure_reason"] == "extraction_error", body["fast"]
+    assert body["fast"]["failure_reason"] == "llm_timeout", body["fast"]
     assert "timeout after 5 s" in body["fast"]["failure_message"], body["fast"]
+    # The try's own timeout ran out, well inside the 60 s budget: that is the setting to raise.
+    assert "raise DUPLEX_LLM_TIMEOUT_S" in body["fast"]["failure_message"], body["fast"]
     (extract_request,) = fast.completion_requests  # one try: the timeout was not repeated
     sent = extract_request.body or {}
     schema = sent["response_format"]["json_schema"]["schema"]
@@ -219,6 +221,9 @@ def test_with_a_short_lease_a_stalled_job_is_worked_by_one_system_at_a_time(
     assert response.status_code == 202, response.text
     assert answered["elapsed"] < budget_s + 4, answered["elapsed"]
     assert "budget" in body["fast"]["failure_message"], body["fast"]
+    assert body["fast"]["failure_reason"] == "llm_timeout", body["fast"]
+    # The 3 s budget ran out long before the 30 s try timeout: only the budget is named.
+    assert "raise DUPLEX_FAST_BUDGET_S;" in body["fast"]["failure_message"], body["fast"]
     assert len(stalled.times) == 1  # not retried within the request
     # The slow system's first call came only after the fast path had let the job go (its budget
     # runs from just before its request arrived: a quarter second covers the sending).

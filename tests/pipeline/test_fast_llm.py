@@ -147,14 +147,12 @@ async def test_truthful_answers_solve_every_suite_on_the_ground_truth(
     for task in suite.tasks:
         outcome = await run_task(bench_context(client), job, task)
         gt = truth(suite, task)
-        if {f.atom() for f in gt.goal if not f.negated} <= {f.atom() for f in gt.init}:
-            # A model's goal that already holds waits for the slow system's confirmation.
-            assert outcome.status == str(FailureReason.GOAL_ALREADY_TRUE), task.id
-            assert outcome.llm_calls == 1
-            continue
+        # A goal that already holds is answered too: the complete offline reading confirms it.
         assert outcome.status == SOLVED, (task.id, outcome.message)
         assert outcome.valid and outcome.llm_calls == 1
         assert outcome.prompt_tokens > 0 and outcome.plan_length is not None
+        if {f.atom() for f in gt.goal if not f.negated} <= {f.atom() for f in gt.init}:
+            assert outcome.plan_length == 0, task.id
         if task.gt_cost is not None:  # DELTA: our planner config is optimal there
             assert outcome.plan_length >= task.gt_cost
     sent = fake_llm.completion_requests

@@ -4,7 +4,8 @@ A real ``duplex serve`` uses the scripted fake (tests/fakes/fake_llm.py) as its 
 timeout and one retry. Each task carries a marker saying how the fake treats it: answers slower
 than the timeout, 500s, a 429 storm with Retry-After, dropped connections, invalid JSON, a fault
 and then a good answer, or a good answer at once. Every request must end in a 200 (planned) or a
-202 (queued, ``extraction_error``), never a 5xx, and within the time the retry policy allows.
+202 (queued, ``extraction_error``; ``llm_timeout`` for the slow answers), never a 5xx, and within
+the time the retry policy allows.
 Afterwards no planner process of this server is left running.
 
 Planner processes are told apart from those of suites running beside this one by their working
@@ -179,10 +180,14 @@ def test_a_burst_under_llm_faults_never_5xx_never_hangs(setup: Setup) -> None:
             assert outcome.body["plan"], where
         else:
             # No slow model here: nothing can repair it, so the failed job comes back at once.
+            # An answer slower than the timeout is no bad answer: it has its own reason.
+            reason = "llm_timeout" if outcome.fault == "slow" else "extraction_error"
             assert outcome.status == 200 and outcome.body["status"] == "failed", where
-            assert outcome.body["failure_reason"] == "extraction_error", where
-            assert outcome.body["fast"]["failure_reason"] == "extraction_error", where
+            assert outcome.body["failure_reason"] == reason, where
+            assert outcome.body["fast"]["failure_reason"] == reason, where
             assert outcome.body["fast"]["failure_message"], where
+            if outcome.fault == "slow":
+                assert "raise DUPLEX_LLM_TIMEOUT_S" in outcome.body["failure_message"], where
     # The client really retried the transient faults, but not the bad JSON, and not a timeout
     # (inside the request a timed-out try is not repeated: the fast budget bounds it).
     tries = setup.script.tries

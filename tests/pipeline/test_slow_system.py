@@ -149,7 +149,7 @@ def test_bad_slow_model_ends_the_job_with_a_typed_reason(
         job = wait_final(client, response.json()["id"])
         history = attempts(client, job["id"])
     expected = {"junk": "slow_llm_error", "same_revision_twice": "no_progress",
-                "timeout": "slow_llm_error"}[case]
+                "timeout": "llm_timeout"}[case]
     assert job["status"] == "failed" and job["failure_reason"] == expected, job
     slow_attempts = [a for a in history if a["system"] == "slow"]
     # Bounded: never more rounds than configured, and each one stored with its LLM call.
@@ -162,6 +162,8 @@ def test_bad_slow_model_ends_the_job_with_a_typed_reason(
         assert slow_attempts[0]["llm_calls"][0]["parse_error"]
     if case == "timeout":
         assert all("timeout" in (a["llm_calls"][0]["error"] or "") for a in slow_attempts)
+        assert all(a["failure_reason"] == "llm_timeout" for a in slow_attempts)
+        assert "rounds 1-2 llm_timeout" in job["failure_message"], job
     if case == "same_revision_twice":
         # Round 1 made a new (still unsolvable) revision; round 2 repeated it.
         assert slow_attempts[0]["failure_reason"] == "unsolvable"

@@ -4,7 +4,8 @@
 Over real HTTP: ``duplex serve`` (embedded worker, SQLite) with the scripted fake
 (tests/fakes/fake_llm.py) as the fast model, answering in each job the way SmolLM2-135M and other
 weak models were seen to answer: glued arguments, an invented object in the goal, an object
-named after a predicate, the goal replaced by init facts, an empty goal, malformed JSON, a loop
+named after a predicate, the goal replaced by init facts, an empty goal, the worked example's
+facts copied for another task, malformed JSON, a loop
 until ``max_tokens``, a stall past the timeout. With a slow model that answers right each job
 ends succeeded by the slow system, its plan valid on the task's ground truth; with none, each
 ends failed with its real reason.
@@ -19,7 +20,7 @@ from typing import Any
 
 import httpx
 import pytest
-from fakes.fake_llm import FakeLLM, Reply
+from fakes.fake_llm import FakeLLM, Reply, copy_worked_example
 from support.slow import Service, attempts, repair_answer, running_service, wait_final
 
 from app.config import BUILTIN_DOMAINS_DIR
@@ -73,9 +74,11 @@ WEAK: dict[str, tuple[Any, str]] = {
     }), "goal_already_true"),
     "empty_goal": (Reply.json({"objects": BLOCKS, "init": INIT, "goal": []}),
                    "invalid_extraction"),
+    # Right names, wrong facts: the worked example's answer, whatever the task says.
+    "copied_worked_example": (copy_worked_example, "copied_example"),
     "malformed_json": (Reply.malformed(), "extraction_error"),
     "loop_until_max_tokens": (_loop_until_max_tokens, "extraction_error"),
-    "stall_past_the_timeout": (Reply.json(TRUTH, delay_s=30), "extraction_error"),
+    "stall_past_the_timeout": (Reply.json(TRUTH, delay_s=30), "llm_timeout"),
 }
 
 

@@ -104,7 +104,9 @@ def test_oracle_and_rules_json_shape_markdown_and_chart(
     assert "| domain | oracle | rules |" in markdown
     assert "| blocksworld | 100.0 | 100.0 |" in markdown
     assert "| **average** | **100.0** | **100.0** |" in markdown
-    assert "| blocksworld | rules | 3 | 0 | 1.00 | 1.00 | 1.00 | 1.00 | 1.00 | 1.00 |" in markdown
+    # No second reading runs beside the rules themselves: nothing corroborated, nothing refused.
+    assert ("| blocksworld | rules | 3 | 0 | 0 | 0 | 0 | 1.00 | 1.00 | 1.00 | 1.00 | 1.00 | 1.00 |"
+            in markdown)
     summary = json.loads((out / "report.json").read_text())
     assert summary["success"] == {"blocksworld": {"oracle": 1.0, "rules": 1.0}}
     assert json.loads((out / "blocksworld-rules.json").read_text()) == data[1]
@@ -307,10 +309,12 @@ def test_full_is_fast_when_fast_succeeds_and_says_when_slow_is_missing(
     assert code == 0
     p01, p02, p03 = data["problems"]
     assert p02["status"] == "solved" and p02["system_used"] == "fast"
-    # p01's goal already holds by the fast model's facts: the slow system must confirm that
-    # first (issue 14), and there is none here, so it is no success (and no wrong one).
-    assert p01["fast_status"] != "ok" and p01["valid"] is False, p01
-    assert data["wrong_successes"] == 0
+    # p01's goal already holds: the offline reader, which reads the whole text, confirms the
+    # fast model's goal, so the empty plan is answered by the fast system, corroborated.
+    assert p01["fast_status"] == "ok" and p01["valid"] is True and p01["plan_length"] == 0, p01
+    assert p01["corroborated"] is True
+    assert data["wrong_successes"] == 0 and data["false_failures"] == 0
+    assert data["corroborated_successes"] == 2
     assert p03["status"] != "solved"
     # No slow model: the job keeps the fast attempt's reason, the goal it did not get.
     assert p03["status"] == "invalid_extraction"

@@ -231,6 +231,7 @@ def test_a_reported_success_invalid_on_the_ground_truth_is_a_wrong_success(
         assert oracle["extraction_scores"][section]["recall"] == 1.0
 
     markdown = (out / "report.md").read_text()
-    assert "| blocksworld | rules | 3 | 1 | 1.00 | 0.90 | 1.00 | 0.88 | 0.83 | 0.83 |" in markdown
-    assert "| blocksworld | oracle | 3 | 0 | 1.00 | 1.00 |" in markdown
+    assert ("| blocksworld | rules | 3 | 1 | 0 | 0 | 0 | 1.00 | 0.90 | 1.00 | 0.88 | 0.83 | 0.83 |"
+            in markdown)
+    assert "| blocksworld | oracle | 3 | 0 | 0 | 0 | 0 | 1.00 | 1.00 |" in markdown
     assert json.loads((out / "report.json").read_text())["wrong_successes"] == 1

@@ -40,6 +40,7 @@ def attempt_values(
     started_at: datetime | None = None,
     finished_at: datetime | None = None,
     timings: dict[str, Any] | None = None,
+    corroboration: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """A finished attempt's row, with a new id; ``seq`` is left to the insert."""
     now = utcnow()
@@ -65,6 +66,7 @@ def attempt_values(
         "started_at": started_at or now,
         "finished_at": finished_at or now,
         "timings": timings,
+        "corroboration": corroboration,
     }
 
 

@@ -48,6 +48,7 @@ def finish_values(
     plan_words: list[str] | None = None,
     plan_cost: float | None = None,
     planner_config: str | None = None,
+    corroborated: bool | None = None,
     rounds_used: int | None = None,
     now: datetime | None = None,
 ) -> Finish:
@@ -64,6 +65,7 @@ def finish_values(
         "f_failure_message": failure_message, "f_repair_skipped": repair_skipped,
         "f_plan": plan, "f_plan_words": plan_words,
         "f_plan_cost": plan_cost, "f_planner_config": planner_config, "f_system": system,
+        "f_corroborated": corroborated,
         "f_rounds_used": rounds_used,
     }
     return Finish(job_id, statement, parameters)
@@ -94,7 +96,7 @@ finish_job = row_writer(
 
 
 _FINISH_SETS = ("status", "failure_reason", "failure_message", "repair_skipped", "plan",
-                "plan_words", "plan_cost", "planner_config")
+                "plan_words", "plan_cost", "planner_config", "corroborated")
 
 
 @functools.cache
