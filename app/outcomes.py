@@ -61,6 +61,17 @@ class RoundKind(StrEnum):
     """A plan from the state a robot observed while executing (``POST /v1/jobs/{id}/progress``)."""
 
 
+class ExecutionState(StrEnum):
+    """What a job's last execution report made of its plan (the progress record's ``outcome``)."""
+
+    ON_PLAN = "on_plan"
+    """The world is as the plan expects: nothing changed."""
+    REPLANNED = "replanned"
+    """A plan from the observed state replaced the job's plan."""
+    REPLAN_FAILED = "replan_failed"
+    """No plan from the observed state: the job keeps its last good plan, which no longer fits."""
+
+
 class Extractor(StrEnum):
     """Where an attempt's extraction came from."""
 

@@ -9,6 +9,7 @@ from pydantic import BaseModel, ConfigDict, Field, HttpUrl, field_validator
 from app.api.text_checks import MAX_OBSERVATION_DEPTH, Strict, no_nul, shallow_observation
 from app.config import environment_webhook_policy
 from app.db.enums import AttemptOutcome, JobStatus, System
+from app.outcomes import ExecutionState, FailureReason
 from app.planning.export import PLAN_JSON_SCHEMA
 from app.webhooks.address import url_refusal
 
@@ -99,7 +100,14 @@ class ProgressRecordOut(BaseModel):
     status: Literal["done", "failed"]
     at: str = Field(description="when the report was taken")
     replanned: bool = Field(description="whether it started a replan attempt")
+    outcome: ExecutionState = Field(description=(
+        "on_plan: the world is as the plan expects; replanned: a plan from the observed state "
+        "replaced the job's plan; replan_failed: no plan from the observed state was found, so "
+        "the job keeps its last good plan, which no longer fits the world (stop, or report again)"))
     attempt: int | None = Field(description="the replan attempt's seq, when there was one")
+    failure_reason: FailureReason | None = Field(
+        description="why the replan failed (replan_failed only)")
+    failure_message: str | None = Field(description="the replan's failure in words")
 
 
 class JobOut(BaseModel):
@@ -157,7 +165,9 @@ class ProgressOut(BaseModel):
     """What a progress report did: recorded it, and replanned when the world differed."""
 
     job: JobOut
-    replanned: bool = Field(description="a replan attempt ran (the job's plan or status changed)")
+    replanned: bool = Field(description=(
+        "a replan attempt ran: it replaced the job's plan, or failed and left the plan "
+        "(job.progress.outcome says which)"))
     repeated: bool = Field(description="the same report as the last one: nothing changed")
     attempt: int | None = Field(description="the replan attempt's seq")
     missing: list[str] = Field(description="facts expected after the step but not observed")

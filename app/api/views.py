@@ -36,7 +36,11 @@ def _progress(record: dict[str, Any] | None) -> dict[str, Any] | None:
     """The shown part of a job's progress record (its report fingerprint stays inside)."""
     if record is None:
         return None
-    return {k: record.get(k) for k in ("step", "status", "at", "replanned", "attempt")}
+    shown = {k: record.get(k) for k in ("step", "status", "at", "replanned", "attempt",
+                                         "failure_reason", "failure_message")}
+    # Records from before replan_failed existed: a replan then either replaced the plan or failed the job.
+    shown["outcome"] = record.get("outcome") or ("replanned" if record.get("replanned") else "on_plan")
+    return shown
 
 
 def _job_fields(job: Job, attempts: int | None) -> dict[str, Any]:

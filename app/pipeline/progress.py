@@ -8,9 +8,12 @@ step k (done) or after step k-1 (failed). A failed step, or an observed state th
 the expected one, starts a replan: a new attempt of the job (kind ``execution_replan``) planning
 the job's goal from the observed state (the expected state when no observation came) with the
 fast path's planner limits, under the planner slots, validated from that state. A plan found
-becomes the job's plan; none found fails the job with the attempt's reason and no plan, so no
-robot keeps executing a plan known to be wrong. A report equal to the last recorded one is
-answered again without any change.
+becomes the job's plan. None found leaves the job ``succeeded`` with the plan the robot is
+executing, and the record says ``replan_failed`` with the attempt's reason: the robot is told its
+plan no longer fits the world, and nothing it holds is taken away. A report is checked as an
+extraction would be (Level 1: names, types, counts, limits) before anything is stored, so a
+malformed one changes nothing. A report equal to the last recorded one is answered again
+without any change.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from app.db.enums import JobStatus
 from app.db.errors import SeqTakenError
 from app.db.models import Job
 from app.db.types import utcnow
-from app.outcomes import Extractor, RoundKind, System
+from app.outcomes import ExecutionState, Extractor, RoundKind, System
 from app.pipeline.domains import resolve_domain
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import run_planner_step
@@ -46,6 +49,7 @@ from app.planning import (
     Severity,
     SolverLimits,
     TaskSource,
+    check_extraction,
 )
 
 if TYPE_CHECKING:  # the resources object is built from the API's and the pipeline's parts
@@ -144,6 +148,23 @@ def observed_state(spec: DomainSpec, observation: Any, known_objects: Iterable[s
     return frozenset(states), facts
 
 
+def checked_replan(spec: DomainSpec, found: Extraction, facts: Extraction,
+                   observed: frozenset[str]) -> dict[str, Any]:
+    """The replan's extraction, held to Level 1 as any extraction is: ``InvalidReportError``
+    naming what does not fit (a name that is not one name, an unknown type, a limit), so that a
+    report the planner could never take is refused before anything is stored."""
+    raw = _replan_extraction(found, facts, observed)
+    try:
+        checked = check_extraction(spec.model, raw)
+    except PlanningError as exc:
+        raise InvalidReportError(f"observation: {exc}") from exc
+    errors = [d.message for d in checked.diagnostics if d.severity is Severity.ERROR]
+    if errors:
+        shown = "; ".join(errors[:5]) + (f" (and {len(errors) - 5} more)" if len(errors) > 5 else "")
+        raise InvalidReportError(f"observation: {shown}")
+    return raw
+
+
 def _difference(expected: frozenset[str], observed: frozenset[str]) -> StateDifference:
     return StateDifference(tuple(sorted(expected - observed)), tuple(sorted(observed - expected)))
 
@@ -178,9 +199,13 @@ async def _found_extraction(session: AsyncSession, job: Job) -> tuple[Extraction
     return Extraction.from_json(found.checked_extraction), found.revision_id
 
 
-def _record(report: ProgressReport, *, replanned: bool, attempt_seq: int | None) -> dict[str, Any]:
+def _record(report: ProgressReport, *, outcome: ExecutionState, attempt_seq: int | None,
+            failure: tuple[str, str] | None = None) -> dict[str, Any]:
+    reason, message = failure if failure is not None else (None, None)
     return {"step": report.step, "status": str(report.status), "at": utcnow().isoformat(),
-            "replanned": replanned, "attempt": attempt_seq, "report": fingerprint(report)}
+            "replanned": outcome is not ExecutionState.ON_PLAN, "outcome": str(outcome),
+            "attempt": attempt_seq, "failure_reason": reason, "failure_message": message,
+            "report": fingerprint(report)}
 
 
 async def report_progress(resources: Resources, *, job_id: str, tenant: str,
@@ -222,7 +247,7 @@ async def report_progress(resources: Resources, *, job_id: str, tenant: str,
     difference = _difference(expected, observed)
     if report.status is StepStatus.DONE and difference.empty:
         return await _settle(resources, job, version, report, difference, None)
-    raw = _replan_extraction(found, facts, observed)
+    raw = await asyncio.to_thread(checked_replan, spec, found, facts, observed)
     settings = resources.settings
     budget = PlannerBudget(limits=SolverLimits(time_limit_s=settings.fast_planner_time_limit_s,
                                                memory_limit_mb=settings.planner_memory_limit_mb))
@@ -257,6 +282,7 @@ async def _settle(resources: Resources, job: Job, version: int, report: Progress
         seq: int | None = None
         plan: tuple[list[str], list[str], float | None, str | None] | None = None
         failure: tuple[str, str] | None = None
+        outcome = ExecutionState.ON_PLAN
         if replan is not None:
             attempt, revision_id = replan
             try:
@@ -267,17 +293,19 @@ async def _settle(resources: Resources, job: Job, version: int, report: Progress
                 return await _raced(session, job, report)
             seq = await repo.count_attempts(session, job_id=job.id)
             if attempt.succeeded:
+                outcome = ExecutionState.REPLANNED
                 cost = attempt.validation.cost if attempt.validation else None
                 plan = (list(attempt.plan), list(attempt.plan_words),
                         None if cost is None else float(cost),
                         attempt.solve.config if attempt.solve else None)
             else:
+                outcome = ExecutionState.REPLAN_FAILED
                 failure = (str(attempt.failure_reason),
                            f"no plan from the state observed after step {report.step}: "
                            f"{attempt.failure_message}")
-        record = _record(report, replanned=replan is not None, attempt_seq=seq)
+        record = _record(report, outcome=outcome, attempt_seq=seq, failure=failure)
         written = await repo.record_execution(session, job_id=job.id, version=version,
-                                              progress=record, plan=plan, failure=failure)
+                                              progress=record, plan=plan)
         if not written:
             await session.rollback()
             return await _raced(session, job, report)

@@ -26,6 +26,7 @@ import httpx
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
 from app.db import repo
+from app.outcomes import ExecutionState
 from app.webhooks.address import (
     AddressPolicy,
     IPAddress,
@@ -189,14 +190,18 @@ async def send_once(sender: WebhookSender, url: str, body: bytes,
 
 def job_payload(job: Any) -> dict[str, Any]:
     """The delivery's body: ``job.replanned`` (with the progress record) once an execution
-    report replanned the job, else ``job.finished``."""
+    report replanned the job, ``job.replan_failed`` when that replan found no plan, else
+    ``job.finished``."""
     progress = getattr(job, "progress", None)
     extra: dict[str, Any] = {}
+    event = "job.finished"
     if isinstance(progress, dict) and progress.get("replanned"):
         extra = {"progress": {k: v for k, v in progress.items() if k != "report"}}
+        failed = progress.get("outcome") == str(ExecutionState.REPLAN_FAILED)
+        event = "job.replan_failed" if failed else "job.replanned"
     return {
         **extra,
-        "event": "job.replanned" if extra else "job.finished",
+        "event": event,
         "job_id": job.id,
         "status": str(job.status),
         "system": str(job.system) if job.system else None,

@@ -169,6 +169,7 @@ def test_contradicting_observation_replans_from_the_observed_state(
     assert new["status"] == "succeeded" and new["plan"] and new["plan"] != job["plan"]
     assert new["version"] > job["version"] and new["attempts"] == 2
     assert new["progress"]["step"] == 1 and new["progress"]["replanned"] is True
+    assert new["progress"]["outcome"] == "replanned"
     assert len(new["plan_words"]) == len(new["plan"]) and new["cost"] == len(new["plan"])
     # The new plan is valid from the observed state, by our validator on that state ...
     assert validate_texts(DOMAIN, _from_state(problem, observed), new["plan"]).valid
@@ -233,27 +234,74 @@ def test_matching_observation_is_recorded_without_replan(alpha: httpx.Client) ->
     assert recorded["version"] == job["version"] + 1
     assert recorded["progress"]["step"] == 1 and recorded["progress"]["status"] == "done"
     assert recorded["progress"]["at"] and recorded["progress"]["replanned"] is False
+    assert recorded["progress"]["outcome"] == "on_plan"
+    assert recorded["progress"]["failure_reason"] is None
     plain = alpha.post(f"/v1/jobs/{job['id']}/progress", json={"step": 2, "status": "done"})
     assert plain.status_code == 200 and plain.json()["job"]["progress"]["step"] == 2
     assert plain.json()["job"]["attempts"] == 1
     assert plain.headers["ETag"] == f'W/"{job["id"]}-{job["version"] + 2}"'
 
 
-def test_no_plan_from_the_observed_state_fails_the_job(alpha: httpx.Client) -> None:
-    job = _solved(alpha)
+def test_a_replan_that_finds_no_plan_keeps_the_plan_and_says_replan_failed(
+        alpha: httpx.Client, hooks: Hooks) -> None:
+    job = _solved(alpha, hooks.url)
+    hooks.wait_for("job.finished", job["id"])
     # No arm-empty and nothing held: no action applies, and the goal does not hold.
     stuck = ["(clear b1)", "(clear b2)", "(clear b3)", "(on-table b1)", "(on-table b2)",
              "(on-table b3)"]
     answer = alpha.post(f"/v1/jobs/{job['id']}/progress", json={
         "step": 1, "status": "done", "observation": _facts(stuck)}).raise_for_status().json()
-    assert answer["replanned"] is True
-    failed = answer["job"]
-    assert failed["status"] == "failed" and failed["plan"] is None and failed["cost"] is None
-    assert failed["failure_reason"] and "after step 1" in failed["failure_message"]
-    assert failed["links"]["plan"] is None
+    assert answer["replanned"] is True and answer["attempt"] == 2
+    kept = answer["job"]
+    # The robot's plan is not taken away: the job stays succeeded with the last good plan.
+    assert kept["status"] == "succeeded" and kept["plan"] == job["plan"]
+    assert kept["cost"] == job["cost"] and kept["failure_reason"] is None
+    assert kept["links"]["plan"] is not None and kept["version"] == job["version"] + 1
+    progress = kept["progress"]
+    assert progress["outcome"] == "replan_failed" and progress["replanned"] is True
+    assert progress["failure_reason"] == "unsolvable"
+    assert "after step 1" in progress["failure_message"]
+    attempts = alpha.get(f"/v1/jobs/{job['id']}/attempts").raise_for_status().json()["items"]
+    assert [a["kind"] for a in attempts] == ["fast", "execution_replan"]
+    assert attempts[1]["outcome"] == "failed" and attempts[1]["failure_reason"] == "unsolvable"
+    exported = alpha.get(f"/v1/jobs/{job['id']}/plan").raise_for_status().json()
+    assert [s["pddl"] for s in exported["steps"]] == job["plan"]
+    hook = hooks.wait_for("job.replan_failed", job["id"])
+    assert hook["status"] == "succeeded" and hook["plan"] == job["plan"]
+    assert hook["progress"]["failure_reason"] == "unsolvable"
+    # The world changed back (the arm freed): a later report is taken against the kept plan.
     later = alpha.post(f"/v1/jobs/{job['id']}/progress", json={"step": 2, "status": "done"})
-    assert_problem(later, 409, "conflict")
-    assert alpha.get(f"/v1/jobs/{job['id']}/plan").status_code == 409
+    assert later.status_code == 200, later.text
+    assert later.json()["job"]["progress"]["outcome"] == "on_plan"
+    assert later.json()["job"]["plan"] == job["plan"]
+
+
+def _stuffed(extra_objects: list[dict[str, str]], init: list[dict[str, Any]] | None = None
+             ) -> dict[str, Any]:
+    return {"step": 1, "status": "done",
+            "observation": {"objects": extra_objects, "init": init or []}}
+
+
+@pytest.mark.parametrize(("body", "says"), [
+    (_stuffed([{"name": "a b", "type": "block"}],
+              [{"predicate": "on-table", "args": ["a b"]}]), "'a b' is not one name"),
+    (_stuffed([{"name": "x)) (:goal (and))", "type": "block"}]), "is not one name"),
+    (_stuffed([{"name": "q", "type": "dragon"}]), "'dragon' is not a type"),
+    (_stuffed([{"name": f"x{i}", "type": "block"} for i in range(600)]), "the limit is"),
+], ids=["spaced-name", "pddl-in-a-name", "unknown-type", "600-objects"])
+def test_a_report_is_checked_as_an_extraction_before_anything_changes(
+        alpha: httpx.Client, body: dict[str, Any], says: str) -> None:
+    job = _solved(alpha)
+    problem = assert_problem(alpha.post(f"/v1/jobs/{job['id']}/progress", json=body),
+                             422, "invalid_progress")
+    assert says in problem["detail"], problem
+    unchanged = alpha.get(f"/v1/jobs/{job['id']}").raise_for_status().json()
+    assert unchanged["status"] == "succeeded" and unchanged["plan"] == job["plan"]
+    assert unchanged["version"] == job["version"] and unchanged["progress"] is None
+    assert unchanged["attempts"] == 1
+    # The job still takes a good report.
+    fine = alpha.post(f"/v1/jobs/{job['id']}/progress", json={"step": 1, "status": "done"})
+    assert fine.status_code == 200 and fine.json()["job"]["progress"]["outcome"] == "on_plan"
 
 
 @pytest.mark.parametrize(("body", "status", "code", "says"), [

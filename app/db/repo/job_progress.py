@@ -1,6 +1,6 @@
 """A succeeded job's execution reports: the progress record, and the plan a replan from the
-observed state put in place (or the failure when none was found), as one conditional UPDATE
-on the version the report was checked against."""
+observed state put in place (a failed replan keeps the plan: the record says so), as one
+conditional UPDATE on the version the report was checked against."""
 
 from __future__ import annotations
 
@@ -24,20 +24,15 @@ def record_execution(
     version: int,
     progress: dict[str, Any],
     plan: tuple[list[str], list[str], float | None, str | None] | None = None,
-    failure: tuple[str, str] | None = None,
     now: datetime | None = None,
 ) -> bool:
     """Record ``progress`` on the succeeded job at ``version``; with ``plan`` (steps, words,
-    cost, planner config) it replaces the job's plan; with ``failure`` (reason, message) the job
-    fails and loses its plan. False when the job changed meanwhile (nothing written)."""
+    cost, planner config) it replaces the job's plan, which is otherwise kept (a failed replan
+    is in the record). False when the job changed meanwhile (nothing written)."""
     now = now or utcnow()
     values: dict[str, Any] = {"progress": progress, **_bump(now)}
     if plan is not None:
         steps, words, cost, config = plan
         values |= {"plan": steps, "plan_words": words, "plan_cost": cost, "planner_config": config}
-    if failure is not None:
-        values |= {"status": JobStatus.FAILED, "failure_reason": failure[0],
-                   "failure_message": failure[1], "plan": None, "plan_words": None,
-                   "plan_cost": None, "finished_at": now}
     return _update_job(session, job_id, Job.version == version,
                        Job.status == JobStatus.SUCCEEDED, values=values)
