@@ -6,7 +6,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, HttpUrl, field_validator
 
-from app.api.text_checks import MAX_OBSERVATION_DEPTH, Strict, no_nul, shallow_observation
+from app.api.text_checks import MAX_OBSERVATION_DEPTH, Strict, shallow_observation
 from app.config import environment_webhook_policy
 from app.db.enums import AttemptOutcome, JobStatus, System
 from app.outcomes import ExecutionState, FailureReason
@@ -46,9 +46,6 @@ class PlanRequest(Strict):
 
     _shallow = field_validator("observation")(shallow_observation)
 
-    # The task and the observation are stored with the job.
-    _storable = field_validator("task", "observation")(no_nul)
-
 
 class SolveRequest(Strict):
     domain: str | None = Field(default=None, max_length=64)
@@ -58,9 +55,6 @@ class SolveRequest(Strict):
     time_limit: float | None = Field(default=None, gt=0, le=600)
     structured: bool = Field(default=False, description="add the plan step by step "
                              "(``structured_plan``, as ``GET /v1/jobs/{id}/plan`` serves it)")
-
-    # The domain id is looked up in the database.
-    _storable = field_validator("domain")(no_nul)
 
 
 # --- responses: each field in the order the body has it; "emitted as null" is a value here, never
@@ -309,9 +303,6 @@ class ValidateRequest(Strict):
     problem_pddl: str = Field(min_length=1, max_length=MAX_PDDL)
     plan: list[str] | str = Field(description="steps like '(pick-up b1)' or sas_plan text")
 
-    # The domain id is looked up in the database.
-    _storable = field_validator("domain")(no_nul)
-
 
 class ValidateResponse(BaseModel):
     valid: bool
@@ -355,9 +346,6 @@ class DomainCreate(Strict):
     yaml: str = Field(min_length=1, max_length=500_000,
                       description="domain.yaml: id, title, glossary, planner, example")
     public: bool = Field(default=False, description="visible to every tenant")
-
-    # Both texts are stored with the domain.
-    _storable = field_validator("pddl", "yaml")(no_nul)
 
 
 def _inlined(schema: Any, defs: dict[str, Any]) -> Any:

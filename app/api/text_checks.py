@@ -1,5 +1,6 @@
-"""The checks every request body gets: text that no encoder can write (a lone UTF-16 surrogate, a
-NUL), and how deeply a free-form value nests; ``Strict`` is the base of every request body."""
+"""The checks every request body gets: text that no encoder can write (a lone UTF-16 surrogate)
+or no database can store (a NUL), strict types, and how deeply a free-form value nests;
+``Strict`` is the base of every request body."""
 
 from __future__ import annotations
 
@@ -15,31 +16,6 @@ from pydantic_core import PydanticCustomError
 # close to the parser's own limit (~1000) parses, but then overflows the stack where it is
 # serialised again (the database's JSON column), which was a 500 instead of a 422.
 MAX_OBSERVATION_DEPTH = 32
-
-
-def has_nul(value: Any) -> bool:
-    """Tell whether a NUL character (U+0000) is anywhere in ``value``'s strings or keys.
-
-    PostgreSQL cannot store one in text or JSON: refused here with a 422 rather than failing
-    the INSERT with a 500. Iterative, like ``json_depth``."""
-    stack = [value]
-    while stack:
-        item = stack.pop()
-        if isinstance(item, str):
-            if "\x00" in item:
-                return True
-        elif isinstance(item, dict):
-            stack.extend(item.keys())
-            stack.extend(item.values())
-        elif isinstance(item, list):
-            stack.extend(item)
-    return False
-
-
-def no_nul(value: Any) -> Any:
-    if has_nul(value):
-        raise ValueError("NUL characters (U+0000) are not accepted")
-    return value
 
 
 def shallow_observation(value: Any) -> Any:
@@ -68,8 +44,9 @@ def json_depth(value: Any, limit: int) -> int:
 
 # A JSON "\ud800" escape (or CESU-8 bytes, which the JSON parser lets through) decodes to a lone
 # UTF-16 surrogate: not a character, so no UTF-8 encoder (the databases', the planner files')
-# can write it. A pair of escapes, high then low, decodes to one character and is fine.
-_SURROGATE = re.compile("[\ud800-\udfff]")
+# can write it. A pair of escapes, high then low, decodes to one character and is fine. A NUL
+# (U+0000) is a character, but PostgreSQL stores none in text or JSON: a 500 at the INSERT.
+_INVALID = re.compile("[\x00\ud800-\udfff]")
 INVALID_TEXT = "invalid_text"
 """The pydantic error type of such text; ``app.api.errors`` names where it is from its context."""
 
@@ -79,7 +56,8 @@ _Trail = tuple["_Trail", str | int] | None
 
 @dataclass(frozen=True)
 class InvalidText:
-    """Where a request body holds text that is not valid UTF-8: a lone UTF-16 surrogate."""
+    """Where a request body holds text that cannot be stored: a lone UTF-16 surrogate (not valid
+    UTF-8) or a NUL."""
 
     loc: tuple[str | int, ...]
     """Keys and list indices from the body down to the string (for a key: down to the key)."""
@@ -96,11 +74,15 @@ class InvalidText:
             if isinstance(step, int):
                 parts.append(f"[{step}]")
             else:
-                parts.append(("." if parts else "") + printable(step))
+                parts.append(("." if parts else "") + printable(step).replace("\x00", "\\u0000"))
         return "".join(parts) or "the body"
 
     @property
     def problem(self) -> str:
+        if self.code_point == 0:
+            what = "this key holds" if self.in_key else "the text holds"
+            return (f"{what} a NUL character (U+0000) at character {self.index}, which cannot "
+                    "be stored")
         what = "this key is" if self.in_key else "the text is"
         return (f"{what} not valid UTF-8: a lone UTF-16 surrogate U+{self.code_point:04X} at "
                 f"character {self.index} (a surrogate is only valid as half of a pair, "
@@ -112,10 +94,12 @@ def printable(text: str) -> str:
     return text.encode("utf-8", "backslashreplace").decode("utf-8")
 
 
-def _surrogate_in(text: str) -> tuple[int, int] | None:
-    if text.isascii():  # O(1) for Python's compact strings: the common case costs nothing
+def _invalid_in(text: str) -> tuple[int, int] | None:
+    # isascii is O(1) for Python's compact strings and the NUL scan is one memchr: the common
+    # case costs next to nothing.
+    if text.isascii() and "\x00" not in text:
         return None
-    match = _SURROGATE.search(text)
+    match = _INVALID.search(text)
     return None if match is None else (ord(match.group()), match.start())
 
 
@@ -127,33 +111,35 @@ def _unwind(trail: _Trail) -> tuple[str | int, ...]:
     return tuple(reversed(steps))
 
 
-def _may_hold_surrogate(value: Any) -> bool:
-    """Whether ``value``'s strings or keys may hold a lone surrogate: one pass in C over its
-    JSON text, several times faster than the walk that says where."""
+def _may_hold_invalid(value: Any) -> bool:
+    """Whether ``value``'s strings or keys may hold a lone surrogate or a NUL: one pass in C
+    over its JSON text, several times faster than the walk that says where."""
     try:
         text = json.dumps(value, ensure_ascii=False, default=lambda _: None)
     except RecursionError:  # nested too deeply to serialise from here: the walk is iterative
         return True
     except ValueError:  # a circular value, which no parsed body is: nothing to walk
         return False
-    return _surrogate_in(text) is not None
+    # A NUL is written as its escape (so is a backslash before "u0000": then the walk decides).
+    return "\\u0000" in text or _invalid_in(text) is not None
 
 
 def find_invalid_text(value: Any) -> InvalidText | None:
     """Return the first string or dict key found in ``value`` (parsed JSON) that is not valid
-    UTF-8, or None when all of it is. Iterative, like ``json_depth``."""
-    if not _may_hold_surrogate(value):
+    UTF-8 or holds a NUL, or None when all of it can be stored. Iterative, like
+    ``json_depth``."""
+    if not _may_hold_invalid(value):
         return None
     stack: list[tuple[Any, _Trail]] = [(value, None)]
     while stack:
         item, trail = stack.pop()
         if isinstance(item, str):
-            found = _surrogate_in(item)
+            found = _invalid_in(item)
             if found is not None:
                 return InvalidText(_unwind(trail), False, *found)
         elif isinstance(item, dict):
             for key in item:
-                found = _surrogate_in(key) if isinstance(key, str) else None
+                found = _invalid_in(key) if isinstance(key, str) else None
                 if found is not None:
                     return InvalidText(_unwind((trail, key)), True, *found)
             stack.extend((child, (trail, key)) for key, child in reversed(item.items()))
@@ -163,9 +149,10 @@ def find_invalid_text(value: Any) -> InvalidText | None:
 
 
 class Strict(BaseModel):
-    """A request body: unknown fields refused, and no text in it that is not valid UTF-8."""
+    """A request body: unknown fields refused, strict types (``true`` is no number, ``"5"``
+    no integer), and no text in it that cannot be stored (not valid UTF-8, or a NUL)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
 
     @model_validator(mode="before")
     @classmethod
