@@ -2,9 +2,9 @@
 a failure goes to the slow system or, when no repair can run for it, ends the job at once.
 
 The request's size is checked first, then its domain; a request with an Idempotency-Key that
-an earlier request already used is answered with that request's job (``Submitted.fast`` None),
-checked in one place (``_replay``), whether the earlier job was found before the fast path or
-won the INSERT while it ran."""
+an earlier request already used is answered with that request's job (``Submitted.fast`` None)
+when its whole body is the same, and refused otherwise, checked in one place (``_replay``),
+whether the earlier job was found before the fast path or won the INSERT while it ran."""
 
 # Kept whole past 300 lines: one use case, read top to bottom in the order a request runs it.
 
@@ -123,15 +123,30 @@ async def _job_of_key(resources: Resources, submission: PlanSubmission, key: str
         return job, await repo.count_attempts(session, job_id=job.id)
 
 
+def _request_parts(domain: str, task: str, observation: str | dict[str, Any] | None,
+                   options: dict[str, Any]) -> dict[str, str]:
+    """The whole request as the job stores it, each part as canonical JSON: key order and
+    spacing do not count, a JSON ``true`` is not ``1``, and an option left out (null) is the
+    same as one given its default, as the edge filled it in."""
+    parts: dict[str, Any] = {"domain": domain, "task": task, "observation": observation}
+    parts.update((f"options.{name}", value) for name, value in options.items()
+                 if value is not None)
+    return {name: json.dumps(value, sort_keys=True, separators=(",", ":"), ensure_ascii=False)
+            for name, value in parts.items()}
+
+
 def _replay(earlier: tuple[Job, int], spec: DomainSpec, submission: PlanSubmission,
             key: str) -> Submitted:
-    """Answer with the earlier request's job, if it was sent with the same body."""
+    """Answer with the earlier request's job, if it was sent with the same body: every part,
+    options included (another webhook, wait or time limit is another request)."""
     job, attempts = earlier
-    if (job.domain_id, job.task, job.observation) != (spec.id, submission.task,
-                                                      submission.observation):
+    first = _request_parts(job.domain_id, job.task, job.observation, job.options or {})
+    now = _request_parts(spec.id, submission.task, submission.observation, submission.options)
+    differ = sorted(name for name in first.keys() | now.keys() if first.get(name) != now.get(name))
+    if differ:
         raise IdempotencyKeyReusedError(
-            f"Idempotency-Key '{key}' was first sent with another domain, task or "
-            f"observation (job {job.id}); use a new key for a new request")
+            f"Idempotency-Key '{key}' was first sent with another request body (job {job.id}; "
+            f"it differs in {', '.join(differ)}); use a new key for a new request")
     return Submitted(job, attempts, fast=None)
 
 
