@@ -110,6 +110,20 @@ class Settings(BaseSettings):
     """How callers are authenticated (``AuthMode``); ``none`` refuses a non-loopback bind."""
     metrics_public: bool = False
     """Serve ``/metrics`` without a key (a scraper on a trusted network); else it needs one."""
+    allowed_hosts: Annotated[tuple[str, ...], NoDecode] = ()
+    """Comma-separated host names a ``Host`` header may name under ``DUPLEX_AUTH=none``, besides
+    ``localhost`` and loopback addresses (a page whose name rebinds to 127.0.0.1 is refused)."""
+    keep_alive_timeout_s: int = Field(default=5, ge=1, le=600)
+    """How long an idle keep-alive connection stays open between requests."""
+    limit_concurrency: int = Field(default=500, ge=1, le=100_000)
+    """Open connections plus running requests one API process serves; a request past it gets
+    503 at once (below the descriptor limit, so the process keeps room for its own files)."""
+    request_head_timeout_s: float = Field(default=10.0, gt=0, le=600)
+    """The most a client may take to send a request's line and headers (from its connection or
+    its first byte): then the connection gets 408 and is closed."""
+    request_body_timeout_s: float = Field(default=30.0, gt=0, le=3600)
+    """The most a client may take to send a request's body once its headers arrived: then 408
+    and the connection is closed."""
 
     @field_validator("cache_dir", mode="before")
     @classmethod
@@ -123,6 +137,21 @@ class Settings(BaseSettings):
             return value
         entries = tuple(entry.strip() for entry in value.split(",") if entry.strip())
         AddressPolicy.parse(allow_private=False, allow=entries)  # a bad entry fails at start-up
+        return entries
+
+    @field_validator("allowed_hosts", mode="before")
+    @classmethod
+    def _host_names(cls, value: object) -> object:
+        if isinstance(value, str):
+            value = value.split(",")
+        if not isinstance(value, (list, tuple)):
+            return value
+        entries = tuple(str(entry).strip().lower() for entry in value if str(entry).strip())
+        for entry in entries:
+            # A name as a Host header carries it, without port: a typo fails at start-up.
+            if not entry.isascii() or any(c in entry for c in ":/[]@ \t"):
+                raise ValueError(f"DUPLEX_ALLOWED_HOSTS: '{entry}' is not a host name (no "
+                                 "scheme, port or path)")
         return entries
 
     def webhook_policy(self) -> AddressPolicy:

@@ -9,11 +9,12 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI
 
 from app.api.auth import resolve_auth_mode
+from app.api.deadlines import BodyDeadlineMiddleware
 from app.api.errors import install as install_errors
-from app.api.middleware import BodyLimitMiddleware, RequestContextMiddleware
+from app.api.middleware import BodyLimitMiddleware, HostCheckMiddleware, RequestContextMiddleware
 from app.api.routes import ROUTERS
 from app.api.state import ApiState
-from app.config import Settings
+from app.config import AuthMode, Settings
 from app.db.migrate import ensure_schema
 from app.planning import DomainLibrary
 from app.resources import Role, open_resources
@@ -52,6 +53,10 @@ def create_app(settings: Settings | None = None, *, library: DomainLibrary | Non
     app.state.auth_mode = auth_mode
     install_errors(app)
     app.add_middleware(BodyLimitMiddleware, max_body_bytes=settings.max_body_bytes)
+    app.add_middleware(BodyDeadlineMiddleware, timeout_s=settings.request_body_timeout_s)
+    if auth_mode is AuthMode.NONE:
+        # Before anything reads the request: a rebound page gets nothing, not even /healthz.
+        app.add_middleware(HostCheckMiddleware, allowed_hosts=frozenset(settings.allowed_hosts))
 
     # Outermost: every response, the body limit's 413 included, gets a request id and is counted.
     app.add_middleware(RequestContextMiddleware)

@@ -53,6 +53,31 @@ def is_loopback(host: str) -> bool:
     return address.is_loopback
 
 
+def host_name(header: str) -> str | None:
+    """The name or address a ``Host`` header value names, lowercased and without its port
+    (``[::1]:8000`` gives ``::1``); None when it is not a host (an unbracketed IPv6 address, a
+    port that is not digits)."""
+    value = header.strip().lower()
+    if value.startswith("["):
+        name, closed, rest = value[1:].partition("]")
+        if not closed or ":" not in name or (rest and not rest.startswith(":")):
+            return None
+        port = rest[1:]
+    else:
+        name, _, port = value.partition(":")
+    if port and not (port.isascii() and port.isdigit()):
+        return None
+    return name or None
+
+
+def is_allowed_host(header: str, allowed: frozenset[str]) -> bool:
+    """Whether a ``Host`` header names this machine's loopback (a literal address or
+    ``localhost``, not resolved) or one of ``allowed`` (``DUPLEX_ALLOWED_HOSTS``). Under
+    ``DUPLEX_AUTH=none`` any other name is a page that rebound its DNS name to 127.0.0.1."""
+    name = host_name(header)
+    return name is not None and (is_loopback(name) or name in allowed)
+
+
 def resolve_auth_mode(mode: AuthMode, host: str | None) -> AuthMode:
     """Return the mode (``KEYS`` or ``NONE``) of a server bound to ``host`` (None: not known,
     as under ``uvicorn --factory``). Raise AuthConfigError for ``none`` on an address known

@@ -9,6 +9,11 @@ receive after the body gets) and stop the planner.
 let any size through. A declared length over the limit is refused before the body is read;
 otherwise the bytes are counted as the route reads them, and the read fails with a 413 the error
 handlers turn into a problem-details body.
+
+``HostCheckMiddleware``: under ``DUPLEX_AUTH=none``, every request (API, dashboard, its files,
+event streams, ``/docs``, probes) whose ``Host`` is not loopback, ``localhost`` or a name in
+``DUPLEX_ALLOWED_HOSTS`` is refused with 421: a web page whose DNS name rebinds to 127.0.0.1
+would otherwise call the API as admin from the person's own browser.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from starlette.datastructures import Headers, MutableHeaders
 from starlette.exceptions import HTTPException
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
+from app.api.auth import is_allowed_host
 from app.api.errors import problem
 from app.logging_setup import request_id_var
 
@@ -98,3 +104,26 @@ class BodyLimitMiddleware:
             return message
 
         await self.app(scope, counted, send)
+
+
+class HostCheckMiddleware:
+    def __init__(self, app: ASGIApp, *, allowed_hosts: frozenset[str]) -> None:
+        self.app = app
+        self.allowed_hosts = allowed_hosts
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        # No Host at all (HTTP/1.0) is a local tool's request: a browser always sends one.
+        hosts = Headers(scope=scope).getlist("host")
+        refused = next((h for h in hosts if not is_allowed_host(h, self.allowed_hosts)), None)
+        if refused is None:
+            await self.app(scope, receive, send)
+            return
+        response = problem(421, "misdirected_request", "Misdirected request",
+                           f"this server runs with DUPLEX_AUTH=none and answers only requests "
+                           f"for localhost or a loopback address, not for host '{refused}'; "
+                           "add the name to DUPLEX_ALLOWED_HOSTS if it is this machine",
+                           instance=scope.get("path"))
+        await response(scope, receive, send)

@@ -60,6 +60,7 @@ def cmd_serve(args: argparse.Namespace, settings: Settings) -> int:
     import uvicorn
 
     from app.api.auth import AuthConfigError
+    from app.api.deadlines import deadline_protocol
     from app.logging_setup import configure_logging
     from app.main import create_app
 
@@ -73,9 +74,13 @@ def cmd_serve(args: argparse.Namespace, settings: Settings) -> int:
     queue = "arq workers via Redis" if settings.redis_url else "in-process worker"
     print(f"duplex: serving on http://{args.host}:{args.port} (API docs at /docs; "
           f"slow system: {queue})", file=sys.stderr, flush=True)
+    protocol = deadline_protocol(head_timeout_s=settings.request_head_timeout_s,
+                                 body_timeout_s=settings.request_body_timeout_s)
     # access_log off: RequestContextMiddleware writes the one access line, with the request id.
     uvicorn.run(app, host=args.host, port=args.port, log_config=None,
-                access_log=False, timeout_graceful_shutdown=30)
+                access_log=False, timeout_graceful_shutdown=30, http=protocol,
+                timeout_keep_alive=settings.keep_alive_timeout_s,
+                limit_concurrency=settings.limit_concurrency)
     return EXIT_OK
 
 

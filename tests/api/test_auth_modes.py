@@ -190,7 +190,9 @@ async def test_none_mode_checks_the_peer_of_every_request(tmp_path: Path, librar
     # Started without a known bind address (as `uvicorn --factory` does): allowed, and each
     # request's peer address is checked instead.
     url = f"sqlite+aiosqlite:///{tmp_path / 'duplex.db'}"
-    settings = Settings(database_url=url, cache_dir=None, auth=AuthMode.NONE)
+    # The client's Host is "duplex": allowed by name, as the Host check under none requires.
+    settings = Settings(database_url=url, cache_dir=None, auth=AuthMode.NONE,
+                        allowed_hosts=("duplex",))
     app = create_app(settings, library=load_library(library_dir, validate=False))
     async with app.router.lifespan_context(app):
         for peer, status in (("127.0.0.1", 200), ("::1", 200), ("::ffff:127.0.0.1", 200),
