@@ -68,11 +68,30 @@ RAM_DIR = Path("/dev/shm")
 file system costs ms under load (its journal), on this tmpfs a tenth (perf/RESULTS.md)."""
 
 
+_TEMP_ENV = ("TMPDIR", "TEMP", "TMP")
+# Where ``tempfile.gettempdir()`` caches its own pick without those variables (the documented
+# search: /tmp, /var/tmp, /usr/tmp, the current folder). Any call of it, such as the start-up
+# sweep's, fills ``tempfile.tempdir`` with one of these: that is no choice (issue 27, item 4).
+_DEFAULT_TEMP_DIRS = ("/tmp", "/var/tmp", "/usr/tmp")
+
+
+def temp_dir_chosen() -> bool:
+    """Whether a temporary directory was chosen: ``TMPDIR``/``TEMP``/``TMP``, or
+    ``tempfile.tempdir`` set to a folder other than the one ``gettempdir()`` picks by itself."""
+    if any(os.environ.get(name) for name in _TEMP_ENV):
+        return True
+    chosen = tempfile.tempdir
+    if chosen is None:
+        return False
+    picked = os.path.normpath(os.fsdecode(chosen))
+    return picked not in _DEFAULT_TEMP_DIRS and picked != os.path.abspath(os.curdir)
+
+
 def work_root(min_free_bytes: int = 0) -> Path:
-    """The folder for work dirs: the temporary directory when one is set (``TMPDIR``,
-    ``tempfile.tempdir``), else ``RAM_DIR`` if it is writable with ``min_free_bytes`` free
+    """The folder for work dirs: the temporary directory when one is chosen (see
+    ``temp_dir_chosen``), else ``RAM_DIR`` if it is writable with ``min_free_bytes`` free
     (a small container /dev/shm is passed over), else the default temporary directory."""
-    if tempfile.tempdir is None and not any(os.environ.get(v) for v in ("TMPDIR", "TEMP", "TMP")):
+    if not temp_dir_chosen():
         try:
             free = os.statvfs(RAM_DIR)
             if os.access(RAM_DIR, os.W_OK | os.X_OK) and free.f_bavail * free.f_frsize >= min_free_bytes:
