@@ -6,10 +6,12 @@ each planner component, and fall back to a cold start whenever it cannot serve.
 A solve never depends on the helper's health: a helper that is not there, cannot be started in
 time, fails to fork or dies mid-component costs that component a cold start (``process``), a
 warning in the log and one count in ``stats().fallbacks``; a dead helper is replaced in the
-background. The helper is started from a thread of its own that lives as long as this process,
-because Linux sends the parent-death signal when the *thread* that forked a child ends (see
-``process_guard``); it stops at interpreter exit and is forgotten in a forked child of this
-process, which starts its own.
+background. A stopped or hung one is taken for dead when it misses a reply deadline
+(``reply_wait``: 0.25 s to 5 s, by the time the component has left) and killed. The helper
+is started from a thread of its own that lives as long as this process, because Linux sends
+the parent-death signal when the *thread* that forked a child ends (see ``process_guard``); it
+stops at interpreter exit and is forgotten in a forked child of this process, which starts its
+own.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import logging
 import os
 import queue
 import select
+import signal
 import socket
 import sys
 import threading
@@ -57,6 +60,19 @@ RETRY_AFTER_S = 5.0
 """After a failed start, components go cold this long before another start is tried."""
 REPLY_TIMEOUT_S = 5.0
 """A helper that takes longer to fork a child, or to kill one, is taken for hung."""
+MIN_REPLY_S = 0.25
+"""The shortest reply deadline. A healthy helper answers a fork or a kill in a few ms; one that
+does not answer in this is stopped or hung (issue 27, item 7: waiting the full REPLY_TIMEOUT_S
+cost a SIGSTOPped helper's solves 5 s of their own time limit, and a 5 s solve its answer)."""
+REPLY_SHARE = 0.05
+"""Of the time a component has left, what a reply may take (between MIN_REPLY_S and
+REPLY_TIMEOUT_S): a short task loses little to a hung helper, a long one waits out a slow fork."""
+
+
+def reply_wait(deadline: float) -> float:
+    """How long to wait for the helper's reply on a component that must end by ``deadline``."""
+    left = deadline - time.monotonic()
+    return min(REPLY_TIMEOUT_S, max(MIN_REPLY_S, REPLY_SHARE * left))
 
 
 @dataclass(frozen=True)
@@ -256,25 +272,52 @@ def _reply(conn: socket.socket, timeout_s: float) -> bytes:
 
 
 def _read_pid(conn: socket.socket) -> int:
-    """The pid of the child the helper forked for this component."""
-    answer = _reply(conn, REPLY_TIMEOUT_S)
+    """The pid of the child the helper forked for this component, within the socket's timeout
+    (its reply deadline)."""
+    answer = _reply(conn, conn.gettimeout() or REPLY_TIMEOUT_S)
     if not answer.startswith(b"pid "):
         raise _HelperLost(f"the helper did not fork: {answer.decode(errors='replace') or 'no reply'}")
     return int(answer.removeprefix(b"pid "))
 
 
 class _ExitReport:
-    """Wakes when the helper reports the child's end; ``code`` is then its exit code."""
+    """Wakes when the helper reports the child's end; ``code`` is then its exit code.
 
-    def __init__(self, conn: socket.socket) -> None:
+    The child is watched too (a pidfd works on any process): a child that has ended without a
+    report within the reply deadline means a hung helper, found in that time, not at the
+    solve's deadline."""
+
+    def __init__(self, conn: socket.socket, pid: int) -> None:
         self.conn = conn
+        self.pid = pid
         self.code: int | None = None
         self.helper_gone = False
+        self.wait_s = conn.gettimeout() or REPLY_TIMEOUT_S
+        self._ended_at: float | None = None
         self._poller = select.poll()
         self._poller.register(conn, select.POLLIN)
+        try:
+            # Its pid stays its own until the helper reaps it, which is after it ended: reuse
+            # in between would need the pid counter to wrap, and the report is queued by then.
+            self._pidfd: int | None = os.pidfd_open(pid)
+            self._poller.register(self._pidfd, select.POLLIN)
+        except OSError:  # gone already: its report is on the way
+            self._pidfd = None
+
+    def close(self) -> None:
+        if self._pidfd is not None:
+            os.close(self._pidfd)
+            self._pidfd = None
 
     def __call__(self, wait_s: float) -> bool:
-        if not self._poller.poll(max(1, int(wait_s * 1000))):
+        events = dict(self._poller.poll(max(1, int(wait_s * 1000))))
+        if self.conn.fileno() not in events:
+            if self._pidfd is not None and self._pidfd in events:
+                self._poller.unregister(self._pidfd)
+                self._ended_at = time.monotonic()
+            if self._ended_at is not None and time.monotonic() - self._ended_at > self.wait_s:
+                self._kill_group()
+                raise _HelperLost("the helper did not report the component's end: hung")
             return False
         answer = self.conn.recv(4096)
         if not answer.startswith(b"exit "):
@@ -291,13 +334,22 @@ class _ExitReport:
             self.conn.send(b"kill")
         except OSError:
             return  # the helper is gone, and its children with it (parent-death signal)
-        answer = _reply(self.conn, REPLY_TIMEOUT_S)
+        answer = _reply(self.conn, self.wait_s)
         if answer.startswith(b"exit "):
             self.code = int(answer.removeprefix(b"exit "))
         elif answer:
             raise _HelperLost(f"unexpected answer from the helper: {answer!r}")
         else:
-            raise _HelperLost("the helper did not kill the component in time")
+            self._kill_group()
+            raise _HelperLost("the helper did not kill the component in time: hung")
+
+    def _kill_group(self) -> None:
+        """Kill the child's group ourselves. Its id is still the child's: a hung helper reaps
+        nothing (and the helper's own end, which follows, kills the child by its parent-death
+        signal)."""
+        self.helper_gone = True  # nothing more to ask of it
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(self.pid, signal.SIGKILL)
 
 
 def _run_warm(
@@ -316,14 +368,15 @@ def _run_warm(
         tails = (PipeTail.open_pipe(opened, write_ends), PipeTail.open_pipe(opened, write_ends))
         conn, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
         opened.callback(conn.close)
+        conn.settimeout(reply_wait(deadline))  # the reply deadline, read by _read_pid
         try:
             helper.submit(request, (theirs.fileno(), *write_ends))
         finally:
             # Only the child writes: its exit is then the pipes' end of file.
             theirs.close()
             close_all(write_ends)
-        _read_pid(conn)
-        report = _ExitReport(conn)
+        report = _ExitReport(conn, _read_pid(conn))
+        opened.callback(report.close)
         stop = Stop.TIMED_OUT
         try:
             if on_running is not None:
@@ -331,7 +384,7 @@ def _run_warm(
             stop = await_exit(report, deadline, cancel, tails)
         finally:
             # Whatever happened, nothing of the group survives (the helper kills it before
-            # it reaps the leader).
+            # it reaps the leader; a hung one leaves that to _kill_group).
             report.end()
         exit_code = report.code if stop is Stop.EXITED else None
         wall_s = time.monotonic() - started
