@@ -52,7 +52,11 @@ class SolveRequest(Strict):
     domain_pddl: str | None = Field(default=None, max_length=MAX_PDDL)
     problem_pddl: str = Field(min_length=1, max_length=MAX_PDDL)
     config: str | None = Field(default=None, max_length=64)
-    time_limit: float | None = Field(default=None, gt=0, le=600)
+    time_limit: float | None = Field(default=None, gt=0, le=600, description=(
+        "seconds (capped by the server) for the wait for a planner slot and the planner, "
+        "translate and search; a timeout's message names the phase that ran out. The check "
+        "of the PDDL text runs beside the planner but is not bounded by this limit: on a very "
+        "large task (tens of thousands of objects) it can delay the answer past it"))
     structured: bool = Field(default=False, description="add the plan step by step "
                              "(``structured_plan``, as ``GET /v1/jobs/{id}/plan`` serves it)")
 

@@ -129,8 +129,10 @@ def search_verdict(run: Run, config: PlannerConfig, limits: SolverLimits) -> Ver
     ):
         return Verdict(
             Outcome.TIMEOUT,
-            f"no plan within the {limits.time_limit_s:g} s time limit ({config.name}); "
-            "the problem may be hard rather than wrong: retry with a larger budget",
+            # Names the phase that ran out, as the translator's does (issue 27, item 8).
+            f"no plan within the {limits.time_limit_s:g} s time limit ({config.name}): the "
+            "search did not finish; the problem may be hard rather than wrong: retry with a "
+            "larger budget",
         )
     if code in PLAN_FOUND_CODES:
         return Verdict(Outcome.SOLVED, f"solved by {config.name}")
