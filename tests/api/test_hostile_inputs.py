@@ -405,10 +405,13 @@ def test_the_fast_path_answers_within_its_planner_budget(client: httpx.Client) -
                      _blocks_observation(names), time_limit=limit)
     elapsed = time.monotonic() - started
     client.delete(f"/v1/jobs/{response.json()['id']}")
-    assert response.status_code == 202, response.text
     # Out of time or (the module's small memory limit) out of memory: either way the budget.
-    assert response.json()["fast"]["failure_reason"] in ("planner_timeout", "planner_memout"), (
-        response.text[:500])
+    # A timeout goes to the slow system's re-plan (202); a memout has no repair without a slow
+    # model (the same memory limit there), so the job ends at once (200, failed).
+    reason = response.json()["fast"]["failure_reason"]
+    expected = {"planner_timeout": 202, "planner_memout": 200}
+    assert reason in expected, response.text[:500]
+    assert response.status_code == expected[reason], response.text[:500]
     # The budget, plus checking and mapping 800 facts, plus a busy machine.
     assert elapsed < limit + 5.0, elapsed
 
