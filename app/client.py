@@ -128,12 +128,15 @@ def _progress_body(step: int, status: str, observation: Any) -> dict[str, Any]:
 
 
 def _solve_body(domain: str | None, domain_pddl: str | None, problem_pddl: str,
-                config: str | None, time_limit: float | None) -> dict[str, Any]:
+                config: str | None, time_limit: float | None, quality: str | None
+                ) -> dict[str, Any]:
     body = _problem_body(domain, domain_pddl, problem_pddl)
     if config:
         body["config"] = config
     if time_limit:
         body["time_limit"] = time_limit
+    if quality:
+        body["quality"] = quality
     return body
 
 
@@ -214,8 +217,9 @@ class DuplexClient:
 
     def solve(self, problem_pddl: str, *, domain: str | None = None,
               domain_pddl: str | None = None, config: str | None = None,
-              time_limit: float | None = None) -> dict[str, Any]:
-        body = _solve_body(domain, domain_pddl, problem_pddl, config, time_limit)
+              time_limit: float | None = None,
+              quality: str | None = None) -> dict[str, Any]:
+        body = _solve_body(domain, domain_pddl, problem_pddl, config, time_limit, quality)
         result: dict[str, Any] = _check(self._http.post("/v1/solve", json=body))
         return result
 
@@ -303,8 +307,9 @@ class AsyncDuplexClient:
 
     async def solve(self, problem_pddl: str, *, domain: str | None = None,
                     domain_pddl: str | None = None, config: str | None = None,
-                    time_limit: float | None = None) -> dict[str, Any]:
-        body = _solve_body(domain, domain_pddl, problem_pddl, config, time_limit)
+                    time_limit: float | None = None,
+                    quality: str | None = None) -> dict[str, Any]:
+        body = _solve_body(domain, domain_pddl, problem_pddl, config, time_limit, quality)
         result: dict[str, Any] = _check(await self._http.post("/v1/solve", json=body))
         return result
 

@@ -11,6 +11,7 @@ from app.config import environment_webhook_policy
 from app.db.enums import AttemptOutcome, JobStatus, System
 from app.outcomes import ExecutionState, FailureReason
 from app.planning.export import PLAN_JSON_SCHEMA
+from app.planning.quality import Quality
 from app.webhooks.address import url_refusal
 
 MAX_PDDL = 1_000_000
@@ -56,6 +57,10 @@ class SolveRequest(Strict):
     problem_pddl: str = Field(min_length=1, max_length=MAX_PDDL)
     config: str | None = Field(default=None, max_length=64)
     time_limit: float | None = Field(default=None, gt=0, le=600)
+    quality: Quality = Field(
+        default=Quality.FIRST, description="first: the config's first plan; optimal: an "
+        "optimal plan when one is proven within the time limit, else the first plan (with a "
+        "lower bound when the optimal search reached one)")
     structured: bool = Field(default=False, description="add the plan step by step "
                              "(``structured_plan``, as ``GET /v1/jobs/{id}/plan`` serves it)")
 
@@ -293,8 +298,13 @@ class SolveResponse(BaseModel):
     status: str
     plan: list[str]
     plan_words: list[str] | None = None
-    cost: int | None
-    config: str
+    cost: int | None = Field(description="sum of the action costs (the length, for unit cost)")
+    lower_bound: int | None = Field(
+        description="no plan costs less: the cost itself when optimal, else the f-bound the "
+        "optimal search reached; null when none ran far enough")
+    optimal: bool = Field(description="true only when the cost is proven minimal")
+    quality: Quality
+    config: str = Field(description="the search that found the plan (the last that ran, if none)")
     planner_time_s: float
     message: str
     diagnostics: list[DiagnosticOut]

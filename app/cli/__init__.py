@@ -18,6 +18,7 @@ from app.cli.service import (
 )
 from app.config import Settings
 from app.planning import PlanningError, UnknownDomainError
+from app.planning.quality import Quality
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -74,6 +75,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("problem", help="problem PDDL file")
     p.add_argument("--config", help="search configuration (default: the domain's, or lama-first)")
     p.add_argument("--time-limit", type=float, default=60.0, help="seconds (default 60)")
+    p.add_argument("--quality", choices=[str(q) for q in Quality], default=str(Quality.FIRST),
+                   help="first: the config's first plan (default); optimal: an optimal plan "
+                   "when one is proven within the time limit, else the first plan")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_solve)
 

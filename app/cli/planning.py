@@ -26,7 +26,8 @@ from app.planning import (
     validate_texts,
 )
 from app.planning.diagnose import outcome_diagnostics
-from app.planning.downward.portfolio import planner_choices, solve_with
+from app.planning.downward.portfolio import planner_choices
+from app.planning.quality import Quality, solve_for_quality
 
 if TYPE_CHECKING:
     pass
@@ -39,13 +40,18 @@ def cmd_solve(args: argparse.Namespace, settings: Settings) -> int:
     config = args.config or prepared.default_config
     if config not in planner_choices():
         raise CLIError(f"unknown config '{config}'; known: {', '.join(planner_choices())}")
-    result = solve_with(prepared.domain_text, prepared.problem_text, config=config,
-                   limits=SolverLimits(time_limit_s=args.time_limit,
-                                       memory_limit_mb=settings.planner_memory_limit_mb))
+    answered = solve_for_quality(
+        prepared.domain_text, prepared.problem_text, quality=Quality(args.quality),
+        config=config, limits=SolverLimits(time_limit_s=args.time_limit,
+                                           memory_limit_mb=settings.planner_memory_limit_mb))
+    result = answered.result
     data = {
         "status": str(result.outcome),
         "plan": list(result.plan),
         "cost": result.cost,
+        "lower_bound": answered.lower_bound,
+        "optimal": answered.optimal,
+        "quality": str(answered.quality),
         "config": result.config,
         "planner_time_s": round(result.planner_time_s, 4),
         "message": result.message,
@@ -55,7 +61,10 @@ def cmd_solve(args: argparse.Namespace, settings: Settings) -> int:
     lines = [f"{result.outcome}: {result.message}".rstrip(": ")]
     lines += [*result.plan]
     if result.cost is not None:
-        lines.append(f"; cost = {result.cost} ({result.config}, {result.planner_time_s:.2f} s)")
+        proof = "optimal" if answered.optimal else (
+            f"lower bound {answered.lower_bound}" if answered.lower_bound is not None else "")
+        shown = ", ".join(filter(None, (result.config, proof, f"{result.planner_time_s:.2f} s")))
+        lines.append(f"; cost = {result.cost} ({shown})")
     emit(args.json, data, "\n".join(lines))
     return EXIT_OK if str(result.outcome) == "solved" else EXIT_NOT_FOUND
 

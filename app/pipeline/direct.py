@@ -21,17 +21,17 @@ from app.planning import (
     validate_texts,
 )
 from app.planning.diagnose import outcome_diagnostics
-from app.planning.downward.portfolio import solve_with
 from app.planning.export import structured_plan, to_json
 from app.planning.model.pddl import parse_task
 from app.planning.problem import check_prepared, prepare_texts
+from app.planning.quality import Quality, QualityResult, solve_for_quality
 
 
 async def parse_beside_solve(
     spec: DomainSpec | None, domain_pddl: str | None, problem_pddl: str, *, config: str,
-    deadline: float, memory_limit_mb: int, cancel: threading.Event,
-) -> tuple[PreparedProblem, SolveResult]:
-    """Plan in what is left of the request's time limit, which ends at ``deadline``
+    quality: Quality, deadline: float, memory_limit_mb: int, cancel: threading.Event,
+) -> tuple[PreparedProblem, QualityResult]:
+    """Plan for ``quality`` in what is left of the request's time limit, which ends at ``deadline``
     (``time.monotonic``), while the texts are parsed beside the planner (the parse was the whole
     gap between ``POST /v1/solve`` and ``solve()``, 58 ms on a large task: perf/RESULTS.md). A parse
     error is the answer, and stops the planner.
@@ -44,12 +44,14 @@ async def parse_beside_solve(
     left = deadline - time.monotonic()
     if left <= 0:
         await asyncio.to_thread(check_prepared, prepared)  # a malformed text is still a 422
-        return prepared, SolveResult(
+        late = SolveResult(
             outcome=Outcome.TIMEOUT, plan=(), cost=None, config=config, planner_time_s=0.0,
             translate_time_s=0.0, search_time_s=0.0, exit_code=None,
             message="the time limit ran out before the planner started (waiting for a "
                     "planner slot counts against it)",
             stdout="", stderr="")
+        return prepared, QualityResult(quality=quality, result=late, optimal=False,
+                                       lower_bound=None, runs=(late,))
     loop = asyncio.get_running_loop()
     running = asyncio.Event()
 
@@ -57,9 +59,9 @@ async def parse_beside_solve(
         loop.call_soon_threadsafe(running.set)
 
     planning = asyncio.ensure_future(asyncio.to_thread(
-        solve_with, prepared.domain_text, prepared.problem_text, config=config,
-        limits=SolverLimits(time_limit_s=left, memory_limit_mb=memory_limit_mb), cancel=cancel,
-        on_running=planner_running))
+        solve_for_quality, prepared.domain_text, prepared.problem_text, quality=quality,
+        config=config, limits=SolverLimits(time_limit_s=left, memory_limit_mb=memory_limit_mb),
+        cancel=cancel, on_running=planner_running))
     try:
         await first_of(running, planning)
         await asyncio.to_thread(check_prepared, prepared)

@@ -192,8 +192,8 @@ def test_solve_adds_the_structured_plan_only_when_asked(alpha: httpx.Client) -> 
     body = {"domain": "blocksworld", "problem_pddl": P02_PROBLEM}
     plain = alpha.post("/v1/solve", json=body).json()
     assert "structured_plan" not in plain
-    assert list(plain) == ["status", "plan", "plan_words", "cost", "config", "planner_time_s",
-                           "message", "diagnostics"]
+    assert list(plain) == ["status", "plan", "plan_words", "cost", "lower_bound", "optimal",
+                           "quality", "config", "planner_time_s", "message", "diagnostics"]
     asked = alpha.post("/v1/solve", json={**body, "structured": True}).json()
     assert asked["status"] == "solved" and list(asked)[:-1] == list(plain)
     structured = asked["structured_plan"]

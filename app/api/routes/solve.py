@@ -67,14 +67,16 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
     async with cancel_on_disconnect(request) as cancel:
         try:
             async with planner_slot(resources.fast.planner_slots, within_s=limit):
-                prepared, result = await parse_beside_solve(
-                    spec, body.domain_pddl, body.problem_pddl, config=config, deadline=deadline,
+                prepared, answered = await parse_beside_solve(
+                    spec, body.domain_pddl, body.problem_pddl, config=config,
+                    quality=body.quality, deadline=deadline,
                     memory_limit_mb=settings.planner_memory_limit_mb, cancel=cancel)
         except NoPlannerSlotError as exc:
             resources.metrics.inc("duplex_planner_busy_total",
                                   "Requests refused because no planner slot came free",
                                   endpoint="solve")
             raise PlannerBusy.after(limit) from exc
+    result = answered.result
     resources.metrics.observe("duplex_planner_seconds", "Planner wall time",
                               result.planner_time_s, endpoint="solve")
     answer = SolveResponse(
@@ -82,7 +84,9 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
         # Only a plan is said in words: an empty one that is no plan is not "nothing to do".
         plan_words=(say_plan(spec.glossary, result.plan)
                     if spec and result.outcome is Outcome.SOLVED else None),
-        cost=result.cost, config=result.config, planner_time_s=round(result.planner_time_s, 4),
+        cost=result.cost, lower_bound=answered.lower_bound, optimal=answered.optimal,
+        quality=answered.quality, config=result.config,
+        planner_time_s=round(result.planner_time_s, 4),
         message=result.message, diagnostics=[DiagnosticOut(**d.to_json()) for d in (
             *prepared.diagnostics, *await diagnose_outcome(prepared, result.outcome))],
     )
