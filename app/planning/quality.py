@@ -33,8 +33,8 @@ _DEFAULT_LIMITS = SolverLimits()  # frozen, so one shared default is safe
 _SETTLED = frozenset({Outcome.UNSOLVABLE, Outcome.INVALID_INPUT, Outcome.CANCELLED})
 """A first run's outcome that no other search can change."""
 _MIN_OPTIMAL_S = 0.25
-"""Less time than this is not worth an optimal search: the warm translator alone takes 0.02 to
-0.08 s of it on 7 to 14 blocks (perf/RESULTS.md, plan quality)."""
+"""Less time than this is not worth an optimal search: the translator alone takes 0.02 to 0.08 s
+of it on 7 to 14 blocks (its own log; perf/RESULTS.md, plan quality)."""
 
 
 class Quality(enum.StrEnum):
@@ -114,8 +114,8 @@ def solve_for_quality(
     left = deadline - time.monotonic()
     if first.outcome in _SETTLED or left < _MIN_OPTIMAL_S:
         return _answer(quality, domain_text, problem_text, first, None)
-    # One after the other in the request's one planner slot: the first plan takes 0.05 to 0.3 s
-    # (perf/RESULTS.md, plan quality), a second slot in parallel would take another request's core.
+    # One after the other in the request's one planner slot: the first plan took 0.04 to 0.41 s
+    # (perf/RESULTS.md, plan quality), all a parallel run could save, for a second core held.
     second = solve_with(domain_text, problem_text, config=plan.optimal,
                         limits=replace(limits, time_limit_s=left), cancel=cancel,
                         on_running=on_running)
