@@ -168,6 +168,46 @@ def test_an_optimal_plan_that_fails_validation_is_not_answered(
     assert "failed validation" in answer.result.message
 
 
+# lama-first's first plan is already optimal here: unstack, put down, pick up, stack.
+SWAP = """
+(define (problem swap) (:domain blocksworld)
+ (:objects b1 b2)
+ (:init (arm-empty) (on-table b1) (on b2 b1) (clear b2))
+ (:goal (on b1 b2)))
+"""
+
+
+def _stopped_before_its_plan(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The optimal search as if its time ran out just before it wrote its plan: its log kept."""
+    def stopped(*args: Any, config: str, **kwargs: Any) -> Any:
+        found = solve_with(*args, config=config, **kwargs)
+        if config != DEFAULT_OPTIMAL_CONFIG:
+            return found
+        assert found.outcome is Outcome.SOLVED
+        return replace(found, outcome=Outcome.TIMEOUT, plan=(), cost=None, message="timeout")
+
+    monkeypatch.setattr(quality_module, "solve_with", stopped)
+
+
+def test_a_bound_that_reaches_the_first_plans_cost_proves_it(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    _stopped_before_its_plan(monkeypatch)
+    answer = _optimal(SWAP)
+    assert answer.result.config == DEFAULT_CONFIG and answer.result.cost == 4
+    assert answer.optimal is True and answer.lower_bound == 4
+    assert "optimal: seq-opt-lmcut proved no plan costs less than 4" in answer.result.message
+
+
+def test_a_bound_below_the_first_plans_cost_proves_nothing(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    _stopped_before_its_plan(monkeypatch)
+    answer = _optimal(SMALL)
+    assert answer.result.cost == SMALL_FIRST_COST and answer.optimal is False
+    assert answer.lower_bound == SMALL_OPTIMAL_COST  # its log reached the optimum's layer
+
+
 def test_a_cancelled_request_runs_nothing() -> None:
     cancel = threading.Event()
     cancel.set()
