@@ -112,10 +112,9 @@ def solve_for_quality(
         return QualityResult(quality=quality, result=first, optimal=proven,
                              lower_bound=first.cost if proven else None, runs=(first,))
     left = deadline - time.monotonic()
-    if first.outcome in _SETTLED or left < _MIN_OPTIMAL_S:
+    if first.outcome in _SETTLED or first.cost == 0 or left < _MIN_OPTIMAL_S:
         return _answer(quality, domain_text, problem_text, first, None)
-    # One after the other in the request's one planner slot: the first plan took 0.04 to 0.41 s
-    # (perf/RESULTS.md, plan quality), all a parallel run could save, for a second core held.
+    # In turn, in one slot: side by side saves only the first plan's 0.04-0.41 s (perf/RESULTS.md)
     second = solve_with(domain_text, problem_text, config=plan.optimal,
                         limits=replace(limits, time_limit_s=left), cancel=cancel,
                         on_running=on_running)
@@ -135,6 +134,8 @@ def _answer(quality: Quality, domain_text: str, problem_text: str, first: SolveR
         return QualityResult(quality=quality, result=_combined(second, runs, note), optimal=True,
                              lower_bound=second.cost, runs=runs)
     if first.outcome is Outcome.SOLVED and checked[0] is None:
+        if first.cost == 0:  # no plan costs less than nothing (action costs are not negative)
+            bound = 0
         proven = bound is not None and bound == first.cost
         note = _fallback_note(second, None if trusted else checked[-1], bound, proven)
         return QualityResult(quality=quality, result=_combined(first, runs, note),
@@ -162,7 +163,7 @@ def _validated(domain_text: str, problem_text: str, runs: tuple[SolveResult, ...
 def _fallback_note(second: SolveResult | None, invalid: ValidationResult | None,
                    bound: int | None, proven: bool) -> str:
     if second is None:
-        return "no time was left for an optimal search"
+        return "optimal: it costs nothing" if proven else "no time was left for an optimal search"
     if invalid is not None:
         return f"not proven optimal: {second.config}'s plan failed validation: {invalid.reason}"
     if proven:

@@ -208,6 +208,14 @@ def test_a_bound_below_the_first_plans_cost_proves_nothing(
     assert answer.lower_bound == SMALL_OPTIMAL_COST  # its log reached the optimum's layer
 
 
+def test_a_goal_that_already_holds_is_optimal_without_a_search() -> None:
+    holds = SWAP.replace("(:goal (on b1 b2))", "(:goal (on b2 b1))")
+    answer = _optimal(holds)
+    assert answer.result.outcome is Outcome.SOLVED and answer.result.plan == ()
+    assert answer.optimal is True and answer.lower_bound == answer.result.cost == 0
+    assert len(answer.runs) == 1
+
+
 def test_a_cancelled_request_runs_nothing() -> None:
     cancel = threading.Event()
     cancel.set()
