@@ -108,7 +108,8 @@ def solve_for_quality(
     first = solve_with(domain_text, problem_text, config=plan.first, limits=limits,
                        cancel=cancel, on_running=on_running)
     if plan.optimal is None:
-        proven = is_optimal_config(first.config) and first.outcome is Outcome.SOLVED
+        proven = first.outcome is Outcome.SOLVED and (is_optimal_config(first.config)
+                                                     or first.cost == 0)
         return QualityResult(quality=quality, result=first, optimal=proven,
                              lower_bound=first.cost if proven else None, runs=(first,))
     left = deadline - time.monotonic()

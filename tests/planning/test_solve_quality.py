@@ -214,6 +214,8 @@ def test_a_goal_that_already_holds_is_optimal_without_a_search() -> None:
     assert answer.result.outcome is Outcome.SOLVED and answer.result.plan == ()
     assert answer.optimal is True and answer.lower_bound == answer.result.cost == 0
     assert len(answer.runs) == 1
+    first = solve_for_quality(DOMAIN, holds, quality=Quality.FIRST, config=DEFAULT_CONFIG)
+    assert first.optimal is True and first.lower_bound == 0
 
 
 def test_a_cancelled_request_runs_nothing() -> None:
