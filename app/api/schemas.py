@@ -11,6 +11,7 @@ from app.config import environment_webhook_policy
 from app.db.enums import AttemptOutcome, JobStatus, System
 from app.outcomes import ExecutionState, FailureReason
 from app.planning.export import PLAN_JSON_SCHEMA
+from app.planning.quality import Quality
 from app.webhooks.address import url_refusal
 
 MAX_PDDL = 1_000_000
@@ -57,6 +58,11 @@ class SolveRequest(Strict):
         "translate and search; a timeout's message names the phase that ran out. The check "
         "of the PDDL text runs beside the planner but is not bounded by this limit: on a very "
         "large task (tens of thousands of objects) it can delay the answer past it"))
+    # Lax for this field only: strict mode takes only Quality instances, never JSON's string.
+    quality: Quality = Field(
+        default=Quality.FIRST, strict=False, description="first: the config's first plan; optimal: an "
+        "optimal plan when one is proven within the time limit, else the first plan (with a "
+        "lower bound when the optimal search reached one)")
     structured: bool = Field(default=False, description="add the plan step by step "
                              "(``structured_plan``, as ``GET /v1/jobs/{id}/plan`` serves it)")
 
@@ -291,8 +297,13 @@ class SolveResponse(BaseModel):
     status: str
     plan: list[str]
     plan_words: list[str] | None = None
-    cost: int | None
-    config: str
+    cost: int | None = Field(description="sum of the action costs (the length, for unit cost)")
+    lower_bound: int | None = Field(
+        description="no plan costs less: the cost itself when optimal, else the f-bound the "
+        "optimal search reached; null when none ran far enough")
+    optimal: bool = Field(description="true only when the cost is proven minimal")
+    quality: Quality
+    config: str = Field(description="the search that found the plan (the last that ran, if none)")
     planner_time_s: float
     message: str
     diagnostics: list[DiagnosticOut]
