@@ -122,8 +122,8 @@ def load_items(domains: Sequence[str]) -> list[Item]:
             extraction = facts.to_json()
             task = (folder / f"{name}.nl").read_text(encoding="utf-8").strip()
             if facts.goal_holds_initially():
-                # A fast model's goal that already holds waits for the slow system's
-                # confirmation (blocksworld p01): not a fast-path request to time.
+                # A goal that already holds is answered with the empty plan and no planner
+                # run (blocksworld p01): not a request whose planner overhead can be timed.
                 continue
             items.append(Item(domain, name, problem, task, extraction))
     for a, b in itertools.permutations(items, 2):

@@ -55,7 +55,7 @@ SAMPLES: dict[tuple[str, str], list[dict[str, Any]]] = {
     ],
     ("post", "/v1/solve"): [
         {"domain": "blocksworld", "problem_pddl": P02_PROBLEM, "config": "lama-first",
-         "time_limit": 5, "structured": True},
+         "time_limit": 5, "quality": "first", "structured": True},
         {"domain_pddl": BLOCKS_DOMAIN, "problem_pddl": P02_PROBLEM},
     ],
     ("post", "/v1/validate"): [
