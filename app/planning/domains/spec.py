@@ -16,6 +16,7 @@ from typing import Any
 import yaml
 
 from app.planning.domains.glossary import Glossary, GlossaryError, parse_glossary, template_slots
+from app.planning.domains.yaml_text import load_yaml
 from app.planning.downward.configs import CONFIGS, DEFAULT_PORTFOLIO, PORTFOLIOS
 from app.planning.model.errors import ExtractionFormatError, PDDLParseError
 from app.planning.model.extraction import Extraction
@@ -124,7 +125,7 @@ def load_domain(pddl_text: str, yaml_text: str, *, expected_id: str | None = Non
     if len(yaml_text) > MAX_YAML_CHARS:
         raise DomainSpecError(f"domain.yaml is larger than {MAX_YAML_CHARS} characters")
     try:
-        data = yaml.safe_load(yaml_text)
+        data = load_yaml(yaml_text)
     except yaml.YAMLError as exc:
         raise DomainSpecError(f"domain.yaml is not valid YAML: {exc}") from exc
     if not isinstance(data, Mapping):

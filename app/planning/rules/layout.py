@@ -20,8 +20,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any
 
-import yaml
-
+from app.planning.domains.yaml_text import load_yaml
 from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.rules.objects import diagnostic
 from app.planning.rules.sentences import Sentence
@@ -50,7 +49,7 @@ def read_layout(yaml_text: str) -> Layout | None:
     """The glossary's ``layout`` section, or None when the domain has none."""
     if not yaml_text:
         return None
-    data: Any = yaml.safe_load(yaml_text)
+    data: Any = load_yaml(yaml_text)
     section = data.get("layout") if isinstance(data, Mapping) else None
     if not isinstance(section, Mapping):
         return None
