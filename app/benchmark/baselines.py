@@ -73,8 +73,11 @@ def plan_steps(text: str) -> tuple[str, ...]:
     return tuple(str(step) for step in parse_plan(groups if groups else body))
 
 
-def example_problem_pddl(spec: DomainSpec) -> str:
-    """The worked example as problem PDDL: what LLM+P's prompt shows next to the example task."""
+def example_problem_pddl(spec: DomainSpec) -> str | None:
+    """The worked example as problem PDDL: what LLM+P's prompt shows next to the example task;
+    None for a domain without a worked example."""
+    if not spec.has_example:
+        return None
     checked = check_extraction(spec.model, spec.example_extraction)
     return to_problem_pddl(spec.model, checked.extraction, problem_name="example")
 

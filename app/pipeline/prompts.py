@@ -1,7 +1,8 @@
 """Prompts for the fast extractor, the slow repairer and the two baselines.
 
-Kept compact on purpose: the schema's text rendering with glossary meanings, one worked example,
-the task. The JSON Schema itself travels as ``response_format`` when the server supports it.
+Kept compact on purpose: the schema's text rendering with glossary meanings, one worked example
+(where the domain has one), the task. The JSON Schema itself travels as ``response_format``
+when the server supports it.
 """
 
 from __future__ import annotations
@@ -56,13 +57,17 @@ def extraction_messages(
     spec: DomainSpec, task: str, *, observation_text: str | None = None,
     known: Extraction | None = None,
 ) -> list[Message]:
-    """Messages for the fast extractor: schema with glossary meanings, worked example, task."""
+    """Messages for the fast extractor: schema with glossary meanings, worked example, task.
+
+    A domain without a worked example (drafted from its PDDL alone) gets a zero-shot prompt:
+    the schema and the glossary, nothing else."""
     system = (
         f"{EXTRACT_SYSTEM}\n\nDomain '{spec.id}': {spec.description}\n"
-        f"{schema_text(spec.model, spec.glossary)}\n\n"
-        f"Example task:\n{spec.example_task.strip()}\nExample answer:\n"
-        f"{short_form(spec.example_extraction)}"
+        f"{schema_text(spec.model, spec.glossary)}"
     )
+    if spec.has_example:
+        system += (f"\n\nExample task:\n{spec.example_task.strip()}\nExample answer:\n"
+                   f"{short_form(spec.example_extraction)}")
     user = f"Task:\n{task.strip()}"
     if observation_text:
         user += f"\n\nObservation:\n{observation_text.strip()}"
@@ -163,16 +168,17 @@ def llm_plan_messages(
 
 
 def llm_pddl_messages(
-    spec: DomainSpec, task: str, example_problem: str, *, observation_text: str | None = None,
+    spec: DomainSpec, task: str, example_problem: str | None, *,
+    observation_text: str | None = None,
 ) -> list[Message]:
-    """The LLM+P baseline: the model writes the whole problem PDDL from one worked example."""
+    """The LLM+P baseline: the model writes the whole problem PDDL from one worked example
+    (``example_problem``; None for a domain without one: zero-shot)."""
     system = (
         "You translate a planning task into a PDDL problem for the given domain. Answer with the "
         "problem PDDL only.\n\nDomain PDDL:\n" + spec.pddl_text.strip()
     )
-    user = (
-        f"Example task:\n{spec.example_task.strip()}\nExample problem PDDL:\n"
-        f"{example_problem.strip()}\n\nTask:\n{_with_observation(task, observation_text)}\n"
-        "Problem PDDL:"
-    )
+    example = (f"Example task:\n{spec.example_task.strip()}\nExample problem PDDL:\n"
+               f"{example_problem.strip()}\n\n"
+               if example_problem is not None and spec.has_example else "")
+    user = f"{example}Task:\n{_with_observation(task, observation_text)}\nProblem PDDL:"
     return [{"role": "system", "content": system}, {"role": "user", "content": user}]

@@ -217,8 +217,9 @@ def _said(text: str) -> str:
 
 def example_similarity(spec: DomainSpec, model: Extraction, text: str) -> float | None:
     """The share of facts ``model`` (Level-1 checked) has in common with the worked example's
-    (Jaccard), or None when ``text`` is the example's own task text (a copy is then right)."""
-    if _said(text).startswith(_said(spec.example_task)):
+    (Jaccard), or None when ``text`` is the example's own task text (a copy is then right) or
+    the domain has no worked example to copy."""
+    if not spec.has_example or _said(text).startswith(_said(spec.example_task)):
         return None
     checked = check_extraction(spec.model, spec.example_extraction).extraction
     ours, example = _facts(model), _facts(checked)

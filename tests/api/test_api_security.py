@@ -179,7 +179,8 @@ def test_a_shared_domain_is_deleted_only_by_the_tenant_that_shared_it(keyed: Key
     ("this is not PDDL", LAMPS_YAML, "pddl_parse_error", "parse"),
     (LAMPS_PDDL, "- just\n- a list\n", "invalid_domain", "mapping"),
     (LAMPS_PDDL, "id: [unclosed", "invalid_domain", "YAML"),
-    (LAMPS_PDDL, LAMPS_YAML.replace("id: lamps", "id: torches"), "invalid_domain", "torches"),
+    # A registered id may differ from the PDDL's name (issue 26), but it must be an id.
+    (LAMPS_PDDL, LAMPS_YAML.replace("id: lamps", "id: Torches"), "invalid_domain", "Torches"),
     # The worked example must solve: here its goal is unreachable.
     (LAMPS_PDDL.replace("(dark ?l)\n", "(lit ?l)\n"), LAMPS_YAML, "invalid_domain", "example"),
 ])

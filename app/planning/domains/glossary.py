@@ -36,6 +36,8 @@ class TypeGloss:
     chain: tuple[str, ...] = ()
     """Sentences ("{1} is one block higher than {0}") each pair of consecutively numbered
     objects of the type states: {0} is numbered k, {1} k + 1."""
+    drafted: bool = False
+    """Written by ``draft`` from the PDDL's names, not by a person."""
 
 
 @dataclass(frozen=True)
@@ -47,6 +49,7 @@ class PredicateGloss:
     count_templates: tuple[str, ...] = ()
     """Phrases of a count that pair two counted nouns ("{0} for {1}": "3 dispensers for 3
     ingredients"): the fact holds of the i-th object of each."""
+    drafted: bool = False
 
 
 @dataclass(frozen=True)
@@ -67,6 +70,7 @@ class ActionGloss:
     name: str
     meaning: str
     template: str
+    drafted: bool = False
 
 
 @dataclass(frozen=True)
@@ -109,6 +113,13 @@ def _entry(value: Any, where: str) -> Mapping[str, Any]:
         return {"meaning": value}
     if not isinstance(value, Mapping):
         raise GlossaryError(f"{where} must be a mapping")
+    return value
+
+
+def _drafted(entry: Mapping[str, Any], where: str) -> bool:
+    value = entry.get("drafted", False)
+    if not isinstance(value, bool):
+        raise GlossaryError(f"{where}.drafted must be true or false, not {value!r}")
     return value
 
 
@@ -174,9 +185,11 @@ def parse_glossary(data: Mapping[str, Any]) -> Glossary:
             numerals,
             _up_to(entry.get("up_to"), numerals, f"types.{name}.up_to"),
             _chain(entry.get("chain"), f"types.{name}.chain"),
+            _drafted(entry, f"types.{name}"),
         )
+    # A constant is its meaning, or a mapping with one (a drafted constant says so there).
     constants = {
-        str(name): _str(raw, f"constants.{name}")
+        str(name): _str(_entry(raw, f"constants.{name}").get("meaning"), f"constants.{name}")
         for name, raw in _section(data, "constants").items()
     }
     predicates: dict[str, PredicateGloss] = {}
@@ -188,6 +201,7 @@ def parse_glossary(data: Mapping[str, Any]) -> Glossary:
             _strs(entry.get("templates"), f"predicates.{name}.templates"),
             _strs(entry.get("negated_templates"), f"predicates.{name}.negated_templates"),
             _strs(entry.get("count_templates"), f"predicates.{name}.count_templates"),
+            _drafted(entry, f"predicates.{name}"),
         )
     actions: dict[str, ActionGloss] = {}
     for name, raw in _section(data, "actions").items():
@@ -196,6 +210,7 @@ def parse_glossary(data: Mapping[str, Any]) -> Glossary:
             str(name),
             _str(entry.get("meaning"), f"actions.{name}.meaning"),
             _str(entry.get("template"), f"actions.{name}.template"),
+            _drafted(entry, f"actions.{name}"),
         )
     return Glossary(
         types=MappingProxyType(types),

@@ -24,7 +24,10 @@ EXAMPLE_TIME_LIMIT_S = 30.0
 
 
 def validate_spec(spec: DomainSpec, *, time_limit_s: float = EXAMPLE_TIME_LIMIT_S) -> None:
-    """Check the worked example: Level 1 clean, solvable, plan valid. Raises ``DomainSpecError``."""
+    """Check the worked example: Level 1 clean, solvable, plan valid. Raises ``DomainSpecError``.
+
+    A domain without one (drafted from its PDDL alone) has nothing to solve: its texts agreeing
+    (``load_domain``) is all there is to check."""
     _validate_cached(spec.pddl_text, spec.yaml_text, time_limit_s)
 
 
@@ -33,6 +36,9 @@ def _validate_cached(pddl_text: str, yaml_text: str, time_limit_s: float) -> str
     # Keyed by the texts: the same domain is validated once per process, however many app
     # instances (tests, workers) load it.
     spec = load_domain(pddl_text, yaml_text)
+    digest = hashlib.sha256((pddl_text + yaml_text).encode()).hexdigest()
+    if not spec.has_example:
+        return digest
     checked = check_extraction(spec.model, spec.example_extraction)
     errors = [d for d in checked.diagnostics if d.severity == "error"]
     if errors:
@@ -56,7 +62,7 @@ def _validate_cached(pddl_text: str, yaml_text: str, time_limit_s: float) -> str
             f"domain '{spec.id}': the planner's plan for the worked example is invalid: "
             f"{verdict.reason}"
         )
-    return hashlib.sha256((pddl_text + yaml_text).encode()).hexdigest()
+    return digest
 
 
 @dataclass(frozen=True)

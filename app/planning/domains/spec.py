@@ -53,22 +53,62 @@ class DomainSpec:
     pddl_text: str = field(default="", repr=False)
     yaml_text: str = field(default="", repr=False)
 
+    @property
+    def has_example(self) -> bool:
+        """Tell whether the domain has a worked example (a drafted one may have none: its
+        prompts are then zero-shot, and nothing is learned from an example)."""
+        return bool(self.example_task)
 
-def _require_str(data: Mapping[str, Any], key: str) -> str:
-    value = data.get(key)
+
+def _require_str(data: Mapping[str, Any], key: str, value: Any = None) -> str:
+    value = data.get(key) if value is None else value
     if not isinstance(value, str) or not value.strip():
         raise DomainSpecError(f"domain.yaml: '{key}' must be a non-empty string")
     return value.strip()
 
 
-def _check_templates(name: str, arity: int, templates: tuple[str, ...], where: str) -> None:
+# Parameter names that read as the word introducing their slot ("drive {0} from {1}").
+_SLOT_WORDS = frozenset({"from", "to", "at", "in", "on", "into", "onto", "by", "via", "with"})
+
+
+def _template_fix(template: str, missing: list[int], names: tuple[str, ...]) -> str:
+    """The template with the slots it lacks added at its end: a suggestion that loads."""
+    added = []
+    for i in missing:
+        word = names[i].lstrip("?").lower() if i < len(names) else ""
+        added.append(f"{word if word in _SLOT_WORDS else 'with'} {{{i}}}")
+    return f"{template.rstrip()} {' and '.join(added)}"
+
+
+def _check_templates(name: str, arity: int, templates: tuple[str, ...], where: str,
+                     names: tuple[str, ...] = ()) -> None:
     for template in templates:
         slots = template_slots(template)
-        if sorted(slots) != list(range(arity)):
-            raise DomainSpecError(
-                f"domain.yaml: {where} '{name}' template {template!r} must name each of its "
-                f"{arity} argument(s) {{0}}..{{{arity - 1}}} exactly once"
-            )
+        if sorted(slots) == list(range(arity)):
+            continue
+        # Say which argument is wrong and how, and suggest a template that would load.
+        def label(i: int) -> str:
+            return f"{{{i}}} ({names[i]})" if i < len(names) else f"{{{i}}}"
+
+        missing = [i for i in range(arity) if i not in slots]
+        twice = sorted({i for i in slots if slots.count(i) > 1})
+        beyond = sorted({i for i in slots if i >= arity})
+        problems = []
+        if missing:
+            problems.append("does not name " + ", ".join(label(i) for i in missing))
+        if twice:
+            problems.append("names " + ", ".join(label(i) for i in twice) + " more than once")
+        if beyond:
+            problems.append("names " + ", ".join(f"{{{i}}}" for i in beyond)
+                            + f" but there are only {arity} argument(s)")
+        wanted = (f"each of its {arity} argument(s) {{0}}..{{{arity - 1}}} exactly once"
+                  if arity else "no argument (it has none)")
+        fix = (f"; add it, e.g. {_template_fix(template, missing, names)!r}"
+               if missing and not twice and not beyond else "")
+        raise DomainSpecError(
+            f"domain.yaml: {where} '{name}' template {template!r} {' and '.join(problems)}: "
+            f"it must name {wanted}{fix}"
+        )
 
 
 def _check_glossary(model: DomainModel, glossary: Glossary) -> None:
@@ -81,11 +121,14 @@ def _check_glossary(model: DomainModel, glossary: Glossary) -> None:
         arity = model.predicates[name].arity
         if not gloss.templates:
             raise DomainSpecError(f"domain.yaml: predicate '{name}' needs at least one template")
-        _check_templates(name, arity, gloss.templates, "predicate")
-        _check_templates(name, arity, gloss.negated_templates, "predicate")
-        _check_templates(name, arity, gloss.count_templates, "predicate")
+        names = model.predicates[name].arg_names
+        _check_templates(name, arity, gloss.templates, "predicate", names)
+        _check_templates(name, arity, gloss.negated_templates, "predicate", names)
+        _check_templates(name, arity, gloss.count_templates, "predicate", names)
     for name, action in glossary.actions.items():
-        _check_templates(name, model.actions[name].arity, (action.template,), "action")
+        sig = model.actions[name]
+        _check_templates(name, sig.arity, (action.template,), "action",
+                         tuple(p for p, _ in sig.parameters))
     for default in glossary.defaults:
         unknown = sorted(set(default.unless) - set(model.predicates))
         if unknown:
@@ -120,8 +163,27 @@ def _check_scene_graph(model: DomainModel, section: Any) -> None:
             )
 
 
+def _example(data: Mapping[str, Any]) -> tuple[str, Extraction]:
+    """The worked example's task and extraction; ("", empty) when the yaml has none."""
+    example = data.get("example")
+    if example is None:
+        return "", Extraction()
+    if not isinstance(example, Mapping):
+        raise DomainSpecError("domain.yaml: 'example' must be a mapping with 'task' and "
+                              "'extraction' (or leave it out: no worked example)")
+    try:
+        extraction = Extraction.from_json(example.get("extraction"))
+    except ExtractionFormatError as exc:
+        raise DomainSpecError(f"domain.yaml: example.extraction: {exc}") from exc
+    return _require_str(example, "example.task", example.get("task")), extraction
+
+
 def load_domain(pddl_text: str, yaml_text: str, *, expected_id: str | None = None) -> DomainSpec:
-    """Read a domain from its two texts. Raises ``DomainSpecError`` or ``PDDLParseError``."""
+    """Read a domain from its two texts. Raises ``DomainSpecError`` or ``PDDLParseError``.
+
+    ``expected_id``: the folder a built-in domain is read from; its id, and its PDDL's
+    ``(domain NAME)``, must both be that. A registered domain's id may differ from its PDDL
+    name (problems are written with the PDDL's name)."""
     if len(yaml_text) > MAX_YAML_CHARS:
         raise DomainSpecError(f"domain.yaml is larger than {MAX_YAML_CHARS} characters")
     try:
@@ -141,7 +203,7 @@ def load_domain(pddl_text: str, yaml_text: str, *, expected_id: str | None = Non
         model = parse_domain(pddl_text)
     except PDDLParseError as exc:
         raise PDDLParseError(f"domain '{domain_id}': {exc}") from exc
-    if model.name != domain_id:
+    if expected_id is not None and model.name != domain_id:
         raise DomainSpecError(
             f"the PDDL domain is named '{model.name}' but domain.yaml says id '{domain_id}'"
         )
@@ -161,13 +223,7 @@ def load_domain(pddl_text: str, yaml_text: str, *, expected_id: str | None = Non
         raise DomainSpecError(
             f"domain.yaml: planner.portfolio {portfolio!r} is not one of {', '.join(PORTFOLIOS)}"
         )
-    example = data.get("example")
-    if not isinstance(example, Mapping):
-        raise DomainSpecError("domain.yaml: 'example' with 'task' and 'extraction' is required")
-    try:
-        example_extraction = Extraction.from_json(example.get("extraction"))
-    except ExtractionFormatError as exc:
-        raise DomainSpecError(f"domain.yaml: example.extraction: {exc}") from exc
+    example_task, example_extraction = _example(data)
     scene_graph = data.get("scene_graph")
     if scene_graph is not None:
         _check_scene_graph(model, scene_graph)
@@ -181,7 +237,7 @@ def load_domain(pddl_text: str, yaml_text: str, *, expected_id: str | None = Non
         planner_config=config,
         model=model,
         glossary=glossary,
-        example_task=_require_str(example, "task"),
+        example_task=example_task,
         example_extraction=example_extraction,
         scene_graph=scene_graph,
         aliases=tuple(aliases),

@@ -85,7 +85,7 @@ def _arg_types(type_name: Any) -> ArgTypes:
 
 
 def _domain_model(text: str, parts: tuple[Any, ...]) -> DomainModel:
-    name, requirements, types, _type_dict, constants, predicates, _pd, functions, actions, _ax = (
+    name, requirements, types, _type_dict, constants, predicates, _pd, functions, actions, axioms = (
         parts
     )
     return DomainModel(
@@ -95,7 +95,8 @@ def _domain_model(text: str, parts: tuple[Any, ...]) -> DomainModel:
         constants=MappingProxyType({c.name: str(c.type_name) for c in constants}),
         predicates=MappingProxyType(
             {
-                p.name: PredicateSig(p.name, tuple(_arg_types(a.type_name) for a in p.arguments))
+                p.name: PredicateSig(p.name, tuple(_arg_types(a.type_name) for a in p.arguments),
+                                     tuple(str(a.name) for a in p.arguments))
                 for p in predicates
                 if p.name != "="
             }
@@ -110,6 +111,10 @@ def _domain_model(text: str, parts: tuple[Any, ...]) -> DomainModel:
         ),
         has_action_costs=any(f.name == "total-cost" for f in functions),
         text=text,
+        changed=frozenset(
+            {str(e.literal.predicate) for a in actions for e in a.effects}
+            | {str(x.name) for x in axioms}
+        ),
     )
 
 

@@ -15,6 +15,8 @@ ArgTypes = tuple[str, ...]
 class PredicateSig:
     name: str
     arg_types: tuple[ArgTypes, ...]
+    arg_names: tuple[str, ...] = ()
+    """The parameter names the PDDL declares (``?from``), where it was parsed from text."""
 
     @property
     def arity(self) -> int:
@@ -44,6 +46,8 @@ class DomainModel:
     actions: Mapping[str, ActionSig]
     has_action_costs: bool
     text: str = field(repr=False)
+    changed: frozenset[str] = frozenset()
+    """The predicates an action's effect or an axiom can change (the rest are static)."""
 
     def ancestors(self, type_name: str) -> tuple[str, ...]:
         """Return the type and all its supertypes, nearest first."""

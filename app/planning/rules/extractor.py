@@ -133,6 +133,8 @@ def _prepare(spec: DomainSpec) -> _Prepared:
     # The worked example, read with stand-ins for what it only counts, shows how such objects
     # are named in this domain's tasks.
     bare = _Prepared(reader, {}, layout, numbers, learn_part_naming(spec, vocab))
+    if not spec.has_example:
+        return bare  # no example to learn names from: a count the text does not name is unread
     example = _run(spec, bare, spec.example_task, placeholder)
     naming = learn_count_naming(spec.example_extraction, example.result.extraction,
                                 example.counted, text_counts(reader, spec.example_task))
