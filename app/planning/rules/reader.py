@@ -69,10 +69,12 @@ class Reader:
         # Counts have their own syntax; templates come before the other declaration shapes,
         # whose loose wording ("the hubs are fastened") a template may state better.
         counts = read_counts(clause, self.vocab)
-        if counts is not None:
-            return [*counts, *read_count_facts(clause, self.templates, self.vocab)]
         matches = match_clause(self.templates, clause, implied=sentence.cue, goal=sentence.goal,
                                properties=self.properties)
+        # "There is a road from c1 to c2" is a fact its template states, not a count of one
+        # "road from c1 to c2": a count of no known noun yields to a template that reads it all.
+        if counts is not None and not (matches and all(c.type_name is None for c in counts)):
+            return [*counts, *read_count_facts(clause, self.templates, self.vocab)]
         if sentence.goal:
             matches = [m for m in matches if not has_or(m)]
         matches = [m for m in matches if self._quantifies_nouns(m)]
