@@ -346,18 +346,29 @@ class DomainDetail(DomainSummary):
     actions: dict[str, Any]
     constants: dict[str, str]
     extraction_schema: dict[str, Any]
-    example: dict[str, Any]
+    example: dict[str, Any] | None = Field(
+        description="the worked example (task, extraction); null for a domain without one")
     pddl: str
+    yaml: str = Field(description="the domain.yaml the domain was loaded from (drafted or sent)")
 
 
 class DomainCreate(Strict):
     pddl: str = Field(min_length=1, max_length=MAX_PDDL)
-    yaml: str = Field(min_length=1, max_length=500_000,
-                      description="domain.yaml: id, title, glossary, planner, example")
+    yaml: str | None = Field(
+        default=None, min_length=1, max_length=500_000,
+        description="domain.yaml: id, title, glossary, planner, example; left out, the service "
+        "drafts one from the PDDL (every drafted entry says drafted: true)")
+    id: str | None = Field(
+        default=None, min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_-]*$",
+        description="the domain's id; by default the yaml's id, or the PDDL's (domain NAME)")
+    example_problem: str | None = Field(
+        default=None, min_length=1, max_length=MAX_PDDL,
+        description="a problem PDDL to draft the worked example from (only without yaml); "
+        "left out, a drafted domain has no worked example and its prompts are zero-shot")
     public: bool = Field(default=False, description="visible to every tenant")
 
-    # Both texts are stored with the domain.
-    _storable = field_validator("pddl", "yaml")(no_nul)
+    # The texts are stored with the domain (the example problem as the drafted example).
+    _storable = field_validator("pddl", "yaml", "example_problem")(no_nul)
 
 
 def _inlined(schema: Any, defs: dict[str, Any]) -> Any:

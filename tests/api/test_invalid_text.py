@@ -57,6 +57,8 @@ CASES: list[tuple[str, dict[str, Any], str, list[str]]] = [
      "yaml", ["yaml"]),
     ("/v1/domains", {"pddl": BLOCKS_DOMAIN + "\n; \ud800\n", "yaml": UPLOAD_YAML},
      "pddl", ["pddl"]),
+    ("/v1/domains", {"pddl": BLOCKS_DOMAIN, "example_problem": P02_PROBLEM + "\n; \ud800\n"},
+     "example_problem", ["example_problem"]),
     ("/v1/solve", {"domain": "blocksworld", "problem_pddl": P02_PROBLEM + "; \ud800"},
      "problem_pddl", ["problem_pddl"]),
     ("/v1/solve", {"domain_pddl": BLOCKS_DOMAIN + "; \udfff", "problem_pddl": P02_PROBLEM},

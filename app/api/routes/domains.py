@@ -13,7 +13,8 @@ from app.db import repo
 from app.db.errors import DomainExistsError, DomainNotOwnedError
 from app.pipeline.domains import resolve_domain
 from app.planning import DomainSpec
-from app.planning.domains import extraction_schema, load_domain, validate_spec
+from app.planning.domains import DomainSpecError, extraction_schema, load_domain, validate_spec
+from app.planning.draft import draft_yaml
 
 router = APIRouter(prefix="/v1/domains", tags=["domains"], responses=PROBLEMS)
 
@@ -28,22 +29,38 @@ def _detail(spec: DomainSpec, *, builtin: bool) -> DomainDetail:
     return DomainDetail(
         **_summary(spec, builtin=builtin).model_dump(),
         types={t: {"parent": model.types.get(t),
-                   "meaning": gloss.types[t].meaning if t in gloss.types else None}
+                   "meaning": gloss.types[t].meaning if t in gloss.types else None,
+                   "drafted": t in gloss.types and gloss.types[t].drafted}
                for t in model.types if t != "object"},
         predicates={
             name: {"arg_types": [list(a) for a in sig.arg_types],
                    "meaning": gloss.predicates[name].meaning,
-                   "templates": list(gloss.predicates[name].templates)}
+                   "templates": list(gloss.predicates[name].templates),
+                   "drafted": gloss.predicates[name].drafted}
             for name, sig in model.predicates.items()
         },
         actions={name: {"parameters": [[p, list(t)] for p, t in sig.parameters],
-                        "template": gloss.actions[name].template}
+                        "template": gloss.actions[name].template,
+                        "drafted": gloss.actions[name].drafted}
                  for name, sig in model.actions.items()},
         constants=dict(model.constants),
         extraction_schema=extraction_schema(model),
-        example={"task": spec.example_task, "extraction": spec.example_extraction.to_json()},
+        example=({"task": spec.example_task, "extraction": spec.example_extraction.to_json()}
+                 if spec.has_example else None),
         pddl=spec.pddl_text,
+        yaml=spec.yaml_text,
     )
+
+
+def _domain_yaml(body: DomainCreate) -> str:
+    """The yaml to register: the one sent, or one drafted from the PDDL. Raises
+    ``DomainSpecError`` (422) where the parts of the body disagree or drafting fails."""
+    if body.yaml is None:
+        return draft_yaml(body.pddl, domain_id=body.id, example_problem=body.example_problem)
+    if body.example_problem is not None:
+        raise DomainSpecError("example_problem drafts the worked example of a domain sent "
+                              "without yaml; with yaml, write the example into its 'example'")
+    return body.yaml
 
 
 @router.get("", response_model=DomainList)
@@ -69,14 +86,19 @@ async def get_domain(domain_id: str, resources: ResourcesDep, session: SessionDe
 @router.post("", status_code=201, response_model=DomainDetail)
 async def register_domain(body: DomainCreate, resources: ResourcesDep, session: SessionDep,
                           caller: AdminDep, response: Response) -> DomainDetail:
-    spec = load_domain(body.pddl, body.yaml)
+    # Drafting reads each template back with the offline reader: milliseconds per predicate.
+    yaml_text = await asyncio.to_thread(_domain_yaml, body)
+    spec = load_domain(body.pddl, yaml_text)
+    if body.id is not None and spec.id != body.id:
+        raise DomainSpecError(f"'id' says '{body.id}' but the yaml's id is '{spec.id}'; make "
+                              "them agree or leave 'id' out")
     if resources.library.get(spec.id) is not None:
         raise Conflict(f"'{spec.id}' is a built-in domain")
     # The same validation as the built-ins: the worked example must pass Level 1 and solve.
     await asyncio.to_thread(validate_spec, spec)
     try:
         await repo.add_domain(session, domain_id=spec.id, title=spec.title, pddl=body.pddl,
-                              yaml=body.yaml, tenant=None if body.public else caller.tenant,
+                              yaml=yaml_text, tenant=None if body.public else caller.tenant,
                               created_by=caller.tenant)
         await session.commit()
     except DomainExistsError as exc:
