@@ -347,6 +347,21 @@ def _dump(data: Mapping[str, Any]) -> str:
     return yaml.dump(dict(data), Dumper=_Dumper, sort_keys=False, allow_unicode=True, width=100)
 
 
+def _plannable(model: DomainModel) -> None:
+    """Refuse a domain no task could be planned in: the service states facts only, and checks
+    every plan with a validator of its own. Raises ``DraftError``."""
+    if model.functions:
+        raise DraftError(
+            f"the domain declares numeric functions ({', '.join(model.functions)}) beyond "
+            "total-cost: a task states facts only, so their values would be missing and no plan "
+            "found; express them as predicates (or use only total-cost with constant costs)")
+    if model.derived:
+        raise DraftError(
+            f"the domain defines derived predicates ({', '.join(model.derived)}) with :derived "
+            "axioms, which the service's plan validator does not check; compile them into the "
+            "actions' effects")
+
+
 def _domain_id(model: DomainModel, domain_id: str | None) -> str:
     chosen = domain_id if domain_id is not None else model.name.lower()
     if not DOMAIN_ID.match(chosen):
@@ -397,6 +412,7 @@ def draft_yaml(pddl_text: str, *, domain_id: str | None = None,
     glossary, planner config and, from ``example_problem``, a worked example; every drafted entry
     says ``drafted: true``. Raises ``DraftError`` or ``PDDLParseError``."""
     model = parse_domain(pddl_text)
+    _plannable(model)
     chosen = _domain_id(model, domain_id)
     head: dict[str, Any] = {
         "id": chosen,

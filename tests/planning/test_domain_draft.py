@@ -251,3 +251,14 @@ def test_an_ipc_domain_drafts_and_its_problems_read_back(name: str) -> None:
     truth = Extraction.from_problem(problem)
     read = extract_with_rules(spec, say_task(spec, truth)).extraction
     assert set(read.init) == set(truth.init) and set(read.goal) == set(truth.goal)
+
+
+def test_a_domain_no_task_could_be_planned_in_is_refused_with_the_reason() -> None:
+    costs = DELIVERY.replace(":typing)", ":typing :action-costs)").replace(
+        "(:action drive", "(:functions (fuel ?t - truck) (total-cost))\n  (:action drive")
+    with pytest.raises(DraftError, match=r"numeric functions \(fuel\) beyond total-cost"):
+        draft_yaml(costs)
+    derived = DELIVERY.replace(":typing)", ":typing :derived-predicates)").replace(
+        "(:action drive", "(:derived (clear ?x - location) (road ?x ?x))\n  (:action drive")
+    with pytest.raises(DraftError, match=r"derived predicates \(clear\)"):
+        draft_yaml(derived)

@@ -115,6 +115,8 @@ def _domain_model(text: str, parts: tuple[Any, ...]) -> DomainModel:
             {str(e.literal.predicate) for a in actions for e in a.effects}
             | {str(x.name) for x in axioms}
         ),
+        functions=tuple(str(f.name) for f in functions if f.name != "total-cost"),
+        derived=tuple(sorted({str(x.name) for x in axioms})),
     )
 
 

@@ -48,6 +48,10 @@ class DomainModel:
     text: str = field(repr=False)
     changed: frozenset[str] = frozenset()
     """The predicates an action's effect or an axiom can change (the rest are static)."""
+    functions: tuple[str, ...] = ()
+    """Numeric functions beyond ``total-cost`` (``hiring-cost``): no extraction states them."""
+    derived: tuple[str, ...] = ()
+    """Predicates defined by axioms (``:derived``)."""
 
     def ancestors(self, type_name: str) -> tuple[str, ...]:
         """Return the type and all its supertypes, nearest first."""
