@@ -64,6 +64,7 @@ SAMPLES: dict[tuple[str, str], list[dict[str, Any]]] = {
     ],
     ("post", "/v1/domains"): [
         {"pddl": BLOCKS_DOMAIN, "yaml": UPLOAD_YAML, "public": False},
+        {"pddl": BLOCKS_DOMAIN, "id": "my-blocks", "example_problem": P02_PROBLEM},
     ],
 }
 
