@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT))
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker  # noqa: E402
 
 from app.db import repo  # noqa: E402
-from app.db.enums import AttemptOutcome, System  # noqa: E402
+from app.db.enums import AttemptOutcome, RoundKind, System  # noqa: E402
 from app.db.migrate import upgrade_to_head  # noqa: E402
 from app.db.session import make_engine, make_sessionmaker  # noqa: E402
 from app.planning.model.diagnostics import Diagnostic  # noqa: E402
@@ -45,7 +45,7 @@ async def _make_job(sessions: async_sessionmaker[AsyncSession], rounds: int, cal
             last = number == rounds
             attempt = await repo.add_attempt(
                 session, job_id=job.id, system=System.FAST if number == 0 else System.SLOW,
-                round=number, kind="fast" if number == 0 else "repair",
+                round=number, kind=RoundKind.FAST if number == 0 else RoundKind.LLM_REPAIR,
                 outcome=AttemptOutcome.SUCCEEDED if last else AttemptOutcome.FAILED,
                 plan=PLAN if last else None, revision_id=revision.id)
             for _ in range(calls):

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from enum import StrEnum
 
-from app.outcomes import FailureReason, System
+from app.outcomes import Extractor, FailureReason, RoundKind, System
 
-__all__ = ["FINAL_STATUSES", "AttemptOutcome", "FailureReason", "JobStatus", "System", "check_in"]
+__all__ = ["FINAL_STATUSES", "AttemptOutcome", "Extractor", "FailureReason", "JobStatus",
+           "RoundKind", "System", "check_in"]
 
 
 class JobStatus(StrEnum):

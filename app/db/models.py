@@ -32,7 +32,15 @@ from sqlalchemy import (
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
-from app.db.enums import AttemptOutcome, JobStatus, System, check_in
+from app.db.enums import (
+    AttemptOutcome,
+    Extractor,
+    FailureReason,
+    JobStatus,
+    RoundKind,
+    System,
+    check_in,
+)
 from app.db.types import StrEnumType, UTCDateTime, utcnow
 
 # Named constraints: alembic needs names to alter constraints in SQLite batch mode, and the
@@ -111,6 +119,8 @@ class Job(Base):
         Index("ix_jobs_status_lease_expires_at", "status", "lease_expires_at"),
         CheckConstraint(check_in("status", JobStatus), name="status"),
         CheckConstraint(f"system IS NULL OR {check_in('system', System)}", name="system"),
+        CheckConstraint(f"failure_reason IS NULL OR {check_in('failure_reason', FailureReason)}",
+                        name="failure_reason"),
         CheckConstraint("rounds_used >= 0", name="rounds_used"),
         CheckConstraint("version >= 1", name="version"),
     )
@@ -125,7 +135,7 @@ class Job(Base):
     status: Mapped[JobStatus] = mapped_column(StrEnumType(JobStatus), default=JobStatus.QUEUED)
     system: Mapped[System | None] = mapped_column(StrEnumType(System))
     """Which system solved the job (or produced its last attempt); None before any attempt."""
-    failure_reason: Mapped[str | None] = mapped_column(String(64))
+    failure_reason: Mapped[FailureReason | None] = mapped_column(StrEnumType(FailureReason, 64))
     failure_message: Mapped[str | None] = mapped_column(Text)
     repair_skipped: Mapped[str | None] = mapped_column(Text)
     """Why no repair ran for a failed job (no slow model, no round left); None when one ran."""
@@ -186,6 +196,11 @@ class Attempt(Base):
         UniqueConstraint("job_id", "seq"),
         CheckConstraint(check_in("system", System), name="system"),
         CheckConstraint(check_in("outcome", AttemptOutcome), name="outcome"),
+        CheckConstraint(check_in("kind", RoundKind), name="kind"),
+        CheckConstraint(f"extractor IS NULL OR {check_in('extractor', Extractor)}",
+                        name="extractor"),
+        CheckConstraint(f"failure_reason IS NULL OR {check_in('failure_reason', FailureReason)}",
+                        name="failure_reason"),
     )
 
     id: Mapped[str] = _id_column()
@@ -195,10 +210,8 @@ class Attempt(Base):
     system: Mapped[System] = mapped_column(StrEnumType(System))
     round: Mapped[int] = mapped_column(Integer, default=0)
     """0 for the fast system, 1.. for the slow system's rounds."""
-    kind: Mapped[str] = mapped_column(String(32))
-    """"fast", "replan", "deterministic_repair", "llm_repair", ..."""
-    extractor: Mapped[str | None] = mapped_column(String(32))
-    """"rules", "llm", "oracle", ..."""
+    kind: Mapped[RoundKind] = mapped_column(StrEnumType(RoundKind, 32))
+    extractor: Mapped[Extractor | None] = mapped_column(StrEnumType(Extractor, 32))
     model: Mapped[str | None] = mapped_column(String(200))
     extraction: Mapped[Any | None] = mapped_column(JSONValue)
     checked_extraction: Mapped[Any | None] = mapped_column(JSONValue)
@@ -208,7 +221,7 @@ class Attempt(Base):
     plan: Mapped[list[str] | None] = mapped_column(JSONValue)
     validation: Mapped[dict[str, Any] | None]
     outcome: Mapped[AttemptOutcome] = mapped_column(StrEnumType(AttemptOutcome))
-    failure_reason: Mapped[str | None] = mapped_column(String(64))
+    failure_reason: Mapped[FailureReason | None] = mapped_column(StrEnumType(FailureReason, 64))
     failure_message: Mapped[str | None] = mapped_column(Text)
     plan_words: Mapped[list[str] | None] = mapped_column(JSONValue)
     """The plan in plain words, as the glossary says it."""

@@ -64,15 +64,14 @@ NO_SLOW_MODEL = ("no slow model is configured (DUPLEX_SLOW_LLM_BASE_URL) and no 
 NO_ROUND_LEFT = "no repair round is left (DUPLEX_MAX_REPAIR_ROUNDS)"
 CANCELLED = "the job was cancelled"
 
-_KIND_VALUES = frozenset(kind.value for kind in REPAIR_KINDS)
 _NAMES_BROKEN = frozenset({"glued_argument", "glued_object_name", "undeclared_object"})
 """Errors that say the extractor's names are garbage: dropping the facts that use them and
 planning the rest would plan for a world nobody described; only a model can say what it meant."""
 
 
-def repair_kinds(kinds: Iterable[str]) -> frozenset[RoundKind]:
+def repair_kinds(kinds: Iterable[RoundKind]) -> frozenset[RoundKind]:
     """The repair kinds among stored attempt kinds ("fast" and the like are not repairs)."""
-    return frozenset(RoundKind(kind) for kind in kinds if kind in _KIND_VALUES)
+    return frozenset(kind for kind in kinds if kind in REPAIR_KINDS)
 
 
 def next_repair(model: DomainModel, failed: FailedAttempt, *, done: frozenset[RoundKind],

@@ -94,7 +94,7 @@ async def load_history(session: AsyncSession, job: Job, spec: DomainSpec, *, max
             diagnostics=diagnostics,
             problem_pddl=next((r.pddl for r in revisions if r.id == basis.revision_id), None))
         failed = FailedAttempt(
-            _failure_reason(last.failure_reason), extraction, basis.extraction,
+            last.failure_reason, extraction, basis.extraction,
             tuple(d for d in diagnostics if d.severity is Severity.ERROR))
     try:
         observation = read_observation(spec, job.observation)
@@ -108,8 +108,8 @@ async def load_history(session: AsyncSession, job: Job, spec: DomainSpec, *, max
             slow_rounds=sum(1 for a in attempts if a.system == System.SLOW),
             max_rounds=max_rounds, kinds_done=repair_kinds(a.kind for a in attempts),
             slow_model=slow_model,
-            rounds=tuple(RoundOutcome(a.round, _failure_reason(a.failure_reason),
-                                      a.failure_message or "", a.kind == RoundKind.LLM_REPAIR)
+            rounds=tuple(RoundOutcome(a.round, a.failure_reason,
+                                      a.failure_message or "", a.kind is RoundKind.LLM_REPAIR)
                          for a in attempts if a.system == System.SLOW)),
         last_revision_id=revisions[-1].id if revisions else None,
         # A revision mapped but never planned (a goal that already held, awaiting the slow
@@ -117,13 +117,6 @@ async def load_history(session: AsyncSession, job: Job, spec: DomainSpec, *, max
         planned=frozenset(r.sha256 for r in revisions if r.id in {
             a.revision_id for a in attempts if a.planner_outcome is not None}),
     )
-
-
-def _failure_reason(stored: str | None) -> FailureReason | None:
-    try:
-        return None if stored is None else FailureReason(stored)
-    except ValueError:
-        return None  # a reason this version does not know: decided like a new failure
 
 
 def _extraction(stored: Any) -> Extraction | None:

@@ -30,7 +30,7 @@ from app.db.repo.history_rows import (
 from app.db.repo.job_finish import Finish, finish_values, run_finish
 from app.db.types import utcnow
 from app.db.unit_of_work import Transactions
-from app.outcomes import FailureReason, System
+from app.outcomes import FailureReason, RoundKind, System
 from app.pipeline.policy import NoRepair
 from app.pipeline.records import Attempt
 from app.planning import Extraction
@@ -44,9 +44,9 @@ class StoredAttempt:
 
 
 def revision_source(attempt: Attempt) -> str:
-    if attempt.kind == "fast":
+    if attempt.kind is RoundKind.FAST:
         return "mapper"
-    return f"{attempt.kind}_round_{attempt.round}"
+    return f"{attempt.kind.value}_round_{attempt.round}"
 
 
 def history_rows(*, job_id: str, attempt: Attempt, revision_id: str | None,
@@ -83,7 +83,7 @@ def history_rows(*, job_id: str, attempt: Attempt, revision_id: str | None,
         },
         plan=list(attempt.plan) or (list(solve.plan) if solve else None),
         validation=attempt.validation.to_json() if attempt.validation else None,
-        failure_reason=str(attempt.failure_reason) if attempt.failure_reason else None,
+        failure_reason=attempt.failure_reason,
         revision_id=revision_id,
         failure_message=attempt.failure_message or None,
         plan_words=list(attempt.plan_words) or None,
@@ -95,7 +95,7 @@ def history_rows(*, job_id: str, attempt: Attempt, revision_id: str | None,
     calls = tuple(
         llm_call_values(
             job_id=job_id, attempt_id=row["id"],
-            purpose="extract" if attempt.kind == "fast" else "repair",
+            purpose="extract" if attempt.kind is RoundKind.FAST else "repair",
             model=call.model, base_url=call.base_url, messages=list(call.messages),
             response_format=call.response_format, raw_response=call.raw_response,
             parsed=_jsonable(call.parsed), parse_error=call.parse_error,
@@ -166,7 +166,7 @@ def _fast_finish(job_id: str, attempt: Attempt, owner: str,
     if attempt.failure_reason is FailureReason.CANCELLED:
         return finish_values(
             job_id=job_id, owner=owner, status=JobStatus.CANCELLED,
-            system=System.FAST, failure_reason=str(FailureReason.CANCELLED),
+            system=System.FAST, failure_reason=FailureReason.CANCELLED,
             failure_message="the client disconnected before the fast path finished",
         )
     if no_repair is not None:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from datetime import datetime
 from typing import Any
 
-from app.db.enums import AttemptOutcome, FailureReason, System
+from app.db.enums import AttemptOutcome, Extractor, FailureReason, RoundKind, System
 from app.db.models import new_id
 from app.db.types import utcnow
 from app.planning import Diagnostic
@@ -23,9 +23,9 @@ def attempt_values(
     job_id: str,
     system: System,
     round: int,
-    kind: str,
+    kind: RoundKind,
     outcome: AttemptOutcome,
-    extractor: str | None = None,
+    extractor: Extractor | None = None,
     model: str | None = None,
     extraction: Any | None = None,
     checked_extraction: Any | None = None,
@@ -33,7 +33,7 @@ def attempt_values(
     planner_output: dict[str, Any] | None = None,
     plan: list[str] | None = None,
     validation: dict[str, Any] | None = None,
-    failure_reason: FailureReason | str | None = None,
+    failure_reason: FailureReason | None = None,
     failure_message: str | None = None,
     plan_words: list[str] | None = None,
     revision_id: str | None = None,
@@ -59,7 +59,7 @@ def attempt_values(
         "planner_output": planner_output,
         "plan": plan,
         "validation": validation,
-        "failure_reason": None if failure_reason is None else str(failure_reason),
+        "failure_reason": failure_reason,
         "failure_message": failure_message,
         "plan_words": plan_words,
         "revision_id": revision_id,

@@ -41,7 +41,7 @@ def finish_values(
     status: JobStatus,
     owner: str | None = None,
     system: System | None = None,
-    failure_reason: FailureReason | str | None = None,
+    failure_reason: FailureReason | None = None,
     failure_message: str | None = None,
     repair_skipped: str | None = None,
     plan: list[str] | None = None,
@@ -61,7 +61,7 @@ def finish_values(
     statement = _finish_statement(owner is not None, system is not None, rounds_used is not None)
     parameters = {
         "f_id": job_id, "f_owner": owner, "f_now": now or utcnow(), "f_status": status,
-        "f_failure_reason": None if failure_reason is None else str(failure_reason),
+        "f_failure_reason": failure_reason,
         "f_failure_message": failure_message, "f_repair_skipped": repair_skipped,
         "f_plan": plan, "f_plan_words": plan_words,
         "f_plan_cost": plan_cost, "f_planner_config": planner_config, "f_system": system,

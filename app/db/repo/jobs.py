@@ -170,7 +170,7 @@ def _failed_internally(now: datetime, message: str) -> dict[str, Any]:
     """The columns of a job that ends failed with ``internal_error``."""
     return {
         "status": JobStatus.FAILED,
-        "failure_reason": str(FailureReason.INTERNAL_ERROR),
+        "failure_reason": FailureReason.INTERNAL_ERROR,
         "failure_message": message,
         "lease_owner": None,
         "lease_expires_at": None,
@@ -260,7 +260,7 @@ def request_cancel(
         values={
             "status": JobStatus.CANCELLED,
             "cancel_requested": True,
-            "failure_reason": str(FailureReason.CANCELLED),
+            "failure_reason": FailureReason.CANCELLED,
             "failure_message": "cancelled before it started",
             "finished_at": now,
             **_bump(now),
