@@ -9,7 +9,7 @@ from pydantic import BaseModel, ConfigDict, Field, HttpUrl, field_validator
 from app.api.text_checks import MAX_OBSERVATION_DEPTH, Strict, shallow_observation
 from app.config import environment_webhook_policy
 from app.db.enums import AttemptOutcome, JobStatus, System
-from app.outcomes import ExecutionState, FailureReason
+from app.outcomes import ExecutionState, Extractor, FailureReason, RoundKind
 from app.planning.export import PLAN_JSON_SCHEMA
 from app.planning.quality import Quality
 from app.webhooks.address import url_refusal
@@ -122,7 +122,7 @@ class JobOut(BaseModel):
     system: System | None = Field(description="which system holds or finished the job")
     domain: str
     task: str
-    failure_reason: str | None = Field(description=(
+    failure_reason: FailureReason | None = Field(description=(
         "why the job failed, e.g. extraction_error (no JSON answer), llm_timeout (no answer in "
         "time), invalid_extraction, unsolvable, slow_llm_error, rounds_exhausted"))
     failure_message: str | None = Field(description=(
@@ -182,7 +182,7 @@ class FastOut(BaseModel):
     """How the fast system's attempt inside the request went."""
 
     succeeded: bool
-    failure_reason: str | None
+    failure_reason: FailureReason | None
     failure_message: str | None
     timings: dict[str, float]
     diagnostics: list[DiagnosticOut]
@@ -193,7 +193,7 @@ class PlanOut(JobOut):
     ``fast``), or, answering an earlier request with the same Idempotency-Key, with
     ``idempotent_replay`` instead."""
 
-    extractor: str | None = None
+    extractor: Extractor | None = None
     fast: FastOut | None = None
     idempotent_replay: bool | None = None
 
@@ -240,11 +240,11 @@ class AttemptOut(BaseModel):
     seq: int
     system: System
     round: int
-    kind: str
-    extractor: str | None
+    kind: RoundKind
+    extractor: Extractor | None
     model: str | None
     outcome: AttemptOutcome
-    failure_reason: str | None
+    failure_reason: FailureReason | None
     failure_message: str | None
     plan_words: list[str] | None
     extraction: Any

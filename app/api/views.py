@@ -95,7 +95,7 @@ def plan_out(submitted: Submitted) -> PlanOut:
         return PlanOut(**fields, idempotent_replay=True)
     return PlanOut(**fields, extractor=fast.extractor, fast=FastOut(
         succeeded=fast.succeeded,
-        failure_reason=str(fast.failure_reason) if fast.failure_reason else None,
+        failure_reason=fast.failure_reason,
         failure_message=fast.failure_message,
         timings={k: round(v, 4) for k, v in fast.timings.items()},
         diagnostics=[DiagnosticOut(**d.to_json()) for d in fast.diagnostics]))
