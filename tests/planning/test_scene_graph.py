@@ -76,7 +76,9 @@ def test_domain_keeps_deltas_vocabulary(domain: str) -> None:
     spec = _ours(domain)
     theirs = parse_domain((_suite(domain) / "domain.pddl").read_text(encoding="utf-8"))
     assert spec.model.name == domain
-    assert dict(spec.model.predicates) == dict(theirs.predicates)
+    # Names and argument types; parameter names are the glossary's to choose.
+    assert {n: p.arg_types for n, p in spec.model.predicates.items()} == {
+        n: p.arg_types for n, p in theirs.predicates.items()}
     assert set(spec.model.types) == set(theirs.types)
     assert {n: [t for _, t in a.parameters] for n, a in spec.model.actions.items()} == {
         n: [t for _, t in a.parameters] for n, a in theirs.actions.items()
