@@ -194,7 +194,12 @@ def start_worker(tmp: Path, *, env: dict[str, str]) -> Worker:
             raise RuntimeError(f"worker exited: {worker.output()}")
         return "Starting worker" in log.read_text(errors="replace")
 
-    wait_for(started, 30, "the worker did not start")
+    try:
+        # As long as a server may take (conftest.wait_up): a worker validates the same library.
+        wait_for(started, 90, "the worker did not start")
+    except AssertionError:
+        worker.stop()  # never left behind to fail a later test with a ResourceWarning
+        raise
     return worker
 
 
