@@ -26,6 +26,32 @@ ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT.parent / "shared" / "bench"
 POSTGRES_URL = os.environ.get("DUPLEX_TEST_POSTGRES_URL")
 REDIS_URL = os.environ.get("DUPLEX_TEST_REDIS_URL")
+QUICK = os.environ.get("DUPLEX_TEST_QUICK") == "1"
+"""``./test --quick``: in-process tests on SQLite only: no server or worker process, browser,
+Redis or PostgreSQL (``launch_server`` and ``support.slow.start_worker`` skip)."""
+QUICK_LEAVES_OUT = (
+    "tests/workers/",  # arq worker processes on Redis
+    "tests/api/test_dashboard.py", "tests/api/test_dashboard_pages.py",  # Chromium
+    "tests/api/test_host_check.py::test_the_dashboard_under_a_rebound_name_in_chromium",
+    # The CLI as processes, one interpreter start each (15-40 s a test in the quick run).
+    "tests/api/test_api_plan_export.py::test_cli_prints_the_plan_in_each_format",
+    "tests/api/test_api_solve_quality.py::test_the_cli_flag",
+    "tests/db/test_migrations.py::test_alembic_command_line_agrees",
+    "tests/service/test_load_smoke.py",
+)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """The quick tier leaves out what needs a browser, PostgreSQL, Redis or a long run."""
+    if not QUICK:
+        return
+    kept, left_out = [], []
+    for item in items:
+        heavy = (item.nodeid.startswith(QUICK_LEAVES_OUT) or "postgres" in item.nodeid
+                 or any(item.get_closest_marker(m) for m in ("slow", "postgres", "redis")))
+        (left_out if heavy else kept).append(item)
+    config.hook.pytest_deselected(items=left_out)
+    items[:] = kept
 
 
 def free_port() -> int:
@@ -152,6 +178,8 @@ def launch_server(tmp: Path, *, database_url: str, env: dict[str, str] | None = 
                   host: str = "127.0.0.1") -> Server:
     """Start ``duplex serve`` as a real process without waiting for it (see wait_up): several
     servers can then start at once."""
+    if QUICK:
+        pytest.skip("./test --quick starts no server process (./test runs it)")
     port = free_port()
     full_env = {**os.environ, "DATABASE_URL": database_url, "DUPLEX_SWEEP_INTERVAL_S": "1",
                 **(env or {})}

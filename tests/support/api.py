@@ -66,6 +66,8 @@ def backend_params() -> list[Any]:
 def _cli(database_url: str, *args: str) -> subprocess.Popen[str]:
     import os
 
+    if os.environ.get("DUPLEX_TEST_QUICK") == "1":
+        pytest.skip("./test --quick runs no CLI process over a database (./test runs it)")
     return subprocess.Popen([sys.executable, "-m", "app.cli", *args], cwd=ROOT, text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             env={**os.environ, "DATABASE_URL": database_url})

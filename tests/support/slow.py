@@ -30,8 +30,9 @@ from conftest import ROOT, Server, free_port, start_server
 from app.planning.downward.fork_server import CHILD_NAMES
 
 SHARED_REDIS_URL = os.environ.get("DUPLEX_TEST_REDIS_URL")
-SHARED_REDIS_DB = 9
-"""The database number these tests use on the shared test Redis (flushed before use)."""
+SHARED_REDIS_DB = 1 + int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw")) % 15
+"""The database number these tests use on the shared test Redis (flushed before use): one per
+pytest-xdist worker, so two workers never flush each other's queue."""
 
 JOB_DONE_S = 40.0
 
@@ -141,6 +142,8 @@ def private_redis(workdir: Path) -> Iterator[RedisServer]:
 def redis_url_for_tests(workdir: Path) -> Iterator[str]:
     """The shared test Redis (its own database number, flushed) when ./test started one, else a
     private redis-server for as long as the caller holds the iterator."""
+    if os.environ.get("DUPLEX_TEST_QUICK") == "1":
+        pytest.skip("./test --quick runs no Redis")
     if SHARED_REDIS_URL:
         base, _, _ = SHARED_REDIS_URL.rpartition("/")
         url = f"{base}/{SHARED_REDIS_DB}"
@@ -182,6 +185,8 @@ class Worker:
 
 def start_worker(tmp: Path, *, env: dict[str, str]) -> Worker:
     """Start `duplex worker` (an arq worker) and wait until it polls the queue."""
+    if os.environ.get("DUPLEX_TEST_QUICK") == "1":
+        pytest.skip("./test --quick starts no worker process (./test runs it)")
     log = tmp / f"worker-{uuid.uuid4().hex[:6]}.log"
     full_env = {**os.environ, **env}
     with log.open("wb") as out:
