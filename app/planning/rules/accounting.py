@@ -1,8 +1,9 @@
 """Every sentence of a task accounted for: read (with the facts it gave), filler (why), or unread.
 
-The unread ones are already reported where steps 2 and 3 find them (``unplaced_sentence``,
+The unread ones are mostly reported where steps 2 and 3 find them (``unplaced_sentence``,
 ``unread_goal_sentence``, a warning or an error); this adds an info for each of the others, so an
-attempt says what became of every sentence of its text and the dashboard can mark it.
+attempt says what became of every sentence of its text and the dashboard can mark it. A sentence a
+template reads is never filler: where its reading gave no fact, it is reported unread here.
 """
 
 from __future__ import annotations
@@ -56,10 +57,26 @@ def account_sentences(
                                     f"{shown}{more}", Severity.INFO, sentence.text,
                                     *(str(f) for f in facts)))
             continue
-        why = _why_filler(sentence, pieces_at.get(sentence.index), sentence.index in seen_at)
+        pieces = pieces_at.get(sentence.index)
+        if _lost_facts(sentence, pieces):
+            # A sentence a template reads states facts: where none came of it, it is unread.
+            code, severity = ((UNREAD_GOAL_SENTENCE, Severity.ERROR) if sentence.goal
+                              else (UNPLACED_SENTENCE, Severity.WARNING))
+            found.append(diagnostic(code, f"'{sentence.text}' reads as facts, but none could be "
+                                    "stated (see the warnings about it)", severity, sentence.text))
+            continue
+        why = _why_filler(sentence, pieces, sentence.index in seen_at)
         found.append(diagnostic(SENTENCE_FILLER, f"'{sentence.text}': {why}", Severity.INFO,
                                 sentence.text))
     return found
+
+
+def _lost_facts(sentence: Sentence, pieces: list[Piece] | None) -> bool:
+    """Whether a sentence read as facts gave none: not a negated initial fact the closed
+    world implies, but a reading its objects could not fill (a reference no object fits)."""
+    readings = [p for p in pieces or () if isinstance(p, Reading)]
+    return bool(readings) and (sentence.goal or any(
+        not match.negated for r in readings for alt in r.alternatives for match in alt))
 
 
 def _why_filler(sentence: Sentence, pieces: list[Piece] | None, kept: bool) -> str:

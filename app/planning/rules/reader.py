@@ -65,16 +65,16 @@ class Reader:
         self.templates = templates
         self.properties = property_words(templates)
 
-    def recognise(self, sentence: Sentence, clause: str) -> list[Piece] | None:
-        # Counts have their own syntax; templates come before the other declaration shapes,
-        # whose loose wording ("the hubs are fastened") a template may state better.
-        counts = read_counts(clause, self.vocab)
+    def recognise(self, sentence: Sentence, clause: str, *, known_nouns: bool = False
+                  ) -> list[Piece] | None:
+        """Read one clause as facts or declarations; ``known_nouns``: a count of a noun the
+        glossary does not know is no reading (``read`` tries the facts first)."""
+        # A template that reads the whole clause states a fact, whatever else it looks like:
+        # "There is a road from c1 to c2" is no count of one "road from c1 to c2". Counts
+        # come before the other declaration shapes, whose loose wording ("the hubs are
+        # fastened") a template may state better.
         matches = match_clause(self.templates, clause, implied=sentence.cue, goal=sentence.goal,
                                properties=self.properties)
-        # "There is a road from c1 to c2" is a fact its template states, not a count of one
-        # "road from c1 to c2": a count of no known noun yields to a template that reads it all.
-        if counts is not None and not (matches and all(c.type_name is None for c in counts)):
-            return [*counts, *read_count_facts(clause, self.templates, self.vocab)]
         if sentence.goal:
             matches = [m for m in matches if not has_or(m)]
         matches = [m for m in matches if self._quantifies_nouns(m)]
@@ -83,6 +83,11 @@ class Reader:
             for match in matches:
                 groups.setdefault(match.predicate, []).append(match)
             return [Reading(sentence, tuple(tuple(g) for g in groups.values()))]
+        counts = read_counts(clause, self.vocab)
+        if counts is not None and known_nouns and any(c.type_name is None for c in counts):
+            return None
+        if counts is not None:
+            return [*counts, *read_count_facts(clause, self.templates, self.vocab)]
         declared = read_declaration(clause, self.vocab)
         # "The shaker is clean, empty" states properties; it does not name objects "clean", "empty".
         if declared is None or any(
@@ -109,10 +114,19 @@ class Reader:
         if not clause:
             return []
 
-        def recognise(text: str) -> list[Piece] | None:
-            return self.recognise(sentence, text)
+        whole = clause
 
-        found = segment(clause, recognise, COPULA_RE)
+        def facts_first(text: str) -> list[Piece] | None:
+            return _whole_lists(self.recognise(sentence, text, known_nouns=True), text == whole)
+
+        def recognise(text: str) -> list[Piece] | None:
+            return _whole_lists(self.recognise(sentence, text), text == whole)
+
+        # "There is a road from c1 to c2 and a road from c2 to c3" reads as two facts before
+        # it reads as counts of two nouns no glossary knows (which would state nothing).
+        found = segment(clause, facts_first, COPULA_RE)
+        if found is None:
+            found = segment(clause, recognise, COPULA_RE)
         if found is not None:
             return found
         # Only where the words do not read as they are ("... an unplaced block at the end").
@@ -132,6 +146,14 @@ class Reader:
         if any(f is None or not all(isinstance(p, Reading) for p in f) for f in facts):
             return None
         return [apposition[0], *(p for f in facts if f is not None for p in f)]
+
+
+def _whole_lists(pieces: list[Piece] | None, whole: bool) -> list[Piece] | None:
+    """A bare list of names is a line of its own (a grid row); cut out of a sentence it is the
+    head of a list the clause after it continues ("x1, x2, x3 and x4 are in line")."""
+    if whole or pieces is None or not any(isinstance(p, NameList) for p in pieces):
+        return pieces
+    return None
 
 
 # Words that only introduce a goal sentence's facts ("What I would like is that b1 ends up ...").

@@ -84,10 +84,15 @@ def normalise_clause(text: str) -> str:
     return re.sub(r"[\s.!?,;:]+$", "", text)
 
 
+def item_pattern(vocab: Vocabulary) -> str:
+    """The pattern one list item captures: a name or a noun, optionally quantified."""
+    multi = "".join(r"\s+".join(re.escape(w) for w in n.split()) + "|" for n in vocab.multiword)
+    return f"{_QUANTIFIER}(?:{multi}{ITEM})"
+
+
 def slot_pattern(vocab: Vocabulary) -> str:
     """The pattern one slot captures: names or nouns, optionally quantified, as a list."""
-    multi = "".join(r"\s+".join(re.escape(w) for w in n.split()) + "|" for n in vocab.multiword)
-    item = f"{_QUANTIFIER}(?:{multi}{ITEM})"
+    item = item_pattern(vocab)
     return f"{item}(?:{_SEPARATOR}{item})*"
 
 
@@ -225,10 +230,35 @@ def _join(pieces: list[_Piece]) -> str:
     return regex
 
 
+_LIST_JOINT = re.compile(r"^\s*(?:,|,?\s*and)\s*$")
+# Between the slots of a list template: a comma, "and", or both (the Oxford comma or not).
+_LIST_SEPARATOR = r"(?:\s*,\s*(?:and\s+)?|\s+and\s+)"
+
+
+def _listed_slots(parts: list[str]) -> set[int]:
+    """The positions (in ``parts``, split at slots) of the slots a template joins as a list
+    with a comma: "{0}, {1}, and {2} are partners"; "{0} and {1} are connected" is no list."""
+    listed: set[int] = set()
+    run: list[int] = []
+    comma = False
+    for index in range(1, len(parts), 2):
+        run.append(index)
+        joint = parts[index + 1] if index + 2 < len(parts) else None
+        if joint is not None and _LIST_JOINT.match(joint):
+            comma = comma or "," in joint
+            continue
+        if comma and len(run) > 1:
+            listed.update(run)
+        run, comma = [], False
+    return listed
+
+
 def _compile(
     predicate: str, template: str, slot: str, *, negated: bool, auto_negate: bool,
-    implied: bool = False,
+    implied: bool = False, one: str | None = None,
 ) -> CompiledTemplate:
+    """``one``: what a slot captures where the template lists its slots (a single item);
+    without it, such slots capture as any other."""
     text = normalise_clause(template)
     # Separate a possessive from its slot so it is read as a word of its own.
     text = re.sub(r"(\{\d+\})'s\b", r"\1 's", text)
@@ -236,10 +266,15 @@ def _compile(
     score = 0
     slots: list[int] = []
     words: set[str] = set()
-    for index, part in enumerate(_SLOT_TOKEN.split(text)):
+    parts = _SLOT_TOKEN.split(text)
+    listed = _listed_slots(parts) if one is not None else set()
+    for index, part in enumerate(parts):
         if index % 2 == 1:
-            pieces.append(_Piece(f"({slot})"))
+            # A listed slot is one name: a list of lists would be ambiguous.
+            pieces.append(_Piece(f"({one if index in listed else slot})"))
             slots.append(int(part))
+        elif index - 1 in listed and index + 1 in listed:
+            pieces.append(_Piece(_LIST_SEPARATOR, tight=True, optional=True))
         else:
             literal, literal_score, plain = _literal(part.split(), auto_negate,
                                                      after_slot=index > 0)
@@ -315,6 +350,7 @@ def _names_pattern(vocab: Vocabulary) -> str:
 def compile_templates(spec: DomainSpec, vocab: Vocabulary) -> tuple[CompiledTemplate, ...]:
     """Compile every predicate template (and its automatic negation) of a domain's glossary."""
     slot = slot_pattern(vocab)
+    one = item_pattern(vocab)
     names = _names_pattern(vocab)
     compiled: list[CompiledTemplate] = []
     for name in sorted(spec.glossary.predicates):
@@ -323,21 +359,21 @@ def compile_templates(spec: DomainSpec, vocab: Vocabulary) -> tuple[CompiledTemp
             plain = _compile(name, template, COUNTED_SLOT, negated=False, auto_negate=False)
             compiled.append(replace(plain, counts=True))
         for template in gloss.templates:
-            compiled.append(_compile(name, template, slot, negated=False, auto_negate=False))
+            compiled.append(_compile(name, template, slot, negated=False, auto_negate=False, one=one))
             for command in _commands(template):
                 # Below the written-out readings and the copula-less ones.
                 plain = _compile(name, command, names, negated=False, auto_negate=False)
                 compiled.append(replace(plain, score=plain.score - 3, command=True))
             if _has_copula(template) and not _is_negative(template):
-                compiled.append(_compile(name, template, slot, negated=True, auto_negate=True))
+                compiled.append(_compile(name, template, slot, negated=True, auto_negate=True, one=one))
                 implied = _without_copula(template)
                 if implied is not None:
                     compiled.append(_compile(name, implied[0], slot, negated=False,
-                                             auto_negate=False, implied=True))
+                                             auto_negate=False, implied=True, one=one))
                     compiled.append(_compile(name, implied[1], slot, negated=True,
-                                             auto_negate=False, implied=True))
+                                             auto_negate=False, implied=True, one=one))
         for template in gloss.negated_templates:
-            compiled.append(_compile(name, template, slot, negated=True, auto_negate=False))
+            compiled.append(_compile(name, template, slot, negated=True, auto_negate=False, one=one))
     numbered_types = {t for t, g in spec.glossary.types.items() if g.numerals is not None}
     numbered = {
         name: frozenset(i for i, allowed in enumerate(sig.arg_types) if numbered_types & set(allowed))

@@ -1,0 +1,105 @@
+"""The offline reader on wordings of people who are not us (issue 26, item 4): each shape here
+was unread, or worse accounted as filler, before the reader's design read it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+from app.planning.domains.spec import DomainSpec, load_domain, load_domain_dir
+from app.planning.domains.yaml_text import load_yaml
+from app.planning.draft import draft_domain, draft_yaml
+from app.planning.model.diagnostics import Severity
+from app.planning.rules import extract_with_rules
+from app.planning.rules.extractor import RulesResult
+
+DOMAINS = Path(__file__).resolve().parents[2] / "domains"
+
+TRANSPORT = """
+(define (domain transport)
+  (:requirements :strips :typing)
+  (:types location vehicle package - object)
+  (:predicates (at ?x - object ?l - location) (road ?from - location ?to - location)
+               (in ?p - package ?v - vehicle))
+  (:action drive :parameters (?v - vehicle ?from - location ?to - location)
+    :precondition (and (at ?v ?from) (road ?from ?to))
+    :effect (and (at ?v ?to) (not (at ?v ?from)))))
+"""
+
+
+def _facts(result: RulesResult) -> tuple[set[str], set[str]]:
+    return {str(f) for f in result.extraction.init}, {str(f) for f in result.extraction.goal}
+
+
+def _codes(result: RulesResult, *, severity: Severity | None = None) -> dict[str, list[str]]:
+    """Diagnostic codes → the sentences (subjects) they are about."""
+    found: dict[str, list[str]] = {}
+    for d in result.diagnostics:
+        if severity is None or d.severity is severity:
+            found.setdefault(d.code, []).append(d.subject[0] if d.subject else "")
+    return found
+
+
+def _drafted(pddl: str) -> DomainSpec:
+    return draft_domain(pddl)[1]
+
+
+def _refined(pddl: str, templates: dict[str, list[str]]) -> DomainSpec:
+    """The drafted glossary with some predicates' templates reworded by hand, as a user does."""
+    data = load_yaml(draft_yaml(pddl))
+    assert isinstance(data, dict)
+    for name, wordings in templates.items():
+        data["predicates"][name] = {"meaning": wordings[0], "templates": wordings}
+    return load_domain(pddl, yaml.safe_dump(data, sort_keys=False))
+
+
+COUPLES = """
+(define (domain couples)
+  (:requirements :strips :typing)
+  (:types couple guy girl - object)
+  (:predicates (partners ?c - couple ?g - guy ?h - girl) (single ?g - guy) (inline ?x ?y ?z))
+  (:action split :parameters (?c - couple ?g - guy ?h - girl)
+    :precondition (partners ?c ?g ?h) :effect (and (not (partners ?c ?g ?h)) (single ?g))))
+"""
+
+
+def test_a_there_is_template_is_a_fact_before_it_is_a_count() -> None:
+    # Two roads in one sentence read as counts of two nouns no glossary knows: "declares objects",
+    # and every road silently dropped.
+    spec = _drafted(TRANSPORT)
+    result = extract_with_rules(spec, "There is a road from c1 to c2 and a road from c2 to c3. "
+                                      "truck1 is at c1. The goal is that truck1 is at c3.")
+    init, goal = _facts(result)
+    assert {"(road c1 c2)", "(road c2 c3)"} <= init
+    assert goal == {"(at truck1 c3)"}
+    assert "sentence_filler" not in _codes(result)
+
+
+def test_a_sentence_read_as_facts_that_gives_none_is_unread_not_filler() -> None:
+    # A list of different kinds is refused (mixed_list): the clause was then accounted as
+    # "states nothing new", though it states facts the extraction lacks.
+    spec = load_domain_dir(DOMAINS / "grippers")
+    sentence = "There is 2 room, room1 and room2, and robot1 stay in room1"
+    result = extract_with_rules(spec, sentence + ".")
+    codes = _codes(result)
+    assert "mixed_list" in codes
+    assert sentence in codes["unplaced_sentence"]
+    assert sentence not in codes.get("sentence_filler", [])
+
+
+def test_a_template_that_lists_its_slots_reads_a_list_with_or_without_the_oxford_comma() -> None:
+    spec = _refined(COUPLES, {"partners": ["{0}, {1}, and {2} are partners"],
+                              "inline": ["{0}, {1} and {2} are in line"]})
+    result = extract_with_rules(spec, "couple0, guy0, and girl0 are partners. couple1, guy1 and "
+                                      "girl1 are partners. x1, x2, and x3 are in line. x3, x2 and "
+                                      "x1 are in line. Goal: guy0 is single.")
+    init, goal = _facts(result)
+    assert init == {"(partners couple0 guy0 girl0)", "(partners couple1 guy1 girl1)",
+                    "(inline x1 x2 x3)", "(inline x3 x2 x1)"}
+    assert goal == {"(single guy0)"}
+    assert not _codes(result, severity=Severity.WARNING)
+    # Each listed slot is one name: four names for three slots is unread, not guessed.
+    four = extract_with_rules(spec, "x1, x2, x3, and x4 are in line.")
+    assert four.extraction.init == ()
+    assert "unplaced_sentence" in _codes(four)
