@@ -11,6 +11,7 @@ from app.planning.domains.spec import DomainSpec, load_domain, load_domain_dir
 from app.planning.domains.yaml_text import load_yaml
 from app.planning.draft import draft_domain, draft_yaml
 from app.planning.model.diagnostics import Severity
+from app.planning.model.extraction import Extraction, ObjectDecl
 from app.planning.rules import extract_with_rules
 from app.planning.rules.extractor import RulesResult
 
@@ -103,3 +104,46 @@ def test_a_template_that_lists_its_slots_reads_a_list_with_or_without_the_oxford
     four = extract_with_rules(spec, "x1, x2, x3, and x4 are in line.")
     assert four.extraction.init == ()
     assert "unplaced_sentence" in _codes(four)
+
+HANOI = """
+(define (domain discs)
+  (:requirements :strips)
+  (:predicates (clear ?x) (on ?x ?y) (smaller ?x ?y))
+  (:action move :parameters (?disc ?from ?to)
+    :precondition (and (smaller ?to ?disc) (on ?disc ?from) (clear ?disc) (clear ?to))
+    :effect (and (clear ?from) (on ?disc ?to) (not (on ?disc ?from)) (not (clear ?to)))))
+"""
+
+
+def test_the_objects_are_declares_the_objects_of_an_untyped_domain() -> None:
+    spec = _refined(HANOI, {"smaller": ["{0} is smaller than {1}"]})
+    result = extract_with_rules(spec, "The objects are peg1, peg2 and d1. d1 is on peg1. d1 is "
+                                      "smaller than peg2. peg2 is clear. d1 is clear. Goal: d1 "
+                                      "is on peg2.")
+    assert [o.name for o in result.extraction.objects] == ["peg1", "peg2", "d1"]
+    assert "The objects are peg1, peg2 and d1" in _codes(result)["sentence_filler"]
+    assert not _codes(result, severity=Severity.WARNING)
+    # A typed domain's objects are typed from the facts, as any name the text mentions.
+    grippers = extract_with_rules(load_domain_dir(DOMAINS / "grippers"),
+                                  "Objects: room1, room2, ball1, robot1. robot1 is in room1. "
+                                  "ball1 is in room1. Your goal is that ball1 is in room2.")
+    assert {(o.name, o.type) for o in grippers.extraction.objects} == {
+        ("room1", "room"), ("room2", "room"), ("ball1", "object"), ("robot1", "robot")}
+    assert _facts(grippers) == ({"(at-robby robot1 room1)", "(at ball1 room1)"},
+                                {"(at ball1 room2)"})
+
+
+def test_a_letter_the_task_declares_is_a_name_not_an_article() -> None:
+    spec = _refined(HANOI, {"smaller": ["{0} is smaller than {1}"]})
+    text = "a is on b. c is on a. b is clear. c is clear. Goal: b is on c."
+    result = extract_with_rules(spec, "The objects are a, b, c. " + text)
+    assert _facts(result) == ({"(on a b)", "(on c a)", "(clear b)", "(clear c)"}, {"(on b c)"})
+    assert not _codes(result, severity=Severity.WARNING)
+    # Declared by an observation's objects, the same.
+    seen = Extraction(objects=(ObjectDecl("a", "object"),), init=(), goal=())
+    observed = extract_with_rules(spec, text, known=seen)
+    assert "(on c a)" in _facts(observed)[0]
+    # Undeclared, "a" stays the article: the sentences are unread, never read some other way.
+    bare = extract_with_rules(spec, text)
+    assert _facts(bare) == ({"(clear b)", "(clear c)"}, {"(on b c)"})
+    assert {"a is on b", "c is on a"} <= set(_codes(bare)["unplaced_sentence"])

@@ -7,6 +7,7 @@ Recognised shapes (case-insensitive; the nouns are the glossary's, so they are d
   and facts about them after the names ("2 blocks, b1 and b2, both clear": ``read_apposition``);
   a detail that counts another known noun counts it too ("1 shaker with 3 levels");
 - typings: "b1 is a block", "b1 and b2 are blocks", "The blocks are b1 and b2", "Rooms: r1, r2";
+- the objects of any domain, typed or not: "The objects are x, y, z", "Objects: x, y, z";
 - a bare list of names, one line of a grid listing ("tile_0-1 tile_0-2 tile_0-3"): each item must
   contain a digit, so ordinary words are never taken for names;
 - parts: "each robot has a left gripper and a right gripper": every object of the owner type has
@@ -108,9 +109,26 @@ def _names(text: str, vocab: Vocabulary) -> tuple[str, ...] | None:
             return None
     else:
         return None
-    if any(n in STOP_WORDS or vocab.noun(n) is not None or n.isdigit() for n in names):
+    if any((n in STOP_WORDS and not _declarable(n)) or vocab.noun(n) is not None or n.isdigit()
+           for n in names):
         return None
     return names
+
+
+def _declarable(word: str) -> bool:
+    """A word a list of names may hold though it is English: a letter ("a", "i") or a number
+    word ("one"), as IPC tasks name blocks and widths; never a pronoun or a quantifier."""
+    return len(word) == 1 or word in NUMBER_WORDS
+
+
+def declared_words(clause: str, vocab: Vocabulary) -> tuple[str, ...]:
+    """The names a declaration clause lists that are also English words ("The blocks are a, b
+    and c": a): the reader then takes them for names wherever a template's slot has them."""
+    found: list[str] = []
+    for decl in read_declaration(clause, vocab) or ():
+        if isinstance(decl, CountDecl | TypeDecl | NameList):
+            found.extend(n for n in decl.names if n in STOP_WORDS)
+    return tuple(found)
 
 
 def _count_item(text: str, vocab: Vocabulary) -> tuple[CountDecl, ...] | None:
@@ -164,6 +182,19 @@ def _counts(clause: str, vocab: Vocabulary) -> tuple[CountDecl, ...] | None:
             return None
         decls.extend(found)
     return tuple(decls) if decls else None
+
+
+_OBJECTS = re.compile(r"^(?:the\s+)?objects\s*(?:\s(?:are)\s*:?|:)\s*(?P<names>.+)$")
+
+
+def _objects(clause: str, vocab: Vocabulary) -> NameList | None:
+    """"The objects are x, y, z" (an untyped domain's way to list them): names of no type of
+    their own, typed from the facts as any mentioned name (a glossary noun "objects" wins)."""
+    match = _OBJECTS.match(clause)
+    if match is None or vocab.nouns.get("objects") is not None:
+        return None
+    names = _names(match.group("names"), vocab)
+    return None if names is None else NameList(names)
 
 
 def _typing(clause: str, vocab: Vocabulary) -> TypeDecl | None:
@@ -296,7 +327,7 @@ def read_declaration(clause: str, vocab: Vocabulary) -> tuple[Declaration, ...] 
     counts = _counts(clause, vocab)
     if counts is not None:
         return counts
-    for reader in (_parts, _typing, _bare_names):
+    for reader in (_parts, _objects, _typing, _bare_names):
         found = reader(clause, vocab)
         if found is not None:
             return (found,)

@@ -48,7 +48,7 @@ from app.planning.model.pddl import DomainModel
 from app.planning.model.text_cache import TextCache
 from app.planning.rules.accounting import UNPLACED_SENTENCE, UNREAD_GOAL_SENTENCE, account_sentences
 from app.planning.rules.chains import chain_facts
-from app.planning.rules.declarations import CountDecl, PartsDecl
+from app.planning.rules.declarations import CountDecl, PartsDecl, declared_words
 from app.planning.rules.defaults import default_facts
 from app.planning.rules.expansion import expand_facts
 from app.planning.rules.grid_size import read_grid_sizes
@@ -79,9 +79,9 @@ from app.planning.rules.sentences import Sentence, read_sentences
 from app.planning.rules.series import complete_series, count_facts, text_counts
 from app.planning.rules.settling import Chosen, TypeKnowledge, refuse_mixed_lists, settle
 from app.planning.rules.stated import TaskView
-from app.planning.rules.templates import compile_templates
+from app.planning.rules.templates import compile_templates, normalise_clause
 from app.planning.rules.untyped import spell_untyped_counts
-from app.planning.rules.vocabulary import vocabulary
+from app.planning.rules.vocabulary import STOP_WORDS, vocabulary
 
 __all__ = ["MAX_COUNTED_OBJECTS", "PREPARED", "RulesResult", "extract_with_rules", "text_names"]
 
@@ -173,7 +173,8 @@ def _run(spec: DomainSpec, prepared: _Prepared, text: str, namer: Namer,
     sentences = read_grid_sizes(layout, join_bare_lists(original), diagnostics)  # 1. split
     sentences = apply_layout(layout, sentences, diagnostics)
     sentences = spell_pronouns(spell_untyped_counts(sentences, reader.vocab, namer))
-    read = read_numbers(numbers, _read_sentences(reader, sentences), diagnostics)  # 2. read
+    names = _declared_words(reader, sentences, known)
+    read = read_numbers(numbers, _read_sentences(reader, sentences, names), diagnostics)  # 2. read
     gathered = _gather_objects(reader, read, diagnostics)  # 3. gather
     chosen, types = _settle_readings(model, gathered, diagnostics)  # 4. settle
     implied = _name_implied(spec, reader, prepared.parts, gathered, types, chosen, namer,  # 5. name
@@ -199,8 +200,18 @@ def _run(spec: DomainSpec, prepared: _Prepared, text: str, namer: Namer,
 # --- step 2: read ----------------------------------------------------------------------------
 
 
+def _declared_words(reader: Reader, sentences: tuple[Sentence, ...], known: Extraction | None
+                    ) -> frozenset[str]:
+    """The names the task (or its observation) declares that are also English words: "a" in
+    "The blocks are a, b and c" is then a name in "c is on a", not an article."""
+    words = {w for s in sentences for w in declared_words(normalise_clause(s.body), reader.vocab)}
+    if known is not None:
+        words.update(o.name.lower() for o in known.objects if o.name.lower() in STOP_WORDS)
+    return frozenset(words)
+
+
 def _read_sentences(
-    reader: Reader, sentences: tuple[Sentence, ...]
+    reader: Reader, sentences: tuple[Sentence, ...], names: frozenset[str]
 ) -> list[tuple[Sentence, list[Piece] | None]]:
     """Each sentence with its pieces, or None where no reading covers it."""
     # A sentence's reading depends only on its wording and marks: a repeated one is read once.
@@ -209,7 +220,7 @@ def _read_sentences(
     for sentence in sentences:
         wording = (sentence.body, sentence.goal, sentence.cue)
         if wording not in read:
-            read[wording] = reader.read(sentence)
+            read[wording] = reader.read(sentence, names)
         pieces = read[wording]
         if pieces is not None:
             pieces = [replace(p, sentence=sentence) if isinstance(p, Reading) else p

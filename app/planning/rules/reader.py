@@ -65,16 +65,17 @@ class Reader:
         self.templates = templates
         self.properties = property_words(templates)
 
-    def recognise(self, sentence: Sentence, clause: str, *, known_nouns: bool = False
-                  ) -> list[Piece] | None:
+    def recognise(self, sentence: Sentence, clause: str, *, known_nouns: bool = False,
+                  names: frozenset[str] = frozenset()) -> list[Piece] | None:
         """Read one clause as facts or declarations; ``known_nouns``: a count of a noun the
-        glossary does not know is no reading (``read`` tries the facts first)."""
+        glossary does not know is no reading (``read`` tries the facts first); ``names``: the
+        task's declared names that are also English words."""
         # A template that reads the whole clause states a fact, whatever else it looks like:
         # "There is a road from c1 to c2" is no count of one "road from c1 to c2". Counts
         # come before the other declaration shapes, whose loose wording ("the hubs are
         # fastened") a template may state better.
         matches = match_clause(self.templates, clause, implied=sentence.cue, goal=sentence.goal,
-                               properties=self.properties)
+                               properties=self.properties, names=names)
         if sentence.goal:
             matches = [m for m in matches if not has_or(m)]
         matches = [m for m in matches if self._quantifies_nouns(m)]
@@ -107,7 +108,9 @@ class Reader:
                     return False
         return True
 
-    def read(self, sentence: Sentence) -> list[Piece] | None:
+    def read(self, sentence: Sentence, names: frozenset[str] = frozenset()) -> list[Piece] | None:
+        """Read a sentence whole or clause by clause; None where no reading covers it.
+        ``names``: the words the task declares as names ("a", "one": ``declared_words``)."""
         clause = normalise_clause(sentence.body)
         if sentence.goal:
             clause = _GOAL_LEAD.sub("", clause)
@@ -117,10 +120,11 @@ class Reader:
         whole = clause
 
         def facts_first(text: str) -> list[Piece] | None:
-            return _whole_lists(self.recognise(sentence, text, known_nouns=True), text == whole)
+            return _whole_lists(self.recognise(sentence, text, known_nouns=True, names=names),
+                                text == whole)
 
         def recognise(text: str) -> list[Piece] | None:
-            return _whole_lists(self.recognise(sentence, text), text == whole)
+            return _whole_lists(self.recognise(sentence, text, names=names), text == whole)
 
         # "There is a road from c1 to c2 and a road from c2 to c3" reads as two facts before
         # it reads as counts of two nouns no glossary knows (which would state nothing).

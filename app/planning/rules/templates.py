@@ -383,8 +383,10 @@ def compile_templates(spec: DomainSpec, vocab: Vocabulary) -> tuple[CompiledTemp
                  for c in compiled)
 
 
-def _slot_ok(text: str, numbered: bool, properties: frozenset[str]) -> bool:
+def _slot_ok(text: str, numbered: bool, properties: frozenset[str], names: frozenset[str]) -> bool:
     for item in split_items(text):
+        if item in names:
+            continue  # the task declares it ("The blocks are a, b and c"): a name, no article
         words = item.split()
         head = words[-1] if words else ""
         if (not head or head in STOP_WORDS or (head.isdigit() and not (numbered and len(words) == 1))
@@ -406,12 +408,14 @@ def property_words(templates: tuple[CompiledTemplate, ...]) -> frozenset[str]:
 def match_clause(
     templates: tuple[CompiledTemplate, ...], clause: str, *, implied: bool = False,
     goal: bool = False, properties: frozenset[str] = frozenset(),
+    names: frozenset[str] = frozenset(),
 ) -> list[TemplateMatch]:
     """Return the best-scoring template matches of a normalised clause (maybe several).
 
     ``implied`` lets the copula-less variants read it: for a goal clause right after a cue;
     ``goal`` lets the commands derived from participles read it; a slot item that is one of
-    ``properties`` (``property_words``) is no name.
+    ``properties`` (``property_words``) is no name; one of ``names`` (what the task declares) is
+    a name even where it is an English word ("a is on b").
     """
     found: list[TemplateMatch] = []
     tokens = frozenset(clause.split())
@@ -424,7 +428,7 @@ def match_clause(
         if m is None:
             continue
         captured = [m.group(i + 1) for i in range(len(compiled.slots))]
-        if not all(_slot_ok(c, compiled.slots[k] in compiled.numbered, properties)
+        if not all(_slot_ok(c, compiled.slots[k] in compiled.numbered, properties, names)
                    for k, c in enumerate(captured)):
             continue
         by_arg = [""] * len(compiled.slots)
