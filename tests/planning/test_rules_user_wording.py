@@ -147,3 +147,32 @@ def test_a_letter_the_task_declares_is_a_name_not_an_article() -> None:
     bare = extract_with_rules(spec, text)
     assert _facts(bare) == ({"(clear b)", "(clear c)"}, {"(on b c)"})
     assert {"a is on b", "c is on a"} <= set(_codes(bare)["unplaced_sentence"])
+
+PARTS = """
+(define (domain parts)
+  (:requirements :strips :typing)
+  (:types part surface)
+  (:constants smooth rough polished - surface)
+  (:predicates (surface-condition ?p - part ?s - surface) (scheduled ?p - part))
+  (:action polish :parameters (?p - part ?s - surface)
+    :precondition (surface-condition ?p ?s)
+    :effect (and (not (surface-condition ?p ?s)) (surface-condition ?p polished) (scheduled ?p))))
+"""
+
+
+def test_an_attribute_reads_as_has_a_of_and_as_a_possessive() -> None:
+    # Drafted: "the surface condition of {0} is {1}"; people also write the other two.
+    spec = _drafted(PARTS)
+    assert spec.glossary.predicates["surface-condition"].templates == (
+        "the surface condition of {0} is {1}",)
+    result = extract_with_rules(spec, "p1 has a surface condition of smooth. p2's surface "
+                                      "condition is rough. Goal: p1 should have a surface "
+                                      "condition of polished. p2's surface condition is not rough.")
+    assert _facts(result) == (
+        {"(surface-condition p1 smooth)", "(surface-condition p2 rough)"},
+        {"(surface-condition p1 polished)", "(not (surface-condition p2 rough))"})
+    assert not _codes(result, severity=Severity.WARNING)
+    # Worded "has a ... of ..." by hand, the template reads "the ... of ... is ..." too.
+    refined = _refined(PARTS, {"surface-condition": ["{0} has a surface condition of {1}"]})
+    back = extract_with_rules(refined, "The surface condition of p1 is smooth.")
+    assert _facts(back)[0] == {"(surface-condition p1 smooth)"}

@@ -17,7 +17,8 @@ goal is to have the balls in room2"): each template with a copula also compiles 
 variant without it (and one with a bare "not" for its negation), which only such clauses try.
 
 A one-slot template worded with a participle ("{0} has been visited") also reads the command
-"visit {0}", in goal clauses only.
+"visit {0}", in goal clauses only. An attribute template ("the shape of {0} is {1}") also reads
+its other wordings ("{0} has a shape of {1}", "{0}'s shape is {1}": ``attributes``).
 
 A predicate's *count templates* ("{0} for {1}") compile with a counted noun in each slot ("3
 dispensers"); only a count's items try them (``declarations.read_count_facts``).
@@ -35,6 +36,7 @@ import re
 from dataclasses import dataclass, replace
 
 from app.planning.domains.spec import DomainSpec
+from app.planning.rules.attributes import attribute_wordings
 from app.planning.rules.vocabulary import ITEM, NUMBER_WORDS, STOP_WORDS, Vocabulary
 
 _COPULA = (
@@ -372,6 +374,13 @@ def compile_templates(spec: DomainSpec, vocab: Vocabulary) -> tuple[CompiledTemp
                                              auto_negate=False, implied=True, one=one))
                     compiled.append(_compile(name, implied[1], slot, negated=True,
                                              auto_negate=False, implied=True, one=one))
+        for template in gloss.templates:
+            for wording in attribute_wordings(normalise_clause(template)):
+                # Below the written-out readings: a template worded so itself wins.
+                for negated in (False, True) if _has_copula(wording) else (False,):
+                    plain = _compile(name, wording, slot, negated=negated, auto_negate=negated,
+                                     one=one)
+                    compiled.append(replace(plain, score=plain.score - 1))
         for template in gloss.negated_templates:
             compiled.append(_compile(name, template, slot, negated=True, auto_negate=False, one=one))
     numbered_types = {t for t, g in spec.glossary.types.items() if g.numerals is not None}
