@@ -125,6 +125,8 @@ def declared_words(clause: str, vocab: Vocabulary) -> tuple[str, ...]:
     """The names a declaration clause lists that are also English words ("The blocks are a, b
     and c": a): the reader then takes them for names wherever a template's slot has them."""
     found: list[str] = []
+    if not any(_declarable(w) and w in STOP_WORDS for w in clause.replace(",", " ").split()):
+        return ()  # most sentences: no such word to declare, and no declaration to read
     for decl in read_declaration(clause, vocab) or ():
         if isinstance(decl, CountDecl | TypeDecl | NameList):
             found.extend(n for n in decl.names if n in STOP_WORDS)

@@ -204,7 +204,9 @@ def _declared_words(reader: Reader, sentences: tuple[Sentence, ...], known: Extr
                     ) -> frozenset[str]:
     """The names the task (or its observation) declares that are also English words: "a" in
     "The blocks are a, b and c" is then a name in "c is on a", not an article."""
-    words = {w for s in sentences for w in declared_words(normalise_clause(s.body), reader.vocab)}
+    # A repeated sentence is read once, as in step 2.
+    bodies = dict.fromkeys(s.body for s in sentences)
+    words = {w for b in bodies for w in declared_words(normalise_clause(b), reader.vocab)}
     if known is not None:
         words.update(o.name.lower() for o in known.objects if o.name.lower() in STOP_WORDS)
     return frozenset(words)
