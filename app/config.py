@@ -73,9 +73,10 @@ class Settings(BaseSettings):
     planner_concurrency: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1, le=256)
 
     max_body_bytes: int = Field(default=2_000_000, ge=1024)
-    max_task_chars: int = Field(default=20_000, ge=100)
+    max_task_chars: int = Field(default=200_000, ge=100)
     """The task text and a text observation together, in characters: the rule extractor reads
-    both as one text (a larger one is a 413)."""
+    both as one text (a larger one is a 413). Sized for a large IPC problem said fact by fact
+    (nomystery: 118 KB); the reader's cost is linear, ~1 s of CPU at the cap (perf/RESULTS.md)."""
     max_observation_chars: int = Field(default=200_000, ge=1000)
     """A structured observation (facts or a scene graph) as compact JSON, in characters (a
     larger one is a 413)."""

@@ -408,10 +408,21 @@ def test_list_jobs_filters_and_pages(client: httpx.Client) -> None:
 
 
 def test_task_longer_than_the_limit_is_413(client: httpx.Client, servers: Servers) -> None:
-    limit = 20_000  # the default DUPLEX_MAX_TASK_CHARS
+    limit = 200_000  # the default DUPLEX_MAX_TASK_CHARS
     body = assert_problem(_plan(client, "b1 is clear. " * (limit // 13 + 1)), 413,
                           "payload_too_large")
     assert str(limit) in body["detail"]
+
+
+def test_a_task_as_large_as_a_real_problem_is_taken_under_the_default_limit(
+        client: httpx.Client) -> None:
+    # 118 KB: a large IPC nomystery problem said fact by fact was a 413 under the old 20 000.
+    task = "b1 is clear. " * 9_100
+    assert len(task) > 118_000
+    answer = _plan(client, task)
+    assert answer.status_code != 413, answer.text
+    job = client.get(f"/v1/jobs/{answer.json()['id']}").json()
+    assert len(job["task"]) == len(task)
 
 
 def test_body_larger_than_the_limit_is_413(client: httpx.Client) -> None:
