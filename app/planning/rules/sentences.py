@@ -29,7 +29,8 @@ _TRAILING = re.compile(r"[\s.!?,;:]+$")
 # sentence ends with, or the next opens with a conjunction (not a comma: grids may be drawn so).
 # Joined before the split, so the rest of a wrapped goal sentence is no fact of its own.
 _OPEN_ENDS = ("and", "or", "but", "that", "which", "while", "is", "are", "of", "to", "in", "on",
-              "at", "with", "from", "the", "a", "an", "both", "its", "their", "by", "into", "onto")
+              "at", "with", "from", "the", "a", "an", "both", "its", "their", "by", "into", "onto",
+              "than")
 _WRAPPED = re.compile(
     r"(?P<end>(?<![\w\-])(?:" + "|".join(_OPEN_ENDS) + r"))[ \t]*\r?\n[ \t]*(?=\S)"
     r"|[ \t]*\r?\n[ \t]*(?=(?:and|or|but|which|while)\b)",
