@@ -37,9 +37,14 @@ def test_lines_that_end_a_sentence_are_still_sentences() -> None:
 
 
 def test_a_list_of_different_kinds_where_any_object_fits_is_refused_not_read() -> None:
-    init, _, codes = _read("grippers", "There is 2 room, room1 and room2, and robot1 stay in room1.")
+    init, _, codes = _read("grippers", "Rooms: room1, room2. room1 and room2, and robot1 stay in "
+                                       "room1.")
     assert init == set()  # not (at room1 room1), (at room2 room1), (at robot1 room1)
     assert "mixed_list" in codes
+    # The two rooms named in apposition to their count are the count's, not the list's.
+    init, _, codes = _read("grippers", "There is 2 room, room1 and room2, and robot1 stay in room1.")
+    assert init == {"(at-robby robot1 room1)"}
+    assert "mixed_list" not in codes
 
 
 def test_a_list_under_a_common_supertype_is_read() -> None:

@@ -81,8 +81,8 @@ def test_a_sentence_read_as_facts_that_gives_none_is_unread_not_filler() -> None
     # A list of different kinds is refused (mixed_list): the clause was then accounted as
     # "states nothing new", though it states facts the extraction lacks.
     spec = load_domain_dir(DOMAINS / "grippers")
-    sentence = "There is 2 room, room1 and room2, and robot1 stay in room1"
-    result = extract_with_rules(spec, sentence + ".")
+    sentence = "room1 and room2, and robot1 stay in room1"
+    result = extract_with_rules(spec, f"Rooms: room1, room2. {sentence}.")
     codes = _codes(result)
     assert "mixed_list" in codes
     assert sentence in codes["unplaced_sentence"]
@@ -176,3 +176,17 @@ def test_an_attribute_reads_as_has_a_of_and_as_a_possessive() -> None:
     refined = _refined(PARTS, {"surface-condition": ["{0} has a surface condition of {1}"]})
     back = extract_with_rules(refined, "The surface condition of p1 is smooth.")
     assert _facts(back)[0] == {"(surface-condition p1 smooth)"}
+
+
+def test_a_count_with_as_many_names_in_apposition_declares_them() -> None:
+    # "There are 2 portables, o0 and o1" was unread (only read with facts after the names).
+    spec = _drafted(TRANSPORT)
+    result = extract_with_rules(spec, "There are 2 packages, p1 and p2. There are three "
+                                      "locations, c1, c2 and c3. p1 is at c1. p2 is at c3.")
+    assert {(o.name, o.type) for o in result.extraction.objects} == {
+        ("p1", "package"), ("p2", "package"), ("c1", "location"), ("c2", "location"),
+        ("c3", "location")}
+    assert not _codes(result, severity=Severity.WARNING)
+    # Fewer names than the count is no such declaration: unread, reported.
+    fewer = extract_with_rules(spec, "There are 3 packages, p1 and p2.")
+    assert "unplaced_sentence" in _codes(fewer)

@@ -4,7 +4,8 @@ Recognised shapes (case-insensitive; the nouns are the glossary's, so they are d
 
 - counts: "You have 3 blocks", "There are 2 rooms and 2 balls", "You control 2 robots", with
   optional names: "There are 6 places: place_0, place_1, ...", "3 blocks called b1, b2 and b3",
-  and facts about them after the names ("2 blocks, b1 and b2, both clear": ``read_apposition``);
+  "2 portables, o0 and o1" (as many names as the count, in apposition), and facts about them
+  after the names ("2 blocks, b1 and b2, both clear": ``read_apposition``);
   a detail that counts another known noun counts it too ("1 shaker with 3 levels");
 - typings: "b1 is a block", "b1 and b2 are blocks", "The blocks are b1 and b2", "Rooms: r1, r2";
 - the objects of any domain, typed or not: "The objects are x, y, z", "Objects: x, y, z";
@@ -168,11 +169,31 @@ def _split_names(text: str) -> tuple[str, str, str]:
     return text, "", ""
 
 
+_APPOSED = re.compile(
+    rf"^(?P<count>.+?),\s+(?P<names>{ITEM}(?:(?:\s*,\s*(?:and\s+)?|\s+and\s+){ITEM})+)$")
+
+
+def _apposed(rest: str, vocab: Vocabulary) -> tuple[CountDecl, ...] | None:
+    """"2 portables, o0 and o1": one count, then as many names as it counts, in apposition."""
+    match = _APPOSED.match(rest)
+    if match is None:
+        return None
+    found = _count_item(match.group("count"), vocab)
+    names = _names(match.group("names"), vocab)
+    if found is None or len(found) != 1 or found[0].names or names is None \
+            or found[0].count != len(names):
+        return None
+    return (CountDecl(found[0].noun, found[0].type_name, found[0].count, names),)
+
+
 def _counts(clause: str, vocab: Vocabulary) -> tuple[CountDecl, ...] | None:
     match = _COUNT_OPENERS.match(clause)
     if match is None:
         return None
     rest = match.group("rest")
+    apposed = _apposed(rest, vocab)
+    if apposed is not None:
+        return apposed
     # A names list after ':' belongs to the last counted noun; split it off before the items.
     head, _, names_text = _split_names(rest)
     items = split_items(head)

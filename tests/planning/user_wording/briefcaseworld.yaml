@@ -16,8 +16,6 @@ tasks:
   - problem: p02
     style: there-are counts with names, facts joined by and
     solved: true
-    # Read to exactly the problem, with "There are 2 portables, o0 and o1" reported unread: names
-    # in apposition after a count are read only with facts after them ("..., both at l2").
     text: |
       There are 3 locations: l0, l1 and l2. There are 2 portables, o0 and o1.
       o0 and o1 lie at l2, and the briefcase is at l2.

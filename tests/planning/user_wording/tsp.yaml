@@ -12,8 +12,6 @@ tasks:
   - problem: p02
     style: a command
     solved: true
-    # Read to exactly the problem, with "There are two places, p1 and p2" reported unread (see
-    # briefcaseworld.yaml p02).
     text: "There are two places, p1 and p2. The salesman is at p1. Visit p1 and p2."
   - problem: p03
     style: one sentence per fact
