@@ -190,3 +190,18 @@ def test_a_count_with_as_many_names_in_apposition_declares_them() -> None:
     # Fewer names than the count is no such declaration: unread, reported.
     fewer = extract_with_rules(spec, "There are 3 packages, p1 and p2.")
     assert "unplaced_sentence" in _codes(fewer)
+
+
+def test_a_clause_that_leaves_out_its_subject_after_a_verb_gets_the_sentences_names() -> None:
+    spec = _refined(PARTS, {"scheduled": ["{0} is scheduled", "{0} waits for a machine"]})
+    result = extract_with_rules(spec, "p1 waits for a machine and has a surface condition of "
+                                      "rough. p2 and p3 wait for a machine and have a surface "
+                                      "condition of smooth.")
+    assert _facts(result)[0] == {"(scheduled p1)", "(surface-condition p1 rough)",
+                                 "(scheduled p2)", "(scheduled p3)",
+                                 "(surface-condition p2 smooth)", "(surface-condition p3 smooth)"}
+    assert not _codes(result, severity=Severity.WARNING)
+    # A sentence that opens with no names has none to put back: unread, reported.
+    bare = extract_with_rules(spec, "The part waits for a machine and has a surface condition "
+                                    "of rough.")
+    assert "unplaced_sentence" in _codes(bare)

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 from functools import cache
 from typing import TypeVar
 
+from app.planning.rules.vocabulary import ITEM, STOP_WORDS
+
 T = TypeVar("T")
 
 # A dot ends a sentence only before white space or the end: names and numbers such as "1.5" or
@@ -67,6 +69,10 @@ _IMPERATIVE = re.compile(
 # Obligation wording marks a goal sentence even before any cue.
 # Where a sentence may be cut into clauses when no reading covers it whole.
 _CLAUSE_CUT = re.compile(r"\s*,?\s+(?:and|but|while)\s+|\s*,\s*|\s*:\s+")
+# A sentence that opens with the names it is about: the subject a later clause may leave out.
+_NAMED_SUBJECT = re.compile(rf"^(?P<subject>{ITEM}(?:(?:\s*,\s*(?:and\s+)?|\s+and\s+){ITEM})*)\s+"
+                            r"(?=[a-z])")
+_NAME_JOINTS = re.compile(r"\s*,\s*(?:and\s+)?|\s+and\s+")
 # Beyond this many cut points a sentence is not split (the search is quadratic in them).
 MAX_CUTS = 40
 _OBLIGATION = re.compile(
@@ -122,7 +128,8 @@ def segment(
     first, so a reading of the whole text beats any split of it. A later clause that does not
     read alone is retried with the sentence's subject and copula (``copula`` is its pattern)
     put back: "The boot is unlocked but is closed", "The shaker and the shot glasses are
-    clean, empty, and on the table".
+    clean, empty, and on the table"; or, where the sentence opens with names, with those names
+    put back before its verb: "p0 starts at f1 and has a destination of f0".
     """
     cuts = list(_CLAUSE_CUT.finditer(text))
     if len(cuts) > MAX_CUTS:
@@ -132,15 +139,24 @@ def segment(
     lead = re.match(rf"^(?P<subject>.+?)\s+(?P<copula>{copula})\s+", text)
     copula_start = re.compile(rf"^(?:{copula})\s+")
 
+    named = _NAMED_SUBJECT.match(text)
+    if named is not None and any(w in STOP_WORDS for w in _NAME_JOINTS.split(named.group("subject"))):
+        named = None  # "the lift is at f0 and ...": no names to put back
+
     def read(i: int, j: int) -> list[T] | None:
         clause = text[starts[i]:ends[j]]
         found = recognise(clause)
-        if found is not None or i == 0 or lead is None or lead.end() > starts[i]:
+        if found is not None or i == 0:
             return found
-        subject = lead.group("subject")
-        if copula_start.match(clause):
-            return recognise(f"{subject} {clause}")
-        return recognise(f"{subject} {lead.group('copula')} {clause}")
+        if lead is not None and lead.end() <= starts[i]:
+            subject = lead.group("subject")
+            if copula_start.match(clause):
+                return recognise(f"{subject} {clause}")
+            found = recognise(f"{subject} {lead.group('copula')} {clause}")
+        if found is None and named is not None and named.end() <= starts[i]:
+            # "p0 starts at f1 and has a destination of f0": a verb's subject left out too.
+            found = recognise(f"{named.group('subject')} {clause}")
+        return found
 
     @cache
     def from_piece(i: int) -> tuple[T, ...] | None:

@@ -26,10 +26,7 @@ tasks:
       Goal: p0 has been served.
   - problem: p02
     style: lists and an attribute worded with "has a ... of"
-    solved: false
-    # "p0 starts at f1 and has a destination of f0": the second clause's subject is left out
-    # after a verb that is no copula ("starts"); the reader puts a subject back only after "is"
-    # and its kin, so the sentence is unread and reported (origin and destin missing).
+    solved: true
     text: |
       f0 and f1 are floors and p0 is a passenger. f0 is below f1. p0 starts at f1 and has a
       destination of f0. The lift is at f0. In the end p0 should be served.
