@@ -48,7 +48,8 @@ _SPECS: dict[str, DomainSpec] = {}
 
 
 def _spec(suite: str) -> DomainSpec:
-    """The suite's drafted glossary, with the fixture's templates in place of the drafted ones."""
+    """The suite's drafted glossary, with the fixture's templates (and type nouns) in place of
+    the drafted ones."""
     if suite not in _SPECS:
         fixture: Any = yaml.safe_load((TASKS / f"{suite}.yaml").read_text(encoding="utf-8"))
         pddl = (IPC / suite / "domain.pddl").read_text(encoding="utf-8")
@@ -56,6 +57,8 @@ def _spec(suite: str) -> DomainSpec:
         assert isinstance(data, dict)
         for name, wordings in fixture["templates"].items():
             data["predicates"][name] = {"meaning": wordings[0], "templates": wordings}
+        for name, nouns in fixture.get("nouns", {}).items():
+            data["types"][name]["nouns"] = nouns
         _SPECS[suite] = load_domain(pddl, yaml.safe_dump(data, sort_keys=False))
     return _SPECS[suite]
 
