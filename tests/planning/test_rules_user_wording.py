@@ -12,7 +12,7 @@ from app.planning.domains.yaml_text import load_yaml
 from app.planning.draft import draft_domain, draft_yaml
 from app.planning.model.diagnostics import Severity
 from app.planning.model.extraction import Extraction, ObjectDecl
-from app.planning.rules import extract_with_rules
+from app.planning.rules import extract_with_rules, split_sentences
 from app.planning.rules.extractor import RulesResult
 
 DOMAINS = Path(__file__).resolve().parents[2] / "domains"
@@ -205,3 +205,13 @@ def test_a_clause_that_leaves_out_its_subject_after_a_verb_gets_the_sentences_na
     bare = extract_with_rules(spec, "The part waits for a machine and has a surface condition "
                                     "of rough.")
     assert "unplaced_sentence" in _codes(bare)
+
+
+def test_a_prose_line_that_ends_in_a_comma_goes_on_a_row_of_names_does_not() -> None:
+    assert split_sentences("Nothing is on peg2,\npeg3 or d1. d1 is on peg1.") == [
+        "Nothing is on peg2, peg3 or d1", "d1 is on peg1"]
+    assert split_sentences("tile_0-1, tile_0-2,\ntile_1-1, tile_1-2,\n") == [
+        "tile_0-1, tile_0-2", "tile_1-1, tile_1-2"]
+    spec = _refined(HANOI, {"clear": ["{0} is clear", "nothing is on {0}"]})
+    result = extract_with_rules(spec, "d1 is on peg1. Nothing is on peg2,\npeg3 or d1.")
+    assert _facts(result)[0] == {"(on d1 peg1)", "(clear peg2)", "(clear peg3)", "(clear d1)"}

@@ -28,7 +28,7 @@ T = TypeVar("T")
 _SENTENCE_END = re.compile(r"(?<=[.!?])\s+|[;\n\r]+")
 _TRAILING = re.compile(r"[\s.!?,;:]+$")
 # A line break inside a sentence (prose wrapped at a width): the line ends with a word no
-# sentence ends with, or the next opens with a conjunction (not a comma: grids may be drawn so).
+# sentence ends with, or the next opens with a conjunction (a comma: ``_join_comma_ends``).
 # Joined before the split, so the rest of a wrapped goal sentence is no fact of its own.
 _OPEN_ENDS = ("and", "or", "but", "that", "which", "while", "is", "are", "of", "to", "in", "on",
               "at", "with", "from", "the", "a", "an", "both", "its", "their", "by", "into", "onto",
@@ -93,9 +93,24 @@ class Sentence:
     """The sentence opens the goal part; its body may be empty or mere wording ("to move")."""
 
 
+# A prose line that ends in a comma goes on ("Nothing is on peg2,\npeg3 or d1"); a row of a
+# drawn grid may end in one too, so a line of names alone still ends there.
+_COMMA_END = re.compile(r"(?m)^(?P<line>[^\n]*\S)[ \t]*,[ \t]*\r?\n[ \t]*(?=\S)")
+_NAMES_ROW = re.compile(rf"^[\s,]*{ITEM}(?:[\s,]+{ITEM})*[\s,]*$", re.IGNORECASE)
+
+
+def _join_comma_ends(text: str) -> str:
+    def join(match: re.Match[str]) -> str:
+        line = match.group("line")
+        words = [w for w in re.split(r"[\s,]+", line.lower()) if w]
+        row = _NAMES_ROW.match(line) is not None and all(any(c.isdigit() for c in w) for w in words)
+        return match.group(0) if row else f"{line}, "
+    return _COMMA_END.sub(join, text)
+
+
 def split_sentences(text: str) -> list[str]:
     """Return the text's sentences, without final punctuation; empty ones are dropped."""
-    joined = _WRAPPED.sub(lambda m: f"{m.group('end') or ''} ", text)
+    joined = _WRAPPED.sub(lambda m: f"{m.group('end') or ''} ", _join_comma_ends(text))
     parts = (_TRAILING.sub("", p.strip()) for p in _SENTENCE_END.split(joined))
     return [p for p in parts if p]
 

@@ -22,10 +22,8 @@ tasks:
       The goal is: d1 is on peg3.
   - problem: p02
     style: lists, a pronoun-free prose paragraph
-    solved: false
-    # The line ends after "peg2,": a line break after a comma ends a sentence (grids are drawn
-    # with commas), so "peg3 or d1" is a sentence of its own: unread, reported; (clear peg3) and
-    # (clear d1) are missing. Every other fact is read.
+    solved: true
+    # A line ends after "peg2,": the sentence goes on (it ends nowhere but its full stop).
     text: |
       The objects are peg1, peg2, peg3, d1 and d2. d1 and d2 are smaller than peg1, peg2 and
       peg3. d1 is smaller than d1 and d2. d2 sits on peg1, and d1 sits on d2. Nothing is on peg2,
