@@ -122,12 +122,21 @@ def _declarable(word: str) -> bool:
     return len(word) == 1 or word in NUMBER_WORDS
 
 
+_DECLARABLE_STOP_WORDS = frozenset(w for w in STOP_WORDS if _declarable(w))
+
+
+def may_declare_words(text: str) -> bool:
+    """Whether a sentence has a word ``declared_words`` could find (most have none: a
+    declaration need not be read for them)."""
+    return not _DECLARABLE_STOP_WORDS.isdisjoint(text.lower().replace(",", " ").split())
+
+
 def declared_words(clause: str, vocab: Vocabulary) -> tuple[str, ...]:
     """The names a declaration clause lists that are also English words ("The blocks are a, b
     and c": a): the reader then takes them for names wherever a template's slot has them."""
     found: list[str] = []
-    if not any(_declarable(w) and w in STOP_WORDS for w in clause.replace(",", " ").split()):
-        return ()  # most sentences: no such word to declare, and no declaration to read
+    if not may_declare_words(clause):
+        return ()
     for decl in read_declaration(clause, vocab) or ():
         if isinstance(decl, CountDecl | TypeDecl | NameList):
             found.extend(n for n in decl.names if n in STOP_WORDS)

@@ -48,7 +48,7 @@ from app.planning.model.pddl import DomainModel
 from app.planning.model.text_cache import TextCache
 from app.planning.rules.accounting import UNPLACED_SENTENCE, UNREAD_GOAL_SENTENCE, account_sentences
 from app.planning.rules.chains import chain_facts
-from app.planning.rules.declarations import CountDecl, PartsDecl, declared_words
+from app.planning.rules.declarations import CountDecl, PartsDecl, declared_words, may_declare_words
 from app.planning.rules.defaults import default_facts
 from app.planning.rules.expansion import expand_facts
 from app.planning.rules.grid_size import read_grid_sizes
@@ -205,7 +205,7 @@ def _declared_words(reader: Reader, sentences: tuple[Sentence, ...], known: Extr
     """The names the task (or its observation) declares that are also English words: "a" in
     "The blocks are a, b and c" is then a name in "c is on a", not an article."""
     # A repeated sentence is read once, as in step 2.
-    bodies = dict.fromkeys(s.body for s in sentences)
+    bodies = dict.fromkeys(s.body for s in sentences if may_declare_words(s.body))
     words = {w for b in bodies for w in declared_words(normalise_clause(b), reader.vocab)}
     if known is not None:
         words.update(o.name.lower() for o in known.objects if o.name.lower() in STOP_WORDS)

@@ -154,9 +154,13 @@ def segment(
     lead = re.match(rf"^(?P<subject>.+?)\s+(?P<copula>{copula})\s+", text)
     copula_start = re.compile(rf"^(?:{copula})\s+")
 
-    named = _NAMED_SUBJECT.match(text)
-    if named is not None and any(w in STOP_WORDS for w in _NAME_JOINTS.split(named.group("subject"))):
-        named = None  # "the lift is at f0 and ...": no names to put back
+    @cache
+    def named() -> str | None:
+        """The names the sentence opens with (looked for only where a clause needs them)."""
+        found = _NAMED_SUBJECT.match(text)
+        if found is None or any(w in STOP_WORDS for w in _NAME_JOINTS.split(found.group("subject"))):
+            return None  # "the lift is at f0 and ...": no names to put back
+        return found.group("subject")
 
     def read(i: int, j: int) -> list[T] | None:
         clause = text[starts[i]:ends[j]]
@@ -168,9 +172,10 @@ def segment(
             if copula_start.match(clause):
                 return recognise(f"{subject} {clause}")
             found = recognise(f"{subject} {lead.group('copula')} {clause}")
-        if found is None and named is not None and named.end() <= starts[i]:
+        subject_names = named() if found is None else None
+        if subject_names is not None and len(subject_names) < starts[i]:
             # "p0 starts at f1 and has a destination of f0": a verb's subject left out too.
-            found = recognise(f"{named.group('subject')} {clause}")
+            found = recognise(f"{subject_names} {clause}")
         return found
 
     @cache
