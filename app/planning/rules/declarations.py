@@ -4,9 +4,11 @@ Recognised shapes (case-insensitive; the nouns are the glossary's, so they are d
 
 - counts: "You have 3 blocks", "There are 2 rooms and 2 balls", "You control 2 robots", with
   optional names: "There are 6 places: place_0, place_1, ...", "3 blocks called b1, b2 and b3",
-  and facts about them after the names ("2 blocks, b1 and b2, both clear": ``read_apposition``);
+  "2 portables, o0 and o1" (as many names as the count, in apposition), and facts about them
+  after the names ("2 blocks, b1 and b2, both clear": ``read_apposition``);
   a detail that counts another known noun counts it too ("1 shaker with 3 levels");
 - typings: "b1 is a block", "b1 and b2 are blocks", "The blocks are b1 and b2", "Rooms: r1, r2";
+- the objects of any domain, typed or not: "The objects are x, y, z", "Objects: x, y, z";
 - a bare list of names, one line of a grid listing ("tile_0-1 tile_0-2 tile_0-3"): each item must
   contain a digit, so ordinary words are never taken for names;
 - parts: "each robot has a left gripper and a right gripper": every object of the owner type has
@@ -108,9 +110,37 @@ def _names(text: str, vocab: Vocabulary) -> tuple[str, ...] | None:
             return None
     else:
         return None
-    if any(n in STOP_WORDS or vocab.noun(n) is not None or n.isdigit() for n in names):
+    if any((n in STOP_WORDS and not _declarable(n)) or vocab.noun(n) is not None or n.isdigit()
+           for n in names):
         return None
     return names
+
+
+def _declarable(word: str) -> bool:
+    """A word a list of names may hold though it is English: a letter ("a", "i") or a number
+    word ("one"), as IPC tasks name blocks and widths; never a pronoun or a quantifier."""
+    return len(word) == 1 or word in NUMBER_WORDS
+
+
+_DECLARABLE_STOP_WORDS = frozenset(w for w in STOP_WORDS if _declarable(w))
+
+
+def may_declare_words(text: str) -> bool:
+    """Whether a sentence has a word ``declared_words`` could find (most have none: a
+    declaration need not be read for them)."""
+    return not _DECLARABLE_STOP_WORDS.isdisjoint(text.lower().replace(",", " ").split())
+
+
+def declared_words(clause: str, vocab: Vocabulary) -> tuple[str, ...]:
+    """The names a declaration clause lists that are also English words ("The blocks are a, b
+    and c": a): the reader then takes them for names wherever a template's slot has them."""
+    found: list[str] = []
+    if not may_declare_words(clause):
+        return ()
+    for decl in read_declaration(clause, vocab) or ():
+        if isinstance(decl, CountDecl | TypeDecl | NameList):
+            found.extend(n for n in decl.names if n in STOP_WORDS)
+    return tuple(found)
 
 
 def _count_item(text: str, vocab: Vocabulary) -> tuple[CountDecl, ...] | None:
@@ -148,11 +178,31 @@ def _split_names(text: str) -> tuple[str, str, str]:
     return text, "", ""
 
 
+_APPOSED = re.compile(
+    rf"^(?P<count>.+?),\s+(?P<names>{ITEM}(?:(?:\s*,\s*(?:and\s+)?|\s+and\s+){ITEM})+)$")
+
+
+def _apposed(rest: str, vocab: Vocabulary) -> tuple[CountDecl, ...] | None:
+    """"2 portables, o0 and o1": one count, then as many names as it counts, in apposition."""
+    match = _APPOSED.match(rest)
+    if match is None:
+        return None
+    found = _count_item(match.group("count"), vocab)
+    names = _names(match.group("names"), vocab)
+    if found is None or len(found) != 1 or found[0].names or names is None \
+            or found[0].count != len(names):
+        return None
+    return (CountDecl(found[0].noun, found[0].type_name, found[0].count, names),)
+
+
 def _counts(clause: str, vocab: Vocabulary) -> tuple[CountDecl, ...] | None:
     match = _COUNT_OPENERS.match(clause)
     if match is None:
         return None
     rest = match.group("rest")
+    apposed = _apposed(rest, vocab)
+    if apposed is not None:
+        return apposed
     # A names list after ':' belongs to the last counted noun; split it off before the items.
     head, _, names_text = _split_names(rest)
     items = split_items(head)
@@ -164,6 +214,19 @@ def _counts(clause: str, vocab: Vocabulary) -> tuple[CountDecl, ...] | None:
             return None
         decls.extend(found)
     return tuple(decls) if decls else None
+
+
+_OBJECTS = re.compile(r"^(?:the\s+)?objects\s*(?:\s(?:are)\s*:?|:)\s*(?P<names>.+)$")
+
+
+def _objects(clause: str, vocab: Vocabulary) -> NameList | None:
+    """"The objects are x, y, z" (an untyped domain's way to list them): names of no type of
+    their own, typed from the facts as any mentioned name (a glossary noun "objects" wins)."""
+    match = _OBJECTS.match(clause)
+    if match is None or vocab.nouns.get("objects") is not None:
+        return None
+    names = _names(match.group("names"), vocab)
+    return None if names is None else NameList(names)
 
 
 def _typing(clause: str, vocab: Vocabulary) -> TypeDecl | None:
@@ -296,7 +359,7 @@ def read_declaration(clause: str, vocab: Vocabulary) -> tuple[Declaration, ...] 
     counts = _counts(clause, vocab)
     if counts is not None:
         return counts
-    for reader in (_parts, _typing, _bare_names):
+    for reader in (_parts, _objects, _typing, _bare_names):
         found = reader(clause, vocab)
         if found is not None:
             return (found,)

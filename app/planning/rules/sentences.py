@@ -19,6 +19,8 @@ from dataclasses import dataclass
 from functools import cache
 from typing import TypeVar
 
+from app.planning.rules.vocabulary import ITEM, STOP_WORDS
+
 T = TypeVar("T")
 
 # A dot ends a sentence only before white space or the end: names and numbers such as "1.5" or
@@ -26,10 +28,11 @@ T = TypeVar("T")
 _SENTENCE_END = re.compile(r"(?<=[.!?])\s+|[;\n\r]+")
 _TRAILING = re.compile(r"[\s.!?,;:]+$")
 # A line break inside a sentence (prose wrapped at a width): the line ends with a word no
-# sentence ends with, or the next opens with a conjunction (not a comma: grids may be drawn so).
+# sentence ends with, or the next opens with a conjunction (a comma: ``_join_comma_ends``).
 # Joined before the split, so the rest of a wrapped goal sentence is no fact of its own.
 _OPEN_ENDS = ("and", "or", "but", "that", "which", "while", "is", "are", "of", "to", "in", "on",
-              "at", "with", "from", "the", "a", "an", "both", "its", "their", "by", "into", "onto")
+              "at", "with", "from", "the", "a", "an", "both", "its", "their", "by", "into", "onto",
+              "than")
 _WRAPPED = re.compile(
     r"(?P<end>(?<![\w\-])(?:" + "|".join(_OPEN_ENDS) + r"))[ \t]*\r?\n[ \t]*(?=\S)"
     r"|[ \t]*\r?\n[ \t]*(?=(?:and|or|but|which|while)\b)",
@@ -66,6 +69,10 @@ _IMPERATIVE = re.compile(
 # Obligation wording marks a goal sentence even before any cue.
 # Where a sentence may be cut into clauses when no reading covers it whole.
 _CLAUSE_CUT = re.compile(r"\s*,?\s+(?:and|but|while)\s+|\s*,\s*|\s*:\s+")
+# A sentence that opens with the names it is about: the subject a later clause may leave out.
+_NAMED_SUBJECT = re.compile(rf"^(?P<subject>{ITEM}(?:(?:\s*,\s*(?:and\s+)?|\s+and\s+){ITEM})*)\s+"
+                            r"(?=[a-z])")
+_NAME_JOINTS = re.compile(r"\s*,\s*(?:and\s+)?|\s+and\s+")
 # Beyond this many cut points a sentence is not split (the search is quadratic in them).
 MAX_CUTS = 40
 _OBLIGATION = re.compile(
@@ -86,9 +93,24 @@ class Sentence:
     """The sentence opens the goal part; its body may be empty or mere wording ("to move")."""
 
 
+# A prose line that ends in a comma goes on ("Nothing is on peg2,\npeg3 or d1"); a row of a
+# drawn grid may end in one too, so a line of names alone still ends there.
+_COMMA_END = re.compile(r"(?m)^(?P<line>[^\n]*\S)[ \t]*,[ \t]*\r?\n[ \t]*(?=\S)")
+_NAMES_ROW = re.compile(rf"^[\s,]*{ITEM}(?:[\s,]+{ITEM})*[\s,]*$", re.IGNORECASE)
+
+
+def _join_comma_ends(text: str) -> str:
+    def join(match: re.Match[str]) -> str:
+        line = match.group("line")
+        words = [w for w in re.split(r"[\s,]+", line.lower()) if w]
+        row = _NAMES_ROW.match(line) is not None and all(any(c.isdigit() for c in w) for w in words)
+        return match.group(0) if row else f"{line}, "
+    return _COMMA_END.sub(join, text)
+
+
 def split_sentences(text: str) -> list[str]:
     """Return the text's sentences, without final punctuation; empty ones are dropped."""
-    joined = _WRAPPED.sub(lambda m: f"{m.group('end') or ''} ", text)
+    joined = _WRAPPED.sub(lambda m: f"{m.group('end') or ''} ", _join_comma_ends(text))
     parts = (_TRAILING.sub("", p.strip()) for p in _SENTENCE_END.split(joined))
     return [p for p in parts if p]
 
@@ -121,7 +143,8 @@ def segment(
     first, so a reading of the whole text beats any split of it. A later clause that does not
     read alone is retried with the sentence's subject and copula (``copula`` is its pattern)
     put back: "The boot is unlocked but is closed", "The shaker and the shot glasses are
-    clean, empty, and on the table".
+    clean, empty, and on the table"; or, where the sentence opens with names, with those names
+    put back before its verb: "p0 starts at f1 and has a destination of f0".
     """
     cuts = list(_CLAUSE_CUT.finditer(text))
     if len(cuts) > MAX_CUTS:
@@ -131,15 +154,29 @@ def segment(
     lead = re.match(rf"^(?P<subject>.+?)\s+(?P<copula>{copula})\s+", text)
     copula_start = re.compile(rf"^(?:{copula})\s+")
 
+    @cache
+    def named() -> str | None:
+        """The names the sentence opens with (looked for only where a clause needs them)."""
+        found = _NAMED_SUBJECT.match(text)
+        if found is None or any(w in STOP_WORDS for w in _NAME_JOINTS.split(found.group("subject"))):
+            return None  # "the lift is at f0 and ...": no names to put back
+        return found.group("subject")
+
     def read(i: int, j: int) -> list[T] | None:
         clause = text[starts[i]:ends[j]]
         found = recognise(clause)
-        if found is not None or i == 0 or lead is None or lead.end() > starts[i]:
+        if found is not None or i == 0:
             return found
-        subject = lead.group("subject")
-        if copula_start.match(clause):
-            return recognise(f"{subject} {clause}")
-        return recognise(f"{subject} {lead.group('copula')} {clause}")
+        if lead is not None and lead.end() <= starts[i]:
+            subject = lead.group("subject")
+            if copula_start.match(clause):
+                return recognise(f"{subject} {clause}")
+            found = recognise(f"{subject} {lead.group('copula')} {clause}")
+        subject_names = named() if found is None else None
+        if subject_names is not None and len(subject_names) < starts[i]:
+            # "p0 starts at f1 and has a destination of f0": a verb's subject left out too.
+            found = recognise(f"{subject_names} {clause}")
+        return found
 
     @cache
     def from_piece(i: int) -> tuple[T, ...] | None:
