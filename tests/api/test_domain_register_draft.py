@@ -10,7 +10,7 @@ from typing import Any
 
 import httpx
 import pytest
-from support.api import assert_problem, backend_params, launch, new_database, wait_up
+from support.api import assert_problem, backend_params, module_client
 
 from app.planning.domains import load_domain
 from app.planning.draft import say_task
@@ -28,13 +28,7 @@ pytestmark = [
 @pytest.fixture(scope="module", params=backend_params())
 def client(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
            ) -> Iterator[httpx.Client]:
-    folder = tmp_path_factory.mktemp(f"draft-{request.param}")
-    server = wait_up(launch(folder, new_database(str(request.param), folder)))
-    try:
-        with server.client() as c:
-            yield c
-    finally:
-        server.stop()
+    yield from module_client(request, tmp_path_factory, "draft")
 
 
 def _read(name: str) -> str:

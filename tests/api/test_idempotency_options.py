@@ -13,7 +13,7 @@ from typing import Any
 
 import httpx
 import pytest
-from support.api import P02_TASK, assert_problem, backend_params, launch, new_database, wait_up
+from support.api import P02_TASK, assert_problem, backend_params, module_client
 
 FIRST: dict[str, Any] = {"domain": "blocksworld", "task": P02_TASK,
                          "options": {"wait": 0, "time_limit": 5}}
@@ -22,13 +22,7 @@ FIRST: dict[str, Any] = {"domain": "blocksworld", "task": P02_TASK,
 @pytest.fixture(scope="module", params=backend_params())
 def client(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
            ) -> Iterator[httpx.Client]:
-    folder = tmp_path_factory.mktemp(f"idem-{request.param}")
-    server = wait_up(launch(folder, new_database(str(request.param), folder)))
-    try:
-        with server.client() as c:
-            yield c
-    finally:
-        server.stop()
+    yield from module_client(request, tmp_path_factory, "idem")
 
 
 def _post(client: httpx.Client, key: str, body: dict[str, Any]) -> httpx.Response:

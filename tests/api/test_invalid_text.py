@@ -21,9 +21,7 @@ from support.api import (
     P02_TASK,
     assert_problem,
     backend_params,
-    launch,
-    new_database,
-    wait_up,
+    module_client,
 )
 
 from app.api import schemas
@@ -74,13 +72,7 @@ CASES: list[tuple[str, dict[str, Any], str, list[str]]] = [
 @pytest.fixture(scope="module", params=backend_params())
 def client(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
            ) -> Iterator[httpx.Client]:
-    folder = tmp_path_factory.mktemp(f"text-{request.param}")
-    server = wait_up(launch(folder, new_database(str(request.param), folder)))
-    try:
-        with server.client() as c:
-            yield c
-    finally:
-        server.stop()
+    yield from module_client(request, tmp_path_factory, "text")
 
 
 def _post(client: httpx.Client, path: str, body: bytes) -> httpx.Response:

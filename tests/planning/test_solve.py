@@ -23,6 +23,7 @@ from typing import Any
 
 import pytest
 from support.slow import wait_for
+from support.tasks import SWITCHES_DOMAIN, SWITCHES_PROBLEM
 
 from app.planning.downward import exitcodes, process, warm
 from app.planning.downward import solve as solve_module
@@ -80,22 +81,6 @@ LAMPS_PROBLEM = """
 
 # Flipping a switch reports ``done`` once some switch is on (a conditional effect): LM-cut and
 # the landmark heuristics of seq-opt-bjolp refuse such tasks, lama-first plans them.
-SWITCHES_DOMAIN = """
-(define (domain switches)
-  (:requirements :strips :typing :conditional-effects)
-  (:types switch)
-  (:predicates (on ?s - switch) (off ?s - switch) (done))
-  (:action flip-on
-    :parameters (?s - switch)
-    :precondition (off ?s)
-    :effect (and (on ?s) (not (off ?s)) (forall (?t - switch) (when (on ?t) (done))))))
-"""
-SWITCHES_PROBLEM = """
-(define (problem two) (:domain switches)
-  (:objects s1 s2 - switch)
-  (:init (off s1) (off s2))
-  (:goal (done)))
-"""
 
 
 # Four free parameters over 40 objects: 2.5 million ground actions, a translator that grounds

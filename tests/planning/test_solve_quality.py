@@ -18,6 +18,7 @@ from support.blocks import (
     SMALL_FIRST_COST,
     SMALL_OPTIMAL_COST,
 )
+from support.tasks import SWITCHES_DOMAIN, SWITCHES_PROBLEM
 
 from app.planning import quality as quality_module
 from app.planning.downward.configs import DEFAULT_CONFIG
@@ -38,22 +39,6 @@ SLACK_S = 1.0
 """What stopping the search, validating and a busy machine may add to the time limit."""
 
 # A conditional effect: LM-cut refuses the task (exit 34), lama-first plans it.
-SWITCHES_DOMAIN = """
-(define (domain switches)
-  (:requirements :strips :typing :conditional-effects)
-  (:types switch)
-  (:predicates (on ?s - switch) (off ?s - switch) (done))
-  (:action flip-on
-    :parameters (?s - switch)
-    :precondition (off ?s)
-    :effect (and (on ?s) (not (off ?s)) (forall (?t - switch) (when (on ?t) (done))))))
-"""
-SWITCHES_PROBLEM = """
-(define (problem two) (:domain switches)
-  (:objects s1 s2 - switch)
-  (:init (off s1) (off s2))
-  (:goal (done)))
-"""
 
 # b1 can never be on itself: the translator proves it before any search.
 UNSOLVABLE = """

@@ -240,3 +240,16 @@ def serve_keyed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPat
         yield Keyed(wait_up(server), alpha, beta, admin, beta_admin)
     finally:
         server.stop()
+
+
+def module_client(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory,
+                  prefix: str) -> Iterator[httpx.Client]:
+    """A client of a real server on a fresh database of the fixture's backend
+    (``request.param``), for a module-scoped fixture: ``yield from module_client(...)``."""
+    folder = tmp_path_factory.mktemp(f"{prefix}-{request.param}")
+    server = wait_up(launch(folder, new_database(str(request.param), folder)))
+    try:
+        with server.client() as c:
+            yield c
+    finally:
+        server.stop()
