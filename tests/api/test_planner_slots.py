@@ -40,6 +40,9 @@ from app.pipeline.records import FailureReason
 from app.planning.domains.library import load_library
 from app.planning.downward.solve import SolverLimits
 
+# Latency asserted with little slack: run alone, after ./test's parallel part.
+pytestmark = pytest.mark.serial
+
 HARD_PROBLEM = (BENCH / "llmp" / "floortile" / "p04.pddl").read_text()
 HOLD_S = 12
 """The hard problem's time limit: how long it holds the one planner slot."""

@@ -5,8 +5,13 @@ from __future__ import annotations
 
 import time
 
+import pytest
+
 from app.api.schemas import SolveRequest
 from app.planning.downward.solve import Outcome, SolverLimits, solve
+
+# Latency asserted with little slack: run alone, after ./test's parallel part.
+pytestmark = pytest.mark.serial
 
 LIGHTS = """
 (define (domain lights) (:requirements :strips :typing) (:types lamp)

@@ -19,6 +19,9 @@ from support.slow import wait_for
 from app.planning.downward import warm
 from app.planning.downward.solve import Outcome, SolverLimits, planner_paths, solve
 
+# Latency asserted with little slack: run alone, after ./test's parallel part.
+pytestmark = pytest.mark.serial
+
 DOMAIN = """
 (define (domain tokens)
   (:requirements :strips :typing)
