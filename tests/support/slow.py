@@ -9,6 +9,7 @@ subprocesses, `duplex serve`, Fast Downward; only the LLMs are the scripted fake
 
 from __future__ import annotations
 
+import itertools
 import os
 import shutil
 import signal
@@ -30,9 +31,13 @@ from conftest import ROOT, Server, free_port, start_server
 from app.planning.downward.fork_server import CHILD_NAMES
 
 SHARED_REDIS_URL = os.environ.get("DUPLEX_TEST_REDIS_URL")
-SHARED_REDIS_DB = 1 + int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw")) % 15
-"""The database number these tests use on the shared test Redis (flushed before use): one per
-pytest-xdist worker, so two workers never flush each other's queue."""
+_WORKER = int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw"))
+_WORKERS = max(1, int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")))
+SHARED_REDIS_DBS = tuple(range(1 + _WORKER % 15, 16, min(_WORKERS, 15)))
+"""The database numbers this process's tests use on the shared test Redis, in turn, each flushed
+before use: no two pytest-xdist workers share one, and a service that outlives its test (a
+worker still shutting down) is not on the next test's queue."""
+_next_db = itertools.count()
 
 JOB_DONE_S = 40.0
 
@@ -146,7 +151,7 @@ def redis_url_for_tests(workdir: Path) -> Iterator[str]:
         pytest.skip("./test --quick runs no Redis")
     if SHARED_REDIS_URL:
         base, _, _ = SHARED_REDIS_URL.rpartition("/")
-        url = f"{base}/{SHARED_REDIS_DB}"
+        url = f"{base}/{SHARED_REDIS_DBS[next(_next_db) % len(SHARED_REDIS_DBS)]}"
         client = _redis_client(url)
         try:
             client.flushdb()
