@@ -23,7 +23,7 @@ from typing import Any
 
 import pytest
 from support.slow import wait_for
-from support.tasks import SWITCHES_DOMAIN, SWITCHES_PROBLEM
+from support.tasks import SWITCHES_DOMAIN, SWITCHES_PROBLEM, TOKENS_DOMAIN
 
 from app.planning.downward import exitcodes, process, warm
 from app.planning.downward import solve as solve_module
@@ -45,21 +45,6 @@ BENCH = Path(__file__).resolve().parents[3] / "shared" / "bench"
 LLMP = BENCH / "llmp"
 VISITALL = BENCH / "visitall"
 needs_bench = pytest.mark.skipif(not BENCH.is_dir(), reason="benchmark data not present")
-
-# Tokens are used up, slots stay filled: with fewer tokens than slots the goal is reachable in
-# the delete relaxation (so the search has to prove it unsolvable) but not in fact. With 20
-# tokens the state space is far too large to exhaust, and the lazy search's open list grows
-# by hundreds of entries an expansion: the quickest honest way to run a search out of memory.
-TOKENS_DOMAIN = """
-(define (domain tokens)
-  (:requirements :strips :typing)
-  (:types token slot)
-  (:predicates (has ?t - token) (free ?s - slot) (filled ?s - slot))
-  (:action use
-    :parameters (?t - token ?s - slot)
-    :precondition (and (has ?t) (free ?s))
-    :effect (and (filled ?s) (not (free ?s)) (not (has ?t)))))
-"""
 
 # ``lit`` is static (no action adds it), so a goal on a dark room can never hold.
 LAMPS_DOMAIN = """

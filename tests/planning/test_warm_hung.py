@@ -15,6 +15,7 @@ from typing import Any
 
 import pytest
 from support.slow import wait_for
+from support.tasks import TOKENS_DOMAIN
 
 from app.planning.downward import warm
 from app.planning.downward.solve import Outcome, SolverLimits, planner_paths, solve
@@ -22,16 +23,6 @@ from app.planning.downward.solve import Outcome, SolverLimits, planner_paths, so
 # Latency asserted with little slack: run alone, after ./test's parallel part.
 pytestmark = pytest.mark.serial
 
-DOMAIN = """
-(define (domain tokens)
-  (:requirements :strips :typing)
-  (:types token slot)
-  (:predicates (has ?t - token) (free ?s - slot) (filled ?s - slot))
-  (:action use
-    :parameters (?t - token ?s - slot)
-    :precondition (and (has ?t) (free ?s))
-    :effect (and (filled ?s) (not (free ?s)) (not (has ?t)))))
-"""
 PROBLEM = """
 (define (problem use-3-3) (:domain tokens)
   (:objects t0 t1 t2 - token s0 s1 s2 - slot)
@@ -57,7 +48,7 @@ def _children() -> set[int]:
 
 def _timed_solve() -> tuple[float, Outcome]:
     started = time.monotonic()
-    result = solve(DOMAIN, PROBLEM, limits=LIMITS)
+    result = solve(TOKENS_DOMAIN, PROBLEM, limits=LIMITS)
     return time.monotonic() - started, result.outcome
 
 

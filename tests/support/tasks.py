@@ -19,3 +19,18 @@ SWITCHES_PROBLEM = """
   (:init (off s1) (off s2))
   (:goal (done)))
 """
+
+# Tokens are used up, slots stay filled: with fewer tokens than slots the goal is reachable in
+# the delete relaxation (so the search has to prove it unsolvable) but not in fact. With 20
+# tokens the state space is far too large to exhaust, and the lazy search's open list grows
+# by hundreds of entries an expansion: the quickest honest way to run a search out of memory.
+TOKENS_DOMAIN = """
+(define (domain tokens)
+  (:requirements :strips :typing)
+  (:types token slot)
+  (:predicates (has ?t - token) (free ?s - slot) (filled ?s - slot))
+  (:action use
+    :parameters (?t - token ?s - slot)
+    :precondition (and (has ?t) (free ?s))
+    :effect (and (filled ?s) (not (free ?s)) (not (has ?t)))))
+"""
