@@ -42,6 +42,10 @@ from typing import Any
 import httpx
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "perf"))
+
+from load import Processes, start_service  # noqa: E402
+
 BLOCKS = ROOT / "domains" / "blocksworld"
 SUITE = ROOT.parent / "shared" / "bench" / "llmp" / "blocksworld"
 TASK = (SUITE / "p02.nl").read_text(encoding="utf-8")
@@ -93,7 +97,8 @@ def body_json(body: Any) -> bytes:
     return json.dumps(body, ensure_ascii=True).encode()
 
 
-def start(tmp: Path, database_url: str, head_s: float, body_s: float) -> tuple[str, subprocess.Popen[bytes]]:
+def battery_env(database_url: str, head_s: float, body_s: float) -> dict[str, str]:
+    """The service's environment: no models, no Redis, no key, short deadlines; migrated."""
     env = {**os.environ, "DATABASE_URL": database_url, "DUPLEX_AUTH": "none",
            "DUPLEX_REQUEST_HEAD_TIMEOUT_S": str(head_s), "DUPLEX_REQUEST_BODY_TIMEOUT_S": str(body_s),
            "DUPLEX_RATE_LIMIT_PER_MINUTE": "100000000", "PYTHONPATH": str(ROOT)}
@@ -101,24 +106,7 @@ def start(tmp: Path, database_url: str, head_s: float, body_s: float) -> tuple[s
         env.pop(name, None)
     if not database_url.startswith("sqlite"):
         subprocess.run([sys.executable, "-m", "app.cli", "migrate"], cwd=ROOT, env=env, check=True)
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    log = (tmp / "server.log").open("wb")
-    process = subprocess.Popen([sys.executable, "-m", "app.cli", "serve", "--port", str(port)],
-                               cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT)
-    url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline:
-        if process.poll() is not None:
-            raise SystemExit(f"the service exited:\n{(tmp / 'server.log').read_text()[-3000:]}")
-        try:
-            if httpx.get(url + "/healthz", timeout=1).status_code == 200:
-                return url, process
-        except httpx.HTTPError:
-            time.sleep(0.2)
-    process.kill()
-    raise SystemExit("the service did not start in 120 s")
+    return env
 
 
 def solved_job(client: httpx.Client) -> dict[str, Any]:
@@ -274,7 +262,10 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="duplex-battery-") as folder:
         tmp = Path(folder)
         database_url = args.database_url or f"sqlite+aiosqlite:///{tmp / 'duplex.db'}"
-        url, process = start(tmp, database_url, args.head_timeout, args.body_timeout)
+        procs = Processes()
+        url, _ = start_service(tmp, battery_env(database_url, args.head_timeout,
+                                                args.body_timeout), 0, procs)
+        (_, process), = procs.started
         started = time.monotonic()
         try:
             with httpx.Client(base_url=url, timeout=60) as client:
@@ -286,8 +277,7 @@ def main() -> int:
             run_slow(url, tally, args.connections, args.head_timeout, args.body_timeout)
             alive = process.poll() is None
         finally:
-            process.terminate()
-            process.wait(timeout=30)
+            procs.stop()
     print(json.dumps({
         "backend": database_url.split(":", 1)[0], "requests": sum(tally.statuses.values()),
         "by_status": dict(sorted(tally.statuses.items())), "server_errors": tally.server_errors,
