@@ -47,7 +47,8 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         return
     kept, left_out = [], []
     for item in items:
-        heavy = (item.nodeid.startswith(QUICK_LEAVES_OUT) or "postgres" in item.nodeid
+        # PostgreSQL parametrizations skip by themselves: ./test --quick starts no server.
+        heavy = (item.nodeid.startswith(QUICK_LEAVES_OUT)
                  or any(item.get_closest_marker(m) for m in ("slow", "postgres", "redis")))
         (left_out if heavy else kept).append(item)
     config.hook.pytest_deselected(items=left_out)

@@ -21,6 +21,7 @@ import pytest
 from conftest import (
     BENCH,
     POSTGRES_URL,
+    QUICK,
     ROOT,
     Server,
     fresh_postgres_database,
@@ -66,7 +67,7 @@ def backend_params() -> list[Any]:
 def _cli(database_url: str, *args: str) -> subprocess.Popen[str]:
     import os
 
-    if os.environ.get("DUPLEX_TEST_QUICK") == "1":
+    if QUICK:
         pytest.skip("./test --quick runs no CLI process over a database (./test runs it)")
     return subprocess.Popen([sys.executable, "-m", "app.cli", *args], cwd=ROOT, text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,

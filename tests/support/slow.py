@@ -26,7 +26,7 @@ from typing import Any
 
 import httpx
 import pytest
-from conftest import ROOT, Server, free_port, start_server
+from conftest import QUICK, ROOT, Server, free_port, start_server
 
 from app.planning.downward.fork_server import CHILD_NAMES
 
@@ -147,7 +147,7 @@ def private_redis(workdir: Path) -> Iterator[RedisServer]:
 def redis_url_for_tests(workdir: Path) -> Iterator[str]:
     """The shared test Redis (its own database number, flushed) when ./test started one, else a
     private redis-server for as long as the caller holds the iterator."""
-    if os.environ.get("DUPLEX_TEST_QUICK") == "1":
+    if QUICK:
         pytest.skip("./test --quick runs no Redis")
     if SHARED_REDIS_URL:
         base, _, _ = SHARED_REDIS_URL.rpartition("/")
@@ -190,7 +190,7 @@ class Worker:
 
 def start_worker(tmp: Path, *, env: dict[str, str]) -> Worker:
     """Start `duplex worker` (an arq worker) and wait until it polls the queue."""
-    if os.environ.get("DUPLEX_TEST_QUICK") == "1":
+    if QUICK:
         pytest.skip("./test --quick starts no worker process (./test runs it)")
     log = tmp / f"worker-{uuid.uuid4().hex[:6]}.log"
     full_env = {**os.environ, **env}
