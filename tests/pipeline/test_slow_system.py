@@ -289,10 +289,10 @@ def test_without_a_slow_model_the_job_fails_at_once_with_the_real_reason(
     with running_service(tmp_path, database="noslow.db", mark=mark, redis_url=None,
                          slow_url=None, fast_url=fast.url) as embedded, embedded.client() as client:
         response = post_plan(client, _marker())
+        # The fast model's extraction is unsolvable and nothing can repair it here: final at once.
+        assert response.status_code == 200, response.text
         job = response.json()
         history = attempts(client, job["id"])
-    # The fast model's extraction is unsolvable and nothing can repair it here: final at once.
-    assert response.status_code == 200, response.text
     assert job["status"] == "failed" and job["failure_reason"] == "unsolvable", job
     assert job["failure_message"] == history[0]["failure_message"]
     assert "DUPLEX_SLOW_LLM_BASE_URL" in job["repair_skipped"]
