@@ -9,7 +9,7 @@ import subprocess
 import sys
 import time
 import uuid
-from collections.abc import Iterator
+from collections.abc import Generator, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -105,6 +105,38 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
     now: fixtures are torn down first)."""
     for name in sorted(_CREATED_DATABASES):
         _drop_database(name)
+
+
+LOG_TAIL_CHARS = 3000
+
+
+def _process_logs(item: pytest.Item) -> list[Path]:
+    """The logs of the server and worker processes a test ran with: those under its tmp_path
+    (started in the test) and those of the servers and services among its fixtures."""
+    funcargs: dict[str, object] = getattr(item, "funcargs", {})
+    logs: list[Path] = []
+    tmp = funcargs.get("tmp_path")
+    if isinstance(tmp, Path):
+        logs.extend(sorted(tmp.glob("**/*.log")))
+    for value in funcargs.values():
+        for holder in (value, getattr(value, "server", None), *getattr(value, "workers", ())):
+            log = getattr(holder, "log", None)
+            if isinstance(log, Path) and log not in logs:
+                logs.append(log)
+    return [log for log in logs if log.is_file()]
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]
+                              ) -> Generator[None, pytest.TestReport, pytest.TestReport]:
+    """A failed test's report carries the tails of its processes' logs: a CI failure in a
+    server or worker then shows what that process said."""
+    report: pytest.TestReport = yield
+    if report.failed and call.when == "call":
+        for log in _process_logs(item):
+            report.sections.append((f"log {log.name}",
+                                    log.read_text(errors="replace")[-LOG_TAIL_CHARS:]))
+    return report
 
 
 @contextmanager
