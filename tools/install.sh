@@ -13,9 +13,9 @@ install_locked() {
       -r "$(dirname "$lock")/uv.lock"
   fi
   if [ "$mode" = sync ]; then
-    .venv/bin/uv pip sync -q --require-hashes --python .venv/bin/python "$lock"
+    .venv/bin/uv pip sync -q --compile-bytecode --require-hashes --python .venv/bin/python "$lock"
   else
-    .venv/bin/uv pip install -q --require-hashes --python .venv/bin/python -r "$lock"
+    .venv/bin/uv pip install -q --compile-bytecode --require-hashes --python .venv/bin/python -r "$lock"
   fi
   # The project itself, built with the locked setuptools (no build-isolation download).
   .venv/bin/uv pip install -q --python .venv/bin/python --no-deps --no-build-isolation -e .
