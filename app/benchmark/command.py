@@ -23,11 +23,13 @@ from app.benchmark.runner import LLM_SYSTEMS, SYSTEMS, BenchJob, run_jobs
 from app.benchmark.scores import SECTIONS
 from app.benchmark.slow_db import open_slow_store
 from app.benchmark.store import TaskStore
-from app.benchmark.suite import Suite, load_suite
+from app.benchmark.suite import Suite, SuiteError, load_suites, with_said_texts
 from app.benchmark.systems import BenchContext
 from app.config import Settings
 from app.pipeline.evaluate import PlannerBudget
-from app.planning import DomainLibrary, DomainSpec, SolverLimits
+from app.planning import DomainLibrary, DomainSpec, PlanningError, SolverLimits
+from app.planning.domains import validate_spec
+from app.planning.draft import draft_domain
 from app.planning.model import PDDLParseError, parse_domain
 
 PROMPT_TOKENS_MD = "prompt_tokens.md"
@@ -67,26 +69,94 @@ def check_systems(systems: Sequence[str], settings: Settings) -> None:
         )
 
 
-def resolve_spec(library: DomainLibrary, suite: Suite, domain: str | None) -> DomainSpec:
-    """The built-in domain a suite is run with: ``domain``, else the folder name, else the
-    suite's PDDL domain name (ids and aliases both count)."""
+@dataclass(frozen=True)
+class ResolvedSuite:
+    """A suite, the domain it runs with, and what the run did to get there (said on stderr)."""
+
+    suite: Suite
+    spec: DomainSpec
+    notes: tuple[str, ...] = ()
+
+
+def resolve_spec(library: DomainLibrary, suite: Suite, domain: str | None) -> ResolvedSuite:
+    """The domain a suite is run with: the built-in ``domain``, else the built-in named by the
+    folder, else by the suite's PDDL domain name (ids and aliases both count), else, without
+    ``domain``, a glossary drafted from the suite's domain PDDL for this run (as ``POST
+    /v1/domains`` drafts one). A suite of problems without texts gets them said in that
+    domain's templates."""
     names = [domain] if domain else [suite.name]
     if not domain:
         with suppress(PDDLParseError):  # a broken domain.pddl fails later, with its reason
-            names.append(parse_domain(suite.domain_text).name)
-    for name in names:
-        spec = library.get(name)
-        if spec is not None:
-            return spec
-    raise BenchUsageError(
-        f"suite '{suite.path}': no built-in domain '{names[0]}'; name one with --domain"
-    )
+            pddl_name = parse_domain(suite.domain_text).name
+            names.extend(dict.fromkeys((pddl_name, pddl_name.lower())))
+    spec = next((found for name in names if (found := library.get(name)) is not None), None)
+    notes: list[str] = []
+    if spec is None:
+        if domain:
+            raise BenchUsageError(f"suite '{suite.path}': no built-in domain '{domain}'")
+        spec = _drafted(suite)
+        notes.append(f"suite '{suite.name}': no built-in domain '{names[0]}': its glossary "
+                     f"was drafted from its domain PDDL for this run (id '{spec.id}')")
+    said, left_out = with_said_texts(suite, spec)
+    if suite.texts_said:
+        notes.append(f"suite '{suite.name}' has no task texts: {len(said.tasks)} were said from "
+                     "their ground truths in the domain's templates")
+    notes.extend(f"suite '{suite.name}': {note}" for note in left_out)
+    return ResolvedSuite(said, spec, tuple(notes))
 
 
-def _jobs(options: BenchOptions, library: DomainLibrary) -> list[BenchJob]:
-    suites = [load_suite(path) for path in options.suites]
-    pairs = [(suite, resolve_spec(library, suite, options.domain)) for suite in suites]
-    return [BenchJob(suite, spec, system) for suite, spec in pairs for system in options.systems]
+def _drafted(suite: Suite) -> DomainSpec:
+    try:
+        _yaml, spec = draft_domain(suite.domain_text)
+        validate_spec(spec)
+    except PlanningError as exc:
+        raise BenchUsageError(f"suite '{suite.path}': no built-in domain fits, and none could "
+                              f"be drafted from its domain PDDL: {exc}") from exc
+    return spec
+
+
+def _with_drafted(library: DomainLibrary, resolved: Sequence[ResolvedSuite]) -> DomainLibrary:
+    """The library the run uses: the built-ins and the domains drafted for it (the full
+    system's slow rounds look their job's domain up by id)."""
+    drafted = {r.spec.id: r.spec for r in resolved if library.get(r.spec.id) is not r.spec}
+    return DomainLibrary({**library.builtin, **drafted}) if drafted else library
+
+
+def _resolve_all(options: BenchOptions, library: DomainLibrary,
+                 err: TextIO) -> list[ResolvedSuite]:
+    """Every suite with its domain. Of several suites, one that cannot run (not a suite, or
+    no domain fits and none can be drafted) is left out with its reason on ``err``; with none left, or a
+    single suite, that reason is the ``BenchUsageError``."""
+    resolved: list[ResolvedSuite] = []
+    refused: list[str] = []
+    single = len(options.suites) == 1
+    for path in options.suites:
+        try:
+            suites = load_suites(path)
+        except SuiteError as exc:
+            if single:
+                raise
+            refused.append(str(exc))
+            continue
+        single = single and len(suites) == 1
+        for suite in suites:
+            try:
+                resolved.append(resolve_spec(library, suite, options.domain))
+            except BenchUsageError as exc:
+                if single:
+                    raise
+                refused.append(str(exc))
+    if not resolved:
+        raise BenchUsageError(f"no suite can run; the first: {refused[0]}")
+    for reason in refused:
+        print(f"duplex: warning: left out: {reason}", file=err)
+    for note in (note for r in resolved for note in r.notes):
+        print(f"duplex: note: {note}", file=err)
+    return resolved
+
+
+def _jobs(options: BenchOptions, resolved: Sequence[ResolvedSuite]) -> list[BenchJob]:
+    return [BenchJob(r.suite, r.spec, system) for r in resolved for system in options.systems]
 
 
 @asynccontextmanager
@@ -146,14 +216,16 @@ def run_bench(options: BenchOptions, settings: Settings, library: DomainLibrary,
     if options.repeat < 1:
         raise BenchUsageError(f"--repeat must be at least 1, not {options.repeat}")
     if options.prompt_tokens:
-        return _prompt_tokens(options, library)
+        return _prompt_tokens(options, _resolve_all(options, library, err))
     if DIAGNOSE in options.systems:
         if len(options.systems) > 1:
             raise BenchUsageError(f"--system {DIAGNOSE} runs alone")
         return run_diagnosis(options.suites, time_limit_s=options.time_limit_s,
                              memory_limit_mb=settings.planner_memory_limit_mb, out=options.out)
     check_systems(options.systems, settings)
-    jobs = _jobs(options, library)
+    resolved = _resolve_all(options, library, err)
+    library = _with_drafted(library, resolved)
+    jobs = _jobs(options, resolved)
     total = sum(len(job.suite.tasks) for job in jobs) * options.repeat
     progress = Progress(total, stream=err, enabled=options.progress)
     store = TaskStore(options.out)
@@ -170,13 +242,11 @@ def run_bench(options: BenchOptions, settings: Settings, library: DomainLibrary,
     return reports_json(reports), _summary(reports)
 
 
-def _prompt_tokens(options: BenchOptions, library: DomainLibrary) -> tuple[Any, str]:
+def _prompt_tokens(options: BenchOptions, resolved: Sequence[ResolvedSuite]
+                   ) -> tuple[Any, str]:
     import json
 
-    sizes = []
-    for path in options.suites:
-        suite = load_suite(path)
-        sizes.append(prompt_tokens.measure(suite, resolve_spec(library, suite, options.domain)))
+    sizes = [prompt_tokens.measure(r.suite, r.spec) for r in resolved]
     text = prompt_tokens.markdown(sizes)
     data = [s.to_json() for s in sizes]
     if options.out is not None:

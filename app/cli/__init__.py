@@ -99,11 +99,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_validate)
 
     p = sub.add_parser("bench", help="benchmark systems on suite folders")
-    p.add_argument("suite", nargs="+", help="suite folder(s): domain.pddl + pNN.nl/pNN.pddl")
+    p.add_argument("suite", nargs="+",
+                   help="suite folder(s): domain.pddl + pNN.nl/pNN.pddl, or domain.pddl + "
+                        "pNN.pddl alone (each text is then said in the domain's templates)")
     p.add_argument("--system", action="append", metavar="S",
                    help="oracle|rules|fast|full|llm-as-planner|llm+p (repeatable; default oracle), "
                         "or diagnose alone (Level-3 diagnostics on deleted init facts)")
-    p.add_argument("--domain", help="built-in domain id (default: each suite folder's name)")
+    p.add_argument("--domain",
+                   help="built-in domain id (default: the one named by each suite folder or its "
+                        "PDDL, else a glossary drafted from its domain.pddl for the run)")
     p.add_argument("--time-limit", type=float, default=60.0, help="planner seconds per task")
     p.add_argument("--out", help="folder for JSON, Markdown and PNG reports; resumes a run there")
     p.add_argument("--repeat", type=int, default=1, help="run each task N times (mean success)")

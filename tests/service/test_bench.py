@@ -208,16 +208,117 @@ def test_llm_systems_without_an_llm_name_the_variable(
     assert f"system '{system}' needs an LLM" in err and "DUPLEX_FAST_LLM_BASE_URL" in err
 
 
-def test_a_suite_without_a_builtin_domain_asks_for_domain(
+# A domain of our own, in no suite: drafted from its PDDL for the run.
+SHELVES_DOMAIN = """
+(define (domain crate-shelving)
+  (:requirements :strips :typing)
+  (:types crate shelf)
+  (:predicates (crate-at ?c - crate ?s - shelf) (empty ?s - shelf))
+  (:action shift
+    :parameters (?c - crate ?from - shelf ?to - shelf)
+    :precondition (and (crate-at ?c ?from) (empty ?to))
+    :effect (and (crate-at ?c ?to) (empty ?from) (not (crate-at ?c ?from)) (not (empty ?to)))))
+"""
+SHELVES_PROBLEMS = {
+    "p01": """(define (problem one) (:domain crate-shelving)
+  (:objects c1 - crate s1 s2 - shelf)
+  (:init (crate-at c1 s1) (empty s2)) (:goal (crate-at c1 s2)))""",
+    "p02": """(define (problem two) (:domain crate-shelving)
+  (:objects c1 c2 - crate s1 s2 s3 - shelf)
+  (:init (crate-at c1 s1) (crate-at c2 s2) (empty s3))
+  (:goal (and (crate-at c1 s2) (crate-at c2 s1))))""",
+}
+
+
+def _shelves(tmp_path: Path, name: str = "shelving", texts: bool = False) -> Path:
+    """The shelving suite: its domain and problems, and with ``texts`` each task said in the
+    drafted templates as a pNN.nl of its own."""
+    from app.planning.draft import draft_domain, say_task
+
+    suite = tmp_path / name
+    suite.mkdir()
+    (suite / "domain.pddl").write_text(SHELVES_DOMAIN)
+    _, spec = draft_domain(SHELVES_DOMAIN)
+    for task, problem in SHELVES_PROBLEMS.items():
+        (suite / f"{task}.pddl").write_text(problem)
+        if texts:
+            extraction = Extraction.from_problem(parse_task(SHELVES_DOMAIN, problem).problem)
+            (suite / f"{task}.nl").write_text(say_task(spec, extraction))
+    return suite
+
+
+def test_a_suite_whose_domain_is_not_built_in_runs_on_a_glossary_drafted_for_the_run(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], no_llm: None,
 ) -> None:
-    suite = tmp_path / "mystery"
-    suite.mkdir()
-    (suite / "domain.pddl").write_text("(define (domain mystery) (:predicates (p)))")
-    (suite / "p01.nl").write_text("Make p true.")
-    (suite / "p01.pddl").write_text("(define (problem x) (:domain mystery) (:init) (:goal (p)))")
-    code, _, err = bench(capsys, str(suite))
-    assert code == 2 and "--domain" in err
+    """Problems without texts: each is said from its ground truth in the drafted templates,
+    and the offline reader reads every one back (the glossary's round trip)."""
+    code, data, err = bench(capsys, str(_shelves(tmp_path)), "--system", "oracle",
+                            "--system", "rules", "--json")
+    assert code == 0, err
+    assert [(r["system"], r["solved"], r["total"], r["wrong_successes"]) for r in data] == [
+        ("oracle", 2, 2, 0), ("rules", 2, 2, 0)]
+    rules = data[1]
+    assert precision_recall(rules["extraction_scores"]) == EXACT
+    assert "no built-in domain 'shelving'" in err and "drafted from its domain PDDL" in err
+    assert "id 'crate-shelving'" in err
+    assert "2 were said from their ground truths" in err
+
+
+def test_a_drafted_suite_with_texts_reads_the_texts_given(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], no_llm: None,
+) -> None:
+    suite = _shelves(tmp_path, texts=True)
+    (suite / "p02.nl").write_text("Nothing here is said in the domain's words.\n")
+    code, data, err = bench(capsys, str(suite), "--system", "rules", "--json")
+    assert code == 0, err
+    problems = {p["id"]: p for p in data["problems"]}
+    assert problems["p01"]["status"] == "solved"
+    assert problems["p02"]["status"] != "solved" and not problems["p02"]["wrong_success"]
+    assert "drafted" in err and "said from their ground truths" not in err
+
+
+def test_a_folder_whose_problems_bring_their_own_domains_is_a_suite_a_problem(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], no_llm: None,
+) -> None:
+    """As 34 IPC folders ship them: ``pNN-domain.pddl`` beside each ``pNN.pddl``."""
+    folder = tmp_path / "own-domains"
+    folder.mkdir()
+    for task, problem in SHELVES_PROBLEMS.items():
+        # Each problem's domain differs (its name, here): one glossary drafted for each.
+        domain = SHELVES_DOMAIN.replace("crate-shelving", f"shelving-{task}")
+        (folder / f"{task}-domain.pddl").write_text(domain)
+        (folder / f"{task}.pddl").write_text(problem.replace("crate-shelving", f"shelving-{task}"))
+    code, data, err = bench(capsys, str(folder), "--system", "rules", "--json")
+    assert code == 0, err
+    assert [(r["suite"], r["solved"], r["total"]) for r in data] == [
+        ("own-domains-p01", 1, 1), ("own-domains-p02", 1, 1)]
+    assert "id 'shelving-p01'" in err and "id 'shelving-p02'" in err
+
+
+def test_a_named_domain_that_is_not_built_in_is_a_usage_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], no_llm: None,
+) -> None:
+    code, _, err = bench(capsys, str(_shelves(tmp_path)), "--domain", "no-such-domain")
+    assert code == 2 and "no built-in domain 'no-such-domain'" in err
+
+
+def test_a_suite_no_domain_can_be_drafted_for_is_left_out_of_a_run_of_several(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], no_llm: None,
+) -> None:
+    numeric = tmp_path / "numeric"
+    numeric.mkdir()
+    (numeric / "domain.pddl").write_text(
+        "(define (domain fuel) (:requirements :strips :numeric-fluents)"
+        " (:predicates (at-home)) (:functions (fuel))"
+        " (:action go :parameters () :precondition (>= (fuel) 1) :effect (at-home)))")
+    (numeric / "p01.pddl").write_text(
+        "(define (problem f) (:domain fuel) (:init (= (fuel) 3)) (:goal (at-home)))")
+    alone, _, alone_err = bench(capsys, str(numeric))
+    assert alone == 2 and "none could be drafted" in alone_err and ":numeric-fluents" in alone_err
+    code, data, err = bench(capsys, str(numeric), str(_shelves(tmp_path)), "--json")
+    assert code == 0, err
+    assert (data["suite"], data["solved"]) == ("shelving", 2)  # one report: one object
+    assert "left out: suite" in err and "numeric" in err
 
 
 # --- the LLM baselines and full, against the fake LLM -------------------------------------
