@@ -145,7 +145,7 @@ function planView(plan, at, moved) {
     for (const li of steps.children) li.classList.toggle("current", Number(li.dataset.step) === k);
     label.textContent = k === 0 ? "Initial state" : `After step ${k}: ${plan.steps[k - 1].text || plan.steps[k - 1].pddl}`;
     const { facts, added } = states[k];
-    const drawn = picture(facts, added, seen);
+    const drawn = picture(plan, facts, added, seen);
     const table = factsTable(facts, added);
     stateView.replaceChildren(...(drawn ? [drawn, el("details", {}, el("summary", {}, `${facts.length} facts`), table)] : [table]));
   }

@@ -1,5 +1,7 @@
-// A state's picture as SVG, drawn from its facts: blocksworld towers, a grid of places (visitall,
-// floortile), grippers' rooms and balls. picture() answers null where no picture fits.
+// A state's picture as SVG, drawn from its facts as the domain's ``picture:`` says: blocksworld
+// towers, a grid of places (visitall, floortile), grippers' rooms and balls, or any domain's
+// state (objects by type, unary facts as tags, binary relations as a graph). picture() answers
+// null where no picture fits.
 "use strict";
 
 function byPredicate(facts) {
@@ -44,7 +46,6 @@ function blocksPicture(facts, added) {
 }
 
 // ---- a grid of places ---------------------------------------------------------------------
-const GRID_PREDICATES = ["connected", "at-robot", "visited", "robot-at", "up", "down", "left", "right", "painted", "clear"];
 function coordinates(name) {
   let m = name.match(/x(\d+)\D+y(\d+)$/i);
   if (m) return { col: Number(m[1]), row: Number(m[2]) };
@@ -152,12 +153,66 @@ function ballShape(name, cx, cy, changed, where) {
     svg("text", { x: cx, y: cy + 3, "text-anchor": "middle", "font-size": 8 }, name));
 }
 
-// ``seen``: every fact of every state of the plan, so that a room or cell empty now is still drawn.
-function picture(facts, added, seen) {
-  if (facts.some((f) => f.predicate === "at-robby")) return grippersPicture(facts, added, seen);
-  if (facts.some((f) => ["on-table", "ontable", "holding"].includes(f.predicate))) return blocksPicture(facts, added);
-  if (facts.some((f) => GRID_PREDICATES.includes(f.predicate))) return gridPicture(facts, added, seen);
-  return null;
+// ---- any domain: objects by type, unary facts as tags, binary relations as a graph ----------
+const STATE_MAX_OBJECTS = 60;  // past this a graph is unreadable: the facts table stays
+function statePicture(objects, facts, added) {
+  if (!objects.length || objects.length > STATE_MAX_OBJECTS) return null;
+  const changed = changedNames(added), fresh = new Set(added.map(factKey));
+  const types = [...new Set(objects.map((o) => o.type))];
+  const tags = new Map(objects.map((o) => [o.name, []]));
+  const relations = [], general = [];
+  for (const f of facts) {
+    if (f.args.length === 1 && tags.has(f.args[0])) tags.get(f.args[0]).push(f);
+    else if (f.args.length === 2 && tags.has(f.args[0]) && tags.has(f.args[1]) && f.args[0] !== f.args[1]) relations.push(f);
+    else if (f.args.length === 0) general.push(f);
+  }
+  const W = 150, LINE = 13, GAP = 26, COL = W + 70, top = 34 + (general.length ? LINE + 10 : 0);
+  const place = new Map(), heights = new Map();
+  const columns = types.map((type) => objects.filter((o) => o.type === type));
+  columns.forEach((column, c) => {
+    let y = top + 18;
+    for (const o of column) {
+      const h = 22 + tags.get(o.name).length * LINE;
+      place.set(o.name, { x: 20 + c * COL, y }); heights.set(o.name, h); y += h + GAP;
+    }
+  });
+  const width = Math.max(260, 40 + types.length * COL - 70 + W);
+  const height = Math.max(...[...place.keys()].map((n) => place.get(n).y + heights.get(n))) + 20;
+  const parts = [];
+  if (general.length) parts.push(svg("text", { class: "general", x: 20, y: 22, "font-size": 11 },
+    general.map((f) => f.predicate).join(" · ")));
+  types.forEach((type, c) => parts.push(svg("text", { x: 20 + c * COL, y: top + 6, "font-size": 11, fill: "#57606a",
+    "font-weight": 600 }, type)));
+  // Edges first, so that the objects are drawn over them; each named at its middle.
+  for (const f of relations) {
+    const [a, b] = f.args, p = place.get(a), q = place.get(b);
+    const x1 = p.x + W / 2, y1 = p.y + 11, x2 = q.x + W / 2, y2 = q.y + 11;
+    const isNew = fresh.has(factKey(f));
+    parts.push(svg("g", { class: "relation", "data-predicate": f.predicate, "data-from": a, "data-to": b },
+      svg("line", { x1, y1, x2, y2, stroke: isNew ? "#0969da" : "#afb8c1", "stroke-width": isNew ? 2 : 1 }),
+      svg("text", { x: (x1 + x2) / 2, y: (y1 + y2) / 2 - 3, "text-anchor": "middle", "font-size": 9,
+        fill: isNew ? "#0969da" : "#57606a" }, f.predicate)));
+  }
+  for (const o of objects) {
+    const { x, y } = place.get(o.name), own = tags.get(o.name);
+    parts.push(svg("g", { class: "object", "data-name": o.name, "data-type": o.type },
+      svg("rect", { x, y, width: W, height: heights.get(o.name), rx: 5, fill: changed.has(o.name) ? "#ddf4ff" : "#f6f8fa",
+        stroke: changed.has(o.name) ? "#0969da" : "#8c959f", "stroke-width": changed.has(o.name) ? 2 : 1 }),
+      svg("text", { x: x + 8, y: y + 15, "font-size": 12, "font-weight": 600 }, o.name),
+      own.map((f, k) => svg("text", { class: "tag", "data-predicate": f.predicate, x: x + 12, y: y + 15 + (k + 1) * LINE,
+        "font-size": 10, fill: fresh.has(factKey(f)) ? "#0969da" : "#57606a" }, f.predicate))));
+  }
+  return svg("svg", { class: "picture state", width, height, viewBox: `0 0 ${width} ${height}`, role: "img",
+    "aria-label": "state" }, parts);
+}
+
+// The picture the domain names (the plan's ``picture``); one whose predicates a state lacks
+// falls back to the state view. ``seen``: every fact of every state of the plan, so that a
+// room or cell empty now is still drawn.
+function picture(plan, facts, added, seen) {
+  const named = { blocks: () => blocksPicture(facts, added), grid: () => gridPicture(facts, added, seen),
+    rooms: () => grippersPicture(facts, added, seen) }[plan.picture];
+  return (named && named()) || statePicture(plan.objects || [], facts, added);
 }
 
 function factsTable(facts, added) {

@@ -5,6 +5,8 @@ description: >
   other block; the arm can hold one block at a time and can only lift a block that has nothing on
   it. A task gives the towers as they stand and the towers wanted.
 aliases: [blocksworld-4ops]
+# How the dashboard draws a state (domains/README.md, "picture").
+picture: blocks
 planner:
   config: lama-first
 

@@ -9,6 +9,8 @@ description: >
   moves 1, painting 2, changing colour 5) and the planner minimises their total. In tasks,
   every tile without a robot starts clear; unless told otherwise robot1 starts with white
   and robot2 with black paint.
+# How the dashboard draws a state (domains/README.md, "picture").
+picture: grid
 planner:
   config: lama-first
 aliases: [floor-tile]

@@ -5,6 +5,8 @@ description: >
   hold one ball in each; any robot can drive from any room to any other. A task says where the
   robots and balls are and in which rooms the balls must end up.
 aliases: [gripper-strips]
+# How the dashboard draws a state (domains/README.md, "picture").
+picture: rooms
 planner:
   config: lama-first
 

@@ -5,6 +5,8 @@ description: >
   given set of places (standing on a place counts as visiting it). A task lists the places, which
   pairs are connected, where the robot starts and which places must have been visited.
 aliases: [grid-visit-all]
+# How the dashboard draws a state (domains/README.md, "picture").
+picture: grid
 planner:
   config: lama-first
 

@@ -254,3 +254,45 @@ def test_pages_under_keys_mark_unread_sentences_and_draw_grids_rooms_and_charts(
     expect(page.locator("#kpi-success b")).to_have_text("100%")
     shot(page, "pages-overview.png")
     assert not tab.errors, tab.errors
+
+
+# A domain of the user's own, registered from its PDDL alone: no picture of ours fits it.
+SHELVES_DOMAIN = """
+(define (domain crate-shelving)
+  (:requirements :strips :typing)
+  (:types crate shelf)
+  (:predicates (crate-at ?c - crate ?s - shelf) (empty ?s - shelf))
+  (:action shift
+    :parameters (?c - crate ?from - shelf ?to - shelf)
+    :precondition (and (crate-at ?c ?from) (empty ?to))
+    :effect (and (crate-at ?c ?to) (empty ?from) (not (crate-at ?c ?from)) (not (empty ?to)))))
+"""
+SHELVES_PROBLEM = """(define (problem one) (:domain crate-shelving)
+  (:objects c1 - crate s1 s2 - shelf)
+  (:init (crate-at c1 s1) (empty s2)) (:goal (crate-at c1 s2)))"""
+
+
+def test_a_domain_without_a_picture_of_its_own_shows_its_state_as_objects_tags_and_relations(
+        keyed: Keyed, tab: Tab) -> None:
+    expect, page = sync_api.expect, tab.page
+    with keyed.server.client(headers={"Authorization": f"Bearer {keyed.key}"}) as http:
+        registered = http.post("/v1/domains", json={"pddl": SHELVES_DOMAIN,
+                                                    "example_problem": SHELVES_PROBLEM})
+        assert registered.status_code == 201, registered.text
+    job = _submit(keyed, "crate-shelving")
+    _type_key(tab, keyed)
+    page.goto(f"{keyed.server.url}/#job={job}")
+    expect(page.locator("#job-status")).to_have_text("succeeded")
+    state = page.locator("svg.state")
+    expect(state.locator("g.object")).to_have_count(3)
+    expect(state.locator('g.object[data-name="c1"]')).to_have_attribute("data-type", "crate")
+    expect(state.locator('g.object[data-name="s2"] text.tag[data-predicate="empty"]')).to_have_count(1)
+    edge = state.locator('g.relation[data-predicate="crate-at"]')
+    expect(edge).to_have_attribute("data-to", "s1")
+    shot(page, "pages-state-initial.png")
+    _last_step(page)
+    expect(edge).to_have_attribute("data-to", "s2")
+    expect(state.locator('g.object[data-name="s1"] text.tag[data-predicate="empty"]')).to_have_count(1)
+    expect(state.locator('g.object[data-name="s2"] text.tag')).to_have_count(0)
+    shot(page, "pages-state-final.png")
+    assert not tab.errors, tab.errors

@@ -246,6 +246,28 @@ def test_json_follows_its_schema_and_replays_to_the_states() -> None:
     assert data["steps"][5]["preconditions"][0]["kind"] == "compound"
 
 
+def test_json_names_the_objects_with_their_types_and_the_domains_picture() -> None:
+    data = to_json(structured_plan(_lamps(), LAMPS_PLAN))
+    assert data["objects"] == [{"name": "a", "type": "lamp"}, {"name": "b", "type": "lamp"}]
+    assert data["picture"] == "state"  # no glossary: the view any domain has
+
+
+def test_the_picture_is_the_glossarys_not_guessed_from_predicate_names() -> None:
+    """Barman's predicates include blocksworld's ``holding`` and ``ontable``: the old guess drew
+    its shakers as towers. Each domain now names its picture, and the rest get the state view."""
+    pictures = {name: load_domain_dir(ROOT / "domains" / name).glossary.picture.value
+                for name in ("blocksworld", "grippers", "visitall", "floortile", "barman")}
+    assert pictures == {"blocksworld": "blocks", "grippers": "rooms", "visitall": "grid",
+                        "floortile": "grid", "barman": "state"}
+
+
+def test_an_unknown_picture_names_the_ones_there_are() -> None:
+    from app.planning.domains.glossary import GlossaryError, parse_glossary
+
+    with pytest.raises(GlossaryError, match="picture 'towers' is not one of state, blocks"):
+        parse_glossary({"picture": "towers"})
+
+
 @pytest.mark.parametrize("checks", [False, True])
 def test_behavior_tree_follows_the_library_conventions(checks: bool) -> None:
     sp = structured_plan(_lamps(), LAMPS_PLAN)

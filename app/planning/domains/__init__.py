@@ -1,7 +1,7 @@
 """A domain as the service knows it (``spec``: PDDL, glossary, worked example), the library of
 them with their examples solved once (``library``), and what a prompt shows of one (``schema``)."""
 
-from app.planning.domains.glossary import Glossary, GlossaryError
+from app.planning.domains.glossary import Glossary, GlossaryError, Picture
 from app.planning.domains.library import DomainLibrary, load_library, validate_spec
 from app.planning.domains.schema import extraction_schema, schema_text
 from app.planning.domains.spec import (
@@ -14,6 +14,6 @@ from app.planning.domains.spec import (
 
 __all__ = [
     "DEFAULT_CONFIG", "DomainLibrary", "DomainSpec", "DomainSpecError", "Glossary", "GlossaryError",
-    "extraction_schema", "load_domain", "load_domain_dir", "load_library", "schema_text",
+    "Picture", "extraction_schema", "load_domain", "load_domain_dir", "load_library", "schema_text",
     "validate_spec",
 ]

@@ -9,6 +9,7 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
+from enum import StrEnum
 from types import MappingProxyType
 from typing import Any
 
@@ -22,6 +23,19 @@ class GlossaryError(PlanningError):
     """A glossary is malformed or does not match its domain."""
 
     code = "invalid_glossary"
+
+
+class Picture(StrEnum):
+    """How the dashboard draws a state of the domain (``picture:`` in ``domain.yaml``)."""
+
+    STATE = "state"
+    """Any domain: objects by type, unary facts as tags, binary relations as a graph."""
+    BLOCKS = "blocks"
+    """Towers on a table and an arm: ``on``, ``on-table``/``ontable``, ``holding``."""
+    GRID = "grid"
+    """Places on a grid or graph and a robot: ``connected``/``up``/``down``/…, ``at-robot``."""
+    ROOMS = "rooms"
+    """Rooms, robots with grippers, balls: ``at-robby``, ``at``, ``carry``, ``free``."""
 
 
 @dataclass(frozen=True)
@@ -80,6 +94,7 @@ class Glossary:
     predicates: Mapping[str, PredicateGloss]
     actions: Mapping[str, ActionGloss]
     defaults: tuple[DefaultGloss, ...] = ()
+    picture: Picture = Picture.STATE
 
 
 def template_slots(template: str) -> list[int]:
@@ -172,6 +187,16 @@ def _defaults(data: Mapping[str, Any]) -> tuple[DefaultGloss, ...]:
     return tuple(found)
 
 
+def _picture(value: Any) -> Picture:
+    if value is None:
+        return Picture.STATE
+    try:
+        return Picture(value)
+    except ValueError:
+        raise GlossaryError(f"picture {value!r} is not one of "
+                            f"{', '.join(p.value for p in Picture)}") from None
+
+
 def parse_glossary(data: Mapping[str, Any]) -> Glossary:
     """Read the glossary sections of a ``domain.yaml`` mapping. Raises ``GlossaryError``."""
     types: dict[str, TypeGloss] = {}
@@ -218,4 +243,5 @@ def parse_glossary(data: Mapping[str, Any]) -> Glossary:
         predicates=MappingProxyType(predicates),
         actions=MappingProxyType(actions),
         defaults=_defaults(data),
+        picture=_picture(data.get("picture")),
     )

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from app.planning.domains.glossary import Picture
 from app.planning.export.preconditions import CompoundCondition, Condition
 from app.planning.export.structured import StructuredPlan, StructuredStep
 from app.planning.model.pddl import Atom
@@ -67,6 +68,8 @@ def to_json(plan: StructuredPlan) -> dict[str, Any]:
         "problem": plan.problem,
         "cost": plan.cost,
         "unit_cost": plan.unit_cost,
+        "objects": [{"name": name, "type": type_name} for name, type_name in plan.objects],
+        "picture": plan.picture.value,
         "initial_state": _facts(plan.initial_state),
         "steps": [_step(s) for s in plan.steps],
     }
@@ -154,6 +157,11 @@ PLAN_JSON_SCHEMA: dict[str, Any] = {
             "problem": {"type": "string"},
             "cost": {"type": "integer", "minimum": 0},
             "unit_cost": {"type": "boolean"},
+            "objects": _array(_object(
+                {"name": {"type": "string"}, "type": {"type": "string"}},
+                "An object of the task (the domain's constants first) and its declared type.")),
+            "picture": {"enum": [p.value for p in Picture],
+                        "description": "How a state is drawn (the domain's picture:)"},
             "initial_state": _array(_FACT),
             "steps": _array({"$ref": "#/$defs/step"}),
         },

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from app.planning.domains.glossary import Glossary
+from app.planning.domains.glossary import Glossary, Picture
 from app.planning.export.preconditions import Condition, split_precondition
 from app.planning.model.errors import PlanningError
 from app.planning.model.pddl import Atom, ParsedTask
@@ -95,6 +95,10 @@ class StructuredPlan:
     """Each predicate's declared parameter variables (``on`` → ``("?x", "?y")``)."""
     states: tuple[State, ...] = field(repr=False, compare=False)
     """The validator's states: ``states[0]`` the initial one, ``states[k]`` after step k."""
+    objects: tuple[tuple[str, str], ...] = ()
+    """Every object of the task, the domain's constants first: (name, type)."""
+    picture: Picture = Picture.STATE
+    """How the dashboard draws a state: the glossary's ``picture``."""
 
     def state_at(self, k: int) -> frozenset[Atom]:
         """Return the facts true after step ``k`` (0: the initial state); IndexError outside
@@ -173,4 +177,6 @@ def structured_plan(
             if p.name != "="
         }),
         states=(initial, *(t.after for t in traced)),
+        objects=(*task.domain.constants.items(), *task.problem.objects.items()),
+        picture=glossary.picture if glossary is not None else Picture.STATE,
     )
