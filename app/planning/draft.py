@@ -66,10 +66,21 @@ def words(name: str, pddl_text: str = "") -> list[str]:
     return parts or [name.lower()]
 
 
+_IRREGULAR_PLURALS = {
+    "person": "people", "man": "men", "woman": "women", "child": "children", "foot": "feet",
+    "tooth": "teeth", "mouse": "mice", "goose": "geese", "shelf": "shelves", "half": "halves",
+    "leaf": "leaves", "loaf": "loaves", "wolf": "wolves", "calf": "calves", "knife": "knives",
+    "life": "lives", "wife": "wives", "thief": "thieves", "self": "selves",
+}
+
+
 def plural(noun: str) -> str:
-    """The plural of a noun phrase (its last word): box → boxes, city → cities, truck → trucks."""
+    """The plural of a noun phrase (its last word): box → boxes, city → cities, truck → trucks,
+    shelf → shelves, person → people."""
     head, _, last = noun.rpartition(" ")
-    if re.search(r"(?:s|x|z|ch|sh)$", last):
+    if last in _IRREGULAR_PLURALS:
+        last = _IRREGULAR_PLURALS[last]
+    elif re.search(r"(?:s|x|z|ch|sh)$", last):
         last += "es"
     elif re.search(r"[^aeiou]y$", last):
         last = last[:-1] + "ies"
@@ -138,7 +149,9 @@ def _natural(model: DomainModel, name: str) -> tuple[tuple[str, ...], tuple[str,
         base = (f"the {rest} {{0}} is {head} {{1}}" if rest in (first, _plain(names[0]))
                 else f"{{0}} is {head} {rest} {{1}}")
     elif w[-1] in _PREPOSITIONS and len(w) > 1:
-        base = f"{{0}} is {phrase} {{1}}"
+        # "crate-at ?c - crate": the name's first words say what {0} is, not where it is.
+        named = " ".join(w[:-1]) in (_type_words(model, sig.arg_types[0]), _plain(names[0]))
+        base = f"{{0}} is {w[-1] if named else phrase} {{1}}"
     elif head in ("is", "are") and len(w) > 1:
         base = f"{{0}} is {rest} {{1}}"
     elif phrase in _EDGES or (_plain(names[0]), _plain(names[1])) == ("from", "to"):

@@ -56,6 +56,23 @@ def test_names_become_words_nouns_and_plurals() -> None:
     assert words("handempty", DELIVERY) == ["hand", "empty"]
     assert [plural(n) for n in ("truck", "city", "box", "input variable", "day")] == [
         "trucks", "cities", "boxes", "input variables", "days"]
+    assert [plural(n) for n in ("shelf", "person", "storage shelf", "roof")] == [
+        "shelves", "people", "storage shelves", "roofs"]
+
+
+def test_a_name_that_says_what_its_first_argument_is_says_only_where_it_is() -> None:
+    """``crate-at ?c - crate``: "c1 is at s1", not "c1 is crate at s1". Where two predicates
+    would both read so, each keeps its whole name (the reader could not tell them apart)."""
+    pddl = """(define (domain shelving) (:requirements :strips :typing) (:types crate shelf robot)
+      (:predicates (crate-at ?c - crate ?s - shelf) (stacked-on ?c - crate ?d - crate) ROBOT)
+      (:action noop :parameters (?c - crate) :precondition (stacked-on ?c ?c) :effect (and)))"""
+    _, spec = draft_domain(pddl.replace(" ROBOT", ""))
+    assert {n: g.templates for n, g in spec.glossary.predicates.items()} == {
+        "crate-at": ("{0} is at {1}",), "stacked-on": ("{0} is stacked on {1}",)}
+    _, spec = draft_domain(pddl.replace("ROBOT", "(robot-at ?r - robot ?s - shelf)"))
+    assert {n: g.templates for n, g in spec.glossary.predicates.items()} == {
+        "crate-at": ("{0} is crate-at {1}",), "robot-at": ("{0} is robot-at {1}",),
+        "stacked-on": ("{0} is stacked on {1}",)}
 
 
 def test_templates_are_drafted_from_name_arity_and_parameters() -> None:
