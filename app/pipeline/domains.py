@@ -1,6 +1,7 @@
-"""Find the domain a job names, in one order for every caller: a built-in (no registered id
-takes a built-in's), else the tenant's own private domain, else a shared one
-(``repo.get_domain``): a shared id never shadows a tenant's private one."""
+"""Find the domain a job names, in one order for every caller: a built-in's id (no registered
+id takes one), else the tenant's own private domain, else a shared one (``repo.get_domain``: a
+shared id never shadows a tenant's private one), else a built-in's alias: an alias is a
+convenience, so a domain a tenant registered under that name is the one it plans with."""
 
 from __future__ import annotations
 
@@ -19,13 +20,15 @@ async def resolve_domain(
     None when the tenant knows no domain of that id. ``db``: the caller's session, or a
     factory, from which a session is opened only for a registered domain (built-ins are most
     requests, and a session costs each one its set-up and close)."""
-    builtin = library.get(domain_id)
+    builtin = library.by_id(domain_id)
     if builtin is not None:
         return builtin
     if isinstance(db, AsyncSession):
-        return await _registered(db, domain_id, tenant)
-    async with db() as session:
-        return await _registered(session, domain_id, tenant)
+        registered = await _registered(db, domain_id, tenant)
+    else:
+        async with db() as session:
+            registered = await _registered(session, domain_id, tenant)
+    return registered if registered is not None else library.by_alias(domain_id)
 
 
 async def _registered(session: AsyncSession, domain_id: str, tenant: str) -> DomainSpec | None:

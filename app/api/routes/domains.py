@@ -63,6 +63,12 @@ def _domain_yaml(body: DomainCreate) -> str:
     return body.yaml
 
 
+def _another_id(body: DomainCreate, taken: str) -> str:
+    """The fix for an id that is taken, in the terms of the body that was sent."""
+    where = "the yaml's 'id'" if body.yaml is not None else "'id' in the body"
+    return f"set {where} to one that is free, e.g. \"{taken[:60]}-own\""
+
+
 @router.get("", response_model=DomainList)
 async def list_domains(resources: ResourcesDep, session: SessionDep,
                        caller: CallerDep) -> DomainList:
@@ -80,7 +86,7 @@ async def get_domain(domain_id: str, resources: ResourcesDep, session: SessionDe
                                 tenant=caller.tenant)
     if spec is None:
         raise NotFound(f"no domain '{domain_id}'")
-    return _detail(spec, builtin=resources.library.get(domain_id) is not None)
+    return _detail(spec, builtin=resources.library.is_builtin(spec))
 
 
 @router.post("", status_code=201, response_model=DomainDetail)
@@ -92,8 +98,9 @@ async def register_domain(body: DomainCreate, resources: ResourcesDep, session: 
     if body.id is not None and spec.id != body.id:
         raise DomainSpecError(f"'id' says '{body.id}' but the yaml's id is '{spec.id}'; make "
                               "them agree or leave 'id' out")
-    if resources.library.get(spec.id) is not None:
-        raise Conflict(f"'{spec.id}' is a built-in domain")
+    if resources.library.by_id(spec.id) is not None:
+        raise Conflict(f"'{spec.id}' is the id of a built-in domain; register yours under "
+                       f"another id: {_another_id(body, spec.id)}", extra={"domain_id": spec.id})
     # The same validation as the built-ins: the worked example must pass Level 1 and solve.
     await asyncio.to_thread(validate_spec, spec)
     try:
@@ -102,7 +109,10 @@ async def register_domain(body: DomainCreate, resources: ResourcesDep, session: 
                               created_by=caller.tenant)
         await session.commit()
     except DomainExistsError as exc:
-        raise Conflict(str(exc)) from exc
+        raise Conflict(f"your tenant already has a domain '{spec.id}' (or shares one of that "
+                       f"id); register this one under another id: {_another_id(body, spec.id)}"
+                       f", or DELETE /v1/domains/{spec.id} first",
+                       extra={"domain_id": spec.id}) from exc
     response.headers["Location"] = f"/v1/domains/{spec.id}"
     return _detail(spec, builtin=False)
 
@@ -110,7 +120,7 @@ async def register_domain(body: DomainCreate, resources: ResourcesDep, session: 
 @router.delete("/{domain_id}", status_code=204)
 async def delete_domain(domain_id: str, resources: ResourcesDep, session: SessionDep,
                         caller: AdminDep) -> Response:
-    if resources.library.get(domain_id) is not None:
+    if resources.library.by_id(domain_id) is not None:
         raise Conflict(f"'{domain_id}' is a built-in domain and cannot be deleted")
     try:
         deleted = await repo.delete_domain(session, domain_id=domain_id, tenant=caller.tenant)

@@ -71,12 +71,19 @@ class DomainLibrary:
 
     def get(self, name: str) -> DomainSpec | None:
         """Return the built-in domain with this id or alias, or None."""
-        if name in self.builtin:
-            return self.builtin[name]
-        for spec in self.builtin.values():
-            if name in spec.aliases:
-                return spec
-        return None
+        return self.by_id(name) or self.by_alias(name)
+
+    def by_id(self, name: str) -> DomainSpec | None:
+        """Return the built-in domain with exactly this id, or None."""
+        return self.builtin.get(name)
+
+    def by_alias(self, name: str) -> DomainSpec | None:
+        """Return the built-in domain that lists this name among its aliases, or None."""
+        return next((spec for spec in self.builtin.values() if name in spec.aliases), None)
+
+    def is_builtin(self, spec: DomainSpec) -> bool:
+        """Whether ``spec`` is one of the built-ins (not a registered domain)."""
+        return self.builtin.get(spec.id) is spec
 
     def __iter__(self) -> Iterator[DomainSpec]:
         return iter(self.builtin[k] for k in sorted(self.builtin))
