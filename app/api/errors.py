@@ -24,6 +24,7 @@ from app.pipeline.submit import (
     SubmitError,
 )
 from app.planning import PlanningError
+from app.planning.model import GoalNotConjunctiveError, UnsupportedRequirementError
 
 log = logging.getLogger("duplex.api")
 
@@ -121,6 +122,18 @@ def _refusal(exc: SubmitError) -> APIError:
     return kind(str(exc))
 
 
+def _planning_extra(exc: PlanningError) -> dict[str, Any]:
+    """The members a typed refusal adds for a client to act on without reading the detail."""
+    cause = exc.__cause__
+    if isinstance(exc, UnsupportedRequirementError):
+        return {"requirements": list(exc.requirements)}
+    if isinstance(exc, GoalNotConjunctiveError):
+        return {"connectives": list(exc.connectives)}
+    if isinstance(cause, GoalNotConjunctiveError):  # wrapped by the drafting of an example
+        return {"connectives": list(cause.connectives)}
+    return {}
+
+
 def _validation_item(error: Mapping[str, Any]) -> dict[str, Any]:
     """One pydantic error as the problem body lists it; the client's keys and words, which may
     be text no encoder can write, are escaped."""
@@ -158,7 +171,7 @@ def install(app: FastAPI) -> None:
     async def _planning(request: Request, exc: PlanningError) -> JSONResponse:
         status = _PLANNING_STATUS.get(exc.code, 422)
         return problem(status, exc.code, "Invalid planning input", str(exc),
-                       instance=request.url.path)
+                       instance=request.url.path, **_planning_extra(exc))
 
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, exc: RequestValidationError) -> JSONResponse:

@@ -25,7 +25,11 @@ import yaml
 
 from app.planning.domains.glossary import fill
 from app.planning.domains.spec import DEFAULT_CONFIG, DOMAIN_ID, DomainSpec, DomainSpecError, load_domain
-from app.planning.model.errors import ExtractionFormatError, PlanningError
+from app.planning.model.errors import (
+    ExtractionFormatError,
+    GoalNotConjunctiveError,
+    PlanningError,
+)
 from app.planning.model.extraction import Extraction, Fact
 from app.planning.model.pddl import DomainModel, parse_domain, parse_task
 from app.planning.rules import extract_with_rules
@@ -51,6 +55,13 @@ _SAMPLE = "q{}"
 
 class DraftError(DomainSpecError):
     """The PDDL (or the example problem) cannot be drafted into a glossary."""
+
+
+class ExampleGoalError(DraftError):
+    """The example problem's goal is not a conjunction of literals, so no worked example (an
+    extraction) can state it."""
+
+    code = "goal_not_conjunctive"
 
 
 def words(name: str, pddl_text: str = "") -> list[str]:
@@ -375,9 +386,11 @@ def _example(spec: DomainSpec, pddl_text: str, problem_text: str) -> dict[str, A
     try:
         problem = parse_task(pddl_text, problem_text).problem
         extraction = Extraction.from_problem(problem)
+    except GoalNotConjunctiveError as exc:
+        raise ExampleGoalError(f"example_problem: {exc}; give a problem whose goal is a "
+                               "conjunction of facts, or leave it out") from exc
     except ExtractionFormatError as exc:
-        raise DraftError(f"example_problem: {exc}; give a problem whose goal is a conjunction "
-                         "of facts, or leave it out") from exc
+        raise DraftError(f"example_problem: {exc}") from exc
     except PlanningError as exc:
         raise DraftError(f"example_problem: {exc}") from exc
     return {"task": say_task(spec, extraction), "extraction": extraction.to_json(),

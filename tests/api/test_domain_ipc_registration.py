@@ -2,7 +2,7 @@
 tenant's own domain: ``gripper-strips`` is an alias of the built-in ``grippers`` (a different
 formulation), and the IPC's own gripper domain is named that. Ids and aliases resolve within
 the tenant first; a true clash (a built-in's id, an id the tenant holds) is a 409 that names
-the fix.
+the fix. A requirement the planner does not support is a typed 422 that names it.
 
 Over real HTTP against a real ``duplex serve`` whose library is the built-in grippers alone.
 """
@@ -100,3 +100,12 @@ def test_a_built_in_id_is_a_clash_that_names_the_fix(tenants: Tenants) -> None:
         assert renamed.status_code == 201, renamed.text
         assert alpha.delete("/v1/domains/grippers-own").status_code == 204
 
+
+def test_an_unsupported_requirement_is_a_typed_refusal(tenants: Tenants) -> None:
+    temporal = LAMPS_PDDL.replace("(:requirements :strips :typing)",
+                                  "(:requirements :strips :typing :durative-actions)")
+    with tenants.client(tenants.alpha) as alpha:
+        refused = assert_problem(alpha.post("/v1/domains", json={"pddl": temporal}),
+                                 422, "unsupported_requirement")
+        assert refused["requirements"] == [":durative-actions"]
+        assert "requires :durative-actions (temporal actions)" in refused["detail"]

@@ -122,8 +122,8 @@ def test_refusals_name_the_entry_and_the_fix(client: httpx.Client) -> None:
     unsolvable = assert_problem(client.post("/v1/domains", json={
         "pddl": _read("p01-domain.pddl"), "id": "soko-or",
         "example_problem": _read("p01.pddl").replace("(:goal (and", "(:goal (or")}),
-        422, "invalid_domain")
-    assert "conjunction of facts" in unsolvable["detail"]
+        422, "goal_not_conjunctive")
+    assert "conjunction of facts" in unsolvable["detail"] and unsolvable["connectives"] == ["or"]
     invalid = assert_problem(client.post("/v1/domains", json={
         "pddl": _read("p01-domain.pddl"), "id": "Soko"}), 422, "validation_error")
     assert invalid["errors"][0]["loc"] == ["body", "id"]

@@ -19,6 +19,17 @@ class PDDLParseError(PlanningError):
     code = "pddl_parse_error"
 
 
+class UnsupportedRequirementError(PDDLParseError):
+    """A domain or problem declares a requirement that the planner or the validator does not
+    support (``requirements``: those labels, as written)."""
+
+    code = "unsupported_requirement"
+
+    def __init__(self, message: str, requirements: tuple[str, ...]) -> None:
+        super().__init__(message)
+        self.requirements = requirements
+
+
 class DomainMismatchError(PlanningError):
     """A problem names another domain than the one it is solved against."""
 
@@ -29,6 +40,17 @@ class ExtractionFormatError(PlanningError):
     """An extraction is not even shaped like the extraction JSON (not an object, no lists)."""
 
     code = "extraction_format_error"
+
+
+class GoalNotConjunctiveError(ExtractionFormatError):
+    """A problem's goal is not a conjunction of literals (``connectives``: what else it uses,
+    e.g. ``or``): an extraction states goal facts, so it cannot say that goal."""
+
+    code = "goal_not_conjunctive"
+
+    def __init__(self, message: str, connectives: tuple[str, ...]) -> None:
+        super().__init__(message)
+        self.connectives = connectives
 
 
 class PlannerUnavailableError(PlanningError):

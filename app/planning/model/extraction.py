@@ -10,7 +10,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from app.planning.model.errors import ExtractionFormatError
+from app.planning.model.errors import ExtractionFormatError, GoalNotConjunctiveError
 from app.planning.model.pddl import Atom, Literal, ProblemModel
 
 
@@ -85,12 +85,14 @@ class Extraction:
     def from_problem(cls, problem: ProblemModel) -> Extraction:
         """Turn a parsed problem into an extraction (the oracle, and round-trip tests).
 
-        Raises ``ExtractionFormatError`` when the goal is not a conjunction of literals.
+        Raises ``GoalNotConjunctiveError`` when the goal is not a conjunction of literals.
         """
         if problem.goal is None:
-            raise ExtractionFormatError(
-                "the problem's goal uses connectives beyond a conjunction of literals"
-            )
+            used = problem.goal_connectives
+            raise GoalNotConjunctiveError(
+                "the problem's goal uses " + (", ".join(f"'{c}'" for c in used) or "connectives")
+                + " beyond a conjunction of literals, which an extraction cannot state (it "
+                "lists goal facts, each true or negated)", used)
         return cls(
             objects=tuple(ObjectDecl(n, t) for n, t in problem.objects.items()),
             init=tuple(Fact(a.predicate, a.args) for a in problem.init),

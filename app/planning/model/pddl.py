@@ -19,7 +19,11 @@ from fast_downward.translate.pddl_parser import lisp_parser
 from fast_downward.translate.pddl_parser import parsing_functions as fd_parsing
 from fast_downward.translate.pddl_parser.parse_error import ParseError
 
-from app.planning.model.errors import DomainMismatchError, PDDLParseError
+from app.planning.model.errors import (
+    DomainMismatchError,
+    PDDLParseError,
+    UnsupportedRequirementError,
+)
 from app.planning.model.pddl_models import (
     ActionSig,
     ArgTypes,
@@ -33,9 +37,9 @@ from app.planning.model.pddl_models import (
 from app.planning.model.text_cache import TextCache
 
 __all__ = [
-    "MAX_NESTING", "MAX_PDDL_CHARS", "PARSED_DOMAINS", "ActionSig", "ArgTypes", "Atom",
-    "DomainModel", "Literal", "ParsedTask", "PredicateSig", "ProblemModel", "parse_domain",
-    "parse_task", "problem_domain_name", "rename_problem_domain",
+    "MAX_NESTING", "MAX_PDDL_CHARS", "PARSED_DOMAINS", "SUPPORTED_REQUIREMENTS", "ActionSig",
+    "ArgTypes", "Atom", "DomainModel", "Literal", "ParsedTask", "PredicateSig", "ProblemModel",
+    "parse_domain", "parse_task", "problem_domain_name", "rename_problem_domain",
 ]
 
 # The translator reads a handful of global options while parsing (``keep_no_ops``); they must
@@ -72,6 +76,35 @@ def _lisp(text: str, what: str) -> list[Any]:
     except StopIteration as exc:
         raise PDDLParseError(f"could not parse {what}: the text is empty") from exc
     return list(result)
+
+
+SUPPORTED_REQUIREMENTS = frozenset(fd_pddl.tasks.REQUIREMENT_LABELS)
+"""What Fast Downward's translator reads (and the validator checks): classical PDDL with ADL,
+derived predicates and action costs."""
+_WHAT_IT_IS = {
+    ":durative-actions": "temporal actions", ":duration-inequalities": "temporal actions",
+    ":continuous-effects": "continuous change", ":timed-initial-literals": "timed facts",
+    ":time": "time", ":fluents": "numeric state", ":numeric-fluents": "numeric state",
+    ":object-fluents": "object-valued functions", ":preferences": "soft goals",
+    ":constraints": "trajectory constraints",
+}
+
+
+def _check_requirements(lisp: list[Any], what: str) -> None:
+    """Refuse requirements beyond ``SUPPORTED_REQUIREMENTS`` by name, before the translator
+    refuses them in its own words. Raises ``UnsupportedRequirementError``."""
+    declared = [str(label) for part in lisp if isinstance(part, list) and part
+                and part[0] == ":requirements" for label in part[1:] if isinstance(label, str)]
+    unsupported = tuple(dict.fromkeys(r for r in declared if r not in SUPPORTED_REQUIREMENTS))
+    if not unsupported:
+        return
+    named = ", ".join(r + (f" ({_WHAT_IT_IS[r]})" if r in _WHAT_IT_IS else "")
+                      for r in unsupported)
+    raise UnsupportedRequirementError(
+        f"{what} requires {named}, which the planner (Fast Downward, classical) and the plan "
+        f"validator do not support; they support {', '.join(sorted(SUPPORTED_REQUIREMENTS))}: "
+        "remove the requirement and what uses it, or plan this domain with a planner that "
+        "supports it", unsupported)
 
 
 def _clean(message: str) -> str:
@@ -144,6 +177,7 @@ def _parsed_domain(text: str) -> _ParsedDomain:
 
 def _parse_domain_text(text: str) -> _ParsedDomain:
     lisp = _lisp(text, "the domain")
+    _check_requirements(lisp, "the domain")
     context = fd_parsing.Context()
     try:
         parts = tuple(fd_parsing.parse_domain_pddl(context, lisp))
@@ -218,6 +252,22 @@ def _literal_goal(condition: Any) -> tuple[Literal, ...] | None:
     return None
 
 
+_CONNECTIVES = ((fd_pddl.Disjunction, "or"), (fd_pddl.UniversalCondition, "forall"),
+                (fd_pddl.ExistentialCondition, "exists"), (fd_pddl.Falsity, "false"))
+"""The translator's goal parts beyond a conjunction of literals (it reads ``imply`` as ``or``)."""
+
+
+def _goal_connectives(condition: Any) -> tuple[str, ...]:
+    """Which connectives beyond ``and`` and ``not`` on an atom the goal uses, in PDDL's words."""
+    found: list[str] = []
+    stack = [condition]
+    while stack:
+        part = stack.pop()
+        found.extend(word for kind, word in _CONNECTIVES if isinstance(part, kind))
+        stack.extend(getattr(part, "parts", ()))
+    return tuple(sorted(set(found)))
+
+
 def parse_task(domain_text: str, problem_text: str) -> ParsedTask:
     """Parse a domain and a problem together, as the planner will see them.
 
@@ -232,6 +282,7 @@ def parse_task(domain_text: str, problem_text: str) -> ParsedTask:
             f"the problem is for domain '{declared}' but the domain is named '{domain.name}'"
         )
     problem_lisp = _lisp(problem_text, "the problem")
+    _check_requirements(problem_lisp, "the problem")
     try:
         fd_task = _fd_task(parsed_domain.parts, problem_lisp)
     except ParseError as exc:
@@ -252,5 +303,6 @@ def parse_task(domain_text: str, problem_text: str) -> ParsedTask:
         ),
         goal=_literal_goal(fd_task.goal),
         has_metric=bool(fd_task.use_min_cost_metric),
+        goal_connectives=_goal_connectives(fd_task.goal),
     )
     return ParsedTask(domain=domain, problem=problem, fd_task=fd_task)

@@ -98,6 +98,8 @@ class ProblemModel:
     goal: tuple[Literal, ...] | None
     """The goal as a conjunction of literals, or None when it uses richer connectives."""
     has_metric: bool
+    goal_connectives: tuple[str, ...] = ()
+    """What the goal uses beyond a conjunction of literals (``or``, ``forall``, ``exists``)."""
 
 
 @dataclass(frozen=True)

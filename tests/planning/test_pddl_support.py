@@ -1,0 +1,91 @@
+"""What the service reads of PDDL as the IPC writes it, and what it refuses by name (issue 26,
+item 5): requirements beyond the planner's, and goals that no extraction can state."""
+
+from __future__ import annotations
+
+import pytest
+
+from app.planning.draft import ExampleGoalError, draft_yaml
+from app.planning.model import (
+    Extraction,
+    GoalNotConjunctiveError,
+    UnsupportedRequirementError,
+    parse_domain,
+    parse_task,
+)
+
+LAMPS = """(define (domain lamps)
+  (:requirements :strips :typing{extra})
+  (:types lamp)
+  (:predicates (lit ?l - lamp) (dark ?l - lamp))
+  (:action switch-on
+    :parameters (?l - lamp)
+    :precondition (dark ?l)
+    :effect (and (lit ?l) (not (dark ?l)))))
+"""
+PROBLEM = """(define (problem p) (:domain lamps){requirements}
+  (:objects l1 l2 - lamp)
+  (:init (dark l1) (dark l2))
+  (:goal {goal}))
+"""
+
+
+def _problem(goal: str, requirements: str = "") -> str:
+    return PROBLEM.format(goal=goal, requirements=requirements)
+
+
+@pytest.mark.parametrize(("extra", "named"), [
+    (" :durative-actions", (":durative-actions",)),
+    (" :numeric-fluents :timed-initial-literals", (":numeric-fluents", ":timed-initial-literals")),
+])
+def test_a_domain_requirement_beyond_the_planner_is_refused_by_name(
+        extra: str, named: tuple[str, ...]) -> None:
+    with pytest.raises(UnsupportedRequirementError) as caught:
+        parse_domain(LAMPS.format(extra=extra))
+    assert caught.value.code == "unsupported_requirement"
+    assert caught.value.requirements == named
+    assert f"the domain requires {named[0]}" in str(caught.value)
+
+
+def test_a_problem_requirement_beyond_the_planner_is_refused_by_name() -> None:
+    problem = _problem("(lit l1)", "\n  (:requirements :preferences)")
+    with pytest.raises(UnsupportedRequirementError) as caught:
+        parse_task(LAMPS.format(extra=""), problem)
+    assert caught.value.requirements == (":preferences",)
+    assert "the problem requires :preferences (soft goals)" in str(caught.value)
+
+
+def test_every_requirement_the_ipc_uses_classically_is_read() -> None:
+    extra = (" :adl :negative-preconditions :equality :conditional-effects :action-costs"
+             " :derived-predicates :universal-preconditions :existential-preconditions")
+    assert ":action-costs" in parse_domain(LAMPS.format(extra=extra)).requirements
+
+
+@pytest.mark.parametrize(("goal", "connectives"), [
+    ("(or (lit l1) (lit l2))", ("or",)),
+    ("(imply (lit l1) (lit l2))", ("or",)),
+    ("(forall (?l - lamp) (lit ?l))", ("forall",)),
+    ("(and (lit l1) (exists (?l - lamp) (dark ?l)))", ("exists",)),
+])
+def test_a_goal_beyond_a_conjunction_of_literals_is_refused_with_its_connectives(
+        goal: str, connectives: tuple[str, ...]) -> None:
+    problem = parse_task(LAMPS.format(extra=" :adl"), _problem(goal)).problem
+    with pytest.raises(GoalNotConjunctiveError) as caught:
+        Extraction.from_problem(problem)
+    assert caught.value.connectives == connectives
+    assert f"uses '{connectives[0]}' beyond a conjunction of literals" in str(caught.value)
+
+
+def test_a_conjunctive_goal_still_reads() -> None:
+    problem = parse_task(LAMPS.format(extra=""), _problem("(and (lit l1) (not (dark l2)))"))
+    goal = Extraction.from_problem(problem.problem).goal
+    assert [(f.predicate, f.args, f.negated) for f in goal] == [
+        ("lit", ("l1",), False), ("dark", ("l2",), True)]
+
+
+def test_drafting_from_an_example_whose_goal_is_a_disjunction_is_a_typed_refusal() -> None:
+    with pytest.raises(ExampleGoalError) as caught:
+        draft_yaml(LAMPS.format(extra=" :adl"),
+                   example_problem=_problem("(or (lit l1) (lit l2))"))
+    assert caught.value.code == "goal_not_conjunctive"
+    assert "give a problem whose goal is a conjunction of facts" in str(caught.value)
