@@ -366,11 +366,6 @@ def _plannable(model: DomainModel) -> None:
             f"the domain declares numeric functions ({', '.join(model.functions)}) beyond "
             "total-cost: a task states facts only, so their values would be missing and no plan "
             "found; express them as predicates (or use only total-cost with constant costs)")
-    if model.derived:
-        raise DraftError(
-            f"the domain defines derived predicates ({', '.join(model.derived)}) with :derived "
-            "axioms, which the service's plan validator does not check; compile them into the "
-            "actions' effects")
 
 
 def _domain_id(model: DomainModel, domain_id: str | None) -> str:

@@ -258,7 +258,15 @@ def test_a_domain_no_task_could_be_planned_in_is_refused_with_the_reason() -> No
         "(:action drive", "(:functions (fuel ?t - truck) (total-cost))\n  (:action drive")
     with pytest.raises(DraftError, match=r"numeric functions \(fuel\) beyond total-cost"):
         draft_yaml(costs)
-    derived = DELIVERY.replace(":typing)", ":typing :derived-predicates)").replace(
-        "(:action drive", "(:derived (clear ?x - location) (road ?x ?x))\n  (:action drive")
-    with pytest.raises(DraftError, match=r"derived predicates \(clear\)"):
-        draft_yaml(derived)
+
+
+@needs_ipc
+def test_a_domain_with_derived_predicates_drafts_and_its_example_validates() -> None:
+    # Before: DraftError "derived predicates ... which the service's plan validator does not
+    # check"; the validator now evaluates the axioms, and the worked example solves and
+    # validates (its goal is the derived predicate blocked).
+    folder = IPC / "philosophers"
+    _text, spec = draft_domain((folder / "domain.pddl").read_text(encoding="utf-8"),
+                               example_problem=(folder / "p01.pddl").read_text(encoding="utf-8"))
+    validate_spec(spec)
+    assert {f.predicate for f in spec.example_extraction.goal} == {"blocked"}

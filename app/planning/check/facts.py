@@ -1,5 +1,6 @@
 """Level-1 checks of the facts: declared predicates, one object per argument, the right arity
-and argument types, no negated initial facts, a goal that asks for something consistent."""
+and argument types, no negated or derived initial facts, a goal that asks for something
+consistent."""
 
 from __future__ import annotations
 
@@ -54,6 +55,14 @@ def check_facts(ctx: CheckContext, facts: Iterable[Fact], section: str) -> list[
                 "negated_init",
                 f"init: {fixed} dropped: the initial state lists only true facts "
                 "(closed world)", Severity.WARNING, str(fixed),
+            )
+            continue
+        if section == "init" and name in ctx.model.derived:
+            ctx.note(
+                "derived_init",
+                f"init: {fixed} dropped: '{name}' is a derived predicate (:derived), computed "
+                "from the other facts in every state; a task cannot set it", Severity.WARNING,
+                str(fixed),
             )
             continue
         if fixed in seen:

@@ -19,7 +19,9 @@ NAME_MAX_LENGTH = 64
 
 def _fact_schema(model: DomainModel, *, allow_negated: bool) -> dict[str, Any]:
     variants: list[dict[str, Any]] = []
-    for name in sorted(model.predicates):
+    # A derived predicate is computed in every state: a goal may ask for it, no init sets it.
+    names = model.predicates if allow_negated else set(model.predicates) - set(model.derived)
+    for name in sorted(names):
         arity = model.predicates[name].arity
         properties: dict[str, Any] = {
             "predicate": {"type": "string", "const": name},
@@ -110,5 +112,7 @@ def schema_text(model: DomainModel, glossary: Glossary | None = None) -> str:
         sig = model.predicates[name]
         gloss = glossary.predicates.get(name) if glossary else None
         meaning = fill(gloss.meaning, [f"<{i}>" for i in range(sig.arity)]) if gloss else ""
-        lines.append(f"- {name}({_arg_list(model, name)})" + (f": {meaning}" if meaning else ""))
+        derived = " (derived from the other facts: a goal only, never an initial fact)"
+        lines.append(f"- {name}({_arg_list(model, name)})" + (f": {meaning}" if meaning else "")
+                     + (derived if name in model.derived else ""))
     return "\n".join(lines)

@@ -6,15 +6,15 @@ import io
 import itertools
 import re
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from fast_downward.translate import pddl as fd
 from fast_downward.translate.pddl_parser import lisp_parser
 from fast_downward.translate.pddl_parser import parsing_functions as fd_parsing
 
-from app.planning.model.errors import PlanningError
 from app.planning.model.pddl import ParsedTask
+from app.planning.validate.axioms import NO_AXIOMS, Axioms, compile_axioms
 from app.planning.validate.conditions import (
     Condition,
     Env,
@@ -166,20 +166,21 @@ class CompiledTask:
     actions: Mapping[str, Action]
     goal: Condition
     uses_costs: bool
+    axioms: Axioms = NO_AXIOMS
+    """Gives each state after a step its derived atoms (``:derived``)."""
 
 
 def compile_task(task: ParsedTask) -> CompiledTask:
+    """Compile the task for simulation; its initial state holds its derived atoms too. Raises
+    ``UnstratifiedAxiomsError`` for axioms PDDL 2.2 gives no meaning."""
     fd_task = task.fd_task
-    if fd_task.axioms:
-        raise PlanningError(
-            "the validator does not support derived predicates (:derived); "
-            "validate this domain with VAL"
-        )
     world = build_world(fd_task)
+    axioms = compile_axioms(fd_task.axioms, world)
     actions = [*fd_task.actions, *_effectless_actions(task)]
     return CompiledTask(
-        world=world,
+        world=replace(world, init=axioms.closure(world.init)),
         actions={a.name: _compile_action(a, world) for a in actions},
         goal=compile_condition(fd_task.goal, world),
         uses_costs=task.domain.has_action_costs,
+        axioms=axioms,
     )

@@ -7,7 +7,9 @@ objects (or domain constants) of the parameter's type, and its precondition must
 effects are then applied as VAL applies them: every effect, including the condition of a
 ``when`` and each instance of a ``forall``, is evaluated in the state *before* the step, and
 the deletes are applied before the adds (so an atom both deleted and added ends up true).
-After the last step the goal must hold.
+Every state holds its derived atoms (``axioms``: the axioms' stratified fixpoint over its basic
+atoms), so conditions read derived predicates like any other. After the last step the goal
+must hold.
 
 Conditions are compiled once per action into small node objects (``Condition``) that both test a
 state and, on failure, say which ground literals are unsatisfied, so the two can never disagree.
@@ -134,15 +136,16 @@ def _step_cost(action: Action, env: Env, model: CompiledTask) -> int | None:
     return model.world.numbers.get((cost.function, ground(cost.args, env)))
 
 
-def _apply(action: Action, state: State, env: Env) -> State:
-    """Apply the effects VAL's way: all read ``state``; deletes first, then adds."""
+def _apply(action: Action, state: State, env: Env, model: CompiledTask) -> State:
+    """Apply the effects VAL's way: all read ``state``; deletes first, then adds; then the
+    derived atoms of the new state (effects set basic atoms only)."""
     adds: list[Fact] = []
     deletes: list[Fact] = []
     for effect in action.effects:
         (deletes if effect.negated else adds).extend(effect.facts(state, env))
     if not adds and not deletes:
         return state
-    return state.difference(deletes).union(adds)
+    return model.axioms.closure(state.difference(deletes).union(adds))
 
 
 def _normalise(plan: str | Sequence[str] | Sequence[PlanStep]) -> ReadPlan:
@@ -204,7 +207,7 @@ def _run(model: CompiledTask, steps: tuple[PlanStep, ...]) -> Execution:
                 reason = f"Step {number} {step} costs {what}, which the initial state does not set."
                 return _failed(number, _StepFailure(reason), count, state)
             total += cost
-        state = _apply(action, state, env)
+        state = _apply(action, state, env, model)
     plan_cost = total if model.uses_costs else count
     if model.goal.holds(state, {}):
         return Execution(ValidationResult(True, None, "", (), (), plan_cost, count), state)
@@ -220,7 +223,7 @@ def execute_plan(task: ParsedTask, plan: str | Sequence[str] | Sequence[PlanStep
     """Simulate the plan and return the verdict with the state it ended in.
 
     Raises ``PlanSyntaxError`` when plan text is not a sequence of ground actions, and
-    ``PlanningError`` for a domain the validator cannot evaluate (derived predicates).
+    ``UnstratifiedAxiomsError`` for derived predicates that PDDL 2.2 gives no meaning.
     """
     read = _normalise(plan)
     execution = _run(compile_task(task), read.steps)
@@ -284,7 +287,7 @@ def trace_plan(
             (deletes if effect.negated else adds).extend(effect.facts(state, env))
         cost = _step_cost(action, env, model) if model.uses_costs else 1
         assert cost is not None  # _run fails a step whose cost the initial state does not set
-        after = _apply(action, state, env)
+        after = _apply(action, state, env, model)
         traced.append(TracedStep(
             step=step,
             parameters=action.parameters,
