@@ -89,3 +89,13 @@ def test_drafting_from_an_example_whose_goal_is_a_disjunction_is_a_typed_refusal
                    example_problem=_problem("(or (lit l1) (lit l2))"))
     assert caught.value.code == "goal_not_conjunctive"
     assert "give a problem whose goal is a conjunction of facts" in str(caught.value)
+
+
+def test_an_object_fluent_is_a_typed_refusal_not_the_end_of_the_process() -> None:
+    # Before: the translator's SystemExit, which ends the service that parses the text.
+    fluent = LAMPS.format(extra="").replace(
+        "(:action", "(:functions (owner ?l - lamp) - object)\n  (:action", 1)
+    with pytest.raises(UnsupportedRequirementError) as caught:
+        parse_domain(fluent)
+    assert caught.value.requirements == (":object-fluents",)
+    assert "object fluents" in str(caught.value) and "owner" in str(caught.value)

@@ -185,6 +185,13 @@ def _parse_domain_text(text: str) -> _ParsedDomain:
         raise PDDLParseError(f"invalid domain: {_clean(str(exc))}") from exc
     except (ValueError, TypeError, KeyError, IndexError, AttributeError, AssertionError) as exc:
         raise PDDLParseError(f"invalid domain: {type(exc).__name__}: {exc}") from exc
+    except SystemExit as exc:
+        # The translator exits the process on a function that is not a number: never let a
+        # request's PDDL end the service.
+        raise UnsupportedRequirementError(
+            f"the domain uses object fluents ({_clean(str(exc.code))}), which the planner and "
+            "the validator do not support: declare every function '- number'",
+            (":object-fluents",)) from exc
     return _ParsedDomain(_domain_model(text, parts), parts)
 
 
@@ -289,6 +296,8 @@ def parse_task(domain_text: str, problem_text: str) -> ParsedTask:
         raise PDDLParseError(f"invalid problem: {_clean(str(exc))}") from exc
     except (ValueError, TypeError, KeyError, IndexError, AttributeError, AssertionError) as exc:
         raise PDDLParseError(f"invalid problem: {type(exc).__name__}: {exc}") from exc
+    except SystemExit as exc:  # as for the domain: the translator's exit is the input's error
+        raise PDDLParseError(f"invalid problem: {_clean(str(exc.code))}") from exc
     constants = set(domain.constants)
     problem = ProblemModel(
         name=str(fd_task.problem_name),
