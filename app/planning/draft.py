@@ -278,6 +278,9 @@ def say_task(spec: DomainSpec, extraction: Extraction) -> str:
         lines.append(f"{names[0]} is {_article(singular)} {singular}." if len(names) == 1
                      else f"The {many} are {_say_list(names)}.")
     lines.extend(f"{_say_fact(spec, fact)}." for fact in extraction.init)
+    for number in extraction.numbers:
+        template = spec.glossary.functions[number.function].templates[0]
+        lines.append(f"{fill(template, (*number.args, number.value_text))}.")
     goal = [_say_fact(spec, fact) for fact in extraction.goal]
     if goal:
         lines.append(f"Your goal is that {goal[0]}.")
@@ -324,6 +327,28 @@ def _action_entries(model: DomainModel) -> dict[str, Any]:
     return entries
 
 
+def _function_template(model: DomainModel, name: str) -> str:
+    """"the hiring cost of {0} is {1}", "the road length from {0} to {1} is {2}": the
+    arguments, then the value (slot {arity})."""
+    sig = model.function_sigs[name]
+    phrase = " ".join(words(name, model.text))
+    slots = [f"{{{i}}}" for i in range(sig.arity)]
+    value = f"{{{sig.arity}}}"
+    if sig.arity == 0:
+        return f"the {phrase} is {value}"
+    if sig.arity == 2 and (any(_place_like(n, t) for n, t in zip(sig.arg_names, sig.arg_types,
+                                                                strict=False))
+                           or tuple(_plain(n) for n in sig.arg_names) == ("from", "to")):
+        return f"the {phrase} from {{0}} to {{1}} is {value}"
+    return f"the {phrase} of {_say_list(slots)} is {value}"
+
+
+def _function_entries(model: DomainModel) -> dict[str, Any]:
+    return {name: {"meaning": _function_template(model, name),
+                   "templates": [_function_template(model, name)], "drafted": True}
+            for name in sorted(model.function_sigs)}
+
+
 def _glossary_data(model: DomainModel, choices: Mapping[str, _Choice]) -> dict[str, Any]:
     predicates: dict[str, Any] = {}
     for name, choice in choices.items():
@@ -339,6 +364,7 @@ def _glossary_data(model: DomainModel, choices: Mapping[str, _Choice]) -> dict[s
                           "drafted": True} for c, t in sorted(model.constants.items())},
         "predicates": predicates,
         "actions": _action_entries(model),
+        **({"functions": _function_entries(model)} if model.function_sigs else {}),
     }
 
 
@@ -358,14 +384,6 @@ def _dump(data: Mapping[str, Any]) -> str:
     return yaml.dump(dict(data), Dumper=_Dumper, sort_keys=False, allow_unicode=True, width=100)
 
 
-def _plannable(model: DomainModel) -> None:
-    """Refuse a domain no task could be planned in: the service states facts only, and checks
-    every plan with a validator of its own. Raises ``DraftError``."""
-    if model.functions:
-        raise DraftError(
-            f"the domain declares numeric functions ({', '.join(model.functions)}) beyond "
-            "total-cost: a task states facts only, so their values would be missing and no plan "
-            "found; express them as predicates (or use only total-cost with constant costs)")
 
 
 def _domain_id(model: DomainModel, domain_id: str | None) -> str:
@@ -420,7 +438,6 @@ def draft_yaml(pddl_text: str, *, domain_id: str | None = None,
     glossary, planner config and, from ``example_problem``, a worked example; every drafted entry
     says ``drafted: true``. Raises ``DraftError`` or ``PDDLParseError``."""
     model = parse_domain(pddl_text)
-    _plannable(model)
     chosen = _domain_id(model, domain_id)
     head: dict[str, Any] = {
         "id": chosen,

@@ -50,6 +50,13 @@ def to_problem_pddl(
             raise ExtractionFormatError(f"unknown predicate '{fact.predicate}'")
         for arg in fact.args:
             _require_safe(arg, "argument")
+    for number in extraction.numbers:
+        if number.function not in model.function_sigs:
+            raise ExtractionFormatError(f"unknown function '{number.function}'")
+        if not (number.value >= 0 and number.value.is_integer()):
+            raise ExtractionFormatError(f"{number}: a cost must be a whole number >= 0")
+        for arg in number.args:
+            _require_safe(arg, "argument")
 
     lines = [f"(define (problem {problem_name})", f"  (:domain {model.name})"]
     lines.append("  (:objects")
@@ -59,6 +66,8 @@ def to_problem_pddl(
     lines.append("  (:init")
     if model.has_action_costs:
         lines.append("    (= (total-cost) 0)")
+    numbers = sorted(set(extraction.numbers), key=lambda n: (n.function, n.args, n.value))
+    lines.extend(f"    {n}" for n in numbers)
     lines.extend(f"    {_fact(f)}" for f in sorted(set(extraction.init), key=_sort_key))
     lines.append("  )")
     goal = sorted(set(extraction.goal), key=_sort_key)

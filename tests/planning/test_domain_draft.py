@@ -253,11 +253,13 @@ def test_an_ipc_domain_drafts_and_its_problems_read_back(name: str) -> None:
     assert set(read.init) == set(truth.init) and set(read.goal) == set(truth.goal)
 
 
-def test_a_domain_no_task_could_be_planned_in_is_refused_with_the_reason() -> None:
+def test_a_domain_with_a_numeric_function_drafts_a_template_for_its_value() -> None:
+    # Before: DraftError "numeric functions (fuel) beyond total-cost": a task could not state
+    # a number; now the extraction's numbers do, in the function's template.
     costs = DELIVERY.replace(":typing)", ":typing :action-costs)").replace(
         "(:action drive", "(:functions (fuel ?t - truck) (total-cost))\n  (:action drive")
-    with pytest.raises(DraftError, match=r"numeric functions \(fuel\) beyond total-cost"):
-        draft_yaml(costs)
+    _text, spec = draft_domain(costs)
+    assert spec.glossary.functions["fuel"].templates == ("the fuel of {0} is {1}",)
 
 
 @needs_ipc

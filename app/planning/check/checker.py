@@ -14,10 +14,11 @@ from typing import Any
 
 from app.planning.check.context import CheckContext, diagnostic
 from app.planning.check.facts import check_args, check_facts, check_goal
+from app.planning.check.numbers import check_numbers
 from app.planning.check.objects import check_objects, note_inferred
 from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.errors import ExtractionFormatError
-from app.planning.model.extraction import Extraction, ObjectDecl
+from app.planning.model.extraction import SECTIONS, Extraction, ObjectDecl
 from app.planning.model.pddl import DomainModel
 
 MAX_OBJECTS = 500
@@ -25,6 +26,7 @@ MAX_FACTS = 5000
 
 _OBJECT_KEYS = {"name", "type"}
 _FACT_KEYS = {"predicate", "args", "negated"}
+_NUMBER_KEYS = {"function", "args", "value"}
 
 
 @dataclass(frozen=True)
@@ -44,10 +46,11 @@ def _unknown_keys(data: Any) -> list[Diagnostic]:
     found: list[Diagnostic] = []
     if not isinstance(data, Mapping):
         return found
-    for key in sorted(str(k) for k in data if k not in {"objects", "init", "goal"}):
+    for key in sorted(str(k) for k in data if k not in SECTIONS):
         found.append(
             diagnostic("unknown_key", f"ignored unknown top-level key '{key}'", Severity.INFO, key))
-    sections = (("objects", _OBJECT_KEYS), ("init", _FACT_KEYS), ("goal", _FACT_KEYS))
+    sections = (("objects", _OBJECT_KEYS), ("init", _FACT_KEYS), ("goal", _FACT_KEYS),
+                ("numbers", _NUMBER_KEYS))
     for section, allowed in sections:
         items = data.get(section)
         if not isinstance(items, list):
@@ -78,7 +81,7 @@ def check_extraction(model: DomainModel, data: Any) -> CheckResult:
         raise ExtractionFormatError(
             f"the extraction declares {len(extraction.objects)} objects; the limit is {MAX_OBJECTS}"
         )
-    if len(extraction.init) + len(extraction.goal) > MAX_FACTS:
+    if len(extraction.init) + len(extraction.goal) + len(extraction.numbers) > MAX_FACTS:
         raise ExtractionFormatError(f"the extraction has more than {MAX_FACTS} facts")
     return _check(CheckContext(model, diagnostics), extraction)
 
@@ -86,7 +89,7 @@ def check_extraction(model: DomainModel, data: Any) -> CheckResult:
 def _check(ctx: CheckContext, extraction: Extraction) -> CheckResult:
     every_name = [o.name for o in extraction.objects] + [
         a for f in (*extraction.init, *extraction.goal) for a in f.args
-    ]
+    ] + [a for n in extraction.numbers for a in n.args]
     ctx.namer.reserve(every_name)
     init = check_facts(ctx, extraction.init, "init")
     goal = check_facts(ctx, extraction.goal, "goal")
@@ -100,10 +103,11 @@ def _check(ctx: CheckContext, extraction: Extraction) -> CheckResult:
                  f"{dropped} goal fact(s) could not be kept (see above); the goal left is "
                  "not the goal extracted", Severity.ERROR)
     check_goal(ctx, init, goal)
+    numbers = check_numbers(ctx, objects, init, extraction.numbers)
     renamed = {k: v for k, v in ctx.namer.mapping.items() if k != v}
     ordered = tuple(ObjectDecl(n, t) for n, t in objects.items())
     return CheckResult(
-        Extraction(objects=ordered, init=tuple(init), goal=tuple(goal)),
+        Extraction(objects=ordered, init=tuple(init), goal=tuple(goal), numbers=tuple(numbers)),
         tuple(ctx.diagnostics),
         renamed,
     )

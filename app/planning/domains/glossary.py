@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
@@ -74,12 +74,25 @@ class ActionGloss:
 
 
 @dataclass(frozen=True)
+class FunctionGloss:
+    """A numeric function (an action cost): its templates name its arguments {0}..{n-1} and
+    its value {n} ("the road from {0} to {1} is {2} long")."""
+
+    name: str
+    meaning: str
+    templates: tuple[str, ...]
+    drafted: bool = False
+
+
+@dataclass(frozen=True)
 class Glossary:
     types: Mapping[str, TypeGloss]
     constants: Mapping[str, str]
     predicates: Mapping[str, PredicateGloss]
     actions: Mapping[str, ActionGloss]
     defaults: tuple[DefaultGloss, ...] = ()
+    functions: Mapping[str, FunctionGloss] = field(
+        default_factory=lambda: MappingProxyType({}))
 
 
 def template_slots(template: str) -> list[int]:
@@ -212,10 +225,20 @@ def parse_glossary(data: Mapping[str, Any]) -> Glossary:
             _str(entry.get("template"), f"actions.{name}.template"),
             _drafted(entry, f"actions.{name}"),
         )
+    functions: dict[str, FunctionGloss] = {}
+    for name, raw in _section(data, "functions").items():
+        entry = _entry(raw, f"functions.{name}")
+        functions[str(name)] = FunctionGloss(
+            str(name),
+            _str(entry.get("meaning"), f"functions.{name}.meaning"),
+            _strs(entry.get("templates"), f"functions.{name}.templates"),
+            _drafted(entry, f"functions.{name}"),
+        )
     return Glossary(
         types=MappingProxyType(types),
         constants=MappingProxyType(constants),
         predicates=MappingProxyType(predicates),
         actions=MappingProxyType(actions),
         defaults=_defaults(data),
+        functions=MappingProxyType(functions),
     )

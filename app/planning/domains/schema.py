@@ -48,7 +48,7 @@ def _fact_schema(model: DomainModel, *, allow_negated: bool) -> dict[str, Any]:
 def extraction_schema(model: DomainModel) -> dict[str, Any]:
     """Return the JSON Schema (draft 2020-12) of an extraction for ``model``."""
     types = sorted(t for t in model.types if t != "object") or ["object"]
-    return {
+    schema: dict[str, Any] = {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": f"Extraction for domain {model.name}",
         "type": "object",
@@ -84,11 +84,36 @@ def extraction_schema(model: DomainModel) -> dict[str, Any]:
         "required": ["objects", "init", "goal"],
         "additionalProperties": False,
     }
+    if model.function_sigs:
+        # Only where the domain has numeric functions: every other schema stays as it was.
+        schema["properties"]["numbers"] = {"type": "array", "maxItems": MAX_SCHEMA_FACTS,
+                                           "items": _number_schema(model)}
+        schema["required"].append("numbers")
+    return schema
 
 
 def _arg_list(model: DomainModel, name: str) -> str:
     sig = model.predicates[name]
     return ", ".join("|".join(t) for t in sig.arg_types)
+
+
+def _number_schema(model: DomainModel) -> dict[str, Any]:
+    variants: list[dict[str, Any]] = []
+    for name in sorted(model.function_sigs):
+        arity = model.function_sigs[name].arity
+        variants.append({
+            "type": "object",
+            "properties": {
+                "function": {"type": "string", "const": name},
+                "args": {"type": "array", "items": {"type": "string",
+                                                    "maxLength": NAME_MAX_LENGTH},
+                         "minItems": arity, "maxItems": arity},
+                "value": {"type": "integer", "minimum": 0},
+            },
+            "required": ["function", "args", "value"],
+            "additionalProperties": False,
+        })
+    return {"anyOf": variants}
 
 
 def schema_text(model: DomainModel, glossary: Glossary | None = None) -> str:
@@ -115,4 +140,13 @@ def schema_text(model: DomainModel, glossary: Glossary | None = None) -> str:
         derived = " (derived from the other facts: a goal only, never an initial fact)"
         lines.append(f"- {name}({_arg_list(model, name)})" + (f": {meaning}" if meaning else "")
                      + (derived if name in model.derived else ""))
+    if model.function_sigs:
+        lines.append("Numeric functions (name(argument types) = a whole number >= 0, in "
+                     "'numbers'; give every value the task states):")
+        for name in sorted(model.function_sigs):
+            sig = model.function_sigs[name]
+            args = ", ".join("|".join(t) for t in sig.arg_types)
+            fgloss = glossary.functions.get(name) if glossary else None
+            meaning = fill(fgloss.meaning, [f"<{i}>" for i in range(sig.arity + 1)]) if fgloss else ""
+            lines.append(f"- {name}({args})" + (f": {meaning}" if meaning else ""))
     return "\n".join(lines)

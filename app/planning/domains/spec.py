@@ -125,6 +125,15 @@ def _check_glossary(model: DomainModel, glossary: Glossary) -> None:
         _check_templates(name, arity, gloss.templates, "predicate", names)
         _check_templates(name, arity, gloss.negated_templates, "predicate", names)
         _check_templates(name, arity, gloss.count_templates, "predicate", names)
+    _same_names("functions", set(model.function_sigs), set(glossary.functions))
+    for name, fgloss in glossary.functions.items():
+        fsig = model.function_sigs[name]
+        if not fgloss.templates:
+            raise DomainSpecError(f"domain.yaml: function '{name}' needs at least one template, "
+                                  f"naming its arguments and its value {{{fsig.arity}}}")
+        # The value is one more slot, after the arguments.
+        _check_templates(name, fsig.arity + 1, fgloss.templates, "function",
+                         (*fsig.arg_names, "value"))
     for name, action in glossary.actions.items():
         sig = model.actions[name]
         _check_templates(name, sig.arity, (action.template,), "action",

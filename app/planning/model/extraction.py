@@ -44,19 +44,50 @@ class Fact:
 
 
 @dataclass(frozen=True)
+class Number:
+    """The initial value of a numeric function (``(= (road-length l1 l2) 5)``)."""
+
+    function: str
+    args: tuple[str, ...] = ()
+    value: float = 0.0
+
+    def to_json(self) -> dict[str, Any]:
+        # A whole number is written as one: the planner reads costs as integers.
+        value: float | int = int(self.value) if self.value.is_integer() else self.value
+        return {"function": self.function, "args": list(self.args), "value": value}
+
+    @property
+    def value_text(self) -> str:
+        """The value as PDDL writes it: 5, not 5.0."""
+        return str(int(self.value)) if self.value.is_integer() else str(self.value)
+
+    def __str__(self) -> str:
+        return "(= (" + " ".join((self.function, *self.args)) + f") {self.value_text})"
+
+
+SECTIONS = frozenset({"objects", "init", "goal", "numbers"})
+"""The top-level keys of the extraction JSON (``numbers`` only where the domain has functions)."""
+
+
+@dataclass(frozen=True)
 class Extraction:
     objects: tuple[ObjectDecl, ...] = ()
     init: tuple[Fact, ...] = ()
     goal: tuple[Fact, ...] = ()
     extra_keys: tuple[str, ...] = field(default=(), compare=False)
-    """Top-level keys the input had beyond objects/init/goal (reported by Level 1)."""
+    """Top-level keys the input had beyond objects/init/goal/numbers (reported by Level 1)."""
+    numbers: tuple[Number, ...] = ()
+    """Initial values of the domain's numeric functions (action costs)."""
 
     def to_json(self) -> dict[str, Any]:
-        return {
+        data: dict[str, Any] = {
             "objects": [o.to_json() for o in self.objects],
             "init": [f.to_json() for f in self.init],
             "goal": [f.to_json() for f in self.goal],
         }
+        if self.numbers:  # the JSON of a domain without functions stays as it was
+            data["numbers"] = [n.to_json() for n in self.numbers]
+        return data
 
     def goal_holds_initially(self) -> bool:
         """Tell whether every goal literal already holds in the initial state (closed world):
@@ -73,12 +104,13 @@ class Extraction:
         """
         if not isinstance(data, Mapping):
             raise ExtractionFormatError("the extraction must be a JSON object")
-        extra = tuple(sorted(str(k) for k in data if k not in {"objects", "init", "goal"}))
+        extra = tuple(sorted(str(k) for k in data if k not in SECTIONS))
         return cls(
             objects=tuple(_object(o, i) for i, o in enumerate(_list(data, "objects"))),
             init=tuple(_fact(f, "init", i) for i, f in enumerate(_list(data, "init"))),
             goal=tuple(_fact(f, "goal", i) for i, f in enumerate(_list(data, "goal"))),
             extra_keys=extra,
+            numbers=tuple(_number(n, i) for i, n in enumerate(_list(data, "numbers"))),
         )
 
     @classmethod
@@ -97,6 +129,8 @@ class Extraction:
             objects=tuple(ObjectDecl(n, t) for n, t in problem.objects.items()),
             init=tuple(Fact(a.predicate, a.args) for a in problem.init),
             goal=tuple(_literal_fact(lit) for lit in problem.goal),
+            numbers=tuple(Number(atom.predicate, atom.args, value)
+                          for atom, value in problem.numbers),
         )
 
     def merged(self, other: Extraction) -> Extraction:
@@ -106,6 +140,7 @@ class Extraction:
             init=self.init + other.init,
             goal=self.goal + other.goal,
             extra_keys=self.extra_keys + other.extra_keys,
+            numbers=self.numbers + other.numbers,
         )
 
 
@@ -153,3 +188,20 @@ def _fact(item: Any, section: str, index: int) -> Fact:
     if not isinstance(negated, bool):
         raise ExtractionFormatError(f"{section}[{index}].negated must be true or false")
     return Fact(_text(item["predicate"]), tuple(_text(a) for a in args), negated)
+
+
+def _number(item: Any, index: int) -> Number:
+    if not isinstance(item, Mapping) or "function" not in item:
+        raise ExtractionFormatError(f"numbers[{index}] must be an object with a 'function'")
+    args = item.get("args") or []
+    if not isinstance(args, list):
+        raise ExtractionFormatError(f"numbers[{index}].args must be a list")
+    value = item.get("value")
+    if isinstance(value, str):
+        try:
+            value = float(value.strip())
+        except ValueError:
+            value = None
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ExtractionFormatError(f"numbers[{index}].value must be a number, got {value!r}")
+    return Number(_text(item["function"]), tuple(_text(a) for a in args), float(value))

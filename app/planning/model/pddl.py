@@ -28,6 +28,7 @@ from app.planning.model.pddl_models import (
     ActionSig,
     ArgTypes,
     Atom,
+    CostUse,
     DomainModel,
     Literal,
     ParsedTask,
@@ -117,10 +118,36 @@ def _arg_types(type_name: Any) -> ArgTypes:
     return (str(type_name),)
 
 
+def _required_atoms(condition: Any) -> list[Any]:
+    """The positive atoms a precondition requires outright (its top conjunction's)."""
+    parts = condition.parts if isinstance(condition, fd_pddl.Conjunction) else (condition,)
+    return [p for p in parts if isinstance(p, fd_pddl.Atom)]
+
+
+def _cost_uses(actions: Any, changed: frozenset[str]) -> tuple[CostUse, ...]:
+    uses: list[CostUse] = []
+    for action in actions:
+        expression = getattr(action.cost, "expression", None)
+        if not isinstance(expression, fd_pddl.PrimitiveNumericExpression):
+            continue  # a constant cost, or none
+        args = tuple(str(a) for a in expression.args)
+        variables = {a for a in args if a.startswith("?")}
+        guards = tuple(
+            Atom(str(atom.predicate), tuple(str(a) for a in atom.args))
+            for atom in _required_atoms(action.precondition)
+            if variables and atom.predicate not in changed and atom.predicate != "="
+            and variables <= {str(a) for a in atom.args})
+        uses.append(CostUse(str(action.name), str(expression.symbol), args, guards))
+    return tuple(uses)
+
+
 def _domain_model(text: str, parts: tuple[Any, ...]) -> DomainModel:
     name, requirements, types, _type_dict, constants, predicates, _pd, functions, actions, axioms = (
         parts
     )
+    changed = frozenset(
+        {str(e.literal.predicate) for a in actions for e in a.effects}
+        | {str(x.name) for x in axioms})
     return DomainModel(
         name=str(name),
         requirements=tuple(str(r) for r in requirements.requirements),
@@ -144,12 +171,15 @@ def _domain_model(text: str, parts: tuple[Any, ...]) -> DomainModel:
         ),
         has_action_costs=any(f.name == "total-cost" for f in functions),
         text=text,
-        changed=frozenset(
-            {str(e.literal.predicate) for a in actions for e in a.effects}
-            | {str(x.name) for x in axioms}
-        ),
+        changed=changed,
         functions=tuple(str(f.name) for f in functions if f.name != "total-cost"),
         derived=tuple(sorted({str(x.name) for x in axioms})),
+        function_sigs=MappingProxyType({
+            f.name: PredicateSig(f.name, tuple(_arg_types(a.type_name) for a in f.arguments),
+                                 tuple(str(a.name) for a in f.arguments))
+            for f in functions if f.name != "total-cost"
+        }),
+        cost_uses=_cost_uses(actions, changed),
     )
 
 
@@ -312,6 +342,12 @@ def parse_task(domain_text: str, problem_text: str) -> ParsedTask:
         ),
         goal=_literal_goal(fd_task.goal),
         has_metric=bool(fd_task.use_min_cost_metric),
+        numbers=tuple(
+            (Atom(str(a.fluent.symbol), tuple(str(x) for x in a.fluent.args)),
+             float(a.expression.value))
+            for a in fd_task.init
+            if isinstance(a, fd_pddl.Assign) and a.fluent.symbol != "total-cost"
+        ),
         goal_connectives=_goal_connectives(fd_task.goal),
     )
     return ParsedTask(domain=domain, problem=problem, fd_task=fd_task)

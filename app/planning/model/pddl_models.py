@@ -24,6 +24,20 @@ class PredicateSig:
 
 
 @dataclass(frozen=True)
+class CostUse:
+    """An action whose cost is a numeric function of its arguments (``(increase (total-cost)
+    (road-length ?from ?to))``): the planner drops every ground action whose value is unset."""
+
+    action: str
+    function: str
+    args: tuple[str, ...]
+    """The function's arguments: the action's parameter variables or domain constants."""
+    guards: tuple[Atom, ...] = ()
+    """Positive atoms of static predicates in the precondition over all of ``args`` (``(road
+    ?from ?to)``): each initial fact of one names a ground action that needs its value."""
+
+
+@dataclass(frozen=True)
 class ActionSig:
     name: str
     parameters: tuple[tuple[str, ArgTypes], ...]
@@ -52,6 +66,10 @@ class DomainModel:
     """Numeric functions beyond ``total-cost`` (``hiring-cost``): no extraction states them."""
     derived: tuple[str, ...] = ()
     """Predicates defined by axioms (``:derived``)."""
+    function_sigs: Mapping[str, PredicateSig] = field(default_factory=dict)
+    """The numeric functions of ``functions``, with their argument types."""
+    cost_uses: tuple[CostUse, ...] = ()
+    """The actions whose cost reads one of ``functions``."""
 
     def ancestors(self, type_name: str) -> tuple[str, ...]:
         """Return the type and all its supertypes, nearest first."""
@@ -98,6 +116,8 @@ class ProblemModel:
     goal: tuple[Literal, ...] | None
     """The goal as a conjunction of literals, or None when it uses richer connectives."""
     has_metric: bool
+    numbers: tuple[tuple[Atom, float], ...] = ()
+    """Initial values of the numeric functions other than ``total-cost`` (``(= (f a) 5)``)."""
     goal_connectives: tuple[str, ...] = ()
     """What the goal uses beyond a conjunction of literals (``or``, ``forall``, ``exists``)."""
 

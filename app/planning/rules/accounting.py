@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 from app.planning.model.diagnostics import Diagnostic, Severity
-from app.planning.model.extraction import Fact
+from app.planning.model.extraction import Fact, Number
 from app.planning.rules.objects import diagnostic
 from app.planning.rules.reader import Piece, Reading
 from app.planning.rules.sentences import Sentence
@@ -32,7 +32,7 @@ SENTENCE_ACCOUNT = frozenset({SENTENCE_READ, SENTENCE_FILLER})
 
 def account_sentences(
     original: Sequence[Sentence], read: Sequence[tuple[Sentence, list[Piece] | None]],
-    facts_by_sentence: Mapping[int, Sequence[Fact]], reported: Sequence[Diagnostic],
+    facts_by_sentence: Mapping[int, Sequence[Fact | Number]], reported: Sequence[Diagnostic],
 ) -> list[Diagnostic]:
     """One info per sentence of ``original`` not already reported as unread: the facts it gave
     (``sentence_read``), or why it gives none (``sentence_filler``)."""

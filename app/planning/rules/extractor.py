@@ -43,7 +43,7 @@ from dataclasses import dataclass, field, replace
 
 from app.planning.domains.spec import DomainSpec
 from app.planning.model.diagnostics import Diagnostic, Severity
-from app.planning.model.extraction import Extraction, Fact, ObjectDecl
+from app.planning.model.extraction import Extraction, Fact, Number, ObjectDecl
 from app.planning.model.pddl import DomainModel
 from app.planning.model.text_cache import TextCache
 from app.planning.rules.accounting import UNPLACED_SENTENCE, UNREAD_GOAL_SENTENCE, account_sentences
@@ -81,6 +81,7 @@ from app.planning.rules.settling import Chosen, TypeKnowledge, refuse_mixed_list
 from app.planning.rules.stated import TaskView
 from app.planning.rules.templates import compile_templates, normalise_clause
 from app.planning.rules.untyped import spell_untyped_counts
+from app.planning.rules.values import ValueTemplate, compile_value_templates, read_values
 from app.planning.rules.vocabulary import STOP_WORDS, vocabulary
 
 __all__ = ["MAX_COUNTED_OBJECTS", "PREPARED", "RulesResult", "extract_with_rules", "text_names"]
@@ -118,6 +119,8 @@ class _Prepared:
     numbers: Numbering
     parts: tuple[PartNaming, ...]
     """How the worked example names implied parts (learning it was a sixth of a task's read)."""
+    values: tuple[ValueTemplate, ...] = ()
+    """The function templates: sentences giving costs (``values``)."""
 
 
 PREPARED: TextCache[_Prepared] = TextCache(max_chars=4_000_000, max_entry_chars=1_000_000)
@@ -132,7 +135,8 @@ def _prepare(spec: DomainSpec) -> _Prepared:
     numbers = numbering(spec)
     # The worked example, read with stand-ins for what it only counts, shows how such objects
     # are named in this domain's tasks.
-    bare = _Prepared(reader, {}, layout, numbers, learn_part_naming(spec, vocab))
+    bare = _Prepared(reader, {}, layout, numbers, learn_part_naming(spec, vocab),
+                     compile_value_templates(spec))
     if not spec.has_example:
         return bare  # no example to learn names from: a count the text does not name is unread
     example = _run(spec, bare, spec.example_task, placeholder)
@@ -173,9 +177,15 @@ def _run(spec: DomainSpec, prepared: _Prepared, text: str, namer: Namer,
     sentences = read_grid_sizes(layout, join_bare_lists(original), diagnostics)  # 1. split
     sentences = apply_layout(layout, sentences, diagnostics)
     sentences = spell_pronouns(spell_untyped_counts(sentences, reader.vocab, namer))
+    # A sentence that gives costs states them only: read before any fact reading tries it.
+    values, sentences = read_values(prepared.values, sentences)
     names = _declared_words(reader, sentences, known)
     read = read_numbers(numbers, _read_sentences(reader, sentences, names), diagnostics)  # 2. read
     gathered = _gather_objects(reader, read, diagnostics)  # 3. gather
+    for given in values.values():
+        for value in given:
+            for arg in value.args:
+                gathered.objects.mention(arg)
     chosen, types = _settle_readings(model, gathered, diagnostics)  # 4. settle
     implied = _name_implied(spec, reader, prepared.parts, gathered, types, chosen, namer,  # 5. name
                             diagnostics)
@@ -186,11 +196,15 @@ def _run(spec: DomainSpec, prepared: _Prepared, text: str, namer: Namer,
     init, goal = _add_unsaid(spec, TaskView(reader, numbers, model, objects, types),  # 7. unsaid
                              implied.chosen, init, goal, known, diagnostics)
     diagnostics.extend(count_checks(objects, types, model))
-    diagnostics.extend(account_sentences(original, read, by_sentence, diagnostics))  # 8. account
+    stated: dict[int, list[Fact | Number]] = {i: list(f) for i, f in by_sentence.items()}
+    for index, given in values.items():
+        stated.setdefault(index, []).extend(given)
+    diagnostics.extend(account_sentences(original, read, stated, diagnostics))  # 8. account
     extraction = Extraction(
         objects=tuple(ObjectDecl(n, types[n]) for n in objects.order),
         init=tuple(init),
         goal=tuple(goal),
+        numbers=tuple(n for index in sorted(values) for n in values[index]),
     )
     # The names the domain's naming rule gives every counted object count as the text's too.
     names = frozenset(objects.order) | implied.derivable
