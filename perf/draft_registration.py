@@ -5,7 +5,7 @@ its own): the glossary is drafted as ``POST /v1/domains`` drafts it and the doma
 the loader's validation (``load_domain`` + ``validate_spec``), twice: from the PDDL alone (no
 worked example), and with ``p01.pddl`` as the example problem (its example must then pass
 Level 1, solve and validate). Then the example's text, said in the drafted templates, is read
-back with the offline rules: "reads" when the facts read are the problem's.
+back with the offline rules: "reads" when the facts (and numeric values) read are the problem's.
 
     .venv/bin/python perf/draft_registration.py [SUITE] [--json]
 
@@ -54,7 +54,8 @@ def _measure(folder: Path) -> dict[str, Any]:
     if shown == "ok":
         read = extract_with_rules(spec, spec.example_task).extraction
         example = spec.example_extraction
-        reads = set(read.init) == set(example.init) and set(read.goal) == set(example.goal)
+        reads = (set(read.init) == set(example.init) and set(read.goal) == set(example.goal)
+                 and set(read.numbers) == set(example.numbers))
     return {
         "domain": folder.name,
         "registers": bare == "ok",
