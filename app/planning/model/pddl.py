@@ -19,11 +19,16 @@ from fast_downward.translate.pddl_parser import lisp_parser
 from fast_downward.translate.pddl_parser import parsing_functions as fd_parsing
 from fast_downward.translate.pddl_parser.parse_error import ParseError
 
-from app.planning.model.errors import DomainMismatchError, PDDLParseError
+from app.planning.model.errors import (
+    DomainMismatchError,
+    PDDLParseError,
+    UnsupportedRequirementError,
+)
 from app.planning.model.pddl_models import (
     ActionSig,
     ArgTypes,
     Atom,
+    CostUse,
     DomainModel,
     Literal,
     ParsedTask,
@@ -33,9 +38,9 @@ from app.planning.model.pddl_models import (
 from app.planning.model.text_cache import TextCache
 
 __all__ = [
-    "MAX_NESTING", "MAX_PDDL_CHARS", "PARSED_DOMAINS", "ActionSig", "ArgTypes", "Atom",
-    "DomainModel", "Literal", "ParsedTask", "PredicateSig", "ProblemModel", "parse_domain",
-    "parse_task", "problem_domain_name", "rename_problem_domain",
+    "MAX_NESTING", "MAX_PDDL_CHARS", "PARSED_DOMAINS", "SUPPORTED_REQUIREMENTS", "ActionSig",
+    "ArgTypes", "Atom", "DomainModel", "Literal", "ParsedTask", "PredicateSig", "ProblemModel",
+    "parse_domain", "parse_task", "problem_domain_name", "rename_problem_domain",
 ]
 
 # The translator reads a handful of global options while parsing (``keep_no_ops``); they must
@@ -74,6 +79,35 @@ def _lisp(text: str, what: str) -> list[Any]:
     return list(result)
 
 
+SUPPORTED_REQUIREMENTS = frozenset(fd_pddl.tasks.REQUIREMENT_LABELS)
+"""What Fast Downward's translator reads (and the validator checks): classical PDDL with ADL,
+derived predicates and action costs."""
+_WHAT_IT_IS = {
+    ":durative-actions": "temporal actions", ":duration-inequalities": "temporal actions",
+    ":continuous-effects": "continuous change", ":timed-initial-literals": "timed facts",
+    ":time": "time", ":fluents": "numeric state", ":numeric-fluents": "numeric state",
+    ":object-fluents": "object-valued functions", ":preferences": "soft goals",
+    ":constraints": "trajectory constraints",
+}
+
+
+def _check_requirements(lisp: list[Any], what: str) -> None:
+    """Refuse requirements beyond ``SUPPORTED_REQUIREMENTS`` by name, before the translator
+    refuses them in its own words. Raises ``UnsupportedRequirementError``."""
+    declared = [str(label) for part in lisp if isinstance(part, list) and part
+                and part[0] == ":requirements" for label in part[1:] if isinstance(label, str)]
+    unsupported = tuple(dict.fromkeys(r for r in declared if r not in SUPPORTED_REQUIREMENTS))
+    if not unsupported:
+        return
+    named = ", ".join(r + (f" ({_WHAT_IT_IS[r]})" if r in _WHAT_IT_IS else "")
+                      for r in unsupported)
+    raise UnsupportedRequirementError(
+        f"{what} requires {named}, which the planner (Fast Downward, classical) and the plan "
+        f"validator do not support; they support {', '.join(sorted(SUPPORTED_REQUIREMENTS))}: "
+        "remove the requirement and what uses it, or plan this domain with a planner that "
+        "supports it", unsupported)
+
+
 def _clean(message: str) -> str:
     return re.sub(r"\s+", " ", message.replace("\t->", " > ")).strip()
 
@@ -84,10 +118,36 @@ def _arg_types(type_name: Any) -> ArgTypes:
     return (str(type_name),)
 
 
+def _required_atoms(condition: Any) -> list[Any]:
+    """The positive atoms a precondition requires outright (its top conjunction's)."""
+    parts = condition.parts if isinstance(condition, fd_pddl.Conjunction) else (condition,)
+    return [p for p in parts if isinstance(p, fd_pddl.Atom)]
+
+
+def _cost_uses(actions: Any, changed: frozenset[str]) -> tuple[CostUse, ...]:
+    uses: list[CostUse] = []
+    for action in actions:
+        expression = getattr(action.cost, "expression", None)
+        if not isinstance(expression, fd_pddl.PrimitiveNumericExpression):
+            continue  # a constant cost, or none
+        args = tuple(str(a) for a in expression.args)
+        variables = {a for a in args if a.startswith("?")}
+        guards = tuple(
+            Atom(str(atom.predicate), tuple(str(a) for a in atom.args))
+            for atom in _required_atoms(action.precondition)
+            if variables and atom.predicate not in changed and atom.predicate != "="
+            and variables <= {str(a) for a in atom.args})
+        uses.append(CostUse(str(action.name), str(expression.symbol), args, guards))
+    return tuple(uses)
+
+
 def _domain_model(text: str, parts: tuple[Any, ...]) -> DomainModel:
     name, requirements, types, _type_dict, constants, predicates, _pd, functions, actions, axioms = (
         parts
     )
+    changed = frozenset(
+        {str(e.literal.predicate) for a in actions for e in a.effects}
+        | {str(x.name) for x in axioms})
     return DomainModel(
         name=str(name),
         requirements=tuple(str(r) for r in requirements.requirements),
@@ -111,12 +171,15 @@ def _domain_model(text: str, parts: tuple[Any, ...]) -> DomainModel:
         ),
         has_action_costs=any(f.name == "total-cost" for f in functions),
         text=text,
-        changed=frozenset(
-            {str(e.literal.predicate) for a in actions for e in a.effects}
-            | {str(x.name) for x in axioms}
-        ),
+        changed=changed,
         functions=tuple(str(f.name) for f in functions if f.name != "total-cost"),
         derived=tuple(sorted({str(x.name) for x in axioms})),
+        function_sigs=MappingProxyType({
+            f.name: PredicateSig(f.name, tuple(_arg_types(a.type_name) for a in f.arguments),
+                                 tuple(str(a.name) for a in f.arguments))
+            for f in functions if f.name != "total-cost"
+        }),
+        cost_uses=_cost_uses(actions, changed),
     )
 
 
@@ -144,6 +207,7 @@ def _parsed_domain(text: str) -> _ParsedDomain:
 
 def _parse_domain_text(text: str) -> _ParsedDomain:
     lisp = _lisp(text, "the domain")
+    _check_requirements(lisp, "the domain")
     context = fd_parsing.Context()
     try:
         parts = tuple(fd_parsing.parse_domain_pddl(context, lisp))
@@ -151,6 +215,13 @@ def _parse_domain_text(text: str) -> _ParsedDomain:
         raise PDDLParseError(f"invalid domain: {_clean(str(exc))}") from exc
     except (ValueError, TypeError, KeyError, IndexError, AttributeError, AssertionError) as exc:
         raise PDDLParseError(f"invalid domain: {type(exc).__name__}: {exc}") from exc
+    except SystemExit as exc:
+        # The translator exits the process on a function that is not a number: never let a
+        # request's PDDL end the service.
+        raise UnsupportedRequirementError(
+            f"the domain uses object fluents ({_clean(str(exc.code))}), which the planner and "
+            "the validator do not support: declare every function '- number'",
+            (":object-fluents",)) from exc
     return _ParsedDomain(_domain_model(text, parts), parts)
 
 
@@ -218,6 +289,22 @@ def _literal_goal(condition: Any) -> tuple[Literal, ...] | None:
     return None
 
 
+_CONNECTIVES = ((fd_pddl.Disjunction, "or"), (fd_pddl.UniversalCondition, "forall"),
+                (fd_pddl.ExistentialCondition, "exists"), (fd_pddl.Falsity, "false"))
+"""The translator's goal parts beyond a conjunction of literals (it reads ``imply`` as ``or``)."""
+
+
+def _goal_connectives(condition: Any) -> tuple[str, ...]:
+    """Which connectives beyond ``and`` and ``not`` on an atom the goal uses, in PDDL's words."""
+    found: list[str] = []
+    stack = [condition]
+    while stack:
+        part = stack.pop()
+        found.extend(word for kind, word in _CONNECTIVES if isinstance(part, kind))
+        stack.extend(getattr(part, "parts", ()))
+    return tuple(sorted(set(found)))
+
+
 def parse_task(domain_text: str, problem_text: str) -> ParsedTask:
     """Parse a domain and a problem together, as the planner will see them.
 
@@ -232,12 +319,15 @@ def parse_task(domain_text: str, problem_text: str) -> ParsedTask:
             f"the problem is for domain '{declared}' but the domain is named '{domain.name}'"
         )
     problem_lisp = _lisp(problem_text, "the problem")
+    _check_requirements(problem_lisp, "the problem")
     try:
         fd_task = _fd_task(parsed_domain.parts, problem_lisp)
     except ParseError as exc:
         raise PDDLParseError(f"invalid problem: {_clean(str(exc))}") from exc
     except (ValueError, TypeError, KeyError, IndexError, AttributeError, AssertionError) as exc:
         raise PDDLParseError(f"invalid problem: {type(exc).__name__}: {exc}") from exc
+    except SystemExit as exc:  # as for the domain: the translator's exit is the input's error
+        raise PDDLParseError(f"invalid problem: {_clean(str(exc.code))}") from exc
     constants = set(domain.constants)
     problem = ProblemModel(
         name=str(fd_task.problem_name),
@@ -252,5 +342,12 @@ def parse_task(domain_text: str, problem_text: str) -> ParsedTask:
         ),
         goal=_literal_goal(fd_task.goal),
         has_metric=bool(fd_task.use_min_cost_metric),
+        numbers=tuple(
+            (Atom(str(a.fluent.symbol), tuple(str(x) for x in a.fluent.args)),
+             float(a.expression.value))
+            for a in fd_task.init
+            if isinstance(a, fd_pddl.Assign) and a.fluent.symbol != "total-cost"
+        ),
+        goal_connectives=_goal_connectives(fd_task.goal),
     )
     return ParsedTask(domain=domain, problem=problem, fd_task=fd_task)
