@@ -27,11 +27,22 @@ class DomainExistsError(StorageError):
 
 
 class DomainNotOwnedError(StorageError):
-    """A shared domain may be deleted only by the tenant that registered it."""
+    """A shared domain may be deleted or changed only by the tenant that registered it."""
 
-    def __init__(self, domain_id: str) -> None:
+    def __init__(self, domain_id: str, action: str = "delete") -> None:
         super().__init__(f"domain {domain_id!r} was shared by another tenant; only that "
-                         "tenant's admins can delete it")
+                         f"tenant's admins can {action} it")
+        self.domain_id = domain_id
+
+
+class DomainVersionConflictError(StorageError):
+    """The domain's newest version is not the one the update was made on (a stale
+    ``If-Match``, or a concurrent update took the next number). The session has been rolled
+    back."""
+
+    def __init__(self, domain_id: str, detail: str) -> None:
+        super().__init__(f"domain {domain_id!r} {detail}; read it again (GET) and send the "
+                         "change made on its newest version")
         self.domain_id = domain_id
 
 

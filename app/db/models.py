@@ -128,6 +128,12 @@ class Job(Base):
     id: Mapped[str] = _id_column()
     tenant: Mapped[str] = mapped_column(String(TENANT_LENGTH))
     domain_id: Mapped[str] = mapped_column(String(DOMAIN_ID_LENGTH))
+    domain_version: Mapped[int | None] = mapped_column(Integer)
+    """The registered domain's version the job was planned with; None for a built-in domain
+    (its version is the deployment's) and for jobs from before versions were kept."""
+    domain_version_id: Mapped[str | None] = mapped_column(String(ID_LENGTH))
+    """``domain_versions.id`` of that version. No foreign key: a job outlives its domain, and an
+    id whose row is gone reads as "no longer registered"."""
     task: Mapped[str] = mapped_column(Text)
     observation: Mapped[Any | None] = mapped_column(JSONValue)
     """Text or structured facts, as the client sent them."""
@@ -309,6 +315,30 @@ class Domain(Base):
     """The domain id clients name, per tenant."""
     tenant: Mapped[str | None] = mapped_column(String(TENANT_LENGTH))
     """None: visible to every tenant."""
+    title: Mapped[str] = mapped_column(String(200))
+    pddl: Mapped[str] = mapped_column(Text)
+    yaml: Mapped[str] = mapped_column(Text)
+    """``pddl`` and ``yaml`` are those of the newest version, ``version``."""
+    version: Mapped[int] = mapped_column(Integer, default=1, server_default="1")
+    created_at: Mapped[datetime] = _created_at()
+    created_by: Mapped[str | None] = mapped_column(String(TENANT_LENGTH))
+
+
+class DomainVersion(Base):
+    """One version of a registered domain's texts, kept so that a job re-runs on the version
+    it was planned with (``jobs.domain_version_id``). Version 1 is the registration; each
+    ``PUT /v1/domains/{id}`` adds the next. Deleted with its domain."""
+
+    __tablename__ = "domain_versions"
+    __table_args__ = (
+        UniqueConstraint("domain_row_id", "version"),
+        CheckConstraint("version >= 1", name="version"),
+    )
+
+    id: Mapped[str] = _id_column()
+    domain_row_id: Mapped[str] = mapped_column(
+        String(ID_LENGTH), ForeignKey("domains.row_id", ondelete="CASCADE"))
+    version: Mapped[int] = mapped_column(Integer)
     title: Mapped[str] = mapped_column(String(200))
     pddl: Mapped[str] = mapped_column(Text)
     yaml: Mapped[str] = mapped_column(Text)

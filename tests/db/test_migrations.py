@@ -40,6 +40,7 @@ TABLES = {
     "api_keys",
     "attempts",
     "diagnostics",
+    "domain_versions",
     "domains",
     "jobs",
     "llm_calls",

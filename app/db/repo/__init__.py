@@ -33,7 +33,16 @@ per worker step). Rules they keep:
 
 from __future__ import annotations
 
-from app.db.repo.domains import add_domain, delete_domain, get_domain, list_domains
+from app.db.repo.domains import (
+    DomainTexts,
+    add_domain,
+    add_domain_version,
+    delete_domain,
+    get_domain,
+    get_domain_texts,
+    get_domain_version,
+    list_domains,
+)
 from app.db.repo.history import (
     add_attempt,
     add_diagnostics,
@@ -86,10 +95,12 @@ __all__ = [
     "API_KEY_PREFIX",
     "API_KEY_RANDOM_BYTES",
     "MAX_PAGE_SIZE",
+    "DomainTexts",
     "JobPage",
     "add_attempt",
     "add_diagnostics",
     "add_domain",
+    "add_domain_version",
     "add_llm_call",
     "add_revision",
     "add_webhook_delivery",
@@ -105,6 +116,8 @@ __all__ = [
     "find_revision_by_text",
     "finish_job",
     "get_domain",
+    "get_domain_texts",
+    "get_domain_version",
     "get_job",
     "has_active_api_keys",
     "hash_secret",
