@@ -70,6 +70,12 @@ class Conflict(APIError):
     status, code, title = 409, "conflict", "Conflict"
 
 
+class PreconditionFailed(APIError):
+    """An ``If-Match`` that names another version than the resource's current one."""
+
+    status, code, title = 412, "precondition_failed", "Precondition failed"
+
+
 class NotAcceptable(APIError):
     status, code, title = 406, "not_acceptable", "Not acceptable"
 

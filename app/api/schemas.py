@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, HttpUrl, field_validator
+from pydantic import BaseModel, ConfigDict, Field, HttpUrl, field_validator, model_validator
 
 from app.api.text_checks import MAX_OBSERVATION_DEPTH, Strict, shallow_observation
 from app.config import environment_webhook_policy
@@ -121,6 +121,10 @@ class JobOut(BaseModel):
     status: JobStatus
     system: System | None = Field(description="which system holds or finished the job")
     domain: str
+    domain_version: int | None = Field(description=(
+        "the version of the registered domain the job was planned with; its slow rounds, "
+        "replans and plan exports use that version, not a newer one; null for a built-in "
+        "domain and for jobs from before domains had versions"))
     task: str
     failure_reason: FailureReason | None = Field(description=(
         "why the job failed, e.g. extraction_error (no JSON answer), llm_timeout (no answer in "
@@ -355,7 +359,12 @@ class DomainDetail(DomainSummary):
     example: dict[str, Any] | None = Field(
         description="the worked example (task, extraction); null for a domain without one")
     pddl: str
-    yaml: str = Field(description="the domain.yaml the domain was loaded from (drafted or sent)")
+    yaml: str = Field(description="the domain.yaml the domain was loaded from (drafted or sent; "
+                      "drafted entries say drafted: true); served alone on Accept: "
+                      "application/yaml")
+    version: int | None = Field(
+        default=None, description="a registered domain's version: 1 at registration, one "
+        "more at each PUT that changes it (also its ETag, for If-Match); null for a built-in")
 
 
 class DomainCreate(Strict):
@@ -372,6 +381,25 @@ class DomainCreate(Strict):
         description="a problem PDDL to draft the worked example from (only without yaml); "
         "left out, a drafted domain has no worked example and its prompts are zero-shot")
     public: bool = Field(default=False, description="visible to every tenant")
+
+
+class DomainUpdate(Strict):
+    """``PUT /v1/domains/{id}``: a new version of a registered domain, with the texts sent and
+    the current version's texts for the one left out."""
+
+    pddl: str | None = Field(
+        default=None, min_length=1, max_length=MAX_PDDL,
+        description="the new domain PDDL; left out, the current version's")
+    yaml: str | None = Field(
+        default=None, min_length=1, max_length=500_000,
+        description="the new domain.yaml (its id stays the domain's); left out, the current "
+        "version's, which must then fit the new PDDL")
+
+    @model_validator(mode="after")
+    def _something(self) -> DomainUpdate:
+        if self.pddl is None and self.yaml is None:
+            raise ValueError("send 'pddl', 'yaml' or both: the new version's texts")
+        return self
 
 
 def _inlined(schema: Any, defs: dict[str, Any]) -> Any:

@@ -49,6 +49,7 @@ def _job_fields(job: Job, attempts: int | None) -> dict[str, Any]:
         "status": job.status,
         "system": job.system,
         "domain": job.domain_id,
+        "domain_version": job.domain_version,
         "task": job.task,
         "failure_reason": job.failure_reason,
         "failure_message": job.failure_message,

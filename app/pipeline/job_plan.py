@@ -11,7 +11,7 @@ from sqlalchemy.ext.asyncio import AsyncSession
 from app.db import repo
 from app.db.enums import JobStatus
 from app.db.models import Job
-from app.pipeline.domains import resolve_domain
+from app.pipeline.domains import resolve_job_domain
 from app.planning import DomainLibrary, DomainSpec, PlanningError
 from app.planning.export import StructuredPlan, structured_plan
 from app.planning.model.pddl import parse_task
@@ -43,7 +43,7 @@ async def job_structured_plan(session: AsyncSession, library: DomainLibrary, job
     if found is None or found.revision is None:
         raise JobPlanUnavailableError(f"job '{job.id}' keeps no problem its plan was found on",
                                       status)
-    spec = await resolve_domain(session, library, domain_id=job.domain_id, tenant=job.tenant)
+    spec = await resolve_job_domain(session, library, job)
     if spec is None:
         raise JobPlanUnavailableError(
             f"the domain '{job.domain_id}' of job '{job.id}' is no longer registered", status)
@@ -54,4 +54,4 @@ async def job_structured_plan(session: AsyncSession, library: DomainLibrary, job
     except PlanningError as exc:
         raise JobPlanUnavailableError(
             f"the plan of job '{job.id}' does not run on the domain '{job.domain_id}' as it is "
-            f"registered now: {exc}", status) from exc
+            f"registered: {exc}", status) from exc

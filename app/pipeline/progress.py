@@ -34,7 +34,7 @@ from app.db.errors import SeqTakenError
 from app.db.models import Job
 from app.db.types import utcnow
 from app.outcomes import ExecutionState, Extractor, RoundKind, System
-from app.pipeline.domains import resolve_domain
+from app.pipeline.domains import resolve_job_domain
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import run_planner_step
 from app.pipeline.job_plan import JobPlanUnavailableError, job_structured_plan
@@ -231,8 +231,7 @@ async def report_progress(resources: Resources, *, job_id: str, tenant: str,
         if not 1 <= report.step <= len(plan.steps):
             raise InvalidReportError(f"step {report.step} is not in the job's plan: its steps are "
                                      f"1..{len(plan.steps)}")
-        spec = await resolve_domain(session, resources.library, domain_id=job.domain_id,
-                                    tenant=job.tenant)
+        spec = await resolve_job_domain(session, resources.library, job)
         if spec is None:
             raise ProgressRefusedError(f"the domain '{job.domain_id}' is no longer registered", status)
         found, revision_id = await _found_extraction(session, job)

@@ -33,7 +33,7 @@ from app.db import repo
 from app.db.enums import JobStatus
 from app.llm.client import LLMClient
 from app.outcomes import FailureReason, RoundKind, System
-from app.pipeline.domains import resolve_domain
+from app.pipeline.domains import resolve_job_domain
 from app.pipeline.policy import (
     RoundOutcome,
     Stop,
@@ -119,8 +119,7 @@ async def run_slow_job(ctx: SlowContext, job_id: str, *, owner: str) -> str | No
                                       failure_message="cancelled by the client")
                 await session.commit()
                 return await _finished(ctx, job_id, JobStatus.CANCELLED)
-            spec = await resolve_domain(session, ctx.library, domain_id=job.domain_id,
-                                        tenant=job.tenant)
+            spec = await resolve_job_domain(session, ctx.library, job)
             if spec is None:
                 await repo.finish_job(session, job_id=job_id, owner=owner,
                                       status=JobStatus.FAILED,

@@ -25,7 +25,7 @@ from app.db.errors import IdempotencyKeyTakenError
 from app.db.models import Job, new_id
 from app.logging_setup import job_id_var
 from app.outcomes import FailureReason
-from app.pipeline.domains import resolve_domain
+from app.pipeline.domains import ResolvedDomain, resolve_domain_version
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import NoPlannerSlotError, first_of, run_fast
 from app.pipeline.policy import FailedAttempt, NoRepair, next_repair
@@ -160,11 +160,12 @@ async def _wait_final(resources: Resources, job_id: str, tenant: str, seconds: f
         await asyncio.sleep(POLL_S)
 
 
-async def _create_job(resources: Resources, spec: DomainSpec, submission: PlanSubmission,
+async def _create_job(resources: Resources, domain: ResolvedDomain, submission: PlanSubmission,
                       job_id: str) -> None:
     # One INSERT: on PostgreSQL it goes without BEGIN and COMMIT around it.
     await resources.transactions.run_one_statement(
-        repo.create_job.sync, tenant=submission.tenant, domain_id=spec.id, task=submission.task,
+        repo.create_job.sync, tenant=submission.tenant, domain_id=domain.spec.id,
+        domain_version=domain.version, domain_version_id=domain.version_id, task=submission.task,
         observation=submission.observation, options=submission.options,
         idempotency_key=submission.idempotency_key, webhook_url=submission.webhook_url,
         # The fast path holds the job like a worker would: if this process dies mid-request
@@ -226,15 +227,16 @@ async def submit_plan(resources: Resources, submission: PlanSubmission,
     an earlier request with the same Idempotency-Key."""
     settings = resources.settings
     _check_sizes(submission, settings.max_task_chars, settings.max_observation_chars)
-    spec = await resolve_domain(resources.sessions, resources.library, domain_id=submission.domain,
-                             tenant=submission.tenant)
-    if spec is None:
+    domain = await resolve_domain_version(resources.sessions, resources.library,
+                                          domain_id=submission.domain, tenant=submission.tenant)
+    if domain is None:
         raise UnknownDomainError(f"unknown domain '{submission.domain}'")
+    spec = domain.spec
     key = submission.idempotency_key
     earlier = await _job_of_key(resources, submission, key) if key else None
     if earlier is None:
         try:
-            return await _plan_new(resources, spec, submission, cancel_scope)
+            return await _plan_new(resources, domain, submission, cancel_scope)
         except IdempotencyKeyTakenError:
             # A request with the same key stored its job while this one's fast path started.
             earlier = await _job_of_key(resources, submission, key or "")
@@ -243,9 +245,9 @@ async def submit_plan(resources: Resources, submission: PlanSubmission,
     return _replay(earlier, spec, submission, key or "")
 
 
-async def _plan_new(resources: Resources, spec: DomainSpec, submission: PlanSubmission,
+async def _plan_new(resources: Resources, domain: ResolvedDomain, submission: PlanSubmission,
                     cancel_scope: CancelScope) -> Submitted:
-    settings = resources.settings
+    settings, spec = resources.settings, domain.spec
     job_id = new_id()
     job_id_var.set(job_id)
     limit = min(submission.time_limit_s or settings.fast_planner_time_limit_s,
@@ -272,7 +274,7 @@ async def _plan_new(resources: Resources, spec: DomainSpec, submission: PlanSubm
                                       "Requests refused because no planner slot came free",
                                       endpoint="plans")
                 raise PlannerBusyError(limit) from busy
-            await _create_job(resources, spec, submission, job_id)
+            await _create_job(resources, domain, submission, job_id)
         except BaseException:
             # No job, so nothing may run for it: the planner stops at the event, the LLM call
             # with the task.

@@ -1,17 +1,22 @@
-"""``/v1/domains``: the built-in library plus domains registered through the API."""
+"""``/v1/domains``: the built-in library plus domains registered through the API.
+
+A registered domain has versions: ``PUT /v1/domains/{id}`` makes its texts a new one (its ETag,
+``"N"``, for ``If-Match``); ``GET`` serves the newest, or ``?version=N``, as JSON or, on
+``Accept: application/yaml``, its domain.yaml alone."""
 
 from __future__ import annotations
 
 import asyncio
+from typing import Annotated
 
-from fastapi import APIRouter, Response
+from fastapi import APIRouter, Header, Query, Response
 
 from app.api.deps import AdminDep, CallerDep, ResourcesDep, SessionDep
-from app.api.errors import PROBLEMS, Conflict, Forbidden, NotFound
-from app.api.schemas import DomainCreate, DomainDetail, DomainList, DomainSummary
+from app.api.errors import PROBLEMS, Conflict, Forbidden, NotFound, PreconditionFailed
+from app.api.schemas import DomainCreate, DomainDetail, DomainList, DomainSummary, DomainUpdate
 from app.db import repo
-from app.db.errors import DomainExistsError, DomainNotOwnedError
-from app.pipeline.domains import resolve_domain
+from app.db.errors import DomainExistsError, DomainNotOwnedError, DomainVersionConflictError
+from app.pipeline.domains import resolve_domain_version
 from app.planning import DomainSpec
 from app.planning.domains import DomainSpecError, extraction_schema, load_domain, validate_spec
 from app.planning.draft import draft_yaml
@@ -24,7 +29,48 @@ def _summary(spec: DomainSpec, *, builtin: bool) -> DomainSummary:
                          planner_config=spec.planner_config, builtin=builtin)
 
 
-def _detail(spec: DomainSpec, *, builtin: bool) -> DomainDetail:
+YAML_TYPES = ("application/yaml", "application/x-yaml", "text/yaml", "text/x-yaml")
+YAML_MEDIA = "application/yaml"
+
+
+def _wants_yaml(accept: str | None) -> bool:
+    """Whether ``Accept`` ranks a YAML type above JSON (a range without ``q`` has q=1; ties go
+    to the one listed first; a wildcard is JSON, the default)."""
+    best: tuple[float, bool] | None = None
+    for item in (accept or "").split(","):
+        media, *params = (part.strip() for part in item.split(";"))
+        quality = 1.0
+        for param in params:
+            name, _, value = param.partition("=")
+            if name.strip() == "q":
+                try:
+                    quality = float(value)
+                except ValueError:
+                    quality = 0.0
+        is_yaml = media.lower() in YAML_TYPES
+        if quality > 0 and (best is None or quality > best[0]) and (
+                is_yaml or media.lower() in ("application/json", "*/*", "application/*")):
+            best = (quality, is_yaml)
+    return best is not None and best[1]
+
+
+def _etag(version: int | None) -> dict[str, str]:
+    return {} if version is None else {"ETag": f'"{version}"'}
+
+
+def _if_match(header: str | None) -> int | None:
+    """The version an ``If-Match`` names (``"3"``, ``W/"3"`` or ``3``); None for none or ``*``.
+    Raises ``PreconditionFailed`` for one that names no version."""
+    if header is None or header.strip() == "*":
+        return None
+    tag = header.strip().removeprefix("W/").strip('"')
+    if not tag.isdigit():
+        raise PreconditionFailed(f"If-Match {header!r} names no version of this domain: send "
+                                 'its ETag, e.g. If-Match: "2"')
+    return int(tag)
+
+
+def _detail(spec: DomainSpec, *, builtin: bool, version: int | None = None) -> DomainDetail:
     model, gloss = spec.model, spec.glossary
     return DomainDetail(
         **_summary(spec, builtin=builtin).model_dump(),
@@ -49,6 +95,7 @@ def _detail(spec: DomainSpec, *, builtin: bool) -> DomainDetail:
                  if spec.has_example else None),
         pddl=spec.pddl_text,
         yaml=spec.yaml_text,
+        version=version,
     )
 
 
@@ -73,14 +120,95 @@ async def list_domains(resources: ResourcesDep, session: SessionDep,
     return DomainList(items=items)
 
 
-@router.get("/{domain_id}", response_model=DomainDetail)
-async def get_domain(domain_id: str, resources: ResourcesDep, session: SessionDep,
-                     caller: CallerDep) -> DomainDetail:
-    spec = await resolve_domain(session, resources.library, domain_id=domain_id,
-                                tenant=caller.tenant)
-    if spec is None:
-        raise NotFound(f"no domain '{domain_id}'")
-    return _detail(spec, builtin=resources.library.get(domain_id) is not None)
+def _new_texts(domain_id: str, current: repo.DomainTexts, body: DomainUpdate) -> DomainSpec:
+    """The spec of the new version: the texts sent, the current version's for the one left
+    out. Raises ``DomainSpecError`` (422) naming the entry, what is wrong and the fix."""
+    pddl = current.pddl if body.pddl is None else body.pddl
+    yaml_text = current.yaml if body.yaml is None else body.yaml
+    try:
+        spec = load_domain(pddl, yaml_text)
+    except DomainSpecError as exc:
+        if body.yaml is not None:
+            raise
+        # The kept yaml is the one wrong: say so, and how to get one that fits.
+        raise DomainSpecError(
+            f"{exc} (the domain.yaml of version {current.version}, kept because the request "
+            "sent none, does not fit the new PDDL: send a yaml with it; `duplex domain draft "
+            "DOMAIN.pddl` drafts one to start from)") from exc
+    if spec.id != domain_id:
+        raise DomainSpecError(
+            f"domain.yaml: id '{spec.id}' is not this domain's id '{domain_id}': an update "
+            f"keeps the id, so write 'id: {domain_id}' (a new id is a new domain: POST it)")
+    return spec
+
+
+@router.get("/{domain_id}", response_model=DomainDetail,
+            responses={200: {"content": {YAML_MEDIA: {"schema": {"type": "string"}}},
+                             "description": "the domain; on Accept: application/yaml, its "
+                             "domain.yaml alone"}})
+async def get_domain(
+    domain_id: str, resources: ResourcesDep, session: SessionDep, caller: CallerDep,
+    version: Annotated[int | None, Query(ge=1, description=(
+        "a registered domain's earlier version (a job's domain_version); default the newest"))
+    ] = None,
+    accept: Annotated[str | None, Header(include_in_schema=False)] = None,
+) -> DomainDetail | Response:
+    found = await resolve_domain_version(session, resources.library, domain_id=domain_id,
+                                         tenant=caller.tenant, version=version)
+    if found is None:
+        raise NotFound(f"no domain '{domain_id}'" if version is None
+                       else f"no version {version} of a registered domain '{domain_id}'")
+    headers = {**_etag(found.version), "Vary": "Accept"}
+    if _wants_yaml(accept):
+        return Response(found.spec.yaml_text, media_type=YAML_MEDIA, headers=headers)
+    detail = _detail(found.spec, builtin=found.version is None, version=found.version)
+    return Response(detail.model_dump_json(), media_type="application/json", headers=headers)
+
+
+@router.put("/{domain_id}", response_model=DomainDetail,
+            responses={409: {"description": "a built-in domain, or a concurrent update"},
+                       412: {"description": "If-Match names another version than the newest"}})
+async def update_domain(
+    domain_id: str, body: DomainUpdate, resources: ResourcesDep, session: SessionDep,
+    caller: AdminDep, response: Response,
+    if_match: Annotated[str | None, Header(description=(
+        'the ETag ("N") of the version the change was made on; another newest version is '
+        "a 412"))] = None,
+) -> DomainDetail:
+    """Make the texts sent a new version of a registered domain of the caller's tenant (or one
+    it shared); new jobs plan with it, jobs planned before keep theirs."""
+    if resources.library.get(domain_id) is not None:
+        raise Conflict(f"'{domain_id}' is a built-in domain: it ships with the service and "
+                       "cannot be changed; register your own copy under another id (POST "
+                       f"/v1/domains, e.g. `duplex domain add domain.pddl domain.yaml --id "
+                       f"my-{domain_id}`) and change that")
+    expected = _if_match(if_match)
+    current = await repo.get_domain_texts(session, domain_id=domain_id, tenant=caller.tenant)
+    if current is None:
+        raise NotFound(f"no registered domain '{domain_id}'")
+    if expected is not None and expected != current.version:
+        raise PreconditionFailed(f"domain '{domain_id}' is at version {current.version}, not "
+                                 f"{expected}: read it again (GET) and make the change on it")
+    spec = _new_texts(domain_id, current, body)
+    response.headers.update(_etag(current.version))
+    if (spec.pddl_text, spec.yaml_text) == (current.pddl, current.yaml):
+        return _detail(spec, builtin=False, version=current.version)  # no change, no version
+    # The same validation as at registration: the worked example must pass Level 1 and solve.
+    await asyncio.to_thread(validate_spec, spec)
+    try:
+        made = await repo.add_domain_version(
+            session, domain_id=domain_id, tenant=caller.tenant, title=spec.title,
+            pddl=spec.pddl_text, yaml=spec.yaml_text, expected_version=current.version,
+            created_by=caller.tenant)
+        await session.commit()
+    except DomainNotOwnedError as exc:
+        raise Forbidden(str(exc)) from exc
+    except DomainVersionConflictError as exc:
+        raise (PreconditionFailed if expected is not None else Conflict)(str(exc)) from exc
+    if made is None:
+        raise NotFound(f"no registered domain '{domain_id}'")
+    response.headers.update(_etag(made.version))
+    return _detail(spec, builtin=False, version=made.version)
 
 
 @router.post("", status_code=201, response_model=DomainDetail)
@@ -104,7 +232,8 @@ async def register_domain(body: DomainCreate, resources: ResourcesDep, session: 
     except DomainExistsError as exc:
         raise Conflict(str(exc)) from exc
     response.headers["Location"] = f"/v1/domains/{spec.id}"
-    return _detail(spec, builtin=False)
+    response.headers.update(_etag(1))
+    return _detail(spec, builtin=False, version=1)
 
 
 @router.delete("/{domain_id}", status_code=204)
