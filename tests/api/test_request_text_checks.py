@@ -66,6 +66,10 @@ SAMPLES: dict[tuple[str, str], list[dict[str, Any]]] = {
         {"pddl": BLOCKS_DOMAIN, "yaml": UPLOAD_YAML, "public": False},
         {"pddl": BLOCKS_DOMAIN, "id": "my-blocks", "example_problem": P02_PROBLEM},
     ],
+    # walk-check is never registered: a body refused for its text never reaches the lookup.
+    ("put", "/v1/domains/{domain_id}"): [
+        {"pddl": BLOCKS_DOMAIN, "yaml": UPLOAD_YAML},
+    ],
 }
 
 
@@ -89,7 +93,7 @@ class Api:
                     yield method, path, body["content"]["application/json"]["schema"]
 
     def url(self, path: str) -> str:
-        return path.replace("{job_id}", self.job["id"])
+        return path.replace("{job_id}", self.job["id"]).replace("{domain_id}", "walk-check")
 
     def resolved(self, schema: dict[str, Any]) -> dict[str, Any]:
         ref = schema.get("$ref")
