@@ -13,6 +13,12 @@ until it is final or ``wait`` seconds have passed.
 the structured plan (a dict) for ``json``, the text of an IPC plan file for ``pddl``, and
 BehaviorTree.CPP v4 XML for ``bt`` (``checks=True``: with its precondition checks).
 
+Domains: ``add_domain(pddl, yaml=None, id=..., example_problem=..., public=...)`` registers one
+(without ``yaml`` the service drafts the glossary); ``domain_yaml(id)`` is its domain.yaml as
+text, to edit; ``update_domain(id, pddl=..., yaml=..., if_match=N)`` makes a new version (the
+detail's ``version``; ``if_match`` refuses with 412 when the newest is another);
+``domain(id, version=N)`` reads an earlier version.
+
 A webhook receiver checks a delivery with ``verify_webhook(secret, body, headers)``.
 """
 
@@ -118,6 +124,30 @@ def _exported(response: httpx.Response) -> dict[str, Any] | str:
         data: dict[str, Any] = body.json()
         return data
     return body.text
+
+
+YAML_MEDIA = "application/yaml"
+
+
+def _domain_body(pddl: str, yaml: str | None, domain_id: str | None,
+                 example_problem: str | None, public: bool) -> dict[str, Any]:
+    body: dict[str, Any] = {"pddl": pddl, "public": public}
+    for name, value in (("yaml", yaml), ("id", domain_id), ("example_problem", example_problem)):
+        if value is not None:
+            body[name] = value
+    return body
+
+
+def _update_body(pddl: str | None, yaml: str | None) -> dict[str, Any]:
+    return {name: value for name, value in (("pddl", pddl), ("yaml", yaml)) if value is not None}
+
+
+def _if_match(version: int | None) -> dict[str, str]:
+    return {} if version is None else {"If-Match": f'"{version}"'}
+
+
+def _version(version: int | None) -> dict[str, int]:
+    return {} if version is None else {"version": version}
 
 
 def _progress_body(step: int, status: str, observation: Any) -> dict[str, Any]:
@@ -233,8 +263,31 @@ class DuplexClient:
         items: list[dict[str, Any]] = _check(self._http.get("/v1/domains"))["items"]
         return items
 
-    def domain(self, domain_id: str) -> dict[str, Any]:
-        result: dict[str, Any] = _check(self._http.get(f"/v1/domains/{domain_id}"))
+    def domain(self, domain_id: str, *, version: int | None = None) -> dict[str, Any]:
+        """The domain's detail: its newest version, or ``version`` of a registered one."""
+        result: dict[str, Any] = _check(self._http.get(f"/v1/domains/{domain_id}",
+                                                       params=_version(version)))
+        return result
+
+    def domain_yaml(self, domain_id: str, *, version: int | None = None) -> str:
+        """The domain's domain.yaml, as text (drafted entries say ``drafted: true``)."""
+        return _check_raw(self._http.get(f"/v1/domains/{domain_id}", params=_version(version),
+                                         headers={"Accept": YAML_MEDIA})).text
+
+    def add_domain(self, pddl: str, yaml: str | None = None, *, id: str | None = None,
+                   example_problem: str | None = None, public: bool = False) -> dict[str, Any]:
+        """Register a domain; without ``yaml`` the service drafts its glossary."""
+        result: dict[str, Any] = _check(self._http.post(
+            "/v1/domains", json=_domain_body(pddl, yaml, id, example_problem, public)))
+        return result
+
+    def update_domain(self, domain_id: str, *, pddl: str | None = None, yaml: str | None = None,
+                      if_match: int | None = None) -> dict[str, Any]:
+        """Make the texts given a new version of a registered domain (the current version's
+        for the one left out); ``if_match``: only if its newest version is that one (412)."""
+        result: dict[str, Any] = _check(self._http.put(
+            f"/v1/domains/{domain_id}", json=_update_body(pddl, yaml),
+            headers=_if_match(if_match)))
         return result
 
 
@@ -324,6 +377,27 @@ class AsyncDuplexClient:
         items: list[dict[str, Any]] = _check(await self._http.get("/v1/domains"))["items"]
         return items
 
-    async def domain(self, domain_id: str) -> dict[str, Any]:
-        result: dict[str, Any] = _check(await self._http.get(f"/v1/domains/{domain_id}"))
+    async def domain(self, domain_id: str, *, version: int | None = None) -> dict[str, Any]:
+        result: dict[str, Any] = _check(await self._http.get(f"/v1/domains/{domain_id}",
+                                                             params=_version(version)))
+        return result
+
+    async def domain_yaml(self, domain_id: str, *, version: int | None = None) -> str:
+        return _check_raw(await self._http.get(
+            f"/v1/domains/{domain_id}", params=_version(version),
+            headers={"Accept": YAML_MEDIA})).text
+
+    async def add_domain(self, pddl: str, yaml: str | None = None, *, id: str | None = None,
+                         example_problem: str | None = None, public: bool = False
+                         ) -> dict[str, Any]:
+        result: dict[str, Any] = _check(await self._http.post(
+            "/v1/domains", json=_domain_body(pddl, yaml, id, example_problem, public)))
+        return result
+
+    async def update_domain(self, domain_id: str, *, pddl: str | None = None,
+                            yaml: str | None = None, if_match: int | None = None
+                            ) -> dict[str, Any]:
+        result: dict[str, Any] = _check(await self._http.put(
+            f"/v1/domains/{domain_id}", json=_update_body(pddl, yaml),
+            headers=_if_match(if_match)))
         return result

@@ -7,7 +7,7 @@ import sys
 from collections.abc import Sequence
 
 from app.cli.common import EXIT_NOT_FOUND, EXIT_OK, EXIT_USAGE, PLAN_FORMATS, CLIError
-from app.cli.domains import cmd_domain_draft
+from app.cli.domains import add_parsers as add_domain_parsers
 from app.cli.planning import cmd_bench, cmd_plan, cmd_solve, cmd_validate
 from app.cli.service import (
     cmd_keys_create,
@@ -58,13 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
     k.set_defaults(func=cmd_keys_revoke)
 
     p = sub.add_parser("domain", help="work on a domain's texts")
-    domain = p.add_subparsers(dest="domain_command", required=True, metavar="ACTION")
-    d = domain.add_parser("draft", help="print a domain.yaml drafted from a domain PDDL")
-    d.add_argument("domain_file", metavar="DOMAIN.pddl", help="the domain PDDL file")
-    d.add_argument("--problem", metavar="P.pddl",
-                   help="a problem PDDL to draft the worked example from (default: none)")
-    d.add_argument("--id", help="the domain id (default: the PDDL's domain name)")
-    d.set_defaults(func=cmd_domain_draft)
+    add_domain_parsers(p.add_subparsers(dest="domain_command", required=True, metavar="ACTION"))
 
     p = sub.add_parser("plan", help="run the whole pipeline locally on one task (no server)")
     p.add_argument("--domain", required=True, help="built-in domain id")
