@@ -85,7 +85,7 @@ def cmd_domain_check(args: argparse.Namespace, settings: Settings) -> int:
         spec = load_domain(pddl, yaml_text)
     except PlanningError as exc:
         # What the loader refuses stops the check: nothing further can be read.
-        return _report_problems(source, [Finding("domain", str(exc))], args.json, None)
+        return _report_problems(source, [Finding("", str(exc))], args.json, None)
     report = check_domain(spec, time_limit_s=args.time_limit)
     if not report.ok:
         return _report_problems(source, list(report.findings), args.json, spec)

@@ -27,13 +27,14 @@ _SAMPLE = "q{}"
 
 @dataclass(frozen=True)
 class Finding:
-    """One problem: the entry it is about ("example", "predicate 'on'") and what is wrong."""
+    """One problem: the entry it is about ("example", "predicate 'on'"; "" for the texts as a
+    whole, whose problem names its own place) and what is wrong."""
 
     where: str
     problem: str
 
     def __str__(self) -> str:
-        return f"{self.where}: {self.problem}"
+        return f"{self.where}: {self.problem}" if self.where else self.problem
 
 
 @dataclass(frozen=True)

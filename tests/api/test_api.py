@@ -182,10 +182,10 @@ def test_docs_and_openapi(client: httpx.Client) -> None:
     assert set(schemas["JobOut"]["required"]) == set(JOB_KEYS)
 
 
-JOB_KEYS = ("id", "status", "system", "domain", "task", "failure_reason", "failure_message",
-            "repair_skipped", "plan", "plan_words", "cost", "planner_config", "corroborated",
-            "rounds_used", "attempts", "cancel_requested", "progress", "version", "created_at",
-            "updated_at", "started_at", "finished_at", "links")
+JOB_KEYS = ("id", "status", "system", "domain", "domain_version", "task", "failure_reason",
+            "failure_message", "repair_skipped", "plan", "plan_words", "cost", "planner_config",
+            "corroborated", "rounds_used", "attempts", "cancel_requested", "progress", "version",
+            "created_at", "updated_at", "started_at", "finished_at", "links")
 """A job's body, every key always there (null when it has no value), in this order."""
 ATTEMPT_KEYS = ("id", "seq", "system", "round", "kind", "extractor", "model", "outcome",
                 "failure_reason", "failure_message", "plan_words", "extraction",

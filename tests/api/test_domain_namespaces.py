@@ -152,6 +152,23 @@ def test_a_shared_id_cannot_be_squatted(clients: tuple[httpx.Client, ...]) -> No
     assert _lamps(alpha) == ["Lamps"]
 
 
+def test_only_the_registrants_tenant_changes_a_shared_domain(
+        clients: tuple[httpx.Client, ...]) -> None:
+    alpha, beta, gamma = clients
+    assert _register(beta, BETA, public=True).status_code == 201
+    refused = assert_problem(alpha.put("/v1/domains/lamps", json=ALPHA), 403, "forbidden")
+    assert "only that tenant's admins can change it" in refused["detail"]
+    assert_problem(gamma.put("/v1/domains/lamps", json=ALPHA), 403, "forbidden")  # not an admin
+    assert _action(gamma) == "flip-on"
+    # Its registrant's new version is every tenant's; a tenant's own private one is its own.
+    assert beta.put("/v1/domains/lamps", json=ALPHA).json()["version"] == 2
+    assert _action(gamma) == "switch-on"
+    assert _register(alpha, BETA).status_code == 201
+    assert alpha.put("/v1/domains/lamps", json=ALPHA).json()["version"] == 2
+    assert (_action(alpha), _action(beta)) == ("switch-on", "switch-on")
+    assert alpha.get("/v1/domains/lamps", params={"version": 1}).json()["title"] == "Flip lamps"
+
+
 # --- the migration, with rows from before it ---------------------------------------------------
 
 
