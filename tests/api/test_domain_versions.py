@@ -86,6 +86,9 @@ def test_a_put_makes_a_new_version_and_an_old_job_keeps_its_own(
     assert old.headers["etag"] == '"1"'
     assert client.get("/v1/domains/lamps").json()["yaml"] == FLIP_YAML
     assert_problem(client.get("/v1/domains/lamps", params={"version": 3}), 404, "not_found")
+    # Past a PostgreSQL INTEGER: refused at the edge, never sent to the driver (a 500).
+    assert_problem(client.get("/v1/domains/lamps", params={"version": 2**31}), 422,
+                   "validation_error")
 
 
 def test_if_match_and_an_unchanged_put(client: httpx.Client, lamps: dict[str, Any]) -> None:

@@ -29,6 +29,8 @@ def _summary(spec: DomainSpec, *, builtin: bool) -> DomainSummary:
                          planner_config=spec.planner_config, builtin=builtin)
 
 
+MAX_VERSION = 2**31 - 1
+"""The largest version a PostgreSQL INTEGER holds: a larger one is a 422, not a driver error."""
 YAML_TYPES = ("application/yaml", "application/x-yaml", "text/yaml", "text/x-yaml")
 YAML_MEDIA = "application/yaml"
 
@@ -64,7 +66,7 @@ def _if_match(header: str | None) -> int | None:
     if header is None or header.strip() == "*":
         return None
     tag = header.strip().removeprefix("W/").strip('"')
-    if not tag.isdigit():
+    if not (tag.isascii() and tag.isdigit()) or int(tag) > MAX_VERSION:
         raise PreconditionFailed(f"If-Match {header!r} names no version of this domain: send "
                                  'its ETag, e.g. If-Match: "2"')
     return int(tag)
@@ -148,7 +150,7 @@ def _new_texts(domain_id: str, current: repo.DomainTexts, body: DomainUpdate) ->
                              "domain.yaml alone"}})
 async def get_domain(
     domain_id: str, resources: ResourcesDep, session: SessionDep, caller: CallerDep,
-    version: Annotated[int | None, Query(ge=1, description=(
+    version: Annotated[int | None, Query(ge=1, le=MAX_VERSION, description=(
         "a registered domain's earlier version (a job's domain_version); default the newest"))
     ] = None,
     accept: Annotated[str | None, Header(include_in_schema=False)] = None,
