@@ -23,16 +23,15 @@ from app.planning.draft import draft_yaml
 
 router = APIRouter(prefix="/v1/domains", tags=["domains"], responses=PROBLEMS)
 
-
-def _summary(spec: DomainSpec, *, builtin: bool) -> DomainSummary:
-    return DomainSummary(id=spec.id, title=spec.title, description=spec.description,
-                         planner_config=spec.planner_config, builtin=builtin)
-
-
 MAX_VERSION = 2**31 - 1
 """The largest version a PostgreSQL INTEGER holds: a larger one is a 422, not a driver error."""
 YAML_TYPES = ("application/yaml", "application/x-yaml", "text/yaml", "text/x-yaml")
 YAML_MEDIA = "application/yaml"
+
+
+def _summary(spec: DomainSpec, *, builtin: bool) -> DomainSummary:
+    return DomainSummary(id=spec.id, title=spec.title, description=spec.description,
+                         planner_config=spec.planner_config, builtin=builtin)
 
 
 def _wants_yaml(accept: str | None) -> bool:
