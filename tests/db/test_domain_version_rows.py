@@ -1,9 +1,11 @@
-"""Migration 0010 on SQLite and PostgreSQL, with rows written before it: each registered domain
-becomes version 1 of itself (its texts copied), jobs keep no version (NULL: they run on the
-newest, as before), and a downgrade keeps each domain's newest texts."""
+"""Domain versions in storage, on SQLite and PostgreSQL: migration 0010 with rows written before
+it (each registered domain becomes version 1 of itself, its texts copied; jobs keep no version,
+NULL: they run on the newest, as before; a downgrade keeps each domain's newest texts), and two
+updates at once."""
 
 from __future__ import annotations
 
+import asyncio
 from collections.abc import Iterator
 from datetime import UTC, datetime
 from pathlib import Path
@@ -14,8 +16,10 @@ from conftest import scratch_postgres_database
 from sqlalchemy import text
 from sqlalchemy.exc import IntegrityError
 
+from app.db import repo
+from app.db.errors import DomainVersionConflictError
 from app.db.migrate import downgrade_to, upgrade_to_head
-from app.db.session import make_engine
+from app.db.session import make_engine, make_sessionmaker
 
 AT = datetime(2026, 12, 1, tzinfo=UTC)
 
@@ -88,3 +92,31 @@ async def test_each_domain_becomes_its_own_version_1(fresh_url: str) -> None:
     assert [tuple(r) for r in rows] == [("mine", "p", "y"),
                                         ("shared", "(define (domain shared))", "id: shared")]
     await upgrade_to_head(fresh_url)
+
+
+async def test_of_two_updates_at_once_one_makes_the_version(fresh_url: str) -> None:
+    """Both read version 1; the second's conditional UPDATE waits for the first's commit, then
+    finds version 2 and is refused, so no number is made twice and no update is lost unsaid."""
+    await upgrade_to_head(fresh_url)
+    engine = make_engine(fresh_url)
+    sessions = make_sessionmaker(engine)
+    texts = {"domain_id": "d", "tenant": "acme", "title": "t", "pddl": "p"}
+    try:
+        async with sessions() as session:
+            await repo.add_domain(session, domain_id="d", title="t", pddl="p", yaml="y1",
+                                  tenant="acme", created_by="acme")
+            await session.commit()
+        async with sessions() as first, sessions() as second:
+            made = await repo.add_domain_version(first, **texts, yaml="y2")
+            assert made is not None and made.version == 2
+            racing = asyncio.ensure_future(repo.add_domain_version(second, **texts, yaml="y3"))
+            await asyncio.sleep(0.5)
+            assert not racing.done()  # it waits for the first's lock
+            await first.commit()
+            with pytest.raises(DomainVersionConflictError, match="while this one made version 2"):
+                await racing
+        async with sessions() as session:
+            newest = await repo.get_domain_texts(session, domain_id="d", tenant="acme")
+            assert newest is not None and (newest.version, newest.yaml) == (2, "y2")
+    finally:
+        await engine.dispose()
