@@ -6,6 +6,11 @@ they were before those fields were typed.
 (recorded with ``PYTHONPATH=tests python tests/api/test_closed_set_bodies.py``, which writes it
 anew): two jobs and their attempts, written as fixed rows, and a ``POST /v1/plans`` answer whose
 ids, times and timings are masked.
+
+``data/error_bodies.json`` holds, the same way, the status, the headers that carry meaning and
+the body of each refusal the pipeline's error model answers (issue 30, item 1) and of a job's
+plan in each format (item 4: the ``Accept`` negotiation moved): recorded before one error model
+replaced five roots.
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ import httpx
 from sqlalchemy import text
 from sqlalchemy.ext.asyncio import create_async_engine
 from sqlalchemy.pool import NullPool
-from support.api import UNREAD_GOAL_TASK
+from support.api import P02_PROBLEM, P02_TASK, UNREAD_GOAL_TASK
 from support.slow import blocksworld_only
 
 from app.config import AuthMode, Settings
@@ -34,6 +39,7 @@ from app.outcomes import Extractor, FailureReason, RoundKind
 from app.planning.domains.library import load_library
 
 RECORDED = Path(__file__).parent / "data" / "closed_set_bodies.json"
+ERRORS_RECORDED = Path(__file__).parent / "data" / "error_bodies.json"
 FAILED, SUCCEEDED = "a" * 32, "b" * 32
 TENANT = "default"
 """The tenant of a caller under DUPLEX_AUTH=none."""
@@ -107,8 +113,8 @@ def _mask(body: str, job_id: str) -> str:
     return re.sub(r'"timings":\{[^}]*\}', '"timings":{}', body)
 
 
-async def served_bodies(tmp: Path) -> dict[str, str]:
-    """Each body of ``PATHS`` over the fixture, and a masked ``POST /v1/plans`` answer."""
+async def _fixture_database(tmp: Path) -> str:
+    """A migrated SQLite database holding ``FIXTURE``; its URL."""
     url = f"sqlite+aiosqlite:///{tmp / 'duplex.db'}"
     await upgrade_to_head(url)
     engine = create_async_engine(url, poolclass=NullPool)
@@ -118,6 +124,12 @@ async def served_bodies(tmp: Path) -> dict[str, str]:
                 await connection.execute(text(sql), params)
     finally:
         await engine.dispose()
+    return url
+
+
+async def served_bodies(tmp: Path) -> dict[str, str]:
+    """Each body of ``PATHS`` over the fixture, and a masked ``POST /v1/plans`` answer."""
+    url = await _fixture_database(tmp)
     settings = Settings(database_url=url, cache_dir=None, auth=AuthMode.NONE,
                         allowed_hosts=("duplex",))
     app = create_app(settings, library=load_library(blocksworld_only(tmp), validate=False))
@@ -135,6 +147,91 @@ async def served_bodies(tmp: Path) -> dict[str, str]:
             assert planned.status_code == 200, planned.text
             bodies[PLAN] = _mask(planned.text, planned.json()["id"])
     return bodies
+
+
+def _answer(response: httpx.Response, job_id: str | None = None) -> str:
+    """Status, the headers a client acts on, and the body (masked when ``job_id`` is given)."""
+    heads = [f"{name}: {response.headers[name]}" for name in ("content-type", "retry-after")
+             if name in response.headers]
+    body = response.text if job_id is None else _mask(response.text, job_id)
+    return "\n".join([str(response.status_code), *heads, body])
+
+
+async def error_bodies(tmp: Path) -> dict[str, str]:
+    """Each refusal of the pipeline's use cases and the planner route over the fixture, and a
+    real job's plan in each format; ids and times masked."""
+    url = await _fixture_database(tmp)
+    # One planner slot, which the test holds for the busy answers; a short fast-path planner
+    # limit, which a progress report's replan waits for that slot.
+    settings = Settings(database_url=url, cache_dir=None, auth=AuthMode.NONE,
+                        allowed_hosts=("duplex",), planner_concurrency=1,
+                        fast_planner_time_limit_s=0.3)
+    app = create_app(settings, library=load_library(blocksworld_only(tmp), validate=False))
+    answers: dict[str, str] = {}
+    async with app.router.lifespan_context(app):
+        transport = httpx.ASGITransport(app=app, client=("127.0.0.1", 40000))
+        async with httpx.AsyncClient(transport=transport, base_url="http://duplex") as client:
+            plan = {"domain": "blocksworld", "task": UNREAD_GOAL_TASK}
+            answers["plans too large"] = _answer(await client.post(
+                "/v1/plans", json={**plan, "task": "b1 is on the table. " * 10_001}))
+            key = {"Idempotency-Key": "error-bodies"}
+            first = await client.post("/v1/plans", json=plan, headers=key)
+            assert first.status_code == 200, first.text
+            answers["plans key reused"] = _answer(await client.post(
+                "/v1/plans", json={**plan, "task": UNREAD_GOAL_TASK + " "}, headers=key),
+                first.json()["id"])
+            solved = await client.post("/v1/plans", json={
+                "domain": "blocksworld", "task": P02_TASK, "options": {"time_limit": 20}})
+            assert solved.status_code == 200 and solved.json()["status"] == "succeeded", solved.text
+            job = solved.json()["id"]
+            for name, params, accept in [("json", {}, None), ("pddl", {"format": "pddl"}, None),
+                                         ("bt", {"format": "bt", "checks": "true"}, None),
+                                         ("accept text", {}, "text/x-pddl;q=0.9, */*;q=0.1"),
+                                         ("not acceptable", {}, "image/png"),
+                                         ("unknown format", {"format": "svg"}, None)]:
+                answers[f"plan {name}"] = _answer(await client.get(
+                    f"/v1/jobs/{job}/plan", params=params,
+                    headers={"Accept": accept} if accept else {}), job)
+            for name, failed in [("failed", FAILED), ("no problem", SUCCEEDED)]:
+                answers[f"plan {name}"] = _answer(await client.get(f"/v1/jobs/{failed}/plan"))
+                answers[f"progress {name}"] = _answer(await client.post(
+                    f"/v1/jobs/{failed}/progress", json={"step": 1, "status": "done"}))
+            for name, report in [("step", {"step": 99, "status": "done"}),
+                                 ("text", {"step": 1, "status": "done", "observation": "b1 up"}),
+                                 ("fact", {"step": 1, "status": "done", "observation": {
+                                     "init": [{"predicate": "flying", "args": ["b1"]}]}})]:
+                answers[f"progress invalid {name}"] = _answer(await client.post(
+                    f"/v1/jobs/{job}/progress", json=report), job)
+            slots = app.state.resources.fast.planner_slots
+            await slots.acquire()
+            try:
+                answers["plans busy"] = _answer(await client.post("/v1/plans", json={
+                    "domain": "blocksworld", "task": P02_TASK, "options": {"time_limit": 0.2}}))
+                answers["solve busy"] = _answer(await client.post("/v1/solve", json={
+                    "domain": "blocksworld", "problem_pddl": P02_PROBLEM, "time_limit": 0.2}))
+                answers["progress busy"] = _answer(await client.post(
+                    f"/v1/jobs/{job}/progress", json={"step": 1, "status": "failed"}), job)
+            finally:
+                slots.release()
+            metrics = (await client.get("/metrics")).text
+            answers["busy counted"] = "\n".join(
+                line for line in metrics.splitlines() if "duplex_planner_busy_total" in line)
+    return answers
+
+
+def test_error_bodies_are_the_bytes_recorded_before_one_error_model(tmp_path: Path) -> None:
+    recorded = json.loads(ERRORS_RECORDED.read_text())
+    served = asyncio.run(error_bodies(tmp_path))
+    assert list(served) == list(recorded)
+    for name, answer in served.items():
+        assert answer == recorded[name], name
+    # Each kind of refusal is reached: the comparison covers every mapping.
+    statuses = {name: answer.split("\n", 1)[0] for name, answer in served.items()}
+    assert [statuses[f"{path} busy"] for path in ("plans", "solve", "progress")] == ["503"] * 3
+    assert (statuses["plans too large"], statuses["plans key reused"], statuses["plan failed"],
+            statuses["progress no problem"], statuses["progress invalid step"],
+            statuses["plan not acceptable"], statuses["plan json"]) == (
+        "413", "422", "409", "409", "422", "406", "200")
 
 
 def test_bodies_are_the_bytes_recorded_before_the_fields_were_typed(tmp_path: Path) -> None:
@@ -180,7 +277,8 @@ def test_openapi_lists_the_closed_sets() -> None:
 
 if __name__ == "__main__":
     # Record the bodies as this checkout serves them (the code before a change to compare).
-    with tempfile.TemporaryDirectory() as folder:
-        RECORDED.parent.mkdir(exist_ok=True)
-        RECORDED.write_text(json.dumps(asyncio.run(served_bodies(Path(folder))), indent=1) + "\n")
-    print(f"wrote {RECORDED}", file=sys.stderr)
+    for path, serve in [(RECORDED, served_bodies), (ERRORS_RECORDED, error_bodies)]:
+        with tempfile.TemporaryDirectory() as folder:
+            path.parent.mkdir(exist_ok=True)
+            path.write_text(json.dumps(asyncio.run(serve(Path(folder))), indent=1) + "\n")
+        print(f"wrote {path}", file=sys.stderr)
