@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import logging
-import math
 from collections.abc import Mapping
 from http import HTTPStatus
 from typing import Any
@@ -17,11 +16,14 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.api.schemas import Problem
 from app.api.text_checks import INVALID_TEXT, printable
-from app.pipeline.submit import (
+from app.pipeline.errors import (
+    BusyError,
     IdempotencyKeyReusedError,
-    PlannerBusyError,
-    PlanTooLargeError,
-    SubmitError,
+    InvalidReportError,
+    PipelineError,
+    RefusedError,
+    StatusConflictError,
+    TooLargeError,
 )
 from app.planning import PlanningError
 
@@ -94,12 +96,6 @@ class PlannerBusy(APIError):
 
     status, code, title = 503, "planner_busy", "Planner busy"
 
-    @classmethod
-    def after(cls, budget_s: float) -> PlannerBusy:
-        # A slot held by a request like this one is free again within its budget.
-        return cls(f"every planner slot stayed busy for the request's planner budget of "
-                   f"{budget_s:g} s; send it again later",
-                   headers={"Retry-After": str(max(1, math.ceil(budget_s)))})
 
 
 class InvalidProgress(APIError):
@@ -112,13 +108,29 @@ class IdempotencyKeyReused(APIError):
     status, code, title = 422, "idempotency_key_reused", "Idempotency key reused"
 
 
-def _refusal(exc: SubmitError) -> APIError:
-    """The problem a refused ``POST /v1/plans`` answers with."""
-    if isinstance(exc, PlannerBusyError):
-        return PlannerBusy.after(exc.budget_s)
-    kind = (PayloadTooLarge if isinstance(exc, PlanTooLargeError) else
-            IdempotencyKeyReused if isinstance(exc, IdempotencyKeyReusedError) else APIError)
-    return kind(str(exc))
+# Each refusal's own code: a 422 that names what did not fit.
+_REFUSED: dict[str, type[APIError]] = {
+    IdempotencyKeyReusedError.code: IdempotencyKeyReused,
+    InvalidReportError.code: InvalidProgress,
+}
+
+
+def pipeline_problem(exc: PipelineError) -> APIError:
+    """The problem a use case's refusal answers with: one mapping per kind of the pipeline's."""
+    match exc:
+        case BusyError():
+            return PlannerBusy(f"every planner slot stayed busy for the request's planner budget "
+                               f"of {exc.waited_s:g} s; send it again later",
+                               headers={"Retry-After": str(exc.retry_after_s)})
+        case StatusConflictError():
+            return Conflict(str(exc), extra={"job_status": str(exc.status)})
+        case TooLargeError():
+            return PayloadTooLarge(str(exc))
+        case RefusedError():
+            return _REFUSED.get(exc.code, APIError)(str(exc))
+        case _:
+            # GoneError (a row gone mid-request) was answered as a plain bad request; kept so.
+            return APIError(str(exc))
 
 
 def _validation_item(error: Mapping[str, Any]) -> dict[str, Any]:
@@ -150,9 +162,9 @@ def install(app: FastAPI) -> None:
         return problem(exc.status, exc.code, exc.title, exc.detail, instance=request.url.path,
                        headers=exc.headers, **exc.extra)
 
-    @app.exception_handler(SubmitError)
-    async def _submit(request: Request, exc: SubmitError) -> JSONResponse:
-        return await _api(request, _refusal(exc))
+    @app.exception_handler(PipelineError)
+    async def _pipeline(request: Request, exc: PipelineError) -> JSONResponse:
+        return await _api(request, pipeline_problem(exc))
 
     @app.exception_handler(PlanningError)
     async def _planning(request: Request, exc: PlanningError) -> JSONResponse:

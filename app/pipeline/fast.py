@@ -16,7 +16,9 @@ from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 from app.llm.client import LLMClient
+from app.metrics import Metrics
 from app.outcomes import Extractor, FailureReason, RoundKind, System
+from app.pipeline.errors import BusyError
 from app.pipeline.evaluate import PlannerBudget, evaluate_extraction
 from app.pipeline.observation import (
     Observation,
@@ -53,12 +55,24 @@ class FastContext:
     """Bounds concurrent planner runs to the cores."""
 
 
-class NoPlannerSlotError(Exception):
+class NoPlannerSlotError(BusyError):
     """No planner slot came free within the time a request may wait for one."""
 
     def __init__(self, waited_s: float) -> None:
-        super().__init__(f"no planner slot came free within {waited_s:g} s")
-        self.waited_s = waited_s
+        super().__init__(f"no planner slot came free within {waited_s:g} s", waited_s)
+
+
+@dataclass(frozen=True)
+class BusyCount:
+    """Where a request that ``NoPlannerSlotError`` refuses is counted: the metric's endpoint."""
+
+    metrics: Metrics
+    endpoint: str
+
+    def count(self) -> None:
+        self.metrics.inc("duplex_planner_busy_total",
+                         "Requests refused because no planner slot came free",
+                         endpoint=self.endpoint)
 
 
 class PlannerSlots(asyncio.Semaphore):
@@ -94,10 +108,11 @@ async def first_of(waiting: asyncio.Event, work: asyncio.Future[Any]) -> None:
 
 
 @asynccontextmanager
-async def planner_slot(slots: asyncio.Semaphore, *, within_s: float | None
-                       ) -> AsyncIterator[float]:
+async def planner_slot(slots: asyncio.Semaphore, *, within_s: float | None,
+                       refused: BusyCount | None = None) -> AsyncIterator[float]:
     """Hold a planner slot; yield how long the wait for it took. ``within_s``: the longest
-    to wait (None: as long as it takes), past which ``NoPlannerSlotError`` is raised."""
+    to wait (None: as long as it takes), past which ``NoPlannerSlotError`` is raised, counted
+    on ``refused`` when the error refuses a request (None: its caller goes on without a plan)."""
     started = time.monotonic()
     if within_s is None:
         await slots.acquire()
@@ -106,6 +121,8 @@ async def planner_slot(slots: asyncio.Semaphore, *, within_s: float | None
             async with asyncio.timeout(within_s):
                 await slots.acquire()
         except TimeoutError:
+            if refused is not None:
+                refused.count()
             raise NoPlannerSlotError(within_s) from None
     try:
         yield time.monotonic() - started
@@ -116,18 +133,21 @@ async def planner_slot(slots: asyncio.Semaphore, *, within_s: float | None
 async def run_planner_step(
     ctx_slots: asyncio.Semaphore, spec: DomainSpec, attempt: Attempt, raw: Any, *,
     source: TaskSource, budget: PlannerBudget, cancel: threading.Event | None,
-    bounded_wait: bool = False, on_slot: Callable[[], None] | None = None,
-    reading: SecondReading | None = None, goal_confirmed: bool = False,
+    bounded_wait: bool = False, refused: BusyCount | None = None,
+    on_slot: Callable[[], None] | None = None, reading: SecondReading | None = None,
+    goal_confirmed: bool = False,
 ) -> Attempt:
     """Evaluate an extraction (grounded in ``source``) in a worker thread under the planner
     semaphore. ``bounded_wait``: the wait for a slot is part of the planner's time limit (a
-    request's budget), and past it ``NoPlannerSlotError`` is raised; else it is unbounded.
+    request's budget), and past it ``NoPlannerSlotError`` is raised (counted on ``refused``, as
+    ``planner_slot``'s); else it is unbounded.
     ``on_slot`` is called once a slot is held. ``reading``, ``goal_confirmed``: as
     ``evaluate_extraction``'s."""
     limit = budget.limits.time_limit_s
     # An attempt that had no extraction step of its own (a replan) starts with its planning.
     attempt = attempt if attempt.started_at is not None else replace(attempt, started_at=now())
-    async with planner_slot(ctx_slots, within_s=limit if bounded_wait else None) as waited:
+    async with planner_slot(ctx_slots, within_s=limit if bounded_wait else None,
+                            refused=refused) as waited:
         if bounded_wait and waited > 0:
             left = max(limit - waited, MIN_PLANNER_S)
             budget = replace(budget, limits=replace(budget.limits, time_limit_s=left))
@@ -208,6 +228,7 @@ async def run_fast(
     ctx: FastContext, spec: DomainSpec, task: str, observation: Any = None, *,
     budget: PlannerBudget, cancel: threading.Event | None = None,
     on_waiting: Callable[[], None] | None = None, bounded_wait: bool = False,
+    refused: BusyCount | None = None,
 ) -> Attempt:
     """The whole fast path for one task. ``on_waiting`` is called (maybe more than once) when
     the path first waits on something slow: its LLM request is sent, or it holds a planner
@@ -216,7 +237,8 @@ async def run_fast(
     ``bounded_wait``: the wait for a planner slot is part of the planner budget. Past it, a
     path that has not yet called ``on_waiting`` raises ``NoPlannerSlotError`` (nothing can have
     been started for it); one that has (its LLM request went out) returns its extraction checked
-    and mapped but not planned, failed as a planner timeout, for the slow system to plan."""
+    and mapped but not planned, failed as a planner timeout, for the slow system to plan; only
+    the first is counted on ``refused``."""
     said = False
 
     def say_waiting() -> None:
@@ -264,6 +286,7 @@ async def run_fast(
     try:
         attempt = await run_planner_step(ctx.planner_slots, spec, attempt, raw, source=source,
                                          budget=budget, cancel=cancel, bounded_wait=bounded_wait,
+                                         refused=None if said else refused,
                                          on_slot=say_waiting, reading=second)
     except NoPlannerSlotError as exc:
         if not said:

@@ -12,18 +12,10 @@ from app.db import repo
 from app.db.enums import JobStatus
 from app.db.models import Job
 from app.pipeline.domains import resolve_domain
+from app.pipeline.errors import StatusConflictError
 from app.planning import DomainLibrary, DomainSpec, PlanningError
 from app.planning.export import StructuredPlan, structured_plan
 from app.planning.model.pddl import parse_task
-
-
-class JobPlanUnavailableError(Exception):
-    """The job has no plan to export: it has not succeeded, or what its plan was found on (its
-    problem, its domain as registered now) is gone or no longer fits it."""
-
-    def __init__(self, message: str, status: JobStatus) -> None:
-        super().__init__(message)
-        self.status = status
 
 
 def _build(spec: DomainSpec, problem_pddl: str, plan: list[str]) -> StructuredPlan:
@@ -32,26 +24,28 @@ def _build(spec: DomainSpec, problem_pddl: str, plan: list[str]) -> StructuredPl
 
 async def job_structured_plan(session: AsyncSession, library: DomainLibrary, job: Job
                               ) -> StructuredPlan:
-    """Return the job's plan as the validator steps it. Raises ``JobPlanUnavailableError``."""
+    """Return the job's plan as the validator steps it. Raises ``StatusConflictError`` when it
+    has none to export: it has not succeeded, or what its plan was found on (its problem, its
+    domain as registered now) is gone or no longer fits it."""
     status = JobStatus(job.status)
     if status is not JobStatus.SUCCEEDED or job.plan is None:
-        raise JobPlanUnavailableError(f"job '{job.id}' is {status}: only a succeeded job has a plan",
-                                      status)
+        raise StatusConflictError(f"job '{job.id}' is {status}: only a succeeded job has a plan",
+                                  status)
     attempts = await repo.list_plan_attempts(session, job_id=job.id, plan=job.plan,
                                              with_revisions=True)
     found = next((a for a in attempts if a.revision is not None), None)
     if found is None or found.revision is None:
-        raise JobPlanUnavailableError(f"job '{job.id}' keeps no problem its plan was found on",
-                                      status)
+        raise StatusConflictError(f"job '{job.id}' keeps no problem its plan was found on",
+                                  status)
     spec = await resolve_domain(session, library, domain_id=job.domain_id, tenant=job.tenant)
     if spec is None:
-        raise JobPlanUnavailableError(
+        raise StatusConflictError(
             f"the domain '{job.domain_id}' of job '{job.id}' is no longer registered", status)
     problem, plan = found.revision.pddl, list(job.plan)
     try:
         # Parsing and stepping a large task takes a while: off the event loop.
         return await asyncio.to_thread(_build, spec, problem, plan)
     except PlanningError as exc:
-        raise JobPlanUnavailableError(
+        raise StatusConflictError(
             f"the plan of job '{job.id}' does not run on the domain '{job.domain_id}' as it is "
             f"registered now: {exc}", status) from exc

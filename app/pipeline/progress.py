@@ -35,9 +35,10 @@ from app.db.models import Job
 from app.db.types import utcnow
 from app.outcomes import ExecutionState, Extractor, RoundKind, System
 from app.pipeline.domains import resolve_domain
+from app.pipeline.errors import InvalidReportError, StatusConflictError
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import run_planner_step
-from app.pipeline.job_plan import JobPlanUnavailableError, job_structured_plan
+from app.pipeline.job_plan import job_structured_plan
 from app.pipeline.observation import read_observation
 from app.pipeline.records import Attempt
 from app.pipeline.store import store_attempt
@@ -70,18 +71,6 @@ class ProgressReport:
     """1-based, in the job's current plan."""
     status: StepStatus
     observation: Any = None
-
-
-class ProgressRefusedError(Exception):
-    """The report cannot be taken for this job (its status, a changed job): a 409."""
-
-    def __init__(self, message: str, status: JobStatus) -> None:
-        super().__init__(message)
-        self.status = status
-
-
-class InvalidReportError(Exception):
-    """The report does not fit the job's plan or domain (step out of range, unknown facts)."""
 
 
 @dataclass(frozen=True)
@@ -194,8 +183,8 @@ async def _found_extraction(session: AsyncSession, job: Job) -> tuple[Extraction
                 await repo.list_plan_attempts(session, job_id=job.id, plan=job.plan))
     found = next((a for a in attempts if a.checked_extraction is not None), None)
     if found is None or found.checked_extraction is None:
-        raise ProgressRefusedError(f"job '{job.id}' keeps no extraction its plan was found on",
-                                   JobStatus(job.status))
+        raise StatusConflictError(f"job '{job.id}' keeps no extraction its plan was found on",
+                                  JobStatus(job.status))
     return Extraction.from_json(found.checked_extraction), found.revision_id
 
 
@@ -210,31 +199,28 @@ def _record(report: ProgressReport, *, outcome: ExecutionState, attempt_seq: int
 
 async def report_progress(resources: Resources, *, job_id: str, tenant: str,
                           report: ProgressReport) -> ProgressOutcome | None:
-    """Take the report; None when the tenant has no such job. Raises ``ProgressRefusedError``
-    (409), ``InvalidReportError`` (422) and ``NoPlannerSlotError`` (503)."""
+    """Take the report; None when the tenant has no such job. Raises ``StatusConflictError``
+    (the job's status, a changed job), ``InvalidReportError`` and ``NoPlannerSlotError``."""
     async with resources.sessions() as session:
         job = await repo.get_job(session, job_id=job_id, tenant=tenant)
         if job is None:
             return None
         status = JobStatus(job.status)
         if status is not JobStatus.SUCCEEDED:
-            raise ProgressRefusedError(
+            raise StatusConflictError(
                 f"job '{job.id}' is {status}: only a succeeded job has a plan to execute", status)
         if job.progress is not None and job.progress.get("report") == fingerprint(report):
             return ProgressOutcome(job, await repo.count_attempts(session, job_id=job.id),
                                    replanned=False, repeated=True, difference=None,
                                    attempt_seq=job.progress.get("attempt"))
-        try:
-            plan = await job_structured_plan(session, resources.library, job)
-        except JobPlanUnavailableError as exc:
-            raise ProgressRefusedError(str(exc), exc.status) from exc
+        plan = await job_structured_plan(session, resources.library, job)
         if not 1 <= report.step <= len(plan.steps):
             raise InvalidReportError(f"step {report.step} is not in the job's plan: its steps are "
                                      f"1..{len(plan.steps)}")
         spec = await resolve_domain(session, resources.library, domain_id=job.domain_id,
                                     tenant=job.tenant)
         if spec is None:
-            raise ProgressRefusedError(f"the domain '{job.domain_id}' is no longer registered", status)
+            raise StatusConflictError(f"the domain '{job.domain_id}' is no longer registered", status)
         found, revision_id = await _found_extraction(session, job)
         version = job.version
     reached = report.step if report.status is StepStatus.DONE else report.step - 1
@@ -270,8 +256,8 @@ async def _raced(session: AsyncSession, job: Job, report: ProgressReport) -> Pro
                                replanned=False, repeated=True, difference=None,
                                attempt_seq=fresh.progress.get("attempt"))
     status = JobStatus.SUCCEEDED if fresh is None else JobStatus(fresh.status)
-    raise ProgressRefusedError(f"job '{job.id}' changed while the report was taken: read it and "
-                               "report again", status)
+    raise StatusConflictError(f"job '{job.id}' changed while the report was taken: read it and "
+                              "report again", status)
 
 
 async def _settle(resources: Resources, job: Job, version: int, report: ProgressReport,

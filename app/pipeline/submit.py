@@ -26,8 +26,9 @@ from app.db.models import Job, new_id
 from app.logging_setup import job_id_var
 from app.outcomes import FailureReason
 from app.pipeline.domains import resolve_domain
+from app.pipeline.errors import GoneError, IdempotencyKeyReusedError, TooLargeError
 from app.pipeline.evaluate import PlannerBudget
-from app.pipeline.fast import NoPlannerSlotError, first_of, run_fast
+from app.pipeline.fast import BusyCount, NoPlannerSlotError, first_of, run_fast
 from app.pipeline.policy import FailedAttempt, NoRepair, next_repair
 from app.pipeline.records import Attempt
 from app.pipeline.store import settle_fast
@@ -66,31 +67,6 @@ class Submitted:
     """This request's fast attempt; None when an earlier request's job answers it (a replay)."""
 
 
-class SubmitError(Exception):
-    """A submission refused; ``app.api.errors`` gives each kind its problem details."""
-
-
-class PlanTooLargeError(SubmitError):
-    """The task and observation are longer than the server reads (413)."""
-
-
-class IdempotencyKeyReusedError(SubmitError):
-    """The key names an earlier request with another body (the Idempotency-Key draft's 422):
-    answering with that request's job would hand the client a plan for a task it did not send."""
-
-
-class PlannerBusyError(SubmitError):
-    """Every planner slot stayed busy for the request's planner budget; nothing was stored."""
-
-    def __init__(self, budget_s: float) -> None:
-        super().__init__(f"no planner slot came free within {budget_s:g} s")
-        self.budget_s = budget_s
-
-
-class JobVanishedError(SubmitError):
-    """The job's row was gone when the request read it back."""
-
-
 CancelScope = Callable[[], AbstractAsyncContextManager[threading.Event]]
 """Opens a scope whose event is set when the client hangs up (the planner stops at it)."""
 
@@ -104,12 +80,12 @@ def _check_sizes(submission: PlanSubmission, max_text: int, max_structured: int)
     if text > max_text:
         what = ("the task text is" if not isinstance(observation, str) else
                 "the task text and the observation text are together")
-        raise PlanTooLargeError(f"{what} {text} characters; the limit is {max_text}")
+        raise TooLargeError(f"{what} {text} characters; the limit is {max_text}")
     if isinstance(observation, dict):
         size = len(json.dumps(observation, ensure_ascii=False, separators=(",", ":")))
         if size > max_structured:
-            raise PlanTooLargeError(f"the observation is {size} characters as JSON; the limit "
-                                    f"is {max_structured}")
+            raise TooLargeError(f"the observation is {size} characters as JSON; the limit "
+                                f"is {max_structured}")
 
 
 async def _job_of_key(resources: Resources, submission: PlanSubmission, key: str
@@ -257,7 +233,8 @@ async def _plan_new(resources: Resources, spec: DomainSpec, submission: PlanSubm
         fast = asyncio.ensure_future(_timed(run_fast(resources.fast, spec, submission.task,
                                                      submission.observation, budget=budget,
                                                      cancel=cancel, on_waiting=waiting.set,
-                                                     bounded_wait=True)))
+                                                     bounded_wait=True,
+                                                     refused=BusyCount(resources.metrics, "plans"))))
         try:
             # The job's INSERT runs while the fast path waits for its LLM call (or planner),
             # which takes far longer: storing the job costs the request no time. It starts
@@ -268,10 +245,7 @@ async def _plan_new(resources: Resources, spec: DomainSpec, submission: PlanSubm
             busy = _no_slot(fast)
             if busy is not None:
                 # Every planner slot stayed busy before anything was stored: nothing to keep.
-                resources.metrics.inc("duplex_planner_busy_total",
-                                      "Requests refused because no planner slot came free",
-                                      endpoint="plans")
-                raise PlannerBusyError(limit) from busy
+                raise busy
             await _create_job(resources, spec, submission, job_id)
         except BaseException:
             # No job, so nothing may run for it: the planner stops at the event, the LLM call
@@ -308,5 +282,5 @@ async def _follow_up(resources: Resources, spec: DomainSpec, submission: PlanSub
     async with resources.sessions() as session:
         job = await repo.get_job(session, job_id=job_id, tenant=submission.tenant)
         if job is None:
-            raise JobVanishedError("the job vanished while it was being planned")
+            raise GoneError("the job vanished while it was being planned")
         return Submitted(job, await repo.count_attempts(session, job_id=job_id), attempt)

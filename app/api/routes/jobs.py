@@ -14,11 +14,8 @@ from app.api.deps import CallerDep, ResourcesDep, SessionDep
 from app.api.errors import (
     PROBLEMS,
     APIError,
-    Conflict,
-    InvalidProgress,
     NotAcceptable,
     NotFound,
-    PlannerBusy,
     TooManyStreams,
 )
 from app.api.event_streams import CAP_RETRY_AFTER_S, EventStreamResponse, StreamRefusal
@@ -36,15 +33,8 @@ from app.db import repo
 from app.db.cursor import InvalidCursorError
 from app.db.enums import JobStatus
 from app.db.models import Job
-from app.pipeline.fast import NoPlannerSlotError
-from app.pipeline.job_plan import JobPlanUnavailableError, job_structured_plan
-from app.pipeline.progress import (
-    InvalidReportError,
-    ProgressRefusedError,
-    ProgressReport,
-    StepStatus,
-    report_progress,
-)
+from app.pipeline.job_plan import job_structured_plan
+from app.pipeline.progress import ProgressReport, StepStatus, report_progress
 from app.planning.export import NotAcceptableError, PlanFormat, export, media_types, negotiate
 
 router = APIRouter(prefix="/v1/jobs", tags=["jobs"], responses=PROBLEMS)
@@ -129,10 +119,7 @@ async def get_plan(
     except NotAcceptableError as exc:
         raise NotAcceptable(str(exc)) from exc
     job = await _job_or_404(session, job_id, caller.tenant)
-    try:
-        plan = await job_structured_plan(session, resources.library, job)
-    except JobPlanUnavailableError as exc:
-        raise Conflict(str(exc), extra={"job_status": str(exc.status)}) from exc
+    plan = await job_structured_plan(session, resources.library, job)
     await session.close()
     body = await asyncio.to_thread(export, plan, fmt, checks=checks)
     headers = {"Vary": "Accept"}
@@ -153,15 +140,8 @@ async def post_progress(job_id: str, body: ProgressRequest, caller: CallerDep,
     """Report a step of the job's plan as done or failed, with the observed state: a failed
     step or a state other than the plan expects replans from the observed state."""
     report = ProgressReport(body.step, StepStatus(body.status), body.observation)
-    try:
-        outcome = await report_progress(resources, job_id=job_id, tenant=caller.tenant,
-                                        report=report)
-    except InvalidReportError as exc:
-        raise InvalidProgress(str(exc)) from exc
-    except ProgressRefusedError as exc:
-        raise Conflict(str(exc), extra={"job_status": str(exc.status)}) from exc
-    except NoPlannerSlotError as exc:
-        raise PlannerBusy.after(exc.waited_s) from exc
+    outcome = await report_progress(resources, job_id=job_id, tenant=caller.tenant,
+                                    report=report)
     if outcome is None:
         raise NotFound(f"no job '{job_id}'")
     response.headers["ETag"] = etag(outcome.job)

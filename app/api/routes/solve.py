@@ -9,7 +9,7 @@ from fastapi import APIRouter, Request
 
 from app.api.deps import CallerDep, ResourcesDep
 from app.api.disconnect import cancel_on_disconnect
-from app.api.errors import PROBLEMS, APIError, PlannerBusy
+from app.api.errors import PROBLEMS, APIError
 from app.api.schemas import (
     DiagnosticOut,
     SolveRequest,
@@ -24,7 +24,7 @@ from app.pipeline.direct import (
     structured_json,
 )
 from app.pipeline.domains import resolve_domain
-from app.pipeline.fast import NoPlannerSlotError, planner_slot
+from app.pipeline.fast import BusyCount, planner_slot
 from app.planning import (
     DomainSpec,
     Outcome,
@@ -64,18 +64,13 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
     limit = settings.fast_planner_limit_s(body.time_limit)
     # The request's time limit covers the wait for a planner slot, the parse and the planner.
     deadline = time.monotonic() + limit
-    async with cancel_on_disconnect(request) as cancel:
-        try:
-            async with planner_slot(resources.fast.planner_slots, within_s=limit):
-                prepared, answered = await parse_beside_solve(
-                    spec, body.domain_pddl, body.problem_pddl, config=config,
-                    quality=body.quality, deadline=deadline,
-                    memory_limit_mb=settings.planner_memory_limit_mb, cancel=cancel)
-        except NoPlannerSlotError as exc:
-            resources.metrics.inc("duplex_planner_busy_total",
-                                  "Requests refused because no planner slot came free",
-                                  endpoint="solve")
-            raise PlannerBusy.after(limit) from exc
+    async with (cancel_on_disconnect(request) as cancel,
+                planner_slot(resources.fast.planner_slots, within_s=limit,
+                             refused=BusyCount(resources.metrics, "solve"))):
+        prepared, answered = await parse_beside_solve(
+            spec, body.domain_pddl, body.problem_pddl, config=config,
+            quality=body.quality, deadline=deadline,
+            memory_limit_mb=settings.planner_memory_limit_mb, cancel=cancel)
     result = answered.result
     resources.metrics.observe("duplex_planner_seconds", "Planner wall time",
                               result.planner_time_s, endpoint="solve")
