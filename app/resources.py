@@ -19,6 +19,7 @@ from collections.abc import AsyncIterator, Awaitable
 from contextlib import asynccontextmanager
 from dataclasses import dataclass
 from enum import StrEnum
+from functools import partial
 
 import httpx
 from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
@@ -34,8 +35,10 @@ from app.db.unit_of_work import Transactions
 from app.llm.client import LLMClient
 from app.llm.transport import open_llm_http
 from app.metrics import Metrics
-from app.pipeline.fast import FastContext, PlannerSlots
+from app.pipeline.context import UseCaseContext
+from app.pipeline.fast import FastContext
 from app.pipeline.jobs import release_orphans, run_with_retries, sweep, sweep_forever
+from app.pipeline.slots import PlannerSlots
 from app.pipeline.slow import SlowContext
 from app.planning import DomainLibrary, SolverLimits, load_library
 from app.planning.downward import warm
@@ -73,21 +76,20 @@ class Resources:
     queue: JobQueue
     background: set[asyncio.Future[None]]
     """Fire-and-forget work (webhook deliveries) kept referenced until it ends."""
-
-    @property
-    def fast_owner(self) -> str:
-        """The lease owner the fast path holds its jobs under. Not ``instance_id``, which this
-        process's in-process worker claims jobs with: a fast request that outlived its lease
-        must not finish a job that the worker has taken over meanwhile."""
-        return f"{self.instance_id}:fast"
+    use_cases: UseCaseContext
+    """The part of these the request use cases work with (``submit_plan``, ``report_progress``)."""
 
     def spawn(self, work: Awaitable[None] | None) -> None:
         """Run ``work`` in the background; it is awaited (not lost) at shutdown."""
-        if work is None:
-            return
-        task = asyncio.ensure_future(work)
-        self.background.add(task)
-        task.add_done_callback(self.background.discard)
+        _spawn(self.background, work)
+
+
+def _spawn(background: set[asyncio.Future[None]], work: Awaitable[None] | None) -> None:
+    if work is None:
+        return
+    task = asyncio.ensure_future(work)
+    background.add(task)
+    task.add_done_callback(background.discard)
 
 
 class SlotMetrics(Metrics):
@@ -184,13 +186,17 @@ async def open_resources(settings: Settings, role: Role, queue: JobQueue | None 
             stack.push_async_callback(queue.close)
         background: set[asyncio.Future[None]] = set()
         stack.push_async_callback(_wait_for, background)
+        fast = FastContext(llm=LLMClient(fast_cfg, http) if fast_cfg else None,
+                           planner_slots=slots)
+        metrics = SlotMetrics(slots)
+        use_cases = UseCaseContext(
+            settings=settings, library=library, sessions=sessions, transactions=transactions,
+            metrics=metrics, queue=queue, fast=fast, slow=slow,
+            spawn=partial(_spawn, background), fast_owner=f"{instance_id}:fast")
         resources = Resources(
             settings=settings, library=library, engine=engine, sessions=sessions,
-            transactions=transactions, http=http,
-            fast=FastContext(llm=LLMClient(fast_cfg, http) if fast_cfg else None,
-                             planner_slots=slots),
-            slow=slow, metrics=SlotMetrics(slots), instance_id=instance_id, queue=queue,
-            background=background,
+            transactions=transactions, http=http, fast=fast, slow=slow, metrics=metrics,
+            instance_id=instance_id, queue=queue, background=background, use_cases=use_cases,
         )
         if role is Role.WORKER or (role is Role.API and isinstance(queue, InProcessQueue)):
             await _start_sweeper(stack, resources, embedded=role is Role.API)

@@ -10,15 +10,12 @@ from __future__ import annotations
 import asyncio
 import threading
 import time
-from collections.abc import AsyncIterator, Callable
-from contextlib import asynccontextmanager
+from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Any, Literal
+from typing import Any
 
 from app.llm.client import LLMClient
-from app.metrics import Metrics
 from app.outcomes import Extractor, FailureReason, RoundKind, System
-from app.pipeline.errors import BusyError
 from app.pipeline.evaluate import PlannerBudget, evaluate_extraction
 from app.pipeline.observation import (
     Observation,
@@ -29,6 +26,7 @@ from app.pipeline.observation import (
 from app.pipeline.prompts import extraction_messages
 from app.pipeline.records import Attempt, ended, now
 from app.pipeline.second_reading import RulesReading, read_with_rules, reread_goal
+from app.pipeline.slots import BusyCount, NoPlannerSlotError, planner_slot
 from app.pipeline.timeouts import timeout_message
 from app.planning import (
     Diagnostic,
@@ -55,49 +53,6 @@ class FastContext:
     """Bounds concurrent planner runs to the cores."""
 
 
-class NoPlannerSlotError(BusyError):
-    """No planner slot came free within the time a request may wait for one."""
-
-    def __init__(self, waited_s: float) -> None:
-        super().__init__(f"no planner slot came free within {waited_s:g} s", waited_s)
-
-
-@dataclass(frozen=True)
-class BusyCount:
-    """Where a request that ``NoPlannerSlotError`` refuses is counted: the metric's endpoint."""
-
-    metrics: Metrics
-    endpoint: str
-
-    def count(self) -> None:
-        self.metrics.inc("duplex_planner_busy_total",
-                         "Requests refused because no planner slot came free",
-                         endpoint=self.endpoint)
-
-
-class PlannerSlots(asyncio.Semaphore):
-    """The planner semaphore, counting the runs that wait for a slot and hold one (gauges)."""
-
-    def __init__(self, value: int) -> None:
-        super().__init__(value)
-        self.size = value
-        self.waiting = 0
-        self.busy = 0
-
-    async def acquire(self) -> Literal[True]:
-        self.waiting += 1
-        try:
-            await super().acquire()
-        finally:
-            self.waiting -= 1
-        self.busy += 1
-        return True
-
-    def release(self) -> None:
-        self.busy -= 1
-        super().release()
-
-
 async def first_of(waiting: asyncio.Event, work: asyncio.Future[Any]) -> None:
     """Return once ``waiting`` is set or ``work`` has ended, whichever comes first."""
     waiter = asyncio.ensure_future(waiting.wait())
@@ -105,29 +60,6 @@ async def first_of(waiting: asyncio.Event, work: asyncio.Future[Any]) -> None:
         await asyncio.wait((waiter, work), return_when=asyncio.FIRST_COMPLETED)
     finally:
         waiter.cancel()
-
-
-@asynccontextmanager
-async def planner_slot(slots: asyncio.Semaphore, *, within_s: float | None,
-                       refused: BusyCount | None = None) -> AsyncIterator[float]:
-    """Hold a planner slot; yield how long the wait for it took. ``within_s``: the longest
-    to wait (None: as long as it takes), past which ``NoPlannerSlotError`` is raised, counted
-    on ``refused`` when the error refuses a request (None: its caller goes on without a plan)."""
-    started = time.monotonic()
-    if within_s is None:
-        await slots.acquire()
-    else:
-        try:
-            async with asyncio.timeout(within_s):
-                await slots.acquire()
-        except TimeoutError:
-            if refused is not None:
-                refused.count()
-            raise NoPlannerSlotError(within_s) from None
-    try:
-        yield time.monotonic() - started
-    finally:
-        slots.release()
 
 
 async def run_planner_step(

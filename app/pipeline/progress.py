@@ -24,7 +24,7 @@ import json
 from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from sqlalchemy.ext.asyncio import AsyncSession
 
@@ -34,6 +34,7 @@ from app.db.errors import SeqTakenError
 from app.db.models import Job
 from app.db.types import utcnow
 from app.outcomes import ExecutionState, Extractor, RoundKind, System
+from app.pipeline.context import UseCaseContext
 from app.pipeline.domains import resolve_domain
 from app.pipeline.errors import InvalidReportError, StatusConflictError
 from app.pipeline.evaluate import PlannerBudget
@@ -52,9 +53,6 @@ from app.planning import (
     TaskSource,
     check_extraction,
 )
-
-if TYPE_CHECKING:  # the resources object is built from the API's and the pipeline's parts
-    from app.resources import Resources
 
 MAX_LISTED_FACTS = 50
 """How many differing facts a diagnostic's message names (the subject lists them all)."""
@@ -197,11 +195,11 @@ def _record(report: ProgressReport, *, outcome: ExecutionState, attempt_seq: int
             "report": fingerprint(report)}
 
 
-async def report_progress(resources: Resources, *, job_id: str, tenant: str,
+async def report_progress(ctx: UseCaseContext, *, job_id: str, tenant: str,
                           report: ProgressReport) -> ProgressOutcome | None:
     """Take the report; None when the tenant has no such job. Raises ``StatusConflictError``
     (the job's status, a changed job), ``InvalidReportError`` and ``NoPlannerSlotError``."""
-    async with resources.sessions() as session:
+    async with ctx.sessions() as session:
         job = await repo.get_job(session, job_id=job_id, tenant=tenant)
         if job is None:
             return None
@@ -213,11 +211,11 @@ async def report_progress(resources: Resources, *, job_id: str, tenant: str,
             return ProgressOutcome(job, await repo.count_attempts(session, job_id=job.id),
                                    replanned=False, repeated=True, difference=None,
                                    attempt_seq=job.progress.get("attempt"))
-        plan = await job_structured_plan(session, resources.library, job)
+        plan = await job_structured_plan(session, ctx.library, job)
         if not 1 <= report.step <= len(plan.steps):
             raise InvalidReportError(f"step {report.step} is not in the job's plan: its steps are "
                                      f"1..{len(plan.steps)}")
-        spec = await resolve_domain(session, resources.library, domain_id=job.domain_id,
+        spec = await resolve_domain(session, ctx.library, domain_id=job.domain_id,
                                     tenant=job.tenant)
         if spec is None:
             raise StatusConflictError(f"the domain '{job.domain_id}' is no longer registered", status)
@@ -232,18 +230,18 @@ async def report_progress(resources: Resources, *, job_id: str, tenant: str,
             observed_state, spec, report.observation, (o.name for o in found.objects))
     difference = _difference(expected, observed)
     if report.status is StepStatus.DONE and difference.empty:
-        return await _settle(resources, job, version, report, difference, None)
+        return await _settle(ctx, job, version, report, difference, None)
     raw = await asyncio.to_thread(checked_replan, spec, found, facts, observed)
-    settings = resources.settings
+    settings = ctx.settings
     budget = PlannerBudget(limits=SolverLimits(time_limit_s=settings.fast_planner_time_limit_s,
                                                memory_limit_mb=settings.planner_memory_limit_mb))
     start = Attempt(system=System.FAST, round=0, kind=RoundKind.EXECUTION_REPLAN,
                     extractor=Extractor.OBSERVATION, raw_extraction=raw,
                     diagnostics=(_diagnostic(report, difference),))
     source = TaskSource(job.task, frozenset(o["name"] for o in raw["objects"]))
-    attempt = await run_planner_step(resources.fast.planner_slots, spec, start, raw, source=source,
+    attempt = await run_planner_step(ctx.fast.planner_slots, spec, start, raw, source=source,
                                      budget=budget, cancel=None, bounded_wait=True)
-    return await _settle(resources, job, version, report, difference, (attempt, revision_id))
+    return await _settle(ctx, job, version, report, difference, (attempt, revision_id))
 
 
 async def _raced(session: AsyncSession, job: Job, report: ProgressReport) -> ProgressOutcome:
@@ -260,11 +258,11 @@ async def _raced(session: AsyncSession, job: Job, report: ProgressReport) -> Pro
                               "report again", status)
 
 
-async def _settle(resources: Resources, job: Job, version: int, report: ProgressReport,
+async def _settle(ctx: UseCaseContext, job: Job, version: int, report: ProgressReport,
                   difference: StateDifference, replan: tuple[Attempt, str | None] | None
                   ) -> ProgressOutcome:
     """Store the replan attempt (if any) and the record in one transaction, on ``version``."""
-    async with resources.sessions() as session:
+    async with ctx.sessions() as session:
         seq: int | None = None
         plan: tuple[list[str], list[str], float | None, str | None] | None = None
         failure: tuple[str, str] | None = None
@@ -299,7 +297,7 @@ async def _settle(resources: Resources, job: Job, version: int, report: Progress
         fresh = await repo.get_job(session, job_id=job.id, tenant=job.tenant)
         count = await repo.count_attempts(session, job_id=job.id)
     assert fresh is not None  # written in this transaction; jobs are never deleted alone
-    if replan is not None and fresh.webhook_url and resources.slow.notify is not None:
-        resources.spawn(resources.slow.notify(fresh.id))
+    if replan is not None and fresh.webhook_url and ctx.slow.notify is not None:
+        ctx.spawn(ctx.slow.notify(fresh.id))
     return ProgressOutcome(fresh, count, replanned=replan is not None, repeated=False,
                            difference=difference, attempt_seq=seq)

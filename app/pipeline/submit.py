@@ -17,7 +17,7 @@ import time
 from collections.abc import Awaitable, Callable
 from contextlib import AbstractAsyncContextManager
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from app.db import repo
 from app.db.enums import JobStatus
@@ -25,17 +25,16 @@ from app.db.errors import IdempotencyKeyTakenError
 from app.db.models import Job, new_id
 from app.logging_setup import job_id_var
 from app.outcomes import FailureReason
+from app.pipeline.context import UseCaseContext
 from app.pipeline.domains import resolve_domain
 from app.pipeline.errors import GoneError, IdempotencyKeyReusedError, TooLargeError
 from app.pipeline.evaluate import PlannerBudget
-from app.pipeline.fast import BusyCount, NoPlannerSlotError, first_of, run_fast
+from app.pipeline.fast import first_of, run_fast
 from app.pipeline.policy import FailedAttempt, NoRepair, next_repair
 from app.pipeline.records import Attempt
+from app.pipeline.slots import BusyCount, NoPlannerSlotError
 from app.pipeline.store import settle_fast
 from app.planning import DomainSpec, SolverLimits, UnknownDomainError
-
-if TYPE_CHECKING:  # the resources object is built from the API's and the pipeline's parts
-    from app.resources import Resources
 
 POLL_S = 0.2
 """How often a request that waits for the slow system reads its job."""
@@ -88,10 +87,10 @@ def _check_sizes(submission: PlanSubmission, max_text: int, max_structured: int)
                                 f"is {max_structured}")
 
 
-async def _job_of_key(resources: Resources, submission: PlanSubmission, key: str
+async def _job_of_key(ctx: UseCaseContext, submission: PlanSubmission, key: str
                       ) -> tuple[Job, int] | None:
     """The job an earlier request with this Idempotency-Key made, with its attempt count."""
-    async with resources.sessions() as session:
+    async with ctx.sessions() as session:
         job = await repo.find_job_by_idempotency_key(session, tenant=submission.tenant,
                                                      idempotency_key=key)
         if job is None:
@@ -126,28 +125,28 @@ def _replay(earlier: tuple[Job, int], spec: DomainSpec, submission: PlanSubmissi
     return Submitted(job, attempts, fast=None)
 
 
-async def _wait_final(resources: Resources, job_id: str, tenant: str, seconds: float) -> None:
+async def _wait_final(ctx: UseCaseContext, job_id: str, tenant: str, seconds: float) -> None:
     deadline = time.monotonic() + seconds
     while time.monotonic() < deadline:
-        async with resources.sessions() as session:
+        async with ctx.sessions() as session:
             job = await repo.get_job(session, job_id=job_id, tenant=tenant)
         if job is None or JobStatus(job.status).is_final:
             return
         await asyncio.sleep(POLL_S)
 
 
-async def _create_job(resources: Resources, spec: DomainSpec, submission: PlanSubmission,
+async def _create_job(ctx: UseCaseContext, spec: DomainSpec, submission: PlanSubmission,
                       job_id: str) -> None:
     # One INSERT: on PostgreSQL it goes without BEGIN and COMMIT around it.
-    await resources.transactions.run_one_statement(
+    await ctx.transactions.run_one_statement(
         repo.create_job.sync, tenant=submission.tenant, domain_id=spec.id, task=submission.task,
         observation=submission.observation, options=submission.options,
         idempotency_key=submission.idempotency_key, webhook_url=submission.webhook_url,
         # The fast path holds the job like a worker would: if this process dies mid-request
         # the lease runs out and the sweeper hands it to the slow system; never sooner.
-        lease_owner=resources.fast_owner,
-        lease_s=resources.settings.fast_lease_s(
-            resources.settings.fast_planner_limit_s(submission.time_limit_s)),
+        lease_owner=ctx.fast_owner,
+        lease_s=ctx.settings.fast_lease_s(
+            ctx.settings.fast_planner_limit_s(submission.time_limit_s)),
         job_id=job_id,
     )
 
@@ -158,8 +157,8 @@ async def _timed(work: Awaitable[Attempt]) -> tuple[Attempt, float]:
     return attempt, time.perf_counter() - started
 
 
-def _observe(resources: Resources, attempt: Attempt, elapsed: float) -> None:
-    metrics = resources.metrics
+def _observe(ctx: UseCaseContext, attempt: Attempt, elapsed: float) -> None:
+    metrics = ctx.metrics
     metrics.observe("duplex_fast_path_seconds", "Fast path wall time", elapsed)
     metrics.inc("duplex_fast_outcomes_total", "Fast path outcomes",
                 outcome="succeeded" if attempt.succeeded else str(attempt.failure_reason))
@@ -173,13 +172,13 @@ def _observe(resources: Resources, attempt: Attempt, elapsed: float) -> None:
                         attempt.solve.planner_time_s, endpoint="plans")
 
 
-async def _no_repair(resources: Resources, spec: DomainSpec, attempt: Attempt
+async def _no_repair(ctx: UseCaseContext, spec: DomainSpec, attempt: Attempt
                      ) -> NoRepair | None:
     """Why no repair can run after the failed fast attempt (its job then ends now, answered
     200), or None; the slow system decides with the same function, so it agrees."""
     if attempt.succeeded or attempt.failure_reason is FailureReason.CANCELLED:
         return None
-    slow = resources.slow
+    slow = ctx.slow
     # In a thread: re-checking a large extraction takes a tenth of a second.
     decision = await asyncio.to_thread(
         next_repair, spec.model, FailedAttempt.of(attempt), done=frozenset(),
@@ -195,33 +194,33 @@ def _no_slot(fast: asyncio.Future[Any]) -> NoPlannerSlotError | None:
     return error if isinstance(error, NoPlannerSlotError) else None
 
 
-async def submit_plan(resources: Resources, submission: PlanSubmission,
+async def submit_plan(ctx: UseCaseContext, submission: PlanSubmission,
                       cancel_scope: CancelScope) -> Submitted:
     """Plan ``submission``: a new job, its fast attempt in this request, and what follows it
     (the job ends, or goes to the slow system, which the request may wait for), or the job of
     an earlier request with the same Idempotency-Key."""
-    settings = resources.settings
+    settings = ctx.settings
     _check_sizes(submission, settings.max_task_chars, settings.max_observation_chars)
-    spec = await resolve_domain(resources.sessions, resources.library, domain_id=submission.domain,
+    spec = await resolve_domain(ctx.sessions, ctx.library, domain_id=submission.domain,
                              tenant=submission.tenant)
     if spec is None:
         raise UnknownDomainError(f"unknown domain '{submission.domain}'")
     key = submission.idempotency_key
-    earlier = await _job_of_key(resources, submission, key) if key else None
+    earlier = await _job_of_key(ctx, submission, key) if key else None
     if earlier is None:
         try:
-            return await _plan_new(resources, spec, submission, cancel_scope)
+            return await _plan_new(ctx, spec, submission, cancel_scope)
         except IdempotencyKeyTakenError:
             # A request with the same key stored its job while this one's fast path started.
-            earlier = await _job_of_key(resources, submission, key or "")
+            earlier = await _job_of_key(ctx, submission, key or "")
             if earlier is None:
                 raise
     return _replay(earlier, spec, submission, key or "")
 
 
-async def _plan_new(resources: Resources, spec: DomainSpec, submission: PlanSubmission,
+async def _plan_new(ctx: UseCaseContext, spec: DomainSpec, submission: PlanSubmission,
                     cancel_scope: CancelScope) -> Submitted:
-    settings = resources.settings
+    settings = ctx.settings
     job_id = new_id()
     job_id_var.set(job_id)
     limit = min(submission.time_limit_s or settings.fast_planner_time_limit_s,
@@ -230,11 +229,11 @@ async def _plan_new(resources: Resources, spec: DomainSpec, submission: PlanSubm
                                                memory_limit_mb=settings.planner_memory_limit_mb))
     async with cancel_scope() as cancel:
         waiting = asyncio.Event()
-        fast = asyncio.ensure_future(_timed(run_fast(resources.fast, spec, submission.task,
+        fast = asyncio.ensure_future(_timed(run_fast(ctx.fast, spec, submission.task,
                                                      submission.observation, budget=budget,
                                                      cancel=cancel, on_waiting=waiting.set,
                                                      bounded_wait=True,
-                                                     refused=BusyCount(resources.metrics, "plans"))))
+                                                     refused=BusyCount(ctx.metrics, "plans"))))
         try:
             # The job's INSERT runs while the fast path waits for its LLM call (or planner),
             # which takes far longer: storing the job costs the request no time. It starts
@@ -246,7 +245,7 @@ async def _plan_new(resources: Resources, spec: DomainSpec, submission: PlanSubm
             if busy is not None:
                 # Every planner slot stayed busy before anything was stored: nothing to keep.
                 raise busy
-            await _create_job(resources, spec, submission, job_id)
+            await _create_job(ctx, spec, submission, job_id)
         except BaseException:
             # No job, so nothing may run for it: the planner stops at the event, the LLM call
             # with the task.
@@ -255,31 +254,31 @@ async def _plan_new(resources: Resources, spec: DomainSpec, submission: PlanSubm
             await asyncio.gather(fast, return_exceptions=True)
             raise
         attempt, elapsed = await fast
-    _observe(resources, attempt, elapsed)
-    return await _follow_up(resources, spec, submission, job_id, attempt)
+    _observe(ctx, attempt, elapsed)
+    return await _follow_up(ctx, spec, submission, job_id, attempt)
 
 
-async def _follow_up(resources: Resources, spec: DomainSpec, submission: PlanSubmission,
+async def _follow_up(ctx: UseCaseContext, spec: DomainSpec, submission: PlanSubmission,
                      job_id: str, attempt: Attempt) -> Submitted:
     """Store the fast attempt; end the job with it, or hand the job to the slow system (and
     wait for it as long as the request asked)."""
-    settings = resources.settings
+    settings = ctx.settings
     hung_up = attempt.failure_reason is FailureReason.CANCELLED
-    job_row = await settle_fast(resources.transactions, job_id=job_id, attempt=attempt,
-                                owner=resources.fast_owner,
-                                no_repair=await _no_repair(resources, spec, attempt))
+    job_row = await settle_fast(ctx.transactions, job_id=job_id, attempt=attempt,
+                                owner=ctx.fast_owner,
+                                no_repair=await _no_repair(ctx, spec, attempt))
     if job_row is not None:
-        if submission.webhook_url is not None and resources.slow.notify is not None:
-            resources.spawn(resources.slow.notify(job_id))
+        if submission.webhook_url is not None and ctx.slow.notify is not None:
+            ctx.spawn(ctx.slow.notify(job_id))
         return Submitted(job_row, 1, attempt)  # the fast path finished the job: its one attempt
     if not (attempt.succeeded or hung_up):
-        await resources.queue.enqueue(job_id)
+        await ctx.queue.enqueue(job_id)
         wait = min(submission.wait_s, settings.max_wait_s)
         if wait > 0:
-            await _wait_final(resources, job_id, submission.tenant, wait)
+            await _wait_final(ctx, job_id, submission.tenant, wait)
     # The slow system may have added rounds meanwhile, or (a final job the fast path could not
     # finish) settled it otherwise.
-    async with resources.sessions() as session:
+    async with ctx.sessions() as session:
         job = await repo.get_job(session, job_id=job_id, tenant=submission.tenant)
         if job is None:
             raise GoneError("the job vanished while it was being planned")

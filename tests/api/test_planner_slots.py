@@ -35,8 +35,9 @@ from support.api import (
 from app.config import BUILTIN_DOMAINS_DIR
 from app.llm.client import LLMClient, LLMConfig
 from app.pipeline.evaluate import PlannerBudget
-from app.pipeline.fast import FastContext, NoPlannerSlotError, PlannerSlots, run_fast
+from app.pipeline.fast import FastContext, run_fast
 from app.pipeline.records import FailureReason
+from app.pipeline.slots import NoPlannerSlotError, PlannerSlots
 from app.planning.domains.library import load_library
 from app.planning.downward.solve import SolverLimits
 

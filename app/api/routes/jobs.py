@@ -140,8 +140,8 @@ async def post_progress(job_id: str, body: ProgressRequest, caller: CallerDep,
     """Report a step of the job's plan as done or failed, with the observed state: a failed
     step or a state other than the plan expects replans from the observed state."""
     report = ProgressReport(body.step, StepStatus(body.status), body.observation)
-    outcome = await report_progress(resources, job_id=job_id, tenant=caller.tenant,
-                                    report=report)
+    outcome = await report_progress(resources.use_cases, job_id=job_id,
+                                    tenant=caller.tenant, report=report)
     if outcome is None:
         raise NotFound(f"no job '{job_id}'")
     response.headers["ETag"] = etag(outcome.job)

@@ -29,6 +29,6 @@ async def create_plan(body: PlanRequest, request: Request, response: Response,
         time_limit_s=options.time_limit,
         webhook_url=str(options.webhook_url) if options.webhook_url else None,
         idempotency_key=idempotency_key)
-    submitted = await submit_plan(resources, submission, partial(cancel_on_disconnect, request))
+    submitted = await submit_plan(resources.use_cases, submission, partial(cancel_on_disconnect, request))
     job_headers(response, submitted.job, location=True)
     return plan_out(submitted)

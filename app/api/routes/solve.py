@@ -24,7 +24,7 @@ from app.pipeline.direct import (
     structured_json,
 )
 from app.pipeline.domains import resolve_domain
-from app.pipeline.fast import BusyCount, planner_slot
+from app.pipeline.slots import BusyCount, planner_slot
 from app.planning import (
     DomainSpec,
     Outcome,
