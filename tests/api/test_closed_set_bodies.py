@@ -8,9 +8,9 @@ anew): two jobs and their attempts, written as fixed rows, and a ``POST /v1/plan
 ids, times and timings are masked.
 
 ``data/error_bodies.json`` holds, the same way, the status, the headers that carry meaning and
-the body of each refusal the pipeline's error model answers (issue 30, item 1) and of a job's
-plan in each format (item 4: the ``Accept`` negotiation moved): recorded before one error model
-replaced five roots.
+the body of each refusal the pipeline's error model answers (issue 30, item 1), of a webhook URL
+refused (item 6: checked with the app's settings) and of a job's plan in each format (item 4: the
+``Accept`` negotiation moved): recorded before one error model replaced five roots.
 """
 
 from __future__ import annotations
@@ -174,6 +174,11 @@ async def error_bodies(tmp: Path) -> dict[str, str]:
             plan = {"domain": "blocksworld", "task": UNREAD_GOAL_TASK}
             answers["plans too large"] = _answer(await client.post(
                 "/v1/plans", json={**plan, "task": "b1 is on the table. " * 10_001}))
+            for name, url in [("address", "http://10.0.0.1/hook"),
+                              ("credentials", "https://user:secret@example.com/hook")]:
+                # Refused by the webhook policy (the defaults: public addresses, no credentials).
+                answers[f"plans webhook {name}"] = _answer(await client.post("/v1/plans", json={
+                    **plan, "options": {"webhook_url": url, "wait": 1}}))
             key = {"Idempotency-Key": "error-bodies"}
             first = await client.post("/v1/plans", json=plan, headers=key)
             assert first.status_code == 200, first.text
