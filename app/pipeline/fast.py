@@ -63,7 +63,7 @@ async def first_of(waiting: asyncio.Event, work: asyncio.Future[Any]) -> None:
 
 
 async def run_planner_step(
-    ctx_slots: asyncio.Semaphore, spec: DomainSpec, attempt: Attempt, raw: Any, *,
+    planner_slots: asyncio.Semaphore, spec: DomainSpec, attempt: Attempt, raw: Any, *,
     source: TaskSource, budget: PlannerBudget, cancel: threading.Event | None,
     bounded_wait: bool = False, refused: BusyCount | None = None,
     on_slot: Callable[[], None] | None = None, reading: SecondReading | None = None,
@@ -78,7 +78,7 @@ async def run_planner_step(
     limit = budget.limits.time_limit_s
     # An attempt that had no extraction step of its own (a replan) starts with its planning.
     attempt = attempt if attempt.started_at is not None else replace(attempt, started_at=now())
-    async with planner_slot(ctx_slots, within_s=limit if bounded_wait else None,
+    async with planner_slot(planner_slots, within_s=limit if bounded_wait else None,
                             refused=refused) as waited:
         if bounded_wait and waited > 0:
             left = max(limit - waited, MIN_PLANNER_S)

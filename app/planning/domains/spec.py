@@ -36,6 +36,9 @@ class DomainSpecError(GlossaryError):
 
 @dataclass(frozen=True)
 class DomainSpec:
+    """One domain as the service uses it: the parsed PDDL model, the glossary the extractors and
+    the plain-words lines read, the planner config, and the worked example the prompts show."""
+
     id: str
     title: str
     description: str

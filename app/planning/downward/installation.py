@@ -24,7 +24,8 @@ class PlannerPaths:
     """The ``sys.path`` entry that holds the ``fast_downward.translate`` package."""
     search_binary: Path
     driver_script: Path
-    """``fast-downward.py``; we do not use it, the overhead benchmark does."""
+    """``fast-downward.py``: never run by the service (the overhead benchmark runs it); its
+    folder holds the ``driver/version.py`` that ``planner_version`` reads."""
 
 
 @functools.cache

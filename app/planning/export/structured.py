@@ -82,6 +82,10 @@ class StructuredStep:
 
 @dataclass(frozen=True)
 class StructuredPlan:
+    """A validated plan step by step: each step's action, arguments, preconditions and effects,
+    and the state after each step (``state_at``); what every export format (JSON, PDDL, BT) is
+    written from."""
+
     domain: str
     problem: str
     initial_state: tuple[Atom, ...]

@@ -22,6 +22,10 @@ class Severity(StrEnum):
 
 @dataclass(frozen=True)
 class Diagnostic:
+    """One finding of a check about an extraction, a problem or a plan: its level, a stable
+    ``code``, a message for people, and what it is about; stored with the attempt and shown to
+    the slow model."""
+
     level: int
     """1: Level-1 check, 2: semantic check, 3: planner/reachability, 0: validator or service."""
     code: str

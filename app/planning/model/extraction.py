@@ -45,6 +45,10 @@ class Fact:
 
 @dataclass(frozen=True)
 class Extraction:
+    """What an extractor read from a task: its objects, initial facts and goal facts, in the
+    extraction JSON's shape (``from_json``/``to_json``); Level 1 checks it, the mapper turns it
+    into problem PDDL."""
+
     objects: tuple[ObjectDecl, ...] = ()
     init: tuple[Fact, ...] = ()
     goal: tuple[Fact, ...] = ()

@@ -23,7 +23,9 @@ its tasks are worded. The steps, one function each in ``_run`` (the modules of `
 6. expand quantified slots over the objects ("the robots' grippers"); two slots that range over
    as many objects each pair them up in order ("The nuts are tight on the hubs") (``expansion``);
 7. add what the glossary says holds without being said: numbered objects that follow each other
-   (``chains``), and facts that hold unless the text says otherwise (``defaults``).
+   (``chains``), and facts that hold unless the text says otherwise (``defaults``);
+8. account for every sentence of the text: read (with the facts it gave), filler, or unread
+   (``accounting``).
 
 Numbers read as the objects of a numbered type ("the height at pos-1-2 is 3": n3), and a
 sentence giving the largest one declares them all (``numerals``); a sentence giving a drawn

@@ -1,7 +1,7 @@
 """The words a domain's glossary gives the rule-based extractor: type nouns and constants.
 
 Everything the extractor knows about a domain comes from here and from the predicate templates
-(``template_match``): no per-domain rules. A type's nouns are the words tasks use for it ("block",
+(``templates``): no per-domain rules. A type's nouns are the words tasks use for it ("block",
 "blocks"); a noun is taken as plural when another noun of the same type is its singular form
 ("robots" next to "robot"), so "the robots" ranges over every robot.
 """
@@ -17,7 +17,6 @@ from app.planning.domains.spec import DomainSpec
 
 ITEM = r"[a-z0-9](?:[a-z0-9_\-]*[a-z0-9])?"
 """An identifier-like token: what an object name looks like in a task text."""
-ITEM_RE = re.compile(ITEM)
 
 # Words that are never object names: a slot that would capture one does not match.
 STOP_WORDS = frozenset(
