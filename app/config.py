@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import functools
 import os
 from enum import StrEnum
 from pathlib import Path
@@ -35,6 +34,9 @@ class AuthMode(StrEnum):
 
 
 class Settings(BaseSettings):
+    """The service's configuration, read once from the environment (the README's table lists
+    every variable); frozen, and passed down rather than read again."""
+
     model_config = SettingsConfigDict(env_prefix="DUPLEX_", extra="ignore", frozen=True)
 
     database_url: str = Field(
@@ -45,6 +47,9 @@ class Settings(BaseSettings):
         default=None, validation_alias=AliasChoices("REDIS_URL", "DUPLEX_REDIS_URL")
     )
     domains_dir: Path = BUILTIN_DOMAINS_DIR
+    migrations_dir: Path | None = None
+    """Where the alembic migrations are, for an install without the source tree; unset: the
+    tree's ``migrations/`` next to the package, else ``./migrations``."""
     cache_dir: Path | None = Field(default_factory=lambda: Path.home() / ".cache" / "duplex")
     """Remembers validated domains across restarts; empty to disable."""
 
@@ -71,6 +76,9 @@ class Settings(BaseSettings):
     """The paper's planning budget, for the slow system."""
     planner_memory_limit_mb: int = Field(default=2048, ge=64, le=65536)
     planner_concurrency: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1, le=256)
+    warm_translator: bool = True
+    """Run the planner's translator in a warm helper that forks per solve (Linux with pidfd
+    only); false: every planner component starts cold."""
 
     max_body_bytes: int = Field(default=2_000_000, ge=1024)
     max_task_chars: int = Field(default=200_000, ge=100)
@@ -190,10 +198,3 @@ class Settings(BaseSettings):
         fast path still works; short enough that a process that died frees it soon."""
         return self.fast_budget_s + planner_limit_s + FAST_LEASE_MARGIN_S
 
-
-@functools.cache
-def environment_webhook_policy() -> AddressPolicy:
-    """The webhook address policy the environment sets, for the request schemas, which see no
-    Settings object (a URL a literal address decides is answered 422 there). Delivery checks
-    every try again with its own process's Settings."""
-    return Settings().webhook_policy()

@@ -21,15 +21,17 @@ from app.resources import Role, open_resources
 
 
 def create_app(settings: Settings | None = None, *, library: DomainLibrary | None = None,
-               host: str | None = None) -> FastAPI:
+               host: str | None = None, schema_ready: bool = False) -> FastAPI:
     """Build the app for a server bound to ``host`` (None: not known). Raise AuthConfigError
-    when ``DUPLEX_AUTH`` cannot serve that address."""
+    when ``DUPLEX_AUTH`` cannot serve that address. ``schema_ready``: the caller made sure the
+    schema is current (``duplex serve`` does, before it says its auth mode); else start-up does."""
     settings = settings or Settings()
     auth_mode = resolve_auth_mode(settings.auth, host)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        await ensure_schema(settings.database_url)
+        if not schema_ready:
+            await ensure_schema(settings.database_url, migrations=settings.migrations_dir)
         async with open_resources(settings, Role.API, library=library) as resources:
             app.state.resources = resources
             app.state.api = ApiState.open(resources)

@@ -62,6 +62,9 @@ class Role(StrEnum):
 
 @dataclass(frozen=True)
 class Resources:
+    """Everything a process shares between its requests or jobs, opened and closed together by
+    ``open_resources``; the use cases see only their part of it (``use_cases``)."""
+
     settings: Settings
     library: DomainLibrary
     engine: AsyncEngine
@@ -164,6 +167,7 @@ async def open_resources(settings: Settings, role: Role, queue: JobQueue | None 
         stack.push_async_callback(webhooks.aclose)
         http = await stack.enter_async_context(open_llm_http())
         slots = PlannerSlots(settings.planner_concurrency)
+        warm.use(settings.warm_translator)
         if role in (Role.API, Role.WORKER):
             _start_warm_translator()
         fast_cfg = settings.fast_llm() if llm else None

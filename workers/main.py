@@ -22,6 +22,7 @@ from redis.exceptions import ConnectionError as RedisConnectionError
 from redis.exceptions import TimeoutError as RedisTimeoutError
 
 from app.config import Settings
+from app.db.migrate import ensure_schema
 from app.pipeline.jobs import MAX_TRANSIENT_TRIES, handle_slow_job, retry_delay
 from app.queue import ArqQueue
 from app.resources import Resources, Role, open_resources
@@ -72,6 +73,8 @@ class RetryUntilStopping(RedisRetry):
 
 
 async def startup(ctx: dict[str, Any]) -> None:
+    # As the API's start-up: a worker on an old shared schema would write rows it cannot hold.
+    await ensure_schema(_SETTINGS.database_url, migrations=_SETTINGS.migrations_dir)
     # The arq pool is arq's own: given, so the resources leave it open when they close.
     manager = open_resources(_SETTINGS, Role.WORKER, ArqQueue(ctx["redis"]))
     ctx["resources"] = await manager.__aenter__()

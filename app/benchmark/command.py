@@ -107,7 +107,8 @@ async def _context(settings: Settings, options: BenchOptions,
         store = None
         if FULL in options.systems:  # only full needs the database
             store = await stack.enter_async_context(
-                open_slow_store(options.out, library, lease_s=settings.job_lease_s))
+                open_slow_store(options.out, library, lease_s=settings.job_lease_s,
+                                migrations=settings.migrations_dir))
         yield BenchContext(
             llm=resources.fast.llm, slow_llm=resources.slow.slow_llm,
             planner_slots=resources.fast.planner_slots, budget=budget, slow_budget=slow_budget,

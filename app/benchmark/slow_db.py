@@ -45,15 +45,15 @@ def database_url(path: Path) -> str:
 
 
 @asynccontextmanager
-async def open_slow_store(out: Path | None, library: DomainLibrary, *,
-                          lease_s: float) -> AsyncIterator[SlowStore]:
+async def open_slow_store(out: Path | None, library: DomainLibrary, *, lease_s: float,
+                          migrations: Path | None = None) -> AsyncIterator[SlowStore]:
     """Create (or reuse, on a resumed ``--out``) the migrated database; dispose of it after."""
     with tempfile.TemporaryDirectory(prefix="duplex-bench-") as scratch:
         folder = out if out is not None else Path(scratch)
         folder.mkdir(parents=True, exist_ok=True)
         path = folder / SLOW_DB_NAME
         url = database_url(path.resolve())
-        await upgrade_to_head(url)
+        await upgrade_to_head(url, migrations=migrations)
         engine = make_engine(url)
         try:
             yield SlowStore(sessions=make_sessionmaker(engine), library=library, path=path,

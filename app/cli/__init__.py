@@ -19,6 +19,7 @@ from app.cli.service import (
 )
 from app.config import Settings
 from app.planning import PlanningError, UnknownDomainError
+from app.planning.downward import warm
 from app.planning.quality import Quality
 
 
@@ -119,6 +120,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         settings = Settings()
+        warm.use(settings.warm_translator)  # the planner commands solve without resources
         code: int = args.func(args, settings)
         return code
     except (CLIError, UnknownDomainError) as exc:

@@ -23,7 +23,7 @@ async def _prepare_database(settings: Settings) -> bool:
     from app.db.migrate import SchemaOutOfDateError, ensure_schema
 
     try:
-        await ensure_schema(settings.database_url)
+        await ensure_schema(settings.database_url, migrations=settings.migrations_dir)
     except SchemaOutOfDateError as exc:
         raise CLIError(str(exc)) from exc
     async with _session(settings) as session:
@@ -66,7 +66,7 @@ def cmd_serve(args: argparse.Namespace, settings: Settings) -> int:
 
     configure_logging(settings.log_level)
     try:
-        app = create_app(settings, host=args.host)
+        app = create_app(settings, host=args.host, schema_ready=True)
     except AuthConfigError as exc:
         raise CLIError(str(exc)) from exc
     print(_auth_notice(app.state.auth_mode, asyncio.run(_prepare_database(settings))),
@@ -102,8 +102,8 @@ def cmd_migrate(args: argparse.Namespace, settings: Settings) -> int:
     from app.db.migrate import schema_status, upgrade_to_head
 
     async def main() -> str:
-        await upgrade_to_head(settings.database_url)
-        status = await schema_status(settings.database_url)
+        await upgrade_to_head(settings.database_url, migrations=settings.migrations_dir)
+        status = await schema_status(settings.database_url, migrations=settings.migrations_dir)
         return status.current or "none"
 
     print(f"duplex: database at revision {asyncio.run(main())}")

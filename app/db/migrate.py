@@ -1,7 +1,7 @@
 """Apply the alembic migrations in code and report whether a database's schema is current.
 
-``duplex migrate`` and ``duplex serve`` call these (``ensure_schema`` is the one start-up
-check); so does ``migrations/env.py`` (for the engine it migrates with), so the alembic CLI and
+``duplex migrate``, the API's and the worker's start-up call these (``ensure_schema`` is the
+one start-up check); so does ``migrations/env.py`` (for the engine it migrates with), so the alembic CLI and
 the service migrate the same way.
 
 Alembic's command API is synchronous. Instead of a thread with its own event loop, the async
@@ -11,7 +11,6 @@ recipe): ``env.py`` finds it in ``config.attributes["connection"]`` and runs on 
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,9 +25,6 @@ from sqlalchemy.ext.asyncio import AsyncEngine, create_async_engine
 from sqlalchemy.pool import ConnectionPoolEntry, NullPool
 
 from app.db.session import SQLITE_BUSY_TIMEOUT_MS, is_sqlite, set_wal
-
-MIGRATIONS_DIR_ENV = "DUPLEX_MIGRATIONS_DIR"
-"""Overrides where the migrations are found (for an install without the source tree)."""
 
 POSTGRES_MIGRATION_LOCK = 0x6475706C6578  # "duplex" in ASCII
 """Advisory lock key: two processes starting at once migrate one after the other."""
@@ -51,14 +47,15 @@ class SchemaStatus:
     up_to_date: bool
 
 
-def migrations_dir() -> Path:
+def migrations_dir(override: Path | None = None) -> Path:
     """Return the alembic script location, or raise MigrationsNotFoundError.
 
     The source tree's ``migrations/`` sits next to the ``app`` package: that holds for a
     checkout and for an editable install (the package is imported from the tree); else
-    ``./migrations``. ``$DUPLEX_MIGRATIONS_DIR``, when set, is used and nothing else.
+    ``./migrations``. ``override`` (``Settings.migrations_dir``), when given, is used and
+    nothing else.
     """
-    if override := os.environ.get(MIGRATIONS_DIR_ENV):
+    if override is not None:
         # Named on purpose: never fall back silently to another folder.
         candidates = [Path(override)]
     else:
@@ -68,14 +65,15 @@ def migrations_dir() -> Path:
             return candidate
     tried = ", ".join(str(c) for c in candidates)
     raise MigrationsNotFoundError(
-        f"alembic migrations not found (tried {tried}); set {MIGRATIONS_DIR_ENV}"
+        f"alembic migrations not found (tried {tried}); set DUPLEX_MIGRATIONS_DIR"
     )
 
 
-def alembic_config(database_url: str) -> Config:
-    """Return an alembic Config made in code (no alembic.ini needed) for ``database_url``."""
+def alembic_config(database_url: str, migrations: Path | None = None) -> Config:
+    """Return an alembic Config made in code (no alembic.ini needed) for ``database_url``;
+    ``migrations``: as ``migrations_dir``'s override."""
     config = Config()
-    config.set_main_option("script_location", str(migrations_dir()))
+    config.set_main_option("script_location", str(migrations_dir(migrations)))
     # Passed as an attribute, not as "sqlalchemy.url": ConfigParser would interpolate a '%'
     # in a URL-encoded password.
     config.attributes["database_url"] = database_url
@@ -131,8 +129,9 @@ def _run_locked(
     alembic_command(config, revision)
 
 
-async def _run_command(database_url: str, alembic_command: AlembicCommand, revision: str) -> None:
-    config = alembic_config(database_url)
+async def _run_command(database_url: str, alembic_command: AlembicCommand, revision: str,
+                       migrations: Path | None) -> None:
+    config = alembic_config(database_url, migrations)
     engine = make_migration_engine(database_url)
     try:
         async with engine.begin() as connection:
@@ -141,14 +140,15 @@ async def _run_command(database_url: str, alembic_command: AlembicCommand, revis
         await engine.dispose()
 
 
-async def upgrade_to_head(database_url: str) -> None:
+async def upgrade_to_head(database_url: str, *, migrations: Path | None = None) -> None:
     """Apply every migration not yet applied to the database at ``database_url``."""
-    await _run_command(database_url, command.upgrade, "head")
+    await _run_command(database_url, command.upgrade, "head", migrations)
 
 
-async def downgrade_to(database_url: str, revision: str) -> None:
+async def downgrade_to(database_url: str, revision: str, *,
+                       migrations: Path | None = None) -> None:
     """Revert migrations down to ``revision`` ("base" for an empty schema)."""
-    await _run_command(database_url, command.downgrade, revision)
+    await _run_command(database_url, command.downgrade, revision, migrations)
 
 
 def _status(connection: Connection, config: Config) -> SchemaStatus:
@@ -163,9 +163,9 @@ def _status(connection: Connection, config: Config) -> SchemaStatus:
     )
 
 
-async def schema_status(database_url: str) -> SchemaStatus:
+async def schema_status(database_url: str, *, migrations: Path | None = None) -> SchemaStatus:
     """Return the database's revision, the newest one, and whether they agree."""
-    config = alembic_config(database_url)
+    config = alembic_config(database_url, migrations)
     engine = create_async_engine(database_url, poolclass=NullPool)
     try:
         async with engine.connect() as connection:
@@ -174,15 +174,15 @@ async def schema_status(database_url: str) -> SchemaStatus:
         await engine.dispose()
 
 
-async def ensure_schema(database_url: str) -> None:
-    """Make sure the schema is current before serving: the embedded SQLite default migrates
-    itself; a shared PostgreSQL is migrated on purpose, so an old one raises
+async def ensure_schema(database_url: str, *, migrations: Path | None = None) -> None:
+    """Make sure the schema is current before serving or working: the embedded SQLite default
+    migrates itself; a shared PostgreSQL is migrated on purpose, so an old one raises
     SchemaOutOfDateError."""
-    status = await schema_status(database_url)
+    status = await schema_status(database_url, migrations=migrations)
     if status.up_to_date:
         return
     if not is_sqlite(database_url):
         raise SchemaOutOfDateError(
             f"the database schema is at {status.current or 'nothing'}, the code needs "
             f"{status.head}: run 'duplex migrate' first")
-    await upgrade_to_head(database_url)
+    await upgrade_to_head(database_url, migrations=migrations)

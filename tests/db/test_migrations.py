@@ -22,8 +22,8 @@ from sqlalchemy import Connection, inspect
 from sqlalchemy.ext.asyncio import create_async_engine
 from sqlalchemy.pool import NullPool
 
+from app.config import Settings
 from app.db.migrate import (
-    MIGRATIONS_DIR_ENV,
     MigrationsNotFoundError,
     SchemaOutOfDateError,
     downgrade_to,
@@ -210,14 +210,15 @@ def test_migrations_are_found_from_the_package_not_the_working_directory(
 ) -> None:
     # Located next to the imported package (a checkout or an editable install), wherever the
     # process was started.
-    monkeypatch.delenv(MIGRATIONS_DIR_ENV, raising=False)
     monkeypatch.chdir(tmp_path)
     assert migrations_dir() == REPO / "migrations"
 
 
 def test_migrations_dir_override(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
-    monkeypatch.setenv(MIGRATIONS_DIR_ENV, str(tmp_path))
-    with pytest.raises(MigrationsNotFoundError, match=MIGRATIONS_DIR_ENV):
-        migrations_dir()
+    monkeypatch.setenv("DUPLEX_MIGRATIONS_DIR", str(tmp_path))
+    override = Settings(cache_dir=None).migrations_dir
+    assert override == tmp_path
+    with pytest.raises(MigrationsNotFoundError, match="DUPLEX_MIGRATIONS_DIR"):
+        migrations_dir(override)
     (tmp_path / "env.py").write_text("")
-    assert migrations_dir() == tmp_path
+    assert migrations_dir(override) == tmp_path

@@ -32,7 +32,6 @@ from sqlalchemy.engine import make_url
 
 from app.cli import build_parser
 from app.config import Settings
-from app.db.migrate import MIGRATIONS_DIR_ENV
 
 REPO = Path(__file__).resolve().parents[2]
 DOCKERFILE = REPO / "docker" / "Dockerfile"
@@ -65,8 +64,7 @@ def settings_env_names() -> frozenset[str]:
     return frozenset(name.upper() for name in names)
 
 
-# Read by the code outside Settings (app/db/migrate.py, for an install without the source tree).
-KNOWN_ENV = settings_env_names() | {MIGRATIONS_DIR_ENV}
+KNOWN_ENV = settings_env_names()
 
 
 def is_service_env_name(name: str) -> bool:
@@ -282,7 +280,7 @@ def test_the_service_finds_its_data_folders_where_they_are_copied(
             env.update(env_pairs(ins.args))
     dest = {c.sources[0].rstrip("/"): c.dest for c in copies(final_stage) if c.from_stage is None}
     assert env["DUPLEX_DOMAINS_DIR"] == dest["domains"]
-    assert env[MIGRATIONS_DIR_ENV] == dest["migrations"]
+    assert env["DUPLEX_MIGRATIONS_DIR"] == dest["migrations"]
     # alembic.ini finds the migrations through %(here)s: it must sit next to them.
     ini = configparser.ConfigParser(interpolation=None)
     ini.read(REPO / "alembic.ini")

@@ -52,8 +52,6 @@ Kind = Literal["translate", "search"]
 _log = logging.getLogger(__name__)
 _SERVER_SCRIPT = Path(__file__).with_name("fork_server.py")
 _TRANSLATOR_MODULE = "fast_downward.translate"
-ENV_SWITCH = "DUPLEX_WARM_TRANSLATOR"
-"""Set to ``0`` to run every component cold."""
 START_TIMEOUT_S = 30.0
 """How long a helper may take to import the translator (a loaded machine, a cold disk)."""
 RETRY_AFTER_S = 5.0
@@ -426,10 +424,9 @@ def run_planner_component(
                          cancel=cancel, on_running=on_running)
 
 
-def _enabled_by_default() -> bool:
-    if not (sys.platform.startswith("linux") and hasattr(os, "pidfd_open")):
-        return False
-    return os.environ.get(ENV_SWITCH, "1").strip().lower() not in {"0", "false", "no", "off"}
+def supported() -> bool:
+    """Whether this platform can run the warm path (Linux with pidfd)."""
+    return sys.platform.startswith("linux") and hasattr(os, "pidfd_open")
 
 
 _state_lock = threading.Lock()
@@ -440,7 +437,7 @@ def _translator() -> WarmTranslator:
     global _current
     with _state_lock:
         if _current is None:
-            _current = WarmTranslator(_enabled_by_default())
+            _current = WarmTranslator(supported())
         return _current
 
 
@@ -451,6 +448,16 @@ def configure(enabled: bool) -> None:
         old, _current = _current, WarmTranslator(enabled)
     if old is not None:
         old.shut_down()
+
+
+def use(enabled: bool) -> None:
+    """Set whether this process takes the warm path (``Settings.warm_translator``), where the
+    platform supports it; a helper already running stays when the answer does not change."""
+    wanted = enabled and supported()
+    with _state_lock:
+        current = _current
+    if current is None or current.enabled != wanted:
+        configure(wanted)
 
 
 def stats() -> WarmStats:
