@@ -7,12 +7,10 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, HttpUrl, field_validator
 
 from app.api.text_checks import MAX_OBSERVATION_DEPTH, Strict, shallow_observation
-from app.config import environment_webhook_policy
 from app.db.enums import AttemptOutcome, JobStatus, System
 from app.outcomes import ExecutionState, Extractor, FailureReason, RoundKind
 from app.planning.export import PLAN_JSON_SCHEMA
 from app.planning.quality import Quality
-from app.webhooks.address import url_refusal
 
 MAX_PDDL = 1_000_000
 
@@ -25,16 +23,6 @@ class PlanOptions(Strict):
     webhook_url: HttpUrl | None = Field(
         default=None, description="notified when the job ends; a public http(s) address "
         "without credentials (the server may allow private ones)")
-
-    @field_validator("webhook_url")
-    @classmethod
-    def _deliverable(cls, value: HttpUrl | None) -> HttpUrl | None:
-        # What the URL alone decides (a literal address, credentials) is refused now; a host
-        # name is checked when it is resolved, at delivery.
-        reason = None if value is None else url_refusal(str(value), environment_webhook_policy())
-        if reason is not None:
-            raise ValueError(reason)
-        return value
 
 
 class PlanRequest(Strict):
