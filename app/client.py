@@ -30,6 +30,8 @@ from app.webhooks.signature import verify_webhook
 __all__ = ["AsyncDuplexClient", "DuplexClient", "DuplexError", "verify_webhook"]
 
 FINAL = frozenset({"succeeded", "failed", "cancelled"})
+PLAN_FORMATS = ("json", "pddl", "bt")
+"""The plan formats the server exports (``PlanFormat``'s values; a test pins the two together)."""
 POLL_S = 0.5
 
 
@@ -105,11 +107,10 @@ def _problem_body(domain: str | None, domain_pddl: str | None, problem_pddl: str
 
 
 def _plan_params(format: str, checks: bool) -> dict[str, str]:
-    # Imported here: the planning core is a heavy import a client that never exports skips.
-    from app.planning.export.formats import PlanFormat, parse_format
-
-    fmt = parse_format(format)
-    return {"format": fmt.value, **({"checks": "true"} if checks and fmt is PlanFormat.BT else {})}
+    name = format.strip().lower()
+    if name not in PLAN_FORMATS:
+        raise ValueError(f"unknown plan format {format!r}; known: {', '.join(PLAN_FORMATS)}")
+    return {"format": name, **({"checks": "true"} if checks and name == "bt" else {})}
 
 
 def _exported(response: httpx.Response) -> dict[str, Any] | str:

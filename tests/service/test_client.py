@@ -11,6 +11,8 @@ be checked on the wire.
 from __future__ import annotations
 
 import asyncio
+import subprocess
+import sys
 import uuid
 from collections.abc import AsyncIterator, Iterator
 from dataclasses import dataclass, field
@@ -19,7 +21,7 @@ from typing import Any
 
 import httpx
 import pytest
-from conftest import Server, start_server
+from conftest import ROOT, Server, start_server
 from fakes.fake_llm import FakeLLM, Reply
 from support.slow import (
     GOOD_EXTRACTION,
@@ -29,8 +31,8 @@ from support.slow import (
     task_text,
 )
 
-from app.client import AsyncDuplexClient, DuplexClient, DuplexError
-from app.planning.export import UnknownPlanFormatError
+from app.client import PLAN_FORMATS, AsyncDuplexClient, DuplexClient, DuplexError
+from app.planning.export import PlanFormat
 
 SLOW_DELAY_S = 1.6
 """How long the slow model thinks: a few of the client's 0.5 s polls fall inside it."""
@@ -211,7 +213,7 @@ async def test_plan_export_in_each_format(duplex: Duplex) -> None:
     tree = await duplex.call("plan_export", job["id"], format="BT", checks=True)
     assert tree.startswith("<?xml") and '<Condition ID="Holds_arm-empty"' in tree
     assert tree.count("<Action ID=") >= len(job["plan"])
-    with pytest.raises(UnknownPlanFormatError):
+    with pytest.raises(ValueError, match="known: json, pddl, bt"):
         await duplex.call("plan_export", job["id"], format="yaml")
 
 
@@ -287,3 +289,16 @@ async def test_errors_carry_the_problem_code(duplex: Duplex, method: str, args: 
     assert (error.status, error.code) == (status, code), error.problem
     assert error.problem["status"] == status and error.problem["detail"]
     assert code in str(error)
+
+
+def test_the_clients_plan_formats_are_the_servers() -> None:
+    assert tuple(f.value for f in PlanFormat) == PLAN_FORMATS
+
+
+def test_the_client_imports_no_planning_core() -> None:
+    # A robot's backend installs the SDK for HTTP calls; the core is the server's.
+    loaded = subprocess.run(
+        [sys.executable, "-c", "import sys, app.client; app.client._plan_params('BT', True); "
+         "print(sorted(m for m in sys.modules if m.startswith('app.planning')))"],
+        capture_output=True, text=True, check=True, cwd=ROOT).stdout.strip()
+    assert loaded == "[]"

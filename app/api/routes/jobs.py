@@ -11,14 +11,9 @@ from fastapi.responses import JSONResponse, StreamingResponse
 
 from app.api.auth import Caller
 from app.api.deps import CallerDep, ResourcesDep, SessionDep
-from app.api.errors import (
-    PROBLEMS,
-    APIError,
-    NotAcceptable,
-    NotFound,
-    TooManyStreams,
-)
+from app.api.errors import PROBLEMS, APIError, NotFound, TooManyStreams
 from app.api.event_streams import CAP_RETRY_AFTER_S, EventStreamResponse, StreamRefusal
+from app.api.negotiation import media_types, negotiate
 from app.api.schemas import (
     STRUCTURED_PLAN_SCHEMA,
     AttemptList,
@@ -35,7 +30,7 @@ from app.db.enums import JobStatus
 from app.db.models import Job
 from app.pipeline.job_plan import job_structured_plan
 from app.pipeline.progress import ProgressReport, StepStatus, report_progress
-from app.planning.export import NotAcceptableError, PlanFormat, export, media_types, negotiate
+from app.planning.export import PlanFormat, export
 
 router = APIRouter(prefix="/v1/jobs", tags=["jobs"], responses=PROBLEMS)
 
@@ -114,10 +109,7 @@ async def get_plan(
                                   "(Condition nodes) before its action")] = False,
     accept: Annotated[str | None, Header(include_in_schema=False)] = None,
 ) -> Response:
-    try:
-        fmt, content_type = negotiate(None if named is None else named.value, accept)
-    except NotAcceptableError as exc:
-        raise NotAcceptable(str(exc)) from exc
+    fmt, content_type = negotiate(named, accept)
     job = await _job_or_404(session, job_id, caller.tenant)
     plan = await job_structured_plan(session, resources.library, job)
     await session.close()

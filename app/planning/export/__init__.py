@@ -2,19 +2,15 @@
 
 ``structured_plan`` steps a plan with the validator and keeps everything it saw; ``to_json``,
 ``to_pddl_plan`` and ``to_behavior_tree`` write it as JSON (``PLAN_JSON_SCHEMA``), an IPC plan
-file, and BehaviorTree.CPP v4 XML; ``formats`` chooses among them by name or media type.
+file, and BehaviorTree.CPP v4 XML; ``formats`` names them (``export`` writes one).
 """
 
 from app.planning.export.behavior_tree import BehaviorTreeExportError, port_names, to_behavior_tree
 from app.planning.export.formats import (
     DEFAULT_FORMAT,
-    NotAcceptableError,
     PlanFormat,
     UnknownPlanFormatError,
-    content_type,
     export,
-    media_types,
-    negotiate,
     parse_format,
 )
 from app.planning.export.json_plan import PLAN_JSON_SCHEMA, to_json
@@ -36,15 +32,11 @@ __all__ = [
     "CompoundCondition",
     "Condition",
     "InvalidPlanError",
-    "NotAcceptableError",
     "PlanFormat",
     "StructuredPlan",
     "StructuredStep",
     "UnknownPlanFormatError",
-    "content_type",
     "export",
-    "media_types",
-    "negotiate",
     "parse_format",
     "port_names",
     "split_precondition",
