@@ -13,6 +13,7 @@ from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 from app.llm.client import LLMConfig
 from app.llm.tokens import DEFAULT_MAX_COMPLETION_TOKENS
+from app.planning import SolverLimits
 from app.webhooks.address import AddressPolicy
 
 BUILTIN_DOMAINS_DIR = Path(__file__).resolve().parents[1] / "domains"
@@ -187,10 +188,23 @@ class Settings(BaseSettings):
         """The slow model's client config, or None when only deterministic repairs run."""
         return self._llm(self.slow_llm_base_url, self.slow_llm_model, self.slow_llm_api_key)
 
-    def fast_planner_limit_s(self, requested: float | None) -> float:
-        """The planner limit of a request that asked for ``requested`` (None: the default)."""
+    def fast_planner_limit_s(self, requested: float | None = None) -> float:
+        """The planner limit of a request that asked for ``requested`` (None: the default),
+        capped: the one rule for every planner run inside a request."""
         return min(requested or self.fast_planner_time_limit_s,
                    self.max_request_planner_time_limit_s)
+
+    def planner_limits(self, time_limit_s: float) -> SolverLimits:
+        """The limits of a planner run of ``time_limit_s`` under this memory limit."""
+        return SolverLimits(time_limit_s=time_limit_s, memory_limit_mb=self.planner_memory_limit_mb)
+
+    def fast_limits(self, requested: float | None = None) -> SolverLimits:
+        """The limits of a planner run inside a request (``fast_planner_limit_s``)."""
+        return self.planner_limits(self.fast_planner_limit_s(requested))
+
+    def slow_limits(self) -> SolverLimits:
+        """The limits of a planner run of the slow system (the paper's budget)."""
+        return self.planner_limits(self.slow_planner_time_limit_s)
 
     def fast_lease_s(self, planner_limit_s: float) -> float:
         """The lease the fast path holds its job under: longer than the fast path can take (its

@@ -40,9 +40,8 @@ from app.pipeline.fast import FastContext
 from app.pipeline.jobs import release_orphans, run_with_retries, sweep, sweep_forever
 from app.pipeline.slots import PlannerSlots
 from app.pipeline.slow import SlowContext
-from app.planning import DomainLibrary, SolverLimits, load_library
-from app.planning.downward import warm
-from app.planning.downward.installation import planner_paths
+from app.planning import DomainLibrary, load_library
+from app.planning.downward import planner_paths, warm
 from app.planning.downward.process_guard import sweep_stale_work_dirs
 from app.planning.model.errors import PlannerUnavailableError
 from app.queue import ArqQueue, InProcessQueue, JobQueue
@@ -180,8 +179,7 @@ async def open_resources(settings: Settings, role: Role, queue: JobQueue | None 
             sessions=sessions, library=library,
             slow_llm=LLMClient(slow_cfg, http) if slow_cfg else None,
             planner_slots=slots, max_rounds=settings.max_repair_rounds,
-            planner_limits=SolverLimits(time_limit_s=settings.slow_planner_time_limit_s,
-                                        memory_limit_mb=settings.planner_memory_limit_mb),
+            planner_limits=settings.slow_limits(),
             lease_s=settings.job_lease_s, notify=notify,
         )
         instance_id = instance_name(role)

@@ -27,7 +27,7 @@ from app.benchmark.suite import Suite, load_suite
 from app.benchmark.systems import BenchContext
 from app.config import Settings
 from app.pipeline.evaluate import PlannerBudget
-from app.planning import DomainLibrary, DomainSpec, SolverLimits
+from app.planning import DomainLibrary, DomainSpec
 from app.planning.model import PDDLParseError, parse_domain
 
 PROMPT_TOKENS_MD = "prompt_tokens.md"
@@ -94,12 +94,9 @@ async def _context(settings: Settings, options: BenchOptions,
                    library: DomainLibrary) -> AsyncIterator[BenchContext]:
     from app.resources import Role, open_resources
 
-    memory = settings.planner_memory_limit_mb
-    budget = PlannerBudget(limits=SolverLimits(time_limit_s=options.time_limit_s,
-                                               memory_limit_mb=memory))
+    budget = PlannerBudget(limits=settings.planner_limits(options.time_limit_s))
     # The slow system plans with its own (the paper's) budget, as in the service.
-    slow_budget = PlannerBudget(limits=SolverLimits(
-        time_limit_s=settings.slow_planner_time_limit_s, memory_limit_mb=memory))
+    slow_budget = PlannerBudget(limits=settings.slow_limits())
     async with AsyncExitStack() as stack:
         # Offline systems only: no model client at all, whatever DUPLEX_*_LLM_* say.
         resources = await stack.enter_async_context(open_resources(
@@ -151,8 +148,8 @@ def run_bench(options: BenchOptions, settings: Settings, library: DomainLibrary,
     if DIAGNOSE in options.systems:
         if len(options.systems) > 1:
             raise BenchUsageError(f"--system {DIAGNOSE} runs alone")
-        return run_diagnosis(options.suites, time_limit_s=options.time_limit_s,
-                             memory_limit_mb=settings.planner_memory_limit_mb, out=options.out)
+        return run_diagnosis(options.suites, limits=settings.planner_limits(options.time_limit_s),
+                             out=options.out)
     check_systems(options.systems, settings)
     jobs = _jobs(options, library)
     total = sum(len(job.suite.tasks) for job in jobs) * options.repeat

@@ -23,7 +23,7 @@ from typing import Any
 from app.benchmark.suite import Suite, SuiteTask, load_suite
 from app.benchmark.systems import ground_truth_text
 from app.planning.diagnose import diagnose_unsolved, goal_relaxed_reachable
-from app.planning.downward.solve import Outcome, SolverLimits, solve
+from app.planning.downward import Outcome, SolverLimits, solve
 from app.planning.model.diagnostics import Diagnostic
 from app.planning.model.pddl import Atom, parse_task
 
@@ -170,10 +170,10 @@ def markdown(reports: Sequence[DiagnosisReport]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run_diagnosis(suites: Sequence[Path], *, time_limit_s: float, memory_limit_mb: int,
-                  out: Path | None, sample: int = DEFAULT_SAMPLE) -> tuple[Any, str]:
-    """Run the diagnostics benchmark on each suite; return (the --json data, the table)."""
-    limits = SolverLimits(time_limit_s=time_limit_s, memory_limit_mb=memory_limit_mb)
+def run_diagnosis(suites: Sequence[Path], *, limits: SolverLimits, out: Path | None,
+                  sample: int = DEFAULT_SAMPLE) -> tuple[Any, str]:
+    """Run the diagnostics benchmark on each suite under ``limits``; return (the --json data,
+    the table)."""
     reports = [diagnose_suite(path, limits=limits, sample=sample) for path in suites]
     data = [r.to_json() for r in reports]
     text = markdown(reports)

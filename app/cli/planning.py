@@ -21,12 +21,11 @@ from app.cli.common import (
 from app.config import Settings
 from app.planning import (
     DomainSpec,
-    SolverLimits,
+    outcome_diagnostics,
     prepare,
     validate_texts,
 )
-from app.planning.diagnose import outcome_diagnostics
-from app.planning.downward.portfolio import planner_choices
+from app.planning.downward import planner_choices
 from app.planning.quality import Quality, solve_for_quality
 
 if TYPE_CHECKING:
@@ -42,8 +41,7 @@ def cmd_solve(args: argparse.Namespace, settings: Settings) -> int:
         raise CLIError(f"unknown config '{config}'; known: {', '.join(planner_choices())}")
     answered = solve_for_quality(
         prepared.domain_text, prepared.problem_text, quality=Quality(args.quality),
-        config=config, limits=SolverLimits(time_limit_s=args.time_limit,
-                                           memory_limit_mb=settings.planner_memory_limit_mb))
+        config=config, limits=settings.planner_limits(args.time_limit))
     result = answered.result
     data = {
         "status": str(result.outcome),
@@ -99,8 +97,7 @@ def cmd_plan(args: argparse.Namespace, settings: Settings) -> int:
             observation = json.loads(raw)
         except json.JSONDecodeError:
             observation = raw
-    budget = PlannerBudget(limits=SolverLimits(time_limit_s=args.time_limit,
-                                               memory_limit_mb=settings.planner_memory_limit_mb))
+    budget = PlannerBudget(limits=settings.planner_limits(args.time_limit))
 
     async def main() -> Any:
         async with open_resources(settings, Role.CLI, library=library) as resources:

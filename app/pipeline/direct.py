@@ -6,6 +6,7 @@ from __future__ import annotations
 import asyncio
 import threading
 import time
+from dataclasses import replace
 from typing import Any
 
 from app.pipeline.fast import first_of
@@ -17,10 +18,10 @@ from app.planning import (
     SolveResult,
     SolverLimits,
     ValidationResult,
+    outcome_diagnostics,
     prepare,
     validate_texts,
 )
-from app.planning.diagnose import outcome_diagnostics
 from app.planning.export import structured_plan, to_json
 from app.planning.model.pddl import parse_task
 from app.planning.problem import check_prepared, prepare_texts
@@ -29,9 +30,10 @@ from app.planning.quality import Quality, QualityResult, solve_for_quality
 
 async def parse_beside_solve(
     spec: DomainSpec | None, domain_pddl: str | None, problem_pddl: str, *, config: str,
-    quality: Quality, deadline: float, memory_limit_mb: int, cancel: threading.Event,
+    quality: Quality, deadline: float, limits: SolverLimits, cancel: threading.Event,
 ) -> tuple[PreparedProblem, QualityResult]:
-    """Plan for ``quality`` in what is left of the request's time limit, which ends at ``deadline``
+    """Plan for ``quality`` under ``limits`` (its memory; its time is what is left of the
+    request's time limit, which ends at ``deadline``
     (``time.monotonic``), while the texts are parsed beside the planner (the parse was the whole
     gap between ``POST /v1/solve`` and ``solve()``, 58 ms on a large task: perf/RESULTS.md). A parse
     error is the answer, and stops the planner.
@@ -60,7 +62,7 @@ async def parse_beside_solve(
 
     planning = asyncio.ensure_future(asyncio.to_thread(
         solve_for_quality, prepared.domain_text, prepared.problem_text, quality=quality,
-        config=config, limits=SolverLimits(time_limit_s=left, memory_limit_mb=memory_limit_mb),
+        config=config, limits=replace(limits, time_limit_s=left),
         cancel=cancel, on_running=planner_running))
     try:
         await first_of(running, planning)

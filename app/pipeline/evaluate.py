@@ -29,15 +29,15 @@ from app.planning import (
     cross_validate,
     example_similarity,
     ground_extraction,
+    outcome_diagnostics,
     readings_disagree,
     say_failure,
     say_plan,
+    solve_with,
     to_problem_pddl,
     validate_texts,
 )
 from app.planning.corroborate import COPIED_EXAMPLE_SIMILARITY
-from app.planning.diagnose import outcome_diagnostics
-from app.planning.downward.portfolio import solve_with
 from app.planning.model import ExtractionFormatError
 
 _OUTCOME_FAILURE = {

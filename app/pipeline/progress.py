@@ -49,7 +49,6 @@ from app.planning import (
     Extraction,
     PlanningError,
     Severity,
-    SolverLimits,
     TaskSource,
     check_extraction,
 )
@@ -232,9 +231,7 @@ async def report_progress(ctx: UseCaseContext, *, job_id: str, tenant: str,
     if report.status is StepStatus.DONE and difference.empty:
         return await _settle(ctx, job, version, report, difference, None)
     raw = await asyncio.to_thread(checked_replan, spec, found, facts, observed)
-    settings = ctx.settings
-    budget = PlannerBudget(limits=SolverLimits(time_limit_s=settings.fast_planner_time_limit_s,
-                                               memory_limit_mb=settings.planner_memory_limit_mb))
+    budget = PlannerBudget(limits=ctx.settings.fast_limits())
     start = Attempt(system=System.FAST, round=0, kind=RoundKind.EXECUTION_REPLAN,
                     extractor=Extractor.OBSERVATION, raw_extraction=raw,
                     diagnostics=(_diagnostic(report, difference),))

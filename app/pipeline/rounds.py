@@ -29,14 +29,17 @@ from app.pipeline.prompts import diagnostics_in_words, repair_messages
 from app.pipeline.records import Attempt, ended, now
 from app.pipeline.second_reading import read_with_rules
 from app.pipeline.timeouts import timeout_message
-from app.planning.check import check_extraction
-from app.planning.domains.schema import extraction_schema
-from app.planning.domains.spec import DomainSpec
-from app.planning.downward.solve import SolverLimits
-from app.planning.mapper import to_problem_pddl
-from app.planning.model.diagnostics import Diagnostic, Severity
-from app.planning.model.errors import PlanningError
-from app.planning.model.extraction import Extraction
+from app.planning import (
+    Diagnostic,
+    DomainSpec,
+    Extraction,
+    PlanningError,
+    Severity,
+    SolverLimits,
+    check_extraction,
+    to_problem_pddl,
+)
+from app.planning.domains import extraction_schema
 
 
 @dataclass(frozen=True)

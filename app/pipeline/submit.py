@@ -34,7 +34,7 @@ from app.pipeline.policy import FailedAttempt, NoRepair, next_repair
 from app.pipeline.records import Attempt
 from app.pipeline.slots import BusyCount, NoPlannerSlotError
 from app.pipeline.store import settle_fast
-from app.planning import DomainSpec, SolverLimits, UnknownDomainError
+from app.planning import DomainSpec, UnknownDomainError
 
 POLL_S = 0.2
 """How often a request that waits for the slow system reads its job."""
@@ -223,10 +223,7 @@ async def _plan_new(ctx: UseCaseContext, spec: DomainSpec, submission: PlanSubmi
     settings = ctx.settings
     job_id = new_id()
     job_id_var.set(job_id)
-    limit = min(submission.time_limit_s or settings.fast_planner_time_limit_s,
-                settings.max_request_planner_time_limit_s)
-    budget = PlannerBudget(limits=SolverLimits(time_limit_s=limit,
-                                               memory_limit_mb=settings.planner_memory_limit_mb))
+    budget = PlannerBudget(limits=settings.fast_limits(submission.time_limit_s))
     async with cancel_scope() as cancel:
         waiting = asyncio.Event()
         fast = asyncio.ensure_future(_timed(run_fast(ctx.fast, spec, submission.task,

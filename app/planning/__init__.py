@@ -20,9 +20,9 @@ from app.planning.corroborate import (
     readings_disagree,
     second_reading,
 )
-from app.planning.diagnose.unsolvable import diagnose_unsolved
+from app.planning.diagnose import diagnose_unsolved, outcome_diagnostics
 from app.planning.domains import DomainLibrary, DomainSpec, load_library
-from app.planning.downward.solve import Outcome, SolveResult, SolverLimits, solve
+from app.planning.downward import Outcome, SolveResult, SolverLimits, solve, solve_with
 from app.planning.grounding import TaskSource, ground_extraction, with_text_names
 from app.planning.mapper import to_problem_pddl
 from app.planning.model import Diagnostic, Extraction, PlanningError, Severity
@@ -38,7 +38,7 @@ __all__ = [
     "SolveResult", "SolverLimits", "TaskSource", "UnknownDomainError", "ValidationResult",
     "check_extraction", "compare", "confirms_goal", "copied_example", "cross_validate",
     "diagnose_unsolved", "example_similarity", "extract_with_rules", "ground_extraction",
-    "is_scene_graph", "load_library", "prepare", "readings_disagree", "say_failure", "say_plan",
-    "say_unmet_goals", "scene_graph_facts", "second_reading", "solve", "to_problem_pddl",
-    "validate_texts", "with_text_names",
+    "is_scene_graph", "load_library", "outcome_diagnostics", "prepare", "readings_disagree",
+    "say_failure", "say_plan", "say_unmet_goals", "scene_graph_facts", "second_reading", "solve",
+    "solve_with", "to_problem_pddl", "validate_texts", "with_text_names",
 ]

@@ -38,6 +38,7 @@ from app.benchmark.suite import load_suite
 from app.config import BUILTIN_DOMAINS_DIR, FAST_LEASE_MARGIN_S, Settings
 from app.llm.tokens import COMPLETION_BASE_TOKENS, completion_token_bound, estimate_tokens
 from app.pipeline.observation import read_observation
+from app.planning import SolverLimits
 from app.planning.domains.library import load_library
 from app.planning.domains.schema import extraction_schema
 
@@ -96,6 +97,16 @@ def test_the_fast_lease_outlives_the_fast_budget_and_the_planner_limit(
     # Derived from the fast budget, not from the planner limit alone (it was limit * 3 + 60).
     assert lease == budget_s + planner_limit + FAST_LEASE_MARGIN_S
     assert lease > budget_s + planner_limit
+
+
+def test_planner_limits_come_from_the_settings_in_one_place() -> None:
+    settings = Settings(fast_planner_time_limit_s=10, max_request_planner_time_limit_s=30,
+                        slow_planner_time_limit_s=500, planner_memory_limit_mb=512)
+    # A request's limit is its own, capped; a replan or a solve without one gets the default.
+    assert settings.fast_limits(50) == SolverLimits(time_limit_s=30, memory_limit_mb=512)
+    assert settings.fast_limits(2.5) == SolverLimits(time_limit_s=2.5, memory_limit_mb=512)
+    assert settings.fast_limits() == SolverLimits(time_limit_s=10, memory_limit_mb=512)
+    assert settings.slow_limits() == SolverLimits(time_limit_s=500, memory_limit_mb=512)
 
 
 # --- max_tokens covers what a right answer needs ---------------------------------------------

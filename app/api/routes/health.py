@@ -13,7 +13,7 @@ from app.api.deps import ResourcesDep, require_metrics_reader
 from app.api.errors import PROBLEMS
 from app.api.schemas import Health, Readiness
 from app.db.models import Job
-from app.planning.downward.solve import planner_paths
+from app.planning.downward import planner_paths
 from app.planning.model import PlannerUnavailableError
 
 router = APIRouter(tags=["health"])

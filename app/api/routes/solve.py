@@ -34,7 +34,7 @@ from app.planning import (
     say_unmet_goals,
 )
 from app.planning.domains import DEFAULT_CONFIG
-from app.planning.downward.portfolio import planner_choices
+from app.planning.downward import planner_choices
 
 router = APIRouter(prefix="/v1", tags=["planner"], responses=PROBLEMS)
 
@@ -61,7 +61,8 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
     if config not in planner_choices():
         raise APIError(f"unknown config '{config}'; known: {', '.join(planner_choices())}")
     settings = resources.settings
-    limit = settings.fast_planner_limit_s(body.time_limit)
+    limits = settings.fast_limits(body.time_limit)
+    limit = limits.time_limit_s
     # The request's time limit covers the wait for a planner slot, the parse and the planner.
     deadline = time.monotonic() + limit
     async with (cancel_on_disconnect(request) as cancel,
@@ -70,7 +71,7 @@ async def solve_problem(body: SolveRequest, request: Request, resources: Resourc
         prepared, answered = await parse_beside_solve(
             spec, body.domain_pddl, body.problem_pddl, config=config,
             quality=body.quality, deadline=deadline,
-            memory_limit_mb=settings.planner_memory_limit_mb, cancel=cancel)
+            limits=limits, cancel=cancel)
     result = answered.result
     resources.metrics.observe("duplex_planner_seconds", "Planner wall time",
                               result.planner_time_s, endpoint="solve")
