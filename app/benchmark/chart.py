@@ -11,7 +11,7 @@ import importlib
 from pathlib import Path
 from typing import Any
 
-from app.benchmark.report import SuccessTable
+from app.benchmark.table import SuccessTable
 
 
 class ChartUnavailable(Exception):

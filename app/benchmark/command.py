@@ -18,13 +18,14 @@ from app.benchmark import prompt_tokens
 from app.benchmark.diagnosis import DIAGNOSE, run_diagnosis
 from app.benchmark.outcome import FULL, BenchReport
 from app.benchmark.progress import Progress
-from app.benchmark.report import reports_json, success_table, write_outputs
+from app.benchmark.report import reports_json, write_outputs
 from app.benchmark.runner import LLM_SYSTEMS, SYSTEMS, BenchJob, run_jobs
 from app.benchmark.scores import SECTIONS
 from app.benchmark.slow_db import open_slow_store
 from app.benchmark.store import TaskStore
 from app.benchmark.suite import Suite, load_suite
 from app.benchmark.systems import BenchContext
+from app.benchmark.table import success_table
 from app.config import Settings
 from app.pipeline.evaluate import PlannerBudget
 from app.planning import DomainLibrary, DomainSpec

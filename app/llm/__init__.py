@@ -1,9 +1,15 @@
 """OpenAI-compatible LLM client: structured output with fallbacks, retries, call records."""
 
 from app.llm.client import LLMClient, LLMConfig
-from app.llm.errors import JSONExtractionError, LLMCallError, LLMError, LLMTransientError
+from app.llm.errors import JSONExtractionError, LLMError
 from app.llm.json_repair import extract_json
-from app.llm.records import LLMCallRecord, LLMTimeout, ResponseFormat
+from app.llm.records import (
+    LLMCallError,
+    LLMCallRecord,
+    LLMTimeout,
+    LLMTransientError,
+    ResponseFormat,
+)
 from app.llm.tokens import estimate_tokens
 
 __all__ = [

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from datetime import datetime
 from typing import Any, Literal
 
-from app.llm.errors import LLMCallError, LLMTransientError
+from app.llm.errors import LLMError
 
 ResponseFormat = Literal["json_schema", "json_object", "text"]
 
@@ -91,3 +91,19 @@ class LLMCallRecord:
             "timeout": None if self.timeout is None else self.timeout.to_json(),
             "started_at": self.started_at.isoformat(),
         }
+
+
+class LLMCallError(LLMError):
+    """A call ended without an answer (HTTP error, bad body, refused); ``record`` holds it all."""
+
+    code = "llm_call_failed"
+
+    def __init__(self, record: LLMCallRecord) -> None:
+        super().__init__(f"LLM call to {record.model} at {record.base_url} failed: {record.error}")
+        self.record = record
+
+
+class LLMTransientError(LLMCallError):
+    """The final failure was a fault that may clear (429, 5xx, timeout, connection): retry later."""
+
+    code = "llm_transient"
