@@ -97,7 +97,6 @@ class PlannerBusy(APIError):
     status, code, title = 503, "planner_busy", "Planner busy"
 
 
-
 class InvalidProgress(APIError):
     """A progress report that does not fit the job's plan or domain."""
 
