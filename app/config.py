@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import functools
 import os
 from enum import StrEnum
 from pathlib import Path
@@ -14,6 +13,7 @@ from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 from app.llm.client import LLMConfig
 from app.llm.tokens import DEFAULT_MAX_COMPLETION_TOKENS
+from app.planning import SolverLimits
 from app.webhooks.address import AddressPolicy
 
 BUILTIN_DOMAINS_DIR = Path(__file__).resolve().parents[1] / "domains"
@@ -35,6 +35,9 @@ class AuthMode(StrEnum):
 
 
 class Settings(BaseSettings):
+    """The service's configuration, read once from the environment (the README's table lists
+    every variable); frozen, and passed down rather than read again."""
+
     model_config = SettingsConfigDict(env_prefix="DUPLEX_", extra="ignore", frozen=True)
 
     database_url: str = Field(
@@ -45,6 +48,9 @@ class Settings(BaseSettings):
         default=None, validation_alias=AliasChoices("REDIS_URL", "DUPLEX_REDIS_URL")
     )
     domains_dir: Path = BUILTIN_DOMAINS_DIR
+    migrations_dir: Path | None = None
+    """Where the alembic migrations are, for an install without the source tree; unset: the
+    tree's ``migrations/`` next to the package, else ``./migrations``."""
     cache_dir: Path | None = Field(default_factory=lambda: Path.home() / ".cache" / "duplex")
     """Remembers validated domains across restarts; empty to disable."""
 
@@ -71,6 +77,9 @@ class Settings(BaseSettings):
     """The paper's planning budget, for the slow system."""
     planner_memory_limit_mb: int = Field(default=2048, ge=64, le=65536)
     planner_concurrency: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1, le=256)
+    warm_translator: bool = True
+    """Run the planner's translator in a warm helper that forks per solve (Linux with pidfd
+    only); false: every planner component starts cold."""
 
     max_body_bytes: int = Field(default=2_000_000, ge=1024)
     max_task_chars: int = Field(default=200_000, ge=100)
@@ -179,10 +188,23 @@ class Settings(BaseSettings):
         """The slow model's client config, or None when only deterministic repairs run."""
         return self._llm(self.slow_llm_base_url, self.slow_llm_model, self.slow_llm_api_key)
 
-    def fast_planner_limit_s(self, requested: float | None) -> float:
-        """The planner limit of a request that asked for ``requested`` (None: the default)."""
+    def fast_planner_limit_s(self, requested: float | None = None) -> float:
+        """The planner limit of a request that asked for ``requested`` (None: the default),
+        capped: the one rule for every planner run inside a request."""
         return min(requested or self.fast_planner_time_limit_s,
                    self.max_request_planner_time_limit_s)
+
+    def planner_limits(self, time_limit_s: float) -> SolverLimits:
+        """The limits of a planner run of ``time_limit_s`` under this memory limit."""
+        return SolverLimits(time_limit_s=time_limit_s, memory_limit_mb=self.planner_memory_limit_mb)
+
+    def fast_limits(self, requested: float | None = None) -> SolverLimits:
+        """The limits of a planner run inside a request (``fast_planner_limit_s``)."""
+        return self.planner_limits(self.fast_planner_limit_s(requested))
+
+    def slow_limits(self) -> SolverLimits:
+        """The limits of a planner run of the slow system (the paper's budget)."""
+        return self.planner_limits(self.slow_planner_time_limit_s)
 
     def fast_lease_s(self, planner_limit_s: float) -> float:
         """The lease the fast path holds its job under: longer than the fast path can take (its
@@ -190,10 +212,3 @@ class Settings(BaseSettings):
         fast path still works; short enough that a process that died frees it soon."""
         return self.fast_budget_s + planner_limit_s + FAST_LEASE_MARGIN_S
 
-
-@functools.cache
-def environment_webhook_policy() -> AddressPolicy:
-    """The webhook address policy the environment sets, for the request schemas, which see no
-    Settings object (a URL a literal address decides is answered 422 there). Delivery checks
-    every try again with its own process's Settings."""
-    return Settings().webhook_policy()

@@ -18,16 +18,17 @@ from app.benchmark import prompt_tokens
 from app.benchmark.diagnosis import DIAGNOSE, run_diagnosis
 from app.benchmark.outcome import FULL, BenchReport
 from app.benchmark.progress import Progress
-from app.benchmark.report import reports_json, success_table, write_outputs
+from app.benchmark.report import reports_json, write_outputs
 from app.benchmark.runner import LLM_SYSTEMS, SYSTEMS, BenchJob, run_jobs
 from app.benchmark.scores import SECTIONS
 from app.benchmark.slow_db import open_slow_store
 from app.benchmark.store import TaskStore
 from app.benchmark.suite import Suite, SuiteError, load_suites, with_said_texts
 from app.benchmark.systems import BenchContext
+from app.benchmark.table import success_table
 from app.config import Settings
 from app.pipeline.evaluate import PlannerBudget
-from app.planning import DomainLibrary, DomainSpec, PlanningError, SolverLimits
+from app.planning import DomainLibrary, DomainSpec, PlanningError
 from app.planning.domains import validate_spec
 from app.planning.draft import draft_domain
 from app.planning.model import PDDLParseError, parse_domain
@@ -164,12 +165,9 @@ async def _context(settings: Settings, options: BenchOptions,
                    library: DomainLibrary) -> AsyncIterator[BenchContext]:
     from app.resources import Role, open_resources
 
-    memory = settings.planner_memory_limit_mb
-    budget = PlannerBudget(limits=SolverLimits(time_limit_s=options.time_limit_s,
-                                               memory_limit_mb=memory))
+    budget = PlannerBudget(limits=settings.planner_limits(options.time_limit_s))
     # The slow system plans with its own (the paper's) budget, as in the service.
-    slow_budget = PlannerBudget(limits=SolverLimits(
-        time_limit_s=settings.slow_planner_time_limit_s, memory_limit_mb=memory))
+    slow_budget = PlannerBudget(limits=settings.slow_limits())
     async with AsyncExitStack() as stack:
         # Offline systems only: no model client at all, whatever DUPLEX_*_LLM_* say.
         resources = await stack.enter_async_context(open_resources(
@@ -177,7 +175,8 @@ async def _context(settings: Settings, options: BenchOptions,
         store = None
         if FULL in options.systems:  # only full needs the database
             store = await stack.enter_async_context(
-                open_slow_store(options.out, library, lease_s=settings.job_lease_s))
+                open_slow_store(options.out, library, lease_s=settings.job_lease_s,
+                                migrations=settings.migrations_dir))
         yield BenchContext(
             llm=resources.fast.llm, slow_llm=resources.slow.slow_llm,
             planner_slots=resources.fast.planner_slots, budget=budget, slow_budget=slow_budget,
@@ -220,8 +219,8 @@ def run_bench(options: BenchOptions, settings: Settings, library: DomainLibrary,
     if DIAGNOSE in options.systems:
         if len(options.systems) > 1:
             raise BenchUsageError(f"--system {DIAGNOSE} runs alone")
-        return run_diagnosis(options.suites, time_limit_s=options.time_limit_s,
-                             memory_limit_mb=settings.planner_memory_limit_mb, out=options.out)
+        return run_diagnosis(options.suites, limits=settings.planner_limits(options.time_limit_s),
+                             out=options.out)
     check_systems(options.systems, settings)
     resolved = _resolve_all(options, library, err)
     library = _with_drafted(library, resolved)

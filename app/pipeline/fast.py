@@ -10,10 +10,9 @@ from __future__ import annotations
 import asyncio
 import threading
 import time
-from collections.abc import AsyncIterator, Callable
-from contextlib import asynccontextmanager
+from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Any, Literal
+from typing import Any
 
 from app.llm.client import LLMClient
 from app.outcomes import Extractor, FailureReason, RoundKind, System
@@ -27,6 +26,7 @@ from app.pipeline.observation import (
 from app.pipeline.prompts import extraction_messages
 from app.pipeline.records import Attempt, ended, now
 from app.pipeline.second_reading import RulesReading, read_with_rules, reread_goal
+from app.pipeline.slots import BusyCount, NoPlannerSlotError, planner_slot
 from app.pipeline.timeouts import timeout_message
 from app.planning import (
     Diagnostic,
@@ -53,37 +53,6 @@ class FastContext:
     """Bounds concurrent planner runs to the cores."""
 
 
-class NoPlannerSlotError(Exception):
-    """No planner slot came free within the time a request may wait for one."""
-
-    def __init__(self, waited_s: float) -> None:
-        super().__init__(f"no planner slot came free within {waited_s:g} s")
-        self.waited_s = waited_s
-
-
-class PlannerSlots(asyncio.Semaphore):
-    """The planner semaphore, counting the runs that wait for a slot and hold one (gauges)."""
-
-    def __init__(self, value: int) -> None:
-        super().__init__(value)
-        self.size = value
-        self.waiting = 0
-        self.busy = 0
-
-    async def acquire(self) -> Literal[True]:
-        self.waiting += 1
-        try:
-            await super().acquire()
-        finally:
-            self.waiting -= 1
-        self.busy += 1
-        return True
-
-    def release(self) -> None:
-        self.busy -= 1
-        super().release()
-
-
 async def first_of(waiting: asyncio.Event, work: asyncio.Future[Any]) -> None:
     """Return once ``waiting`` is set or ``work`` has ended, whichever comes first."""
     waiter = asyncio.ensure_future(waiting.wait())
@@ -93,41 +62,24 @@ async def first_of(waiting: asyncio.Event, work: asyncio.Future[Any]) -> None:
         waiter.cancel()
 
 
-@asynccontextmanager
-async def planner_slot(slots: asyncio.Semaphore, *, within_s: float | None
-                       ) -> AsyncIterator[float]:
-    """Hold a planner slot; yield how long the wait for it took. ``within_s``: the longest
-    to wait (None: as long as it takes), past which ``NoPlannerSlotError`` is raised."""
-    started = time.monotonic()
-    if within_s is None:
-        await slots.acquire()
-    else:
-        try:
-            async with asyncio.timeout(within_s):
-                await slots.acquire()
-        except TimeoutError:
-            raise NoPlannerSlotError(within_s) from None
-    try:
-        yield time.monotonic() - started
-    finally:
-        slots.release()
-
-
 async def run_planner_step(
-    ctx_slots: asyncio.Semaphore, spec: DomainSpec, attempt: Attempt, raw: Any, *,
+    planner_slots: asyncio.Semaphore, spec: DomainSpec, attempt: Attempt, raw: Any, *,
     source: TaskSource, budget: PlannerBudget, cancel: threading.Event | None,
-    bounded_wait: bool = False, on_slot: Callable[[], None] | None = None,
-    reading: SecondReading | None = None, goal_confirmed: bool = False,
+    bounded_wait: bool = False, refused: BusyCount | None = None,
+    on_slot: Callable[[], None] | None = None, reading: SecondReading | None = None,
+    goal_confirmed: bool = False,
 ) -> Attempt:
     """Evaluate an extraction (grounded in ``source``) in a worker thread under the planner
     semaphore. ``bounded_wait``: the wait for a slot is part of the planner's time limit (a
-    request's budget), and past it ``NoPlannerSlotError`` is raised; else it is unbounded.
+    request's budget), and past it ``NoPlannerSlotError`` is raised (counted on ``refused``, as
+    ``planner_slot``'s); else it is unbounded.
     ``on_slot`` is called once a slot is held. ``reading``, ``goal_confirmed``: as
     ``evaluate_extraction``'s."""
     limit = budget.limits.time_limit_s
     # An attempt that had no extraction step of its own (a replan) starts with its planning.
     attempt = attempt if attempt.started_at is not None else replace(attempt, started_at=now())
-    async with planner_slot(ctx_slots, within_s=limit if bounded_wait else None) as waited:
+    async with planner_slot(planner_slots, within_s=limit if bounded_wait else None,
+                            refused=refused) as waited:
         if bounded_wait and waited > 0:
             left = max(limit - waited, MIN_PLANNER_S)
             budget = replace(budget, limits=replace(budget.limits, time_limit_s=left))
@@ -208,6 +160,7 @@ async def run_fast(
     ctx: FastContext, spec: DomainSpec, task: str, observation: Any = None, *,
     budget: PlannerBudget, cancel: threading.Event | None = None,
     on_waiting: Callable[[], None] | None = None, bounded_wait: bool = False,
+    refused: BusyCount | None = None,
 ) -> Attempt:
     """The whole fast path for one task. ``on_waiting`` is called (maybe more than once) when
     the path first waits on something slow: its LLM request is sent, or it holds a planner
@@ -216,7 +169,8 @@ async def run_fast(
     ``bounded_wait``: the wait for a planner slot is part of the planner budget. Past it, a
     path that has not yet called ``on_waiting`` raises ``NoPlannerSlotError`` (nothing can have
     been started for it); one that has (its LLM request went out) returns its extraction checked
-    and mapped but not planned, failed as a planner timeout, for the slow system to plan."""
+    and mapped but not planned, failed as a planner timeout, for the slow system to plan; only
+    the first is counted on ``refused``."""
     said = False
 
     def say_waiting() -> None:
@@ -264,6 +218,7 @@ async def run_fast(
     try:
         attempt = await run_planner_step(ctx.planner_slots, spec, attempt, raw, source=source,
                                          budget=budget, cancel=cancel, bounded_wait=bounded_wait,
+                                         refused=None if said else refused,
                                          on_slot=say_waiting, reading=second)
     except NoPlannerSlotError as exc:
         if not said:

@@ -24,7 +24,7 @@ import json
 from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from sqlalchemy.ext.asyncio import AsyncSession
 
@@ -34,10 +34,12 @@ from app.db.errors import SeqTakenError
 from app.db.models import Job
 from app.db.types import utcnow
 from app.outcomes import ExecutionState, Extractor, RoundKind, System
+from app.pipeline.context import UseCaseContext
 from app.pipeline.domains import resolve_job_domain
+from app.pipeline.errors import InvalidReportError, StatusConflictError
 from app.pipeline.evaluate import PlannerBudget
 from app.pipeline.fast import run_planner_step
-from app.pipeline.job_plan import JobPlanUnavailableError, job_structured_plan
+from app.pipeline.job_plan import job_structured_plan
 from app.pipeline.observation import read_observation
 from app.pipeline.records import Attempt
 from app.pipeline.store import store_attempt
@@ -47,13 +49,9 @@ from app.planning import (
     Extraction,
     PlanningError,
     Severity,
-    SolverLimits,
     TaskSource,
     check_extraction,
 )
-
-if TYPE_CHECKING:  # the resources object is built from the API's and the pipeline's parts
-    from app.resources import Resources
 
 MAX_LISTED_FACTS = 50
 """How many differing facts a diagnostic's message names (the subject lists them all)."""
@@ -70,18 +68,6 @@ class ProgressReport:
     """1-based, in the job's current plan."""
     status: StepStatus
     observation: Any = None
-
-
-class ProgressRefusedError(Exception):
-    """The report cannot be taken for this job (its status, a changed job): a 409."""
-
-    def __init__(self, message: str, status: JobStatus) -> None:
-        super().__init__(message)
-        self.status = status
-
-
-class InvalidReportError(Exception):
-    """The report does not fit the job's plan or domain (step out of range, unknown facts)."""
 
 
 @dataclass(frozen=True)
@@ -194,8 +180,8 @@ async def _found_extraction(session: AsyncSession, job: Job) -> tuple[Extraction
                 await repo.list_plan_attempts(session, job_id=job.id, plan=job.plan))
     found = next((a for a in attempts if a.checked_extraction is not None), None)
     if found is None or found.checked_extraction is None:
-        raise ProgressRefusedError(f"job '{job.id}' keeps no extraction its plan was found on",
-                                   JobStatus(job.status))
+        raise StatusConflictError(f"job '{job.id}' keeps no extraction its plan was found on",
+                                  JobStatus(job.status))
     return Extraction.from_json(found.checked_extraction), found.revision_id
 
 
@@ -208,32 +194,29 @@ def _record(report: ProgressReport, *, outcome: ExecutionState, attempt_seq: int
             "report": fingerprint(report)}
 
 
-async def report_progress(resources: Resources, *, job_id: str, tenant: str,
+async def report_progress(ctx: UseCaseContext, *, job_id: str, tenant: str,
                           report: ProgressReport) -> ProgressOutcome | None:
-    """Take the report; None when the tenant has no such job. Raises ``ProgressRefusedError``
-    (409), ``InvalidReportError`` (422) and ``NoPlannerSlotError`` (503)."""
-    async with resources.sessions() as session:
+    """Take the report; None when the tenant has no such job. Raises ``StatusConflictError``
+    (the job's status, a changed job), ``InvalidReportError`` and ``NoPlannerSlotError``."""
+    async with ctx.sessions() as session:
         job = await repo.get_job(session, job_id=job_id, tenant=tenant)
         if job is None:
             return None
         status = JobStatus(job.status)
         if status is not JobStatus.SUCCEEDED:
-            raise ProgressRefusedError(
+            raise StatusConflictError(
                 f"job '{job.id}' is {status}: only a succeeded job has a plan to execute", status)
         if job.progress is not None and job.progress.get("report") == fingerprint(report):
             return ProgressOutcome(job, await repo.count_attempts(session, job_id=job.id),
                                    replanned=False, repeated=True, difference=None,
                                    attempt_seq=job.progress.get("attempt"))
-        try:
-            plan = await job_structured_plan(session, resources.library, job)
-        except JobPlanUnavailableError as exc:
-            raise ProgressRefusedError(str(exc), exc.status) from exc
+        plan = await job_structured_plan(session, ctx.library, job)
         if not 1 <= report.step <= len(plan.steps):
             raise InvalidReportError(f"step {report.step} is not in the job's plan: its steps are "
                                      f"1..{len(plan.steps)}")
-        spec = await resolve_job_domain(session, resources.library, job)
+        spec = await resolve_job_domain(session, ctx.library, job)
         if spec is None:
-            raise ProgressRefusedError(f"the domain '{job.domain_id}' is no longer registered", status)
+            raise StatusConflictError(f"the domain '{job.domain_id}' is no longer registered", status)
         found, revision_id = await _found_extraction(session, job)
         version = job.version
     reached = report.step if report.status is StepStatus.DONE else report.step - 1
@@ -245,18 +228,16 @@ async def report_progress(resources: Resources, *, job_id: str, tenant: str,
             observed_state, spec, report.observation, (o.name for o in found.objects))
     difference = _difference(expected, observed)
     if report.status is StepStatus.DONE and difference.empty:
-        return await _settle(resources, job, version, report, difference, None)
+        return await _settle(ctx, job, version, report, difference, None)
     raw = await asyncio.to_thread(checked_replan, spec, found, facts, observed)
-    settings = resources.settings
-    budget = PlannerBudget(limits=SolverLimits(time_limit_s=settings.fast_planner_time_limit_s,
-                                               memory_limit_mb=settings.planner_memory_limit_mb))
+    budget = PlannerBudget(limits=ctx.settings.fast_limits())
     start = Attempt(system=System.FAST, round=0, kind=RoundKind.EXECUTION_REPLAN,
                     extractor=Extractor.OBSERVATION, raw_extraction=raw,
                     diagnostics=(_diagnostic(report, difference),))
     source = TaskSource(job.task, frozenset(o["name"] for o in raw["objects"]))
-    attempt = await run_planner_step(resources.fast.planner_slots, spec, start, raw, source=source,
+    attempt = await run_planner_step(ctx.fast.planner_slots, spec, start, raw, source=source,
                                      budget=budget, cancel=None, bounded_wait=True)
-    return await _settle(resources, job, version, report, difference, (attempt, revision_id))
+    return await _settle(ctx, job, version, report, difference, (attempt, revision_id))
 
 
 async def _raced(session: AsyncSession, job: Job, report: ProgressReport) -> ProgressOutcome:
@@ -269,15 +250,15 @@ async def _raced(session: AsyncSession, job: Job, report: ProgressReport) -> Pro
                                replanned=False, repeated=True, difference=None,
                                attempt_seq=fresh.progress.get("attempt"))
     status = JobStatus.SUCCEEDED if fresh is None else JobStatus(fresh.status)
-    raise ProgressRefusedError(f"job '{job.id}' changed while the report was taken: read it and "
-                               "report again", status)
+    raise StatusConflictError(f"job '{job.id}' changed while the report was taken: read it and "
+                              "report again", status)
 
 
-async def _settle(resources: Resources, job: Job, version: int, report: ProgressReport,
+async def _settle(ctx: UseCaseContext, job: Job, version: int, report: ProgressReport,
                   difference: StateDifference, replan: tuple[Attempt, str | None] | None
                   ) -> ProgressOutcome:
     """Store the replan attempt (if any) and the record in one transaction, on ``version``."""
-    async with resources.sessions() as session:
+    async with ctx.sessions() as session:
         seq: int | None = None
         plan: tuple[list[str], list[str], float | None, str | None] | None = None
         failure: tuple[str, str] | None = None
@@ -312,7 +293,7 @@ async def _settle(resources: Resources, job: Job, version: int, report: Progress
         fresh = await repo.get_job(session, job_id=job.id, tenant=job.tenant)
         count = await repo.count_attempts(session, job_id=job.id)
     assert fresh is not None  # written in this transaction; jobs are never deleted alone
-    if replan is not None and fresh.webhook_url and resources.slow.notify is not None:
-        resources.spawn(resources.slow.notify(fresh.id))
+    if replan is not None and fresh.webhook_url and ctx.slow.notify is not None:
+        ctx.spawn(ctx.slow.notify(fresh.id))
     return ProgressOutcome(fresh, count, replanned=replan is not None, repeated=False,
                            difference=difference, attempt_seq=seq)

@@ -71,6 +71,10 @@ SECTIONS = frozenset({"objects", "init", "goal", "numbers"})
 
 @dataclass(frozen=True)
 class Extraction:
+    """What an extractor read from a task: its objects, initial facts and goal facts, in the
+    extraction JSON's shape (``from_json``/``to_json``); Level 1 checks it, the mapper turns it
+    into problem PDDL."""
+
     objects: tuple[ObjectDecl, ...] = ()
     init: tuple[Fact, ...] = ()
     goal: tuple[Fact, ...] = ()
