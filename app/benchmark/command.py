@@ -7,6 +7,8 @@
 from __future__ import annotations
 
 import asyncio
+import itertools
+import re
 import sys
 from collections.abc import AsyncIterator, Sequence
 from contextlib import AsyncExitStack, asynccontextmanager, suppress
@@ -79,12 +81,13 @@ class ResolvedSuite:
     notes: tuple[str, ...] = ()
 
 
-def resolve_spec(library: DomainLibrary, suite: Suite, domain: str | None) -> ResolvedSuite:
+def resolve_spec(library: DomainLibrary, suite: Suite, domain: str | None, *,
+                 taken: frozenset[str] = frozenset()) -> ResolvedSuite:
     """The domain a suite is run with: the built-in ``domain``, else the built-in named by the
     folder, else by the suite's PDDL domain name (ids and aliases both count), else, without
     ``domain``, a glossary drafted from the suite's domain PDDL for this run (as ``POST
-    /v1/domains`` drafts one). A suite of problems without texts gets them said in that
-    domain's templates."""
+    /v1/domains`` drafts one), under an id none of ``taken`` (the run's other drafted
+    domains) has. A suite of problems without texts gets them said in that domain's templates."""
     names = [domain] if domain else [suite.name]
     if not domain:
         with suppress(PDDLParseError):  # a broken domain.pddl fails later, with its reason
@@ -95,7 +98,7 @@ def resolve_spec(library: DomainLibrary, suite: Suite, domain: str | None) -> Re
     if spec is None:
         if domain:
             raise BenchUsageError(f"suite '{suite.path}': no built-in domain '{domain}'")
-        spec = _drafted(suite)
+        spec = _drafted(suite, taken | frozenset(s.id for s in library))
         notes.append(f"suite '{suite.name}': no built-in domain '{names[0]}': its glossary "
                      f"was drafted from its domain PDDL for this run (id '{spec.id}')")
     said, left_out = with_said_texts(suite, spec)
@@ -106,9 +109,17 @@ def resolve_spec(library: DomainLibrary, suite: Suite, domain: str | None) -> Re
     return ResolvedSuite(said, spec, tuple(notes))
 
 
-def _drafted(suite: Suite) -> DomainSpec:
+def _drafted(suite: Suite, taken: frozenset[str]) -> DomainSpec:
+    """The suite's drafted domain; where its PDDL's name is an id ``taken`` holds (one a problem
+    suites of one folder, a built-in's), the id is the suite's name, made unique."""
     try:
         _yaml, spec = draft_domain(suite.domain_text)
+        if spec.id in taken:
+            stem = re.sub(r"[^a-z0-9_-]+", "-", suite.name.lower()).strip("-_")[:56] or "suite"
+            stem = stem if stem[0].isalpha() else f"s-{stem}"
+            unique = next(f"{stem}-{n}" if n else stem for n in itertools.count()
+                          if (f"{stem}-{n}" if n else stem) not in taken)
+            _yaml, spec = draft_domain(suite.domain_text, domain_id=unique)
         validate_spec(spec)
     except PlanningError as exc:
         raise BenchUsageError(f"suite '{suite.path}': no built-in domain fits, and none could "
@@ -142,7 +153,8 @@ def _resolve_all(options: BenchOptions, library: DomainLibrary,
         single = single and len(suites) == 1
         for suite in suites:
             try:
-                resolved.append(resolve_spec(library, suite, options.domain))
+                taken = frozenset(r.spec.id for r in resolved)
+                resolved.append(resolve_spec(library, suite, options.domain, taken=taken))
             except BenchUsageError as exc:
                 if single:
                     raise

@@ -284,15 +284,16 @@ def test_a_folder_whose_problems_bring_their_own_domains_is_a_suite_a_problem(
     folder = tmp_path / "own-domains"
     folder.mkdir()
     for task, problem in SHELVES_PROBLEMS.items():
-        # Each problem's domain differs (its name, here): one glossary drafted for each.
-        domain = SHELVES_DOMAIN.replace("crate-shelving", f"shelving-{task}")
+        # Each problem's domain differs under one PDDL name: one glossary drafted for each,
+        # the second under its suite's name (the full system looks a job's domain up by id).
+        domain = SHELVES_DOMAIN.replace("(empty ?s - shelf)", f"(empty ?s - shelf) (seen-{task})")
         (folder / f"{task}-domain.pddl").write_text(domain)
-        (folder / f"{task}.pddl").write_text(problem.replace("crate-shelving", f"shelving-{task}"))
+        (folder / f"{task}.pddl").write_text(problem)
     code, data, err = bench(capsys, str(folder), "--system", "rules", "--json")
     assert code == 0, err
     assert [(r["suite"], r["solved"], r["total"]) for r in data] == [
         ("own-domains-p01", 1, 1), ("own-domains-p02", 1, 1)]
-    assert "id 'shelving-p01'" in err and "id 'shelving-p02'" in err
+    assert "id 'crate-shelving'" in err and "id 'own-domains-p02'" in err
 
 
 def test_a_named_domain_that_is_not_built_in_is_a_usage_error(
