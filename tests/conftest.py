@@ -37,7 +37,7 @@ QUICK_LEAVES_OUT = (
     "tests/api/test_api_plan_export.py::test_cli_prints_the_plan_in_each_format",
     "tests/api/test_api_solve_quality.py::test_the_cli_flag",
     "tests/db/test_migrations.py::test_alembic_command_line_agrees",
-    "tests/service/test_load_smoke.py",
+    "tests/perf/test_load_smoke.py",
 )
 
 
