@@ -1,4 +1,4 @@
-"""Shared pieces of the built-in domain tests (test_domains_ipc_*.py; no tests here): our domain
+"""Shared pieces of the built-in domain tests (test_builtin_domains.py; no tests here): our domain
 folders, and Fast Downward run as a real process on a domain and problem text."""
 
 from __future__ import annotations
