@@ -174,6 +174,18 @@ def migrated_db_url(
         yield url
 
 
+@pytest.fixture(params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)])
+def fresh_url(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[str]:
+    """An empty database, never migrated (sync fixture: the test has its own event loop): an
+    SQLite file, or a scratch database on the test PostgreSQL named after the module."""
+    if request.param == "sqlite":
+        yield f"sqlite+aiosqlite:///{tmp_path / 'fresh.db'}"
+        return
+    module = request.module.__name__.rpartition(".")[2].removeprefix("test_")
+    with scratch_postgres_database(f"duplex_test_{module}") as url:
+        yield url
+
+
 async def emptied_engine(database_url: str) -> AsyncEngine:
     """An engine on a migrated database (a module's, shared by its tests) with every table
     emptied, children first."""

@@ -28,17 +28,8 @@ from support.api import (
     sse_events,
     wait_up,
 )
+from support.tasks import LAMPS_DOMAIN
 
-# A small domain of our own for registration: lamps a robot switches on.
-LAMPS_PDDL = """(define (domain lamps)
-  (:requirements :strips :typing)
-  (:types lamp)
-  (:predicates (lit ?l - lamp) (dark ?l - lamp))
-  (:action switch-on
-    :parameters (?l - lamp)
-    :precondition (dark ?l)
-    :effect (and (lit ?l) (not (dark ?l)))))
-"""
 LAMPS_YAML = """id: lamps
 title: Lamps
 description: Lamps that a robot switches on.
@@ -127,7 +118,7 @@ def test_tenants_see_only_their_own_jobs(keyed: Keyed) -> None:
 
 
 def test_registering_domains_is_for_admins(keyed: Keyed) -> None:
-    body = {"pddl": LAMPS_PDDL, "yaml": LAMPS_YAML}
+    body = {"pddl": LAMPS_DOMAIN, "yaml": LAMPS_YAML}
     with (keyed.client(keyed.alpha) as alpha, keyed.client(keyed.beta) as beta,
           keyed.client(keyed.admin) as admin):
         assert_problem(alpha.post("/v1/domains", json=body), 403, "forbidden")
@@ -162,7 +153,7 @@ def test_registering_domains_is_for_admins(keyed: Keyed) -> None:
 
 
 def test_a_shared_domain_is_deleted_only_by_the_tenant_that_shared_it(keyed: Keyed) -> None:
-    body = {"pddl": LAMPS_PDDL, "yaml": LAMPS_YAML, "public": True}
+    body = {"pddl": LAMPS_DOMAIN, "yaml": LAMPS_YAML, "public": True}
     with (keyed.client(keyed.beta) as beta, keyed.client(keyed.admin) as admin,
           keyed.client(keyed.beta_admin) as beta_admin):
         assert admin.post("/v1/domains", json=body).status_code == 201
@@ -177,12 +168,12 @@ def test_a_shared_domain_is_deleted_only_by_the_tenant_that_shared_it(keyed: Key
 
 @pytest.mark.parametrize(("pddl", "yaml", "code", "says"), [
     ("this is not PDDL", LAMPS_YAML, "pddl_parse_error", "parse"),
-    (LAMPS_PDDL, "- just\n- a list\n", "invalid_domain", "mapping"),
-    (LAMPS_PDDL, "id: [unclosed", "invalid_domain", "YAML"),
+    (LAMPS_DOMAIN, "- just\n- a list\n", "invalid_domain", "mapping"),
+    (LAMPS_DOMAIN, "id: [unclosed", "invalid_domain", "YAML"),
     # A registered id may differ from the PDDL's name (issue 26), but it must be an id.
-    (LAMPS_PDDL, LAMPS_YAML.replace("id: lamps", "id: Torches"), "invalid_domain", "Torches"),
+    (LAMPS_DOMAIN, LAMPS_YAML.replace("id: lamps", "id: Torches"), "invalid_domain", "Torches"),
     # The worked example must solve: here its goal is unreachable.
-    (LAMPS_PDDL.replace("(dark ?l)\n", "(lit ?l)\n"), LAMPS_YAML, "invalid_domain", "example"),
+    (LAMPS_DOMAIN.replace("(dark ?l)\n", "(lit ?l)\n"), LAMPS_YAML, "invalid_domain", "example"),
 ])
 def test_a_bad_domain_upload_is_422(keyed: Keyed, pddl: str, yaml: str, code: str,
                                     says: str) -> None:

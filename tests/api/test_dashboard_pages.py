@@ -19,6 +19,7 @@ import pytest
 from conftest import ROOT, Server, start_server
 from fakes.fake_llm import FakeLLM, Reply
 from support.api import create_keys
+from support.tasks import SHELVES_DOMAIN, SHELVES_PROBLEMS
 from test_dashboard import CHROMIUM, WAIT_MS, Tab, sync_api
 from test_dashboard import _shot as shot
 from test_dashboard import tab as tab  # the fixture, shared
@@ -256,20 +257,6 @@ def test_pages_under_keys_mark_unread_sentences_and_draw_grids_rooms_and_charts(
     assert not tab.errors, tab.errors
 
 
-# A domain of the user's own, registered from its PDDL alone: no picture of ours fits it.
-SHELVES_DOMAIN = """
-(define (domain crate-shelving)
-  (:requirements :strips :typing)
-  (:types crate shelf)
-  (:predicates (crate-at ?c - crate ?s - shelf) (empty ?s - shelf))
-  (:action shift
-    :parameters (?c - crate ?from - shelf ?to - shelf)
-    :precondition (and (crate-at ?c ?from) (empty ?to))
-    :effect (and (crate-at ?c ?to) (empty ?from) (not (crate-at ?c ?from)) (not (empty ?to)))))
-"""
-SHELVES_PROBLEM = """(define (problem one) (:domain crate-shelving)
-  (:objects c1 - crate s1 s2 - shelf)
-  (:init (crate-at c1 s1) (empty s2)) (:goal (crate-at c1 s2)))"""
 
 
 def test_a_domain_without_a_picture_of_its_own_shows_its_state_as_objects_tags_and_relations(
@@ -277,7 +264,7 @@ def test_a_domain_without_a_picture_of_its_own_shows_its_state_as_objects_tags_a
     expect, page = sync_api.expect, tab.page
     with keyed.server.client(headers={"Authorization": f"Bearer {keyed.key}"}) as http:
         registered = http.post("/v1/domains", json={"pddl": SHELVES_DOMAIN,
-                                                    "example_problem": SHELVES_PROBLEM})
+                                                    "example_problem": SHELVES_PROBLEMS["p01"]})
         assert registered.status_code == 201, registered.text
     job = _submit(keyed, "crate-shelving")
     _type_key(tab, keyed)

@@ -11,6 +11,7 @@ from typing import Any
 import fakes.fake_llm as fake_llm_server
 import pytest
 from fakes.fake_llm import FakeLLM, Reply
+from support.tasks import SHELVES_DOMAIN, SHELVES_PROBLEMS
 
 from app.cli import main
 from app.planning.downward.solve import SolverLimits, solve
@@ -208,26 +209,6 @@ def test_llm_systems_without_an_llm_name_the_variable(
     assert f"system '{system}' needs an LLM" in err and "DUPLEX_FAST_LLM_BASE_URL" in err
 
 
-# A domain of our own, in no suite: drafted from its PDDL for the run.
-SHELVES_DOMAIN = """
-(define (domain crate-shelving)
-  (:requirements :strips :typing)
-  (:types crate shelf)
-  (:predicates (crate-at ?c - crate ?s - shelf) (empty ?s - shelf))
-  (:action shift
-    :parameters (?c - crate ?from - shelf ?to - shelf)
-    :precondition (and (crate-at ?c ?from) (empty ?to))
-    :effect (and (crate-at ?c ?to) (empty ?from) (not (crate-at ?c ?from)) (not (empty ?to)))))
-"""
-SHELVES_PROBLEMS = {
-    "p01": """(define (problem one) (:domain crate-shelving)
-  (:objects c1 - crate s1 s2 - shelf)
-  (:init (crate-at c1 s1) (empty s2)) (:goal (crate-at c1 s2)))""",
-    "p02": """(define (problem two) (:domain crate-shelving)
-  (:objects c1 c2 - crate s1 s2 s3 - shelf)
-  (:init (crate-at c1 s1) (crate-at c2 s2) (empty s3))
-  (:goal (and (crate-at c1 s2) (crate-at c2 s1))))""",
-}
 
 
 def _shelves(tmp_path: Path, name: str = "shelving", texts: bool = False) -> Path:

@@ -7,18 +7,16 @@ values outside the sets."""
 from __future__ import annotations
 
 import uuid
-from collections.abc import Iterator
 from datetime import UTC, datetime
 from enum import StrEnum
-from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import scratch_postgres_database
-from sqlalchemy import CheckConstraint, Connection, Table, inspect, select, text
+from sqlalchemy import CheckConstraint, Connection, Table, inspect, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import async_sessionmaker, create_async_engine
 from sqlalchemy.pool import NullPool
+from support.db import run_sql
 
 from app.db.enums import Extractor, FailureReason, RoundKind
 from app.db.migrate import downgrade_to, schema_status, upgrade_to_head
@@ -29,28 +27,9 @@ BEFORE = "0008"
 AT = datetime(2026, 12, 1, tzinfo=UTC)
 
 
-@pytest.fixture(params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)])
-def fresh_url(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[str]:
-    if request.param == "sqlite":
-        yield f"sqlite+aiosqlite:///{tmp_path / 'fresh.db'}"
-        return
-    with scratch_postgres_database("duplex_test_closed") as url:
-        yield url
-
-
 async def _sql(url: str, *statements: tuple[str, dict[str, Any]]) -> list[Any]:
-    """Run statements in one transaction, bypassing the ORM's enum types; return the last one's
-    rows, if any."""
-    engine = create_async_engine(url, poolclass=NullPool)
-    try:
-        async with engine.begin() as connection:
-            rows: list[Any] = []
-            for sql, params in statements:
-                result = await connection.execute(text(sql), params)
-                rows = list(result) if result.returns_rows else []
-            return rows
-    finally:
-        await engine.dispose()
+    """Past the ORM's enum types."""
+    return await run_sql(create_async_engine(url, poolclass=NullPool), *statements)
 
 
 def _job(job_id: str, *, status: str = "failed", reason: str | None = None

@@ -6,15 +6,12 @@ updates at once."""
 from __future__ import annotations
 
 import asyncio
-from collections.abc import Iterator
 from datetime import UTC, datetime
-from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import scratch_postgres_database
-from sqlalchemy import text
 from sqlalchemy.exc import IntegrityError
+from support.db import run_sql
 
 from app.db import repo
 from app.db.errors import DomainVersionConflictError
@@ -24,28 +21,9 @@ from app.db.session import make_engine, make_sessionmaker
 AT = datetime(2026, 12, 1, tzinfo=UTC)
 
 
-@pytest.fixture(params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)])
-def fresh_url(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[str]:
-    if request.param == "sqlite":
-        yield f"sqlite+aiosqlite:///{tmp_path / 'fresh.db'}"
-        return
-    with scratch_postgres_database("duplex_test_dv") as url:
-        yield url
-
-
 async def _sql(url: str, *statements: tuple[str, dict[str, Any]]) -> list[Any]:
-    """Run statements in one transaction on the app's engine (SQLite's foreign keys on, as the
-    service runs); return the last one's rows, if any."""
-    engine = make_engine(url)
-    try:
-        async with engine.begin() as connection:
-            rows: list[Any] = []
-            for sql, params in statements:
-                result = await connection.execute(text(sql), params)
-                rows = list(result) if result.returns_rows else []
-            return rows
-    finally:
-        await engine.dispose()
+    """On the app's engine (SQLite's foreign keys on, as the service runs)."""
+    return await run_sql(make_engine(url), *statements)
 
 
 def _domain(row_id: str, domain_id: str, tenant: str | None) -> tuple[str, dict[str, Any]]:

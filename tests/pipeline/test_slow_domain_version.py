@@ -11,19 +11,11 @@ from pathlib import Path
 import pytest
 from fakes.fake_llm import FakeLLM, Reply
 from support.slow import redis_url_for_tests, service_env, start_service, wait_final
+from support.tasks import LAMPS_DOMAIN
 
 pytestmark = pytest.mark.timeout(300)
 
-LAMPS_PDDL = """(define (domain lamps)
-  (:requirements :strips :typing)
-  (:types lamp)
-  (:predicates (lit ?l - lamp) (dark ?l - lamp))
-  (:action switch-on
-    :parameters (?l - lamp)
-    :precondition (dark ?l)
-    :effect (and (lit ?l) (not (dark ?l)))))
-"""
-FLIP_PDDL = LAMPS_PDDL.replace("switch-on", "flip-on")
+FLIP_PDDL = LAMPS_DOMAIN.replace("switch-on", "flip-on")
 # The rules reader reads the lamp and its state, not this goal: the fast path ends with an
 # empty goal, and the job goes to the slow system.
 TASK = "You have 1 lamp. l1 is dark. Your goal is to have l1 glowing."
@@ -42,7 +34,7 @@ def test_a_slow_round_runs_on_the_jobs_own_domain_version(tmp_path: Path) -> Non
             service = start_service(tmp_path, env, workers=0)  # the job waits in the queue
             try:
                 with service.client() as client:
-                    created = client.post("/v1/domains", json={"pddl": LAMPS_PDDL})
+                    created = client.post("/v1/domains", json={"pddl": LAMPS_DOMAIN})
                     assert created.status_code == 201, created.text
                     queued = client.post("/v1/plans", json={"domain": "lamps", "task": TASK})
                     assert queued.status_code == 202, queued.text

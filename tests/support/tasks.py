@@ -34,3 +34,35 @@ TOKENS_DOMAIN = """
     :precondition (and (has ?t) (free ?s))
     :effect (and (filled ?s) (not (free ?s)) (not (has ?t)))))
 """
+
+# A small domain of our own for registration: lamps a robot switches on.
+LAMPS_DOMAIN = """(define (domain lamps)
+  (:requirements :strips :typing)
+  (:types lamp)
+  (:predicates (lit ?l - lamp) (dark ?l - lamp))
+  (:action switch-on
+    :parameters (?l - lamp)
+    :precondition (dark ?l)
+    :effect (and (lit ?l) (not (dark ?l)))))
+"""
+
+# A user's own domain, in no suite and with no picture of ours: drafted from its PDDL.
+SHELVES_DOMAIN = """
+(define (domain crate-shelving)
+  (:requirements :strips :typing)
+  (:types crate shelf)
+  (:predicates (crate-at ?c - crate ?s - shelf) (empty ?s - shelf))
+  (:action shift
+    :parameters (?c - crate ?from - shelf ?to - shelf)
+    :precondition (and (crate-at ?c ?from) (empty ?to))
+    :effect (and (crate-at ?c ?to) (empty ?from) (not (crate-at ?c ?from)) (not (empty ?to)))))
+"""
+SHELVES_PROBLEMS = {
+    "p01": """(define (problem one) (:domain crate-shelving)
+  (:objects c1 - crate s1 s2 - shelf)
+  (:init (crate-at c1 s1) (empty s2)) (:goal (crate-at c1 s2)))""",
+    "p02": """(define (problem two) (:domain crate-shelving)
+  (:objects c1 c2 - crate s1 s2 s3 - shelf)
+  (:init (crate-at c1 s1) (crate-at c2 s2) (empty s3))
+  (:goal (and (crate-at c1 s2) (crate-at c2 s1))))""",
+}
