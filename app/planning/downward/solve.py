@@ -135,19 +135,20 @@ def solve(
     domain_text: str,
     problem_text: str,
     *,
-    config: str = DEFAULT_CONFIG,
+    config: str | PlannerConfig = DEFAULT_CONFIG,
     limits: SolverLimits = _DEFAULT_LIMITS,
     cancel: threading.Event | None = None,
     on_running: Callable[[], None] | None = None,
 ) -> SolveResult:
     """Translate and search; return what happened, never raise for a bad or hard task.
+    ``config``: a name in ``CONFIGS``, or a config built for one call (a cost-bounded search).
     ``on_running`` is called once the translator runs in its own process (the task's files
     are written by then): the caller's process has its CPU to itself again.
 
     Raises UnknownPlannerConfigError for an unknown ``config`` and PlannerUnavailableError
     when Fast Downward is not installed or cannot be started.
     """
-    chosen = get_config(config)
+    chosen = config if isinstance(config, PlannerConfig) else get_config(config)
     paths = planner_paths()
     if cancel is not None and cancel.is_set():
         return _result(Verdict(Outcome.CANCELLED, "cancelled before the planner started"),

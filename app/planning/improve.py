@@ -1,0 +1,131 @@
+"""Better plans for a task that already has one: searches bounded by the best plan's cost.
+
+The anytime part follows LAMA-2011: lazy weighted A* over the FF and landmark heuristics with
+preferred operators and decreasing weights (5, 3, 2, then 1 again and again), each run bounded
+by the cost of the best plan so far. Fast Downward's ``bound`` is exclusive, so a run solves
+only with a strictly cheaper plan. The optimal part is A* with LM-cut under the same bound: a
+plan it finds is optimal; a search that exhausts the bound (exit 13) proves the best plan so far
+optimal; one stopped early leaves its f-bound as a lower bound (``downward.progress.f_bound``).
+
+Each step is one planner run, so a caller can give its planner slot back between steps (a
+first plan for someone else comes first). Every plan a step finds is validated here against the
+task parsed from the same texts before it counts: ``StepOutcome.improved`` is true only for a
+valid plan whose validated cost is below the bound.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Iterator
+from dataclasses import dataclass
+from enum import StrEnum
+
+from app.planning.downward.configs import PlannerConfig
+from app.planning.downward.exitcodes import SEARCH_UNSOLVABLE, SEARCH_UNSOLVABLE_WITHIN_BOUND
+from app.planning.downward.progress import f_bound
+from app.planning.downward.solve import Outcome, SolveResult, SolverLimits, solve
+from app.planning.model.pddl import parse_task
+from app.planning.validate import ValidationResult, validate_plan
+
+__all__ = ["ANYTIME_WEIGHTS", "Step", "StepKind", "StepOutcome", "anytime_steps", "run_step",
+           "step_config"]
+
+ANYTIME_WEIGHTS = (5, 3, 2, 1)
+"""LAMA-2011's weights after its greedy first search; the last one repeats."""
+_PROOF_CODES = frozenset({SEARCH_UNSOLVABLE, SEARCH_UNSOLVABLE_WITHIN_BOUND})
+"""Exits of a complete bounded A* that mean no plan costs less than the bound."""
+
+
+class StepKind(StrEnum):
+    ANYTIME = "anytime"
+    """Lazy weighted A* (LAMA-2011's iterations): quick, cheaper plans, no proof."""
+    OPTIMAL = "optimal"
+    """A* with LM-cut: an optimal plan, a proof that the best one is optimal, or a lower bound."""
+
+
+@dataclass(frozen=True)
+class Step:
+    kind: StepKind
+    weight: int = 1
+    """The anytime search's weight on h (``OPTIMAL`` ignores it)."""
+
+    @property
+    def name(self) -> str:
+        """The config name stored with the attempt."""
+        return "astar-lmcut" if self.kind is StepKind.OPTIMAL else f"lama-wastar-w{self.weight}"
+
+
+def step_config(step: Step, bound: int) -> PlannerConfig:
+    """The search of ``step`` for plans cheaper than ``bound``."""
+    if step.kind is StepKind.OPTIMAL:
+        return PlannerConfig(name=step.name, search=f"astar(lmcut(),bound={bound})", optimal=True,
+                             summary=f"A* with LM-cut, plans cheaper than {bound}")
+    # The non-unit-cost branch of the driver's seq-sat-lama-2011: right for unit costs too.
+    search = (
+        "let(hlm,eval_modify_costs(landmark_sum(lm_reasonable_orders_hps(lm_rhw()),pref=true),"
+        "cost_type=plusone),let(hff,eval_modify_costs(ff(),cost_type=plusone),"
+        f"lazy_wastar([hff,hlm],preferred=[hff,hlm],w={step.weight},bound={bound})))"
+    )
+    return PlannerConfig(name=step.name, search=search, optimal=False,
+                         summary=f"lazy weighted A* (w={step.weight}), plans cheaper than {bound}")
+
+
+def anytime_steps() -> Iterator[Step]:
+    """The anytime searches in order: each weight once, then the last one forever."""
+    for weight in ANYTIME_WEIGHTS:
+        yield Step(StepKind.ANYTIME, weight)
+    while True:
+        yield Step(StepKind.ANYTIME, ANYTIME_WEIGHTS[-1])
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    step: Step
+    bound: int
+    """The cost of the best plan when the step started: only cheaper plans count."""
+    result: SolveResult
+    validation: ValidationResult | None
+    """Of the plan the step found; None when it found none."""
+    lower_bound: int | None
+    """No plan costs less than this (None: the step says nothing about it)."""
+    proven: bool
+    """The optimum is known now: ``lower_bound`` is the best plan's cost (this step's if it
+    improved, else ``bound``)."""
+
+    @property
+    def improved(self) -> bool:
+        """A valid plan strictly cheaper than the bound, by the validator's count."""
+        v = self.validation
+        return v is not None and v.valid and v.cost is not None and v.cost < self.bound
+
+    @property
+    def cost(self) -> int | None:
+        """The validated cost of the plan found, if valid."""
+        v = self.validation
+        return v.cost if v is not None and v.valid else None
+
+
+def run_step(domain_text: str, problem_text: str, step: Step, *, bound: int,
+             limits: SolverLimits, cancel: threading.Event | None = None) -> StepOutcome:
+    """Run ``step`` for a plan cheaper than ``bound`` and validate what it finds; never raise
+    for a hard task (a timeout is an outcome). Raises what ``solve`` raises for a missing
+    planner."""
+    result = solve(domain_text, problem_text, config=step_config(step, bound), limits=limits,
+                   cancel=cancel)
+    validation = None
+    if result.outcome is Outcome.SOLVED:
+        validation = validate_plan(parse_task(domain_text, problem_text), result.plan)
+    optimal = step.kind is StepKind.OPTIMAL
+    if not optimal:
+        return StepOutcome(step, bound, result, validation, lower_bound=None, proven=False)
+    if validation is not None:
+        # A* with an admissible heuristic: its plan is optimal, if the validator agrees.
+        valid = validation.valid and validation.cost is not None
+        return StepOutcome(step, bound, result, validation,
+                           lower_bound=validation.cost if valid else None, proven=valid)
+    if result.outcome is Outcome.UNSOLVABLE and result.exit_code in _PROOF_CODES:
+        return StepOutcome(step, bound, result, None, lower_bound=bound, proven=True)
+    reached = f_bound(result.stdout) if result.outcome is not Outcome.CANCELLED else None
+    lower = None if reached is None else min(reached, bound)
+    return StepOutcome(step, bound, result, None, lower_bound=lower,
+                       proven=lower is not None and lower >= bound)
