@@ -59,6 +59,9 @@ class RoundKind(StrEnum):
     """The slow model revises the extraction from the diagnostics."""
     EXECUTION_REPLAN = "execution_replan"
     """A plan from the state a robot observed while executing (``POST /v1/jobs/{id}/progress``)."""
+    PLAN_IMPROVEMENT = "plan_improvement"
+    """A search for a cheaper plan of a succeeded job's problem, after its first plan
+    (``app.pipeline.improve``); never a repair round."""
 
 
 class ExecutionState(StrEnum):

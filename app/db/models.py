@@ -123,6 +123,7 @@ class Job(Base):
                         name="failure_reason"),
         CheckConstraint("rounds_used >= 0", name="rounds_used"),
         CheckConstraint("version >= 1", name="version"),
+        CheckConstraint("plan_revision >= 1", name="plan_revision"),
     )
 
     id: Mapped[str] = _id_column()
@@ -160,6 +161,16 @@ class Job(Base):
     cancel_requested: Mapped[bool] = mapped_column(Boolean, default=False, server_default=false())
     progress: Mapped[dict[str, Any] | None] = mapped_column(JSONValue)
     """The last execution report (``POST /v1/jobs/{id}/progress``); None before any."""
+    plan_lower_bound: Mapped[float | None] = mapped_column(Float)
+    """No plan of the job's problem costs less (an optimal search's f-bound or proof)."""
+    plan_optimal: Mapped[bool] = mapped_column(Boolean, default=False, server_default=false())
+    """True only once a search proved ``plan_cost`` minimal."""
+    plan_revision: Mapped[int] = mapped_column(Integer, default=1, server_default="1")
+    """1 for the job's first plan, one more each time another plan replaced it."""
+    improvement: Mapped[dict[str, Any] | None] = mapped_column(JSONValue)
+    """The background improvement's state (``app.pipeline.improve``); None: none started."""
+    proposed_plan: Mapped[dict[str, Any] | None] = mapped_column(JSONValue)
+    """A cheaper plan found after progress was reported, offered rather than put in place."""
     version: Mapped[int] = mapped_column(Integer, default=1, server_default="1")
     """Bumped on every change of this row; the job's ETag."""
     created_at: Mapped[datetime] = _created_at()
