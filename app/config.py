@@ -14,6 +14,7 @@ from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 from app.llm.client import LLMConfig
 from app.llm.tokens import DEFAULT_MAX_COMPLETION_TOKENS
+from app.planning.improve import PlanQuality
 from app.webhooks.address import AddressPolicy
 
 BUILTIN_DOMAINS_DIR = Path(__file__).resolve().parents[1] / "domains"
@@ -71,6 +72,16 @@ class Settings(BaseSettings):
     """The paper's planning budget, for the slow system."""
     planner_memory_limit_mb: int = Field(default=2048, ge=64, le=65536)
     planner_concurrency: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1, le=256)
+
+    plan_quality: PlanQuality = PlanQuality.IMPROVE
+    """What a job asks of its plan after the first, unless its request or domain says."""
+    quality_budget_s: float = Field(default=10.0, gt=0, le=3600)
+    """Wall seconds a job's background improvement may take, unless its request or domain says."""
+    max_quality_budget_s: float = Field(default=120.0, gt=0, le=3600)
+    """The most a request or a domain may give a job's improvement."""
+    improvement_concurrency: int = Field(default=1, ge=1, le=64)
+    """Improvement searches one process runs at once: a share of the planner slots, taken only
+    while no first plan waits for one."""
 
     max_body_bytes: int = Field(default=2_000_000, ge=1024)
     max_task_chars: int = Field(default=200_000, ge=100)

@@ -35,6 +35,7 @@ from app.llm.client import LLMClient
 from app.llm.transport import open_llm_http
 from app.metrics import Metrics
 from app.pipeline.fast import FastContext, PlannerSlots
+from app.pipeline.improve import ImproveContext, Improver
 from app.pipeline.jobs import release_orphans, run_with_retries, sweep, sweep_forever
 from app.pipeline.slow import SlowContext
 from app.planning import DomainLibrary, SolverLimits, load_library
@@ -73,6 +74,8 @@ class Resources:
     queue: JobQueue
     background: set[asyncio.Future[None]]
     """Fire-and-forget work (webhook deliveries) kept referenced until it ends."""
+    improver: Improver | None = None
+    """Succeeded jobs' background plan improvement (API and worker processes only)."""
 
     @property
     def fast_owner(self) -> str:
@@ -170,6 +173,19 @@ async def open_resources(settings: Settings, role: Role, queue: JobQueue | None 
         async def notify(job_id: str) -> None:
             await deliver(sessions, webhooks, job_id)
 
+        async def notify_event(job_id: str, event: str) -> None:
+            await deliver(sessions, webhooks, job_id, event=event)
+
+        improver: Improver | None = None
+        if role in (Role.API, Role.WORKER):
+            improver = Improver(ImproveContext(
+                sessions=sessions, library=library, planner_slots=slots,
+                memory_limit_mb=settings.planner_memory_limit_mb,
+                default_quality=settings.plan_quality, default_budget_s=settings.quality_budget_s,
+                max_budget_s=settings.max_quality_budget_s, notify=notify_event),
+                settings.improvement_concurrency)
+            # Before the engine closes (the stack unwinds in reverse): a search records its end.
+            stack.push_async_callback(improver.close)
         slow = SlowContext(
             sessions=sessions, library=library,
             slow_llm=LLMClient(slow_cfg, http) if slow_cfg else None,
@@ -177,6 +193,7 @@ async def open_resources(settings: Settings, role: Role, queue: JobQueue | None 
             planner_limits=SolverLimits(time_limit_s=settings.slow_planner_time_limit_s,
                                         memory_limit_mb=settings.planner_memory_limit_mb),
             lease_s=settings.job_lease_s, notify=notify,
+            succeeded=None if improver is None else improver.start,
         )
         instance_id = instance_name(role)
         if queue is None:
@@ -190,7 +207,7 @@ async def open_resources(settings: Settings, role: Role, queue: JobQueue | None 
             fast=FastContext(llm=LLMClient(fast_cfg, http) if fast_cfg else None,
                              planner_slots=slots),
             slow=slow, metrics=SlotMetrics(slots), instance_id=instance_id, queue=queue,
-            background=background,
+            background=background, improver=improver,
         )
         if role is Role.WORKER or (role is Role.API and isinstance(queue, InProcessQueue)):
             await _start_sweeper(stack, resources, embedded=role is Role.API)

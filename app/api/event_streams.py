@@ -235,9 +235,30 @@ class EventHub:
             feed.publish(failure="the job's events could not be read; reconnect")
 
 
+_PLAN_EVENTS = {"plan_improved": "plan_improved", "plan_proposed": "plan_proposed"}
+"""Diagnostic codes of an improvement attempt (``app.pipeline.improve``) and the event each
+adds after the attempt's own frame."""
+
+
+def _frames(job: Job, attempt: Attempt) -> str:
+    """The attempt's frame, and a ``plan_improved`` or ``plan_proposed`` event when it
+    replaced the job's plan or proposed one."""
+    frame = sse("attempt", attempt_out(attempt), f"{job.id}-a{attempt.seq}")
+    for d in attempt.diagnostics:
+        event = _PLAN_EVENTS.get(d.code)
+        if event is not None and attempt.plan is not None:
+            frame += sse(event, {"attempt": attempt.seq, "cost": len(attempt.plan)
+                                 if attempt.validation is None else attempt.validation.get("cost"),
+                                 "config": (attempt.planner_output or {}).get("config"),
+                                 "message": d.message}, f"{job.id}-a{attempt.seq}-{event}")
+    return frame
+
+
 def _snapshot(job: Job, attempts: Sequence[Attempt]) -> JobSnapshot:
-    frames = tuple(sse("attempt", attempt_out(a), f"{job.id}-a{a.seq}") for a in attempts)
-    final = JobStatus(job.status).is_final
+    frames = tuple(_frames(job, a) for a in attempts)
+    # A succeeded job whose plan is being improved is not done changing: the stream goes on.
+    improving = (job.improvement or {}).get("state") == "running"
+    final = JobStatus(job.status).is_final and not improving
     return JobSnapshot(
         version=job.version, attempts=frames,
         status=sse("status", job_out(job, attempts=len(frames)), f"{job.id}-v{job.version}"),

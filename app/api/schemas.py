@@ -11,6 +11,7 @@ from app.config import environment_webhook_policy
 from app.db.enums import AttemptOutcome, JobStatus, System
 from app.outcomes import ExecutionState, Extractor, FailureReason, RoundKind
 from app.planning.export import PLAN_JSON_SCHEMA
+from app.planning.improve import PlanQuality
 from app.planning.quality import Quality
 from app.webhooks.address import url_refusal
 
@@ -25,6 +26,16 @@ class PlanOptions(Strict):
     webhook_url: HttpUrl | None = Field(
         default=None, description="notified when the job ends; a public http(s) address "
         "without credentials (the server may allow private ones)")
+
+    # Lax for this field only: strict mode takes only PlanQuality instances, never JSON's string.
+    quality: PlanQuality | None = Field(
+        default=None, strict=False, description="first: the first valid plan only; improve "
+        "(the server's default unless the domain says): answer the first plan, then search on "
+        "in the background for cheaper ones within quality_budget_s; optimal: as improve, with "
+        "most of the budget for an optimal search that can prove the plan optimal")
+    quality_budget_s: float | None = Field(
+        default=None, gt=0, le=3600, description="wall seconds for the background improvement "
+        "(capped by the server; default: the domain's, else the server's)")
 
     @field_validator("webhook_url")
     @classmethod
@@ -114,6 +125,44 @@ class ProgressRecordOut(BaseModel):
     failure_message: str | None = Field(description="the replan's failure in words")
 
 
+class ImprovementOut(BaseModel):
+    """A succeeded job's background search for a cheaper plan."""
+
+    state: Literal["running", "finished", "optimal", "cancelled", "stopped", "interrupted"] = \
+        Field(description="running; finished: the budget is spent; optimal: the plan is proven "
+              "optimal; cancelled: DELETE stopped it; stopped: another plan (an execution "
+              "replan, an accepted proposal) replaced the one searched; interrupted: the "
+              "process searching stopped")
+    quality: PlanQuality
+    budget_s: float
+    steps: int = Field(description="searches run (each an attempt of kind plan_improvement), "
+                       "counted when the search ends")
+    started_at: str | None
+    finished_at: str | None
+    reason: str | None = Field(description="why it ended, in words")
+
+
+class ProposedPlanOut(BaseModel):
+    """A cheaper plan offered beside the job's plan (progress was reported on that one). It is
+    a whole plan of the job's problem, from its initial state: accepting it restarts execution
+    at its step 1."""
+
+    plan: list[str]
+    plan_words: list[str]
+    cost: float
+    config: str = Field(description="the search that found it")
+    lower_bound: float | None
+    optimal: bool
+    revision: int = Field(description="the plan_revision it would replace: accept with it")
+
+
+class ProposalAccept(Strict):
+    """Accept the job's proposed plan in place of its plan."""
+
+    revision: int = Field(ge=1, le=1_000_000_000, description=(
+        "the job's plan_revision the proposal was offered for (409 if the plan changed since)"))
+
+
 class JobOut(BaseModel):
     """A planning job: its state and, once it succeeded, its plan."""
 
@@ -134,6 +183,19 @@ class JobOut(BaseModel):
     # A float in the database, an int where the planner's answer is shown before it is stored:
     # each is shown as it is.
     cost: float | int | None
+    lower_bound: float | None = Field(description=(
+        "no plan of the job's problem costs less: the cost itself once optimal, else the "
+        "bound an optimal search reached; null when none ran far enough"))
+    optimal: bool = Field(description="true only once a search proved the plan's cost minimal")
+    plan_revision: int | None = Field(description=(
+        "1 for the first plan, one more each time another plan replaced it (an improvement, "
+        "an execution replan, an accepted proposal); null without a plan"))
+    improvement: ImprovementOut | None = Field(description=(
+        "the background search for a cheaper plan; null when none ran (quality first, or "
+        "the job did not succeed)"))
+    proposed_plan: ProposedPlanOut | None = Field(description=(
+        "a cheaper plan of the job's problem found after progress was reported on its plan: "
+        "offered, not put in place (POST /v1/jobs/{id}/proposal accepts it)"))
     planner_config: str | None
     corroborated: bool | None = Field(description=(
         "the plan also holds on a second, complete reading of the task text (the offline "

@@ -297,6 +297,8 @@ async def _follow_up(resources: Resources, spec: DomainSpec, submission: PlanSub
     if job_row is not None:
         if submission.webhook_url is not None and resources.slow.notify is not None:
             resources.spawn(resources.slow.notify(job_id))
+        if resources.improver is not None and job_row.status == JobStatus.SUCCEEDED:
+            resources.improver.start(job_id)
         return Submitted(job_row, 1, attempt)  # the fast path finished the job: its one attempt
     if not (attempt.succeeded or hung_up):
         await resources.queue.enqueue(job_id)

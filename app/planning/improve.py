@@ -27,13 +27,25 @@ from app.planning.downward.solve import Outcome, SolveResult, SolverLimits, solv
 from app.planning.model.pddl import parse_task
 from app.planning.validate import ValidationResult, validate_plan
 
-__all__ = ["ANYTIME_WEIGHTS", "Step", "StepKind", "StepOutcome", "anytime_steps", "run_step",
-           "step_config"]
+__all__ = ["ANYTIME_WEIGHTS", "PlanQuality", "Step", "StepKind", "StepOutcome", "anytime_steps",
+           "judge_step", "run_step", "step_config"]
 
 ANYTIME_WEIGHTS = (5, 3, 2, 1)
 """LAMA-2011's weights after its greedy first search; the last one repeats."""
 _PROOF_CODES = frozenset({SEARCH_UNSOLVABLE, SEARCH_UNSOLVABLE_WITHIN_BOUND})
 """Exits of a complete bounded A* that mean no plan costs less than the bound."""
+
+
+class PlanQuality(StrEnum):
+    """What a job asks of its plan after the first one (``POST /v1/plans``' ``quality``)."""
+
+    FIRST = "first"
+    """The first valid plan, nothing more."""
+    IMPROVE = "improve"
+    """The first plan at once, then cheaper ones (anytime search, then an optimal one with the
+    time left) within the job's improvement budget."""
+    OPTIMAL = "optimal"
+    """As ``IMPROVE``, with most of the budget for the optimal search (a proof)."""
 
 
 class StepKind(StrEnum):
@@ -107,16 +119,22 @@ class StepOutcome:
 
 def run_step(domain_text: str, problem_text: str, step: Step, *, bound: int,
              limits: SolverLimits, cancel: threading.Event | None = None) -> StepOutcome:
-    """Run ``step`` for a plan cheaper than ``bound`` and validate what it finds; never raise
-    for a hard task (a timeout is an outcome). Raises what ``solve`` raises for a missing
-    planner."""
+    """Run ``step`` for a plan cheaper than ``bound`` and judge what it finds; never raise for
+    a hard task (a timeout is an outcome). Raises what ``solve`` raises for a missing planner."""
     result = solve(domain_text, problem_text, config=step_config(step, bound), limits=limits,
                    cancel=cancel)
+    return judge_step(domain_text, problem_text, step, bound=bound, result=result)
+
+
+def judge_step(domain_text: str, problem_text: str, step: Step, *, bound: int,
+               result: SolveResult) -> StepOutcome:
+    """What ``result`` (a run of ``step`` bounded by ``bound``) says: its plan validated
+    against the task, the lower bound and the proof an optimal search gives. A planner's
+    claim is never taken alone: an invalid plan improves nothing and proves nothing."""
     validation = None
     if result.outcome is Outcome.SOLVED:
         validation = validate_plan(parse_task(domain_text, problem_text), result.plan)
-    optimal = step.kind is StepKind.OPTIMAL
-    if not optimal:
+    if step.kind is not StepKind.OPTIMAL:
         return StepOutcome(step, bound, result, validation, lower_bound=None, proven=False)
     if validation is not None:
         # A* with an admissible heuristic: its plan is optimal, if the validator agrees.

@@ -188,20 +188,27 @@ async def send_once(sender: WebhookSender, url: str, body: bytes,
     return TryResult(status_code=status)
 
 
-def job_payload(job: Any) -> dict[str, Any]:
-    """The delivery's body: ``job.replanned`` (with the progress record) once an execution
-    report replanned the job, ``job.replan_failed`` when that replan found no plan, else
-    ``job.finished``."""
+IMPROVEMENT_EVENTS = frozenset({"job.plan_improved", "job.plan_proposed"})
+"""Sent by a job's background improvement (``app.pipeline.improve``), with the plan's quality."""
+
+
+def job_payload(job: Any, event: str | None = None) -> dict[str, Any]:
+    """The delivery's body: ``event`` when given (an improvement's, with the plan's revision,
+    lower bound, proof and any proposal); else ``job.replanned`` (with the progress record) once
+    an execution report replanned the job, ``job.replan_failed`` when that replan found no plan,
+    else ``job.finished``."""
     progress = getattr(job, "progress", None)
     extra: dict[str, Any] = {}
-    event = "job.finished"
-    if isinstance(progress, dict) and progress.get("replanned"):
+    if event in IMPROVEMENT_EVENTS:
+        extra = {"plan_revision": job.plan_revision, "lower_bound": job.plan_lower_bound,
+                 "optimal": job.plan_optimal, "proposed_plan": job.proposed_plan}
+    elif event is None and isinstance(progress, dict) and progress.get("replanned"):
         extra = {"progress": {k: v for k, v in progress.items() if k != "report"}}
         failed = progress.get("outcome") == str(ExecutionState.REPLAN_FAILED)
         event = "job.replan_failed" if failed else "job.replanned"
     return {
         **extra,
-        "event": event,
+        "event": event or "job.finished",
         "job_id": job.id,
         "status": str(job.status),
         "system": str(job.system) if job.system else None,
@@ -213,14 +220,15 @@ def job_payload(job: Any) -> dict[str, Any]:
 
 
 async def deliver(sessions: async_sessionmaker[AsyncSession], sender: WebhookSender,
-                  job_id: str, *,
+                  job_id: str, *, event: str | None = None,
                   sleep: Callable[[float], Awaitable[object]] = asyncio.sleep) -> bool:
-    """Deliver the job's webhook, if it has one. Returns True when a delivery got a 2xx."""
+    """Deliver the job's webhook, if it has one (``event``: as ``job_payload``'s). Returns
+    True when a delivery got a 2xx."""
     async with sessions() as session:
         job = await repo.load_job(session, job_id=job_id)
     if job is None or not job.webhook_url:
         return False
-    body = json.dumps(job_payload(job), separators=(",", ":"), sort_keys=True).encode()
+    body = json.dumps(job_payload(job, event), separators=(",", ":"), sort_keys=True).encode()
     secret = job.webhook_secret or sender.default_secret
     for attempt_no in range(1, MAX_DELIVERIES + 1):
         headers = {"Content-Type": "application/json", "User-Agent": USER_AGENT,

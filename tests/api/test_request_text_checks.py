@@ -47,11 +47,15 @@ Path = tuple[str | int, ...]
 SAMPLES: dict[tuple[str, str], list[dict[str, Any]]] = {
     ("post", "/v1/plans"): [
         {"domain": "blocksworld", "task": P02_TASK, "observation": OBSERVATION,
-         "options": {"wait": 0, "time_limit": 5, "webhook_url": "https://example.com/hook"}},
+         "options": {"wait": 0, "time_limit": 5, "webhook_url": "https://example.com/hook",
+                     "quality": "improve", "quality_budget_s": 5}},
         {"domain": "blocksworld", "task": P02_TASK, "observation": "b1 is on the table."},
     ],
     ("post", "/v1/jobs/{job_id}/progress"): [
         {"step": 1, "status": "done", "observation": OBSERVATION},
+    ],
+    ("post", "/v1/jobs/{job_id}/proposal"): [
+        {"revision": 1},
     ],
     ("post", "/v1/solve"): [
         {"domain": "blocksworld", "problem_pddl": P02_PROBLEM, "config": "lama-first",

@@ -29,6 +29,7 @@ from app.api.schemas import (
     JobPage,
     ProgressOut,
     ProgressRequest,
+    ProposalAccept,
 )
 from app.api.state import api_state
 from app.api.views import attempt_out, etag, job_headers, job_out
@@ -48,6 +49,9 @@ from app.pipeline.progress import (
 from app.planning.export import NotAcceptableError, PlanFormat, export, media_types, negotiate
 
 router = APIRouter(prefix="/v1/jobs", tags=["jobs"], responses=PROBLEMS)
+
+PLAN_REVISION_HEADER = "X-Duplex-Plan-Revision"
+"""Names the revision of the plan served (the job's ``plan_revision``)."""
 
 
 async def _job_or_404(session: SessionDep, job_id: str, tenant: str) -> Job:
@@ -111,8 +115,9 @@ def _plan_content() -> dict[str, Any]:
 
 @router.get("/{job_id}/plan", response_class=Response,
             responses={200: {"content": _plan_content(),
-                             "description": "the plan: ``json`` (the structured plan), ``pddl`` "
-                             "(an IPC plan file) or ``bt`` (BehaviorTree.CPP v4 XML)"},
+                             "description": "the job's best plan: ``json`` (the structured "
+                             "plan), ``pddl`` (an IPC plan file) or ``bt`` (BehaviorTree.CPP v4 "
+                             "XML); the X-Duplex-Plan-Revision header names its revision"},
                        409: {"description": "the job has not succeeded (its ``status`` is in "
                              "problem's ``job_status``), or its plan no longer runs on its domain"}})
 async def get_plan(
@@ -135,7 +140,8 @@ async def get_plan(
         raise Conflict(str(exc), extra={"job_status": str(exc.status)}) from exc
     await session.close()
     body = await asyncio.to_thread(export, plan, fmt, checks=checks)
-    headers = {"Vary": "Accept"}
+    # The plan's revision: a background improvement may replace it (issue 29).
+    headers = {"Vary": "Accept", PLAN_REVISION_HEADER: str(job.plan_revision)}
     if isinstance(body, str):
         return Response(body, media_type=content_type, headers=headers)
     return JSONResponse(body, media_type=content_type, headers=headers)
@@ -171,6 +177,31 @@ async def post_progress(job_id: str, body: ProgressRequest, caller: CallerDep,
                        attempt=outcome.attempt_seq,
                        missing=list(difference.missing) if difference else [],
                        unexpected=list(difference.unexpected) if difference else [])
+
+
+@router.post("/{job_id}/proposal", response_model=JobOut,
+             responses={404: {"description": "no such job of this tenant"},
+                        409: {"description": "the job has no proposed plan, or its plan is no "
+                              "longer the revision named (read the job again)"}})
+async def accept_proposal(job_id: str, body: ProposalAccept, session: SessionDep,
+                          caller: CallerDep, response: Response) -> JobOut:
+    """Accept the job's proposed plan: it becomes the job's plan (a new plan_revision), and the
+    progress record is cleared, since execution restarts at the new plan's first step."""
+    job = await _job_or_404(session, job_id, caller.tenant)
+    proposal = job.proposed_plan
+    if proposal is None or job.plan_revision != body.revision:
+        raise Conflict(f"job '{job.id}' has no proposed plan for plan revision {body.revision} "
+                       f"(its plan is revision {job.plan_revision})",
+                       extra={"job_status": str(job.status)})
+    accepted = await repo.accept_proposal(session, job_id=job.id, version=job.version,
+                                          proposal=proposal)
+    await session.commit()
+    fresh = await _job_or_404(session, job_id, caller.tenant)
+    if not accepted:
+        raise Conflict(f"job '{job.id}' changed while the proposal was accepted: read it and "
+                       "try again", extra={"job_status": str(fresh.status)})
+    response.headers["ETag"] = etag(fresh)
+    return job_out(fresh, attempts=await repo.count_attempts(session, job_id=job.id))
 
 
 @router.delete("/{job_id}", response_model=JobOut,

@@ -50,6 +50,14 @@ from app.db.repo.history import (
 )
 from app.db.repo.history_rows import pddl_sha256
 from app.db.repo.job_finish import finish_job
+from app.db.repo.job_improve import (
+    accept_proposal,
+    propose_plan,
+    record_bound,
+    replace_plan,
+    start_improvement,
+    update_improvement,
+)
 from app.db.repo.job_progress import record_execution
 from app.db.repo.job_reads import (
     MAX_PAGE_SIZE,
@@ -87,6 +95,7 @@ __all__ = [
     "API_KEY_RANDOM_BYTES",
     "MAX_PAGE_SIZE",
     "JobPage",
+    "accept_proposal",
     "add_attempt",
     "add_diagnostics",
     "add_domain",
@@ -118,12 +127,17 @@ __all__ = [
     "list_webhook_deliveries",
     "load_job",
     "pddl_sha256",
+    "propose_plan",
+    "record_bound",
     "record_execution",
     "record_progress",
     "release_job",
     "release_running_jobs",
     "renew_lease",
+    "replace_plan",
     "request_cancel",
     "revoke_api_key",
     "stale_jobs",
+    "start_improvement",
+    "update_improvement",
 ]

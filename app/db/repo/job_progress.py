@@ -33,6 +33,9 @@ def record_execution(
     values: dict[str, Any] = {"progress": progress, **_bump(now)}
     if plan is not None:
         steps, words, cost, config = plan
-        values |= {"plan": steps, "plan_words": words, "plan_cost": cost, "planner_config": config}
+        # Another problem's plan: the old plan's bound, proof and proposal say nothing of it.
+        values |= {"plan": steps, "plan_words": words, "plan_cost": cost, "planner_config": config,
+                   "plan_revision": Job.plan_revision + 1, "plan_lower_bound": None,
+                   "plan_optimal": False, "proposed_plan": None}
     return _update_job(session, job_id, Job.version == version,
                        Job.status == JobStatus.SUCCEEDED, values=values)

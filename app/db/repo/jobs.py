@@ -249,7 +249,8 @@ def request_cancel(
 ) -> Job | None:
     """Cancel the tenant's job and return it (None if not found): a queued job becomes
     cancelled at once and never starts; a running one gets ``cancel_requested`` and its worker
-    stops after the current step; a final job is left as it is."""
+    stops after the current step, as does a succeeded one's plan improvement (its plan stays);
+    any other final job is left as it is."""
     now = now or utcnow()
     tenant_match = Job.tenant == tenant
     cancelled = _update_job(
@@ -267,11 +268,13 @@ def request_cancel(
         },
     )
     if not cancelled:
+        # A succeeded job whose plan is being improved keeps its plan; the search stops.
         _update_job(
             session,
             job_id,
             tenant_match,
-            Job.status == JobStatus.RUNNING,
+            or_(Job.status == JobStatus.RUNNING,
+                and_(Job.status == JobStatus.SUCCEEDED, Job.improvement.is_not(None))),
             Job.cancel_requested.is_(False),
             values={"cancel_requested": True, **_bump(now)},
         )

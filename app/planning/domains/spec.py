@@ -18,6 +18,7 @@ import yaml
 from app.planning.domains.glossary import Glossary, GlossaryError, parse_glossary, template_slots
 from app.planning.domains.yaml_text import load_yaml
 from app.planning.downward.configs import CONFIGS, DEFAULT_PORTFOLIO, PORTFOLIOS
+from app.planning.improve import PlanQuality
 from app.planning.model.errors import ExtractionFormatError, PDDLParseError
 from app.planning.model.extraction import Extraction
 from app.planning.model.pddl import DomainModel, parse_domain
@@ -50,6 +51,10 @@ class DomainSpec:
     replan_portfolio: str | None = DEFAULT_PORTFOLIO
     """The portfolio the slow system re-plans a timed-out problem with (``planner.portfolio``);
     None: its own config again (the default for a domain whose config is not lama-first)."""
+    quality: PlanQuality | None = None
+    """``planner.quality``: the domain's default for a job's plan quality (None: the server's)."""
+    quality_budget_s: float | None = None
+    """``planner.quality_budget_s``: the domain's default improvement budget (None: the server's)."""
     pddl_text: str = field(default="", repr=False)
     yaml_text: str = field(default="", repr=False)
 
@@ -58,6 +63,21 @@ class DomainSpec:
         """Tell whether the domain has a worked example (a drafted one may have none: its
         prompts are then zero-shot, and nothing is learned from an example)."""
         return bool(self.example_task)
+
+
+def _quality(planner: Mapping[str, Any]) -> tuple[PlanQuality | None, float | None]:
+    """``planner.quality`` and ``planner.quality_budget_s``, each None when left out."""
+    quality = planner.get("quality")
+    if quality is not None and quality not in set(PlanQuality):
+        raise DomainSpecError(f"domain.yaml: planner.quality {quality!r} is not one of "
+                              f"{', '.join(PlanQuality)}")
+    budget = planner.get("quality_budget_s")
+    if budget is not None and (isinstance(budget, bool) or not isinstance(budget, int | float)
+                               or not 0 < budget <= 3600):
+        raise DomainSpecError("domain.yaml: planner.quality_budget_s must be a number of "
+                              "seconds, above 0 and at most 3600")
+    return (None if quality is None else PlanQuality(quality),
+            None if budget is None else float(budget))
 
 
 def _require_str(data: Mapping[str, Any], key: str, value: Any = None) -> str:
@@ -223,6 +243,7 @@ def load_domain(pddl_text: str, yaml_text: str, *, expected_id: str | None = Non
         raise DomainSpecError(
             f"domain.yaml: planner.portfolio {portfolio!r} is not one of {', '.join(PORTFOLIOS)}"
         )
+    quality, quality_budget_s = _quality(planner)
     example_task, example_extraction = _example(data)
     scene_graph = data.get("scene_graph")
     if scene_graph is not None:
@@ -242,6 +263,8 @@ def load_domain(pddl_text: str, yaml_text: str, *, expected_id: str | None = Non
         scene_graph=scene_graph,
         aliases=tuple(aliases),
         replan_portfolio=portfolio,
+        quality=quality,
+        quality_budget_s=quality_budget_s,
         pddl_text=pddl_text,
         yaml_text=yaml_text,
     )

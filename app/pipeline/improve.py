@@ -1,0 +1,416 @@
+"""Background plan improvement: a succeeded job keeps searching for a cheaper plan (issue 29).
+
+After a job's first plan (fast path or slow system), unless its ``quality`` is ``first``, the
+process that finished it searches on for the job's improvement budget (request, else domain
+``planner:``, else settings): the anytime steps of ``app.planning.improve`` bounded by the best
+cost so far, then A* with LM-cut with the time left (``optimal`` gives it most of the budget),
+which may prove the best plan optimal or leave a lower bound.
+
+First plans come first. Each step is one planner run under a planner slot, taken only while no
+one waits for a slot, and given back at once when someone starts to (the run is killed and
+redone later); at most ``improvement_concurrency`` improvements search at once per process.
+
+Every step that ran is an attempt of kind ``plan_improvement`` with its config, cost and times.
+A valid, strictly cheaper plan replaces the job's plan (its ``plan_revision`` grows, webhook
+``job.plan_improved``), unless a backend has reported progress on the plan: then it is offered
+as ``proposed_plan`` (webhook ``job.plan_proposed``), which ``POST /v1/jobs/{id}/proposal``
+accepts. Cancelling the job (``DELETE``) stops the search and keeps the plan; so does a plan
+put in place by an execution replan (another problem). The search runs in memory: a process
+that stops ends it, and its state says ``interrupted``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import threading
+import time
+from collections.abc import Awaitable, Callable
+from dataclasses import dataclass, replace
+from datetime import timedelta
+from enum import StrEnum
+from typing import Any
+
+from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
+
+from app.db import repo
+from app.db.enums import JobStatus
+from app.db.models import Job
+from app.db.types import utcnow
+from app.outcomes import Extractor, FailureReason, RoundKind, System
+from app.pipeline.domains import resolve_domain
+from app.pipeline.fast import PlannerSlots
+from app.pipeline.records import Attempt, now
+from app.pipeline.store import store_attempt
+from app.planning import (
+    Diagnostic,
+    DomainLibrary,
+    DomainSpec,
+    Extraction,
+    Severity,
+    SolverLimits,
+    say_plan,
+)
+from app.planning.downward.solve import Outcome
+from app.planning.improve import (
+    PlanQuality,
+    Step,
+    StepKind,
+    StepOutcome,
+    anytime_steps,
+    run_step,
+)
+
+log = logging.getLogger("duplex.improve")
+
+SLOT_POLL_S = 0.05
+"""How often a waiting improvement looks for a free slot no first plan waits for."""
+PREEMPT_POLL_S = 0.02
+"""How often a running step looks for a first plan waiting: the most it can delay one."""
+JOB_POLL_S = 0.5
+"""How often a running step reads its job (cancelled, replanned)."""
+MIN_STEP_S = 0.25
+"""Less time than this is not worth a planner run (translating alone takes up to 0.08 s)."""
+ANYTIME_SHARE = {PlanQuality.IMPROVE: 0.6, PlanQuality.OPTIMAL: 0.25}
+"""The budget's share for the anytime steps; the optimal search has the rest."""
+IMPROVED = "plan_improved"
+PROPOSED = "plan_proposed"
+PROVEN = "plan_proven_optimal"
+"""Diagnostic codes of an improvement attempt: what it did to the job's plan."""
+
+
+class ImprovementState(StrEnum):
+    RUNNING = "running"
+    FINISHED = "finished"
+    """The budget is spent, or nothing is left to search."""
+    OPTIMAL = "optimal"
+    """The job's plan is proven optimal: nothing cheaper exists."""
+    CANCELLED = "cancelled"
+    STOPPED = "stopped"
+    """The job's plan was replaced by another problem's (an execution replan) or accepted."""
+    INTERRUPTED = "interrupted"
+    """The process searching stopped (shutdown)."""
+
+
+@dataclass(frozen=True)
+class ImproveContext:
+    sessions: async_sessionmaker[AsyncSession]
+    library: DomainLibrary
+    planner_slots: PlannerSlots
+    memory_limit_mb: int
+    default_quality: PlanQuality
+    default_budget_s: float
+    max_budget_s: float
+    notify: Callable[[str, str], Awaitable[None]] | None = None
+    """Called with the job id and the webhook event (``job.plan_improved``, ...)."""
+
+
+@dataclass(frozen=True)
+class Target:
+    """What an improvement searches: the job's problem, its plan's revision and the best cost."""
+
+    job_id: str
+    spec: DomainSpec
+    revision: int
+    problem: str
+    problem_revision_id: str | None
+    extraction: Extraction | None
+    raw_extraction: Any
+    cost: int
+    lower_bound: int | None
+
+
+def job_quality(options: dict[str, Any] | None, spec: DomainSpec | None,
+                defaults: ImproveContext) -> tuple[PlanQuality, float]:
+    """The job's quality and improvement budget: its request's, else its domain's, else the
+    server's; a budget at most ``max_budget_s``."""
+    options = options or {}
+    asked, budget = options.get("quality"), options.get("quality_budget_s")
+    quality = (PlanQuality(asked) if asked is not None
+               else spec.quality if spec is not None and spec.quality is not None
+               else defaults.default_quality)
+    seconds = (float(budget) if budget is not None
+               else spec.quality_budget_s if spec is not None and spec.quality_budget_s is not None
+               else defaults.default_budget_s)
+    return quality, min(seconds, defaults.max_budget_s)
+
+
+class Improver:
+    """The improvements this process runs, each an asyncio task, cancelled at ``close``."""
+
+    def __init__(self, ctx: ImproveContext, concurrency: int) -> None:
+        self.ctx = ctx
+        self._share = asyncio.Semaphore(concurrency)
+        self._tasks: dict[str, asyncio.Task[None]] = {}
+
+    def start(self, job_id: str) -> None:
+        """Improve the job's plan in the background if its quality asks for it (a no-op for a
+        job already improving here, or improved before)."""
+        if job_id in self._tasks:
+            return
+        task = asyncio.create_task(self._run(job_id), name=f"improve-{job_id}")
+        self._tasks[job_id] = task
+        task.add_done_callback(lambda _: self._tasks.pop(job_id, None))
+
+    async def _run(self, job_id: str) -> None:
+        try:
+            await improve_job(self.ctx, job_id, self._share)
+        except asyncio.CancelledError:
+            raise
+        except Exception:  # the job keeps its plan; the next improvement may do better
+            log.exception("plan improvement crashed", extra={"job_id": job_id})
+            with contextlib.suppress(Exception):
+                await _end(self.ctx, job_id, ImprovementState.STOPPED,
+                           "the improvement crashed; the service log has the details")
+
+    async def close(self) -> None:
+        tasks = list(self._tasks.values())
+        for task in tasks:
+            task.cancel()
+        await asyncio.gather(*tasks, return_exceptions=True)
+
+
+async def load_target(ctx: ImproveContext, job: Job) -> tuple[Target, PlanQuality, float] | None:
+    """What the job's improvement would search, or None when it has nothing to improve."""
+    if (JobStatus(job.status) is not JobStatus.SUCCEEDED or job.plan is None
+            or job.plan_cost is None or job.improvement is not None or job.plan_optimal
+            or job.cancel_requested):
+        return None
+    async with ctx.sessions() as session:
+        spec = await resolve_domain(session, ctx.library, domain_id=job.domain_id,
+                                    tenant=job.tenant)
+        attempts = await repo.list_plan_attempts(session, job_id=job.id, plan=job.plan,
+                                                 with_revisions=True)
+    quality, budget = job_quality(job.options, spec, ctx)
+    found = next((a for a in attempts if a.revision is not None), None)
+    if spec is None or quality is PlanQuality.FIRST or found is None or found.revision is None:
+        return None
+    extraction = (None if found.checked_extraction is None
+                  else Extraction.from_json(found.checked_extraction))
+    bound = None if job.plan_lower_bound is None else round(job.plan_lower_bound)
+    return Target(job.id, spec, job.plan_revision, found.revision.pddl, found.revision.id,
+                  extraction, found.extraction, round(job.plan_cost), bound), quality, budget
+
+
+async def improve_job(ctx: ImproveContext, job_id: str, share: asyncio.Semaphore) -> None:
+    """Search for cheaper plans of the succeeded job within its budget (see the module)."""
+    async with ctx.sessions() as session:
+        job = await repo.load_job(session, job_id=job_id)
+    found = None if job is None else await load_target(ctx, job)
+    if found is None:
+        return
+    target, quality, budget = found
+    state = {"state": str(ImprovementState.RUNNING), "quality": str(quality), "budget_s": budget,
+             "started_at": utcnow().isoformat(), "finished_at": None, "reason": None,
+             "steps": 0}
+    async with ctx.sessions() as session:
+        started = await repo.start_improvement(session, job_id=job_id, state=state)
+        await session.commit()
+    if not started:
+        return
+    try:
+        ended, reason = await _search(ctx, target, quality, budget, share, state)
+    except asyncio.CancelledError:
+        await asyncio.shield(_end(ctx, job_id, ImprovementState.INTERRUPTED,
+                                  "the process searching stopped", state))
+        raise
+    await _end(ctx, job_id, ended, reason, state)
+
+
+async def _end(ctx: ImproveContext, job_id: str, ended: ImprovementState, reason: str,
+               state: dict[str, Any] | None = None) -> None:
+    async with ctx.sessions() as session:
+        if state is None:
+            job = await repo.load_job(session, job_id=job_id)
+            state = dict(job.improvement or {}) if job is not None else {}
+        await repo.update_improvement(session, job_id=job_id, state={
+            **state, "state": str(ended), "reason": reason,
+            "finished_at": utcnow().isoformat()})
+        await session.commit()
+
+
+async def _search(ctx: ImproveContext, target: Target, quality: PlanQuality, budget: float,
+                  share: asyncio.Semaphore, state: dict[str, Any]
+                  ) -> tuple[ImprovementState, str]:
+    clock = time.monotonic
+    deadline = clock() + budget
+    anytime_until = clock() + budget * ANYTIME_SHARE.get(quality, 0.6)
+    steps = anytime_steps()
+    step = next(steps)
+    while anytime_until - clock() >= MIN_STEP_S:
+        ran = await _run(ctx, target, step, share, until=anytime_until)
+        if isinstance(ran, tuple):
+            return ran
+        target, applied = await apply_step(ctx, target, ran)
+        state["steps"] += 1
+        if applied is not None:
+            return applied
+        if not ran.improved and step.weight == 1:
+            break  # the smallest weight found nothing cheaper: the optimal search may
+        step = next(steps)
+    if deadline - clock() < MIN_STEP_S:
+        return ImprovementState.FINISHED, "the improvement budget is spent"
+    ran = await _run(ctx, target, Step(StepKind.OPTIMAL), share, until=deadline)
+    if isinstance(ran, tuple):
+        return ran
+    target, applied = await apply_step(ctx, target, ran)
+    state["steps"] += 1
+    if applied is not None:
+        return applied
+    if ran.proven:
+        return ImprovementState.OPTIMAL, f"{ran.step.name} proved the plan optimal"
+    return ImprovementState.FINISHED, "the improvement budget is spent"
+
+
+async def _background_slot(slots: PlannerSlots) -> None:
+    """Take a planner slot once one is free and no one waits for one."""
+    while slots.waiting or slots.locked():
+        await asyncio.sleep(SLOT_POLL_S)
+    await slots.acquire()  # free and unwaited: taken without yielding
+
+
+async def _job_stop(ctx: ImproveContext, target: Target) -> tuple[ImprovementState, str] | None:
+    """Why the improvement must stop now, read from the job, or None."""
+    async with ctx.sessions() as session:
+        job = await repo.load_job(session, job_id=target.job_id)
+    if job is None:
+        return ImprovementState.STOPPED, "the job is gone"
+    if job.cancel_requested:
+        return ImprovementState.CANCELLED, "cancelled by the client"
+    if job.plan_revision != target.revision or JobStatus(job.status) is not JobStatus.SUCCEEDED:
+        return ImprovementState.STOPPED, "another plan replaced the one being improved"
+    return None
+
+
+async def _run(ctx: ImproveContext, target: Target, step: Step, share: asyncio.Semaphore, *,
+               until: float) -> StepOutcome | tuple[ImprovementState, str]:
+    """Run ``step`` under a background slot until ``until``; a run a first plan preempted is
+    run again. Returns its outcome, or why the improvement stops."""
+    while True:
+        stop = await _job_stop(ctx, target)
+        if stop is not None:
+            return stop
+        left = until - time.monotonic()
+        if left < MIN_STEP_S:
+            return ImprovementState.FINISHED, "the improvement budget is spent"
+        async with share:
+            await _background_slot(ctx.planner_slots)
+            cancel = threading.Event()
+            try:
+                limits = SolverLimits(time_limit_s=until - time.monotonic(),
+                                      memory_limit_mb=ctx.memory_limit_mb)
+                work = asyncio.ensure_future(asyncio.to_thread(
+                    run_step, target.spec.pddl_text, target.problem, step, bound=target.cost,
+                    limits=limits, cancel=cancel))
+                why = await _watch(ctx, target, work, cancel)
+                outcome = await work
+            finally:
+                cancel.set()
+                ctx.planner_slots.release()
+        if why is not None:
+            return why
+        if outcome.result.outcome is not Outcome.CANCELLED:
+            return outcome
+        # Preempted by a first plan: the slot went to it; this step runs again after.
+
+
+async def _watch(ctx: ImproveContext, target: Target, work: asyncio.Future[StepOutcome],
+                 cancel: threading.Event) -> tuple[ImprovementState, str] | None:
+    """While ``work`` runs: stop it when a first plan waits for a slot (None: run it again)
+    or the job says stop (returned)."""
+    read_at = time.monotonic() + JOB_POLL_S
+    while not work.done():
+        await asyncio.wait((work,), timeout=PREEMPT_POLL_S)
+        if work.done():
+            break
+        if ctx.planner_slots.waiting:
+            cancel.set()
+            return None
+        if time.monotonic() >= read_at:
+            read_at = time.monotonic() + JOB_POLL_S
+            stop = await _job_stop(ctx, target)
+            if stop is not None:
+                cancel.set()
+                return stop
+    return None
+
+
+async def apply_step(ctx: ImproveContext, target: Target, ran: StepOutcome
+                 ) -> tuple[Target, tuple[ImprovementState, str] | None]:
+    """Store the step as an attempt and do what it found to the job: replace its plan, propose
+    one, record a bound. Returns the target to search on, and why to stop (None: go on)."""
+    changed: tuple[Target, tuple[ImprovementState, str] | None] = (target, None)
+    event: str | None = None
+    note: Diagnostic | None = None
+    async with ctx.sessions() as session:
+        if ran.improved and ran.cost is not None:
+            cost = ran.cost
+            words = list(say_plan(target.spec.glossary, ran.result.plan))
+            lower = cost if ran.proven else target.lower_bound
+            optimal = lower is not None and lower >= cost
+            if await repo.replace_plan(
+                    session, job_id=target.job_id, revision=target.revision,
+                    plan=list(ran.result.plan), words=words, cost=float(cost),
+                    config=ran.step.name, lower_bound=None if lower is None else float(lower),
+                    optimal=optimal):
+                event, note = "job.plan_improved", Diagnostic(
+                    3, IMPROVED, f"{ran.step.name} found a plan of cost {cost} (was "
+                    f"{target.cost}); it replaced the job's plan as revision "
+                    f"{target.revision + 1}", Severity.INFO)
+                changed = (replace(target, revision=target.revision + 1, cost=cost,
+                                   lower_bound=lower), None)
+            elif await repo.propose_plan(
+                    session, job_id=target.job_id, revision=target.revision, cost=float(cost),
+                    proposal={"plan": list(ran.result.plan), "plan_words": words, "cost": cost,
+                              "config": ran.step.name, "lower_bound": lower,
+                              "optimal": optimal, "revision": target.revision}):
+                event, note = "job.plan_proposed", Diagnostic(
+                    3, PROPOSED, f"{ran.step.name} found a plan of cost {cost} (the job's costs "
+                    f"{target.cost}); progress was reported on the job's plan, so it is offered "
+                    "as proposed_plan", Severity.INFO)
+                changed = (replace(target, cost=cost, lower_bound=lower), None)
+            else:
+                stop = await _job_stop(ctx, target)
+                changed = (target, stop or (ImprovementState.STOPPED, "the job changed"))
+        elif ran.lower_bound is not None and (ran.proven or target.lower_bound is None
+                                             or ran.lower_bound > target.lower_bound):
+            if await repo.record_bound(session, job_id=target.job_id, revision=target.revision,
+                                       lower_bound=float(ran.lower_bound), optimal=ran.proven):
+                changed = (replace(target, lower_bound=ran.lower_bound), None)
+            if ran.proven:
+                note = Diagnostic(3, PROVEN, f"{ran.step.name} proved that no plan costs less "
+                                  f"than {ran.lower_bound}: the job's plan is optimal",
+                                  Severity.INFO)
+        await store_attempt(session, job_id=target.job_id, attempt=_attempt(target, ran, note),
+                            parent_revision_id=target.problem_revision_id)
+        await session.commit()
+    if event is not None and ctx.notify is not None:
+        await ctx.notify(target.job_id, event)
+    return changed
+
+
+def _attempt(target: Target, ran: StepOutcome, note: Diagnostic | None) -> Attempt:
+    result, validation = ran.result, ran.validation
+    reason: FailureReason | None = None
+    message = ""
+    if validation is not None and not validation.valid:
+        reason, message = FailureReason.INVALID_PLAN, (
+            f"{ran.step.name}'s plan failed validation: {validation.reason}")
+    elif not ran.improved:
+        reason = (FailureReason.PLANNER_TIMEOUT if result.outcome is Outcome.TIMEOUT
+                  else FailureReason.NO_PROGRESS)
+        message = (f"{ran.step.name} found no plan cheaper than {ran.bound}: {result.message}"
+                   if ran.cost is None else
+                   f"{ran.step.name}'s plan costs {ran.cost}, not less than {ran.bound}")
+    finished = now()
+    return Attempt(
+        system=System.SLOW, round=0, kind=RoundKind.PLAN_IMPROVEMENT, extractor=Extractor.STORED,
+        raw_extraction=target.raw_extraction, extraction=target.extraction,
+        problem_pddl=target.problem, solve=result, validation=validation,
+        diagnostics=() if note is None else (note,), failure_reason=reason,
+        failure_message=message, plan=result.plan if ran.improved else (),
+        plan_words=tuple(say_plan(target.spec.glossary, result.plan)) if ran.improved else (),
+        timings={"plan_s": result.planner_time_s}, finished_at=finished,
+        started_at=finished - timedelta(seconds=max(result.planner_time_s, 0.0)),
+    )
