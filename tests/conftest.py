@@ -27,6 +27,10 @@ BENCH = ROOT.parent / "shared" / "bench"
 POSTGRES_URL = os.environ.get("DUPLEX_TEST_POSTGRES_URL")
 REDIS_URL = os.environ.get("DUPLEX_TEST_REDIS_URL")
 QUICK = os.environ.get("DUPLEX_TEST_QUICK") == "1"
+# Servers, workers and in-process Settings of the suite answer first plans only, as every test
+# written before background improvement expects (its versions, attempts, streams); the
+# improvement tests ask for it per request (tests/api/test_plan_improvement.py).
+os.environ.setdefault("DUPLEX_PLAN_QUALITY", "first")
 """``./test --quick``: in-process tests on SQLite only: no server or worker process, browser,
 Redis or PostgreSQL (``launch_server`` and ``support.slow.start_worker`` skip)."""
 QUICK_LEAVES_OUT = (

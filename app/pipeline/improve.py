@@ -85,7 +85,7 @@ class ImprovementState(StrEnum):
     FINISHED = "finished"
     """The budget is spent, or nothing is left to search."""
     OPTIMAL = "optimal"
-    """The job's plan is proven optimal: nothing cheaper exists."""
+    """The best plan found (the job's, or the one it proposes) is proven optimal."""
     CANCELLED = "cancelled"
     STOPPED = "stopped"
     """The job's plan was replaced by another problem's (an execution replan) or accepted."""
@@ -117,8 +117,13 @@ class Target:
     problem_revision_id: str | None
     extraction: Extraction | None
     raw_extraction: Any
+    plan_cost: int
+    """The cost of the job's plan of ``revision``."""
     cost: int
+    """The best cost known: the job's plan's, or its proposal's (searches look below it)."""
     lower_bound: int | None
+    proposal: dict[str, Any] | None = None
+    """The plan this improvement proposed last (its ``proposed_plan``)."""
 
 
 def job_quality(options: dict[str, Any] | None, spec: DomainSpec | None,
@@ -171,36 +176,41 @@ class Improver:
         await asyncio.gather(*tasks, return_exceptions=True)
 
 
-async def load_target(ctx: ImproveContext, job: Job) -> tuple[Target, PlanQuality, float] | None:
-    """What the job's improvement would search, or None when it has nothing to improve."""
+async def load_target(ctx: ImproveContext, job: Job) -> tuple[Target, DomainSpec] | None:
+    """What an improvement of the job would search, or None when it has nothing to improve
+    (not succeeded, no plan or no problem kept, proven optimal, cancelled, domain gone)."""
     if (JobStatus(job.status) is not JobStatus.SUCCEEDED or job.plan is None
-            or job.plan_cost is None or job.improvement is not None or job.plan_optimal
-            or job.cancel_requested):
+            or job.plan_cost is None or job.plan_optimal or job.cancel_requested):
         return None
     async with ctx.sessions() as session:
         spec = await resolve_domain(session, ctx.library, domain_id=job.domain_id,
                                     tenant=job.tenant)
         attempts = await repo.list_plan_attempts(session, job_id=job.id, plan=job.plan,
                                                  with_revisions=True)
-    quality, budget = job_quality(job.options, spec, ctx)
     found = next((a for a in attempts if a.revision is not None), None)
-    if spec is None or quality is PlanQuality.FIRST or found is None or found.revision is None:
+    if spec is None or found is None or found.revision is None:
         return None
     extraction = (None if found.checked_extraction is None
                   else Extraction.from_json(found.checked_extraction))
     bound = None if job.plan_lower_bound is None else round(job.plan_lower_bound)
+    cost = round(job.plan_cost)
     return Target(job.id, spec, job.plan_revision, found.revision.pddl, found.revision.id,
-                  extraction, found.extraction, round(job.plan_cost), bound), quality, budget
+                  extraction, found.extraction, cost, cost, bound), spec
 
 
 async def improve_job(ctx: ImproveContext, job_id: str, share: asyncio.Semaphore) -> None:
     """Search for cheaper plans of the succeeded job within its budget (see the module)."""
     async with ctx.sessions() as session:
         job = await repo.load_job(session, job_id=job_id)
-    found = None if job is None else await load_target(ctx, job)
+    if job is None or job.improvement is not None:
+        return
+    found = await load_target(ctx, job)
     if found is None:
         return
-    target, quality, budget = found
+    target, spec = found
+    quality, budget = job_quality(job.options, spec, ctx)
+    if quality is PlanQuality.FIRST:
+        return
     state = {"state": str(ImprovementState.RUNNING), "quality": str(quality), "budget_s": budget,
              "started_at": utcnow().isoformat(), "finished_at": None, "reason": None,
              "steps": 0}
@@ -259,7 +269,8 @@ async def _search(ctx: ImproveContext, target: Target, quality: PlanQuality, bud
     if applied is not None:
         return applied
     if ran.proven:
-        return ImprovementState.OPTIMAL, f"{ran.step.name} proved the plan optimal"
+        whose = "the job's plan" if target.cost == target.plan_cost else "the proposed plan"
+        return ImprovementState.OPTIMAL, f"{ran.step.name} proved {whose} optimal"
     return ImprovementState.FINISHED, "the improvement budget is spent"
 
 
@@ -337,7 +348,7 @@ async def _watch(ctx: ImproveContext, target: Target, work: asyncio.Future[StepO
 
 
 async def apply_step(ctx: ImproveContext, target: Target, ran: StepOutcome
-                 ) -> tuple[Target, tuple[ImprovementState, str] | None]:
+                     ) -> tuple[Target, tuple[ImprovementState, str] | None]:
     """Store the step as an attempt and do what it found to the job: replace its plan, propose
     one, record a bound. Returns the target to search on, and why to stop (None: go on)."""
     changed: tuple[Target, tuple[ImprovementState, str] | None] = (target, None)
@@ -349,6 +360,9 @@ async def apply_step(ctx: ImproveContext, target: Target, ran: StepOutcome
             words = list(say_plan(target.spec.glossary, ran.result.plan))
             lower = cost if ran.proven else target.lower_bound
             optimal = lower is not None and lower >= cost
+            proposal = {"plan": list(ran.result.plan), "plan_words": words, "cost": cost,
+                        "config": ran.step.name, "lower_bound": lower, "optimal": optimal,
+                        "revision": target.revision}
             if await repo.replace_plan(
                     session, job_id=target.job_id, revision=target.revision,
                     plan=list(ran.result.plan), words=words, cost=float(cost),
@@ -358,30 +372,35 @@ async def apply_step(ctx: ImproveContext, target: Target, ran: StepOutcome
                     3, IMPROVED, f"{ran.step.name} found a plan of cost {cost} (was "
                     f"{target.cost}); it replaced the job's plan as revision "
                     f"{target.revision + 1}", Severity.INFO)
-                changed = (replace(target, revision=target.revision + 1, cost=cost,
-                                   lower_bound=lower), None)
-            elif await repo.propose_plan(
-                    session, job_id=target.job_id, revision=target.revision, cost=float(cost),
-                    proposal={"plan": list(ran.result.plan), "plan_words": words, "cost": cost,
-                              "config": ran.step.name, "lower_bound": lower,
-                              "optimal": optimal, "revision": target.revision}):
+                changed = (replace(target, revision=target.revision + 1, plan_cost=cost,
+                                   cost=cost, lower_bound=lower), None)
+            elif await repo.propose_plan(session, job_id=target.job_id,
+                                         revision=target.revision, proposal=proposal):
                 event, note = "job.plan_proposed", Diagnostic(
                     3, PROPOSED, f"{ran.step.name} found a plan of cost {cost} (the job's costs "
-                    f"{target.cost}); progress was reported on the job's plan, so it is offered "
-                    "as proposed_plan", Severity.INFO)
-                changed = (replace(target, cost=cost, lower_bound=lower), None)
+                    f"{target.plan_cost}); progress was reported on the job's plan, so it is "
+                    "offered as proposed_plan", Severity.INFO)
+                changed = (replace(target, cost=cost, lower_bound=lower, proposal=proposal),
+                           None)
             else:
                 stop = await _job_stop(ctx, target)
                 changed = (target, stop or (ImprovementState.STOPPED, "the job changed"))
         elif ran.lower_bound is not None and (ran.proven or target.lower_bound is None
                                              or ran.lower_bound > target.lower_bound):
+            # A proof is of the best plan known: the job's own, or the proposal.
+            optimal = ran.proven and target.cost == target.plan_cost
             if await repo.record_bound(session, job_id=target.job_id, revision=target.revision,
-                                       lower_bound=float(ran.lower_bound), optimal=ran.proven):
+                                       lower_bound=float(ran.lower_bound), optimal=optimal):
                 changed = (replace(target, lower_bound=ran.lower_bound), None)
+            if ran.proven and target.proposal is not None and not optimal:
+                proven = {**target.proposal, "lower_bound": ran.lower_bound, "optimal": True}
+                if await repo.propose_plan(session, job_id=target.job_id,
+                                           revision=target.revision, proposal=proven):
+                    changed = (replace(changed[0], proposal=proven), None)
             if ran.proven:
+                whose = "the job's plan" if optimal else "the proposed plan"
                 note = Diagnostic(3, PROVEN, f"{ran.step.name} proved that no plan costs less "
-                                  f"than {ran.lower_bound}: the job's plan is optimal",
-                                  Severity.INFO)
+                                  f"than {ran.lower_bound}: {whose} is optimal", Severity.INFO)
         await store_attempt(session, job_id=target.job_id, attempt=_attempt(target, ran, note),
                             parent_revision_id=target.problem_revision_id)
         await session.commit()

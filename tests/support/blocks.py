@@ -4,6 +4,7 @@ Downward 26.x: lama-first's first plan against seq-opt-lmcut's."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -32,3 +33,28 @@ LARGE_FIRST_COST = 66
 """lama-first's 66 steps in 0.1 s; LM-cut A* proves nothing in 8 s (its f-bound reaches 30 in 2 s
 from an initial value of 24)."""
 LARGE_INITIAL_BOUND = 24
+
+
+def said(problem: str) -> str:
+    """The task of a blocksworld ``problem`` in the words the offline reader reads (as in
+    ../shared/bench/llmp/blocksworld/*.nl): its state, then its goal."""
+    init, goal = problem.split("(:goal", 1)
+    objects = re.search(r"\(:objects ([^)]*)\)", problem)
+    assert objects is not None
+    lines = [f"You have {len(objects.group(1).split())} blocks."]
+
+    def facts(text: str) -> list[list[str]]:
+        return [m.split() for m in re.findall(r"\(([a-z-]+(?: b\d+)*)\)", text)]
+
+    for fact in facts(init.split("(:init", 1)[1]):
+        lines.append({"on": lambda a: f"{a[0]} is on top of {a[1]}.",
+                      "on-table": lambda a: f"{a[0]} is on the table.",
+                      "clear": lambda a: f"{a[0]} is clear.",
+                      "arm-empty": lambda a: "Your arm is empty."}[fact[0]](fact[1:]))
+    lines.append("Your goal is to move the blocks.")
+    lines += [f"{a} should be on top of {b}." for _, a, b in facts(goal)]
+    return "\n".join(lines) + "\n"
+
+
+SMALL_TASK = said(SMALL)
+LARGE_TASK = said(LARGE)

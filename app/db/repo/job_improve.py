@@ -57,11 +57,11 @@ def replace_plan(session: Session, *, job_id: str, revision: int, plan: list[str
 
 @repo_function
 def propose_plan(session: Session, *, job_id: str, revision: int, proposal: dict[str, Any],
-                 cost: float, now: datetime | None = None) -> bool:
-    """Offer ``proposal`` (a cheaper plan of the job's problem) beside the job's plan of
-    ``revision``, in place of any dearer earlier proposal. False when nothing was written."""
-    cheaper: ColumnElement[bool] = or_(Job.proposed_plan.is_(None), Job.plan_cost > cost)
-    return _update_job(session, job_id, *_on_plan(revision), Job.plan_cost > cost, cheaper,
+                 now: datetime | None = None) -> bool:
+    """Offer ``proposal`` (a plan of the job's problem cheaper than its plan of ``revision``,
+    and than any earlier proposal: the caller's search is bounded by it) beside the job's
+    plan, in place of any earlier proposal. False when nothing was written."""
+    return _update_job(session, job_id, *_on_plan(revision), Job.plan_cost > proposal["cost"],
                        values={"proposed_plan": proposal, **_bump(now or utcnow())})
 
 
