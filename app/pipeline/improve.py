@@ -149,25 +149,46 @@ class Improver:
         self._share = asyncio.Semaphore(concurrency)
         self._tasks: dict[str, asyncio.Task[None]] = {}
 
-    def start(self, job_id: str) -> None:
-        """Improve the job's plan in the background if its quality asks for it (a no-op for a
-        job already improving here, or improved before)."""
-        if job_id in self._tasks:
-            return
-        task = asyncio.create_task(self._run(job_id), name=f"improve-{job_id}")
-        self._tasks[job_id] = task
-        task.add_done_callback(lambda _: self._tasks.pop(job_id, None))
+    async def claim(self, job_id: str, options: dict[str, Any] | None,
+                    spec: DomainSpec | None) -> bool:
+        """Mark the succeeded job improving (one UPDATE) and start its search here, if its
+        quality asks for one; False when it does not, or the job was claimed before. Done
+        before the job is answered: whoever reads the succeeded job sees it improving."""
+        quality, budget = job_quality(options, spec, self.ctx)
+        if quality is PlanQuality.FIRST:
+            return False
+        state = {"state": str(ImprovementState.RUNNING), "quality": str(quality),
+                 "budget_s": budget, "started_at": utcnow().isoformat(), "finished_at": None,
+                 "reason": None, "steps": 0}
+        async with self.ctx.sessions() as session:
+            claimed = await repo.start_improvement(session, job_id=job_id, state=state)
+            await session.commit()
+        if claimed:
+            task = asyncio.create_task(self._run(job_id, state), name=f"improve-{job_id}")
+            self._tasks[job_id] = task
+            task.add_done_callback(lambda _: self._tasks.pop(job_id, None))
+        return claimed
 
-    async def _run(self, job_id: str) -> None:
+    async def start(self, job_id: str) -> None:
+        """``claim`` for a job the slow system finished (its options and domain read here)."""
+        async with self.ctx.sessions() as session:
+            job = await repo.load_job(session, job_id=job_id)
+            if job is None or job.improvement is not None:
+                return
+            spec = await resolve_domain(session, self.ctx.library, domain_id=job.domain_id,
+                                        tenant=job.tenant)
+        await self.claim(job_id, job.options, spec)
+
+    async def _run(self, job_id: str, state: dict[str, Any]) -> None:
         try:
-            await improve_job(self.ctx, job_id, self._share)
+            await improve_job(self.ctx, job_id, state, self._share)
         except asyncio.CancelledError:
             raise
         except Exception:  # the job keeps its plan; the next improvement may do better
             log.exception("plan improvement crashed", extra={"job_id": job_id})
             with contextlib.suppress(Exception):
                 await _end(self.ctx, job_id, ImprovementState.STOPPED,
-                           "the improvement crashed; the service log has the details")
+                           "the improvement crashed; the service log has the details", state)
 
     async def close(self) -> None:
         tasks = list(self._tasks.values())
@@ -198,29 +219,20 @@ async def load_target(ctx: ImproveContext, job: Job) -> tuple[Target, DomainSpec
                   extraction, found.extraction, cost, cost, bound), spec
 
 
-async def improve_job(ctx: ImproveContext, job_id: str, share: asyncio.Semaphore) -> None:
-    """Search for cheaper plans of the succeeded job within its budget (see the module)."""
+async def improve_job(ctx: ImproveContext, job_id: str, state: dict[str, Any],
+                      share: asyncio.Semaphore) -> None:
+    """Search for cheaper plans of the claimed job within ``state``'s budget (the module)."""
     async with ctx.sessions() as session:
         job = await repo.load_job(session, job_id=job_id)
-    if job is None or job.improvement is not None:
-        return
-    found = await load_target(ctx, job)
+    found = None if job is None else await load_target(ctx, job)
     if found is None:
+        await _end(ctx, job_id, ImprovementState.FINISHED, "nothing to improve", state)
         return
-    target, spec = found
-    quality, budget = job_quality(job.options, spec, ctx)
-    if quality is PlanQuality.FIRST:
-        return
-    state = {"state": str(ImprovementState.RUNNING), "quality": str(quality), "budget_s": budget,
-             "started_at": utcnow().isoformat(), "finished_at": None, "reason": None,
-             "steps": 0}
-    async with ctx.sessions() as session:
-        started = await repo.start_improvement(session, job_id=job_id, state=state)
-        await session.commit()
-    if not started:
-        return
+    target, _ = found
+    quality = PlanQuality(state["quality"])
     try:
-        ended, reason = await _search(ctx, target, quality, budget, share, state)
+        ended, reason = await _search(ctx, target, quality, float(state["budget_s"]), share,
+                                      state)
     except asyncio.CancelledError:
         await asyncio.shield(_end(ctx, job_id, ImprovementState.INTERRUPTED,
                                   "the process searching stopped", state))
@@ -229,11 +241,8 @@ async def improve_job(ctx: ImproveContext, job_id: str, share: asyncio.Semaphore
 
 
 async def _end(ctx: ImproveContext, job_id: str, ended: ImprovementState, reason: str,
-               state: dict[str, Any] | None = None) -> None:
+               state: dict[str, Any]) -> None:
     async with ctx.sessions() as session:
-        if state is None:
-            job = await repo.load_job(session, job_id=job_id)
-            state = dict(job.improvement or {}) if job is not None else {}
         await repo.update_improvement(session, job_id=job_id, state={
             **state, "state": str(ended), "reason": reason,
             "finished_at": utcnow().isoformat()})

@@ -73,7 +73,7 @@ class SlowContext:
     lease_s: float
     notify: Callable[[str], Awaitable[None]] | None = None
     """Called with the job id after the job reaches a final state (webhooks)."""
-    succeeded: Callable[[str], None] | None = None
+    succeeded: Callable[[str], Awaitable[None]] | None = None
     """Called with the id of a job this system finished succeeded (its plan improvement)."""
 
 
@@ -236,7 +236,7 @@ async def _store_round(ctx: SlowContext, state: History, attempt: Attempt, owner
 
 async def _finished(ctx: SlowContext, job_id: str, status: JobStatus) -> str:
     if status is JobStatus.SUCCEEDED and ctx.succeeded is not None:
-        ctx.succeeded(job_id)
+        await ctx.succeeded(job_id)
     if ctx.notify is not None:
         await ctx.notify(job_id)
     return str(status)

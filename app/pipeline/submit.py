@@ -297,8 +297,12 @@ async def _follow_up(resources: Resources, spec: DomainSpec, submission: PlanSub
     if job_row is not None:
         if submission.webhook_url is not None and resources.slow.notify is not None:
             resources.spawn(resources.slow.notify(job_id))
-        if resources.improver is not None and job_row.status == JobStatus.SUCCEEDED:
-            resources.improver.start(job_id)
+        if (resources.improver is not None and job_row.status == JobStatus.SUCCEEDED
+                and await resources.improver.claim(job_id, submission.options, spec)):
+            async with resources.sessions() as session:  # answered as improving
+                job_row = await repo.get_job(session, job_id=job_id, tenant=submission.tenant)
+            if job_row is None:
+                raise JobVanishedError("the job vanished while it was being planned")
         return Submitted(job_row, 1, attempt)  # the fast path finished the job: its one attempt
     if not (attempt.succeeded or hung_up):
         await resources.queue.enqueue(job_id)

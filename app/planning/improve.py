@@ -137,10 +137,11 @@ def judge_step(domain_text: str, problem_text: str, step: Step, *, bound: int,
     if step.kind is not StepKind.OPTIMAL:
         return StepOutcome(step, bound, result, validation, lower_bound=None, proven=False)
     if validation is not None:
-        # A* with an admissible heuristic: its plan is optimal, if the validator agrees.
-        valid = validation.valid and validation.cost is not None
+        # A* with an admissible heuristic: its plan is optimal, if the validator agrees and it
+        # keeps within the bound the search was given (else the run is not what it claims).
+        trusted = validation.valid and validation.cost is not None and validation.cost < bound
         return StepOutcome(step, bound, result, validation,
-                           lower_bound=validation.cost if valid else None, proven=valid)
+                           lower_bound=validation.cost if trusted else None, proven=trusted)
     if result.outcome is Outcome.UNSOLVABLE and result.exit_code in _PROOF_CODES:
         return StepOutcome(step, bound, result, None, lower_bound=bound, proven=True)
     reached = f_bound(result.stdout) if result.outcome is not Outcome.CANCELLED else None

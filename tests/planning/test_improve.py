@@ -65,6 +65,8 @@ def test_a_plan_of_the_same_cost_is_no_improvement() -> None:
     first = solve(DOMAIN, SMALL)
     assert first.cost == SMALL_FIRST_COST
     claimed = replace(first, cost=SMALL_FIRST_COST - 5)  # what counts is the validator's cost
-    judged = judge_step(DOMAIN, SMALL, Step(StepKind.ANYTIME, 1), bound=SMALL_FIRST_COST,
-                        result=claimed)
-    assert judged.cost == SMALL_FIRST_COST and not judged.improved
+    for step in (Step(StepKind.ANYTIME, 1), Step(StepKind.OPTIMAL)):
+        judged = judge_step(DOMAIN, SMALL, step, bound=SMALL_FIRST_COST, result=claimed)
+        assert judged.cost == SMALL_FIRST_COST and not judged.improved
+        # An optimal search bounded below this cost cannot have found it: no proof, no bound.
+        assert not judged.proven and judged.lower_bound is None
