@@ -222,8 +222,9 @@ def test_a_boolean_for_any_number_of_any_body_is_a_422(api: Api) -> None:
                 problem = assert_problem(response, 422, "validation_error")
                 assert problem["errors"][0]["loc"][:len(prop) + 1] == ["body", *prop], problem
                 checked += 1
-    # options.wait and options.time_limit, solve's time_limit, progress's step
-    assert checked == 8, checked
+    # options.wait, options.time_limit and options.quality_budget_s, solve's time_limit,
+    # progress's step, the proposal's revision
+    assert checked == 12, checked
     _unchanged(api)
 
 
