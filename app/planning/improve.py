@@ -25,6 +25,7 @@ from app.planning.downward.exitcodes import SEARCH_UNSOLVABLE, SEARCH_UNSOLVABLE
 from app.planning.downward.progress import f_bound
 from app.planning.downward.solve import Outcome, SolveResult, SolverLimits, solve
 from app.planning.model.pddl import parse_task
+from app.planning.model.quality import PlanQuality
 from app.planning.validate import ValidationResult, validate_plan
 
 __all__ = ["ANYTIME_WEIGHTS", "PlanQuality", "Step", "StepKind", "StepOutcome", "anytime_steps",
@@ -34,18 +35,6 @@ ANYTIME_WEIGHTS = (5, 3, 2, 1)
 """LAMA-2011's weights after its greedy first search; the last one repeats."""
 _PROOF_CODES = frozenset({SEARCH_UNSOLVABLE, SEARCH_UNSOLVABLE_WITHIN_BOUND})
 """Exits of a complete bounded A* that mean no plan costs less than the bound."""
-
-
-class PlanQuality(StrEnum):
-    """What a job asks of its plan after the first one (``POST /v1/plans``' ``quality``)."""
-
-    FIRST = "first"
-    """The first valid plan, nothing more."""
-    IMPROVE = "improve"
-    """The first plan at once, then cheaper ones (anytime search, then an optimal one with the
-    time left) within the job's improvement budget."""
-    OPTIMAL = "optimal"
-    """As ``IMPROVE``, with most of the budget for the optimal search (a proof)."""
 
 
 class StepKind(StrEnum):

@@ -320,3 +320,17 @@ async def test_an_invalid_or_equal_cost_plan_changes_nothing(client: httpx.Clien
     assert [a["failure_reason"] for a in attempts] == ["invalid_plan", "invalid_plan",
                                                       "no_progress", "no_progress"]
     assert all(a["outcome"] == "failed" and not a["diagnostics"] for a in attempts)
+
+
+def test_a_job_the_slow_system_solved_is_improved_too(client: httpx.Client) -> None:
+    # No planner time on the fast path: the slow system re-plans with its own budget.
+    answer = client.post("/v1/plans", json={
+        "domain": "blocksworld", "task": SMALL_TASK,
+        "options": {"time_limit": 0.01, "wait": 60, "quality": "improve",
+                    "quality_budget_s": 60}}).raise_for_status().json()
+    assert answer["status"] == "succeeded" and answer["system"] == "slow", answer
+    job = _until(client, answer["id"], _ended)
+    assert job["improvement"]["state"] == "optimal", job["improvement"]
+    assert job["cost"] == SMALL_OPTIMAL_COST and job["optimal"] is True
+    kinds = [a["kind"] for a in client.get(f"/v1/jobs/{answer['id']}/attempts").json()["items"]]
+    assert kinds[:2] == ["fast", "replan"] and set(kinds[2:]) == {"plan_improvement"}, kinds

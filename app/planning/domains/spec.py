@@ -18,10 +18,10 @@ import yaml
 from app.planning.domains.glossary import Glossary, GlossaryError, parse_glossary, template_slots
 from app.planning.domains.yaml_text import load_yaml
 from app.planning.downward.configs import CONFIGS, DEFAULT_PORTFOLIO, PORTFOLIOS
-from app.planning.improve import PlanQuality
 from app.planning.model.errors import ExtractionFormatError, PDDLParseError
 from app.planning.model.extraction import Extraction
 from app.planning.model.pddl import DomainModel, parse_domain
+from app.planning.model.quality import PlanQuality
 from app.planning.observe.scene_graph import SceneGraphError, parse_spec, spec_predicates
 
 DOMAIN_ID = re.compile(r"^[a-z][a-z0-9_-]{0,63}$")
