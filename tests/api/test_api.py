@@ -183,7 +183,8 @@ def test_docs_and_openapi(client: httpx.Client) -> None:
 
 
 JOB_KEYS = ("id", "status", "system", "domain", "task", "failure_reason", "failure_message",
-            "repair_skipped", "plan", "plan_words", "cost", "planner_config", "corroborated",
+            "repair_skipped", "plan", "plan_words", "cost", "lower_bound", "optimal",
+            "plan_revision", "improvement", "proposed_plan", "planner_config", "corroborated",
             "rounds_used", "attempts", "cancel_requested", "progress", "version", "created_at",
             "updated_at", "started_at", "finished_at", "links")
 """A job's body, every key always there (null when it has no value), in this order."""
