@@ -231,8 +231,9 @@ async def improve_job(ctx: ImproveContext, job_id: str, state: dict[str, Any],
     target, _ = found
     quality = PlanQuality(state["quality"])
     try:
-        ended, reason = await _search(ctx, target, quality, float(state["budget_s"]), share,
-                                      state)
+        # The budget counts from here: a job waiting behind other improvements loses none.
+        async with share:
+            ended, reason = await _search(ctx, target, quality, float(state["budget_s"]), state)
     except asyncio.CancelledError:
         await asyncio.shield(_end(ctx, job_id, ImprovementState.INTERRUPTED,
                                   "the process searching stopped", state))
@@ -250,15 +251,16 @@ async def _end(ctx: ImproveContext, job_id: str, ended: ImprovementState, reason
 
 
 async def _search(ctx: ImproveContext, target: Target, quality: PlanQuality, budget: float,
-                  share: asyncio.Semaphore, state: dict[str, Any]
-                  ) -> tuple[ImprovementState, str]:
+                  state: dict[str, Any]) -> tuple[ImprovementState, str]:
     clock = time.monotonic
     deadline = clock() + budget
     anytime_until = clock() + budget * ANYTIME_SHARE.get(quality, 0.6)
     steps = anytime_steps()
     step = next(steps)
     while anytime_until - clock() >= MIN_STEP_S:
-        ran = await _run(ctx, target, step, share, until=anytime_until)
+        ran = await _run(ctx, target, step, until=anytime_until)
+        if ran is None:
+            break  # the anytime share is spent (first plans held the slots): on to the proof
         if isinstance(ran, tuple):
             return ran
         target, applied = await apply_step(ctx, target, ran)
@@ -270,7 +272,9 @@ async def _search(ctx: ImproveContext, target: Target, quality: PlanQuality, bud
         step = next(steps)
     if deadline - clock() < MIN_STEP_S:
         return ImprovementState.FINISHED, "the improvement budget is spent"
-    ran = await _run(ctx, target, Step(StepKind.OPTIMAL), share, until=deadline)
+    ran = await _run(ctx, target, Step(StepKind.OPTIMAL), until=deadline)
+    if ran is None:
+        return ImprovementState.FINISHED, "the improvement budget is spent"
     if isinstance(ran, tuple):
         return ran
     target, applied = await apply_step(ctx, target, ran)
@@ -283,11 +287,23 @@ async def _search(ctx: ImproveContext, target: Target, quality: PlanQuality, bud
     return ImprovementState.FINISHED, "the improvement budget is spent"
 
 
-async def _background_slot(slots: PlannerSlots) -> None:
-    """Take a planner slot once one is free and no one waits for one."""
+async def _background_slot(ctx: ImproveContext, target: Target, until: float
+                           ) -> bool | tuple[ImprovementState, str]:
+    """Take a planner slot once one is free and no one waits for one: True when taken, False
+    when ``until`` came too near first, or why the improvement stops (read from the job)."""
+    slots = ctx.planner_slots
+    read_at = time.monotonic() + JOB_POLL_S
     while slots.waiting or slots.locked():
+        if until - time.monotonic() < MIN_STEP_S:
+            return False
+        if time.monotonic() >= read_at:
+            read_at = time.monotonic() + JOB_POLL_S
+            stop = await _job_stop(ctx, target)
+            if stop is not None:
+                return stop
         await asyncio.sleep(SLOT_POLL_S)
     await slots.acquire()  # free and unwaited: taken without yielding
+    return True
 
 
 async def _job_stop(ctx: ImproveContext, target: Target) -> tuple[ImprovementState, str] | None:
@@ -303,31 +319,32 @@ async def _job_stop(ctx: ImproveContext, target: Target) -> tuple[ImprovementSta
     return None
 
 
-async def _run(ctx: ImproveContext, target: Target, step: Step, share: asyncio.Semaphore, *,
-               until: float) -> StepOutcome | tuple[ImprovementState, str]:
+async def _run(ctx: ImproveContext, target: Target, step: Step, *, until: float
+               ) -> StepOutcome | tuple[ImprovementState, str] | None:
     """Run ``step`` under a background slot until ``until``; a run a first plan preempted is
-    run again. Returns its outcome, or why the improvement stops."""
+    run again. Returns its outcome, why the improvement stops, or None once ``until`` is too
+    near for a run."""
     while True:
         stop = await _job_stop(ctx, target)
         if stop is not None:
             return stop
-        left = until - time.monotonic()
-        if left < MIN_STEP_S:
-            return ImprovementState.FINISHED, "the improvement budget is spent"
-        async with share:
-            await _background_slot(ctx.planner_slots)
-            cancel = threading.Event()
-            try:
-                limits = SolverLimits(time_limit_s=until - time.monotonic(),
-                                      memory_limit_mb=ctx.memory_limit_mb)
-                work = asyncio.ensure_future(asyncio.to_thread(
-                    run_step, target.spec.pddl_text, target.problem, step, bound=target.cost,
-                    limits=limits, cancel=cancel))
-                why = await _watch(ctx, target, work, cancel)
-                outcome = await work
-            finally:
-                cancel.set()
-                ctx.planner_slots.release()
+        taken = await _background_slot(ctx, target, until)
+        if taken is not True:
+            return None if taken is False else taken
+        cancel = threading.Event()
+        try:
+            left = until - time.monotonic()
+            if left < MIN_STEP_S:
+                return None
+            limits = SolverLimits(time_limit_s=left, memory_limit_mb=ctx.memory_limit_mb)
+            work = asyncio.ensure_future(asyncio.to_thread(
+                run_step, target.spec.pddl_text, target.problem, step, bound=target.cost,
+                limits=limits, cancel=cancel))
+            why = await _watch(ctx, target, work, cancel)
+            outcome = await work
+        finally:
+            cancel.set()
+            ctx.planner_slots.release()
         if why is not None:
             return why
         if outcome.result.outcome is not Outcome.CANCELLED:
