@@ -91,8 +91,7 @@ def _task(name: str) -> Task:
     parsed = parse_task(suite.domain_text, problem)
     extraction = Extraction.from_problem(parsed.problem).to_json()
     text = (BENCH / folder / f"{task_id}.nl").read_text(encoding="utf-8").strip()
-    # The fake LLM matches a rule by substring: a marker tells equal texts apart.
-    item = Item(Path(folder).name, name, problem, f"[{name}] {text}", extraction)
+    item = Item(Path(folder).name, name, problem, text, extraction)
     return Task(name, item, suite.domain_text)
 
 
@@ -171,10 +170,20 @@ def _latency_items() -> list[Item]:
             if facts.goal_holds_initially():
                 continue  # answered with the empty plan, no planner run to compete with
             text = (BENCH / folder / f"{task.id}.nl").read_text(encoding="utf-8").strip()
-            name = f"{folder}:{task.id}"
-            items.append(Item(Path(folder).name, name, problem, f"[{name}] {text}",
+            items.append(Item(Path(folder).name, f"{folder}:{task.id}", problem, text,
                               facts.to_json()))
     return items
+
+
+def _distinct(items: Sequence[Item]) -> list[Item]:
+    """The items, each text once: the fake LLM answers the first rule whose text a request's
+    contains, so no text may contain another's (raises ValueError)."""
+    unique = list({item.task: item for item in items}.values())
+    for a in unique:
+        for b in unique:
+            if a is not b and a.task in b.task:
+                raise ValueError(f"task {a.name} is part of {b.name}")
+    return unique
 
 
 def _round(url: str, items: Sequence[Item], quality: str, concurrency: int
@@ -240,15 +249,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=2)
     parser.add_argument("--concurrency", type=int, default=2)
     parser.add_argument("--skip-latency", action="store_true")
+    parser.add_argument("--skip-quality", action="store_true")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
-    tasks = [_task(name) for name in args.tasks]
+    tasks = [] if args.skip_quality else [_task(name) for name in args.tasks]
     latency_items = [] if args.skip_latency else _latency_items()
     procs = Processes()
     with tempfile.TemporaryDirectory(prefix="plan-improvement-") as tmp_name:
         tmp = Path(tmp_name)
         try:
-            llm = start_fake_llm(tmp, [t.item for t in tasks] + latency_items, 0.0, procs)
+            llm = start_fake_llm(tmp, _distinct([t.item for t in tasks] + latency_items), 0.0,
+                                 procs)
             domains = sorted({t.item.domain_id for t in tasks} | {"blocksworld", "grippers"})
             env = {"DATABASE_URL": f"sqlite+aiosqlite:///{tmp / 'duplex.db'}",
                    "DUPLEX_DOMAINS_DIR": str(domains_subset(tmp, domains)),
@@ -267,13 +278,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         finally:
             procs.stop()
     proven = [r for r in rows if r.optimal_cost and r.final_cost is not None]
+    rest = [r for r in rows if not r.optimal_cost and r.final_cost is not None]
     ratios = [r.final_cost / r.optimal_cost for r in proven if r.final_cost and r.optimal_cost]
     summary = {"budget_s": args.budget, "proven_tasks": len(proven),
                "median_ratio": round(statistics.median(ratios), 3) if ratios else None,
                "max_ratio": round(max(ratios), 3) if ratios else None,
                "first_median_ratio": round(statistics.median(
                    [r.first_cost / r.optimal_cost for r in proven
-                    if r.first_cost and r.optimal_cost]), 3) if proven else None}
+                    if r.first_cost and r.optimal_cost]), 3) if proven else None,
+               "unproven": [(r.task, r.first_cost, r.final_cost) for r in rest]}
     if args.json:
         print(json.dumps({"rows": [asdict(r) for r in rows], "summary": summary,
                           "latency": timing}, indent=2))

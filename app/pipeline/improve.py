@@ -7,8 +7,9 @@ cost so far, then A* with LM-cut with the time left (``optimal`` gives it most o
 which may prove the best plan optimal or leave a lower bound.
 
 First plans come first. Each step is one planner run under a planner slot, taken only while no
-one waits for a slot, and given back at once when someone starts to (the run is killed and
-redone later); at most ``improvement_concurrency`` improvements search at once per process.
+one waits for a slot and another stays free, and given back at once when someone starts to wait
+(the run is killed and redone later); its processes run at a lower CPU priority than first
+plans'; at most ``improvement_concurrency`` improvements search at once per process.
 
 Every step that ran is an attempt of kind ``plan_improvement`` with its config, cost and times.
 A valid, strictly cheaper plan replaces the job's plan (its ``plan_revision`` grows, webhook
@@ -70,6 +71,8 @@ PREEMPT_POLL_S = 0.02
 """How often a running step looks for a first plan waiting: the most it can delay one."""
 JOB_POLL_S = 0.5
 """How often a running step reads its job (cancelled, replanned)."""
+BACKGROUND_NICENESS = 10
+"""Added to a planner run's niceness (5): on cores first plans share, theirs come first."""
 MIN_STEP_S = 0.25
 """Less time than this is not worth a planner run (translating alone takes up to 0.08 s)."""
 ANYTIME_SHARE = {PlanQuality.IMPROVE: 0.6, PlanQuality.OPTIMAL: 0.25}
@@ -289,11 +292,13 @@ async def _search(ctx: ImproveContext, target: Target, quality: PlanQuality, bud
 
 async def _background_slot(ctx: ImproveContext, target: Target, until: float
                            ) -> bool | tuple[ImprovementState, str]:
-    """Take a planner slot once one is free and no one waits for one: True when taken, False
-    when ``until`` came too near first, or why the improvement stops (read from the job)."""
+    """Take a planner slot once one is free, no one waits for one, and (with more than one
+    slot) another stays free for the next first plan: True when taken, False when ``until``
+    came too near first, or why the improvement stops (read from the job)."""
     slots = ctx.planner_slots
     read_at = time.monotonic() + JOB_POLL_S
-    while slots.waiting or slots.locked():
+    spare = 1 if slots.size > 1 else 0
+    while slots.waiting or slots.locked() or slots.size - slots.busy <= spare:
         if until - time.monotonic() < MIN_STEP_S:
             return False
         if time.monotonic() >= read_at:
@@ -336,7 +341,8 @@ async def _run(ctx: ImproveContext, target: Target, step: Step, *, until: float
             left = until - time.monotonic()
             if left < MIN_STEP_S:
                 return None
-            limits = SolverLimits(time_limit_s=left, memory_limit_mb=ctx.memory_limit_mb)
+            limits = SolverLimits(time_limit_s=left, memory_limit_mb=ctx.memory_limit_mb,
+                                  extra_niceness=BACKGROUND_NICENESS)
             work = asyncio.ensure_future(asyncio.to_thread(
                 run_step, target.spec.pddl_text, target.problem, step, bound=target.cost,
                 limits=limits, cancel=cancel))

@@ -70,3 +70,28 @@ def test_a_plan_of_the_same_cost_is_no_improvement() -> None:
         assert judged.cost == SMALL_FIRST_COST and not judged.improved
         # An optimal search bounded below this cost cannot have found it: no proof, no bound.
         assert not judged.proven and judged.lower_bound is None
+
+
+def test_a_background_run_yields_the_cpu_and_its_limits_say_how_much() -> None:
+    import os
+    import subprocess
+
+    import pytest
+
+    from app.planning.downward.process import lower_priority
+
+    child = subprocess.Popen(["sleep", "5"])
+    try:
+        before = os.getpriority(os.PRIO_PROCESS, child.pid)
+        lower_priority(child.pid, 7)
+        assert os.getpriority(os.PRIO_PROCESS, child.pid) == min(before + 7, 19)
+    finally:
+        child.kill()
+        child.wait()
+    lower_priority(child.pid, 7)  # gone: nothing to do, nothing raised
+    with pytest.raises(ValueError, match="extra_niceness"):
+        SolverLimits(extra_niceness=20)
+    # A run with it still plans (warm or cold, the component is reniced once it runs).
+    ran = run_step(DOMAIN, SMALL, Step(StepKind.ANYTIME, 5), bound=SMALL_FIRST_COST,
+                   limits=SolverLimits(time_limit_s=20, extra_niceness=10))
+    assert ran.improved

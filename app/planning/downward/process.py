@@ -89,8 +89,12 @@ class SolverLimits:
     """Wall-clock budget of translate and search together."""
     memory_limit_mb: int = 2048
     """Address-space limit of each component."""
+    extra_niceness: int = 0
+    """Added to the planner's niceness: a background search yields the CPU to first plans."""
 
     def __post_init__(self) -> None:
+        if not 0 <= self.extra_niceness <= 19:
+            raise ValueError(f"extra_niceness must be 0 to 19, got {self.extra_niceness}")
         if not self.time_limit_s > 0 or math.isinf(self.time_limit_s):
             raise ValueError(f"time_limit_s must be a positive number, got {self.time_limit_s}")
         if self.memory_limit_mb <= 0:
@@ -230,6 +234,13 @@ class _ExitWatch:
             self.pidfd = None
 
 
+def lower_priority(pid: int, niceness: int) -> None:
+    """Add ``niceness`` to the running process ``pid``'s (nothing when it is gone already)."""
+    if niceness:
+        with contextlib.suppress(OSError):
+            os.setpriority(os.PRIO_PROCESS, pid, os.getpriority(os.PRIO_PROCESS, pid) + niceness)
+
+
 def run_component(
     name: str,
     argv: tuple[str, ...],
@@ -239,9 +250,10 @@ def run_component(
     deadline: float,
     cancel: threading.Event | None,
     on_running: Callable[[], None] | None = None,
+    niceness: int = 0,
 ) -> Run:
     """Run ``argv`` (a fresh process) in ``work`` until it exits, the deadline or ``cancel``.
-    ``on_running`` is called once the process is started."""
+    ``on_running`` is called once the process is started; ``niceness`` is added to its."""
     started = time.monotonic()
     stdin_path = work / stdin_name if stdin_name is not None else os.devnull
     with contextlib.ExitStack() as opened:
@@ -259,6 +271,7 @@ def run_component(
         finally:
             # Only the child writes: its exit is then the pipes' end of file.
             close_all(write_ends)
+        lower_priority(proc.pid, niceness)
         stop = Stop.TIMED_OUT
         watch = _ExitWatch(proc.pid)
         try:

@@ -162,7 +162,7 @@ def solve(
             "translate", ("domain.pddl", "problem.pddl", "--sas-file", "output.sas"),
             paths=paths, work=work, stdin_name=None, memory=memory,
             cpu_s=math.ceil(limits.time_limit_s), deadline=deadline, cancel=cancel,
-            on_running=on_running,
+            on_running=on_running, niceness=limits.extra_niceness,
         )
         stopped = translate_verdict(translate, limits)
         if stopped is not None:
@@ -171,7 +171,7 @@ def solve(
         search = run_planner_component(
             "search", ("--search", chosen.search, "--internal-plan-file", "sas_plan"),
             paths=paths, work=work, stdin_name="output.sas", memory=memory, cpu_s=cpu_s,
-            deadline=deadline, cancel=cancel,
+            deadline=deadline, cancel=cancel, niceness=limits.extra_niceness,
         )
         verdict = search_verdict(search, chosen, limits)
         if verdict.outcome is Outcome.SOLVED:

@@ -42,6 +42,7 @@ from app.planning.downward.process import (
     Stop,
     await_exit,
     close_all,
+    lower_priority,
     run_component,
     search_argv,
     translator_argv,
@@ -355,7 +356,7 @@ class _ExitReport:
 def _run_warm(
     helper: _Helper, kind: Kind, args: Sequence[str], *, work: Path, stdin_name: str | None,
     memory: int, cpu_s: int, deadline: float, cancel: threading.Event | None,
-    on_running: Callable[[], None] | None,
+    on_running: Callable[[], None] | None, niceness: int = 0,
 ) -> Run:
     started = time.monotonic()
     request = json.dumps({
@@ -375,7 +376,9 @@ def _run_warm(
             # Only the child writes: its exit is then the pipes' end of file.
             theirs.close()
             close_all(write_ends)
-        report = _ExitReport(conn, _read_pid(conn))
+        pid = _read_pid(conn)
+        lower_priority(pid, niceness)
+        report = _ExitReport(conn, pid)
         opened.callback(report.close)
         stop = Stop.TIMED_OUT
         try:
@@ -396,11 +399,11 @@ def _run_warm(
 def run_planner_component(
     kind: Kind, args: Sequence[str], *, paths: PlannerPaths, work: Path, stdin_name: str | None,
     memory: int, cpu_s: int, deadline: float, cancel: threading.Event | None,
-    on_running: Callable[[], None] | None = None,
+    on_running: Callable[[], None] | None = None, niceness: int = 0,
 ) -> Run:
     """Run the translator or the search binary on ``args`` in ``work`` under the limits: forked
     by the warm helper, or cold when it cannot serve. ``on_running`` is called once the
-    component runs in its own process."""
+    component runs in its own process; ``niceness`` is added to its."""
     translator = _translator()
     if translator.enabled:
         helper = translator.helper(paths)
@@ -414,7 +417,7 @@ def run_planner_component(
                 argv = (str(paths.search_binary), *args) if kind == "search" else tuple(args)
                 return _run_warm(helper, kind, argv, work=work, stdin_name=stdin_name,
                                  memory=memory, cpu_s=cpu_s, deadline=deadline, cancel=cancel,
-                                 on_running=on_running)
+                                 on_running=on_running, niceness=niceness)
             except _HelperLost as err:
                 translator.lose(helper, paths)
                 translator.fell_back(kind, str(err))
@@ -423,7 +426,7 @@ def run_planner_component(
     else:
         argv = search_argv(paths, memory, cpu_s, *args)
     return run_component(kind, argv, work=work, stdin_name=stdin_name, deadline=deadline,
-                         cancel=cancel, on_running=on_running)
+                         cancel=cancel, on_running=on_running, niceness=niceness)
 
 
 def _enabled_by_default() -> bool:
