@@ -35,7 +35,7 @@ from app.llm.client import LLMClient
 from app.llm.transport import open_llm_http
 from app.metrics import Metrics
 from app.pipeline.fast import FastContext, PlannerSlots
-from app.pipeline.improve import ImproveContext, Improver
+from app.pipeline.improve import ImproveContext, Improver, PrioritySlots
 from app.pipeline.jobs import release_orphans, run_with_retries, sweep, sweep_forever
 from app.pipeline.slow import SlowContext
 from app.planning import DomainLibrary, SolverLimits, load_library
@@ -164,7 +164,7 @@ async def open_resources(settings: Settings, role: Role, queue: JobQueue | None 
                                       default_secret=settings.webhook_secret)
         stack.push_async_callback(webhooks.aclose)
         http = await stack.enter_async_context(open_llm_http())
-        slots = PlannerSlots(settings.planner_concurrency)
+        slots = PrioritySlots(settings.planner_concurrency)
         if role in (Role.API, Role.WORKER):
             _start_warm_translator()
         fast_cfg = settings.fast_llm() if llm else None

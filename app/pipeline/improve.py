@@ -6,10 +6,11 @@ process that finished it searches on for the job's improvement budget (request, 
 cost so far, then A* with LM-cut with the time left (``optimal`` gives it most of the budget),
 which may prove the best plan optimal or leave a lower bound.
 
-First plans come first. Each step is one planner run under a planner slot, taken only while no
-one waits for a slot and another stays free, and given back at once when someone starts to wait
-(the run is killed and redone later); its processes run at a lower CPU priority than first
-plans'; at most ``improvement_concurrency`` improvements search at once per process.
+First plans come first. Each step is one planner run under a planner slot, taken only after no
+first plan took one for a quarter of a second, while no one waits and another slot stays free,
+and given back at once when someone starts to wait (the run is killed and redone later); its
+processes run at a lower CPU priority than first plans'; at most ``improvement_concurrency``
+improvements search at once per process.
 
 Every step that ran is an attempt of kind ``plan_improvement`` with its config, cost and times.
 A valid, strictly cheaper plan replaces the job's plan (its ``plan_revision`` grows, webhook
@@ -25,13 +26,14 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import math
 import threading
 import time
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, replace
 from datetime import timedelta
 from enum import StrEnum
-from typing import Any
+from typing import Any, Literal
 
 from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 
@@ -65,6 +67,9 @@ from app.planning.improve import (
 
 log = logging.getLogger("duplex.improve")
 
+QUIET_S = 0.25
+"""How long no first plan must have taken a planner slot before an improvement takes one: under
+steady load improvements wait, they never hold a slot a first plan is about to want."""
 SLOT_POLL_S = 0.05
 """How often a waiting improvement looks for a free slot no first plan waits for."""
 PREEMPT_POLL_S = 0.02
@@ -96,11 +101,42 @@ class ImprovementState(StrEnum):
     """The process searching stopped (shutdown)."""
 
 
+class PrioritySlots(PlannerSlots):
+    """The planner slots, remembering when a first plan (anything but an improvement: a
+    request, a replan, a repair round) last took one."""
+
+    def __init__(self, value: int) -> None:
+        super().__init__(value)
+        self.first_taken_at = -math.inf
+        self._background = False
+
+    async def acquire(self) -> Literal[True]:
+        taken = await super().acquire()
+        if not self._background:
+            self.first_taken_at = time.monotonic()
+        return taken
+
+    def free_for_background(self) -> bool:
+        """A slot is free, no one waits, another stays free for the next first plan (with more
+        than one slot), and no first plan took one for ``QUIET_S``."""
+        spare = 1 if self.size > 1 else 0
+        return (not self.waiting and not self.locked() and self.size - self.busy > spare
+                and time.monotonic() - self.first_taken_at >= QUIET_S)
+
+    async def acquire_background(self) -> None:
+        """Take a slot ``free_for_background`` said is free (taken without yielding)."""
+        self._background = True
+        try:
+            await self.acquire()
+        finally:
+            self._background = False
+
+
 @dataclass(frozen=True)
 class ImproveContext:
     sessions: async_sessionmaker[AsyncSession]
     library: DomainLibrary
-    planner_slots: PlannerSlots
+    planner_slots: PrioritySlots
     memory_limit_mb: int
     default_quality: PlanQuality
     default_budget_s: float
@@ -292,13 +328,11 @@ async def _search(ctx: ImproveContext, target: Target, quality: PlanQuality, bud
 
 async def _background_slot(ctx: ImproveContext, target: Target, until: float
                            ) -> bool | tuple[ImprovementState, str]:
-    """Take a planner slot once one is free, no one waits for one, and (with more than one
-    slot) another stays free for the next first plan: True when taken, False when ``until``
-    came too near first, or why the improvement stops (read from the job)."""
+    """Take a planner slot once ``free_for_background``: True when taken, False when
+    ``until`` came too near first, or why the improvement stops (read from the job)."""
     slots = ctx.planner_slots
     read_at = time.monotonic() + JOB_POLL_S
-    spare = 1 if slots.size > 1 else 0
-    while slots.waiting or slots.locked() or slots.size - slots.busy <= spare:
+    while not slots.free_for_background():
         if until - time.monotonic() < MIN_STEP_S:
             return False
         if time.monotonic() >= read_at:
@@ -307,7 +341,7 @@ async def _background_slot(ctx: ImproveContext, target: Target, until: float
             if stop is not None:
                 return stop
         await asyncio.sleep(SLOT_POLL_S)
-    await slots.acquire()  # free and unwaited: taken without yielding
+    await slots.acquire_background()
     return True
 
 

@@ -35,8 +35,7 @@ from support.blocks import (
 from app.config import BUILTIN_DOMAINS_DIR
 from app.db import repo
 from app.db.session import make_engine, make_sessionmaker
-from app.pipeline.fast import PlannerSlots
-from app.pipeline.improve import ImproveContext, apply_step, load_target
+from app.pipeline.improve import ImproveContext, PrioritySlots, apply_step, load_target
 from app.planning import load_library
 from app.planning.downward.solve import Outcome, SolveResult
 from app.planning.improve import PlanQuality, Step, StepKind, judge_step
@@ -289,7 +288,7 @@ async def test_an_invalid_or_equal_cost_plan_changes_nothing(client: httpx.Clien
     try:
         library = load_library(BUILTIN_DOMAINS_DIR)
         ctx = ImproveContext(sessions=make_sessionmaker(engine), library=library,
-                             planner_slots=PlannerSlots(1), memory_limit_mb=2048,
+                             planner_slots=PrioritySlots(1), memory_limit_mb=2048,
                              default_quality=PlanQuality.IMPROVE, default_budget_s=10,
                              max_budget_s=60)
         async with ctx.sessions() as session:
@@ -334,3 +333,24 @@ def test_a_job_the_slow_system_solved_is_improved_too(client: httpx.Client) -> N
     assert job["cost"] == SMALL_OPTIMAL_COST and job["optimal"] is True
     kinds = [a["kind"] for a in client.get(f"/v1/jobs/{answer['id']}/attempts").json()["items"]]
     assert kinds[:2] == ["fast", "replan"] and set(kinds[2:]) == {"plan_improvement"}, kinds
+
+
+def test_an_execution_replan_replaces_the_plan_and_stops_the_improvement(
+        client: httpx.Client) -> None:
+    answer = _plan(client, LARGE_TASK, quality="improve", quality_budget_s=60)
+    assert answer["improvement"]["state"] == "running"
+    # The robot fails at step 3: a plan from the state before it is another problem's plan.
+    for _ in range(10):  # 409: an improvement changed the job while the report was taken
+        report = client.post(f"/v1/jobs/{answer['id']}/progress",
+                             json={"step": 3, "status": "failed"})
+        if report.status_code != 409:
+            break
+    assert report.status_code == 200, report.text
+    assert report.json()["job"]["progress"]["outcome"] == "replanned"
+    job = _until(client, answer["id"], _ended, timeout_s=20)
+    assert job["improvement"]["state"] == "stopped", job["improvement"]
+    assert job["plan_revision"] >= 2 and job["proposed_plan"] is None
+    replanned = [a for a in client.get(f"/v1/jobs/{answer['id']}/attempts").json()["items"]
+                 if a["kind"] == "execution_replan"]
+    assert len(replanned) == 1 and job["plan"] == replanned[0]["plan"]
+    assert job["optimal"] is False and job["lower_bound"] is None

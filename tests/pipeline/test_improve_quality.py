@@ -9,8 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from app.pipeline.fast import PlannerSlots
-from app.pipeline.improve import ImproveContext, job_quality
+from app.pipeline.improve import ImproveContext, PrioritySlots, job_quality
 from app.planning import DomainLibrary
 from app.planning.domains import load_domain
 from app.planning.domains.spec import DomainSpecError
@@ -29,7 +28,7 @@ def _yaml(extra: str) -> str:
 
 def _ctx() -> ImproveContext:
     return ImproveContext(sessions=None,  # type: ignore[arg-type]  # job_quality reads no job
-                          library=DomainLibrary({}), planner_slots=PlannerSlots(1),
+                          library=DomainLibrary({}), planner_slots=PrioritySlots(1),
                           memory_limit_mb=2048, default_quality=PlanQuality.IMPROVE,
                           default_budget_s=10.0, max_budget_s=60.0)
 
@@ -54,3 +53,26 @@ def test_the_request_wins_then_the_domain_then_the_server_and_the_budget_is_capp
 def test_a_domain_file_with_a_bad_quality_entry_is_refused(extra: str) -> None:
     with pytest.raises(DomainSpecError, match=r"planner\.quality"):
         load_domain(PDDL, _yaml(extra))
+
+
+async def test_an_improvement_takes_a_slot_only_in_a_quiet_moment_and_leaves_one_free() -> None:
+    import asyncio
+
+    from app.pipeline import improve
+
+    slots = PrioritySlots(2)
+    assert slots.free_for_background()  # nothing ran yet
+    await slots.acquire()  # a first plan
+    slots.release()
+    assert not slots.free_for_background()  # it only just took a slot
+    await asyncio.sleep(improve.QUIET_S)
+    assert slots.free_for_background()
+    await slots.acquire_background()  # not a first plan: the quiet goes on
+    assert slots.busy == 1 and not slots.free_for_background()  # the last slot stays free
+    slots.release()
+    assert slots.free_for_background()
+    single = PrioritySlots(1)
+    assert single.free_for_background()  # one slot: no spare to keep
+    await single.acquire_background()
+    assert not single.free_for_background()
+    single.release()
