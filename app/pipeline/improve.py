@@ -199,9 +199,13 @@ class Improver:
         state = {"state": str(ImprovementState.RUNNING), "quality": str(quality),
                  "budget_s": budget, "started_at": utcnow().isoformat(), "finished_at": None,
                  "reason": None, "steps": 0}
-        async with self.ctx.sessions() as session:
-            claimed = await repo.start_improvement(session, job_id=job_id, state=state)
-            await session.commit()
+        try:
+            async with self.ctx.sessions() as session:
+                claimed = await repo.start_improvement(session, job_id=job_id, state=state)
+                await session.commit()
+        except Exception:  # the first plan stands and is answered; only its improvement is lost
+            log.exception("could not start a plan improvement", extra={"job_id": job_id})
+            return False
         if claimed:
             task = asyncio.create_task(self._run(job_id, state), name=f"improve-{job_id}")
             self._tasks[job_id] = task
@@ -209,13 +213,18 @@ class Improver:
         return claimed
 
     async def start(self, job_id: str) -> None:
-        """``claim`` for a job the slow system finished (its options and domain read here)."""
-        async with self.ctx.sessions() as session:
-            job = await repo.load_job(session, job_id=job_id)
-            if job is None or job.improvement is not None:
-                return
-            spec = await resolve_domain(session, self.ctx.library, domain_id=job.domain_id,
-                                        tenant=job.tenant)
+        """``claim`` for a job the slow system finished (its options and domain read here);
+        never raises: the job is final already, and its worker goes on."""
+        try:
+            async with self.ctx.sessions() as session:
+                job = await repo.load_job(session, job_id=job_id)
+                if job is None or job.improvement is not None:
+                    return
+                spec = await resolve_domain(session, self.ctx.library, domain_id=job.domain_id,
+                                            tenant=job.tenant)
+        except Exception:
+            log.exception("could not start a plan improvement", extra={"job_id": job_id})
+            return
         await self.claim(job_id, job.options, spec)
 
     async def _run(self, job_id: str, state: dict[str, Any]) -> None:
