@@ -188,17 +188,32 @@ class Improver:
         self._share = asyncio.Semaphore(concurrency)
         self._tasks: dict[str, asyncio.Task[None]] = {}
 
+    def initial_state(self, options: dict[str, Any] | None, spec: DomainSpec | None
+                      ) -> dict[str, Any] | None:
+        """The ``improvement`` a job with these options starts in once it succeeded (stored
+        with its success, so whoever reads it sees it improving); None for quality first."""
+        quality, budget = job_quality(options, spec, self.ctx)
+        if quality is PlanQuality.FIRST:
+            return None
+        return {"state": str(ImprovementState.RUNNING), "quality": str(quality),
+                "budget_s": budget, "started_at": utcnow().isoformat(), "finished_at": None,
+                "reason": None, "steps": 0}
+
+    def begin(self, job_id: str, state: dict[str, Any]) -> None:
+        """Search for the job stored improving with ``state`` (``initial_state``), here."""
+        if job_id in self._tasks:
+            return
+        task = asyncio.create_task(self._run(job_id, state), name=f"improve-{job_id}")
+        self._tasks[job_id] = task
+        task.add_done_callback(lambda _: self._tasks.pop(job_id, None))
+
     async def claim(self, job_id: str, options: dict[str, Any] | None,
                     spec: DomainSpec | None) -> bool:
         """Mark the succeeded job improving (one UPDATE) and start its search here, if its
-        quality asks for one; False when it does not, or the job was claimed before. Done
-        before the job is answered: whoever reads the succeeded job sees it improving."""
-        quality, budget = job_quality(options, spec, self.ctx)
-        if quality is PlanQuality.FIRST:
+        quality asks for one; False when it does not, or the job was claimed before."""
+        state = self.initial_state(options, spec)
+        if state is None:
             return False
-        state = {"state": str(ImprovementState.RUNNING), "quality": str(quality),
-                 "budget_s": budget, "started_at": utcnow().isoformat(), "finished_at": None,
-                 "reason": None, "steps": 0}
         try:
             async with self.ctx.sessions() as session:
                 claimed = await repo.start_improvement(session, job_id=job_id, state=state)
@@ -207,9 +222,7 @@ class Improver:
             log.exception("could not start a plan improvement", extra={"job_id": job_id})
             return False
         if claimed:
-            task = asyncio.create_task(self._run(job_id, state), name=f"improve-{job_id}")
-            self._tasks[job_id] = task
-            task.add_done_callback(lambda _: self._tasks.pop(job_id, None))
+            self.begin(job_id, state)
         return claimed
 
     async def start(self, job_id: str) -> None:
@@ -277,6 +290,13 @@ async def improve_job(ctx: ImproveContext, job_id: str, state: dict[str, Any],
         await _end(ctx, job_id, ImprovementState.FINISHED, "nothing to improve", state)
         return
     target, _ = found
+    if target.cost == 0:  # the goal held already: no plan costs less than the empty one
+        async with ctx.sessions() as session:
+            await repo.record_bound(session, job_id=job_id, revision=target.revision,
+                                    lower_bound=0.0, optimal=True)
+            await session.commit()
+        await _end(ctx, job_id, ImprovementState.OPTIMAL, "the empty plan costs nothing", state)
+        return
     quality = PlanQuality(state["quality"])
     try:
         # The budget counts from here: a job waiting behind other improvements loses none.

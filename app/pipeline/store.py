@@ -135,8 +135,10 @@ def store_attempt(
 
 
 def success_finish(*, job_id: str, owner: str, attempt: Attempt, system: System,
-                   rounds_used: int | None = None) -> Finish:
-    """Finishing the job as succeeded with the attempt's validated plan."""
+                   rounds_used: int | None = None,
+                   improvement: dict[str, Any] | None = None) -> Finish:
+    """Finishing the job as succeeded with the attempt's validated plan (``improvement``: the
+    state of the plan improvement starting with it)."""
     validation = attempt.validation
     return finish_values(
         job_id=job_id, owner=owner, status=JobStatus.SUCCEEDED, system=system,
@@ -144,6 +146,7 @@ def success_finish(*, job_id: str, owner: str, attempt: Attempt, system: System,
         plan_cost=float(validation.cost) if validation and validation.cost is not None else None,
         planner_config=attempt.solve.config if attempt.solve else None, rounds_used=rounds_used,
         corroborated=None if attempt.corroboration is None else attempt.corroboration.corroborated,
+        improvement=improvement,
     )
 
 
@@ -157,12 +160,15 @@ def store_success(session: Session, *, job_id: str, owner: str, attempt: Attempt
 
 
 def _fast_finish(job_id: str, attempt: Attempt, owner: str,
-                 no_repair: NoRepair | None) -> Finish | None:
-    """How the fast path's attempt finishes its job: succeeded, cancelled when the client
-    hung up, or failed with the attempt's own reason when ``no_repair`` says no repair can run;
-    None when the job goes on to the slow system."""
+                 no_repair: NoRepair | None,
+                 improvement: dict[str, Any] | None = None) -> Finish | None:
+    """How the fast path's attempt finishes its job: succeeded (``improvement``: as
+    ``success_finish``'s), cancelled when the client hung up, or failed with the attempt's own
+    reason when ``no_repair`` says no repair can run; None when the job goes on to the slow
+    system."""
     if attempt.succeeded:
-        return success_finish(job_id=job_id, owner=owner, attempt=attempt, system=System.FAST)
+        return success_finish(job_id=job_id, owner=owner, attempt=attempt, system=System.FAST,
+                              improvement=improvement)
     if attempt.failure_reason is FailureReason.CANCELLED:
         return finish_values(
             job_id=job_id, owner=owner, status=JobStatus.CANCELLED,
@@ -210,13 +216,15 @@ def _settle_step_by_step(session: Session, *, job_id: str, owner: str,
 
 
 async def settle_fast(transactions: Transactions, *, job_id: str, attempt: Attempt,
-                      owner: str, no_repair: NoRepair | None = None) -> Job | None:
+                      owner: str, no_repair: NoRepair | None = None,
+                      improvement: dict[str, Any] | None = None) -> Job | None:
     """``settle_fast_attempt`` at the least cost: on PostgreSQL a finish and its history are
     one statement (``finish_with_history``), sent without a transaction around it
     (``run_one_statement``). Whatever that leaves unwritten, and every other case, is settled
     step by step in a transaction. ``no_repair``: the policy's word that no repair can run
-    for the failed ``attempt`` (``app.pipeline.policy``): the job then fails at once."""
-    finish = _fast_finish(job_id, attempt, owner, no_repair)
+    for the failed ``attempt`` (``app.pipeline.policy``): the job then fails at once.
+    ``improvement``: the state a succeeded job's plan improvement starts in."""
+    finish = _fast_finish(job_id, attempt, owner, no_repair, improvement)
     rows = _fast_rows(job_id, attempt)
     # A job handed on to the slow system takes two UPDATEs: no single statement to try.
     if (finish is not None and transactions.dialect == "postgresql"

@@ -291,18 +291,19 @@ async def _follow_up(resources: Resources, spec: DomainSpec, submission: PlanSub
     wait for it as long as the request asked)."""
     settings = resources.settings
     hung_up = attempt.failure_reason is FailureReason.CANCELLED
+    # A succeeded job is stored already improving (the same UPDATE): its answer says so.
+    improving = (resources.improver.initial_state(submission.options, spec)
+                 if resources.improver is not None and attempt.succeeded else None)
     job_row = await settle_fast(resources.transactions, job_id=job_id, attempt=attempt,
                                 owner=resources.fast_owner,
-                                no_repair=await _no_repair(resources, spec, attempt))
+                                no_repair=await _no_repair(resources, spec, attempt),
+                                improvement=improving)
     if job_row is not None:
         if submission.webhook_url is not None and resources.slow.notify is not None:
             resources.spawn(resources.slow.notify(job_id))
-        if (resources.improver is not None and job_row.status == JobStatus.SUCCEEDED
-                and await resources.improver.claim(job_id, submission.options, spec)):
-            async with resources.sessions() as session:  # answered as improving
-                job_row = await repo.get_job(session, job_id=job_id, tenant=submission.tenant)
-            if job_row is None:
-                raise JobVanishedError("the job vanished while it was being planned")
+        if resources.improver is not None and improving is not None \
+                and job_row.status == JobStatus.SUCCEEDED:
+            resources.improver.begin(job_id, improving)
         return Submitted(job_row, 1, attempt)  # the fast path finished the job: its one attempt
     if not (attempt.succeeded or hung_up):
         await resources.queue.enqueue(job_id)

@@ -50,16 +50,20 @@ def finish_values(
     planner_config: str | None = None,
     corroborated: bool | None = None,
     rounds_used: int | None = None,
+    improvement: dict[str, Any] | None = None,
     now: datetime | None = None,
 ) -> Finish:
     """The UPDATE that puts a job in its final state with its result and drops its lease. It
     matches nothing when the job is already final or (``owner`` given) no longer held by
     ``owner``: a final state is never overwritten. ``repair_skipped``: why no repair ran, for
-    a job that failed with its attempt's own reason."""
+    a job that failed with its attempt's own reason. ``improvement``: the state of the plan
+    improvement that starts with a succeeded job (``app.pipeline.improve``), set in the same
+    UPDATE."""
     if status not in FINAL_STATUSES:
         raise ValueError(f"{status!r} is not a final status")
-    statement = _finish_statement(owner is not None, system is not None, rounds_used is not None)
-    parameters = {
+    statement = _finish_statement(owner is not None, system is not None, rounds_used is not None,
+                                  improvement is not None)
+    parameters: dict[str, Any] = {
         "f_id": job_id, "f_owner": owner, "f_now": now or utcnow(), "f_status": status,
         "f_failure_reason": failure_reason,
         "f_failure_message": failure_message, "f_repair_skipped": repair_skipped,
@@ -68,6 +72,8 @@ def finish_values(
         "f_corroborated": corroborated,
         "f_rounds_used": rounds_used,
     }
+    if improvement is not None:
+        parameters["f_improvement"] = improvement
     return Finish(job_id, statement, parameters)
 
 
@@ -100,8 +106,8 @@ _FINISH_SETS = ("status", "failure_reason", "failure_message", "repair_skipped",
 
 
 @functools.cache
-def _finish_statement(by_owner: bool, sets_system: bool,
-                      sets_rounds: bool) -> ReturningUpdate[Any]:
+def _finish_statement(by_owner: bool, sets_system: bool, sets_rounds: bool,
+                      sets_improvement: bool = False) -> ReturningUpdate[Any]:
     """``finish_job``'s UPDATE ... RETURNING, built once per shape with every value a bound
     parameter: the fast path ends with it, and building it anew cost more than running it. A
     Core statement on the table: the ORM's bulk-update path costs about twice the statement."""
@@ -127,6 +133,8 @@ def _finish_statement(by_owner: bool, sets_system: bool,
         values["system"] = param("system")
     if sets_rounds:
         values["rounds_used"] = param("rounds_used")
+    if sets_improvement:
+        values["improvement"] = param("improvement")
     if by_owner:
         # The owner's claim ends in order: no crash. The fast path's job, never claimed, is at 0.
         values["crashes"] = one_crash_less(columns.crashes)
