@@ -11,8 +11,9 @@ problem is the suite's own task. Two parts:
    suite's domain (the optimum when it proves one). Every plan counted is validated by the
    service, and the job's final plan again here on the suite's domain.
 2. Latency: the blocksworld and grippers tasks posted by ``--concurrency`` clients, rounds with
-   ``quality: "first"`` and ``"improve"`` interleaved (first, improve, first, improve): p50 and
-   p95 of the POST /v1/plans answer time. In the improve rounds every answered job starts an
+   ``quality: "first"`` and ``"improve"`` in pairs, each pair starting with the other mode: p50
+   and p95 of the POST /v1/plans answer time, and how many improvement steps ran during the
+   improve rounds. In the improve rounds every answered job starts an
    improvement that keeps running behind the next requests (one search at a time per process,
    taking a planner slot only when no first plan waits for one); the service is drained
    between pairs.
@@ -187,18 +188,30 @@ def _distinct(items: Sequence[Item]) -> list[Item]:
 
 
 def _round(url: str, items: Sequence[Item], quality: str, concurrency: int
-           ) -> list[float]:
-    def client_run(offset: int) -> list[float]:
+           ) -> tuple[list[float], list[str]]:
+    """The answer times of the round's succeeded jobs, and their ids."""
+    def client_run(offset: int) -> list[tuple[float, str]]:
         times = []
         with httpx.Client(base_url=url, timeout=120) as client:
             for item in items[offset::concurrency]:
                 answer, elapsed = _post(client, item, quality=quality, quality_budget_s=10)
                 if answer.get("status") == "succeeded":
-                    times.append(elapsed)
+                    times.append((elapsed, str(answer["id"])))
         return times
 
     with ThreadPoolExecutor(concurrency) as pool:
-        return [t for part in pool.map(client_run, range(concurrency)) for t in part]
+        done = [t for part in pool.map(client_run, range(concurrency)) for t in part]
+    return [t for t, _ in done], [j for _, j in done]
+
+
+def _steps_before(client: httpx.Client, job_ids: Sequence[str], until: float) -> int:
+    """Improvement attempts of these jobs that ended before ``until`` (a wall-clock time)."""
+    count = 0
+    for job_id in job_ids:
+        for attempt in client.get(f"/v1/jobs/{job_id}/attempts").json()["items"]:
+            if attempt["kind"] == "plan_improvement" and _seconds(attempt["finished_at"]) < until:
+                count += 1
+    return count
 
 
 def _drain(client: httpx.Client, timeout_s: float = 600) -> None:
@@ -214,9 +227,14 @@ def _drain(client: httpx.Client, timeout_s: float = 600) -> None:
 def latency(url: str, client: httpx.Client, rounds: int, concurrency: int) -> dict[str, Any]:
     items = _latency_items()
     found: dict[str, list[float]] = {"first": [], "improve": []}
-    for _ in range(rounds):
-        for quality in ("first", "improve"):
-            found[quality] += _round(url, items, quality, concurrency)
+    during = 0
+    for pair in range(rounds):
+        # Each pair in turn starts with the other: no mode always runs first after a drain.
+        for quality in ("first", "improve") if pair % 2 == 0 else ("improve", "first"):
+            times, ids = _round(url, items, quality, concurrency)
+            found[quality] += times
+            if quality == "improve":
+                during += _steps_before(client, ids, time.time())
         _drain(client)
 
     def summary(values: list[float]) -> dict[str, Any]:
@@ -225,6 +243,7 @@ def latency(url: str, client: httpx.Client, rounds: int, concurrency: int) -> di
                 "p95_ms": round(ordered[int(0.95 * (len(ordered) - 1))] * 1000, 1)}
 
     return {"tasks": len(items), "concurrency": concurrency, "rounds": rounds,
+            "improvement_steps_during_improve_rounds": during,
             "first": summary(found["first"]), "improve": summary(found["improve"])}
 
 

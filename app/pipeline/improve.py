@@ -283,30 +283,34 @@ async def load_target(ctx: ImproveContext, job: Job) -> tuple[Target, DomainSpec
 async def improve_job(ctx: ImproveContext, job_id: str, state: dict[str, Any],
                       share: asyncio.Semaphore) -> None:
     """Search for cheaper plans of the claimed job within ``state``'s budget (the module)."""
+    try:
+        # Its turn first: a job waiting behind other improvements reads nothing and loses no
+        # budget (it counts from here).
+        async with share:
+            ended, reason = await _improve(ctx, job_id, state)
+    except asyncio.CancelledError:
+        await asyncio.shield(_end(ctx, job_id, ImprovementState.INTERRUPTED,
+                                  "the process searching stopped", state))
+        raise
+    await _end(ctx, job_id, ended, reason, state)
+
+
+async def _improve(ctx: ImproveContext, job_id: str, state: dict[str, Any]
+                   ) -> tuple[ImprovementState, str]:
     async with ctx.sessions() as session:
         job = await repo.load_job(session, job_id=job_id)
     found = None if job is None else await load_target(ctx, job)
     if found is None:
-        await _end(ctx, job_id, ImprovementState.FINISHED, "nothing to improve", state)
-        return
+        return ImprovementState.FINISHED, "nothing to improve"
     target, _ = found
     if target.cost == 0:  # the goal held already: no plan costs less than the empty one
         async with ctx.sessions() as session:
             await repo.record_bound(session, job_id=job_id, revision=target.revision,
                                     lower_bound=0.0, optimal=True)
             await session.commit()
-        await _end(ctx, job_id, ImprovementState.OPTIMAL, "the empty plan costs nothing", state)
-        return
+        return ImprovementState.OPTIMAL, "the empty plan costs nothing"
     quality = PlanQuality(state["quality"])
-    try:
-        # The budget counts from here: a job waiting behind other improvements loses none.
-        async with share:
-            ended, reason = await _search(ctx, target, quality, float(state["budget_s"]), state)
-    except asyncio.CancelledError:
-        await asyncio.shield(_end(ctx, job_id, ImprovementState.INTERRUPTED,
-                                  "the process searching stopped", state))
-        raise
-    await _end(ctx, job_id, ended, reason, state)
+    return await _search(ctx, target, quality, float(state["budget_s"]), state)
 
 
 async def _end(ctx: ImproveContext, job_id: str, ended: ImprovementState, reason: str,
