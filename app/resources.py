@@ -37,6 +37,7 @@ from app.llm.transport import open_llm_http
 from app.metrics import Metrics
 from app.pipeline.context import UseCaseContext
 from app.pipeline.fast import FastContext
+from app.pipeline.improve import ImproveContext, Improver, PrioritySlots
 from app.pipeline.jobs import release_orphans, run_with_retries, sweep, sweep_forever
 from app.pipeline.slots import PlannerSlots
 from app.pipeline.slow import SlowContext
@@ -80,6 +81,8 @@ class Resources:
     """Fire-and-forget work (webhook deliveries) kept referenced until it ends."""
     use_cases: UseCaseContext
     """The part of these the request use cases work with (``submit_plan``, ``report_progress``)."""
+    improver: Improver | None = None
+    """Succeeded jobs' background plan improvement (API and worker processes only)."""
 
     def spawn(self, work: Awaitable[None] | None) -> None:
         """Run ``work`` in the background; it is awaited (not lost) at shutdown."""
@@ -165,7 +168,7 @@ async def open_resources(settings: Settings, role: Role, queue: JobQueue | None 
                                       default_secret=settings.webhook_secret)
         stack.push_async_callback(webhooks.aclose)
         http = await stack.enter_async_context(open_llm_http())
-        slots = PlannerSlots(settings.planner_concurrency)
+        slots = PrioritySlots(settings.planner_concurrency)
         warm.use(settings.warm_translator)
         if role in (Role.API, Role.WORKER):
             _start_warm_translator()
@@ -175,12 +178,26 @@ async def open_resources(settings: Settings, role: Role, queue: JobQueue | None 
         async def notify(job_id: str) -> None:
             await deliver(sessions, webhooks, job_id)
 
+        async def notify_event(job_id: str, event: str) -> None:
+            await deliver(sessions, webhooks, job_id, event=event)
+
+        improver: Improver | None = None
+        if role in (Role.API, Role.WORKER):
+            improver = Improver(ImproveContext(
+                sessions=sessions, library=library, planner_slots=slots,
+                memory_limit_mb=settings.planner_memory_limit_mb,
+                default_quality=settings.plan_quality, default_budget_s=settings.quality_budget_s,
+                max_budget_s=settings.max_quality_budget_s, notify=notify_event),
+                settings.improvement_concurrency)
+            # Before the engine closes (the stack unwinds in reverse): a search records its end.
+            stack.push_async_callback(improver.close)
         slow = SlowContext(
             sessions=sessions, library=library,
             slow_llm=LLMClient(slow_cfg, http) if slow_cfg else None,
             planner_slots=slots, max_rounds=settings.max_repair_rounds,
             planner_limits=settings.slow_limits(),
             lease_s=settings.job_lease_s, notify=notify,
+            succeeded=None if improver is None else improver.start,
         )
         instance_id = instance_name(role)
         if queue is None:
@@ -194,11 +211,13 @@ async def open_resources(settings: Settings, role: Role, queue: JobQueue | None 
         use_cases = UseCaseContext(
             settings=settings, library=library, sessions=sessions, transactions=transactions,
             metrics=metrics, queue=queue, fast=fast, slow=slow,
-            spawn=partial(_spawn, background), fast_owner=f"{instance_id}:fast")
+            spawn=partial(_spawn, background), fast_owner=f"{instance_id}:fast",
+            improver=improver)
         resources = Resources(
             settings=settings, library=library, engine=engine, sessions=sessions,
             transactions=transactions, http=http, fast=fast, slow=slow, metrics=metrics,
             instance_id=instance_id, queue=queue, background=background, use_cases=use_cases,
+            improver=improver,
         )
         if role is Role.WORKER or (role is Role.API and isinstance(queue, InProcessQueue)):
             await _start_sweeper(stack, resources, embedded=role is Role.API)

@@ -15,6 +15,7 @@ from app.config import Settings
 from app.db.unit_of_work import Transactions
 from app.metrics import Metrics
 from app.pipeline.fast import FastContext
+from app.pipeline.improve import Improver
 from app.pipeline.slow import SlowContext
 from app.planning import DomainLibrary
 from app.queue import JobQueue
@@ -42,3 +43,5 @@ class UseCaseContext:
     """The lease owner the fast path holds its jobs under. Not the process's instance id, which
     its in-process worker claims jobs with: a fast request that outlived its lease must not
     finish a job that the worker has taken over meanwhile."""
+    improver: Improver | None = None
+    """Succeeded jobs' background plan improvement (None: a process that runs none)."""

@@ -263,12 +263,19 @@ async def _follow_up(ctx: UseCaseContext, spec: DomainSpec, submission: PlanSubm
     wait for it as long as the request asked)."""
     settings = ctx.settings
     hung_up = attempt.failure_reason is FailureReason.CANCELLED
+    # A succeeded job is stored already improving (the same UPDATE): its answer says so.
+    improving = (ctx.improver.initial_state(submission.options, spec)
+                 if ctx.improver is not None and attempt.succeeded else None)
     job_row = await settle_fast(ctx.transactions, job_id=job_id, attempt=attempt,
                                 owner=ctx.fast_owner,
-                                no_repair=await _no_repair(ctx, spec, attempt))
+                                no_repair=await _no_repair(ctx, spec, attempt),
+                                improvement=improving)
     if job_row is not None:
         if submission.webhook_url is not None and ctx.slow.notify is not None:
             ctx.spawn(ctx.slow.notify(job_id))
+        if ctx.improver is not None and improving is not None \
+                and job_row.status == JobStatus.SUCCEEDED:
+            ctx.improver.begin(job_id, improving)
         return Submitted(job_row, 1, attempt)  # the fast path finished the job: its one attempt
     if not (attempt.succeeded or hung_up):
         await ctx.queue.enqueue(job_id)

@@ -47,11 +47,15 @@ Path = tuple[str | int, ...]
 SAMPLES: dict[tuple[str, str], list[dict[str, Any]]] = {
     ("post", "/v1/plans"): [
         {"domain": "blocksworld", "task": P02_TASK, "observation": OBSERVATION,
-         "options": {"wait": 0, "time_limit": 5, "webhook_url": "https://example.com/hook"}},
+         "options": {"wait": 0, "time_limit": 5, "webhook_url": "https://example.com/hook",
+                     "quality": "improve", "quality_budget_s": 5}},
         {"domain": "blocksworld", "task": P02_TASK, "observation": "b1 is on the table."},
     ],
     ("post", "/v1/jobs/{job_id}/progress"): [
         {"step": 1, "status": "done", "observation": OBSERVATION},
+    ],
+    ("post", "/v1/jobs/{job_id}/proposal"): [
+        {"revision": 1},
     ],
     ("post", "/v1/solve"): [
         {"domain": "blocksworld", "problem_pddl": P02_PROBLEM, "config": "lama-first",
@@ -222,8 +226,9 @@ def test_a_boolean_for_any_number_of_any_body_is_a_422(api: Api) -> None:
                 problem = assert_problem(response, 422, "validation_error")
                 assert problem["errors"][0]["loc"][:len(prop) + 1] == ["body", *prop], problem
                 checked += 1
-    # options.wait and options.time_limit, solve's time_limit, progress's step
-    assert checked == 8, checked
+    # options.wait, options.time_limit and options.quality_budget_s, solve's time_limit,
+    # progress's step, the proposal's revision
+    assert checked == 12, checked
     _unchanged(api)
 
 
