@@ -24,7 +24,7 @@ from support.api import (
     backend_params,
     serve_keyed,
 )
-from test_api_security import LAMPS_PDDL, LAMPS_TASK, LAMPS_YAML
+from support.tasks import LAMPS_DOMAIN, LAMPS_TASK, LAMPS_YAML
 
 
 @pytest.fixture(scope="module", params=backend_params())
@@ -174,7 +174,7 @@ def test_refusals_are_problem_details(keyed: Keyed, alpha: httpx.Client,
 
 def test_a_registered_domain_plan_speaks_its_glossary(keyed: Keyed, alpha: httpx.Client) -> None:
     with keyed.client(keyed.admin) as admin:
-        registered = admin.post("/v1/domains", json={"pddl": LAMPS_PDDL, "yaml": LAMPS_YAML})
+        registered = admin.post("/v1/domains", json={"pddl": LAMPS_DOMAIN, "yaml": LAMPS_YAML})
         assert registered.status_code in (200, 201), registered.text
     created = alpha.post("/v1/plans", json={"domain": "lamps", "task": LAMPS_TASK}).json()
     assert created["status"] == "succeeded", created

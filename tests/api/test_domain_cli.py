@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 from conftest import QUICK, ROOT, Server
 from support.api import backend_params, launch, new_database, wait_up
-from test_api_security import LAMPS_PDDL, LAMPS_YAML
+from support.tasks import LAMPS_DOMAIN, LAMPS_YAML
 from test_domain_versions import FLIP_PDDL, FLIP_YAML
 
 from app.client import AsyncDuplexClient, DuplexClient, DuplexError
@@ -93,7 +93,7 @@ def test_check_names_each_problem_and_exits_1(tmp_path: Path) -> None:
                          "does not read the init facts (dark l1) from the task"),
                         ("l1 is dark. Your goal is to have the lamps lit. l1 should glow.",
                          "could not read the goal sentence 'l1 should glow'")):
-        paths = _files(tmp_path, lamps_pddl=LAMPS_PDDL, lamps_yaml=LAMPS_YAML.replace(
+        paths = _files(tmp_path, lamps_pddl=LAMPS_DOMAIN, lamps_yaml=LAMPS_YAML.replace(
             "l1 is dark. Your goal is to have the lamps lit. l1 should be lit.", said))
         done = _duplex("domain", "check", paths["lamps_pddl"], paths["lamps_yaml"])
         assert done.returncode == 1 and found in done.stderr, done.stderr
@@ -114,7 +114,7 @@ def server(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFact
 
 
 def test_add_update_and_get_a_domain_over_http(server: Server, tmp_path: Path) -> None:
-    paths = _files(tmp_path, lamps_pddl=LAMPS_PDDL, lamps_yaml=LAMPS_YAML, flip_pddl=FLIP_PDDL,
+    paths = _files(tmp_path, lamps_pddl=LAMPS_DOMAIN, lamps_yaml=LAMPS_YAML, flip_pddl=FLIP_PDDL,
                    flip_yaml=FLIP_YAML)
     url = ["--url", server.url]
     added = _duplex("domain", "add", paths["lamps_pddl"], paths["lamps_yaml"], *url)
@@ -151,7 +151,7 @@ def test_add_update_and_get_a_domain_over_http(server: Server, tmp_path: Path) -
 
 def test_the_client_adds_updates_and_reads_yaml(server: Server) -> None:
     with DuplexClient(server.url) as duplex:
-        created = duplex.add_domain(LAMPS_PDDL, id="sdk-lamps")
+        created = duplex.add_domain(LAMPS_DOMAIN, id="sdk-lamps")
         assert created["id"] == "sdk-lamps" and created["version"] == 1
         text = duplex.domain_yaml("sdk-lamps")
         assert "drafted: true" in text
@@ -170,7 +170,7 @@ def test_the_client_adds_updates_and_reads_yaml(server: Server) -> None:
             changed = await duplex.update_domain("sdk-lamps", yaml=text)
             assert changed["version"] == 3
             with pytest.raises(DuplexError) as refused:
-                await duplex.add_domain(LAMPS_PDDL, LAMPS_YAML, id="other-id")
+                await duplex.add_domain(LAMPS_DOMAIN, LAMPS_YAML, id="other-id")
             assert refused.value.status == 422
             assert (await duplex.domain("sdk-lamps"))["version"] == 3
 

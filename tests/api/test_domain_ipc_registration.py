@@ -18,7 +18,7 @@ import httpx
 import pytest
 from conftest import Server
 from support.api import assert_problem, backend_params, create_keys, launch, new_database, wait_up
-from test_api_security import LAMPS_PDDL, LAMPS_TASK, LAMPS_YAML
+from support.tasks import LAMPS_DOMAIN, LAMPS_TASK, LAMPS_YAML
 
 ROOT = Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.timeout(300)
@@ -26,7 +26,7 @@ pytestmark = pytest.mark.timeout(300)
 
 def _lamps_as(domain_id: str) -> dict[str, Any]:
     """The lamps domain, its PDDL and yaml both named ``domain_id``."""
-    return {"pddl": LAMPS_PDDL.replace("(domain lamps)", f"(domain {domain_id})"),
+    return {"pddl": LAMPS_DOMAIN.replace("(domain lamps)", f"(domain {domain_id})"),
             "yaml": LAMPS_YAML.replace("id: lamps", f"id: {domain_id}")}
 
 
@@ -102,7 +102,7 @@ def test_a_built_in_id_is_a_clash_that_names_the_fix(tenants: Tenants) -> None:
 
 
 def test_an_unsupported_requirement_is_a_typed_refusal(tenants: Tenants) -> None:
-    temporal = LAMPS_PDDL.replace("(:requirements :strips :typing)",
+    temporal = LAMPS_DOMAIN.replace("(:requirements :strips :typing)",
                                   "(:requirements :strips :typing :durative-actions)")
     with tenants.client(tenants.alpha) as alpha:
         refused = assert_problem(alpha.post("/v1/domains", json={"pddl": temporal}),

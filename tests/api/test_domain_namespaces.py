@@ -31,16 +31,16 @@ from support.api import (
     wait_up,
 )
 from support.slow import blocksworld_only
-from test_api_security import LAMPS_PDDL, LAMPS_TASK, LAMPS_YAML
+from support.tasks import LAMPS_DOMAIN, LAMPS_TASK, LAMPS_YAML
 
 from app.db.migrate import downgrade_to, schema_status, upgrade_to_head
 
 # Three registrations solve their worked examples in the module's first tests.
 pytestmark = pytest.mark.timeout(300)
 
-ALPHA = {"pddl": LAMPS_PDDL, "yaml": LAMPS_YAML}
+ALPHA = {"pddl": LAMPS_DOMAIN, "yaml": LAMPS_YAML}
 """Tenant alpha's lamps: the plan switches them on."""
-BETA = {"pddl": LAMPS_PDDL.replace("switch-on", "flip-on"),
+BETA = {"pddl": LAMPS_DOMAIN.replace("switch-on", "flip-on"),
         "yaml": LAMPS_YAML.replace("switch-on", "flip-on").replace("title: Lamps",
                                                                    "title: Flip lamps")}
 """Another tenant's lamps of the same id: the plan flips them on."""

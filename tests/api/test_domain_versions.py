@@ -13,12 +13,12 @@ import httpx
 import pytest
 from conftest import ROOT
 from support.api import assert_problem, backend_params, module_client
-from test_api_security import LAMPS_PDDL, LAMPS_TASK, LAMPS_YAML
+from support.tasks import LAMPS_DOMAIN, LAMPS_TASK, LAMPS_YAML
 
 # Each registration and each new version solves its worked example.
 pytestmark = pytest.mark.timeout(300)
 
-FLIP_PDDL = LAMPS_PDDL.replace("switch-on", "flip-on")
+FLIP_PDDL = LAMPS_DOMAIN.replace("switch-on", "flip-on")
 FLIP_YAML = LAMPS_YAML.replace("switch-on", "flip-on").replace("title: Lamps", "title: Flip lamps")
 """The lamps' second version: its one action is named flip-on."""
 
@@ -31,7 +31,7 @@ def client(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFact
 
 @pytest.fixture
 def lamps(client: httpx.Client) -> Iterator[dict[str, Any]]:
-    created = client.post("/v1/domains", json={"pddl": LAMPS_PDDL, "yaml": LAMPS_YAML})
+    created = client.post("/v1/domains", json={"pddl": LAMPS_DOMAIN, "yaml": LAMPS_YAML})
     assert created.status_code == 201, created.text
     yield created.json()
     assert client.delete("/v1/domains/lamps").status_code == 204
@@ -125,7 +125,7 @@ def test_the_glossary_is_served_as_yaml(client: httpx.Client, lamps: dict[str, A
 
 
 def test_a_drafted_glossary_round_trips_through_get_and_put(client: httpx.Client) -> None:
-    created = client.post("/v1/domains", json={"pddl": LAMPS_PDDL, "id": "drafted-lamps"})
+    created = client.post("/v1/domains", json={"pddl": LAMPS_DOMAIN, "id": "drafted-lamps"})
     assert created.status_code == 201, created.text
     text = client.get("/v1/domains/drafted-lamps", headers={"Accept": "application/yaml"}).text
     assert "drafted: true" in text

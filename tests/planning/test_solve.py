@@ -26,7 +26,6 @@ from support.slow import wait_for
 from support.tasks import SWITCHES_DOMAIN, SWITCHES_PROBLEM, TOKENS_DOMAIN
 
 from app.planning.downward import exitcodes, process, warm
-from app.planning.downward import solve as solve_module
 from app.planning.downward.configs import UnknownPlannerConfigError
 from app.planning.downward.process_guard import sweep_stale_work_dirs
 from app.planning.downward.solve import (
@@ -37,6 +36,7 @@ from app.planning.downward.solve import (
     planner_paths,
     planner_version,
     solve,
+    tail_text,
 )
 from app.planning.model.errors import PlannerUnavailableError, PlanningError
 from app.planning.validate.validator import validate_texts
@@ -522,7 +522,7 @@ def test_limits_refuse_nonsense(limits: dict[str, float]) -> None:
 
 def test_output_is_bounded_and_keeps_the_tail() -> None:
     long = "x" * OUTPUT_TAIL_BYTES + "the end\n"
-    kept = solve_module.tail_text(long, "")
+    kept = tail_text(long, "")
     assert len(kept.encode()) == OUTPUT_TAIL_BYTES and kept.endswith("the end\n")
 
 

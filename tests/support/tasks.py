@@ -45,6 +45,36 @@ LAMPS_DOMAIN = """(define (domain lamps)
     :precondition (dark ?l)
     :effect (and (lit ?l) (not (dark ?l)))))
 """
+LAMPS_YAML = """id: lamps
+title: Lamps
+description: Lamps that a robot switches on.
+planner:
+  config: lama-first
+types:
+  lamp:
+    meaning: a lamp with a switch
+    nouns: [lamp, lamps]
+predicates:
+  lit:
+    meaning: "{0} gives light"
+    templates: ["{0} is lit", "{0} is on"]
+  dark:
+    meaning: "{0} gives no light"
+    templates: ["{0} is dark", "{0} is off"]
+actions:
+  switch-on:
+    meaning: turn a dark lamp on
+    template: "switch on {0}"
+example:
+  task: |
+    You have 1 lamp. l1 is dark. Your goal is to have the lamps lit. l1 should be lit.
+  extraction:
+    objects: [{name: l1, type: lamp}]
+    init: [{predicate: dark, args: [l1]}]
+    goal: [{predicate: lit, args: [l1]}]
+"""
+LAMPS_TASK = ("You have 2 lamps. l1 is dark. l2 is dark. Your goal is to light them. "
+              "l1 should be lit. l2 should be lit.")
 
 # A user's own domain, in no suite and with no picture of ours: drafted from its PDDL.
 SHELVES_DOMAIN = """
