@@ -11,12 +11,9 @@ lama-first 66 steps, no proof in seconds."""
 
 from __future__ import annotations
 
-import json
-import threading
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass, field
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from dataclasses import dataclass
 from typing import Any
 
 import httpx
@@ -31,6 +28,7 @@ from support.blocks import (
     SMALL_OPTIMAL_COST,
     SMALL_TASK,
 )
+from support.webhooks import Hooks, webhook_receiver
 
 from app.config import BUILTIN_DOMAINS_DIR
 from app.db import repo
@@ -42,50 +40,10 @@ from app.planning.improve import PlanQuality, Step, StepKind, judge_step
 from app.planning.validate import validate_texts
 
 
-@dataclass
-class Hooks:
-    """A webhook receiver on loopback: the bodies it got, in order."""
-
-    url: str
-    bodies: list[dict[str, Any]] = field(default_factory=list)
-    arrived: threading.Condition = field(default_factory=threading.Condition)
-
-    def wait_for(self, job_id: str, event: str, timeout_s: float = 60.0, **fields: Any
-                 ) -> dict[str, Any]:
-        """The first body of ``event`` for the job with these ``fields``, once it came."""
-        def found() -> dict[str, Any] | None:
-            return next((b for b in self.bodies if b["event"] == event and b["job_id"] == job_id
-                         and all(b.get(k) == v for k, v in fields.items())), None)
-        with self.arrived:
-            assert self.arrived.wait_for(lambda: found() is not None, timeout_s), self.bodies
-            body = found()
-        assert body is not None
-        return body
-
-
 @pytest.fixture(scope="module")
 def hooks() -> Iterator[Hooks]:
-    receiver: Hooks
-
-    class Handler(BaseHTTPRequestHandler):
-        def do_POST(self) -> None:
-            body = json.loads(self.rfile.read(int(self.headers["Content-Length"])))
-            self.send_response(204)
-            self.end_headers()
-            with receiver.arrived:
-                receiver.bodies.append(body)
-                receiver.arrived.notify_all()
-
-        def log_message(self, format: str, *args: Any) -> None:
-            pass
-
-    http = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
-    receiver = Hooks(f"http://127.0.0.1:{http.server_address[1]}/hook")
-    thread = threading.Thread(target=http.serve_forever, daemon=True)
-    thread.start()
-    yield receiver
-    http.shutdown()
-    http.server_close()
+    with webhook_receiver() as receiver:
+        yield receiver
 
 
 @dataclass
@@ -195,7 +153,7 @@ def test_improvements_replace_the_plan_grow_its_revision_and_are_announced(
     assert plan.headers["x-duplex-plan-revision"] == str(job["plan_revision"])
     assert len(plan.json()["steps"]) == SMALL_OPTIMAL_COST
 
-    body = hooks.wait_for(job_id, "job.plan_improved", plan_cost=float(SMALL_OPTIMAL_COST))
+    body = hooks.wait_for("job.plan_improved", job_id, plan_cost=float(SMALL_OPTIMAL_COST))
     assert body["status"] == "succeeded" and len(body["plan"]) == SMALL_OPTIMAL_COST
 
 
@@ -263,7 +221,7 @@ def test_cancel_stops_improving_and_progress_turns_improvements_into_proposals(
     assert proposal["cost"] == SMALL_OPTIMAL_COST and proposal["optimal"] is True
     assert validate_texts(DOMAIN, _problem(client, executed["id"]), proposal["plan"]).valid
     assert job["lower_bound"] == SMALL_OPTIMAL_COST
-    hooks.wait_for(executed["id"], "job.plan_proposed")
+    hooks.wait_for("job.plan_proposed", executed["id"])
     assert not [b for b in hooks.bodies
                 if b["job_id"] == executed["id"] and b["event"] == "job.plan_improved"]
 

@@ -11,8 +11,7 @@ import json
 import re
 import threading
 from collections.abc import Iterator
-from dataclasses import dataclass, field
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from dataclasses import dataclass
 from typing import Any
 
 import httpx
@@ -29,6 +28,7 @@ from support.api import (
     sse_events,
     wait_up,
 )
+from support.webhooks import Hooks, webhook_receiver
 
 from app.client import AsyncDuplexClient, DuplexClient, DuplexError
 from app.planning.export import structured_plan
@@ -38,48 +38,10 @@ from app.planning.validate import validate_texts
 DOMAIN = (ROOT / "domains" / "blocksworld" / "domain.pddl").read_text()
 
 
-@dataclass
-class Hooks:
-    """A webhook receiver on loopback: the bodies it got, in order."""
-
-    url: str
-    bodies: list[dict[str, Any]] = field(default_factory=list)
-    arrived: threading.Condition = field(default_factory=threading.Condition)
-
-    def wait_for(self, event: str, job_id: str, timeout_s: float = 30.0) -> dict[str, Any]:
-        def found() -> dict[str, Any] | None:
-            return next((b for b in self.bodies
-                         if b["event"] == event and b["job_id"] == job_id), None)
-        with self.arrived:
-            assert self.arrived.wait_for(lambda: found() is not None, timeout_s), self.bodies
-            body = found()
-        assert body is not None
-        return body
-
-
 @pytest.fixture(scope="module")
 def hooks() -> Iterator[Hooks]:
-    receiver: Hooks
-
-    class Handler(BaseHTTPRequestHandler):
-        def do_POST(self) -> None:
-            body = json.loads(self.rfile.read(int(self.headers["Content-Length"])))
-            self.send_response(204)
-            self.end_headers()
-            with receiver.arrived:
-                receiver.bodies.append(body)
-                receiver.arrived.notify_all()
-
-        def log_message(self, format: str, *args: Any) -> None:
-            pass
-
-    http = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
-    receiver = Hooks(f"http://127.0.0.1:{http.server_address[1]}/hook")
-    thread = threading.Thread(target=http.serve_forever, daemon=True)
-    thread.start()
-    yield receiver
-    http.shutdown()
-    http.server_close()
+    with webhook_receiver() as receiver:
+        yield receiver
 
 
 @dataclass
