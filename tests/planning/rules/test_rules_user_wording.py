@@ -15,7 +15,7 @@ from app.planning.model.extraction import Extraction, ObjectDecl
 from app.planning.rules import extract_with_rules, split_sentences
 from app.planning.rules.extractor import RulesResult
 
-DOMAINS = Path(__file__).resolve().parents[2] / "domains"
+DOMAINS = Path(__file__).resolve().parents[3] / "domains"
 
 TRANSPORT = """
 (define (domain transport)

@@ -18,7 +18,7 @@ from app.planning.diagnose import (
 from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.pddl import Atom, ParsedTask, parse_task
 
-BENCH = Path(__file__).resolve().parents[3] / "shared" / "bench"
+BENCH = Path(__file__).resolve().parents[4] / "shared" / "bench"
 SUITES = ("llmp/blocksworld", "llmp/grippers", "llmp/storage", "visitall", "delta/pc")
 
 pytestmark = pytest.mark.skipif(not BENCH.is_dir(), reason="benchmark data not present")

@@ -32,7 +32,7 @@ from app.planning.validate.validator import (
     validate_texts,
 )
 
-BENCH = Path(__file__).resolve().parents[3] / "shared" / "bench"
+BENCH = Path(__file__).resolve().parents[4] / "shared" / "bench"
 # Fast Downward's own limit counts CPU time; ours is wall-clock, for a loaded machine.
 FD_CPU_LIMIT_S = 10
 FD_WALL_LIMIT_S = 20

@@ -19,7 +19,7 @@ from app.planning.model.errors import PDDLParseError
 from app.planning.model.extraction import Extraction
 from app.planning.model.pddl import parse_task
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 IPC = ROOT.parent / "shared" / "bench" / "ipc-classical"
 needs_ipc = pytest.mark.skipif(not IPC.is_dir(), reason="../shared/bench/ipc-classical is absent")
 

@@ -17,7 +17,7 @@ from app.planning.model.extraction import Extraction, Fact, ObjectDecl
 from app.planning.model.pddl import parse_task, rename_problem_domain
 from app.planning.rules import RulesResult, extract_with_rules
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 BENCH = ROOT.parent / "shared" / "bench" / "llmp"
 
 

@@ -17,7 +17,7 @@ from app.planning.model.pddl import parse_domain, parse_task
 from app.planning.validate.axioms import UnstratifiedAxiomsError
 from app.planning.validate.validator import execute_plan, validate_texts
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 PHILOSOPHERS = ROOT.parent / "shared" / "bench" / "ipc-classical" / "philosophers"
 
 # reachable: the transitive closure of edge (recursive, positive); cut-off: a node that reaches

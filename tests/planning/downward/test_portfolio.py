@@ -31,7 +31,7 @@ from app.planning.downward.portfolio import is_portfolio, solve_portfolio, solve
 from app.planning.downward.solve import Outcome, SolveResult, SolverLimits
 from app.planning.validate.validator import validate_texts
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 FLOORTILE = ROOT.parent / "shared" / "bench" / "llmp" / "floortile"
 DOMAIN = (ROOT / "domains" / "blocksworld" / "domain.pddl").read_text()
 PROBLEM = """(define (problem two) (:domain blocksworld) (:objects a b)

@@ -41,7 +41,7 @@ from app.planning.downward.solve import (
 from app.planning.model.errors import PlannerUnavailableError, PlanningError
 from app.planning.validate.validator import validate_texts
 
-BENCH = Path(__file__).resolve().parents[3] / "shared" / "bench"
+BENCH = Path(__file__).resolve().parents[4] / "shared" / "bench"
 LLMP = BENCH / "llmp"
 VISITALL = BENCH / "visitall"
 needs_bench = pytest.mark.skipif(not BENCH.is_dir(), reason="benchmark data not present")

@@ -1,4 +1,4 @@
-"""The rule extractor on tasks of our own (tests/planning/reader_tasks/*.yaml), plainly and freely
+"""The rule extractor on tasks of our own (tests/planning/rules/reader_tasks/*.yaml), plainly and freely
 worded: each is read whole with the true facts, or says what it could not read; never a false fact."""
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from app.planning.model.diagnostics import Severity
 from app.planning.rules import extract_with_rules
 
 TASKS = Path(__file__).parent / "reader_tasks"
-DOMAINS = Path(__file__).resolve().parents[2] / "domains"
+DOMAINS = Path(__file__).resolve().parents[3] / "domains"
 
 
 @dataclass(frozen=True)

@@ -43,7 +43,7 @@ from app.planning.model.pddl import Atom, Literal, ParsedTask, parse_task, renam
 from app.planning.model.plan_text import parse_plan
 from app.planning.validate.validator import validate_plan
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 needs_bench = pytest.mark.skipif(not SUITES, reason="the shared benchmark suites are not here")
 
 

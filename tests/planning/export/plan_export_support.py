@@ -12,7 +12,7 @@ from app.planning.export.behavior_tree import COMPOUND_CONDITION_ID, CONDITION_P
 from app.planning.model.pddl import Atom, ParsedTask, parse_task
 from app.planning.validate.validator import execute_plan, validate_plan
 
-BENCH = Path(__file__).resolve().parents[2].parent / "shared" / "bench"
+BENCH = Path(__file__).resolve().parents[3].parent / "shared" / "bench"
 SUITES = sorted(p for p in (BENCH / "llmp").iterdir() if p.is_dir()) if BENCH.is_dir() else []
 
 # A small ADL domain: conditional effects (one branch each way, and under a forall), an add that

@@ -14,7 +14,7 @@ from app.planning.model.extraction import Fact, ObjectDecl
 from app.planning.rules import extract_with_rules
 from app.planning.rules.extractor import RulesResult
 
-DOMAINS = Path(__file__).resolve().parents[2] / "domains"
+DOMAINS = Path(__file__).resolve().parents[3] / "domains"
 
 BARMAN_HEAD = (
     "You have 1 shaker with 3 levels, {shots} shot glasses, {dispensers}. "

@@ -1,5 +1,5 @@
 """The offline reader on tasks of IPC domains worded as other people word them
-(tests/planning/user_wording/*.yaml, issue 26 item 4): each domain's glossary is drafted from the
+(tests/planning/rules/user_wording/*.yaml, issue 26 item 4): each domain's glossary is drafted from the
 bench's PDDL with some templates reworded by hand, each task is the truth of that bench problem.
 A task is read to exactly its problem, or says what it could not read; never a false fact."""
 
@@ -21,7 +21,7 @@ from app.planning.model.pddl import parse_task
 from app.planning.rules import extract_with_rules
 
 TASKS = Path(__file__).parent / "user_wording"
-IPC = Path(__file__).resolve().parents[3] / "shared" / "bench" / "ipc-classical"
+IPC = Path(__file__).resolve().parents[4] / "shared" / "bench" / "ipc-classical"
 pytestmark = pytest.mark.skipif(not IPC.is_dir(), reason="../shared/bench/ipc-classical is absent")
 
 

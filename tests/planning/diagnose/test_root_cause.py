@@ -17,7 +17,7 @@ from app.planning.diagnose.reachability import explore
 from app.planning.model.diagnostics import Diagnostic
 from app.planning.model.pddl import Atom, ParsedTask, parse_task
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 LLMP = ROOT.parent / "shared" / "bench" / "llmp"
 BLOCKS_DOMAIN = (ROOT / "domains" / "blocksworld" / "domain.pddl").read_text()
 

@@ -24,7 +24,7 @@ from app.planning.model.pddl import parse_task, rename_problem_domain
 from app.planning.rules import SENTENCE_ACCOUNT
 from app.planning.rules.extractor import RulesResult, extract_with_rules
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 BENCH = ROOT.parent / "shared" / "bench"
 SUITES = {
     "blocksworld": BENCH / "llmp" / "blocksworld",
@@ -307,7 +307,7 @@ def test_counted_but_unnamed_objects_are_not_invented() -> None:
     )
     result = extract_with_rules(_spec("grippers"), text)
     names = [o.name for o in result.extraction.objects]
-    # hall is not of the series room1, room2, room3 (tests/planning/test_rules_series.py has
+    # hall is not of the series room1, room2, room3 (tests/planning/rules/test_rules_series.py has
     # counts completed from their series).
     assert "room1" not in names and "room2" not in names
     mismatch = [d for d in result.diagnostics if d.code == "count_mismatch"]

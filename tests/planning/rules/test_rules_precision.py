@@ -8,7 +8,7 @@ from pathlib import Path
 from app.planning.domains.spec import load_domain_dir
 from app.planning.rules import extract_with_rules, split_sentences
 
-DOMAINS = Path(__file__).resolve().parents[2] / "domains"
+DOMAINS = Path(__file__).resolve().parents[3] / "domains"
 
 
 def _read(domain: str, text: str) -> tuple[set[str], set[str], list[str]]:

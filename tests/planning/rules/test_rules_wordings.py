@@ -13,7 +13,7 @@ from app.planning.rules.extractor import RulesResult
 from app.planning.rules.templates import compile_templates, match_clause
 from app.planning.rules.vocabulary import vocabulary
 
-DOMAINS = Path(__file__).resolve().parents[2] / "domains"
+DOMAINS = Path(__file__).resolve().parents[3] / "domains"
 
 
 def _read(domain: str, text: str) -> RulesResult:

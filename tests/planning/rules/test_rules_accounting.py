@@ -12,7 +12,7 @@ from app.planning.domains.spec import load_domain_dir
 from app.planning.model.diagnostics import Severity
 from app.planning.rules import SENTENCE_ACCOUNT, extract_with_rules, read_sentences
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 DOMAINS = ROOT / "domains"
 BENCH = ROOT.parent / "shared" / "bench"
 UNREAD = ("unplaced_sentence", "unread_goal_sentence")
