@@ -10,14 +10,12 @@ Over real HTTP against a real ``duplex serve`` whose library is the built-in gri
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import httpx
 import pytest
-from conftest import Server
-from support.api import assert_problem, backend_params, create_keys, launch, new_database, wait_up
+from support.api import Keyed, assert_problem, backend_params, serve_keyed
 from support.tasks import LAMPS_DOMAIN, LAMPS_TASK, LAMPS_YAML
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -30,31 +28,16 @@ def _lamps_as(domain_id: str) -> dict[str, Any]:
             "yaml": LAMPS_YAML.replace("id: lamps", f"id: {domain_id}")}
 
 
-@dataclass
-class Tenants:
-    server: Server
-    alpha: str
-    beta: str
-
-    def client(self, key: str) -> httpx.Client:
-        return self.server.client(headers={"Authorization": f"Bearer {key}"})
-
-
 @pytest.fixture(scope="module", params=backend_params())
 def tenants(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
-            ) -> Iterator[Tenants]:
+            ) -> Iterator[Keyed]:
     folder = tmp_path_factory.mktemp(f"aliases-{request.param}")
     domains = folder / "domains"
     domains.mkdir()
     # A link, not a copy: the built-in itself, with its alias.
     (domains / "grippers").symlink_to(ROOT / "domains" / "grippers", target_is_directory=True)
-    url = new_database(str(request.param), folder)
-    server = launch(folder, url, {"DUPLEX_AUTH": "keys", "DUPLEX_DOMAINS_DIR": str(domains)})
-    try:
-        alpha, beta = create_keys(url, ("alpha", True), ("beta", True))
-        yield Tenants(wait_up(server), alpha, beta)
-    finally:
-        server.stop()
+    yield from serve_keyed(request, tmp_path_factory, "aliases",
+                           {"DUPLEX_DOMAINS_DIR": str(domains)}, folder)
 
 
 def _plan_action(client: httpx.Client, domain: str, task: str) -> str:
@@ -63,8 +46,8 @@ def _plan_action(client: httpx.Client, domain: str, task: str) -> str:
     return str(planned.json()["plan"][0].split()[0].lstrip("("))
 
 
-def test_an_alias_of_a_built_in_blocks_no_tenant_domain(tenants: Tenants) -> None:
-    with tenants.client(tenants.alpha) as alpha, tenants.client(tenants.beta) as beta:
+def test_an_alias_of_a_built_in_blocks_no_tenant_domain(tenants: Keyed) -> None:
+    with tenants.client(tenants.admin) as alpha, tenants.client(tenants.beta_admin) as beta:
         # Before: 409 "'gripper-strips' is a built-in domain".
         created = alpha.post("/v1/domains", json=_lamps_as("gripper-strips"))
         assert created.status_code == 201, created.text
@@ -89,8 +72,8 @@ def test_an_alias_of_a_built_in_blocks_no_tenant_domain(tenants: Tenants) -> Non
         assert alpha.get("/v1/domains/gripper-strips").json()["id"] == "grippers"
 
 
-def test_a_built_in_id_is_a_clash_that_names_the_fix(tenants: Tenants) -> None:
-    with tenants.client(tenants.alpha) as alpha:
+def test_a_built_in_id_is_a_clash_that_names_the_fix(tenants: Keyed) -> None:
+    with tenants.client(tenants.admin) as alpha:
         drafted = {"pddl": _lamps_as("grippers")["pddl"]}
         clash = assert_problem(alpha.post("/v1/domains", json=drafted), 409, "conflict")
         assert clash["detail"].startswith("'grippers' is the id of a built-in domain")
@@ -101,10 +84,10 @@ def test_a_built_in_id_is_a_clash_that_names_the_fix(tenants: Tenants) -> None:
         assert alpha.delete("/v1/domains/grippers-own").status_code == 204
 
 
-def test_an_unsupported_requirement_is_a_typed_refusal(tenants: Tenants) -> None:
+def test_an_unsupported_requirement_is_a_typed_refusal(tenants: Keyed) -> None:
     temporal = LAMPS_DOMAIN.replace("(:requirements :strips :typing)",
                                   "(:requirements :strips :typing :durative-actions)")
-    with tenants.client(tenants.alpha) as alpha:
+    with tenants.client(tenants.admin) as alpha:
         refused = assert_problem(alpha.post("/v1/domains", json={"pddl": temporal}),
                                  422, "unsupported_requirement")
         assert refused["requirements"] == [":durative-actions"]

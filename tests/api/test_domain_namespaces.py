@@ -12,13 +12,11 @@ import uuid
 from collections.abc import Iterator
 from dataclasses import dataclass
 from datetime import UTC, datetime
-from pathlib import Path
 from typing import Any
 
 import httpx
 import pytest
-from conftest import Server, scratch_postgres_database
-from sqlalchemy import text
+from conftest import Server
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import create_async_engine
 from sqlalchemy.pool import NullPool
@@ -30,6 +28,7 @@ from support.api import (
     new_database,
     wait_up,
 )
+from support.db import run_sql
 from support.slow import blocksworld_only
 from support.tasks import LAMPS_DOMAIN, LAMPS_TASK, LAMPS_YAML
 
@@ -172,27 +171,8 @@ def test_only_the_registrants_tenant_changes_a_shared_domain(
 # --- the migration, with rows from before it ---------------------------------------------------
 
 
-@pytest.fixture(params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)])
-def fresh_url(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[str]:
-    if request.param == "sqlite":
-        yield f"sqlite+aiosqlite:///{tmp_path / 'fresh.db'}"
-        return
-    with scratch_postgres_database("duplex_test_ns") as url:
-        yield url
-
-
 async def _sql(url: str, *statements: tuple[str, dict[str, Any]]) -> list[Any]:
-    """Run statements in one transaction; return the last one's rows, if any."""
-    engine = create_async_engine(url, poolclass=NullPool)
-    try:
-        async with engine.begin() as connection:
-            rows: list[Any] = []
-            for sql, params in statements:
-                result = await connection.execute(text(sql), params)
-                rows = list(result) if result.returns_rows else []
-            return rows
-    finally:
-        await engine.dispose()
+    return await run_sql(create_async_engine(url, poolclass=NullPool), *statements)
 
 
 def _domain(domain_id: str, tenant: str | None, *, keyed: bool = True

@@ -11,22 +11,19 @@ import json
 import re
 import threading
 from collections.abc import Iterator
-from dataclasses import dataclass
 from typing import Any
 
 import httpx
 import pytest
-from conftest import ROOT, Server
+from conftest import ROOT
 from support.api import (
     P02_TASK,
     UNREAD_GOAL_TASK,
+    Keyed,
     assert_problem,
     backend_params,
-    create_keys,
-    launch,
-    new_database,
+    serve_keyed,
     sse_events,
-    wait_up,
 )
 from support.webhooks import Hooks, webhook_receiver
 
@@ -44,27 +41,11 @@ def hooks() -> Iterator[Hooks]:
         yield receiver
 
 
-@dataclass
-class Keyed:
-    server: Server
-    alpha: str
-    beta: str
-
-    def client(self, key: str) -> httpx.Client:
-        return self.server.client(headers={"Authorization": f"Bearer {key}"})
-
-
 @pytest.fixture(scope="module", params=backend_params())
 def keyed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
           ) -> Iterator[Keyed]:
-    folder = tmp_path_factory.mktemp(f"progress-{request.param}")
-    url = new_database(str(request.param), folder)
-    server = launch(folder, url, {"DUPLEX_AUTH": "keys", "DUPLEX_WEBHOOK_ALLOW_PRIVATE": "true"})
-    try:
-        alpha, beta = create_keys(url, ("alpha", False), ("beta", False))
-        yield Keyed(wait_up(server), alpha, beta)
-    finally:
-        server.stop()
+    yield from serve_keyed(request, tmp_path_factory, "progress",
+                           {"DUPLEX_WEBHOOK_ALLOW_PRIVATE": "true"})
 
 
 @pytest.fixture(scope="module")

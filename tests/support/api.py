@@ -229,12 +229,14 @@ class Keyed:
 
 
 def serve_keyed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory,
-                prefix: str) -> Iterator[Keyed]:
-    """Serve a ``keys``-mode server on the backend ``request.param`` for a module's tests."""
-    folder = tmp_path_factory.mktemp(f"{prefix}-{request.param}")
+                prefix: str, env: dict[str, str] | None = None,
+                folder: Path | None = None) -> Iterator[Keyed]:
+    """Serve a ``keys``-mode server on the backend ``request.param`` for a module's tests, with
+    ``env`` besides, in ``folder`` (default: a new one)."""
+    folder = folder or tmp_path_factory.mktemp(f"{prefix}-{request.param}")
     url = new_database(str(request.param), folder)
     # Keys are looked up on every request: they can be made while the server starts.
-    server = launch(folder, url, {"DUPLEX_AUTH": "keys"})
+    server = launch(folder, url, {"DUPLEX_AUTH": "keys", **(env or {})})
     try:
         alpha, beta, admin, beta_admin = create_keys(
             url, ("alpha", False), ("beta", False), ("alpha", True), ("beta", True))
