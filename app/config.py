@@ -91,6 +91,9 @@ class Settings(BaseSettings):
     improvement_concurrency: int = Field(default=1, ge=1, le=64)
     """Improvement searches one process runs at once: a share of the planner slots, taken only
     while no first plan waits for one."""
+    improvement_lease_s: float = Field(default=30.0, ge=1, le=3600)
+    """How long a search's lease on its job lasts unrenewed (renewed every third of it): when
+    its process dies, a sweeper takes the search over within this and one sweep interval."""
 
     max_body_bytes: int = Field(default=2_000_000, ge=1024)
     max_task_chars: int = Field(default=200_000, ge=100)

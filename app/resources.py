@@ -38,6 +38,7 @@ from app.metrics import Metrics
 from app.pipeline.context import UseCaseContext
 from app.pipeline.fast import FastContext
 from app.pipeline.improve import ImproveContext, Improver, PrioritySlots
+from app.pipeline.improve_recovery import recover_forever, recover_improvements
 from app.pipeline.jobs import release_orphans, run_with_retries, sweep, sweep_forever
 from app.pipeline.slots import PlannerSlots
 from app.pipeline.slow import SlowContext
@@ -181,13 +182,16 @@ async def open_resources(settings: Settings, role: Role, queue: JobQueue | None 
         async def notify_event(job_id: str, event: str) -> None:
             await deliver(sessions, webhooks, job_id, event=event)
 
+        instance_id = instance_name(role)
         improver: Improver | None = None
         if role in (Role.API, Role.WORKER):
             improver = Improver(ImproveContext(
                 sessions=sessions, library=library, planner_slots=slots,
                 memory_limit_mb=settings.planner_memory_limit_mb,
                 default_quality=settings.plan_quality, default_budget_s=settings.quality_budget_s,
-                max_budget_s=settings.max_quality_budget_s, notify=notify_event),
+                max_budget_s=settings.max_quality_budget_s,
+                owner=f"{instance_id}:improve", lease_s=settings.improvement_lease_s,
+                notify=notify_event),
                 settings.improvement_concurrency)
             # Before the engine closes (the stack unwinds in reverse): a search records its end.
             stack.push_async_callback(improver.close)
@@ -199,7 +203,6 @@ async def open_resources(settings: Settings, role: Role, queue: JobQueue | None 
             lease_s=settings.job_lease_s, notify=notify,
             succeeded=None if improver is None else improver.start,
         )
-        instance_id = instance_name(role)
         if queue is None:
             queue = await _open_queue(settings, role, slow, instance_id)
             stack.push_async_callback(queue.close)
@@ -247,15 +250,23 @@ async def _start_sweeper(stack: contextlib.AsyncExitStack, resources: Resources,
     if embedded:
         await release_orphans(resources.sessions)
         await sweep(resources.sessions, resources.queue, queued_grace_s=0)
-    sweeper = asyncio.create_task(
+    sweepers = [asyncio.create_task(
         sweep_forever(resources.sessions, resources.queue,
                       interval_s=resources.settings.sweep_interval_s, sweep_first=not embedded),
-        name="sweeper")
+        name="sweeper")]
+    if resources.improver is not None:
+        # Searches whose process died: the only worker's start takes over every one at once.
+        await recover_improvements(resources.improver, every_lease=embedded)
+        sweepers.append(asyncio.create_task(
+            recover_forever(resources.improver, interval_s=resources.settings.sweep_interval_s),
+            name="improvement-sweeper"))
 
     async def stop() -> None:
-        sweeper.cancel()
-        with contextlib.suppress(asyncio.CancelledError):
-            await sweeper
+        for task in sweepers:
+            task.cancel()
+        for task in sweepers:
+            with contextlib.suppress(asyncio.CancelledError):
+                await task
 
     stack.push_async_callback(stop)
 

@@ -78,6 +78,8 @@ SHAPES: dict[str, Callable[[dict[str, Any]], Answer]] = {
     "empty_goal": lambda truth: {"json": {**truth, "goal": []}},
     "malformed_json": lambda truth: {"malformed": True},
     "loop_until_max_tokens": lambda truth: {"truncated": truth},
+    # The worked example's facts, whatever the task: the few-shot copy of small models.
+    "copied_example": lambda truth: {"copy_example": True},
 }
 
 

@@ -128,6 +128,9 @@ class ImprovementOut(BaseModel):
     started_at: str | None
     finished_at: str | None
     reason: str | None = Field(description="why it ended, in words")
+    resumes: int = Field(default=0, description=(
+        "times another process took the search over after the one searching died or stopped "
+        "(it goes on with the budget left)"))
 
 
 class ProposedPlanOut(BaseModel):

@@ -17,8 +17,9 @@ A valid, strictly cheaper plan replaces the job's plan (its ``plan_revision`` gr
 ``job.plan_improved``), unless a backend has reported progress on the plan: then it is offered
 as ``proposed_plan`` (webhook ``job.plan_proposed``), which ``POST /v1/jobs/{id}/proposal``
 accepts. Cancelling the job (``DELETE``) stops the search and keeps the plan; so does a plan
-put in place by an execution replan (another problem). The search runs in memory: a process
-that stops ends it, and its state says ``interrupted``.
+put in place by an execution replan (another problem). The searching process holds a lease
+on the job (its lease columns), renewed while it searches: when that process dies or stops,
+another takes the search over with the budget left (``app.pipeline.improve_recovery``).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import threading
 import time
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, replace
-from datetime import timedelta
+from datetime import datetime, timedelta
 from enum import StrEnum
 from typing import Any, Literal
 
@@ -40,6 +41,7 @@ from sqlalchemy.ext.asyncio import AsyncSession, async_sessionmaker
 from app.db import repo
 from app.db.enums import JobStatus
 from app.db.models import Job
+from app.db.repo import ImprovementStart
 from app.db.types import utcnow
 from app.outcomes import Extractor, FailureReason, RoundKind, System
 from app.pipeline.domains import resolve_domain
@@ -141,8 +143,20 @@ class ImproveContext:
     default_quality: PlanQuality
     default_budget_s: float
     max_budget_s: float
+    owner: str = "improver"
+    """The lease owner this process's searches hold their jobs as."""
+    lease_s: float = 30.0
+    """How long a search's lease lasts unrenewed (it is renewed every third of it): how soon
+    another process takes over the search of one that died."""
     notify: Callable[[str, str], Awaitable[None]] | None = None
     """Called with the job id and the webhook event (``job.plan_improved``, ...)."""
+
+    def lease(self, state: dict[str, Any]) -> ImprovementStart:
+        """``state`` with this process's lease on it, from now."""
+        return ImprovementStart(state, self.owner, self.lease_until())
+
+    def lease_until(self) -> datetime:
+        return utcnow() + timedelta(seconds=self.lease_s)
 
 
 @dataclass(frozen=True)
@@ -189,15 +203,17 @@ class Improver:
         self._tasks: dict[str, asyncio.Task[None]] = {}
 
     def initial_state(self, options: dict[str, Any] | None, spec: DomainSpec | None
-                      ) -> dict[str, Any] | None:
-        """The ``improvement`` a job with these options starts in once it succeeded (stored
-        with its success, so whoever reads it sees it improving); None for quality first."""
+                      ) -> ImprovementStart | None:
+        """The ``improvement`` a job with these options starts in once it succeeded, leased to
+        this process (stored with its success, so whoever reads it sees it improving); None
+        for quality first."""
         quality, budget = job_quality(options, spec, self.ctx)
         if quality is PlanQuality.FIRST:
             return None
-        return {"state": str(ImprovementState.RUNNING), "quality": str(quality),
-                "budget_s": budget, "started_at": utcnow().isoformat(), "finished_at": None,
-                "reason": None, "steps": 0}
+        return self.ctx.lease({
+            "state": str(ImprovementState.RUNNING), "quality": str(quality), "budget_s": budget,
+            "started_at": utcnow().isoformat(), "finished_at": None, "reason": None,
+            "steps": 0})
 
     def begin(self, job_id: str, state: dict[str, Any]) -> None:
         """Search for the job stored improving with ``state`` (``initial_state``), here."""
@@ -211,18 +227,18 @@ class Improver:
                     spec: DomainSpec | None) -> bool:
         """Mark the succeeded job improving (one UPDATE) and start its search here, if its
         quality asks for one; False when it does not, or the job was claimed before."""
-        state = self.initial_state(options, spec)
-        if state is None:
+        start = self.initial_state(options, spec)
+        if start is None:
             return False
         try:
             async with self.ctx.sessions() as session:
-                claimed = await repo.start_improvement(session, job_id=job_id, state=state)
+                claimed = await repo.start_improvement(session, job_id=job_id, start=start)
                 await session.commit()
         except Exception:  # the first plan stands and is answered; only its improvement is lost
             log.exception("could not start a plan improvement", extra={"job_id": job_id})
             return False
         if claimed:
-            self.begin(job_id, state)
+            self.begin(job_id, start.state)
         return claimed
 
     async def start(self, job_id: str) -> None:
@@ -241,15 +257,28 @@ class Improver:
         await self.claim(job_id, job.options, spec)
 
     async def _run(self, job_id: str, state: dict[str, Any]) -> None:
+        search = asyncio.ensure_future(improve_job(self.ctx, job_id, state, self._share))
+        renewal = asyncio.ensure_future(_renew(self.ctx, job_id))
         try:
-            await improve_job(self.ctx, job_id, state, self._share)
+            await asyncio.wait((search, renewal), return_when=asyncio.FIRST_COMPLETED)
+            if not search.done():  # the lease is another process's now: it searches
+                log.warning("plan improvement taken over", extra={"job_id": job_id})
+                search.cancel()
+            await search
         except asyncio.CancelledError:
+            search.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await search
             raise
         except Exception:  # the job keeps its plan; the next improvement may do better
             log.exception("plan improvement crashed", extra={"job_id": job_id})
             with contextlib.suppress(Exception):
                 await _end(self.ctx, job_id, ImprovementState.STOPPED,
                            "the improvement crashed; the service log has the details", state)
+        finally:
+            renewal.cancel()
+            with contextlib.suppress(asyncio.CancelledError, Exception):
+                await renewal
 
     async def close(self) -> None:
         tasks = list(self._tasks.values())
@@ -310,16 +339,43 @@ async def _improve(ctx: ImproveContext, job_id: str, state: dict[str, Any]
             await session.commit()
         return ImprovementState.OPTIMAL, "the empty plan costs nothing"
     quality = PlanQuality(state["quality"])
-    return await _search(ctx, target, quality, float(state["budget_s"]), state)
+    # A search taken over goes on with what the earlier processes left (improve_recovery).
+    budget = float(state["budget_s"]) - float(state.get("searched_s", 0.0))
+    return await _search(ctx, target, quality, budget, state)
 
 
 async def _end(ctx: ImproveContext, job_id: str, ended: ImprovementState, reason: str,
                state: dict[str, Any]) -> None:
+    """Record how the search ended. Interrupted, the lease stays, run out at once, so that
+    another process (or this one's next start) takes the search over."""
+    ended_state = {**state, "state": str(ended), "reason": reason,
+                   "finished_at": utcnow().isoformat()}
     async with ctx.sessions() as session:
-        await repo.update_improvement(session, job_id=job_id, state={
-            **state, "state": str(ended), "reason": reason,
-            "finished_at": utcnow().isoformat()})
+        if ended is ImprovementState.INTERRUPTED:
+            await repo.interrupt_improvement(session, job_id=job_id, owner=ctx.owner,
+                                             state=ended_state)
+        else:
+            await repo.end_improvement(session, job_id=job_id, owner=ctx.owner,
+                                       state=ended_state)
         await session.commit()
+
+
+async def _renew(ctx: ImproveContext, job_id: str) -> None:
+    """Renew the search's lease every third of it; return once the lease is no longer ours. A
+    renewal that fails (the database away a moment) is tried again at the next."""
+    while True:
+        await asyncio.sleep(ctx.lease_s / 3)
+        try:
+            async with ctx.sessions() as session:
+                held = await repo.renew_improvement(session, job_id=job_id, owner=ctx.owner,
+                                                    expires_at=ctx.lease_until())
+                await session.commit()
+        except Exception:
+            log.warning("could not renew an improvement's lease", extra={"job_id": job_id},
+                        exc_info=True)
+            continue
+        if not held:
+            return
 
 
 async def _search(ctx: ImproveContext, target: Target, quality: PlanQuality, budget: float,

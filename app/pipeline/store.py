@@ -27,7 +27,7 @@ from app.db.repo.history_rows import (
     llm_call_values,
     revision_values,
 )
-from app.db.repo.job_finish import Finish, finish_values, run_finish
+from app.db.repo.job_finish import Finish, ImprovementStart, finish_values, run_finish
 from app.db.types import utcnow
 from app.db.unit_of_work import Transactions
 from app.outcomes import FailureReason, RoundKind, System
@@ -136,7 +136,7 @@ def store_attempt(
 
 def success_finish(*, job_id: str, owner: str, attempt: Attempt, system: System,
                    rounds_used: int | None = None,
-                   improvement: dict[str, Any] | None = None) -> Finish:
+                   improvement: ImprovementStart | None = None) -> Finish:
     """Finishing the job as succeeded with the attempt's validated plan (``improvement``: the
     state of the plan improvement starting with it)."""
     validation = attempt.validation
@@ -161,7 +161,7 @@ def store_success(session: Session, *, job_id: str, owner: str, attempt: Attempt
 
 def _fast_finish(job_id: str, attempt: Attempt, owner: str,
                  no_repair: NoRepair | None,
-                 improvement: dict[str, Any] | None = None) -> Finish | None:
+                 improvement: ImprovementStart | None = None) -> Finish | None:
     """How the fast path's attempt finishes its job: succeeded (``improvement``: as
     ``success_finish``'s), cancelled when the client hung up, or failed with the attempt's own
     reason when ``no_repair`` says no repair can run; None when the job goes on to the slow
@@ -217,7 +217,7 @@ def _settle_step_by_step(session: Session, *, job_id: str, owner: str,
 
 async def settle_fast(transactions: Transactions, *, job_id: str, attempt: Attempt,
                       owner: str, no_repair: NoRepair | None = None,
-                      improvement: dict[str, Any] | None = None) -> Job | None:
+                      improvement: ImprovementStart | None = None) -> Job | None:
     """``settle_fast_attempt`` at the least cost: on PostgreSQL a finish and its history are
     one statement (``finish_with_history``), sent without a transaction around it
     (``run_one_statement``). Whatever that leaves unwritten, and every other case, is settled

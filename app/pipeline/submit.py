@@ -275,7 +275,7 @@ async def _follow_up(ctx: UseCaseContext, spec: DomainSpec, submission: PlanSubm
             ctx.spawn(ctx.slow.notify(job_id))
         if ctx.improver is not None and improving is not None \
                 and job_row.status == JobStatus.SUCCEEDED:
-            ctx.improver.begin(job_id, improving)
+            ctx.improver.begin(job_id, improving.state)
         return Submitted(job_row, 1, attempt)  # the fast path finished the job: its one attempt
     if not (attempt.succeeded or hung_up):
         await ctx.queue.enqueue(job_id)

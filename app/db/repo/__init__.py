@@ -58,14 +58,18 @@ from app.db.repo.history import (
     list_webhook_deliveries,
 )
 from app.db.repo.history_rows import pddl_sha256
-from app.db.repo.job_finish import finish_job
+from app.db.repo.job_finish import ImprovementStart, finish_job
 from app.db.repo.job_improve import (
     accept_proposal,
+    end_improvement,
+    expired_improvements,
+    interrupt_improvement,
     propose_plan,
     record_bound,
+    renew_improvement,
     replace_plan,
     start_improvement,
-    update_improvement,
+    take_over_improvement,
 )
 from app.db.repo.job_progress import record_execution
 from app.db.repo.job_reads import (
@@ -104,6 +108,7 @@ __all__ = [
     "API_KEY_RANDOM_BYTES",
     "MAX_PAGE_SIZE",
     "DomainTexts",
+    "ImprovementStart",
     "JobPage",
     "accept_proposal",
     "add_attempt",
@@ -119,6 +124,8 @@ __all__ = [
     "create_job",
     "delete_domain",
     "end_crashed_claim",
+    "end_improvement",
+    "expired_improvements",
     "fail_crashed_job",
     "find_api_key",
     "find_job_by_idempotency_key",
@@ -130,6 +137,7 @@ __all__ = [
     "get_job",
     "has_active_api_keys",
     "hash_secret",
+    "interrupt_improvement",
     "list_api_keys",
     "list_attempts",
     "list_domains",
@@ -146,11 +154,12 @@ __all__ = [
     "record_progress",
     "release_job",
     "release_running_jobs",
+    "renew_improvement",
     "renew_lease",
     "replace_plan",
     "request_cancel",
     "revoke_api_key",
     "stale_jobs",
     "start_improvement",
-    "update_improvement",
+    "take_over_improvement",
 ]

@@ -27,6 +27,17 @@ _JOBS = cast(Table, Job.__table__)
 
 
 @dataclass(frozen=True)
+class ImprovementStart:
+    """The state a succeeded job's plan improvement starts in (``app.pipeline.improve``) and
+    the lease of the process that searches: held in the job's lease columns while it improves,
+    so a sweeper can tell an improvement whose process died (``expired_improvements``)."""
+
+    state: dict[str, Any]
+    owner: str
+    lease_expires_at: datetime
+
+
+@dataclass(frozen=True)
 class Finish:
     """A job's final UPDATE ... RETURNING with its parameters, ready to run."""
 
@@ -50,15 +61,14 @@ def finish_values(
     planner_config: str | None = None,
     corroborated: bool | None = None,
     rounds_used: int | None = None,
-    improvement: dict[str, Any] | None = None,
+    improvement: ImprovementStart | None = None,
     now: datetime | None = None,
 ) -> Finish:
     """The UPDATE that puts a job in its final state with its result and drops its lease. It
     matches nothing when the job is already final or (``owner`` given) no longer held by
     ``owner``: a final state is never overwritten. ``repair_skipped``: why no repair ran, for
-    a job that failed with its attempt's own reason. ``improvement``: the state of the plan
-    improvement that starts with a succeeded job (``app.pipeline.improve``), set in the same
-    UPDATE."""
+    a job that failed with its attempt's own reason. ``improvement``: the plan improvement that
+    starts with a succeeded job, its state and lease set in the same UPDATE."""
     if status not in FINAL_STATUSES:
         raise ValueError(f"{status!r} is not a final status")
     statement = _finish_statement(owner is not None, system is not None, rounds_used is not None,
@@ -73,7 +83,8 @@ def finish_values(
         "f_rounds_used": rounds_used,
     }
     if improvement is not None:
-        parameters["f_improvement"] = improvement
+        parameters |= {"f_improvement": improvement.state, "f_lease_owner": improvement.owner,
+                       "f_lease_expires_at": improvement.lease_expires_at}
     return Finish(job_id, statement, parameters)
 
 
@@ -134,7 +145,8 @@ def _finish_statement(by_owner: bool, sets_system: bool, sets_rounds: bool,
     if sets_rounds:
         values["rounds_used"] = param("rounds_used")
     if sets_improvement:
-        values["improvement"] = param("improvement")
+        values |= {name: param(name)
+                   for name in ("improvement", "lease_owner", "lease_expires_at")}
     if by_owner:
         # The owner's claim ends in order: no crash. The fast path's job, never claimed, is at 0.
         values["crashes"] = one_crash_less(columns.crashes)
