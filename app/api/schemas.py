@@ -313,7 +313,8 @@ class AttemptOut(BaseModel):
     timings: dict[str, Any]
     corroboration: dict[str, Any] | None = Field(default=None, description=(
         "a model's extraction beside the offline reader's: whether that reading was complete, "
-        "the facts only in one of them (objects, init, goal), and whether the plan holds on it"))
+        "the facts only in one of them (objects, init, goal, numbers), and whether the plan "
+        "holds on it"))
     started_at: str | None = Field(description="when the attempt began, before its extraction")
     finished_at: str | None = Field(description="when the attempt ended")
     revision: RevisionOut | None

@@ -20,7 +20,7 @@ from app.planning.domains.spec import DomainSpec
 from app.planning.mapper import to_problem_pddl
 from app.planning.model.diagnostics import Diagnostic, Severity
 from app.planning.model.errors import PlanningError
-from app.planning.model.extraction import Extraction
+from app.planning.model.extraction import Extraction, Number
 from app.planning.rules.accounting import SENTENCE_READ, UNREAD, UNREAD_GOAL_SENTENCE
 from app.planning.rules.extractor import RulesResult
 from app.planning.validate import ValidationResult, validate_texts
@@ -107,6 +107,9 @@ class Corroboration:
     init: Difference
     goal: Difference
     unread: tuple[str, ...] = ()
+    numbers: Difference = Difference()
+    """The numeric values (``(= (road-length l1 l2) 5)``) the readings do not share: they set
+    the plan's cost, not whether it holds."""
     plan_holds: bool | None = None
     """The plan is valid on the second reading's problem (its goal holds at the plan's end);
     None where that was not checked (an incomplete reading, or no plan yet)."""
@@ -118,12 +121,14 @@ class Corroboration:
 
     @property
     def agrees(self) -> bool:
-        return self.objects.empty and self.init.empty and self.goal.empty
+        return (self.objects.empty and self.init.empty and self.goal.empty
+                and self.numbers.empty)
 
     @property
     def corroborated(self) -> bool:
-        """The plan holds under both readings, the second one complete."""
-        return self.complete and self.plan_holds is True
+        """The plan holds under both readings, the second one complete, and they give it the
+        same values (so the same cost)."""
+        return self.complete and self.plan_holds is True and self.numbers.empty
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -132,14 +137,14 @@ class Corroboration:
             "plan_failure": self.plan_failure, "unread": list(self.unread),
             "stated_in": dict(self.stated_in),
             "objects": self.objects.to_json(), "init": self.init.to_json(),
-            "goal": self.goal.to_json(),
+            "goal": self.goal.to_json(), "numbers": self.numbers.to_json(),
         }
 
     def disagreement(self) -> str:
         """The differing facts in words, for a diagnostic and the repair prompt."""
         parts: list[str] = []
         for name, diff in (("goal", self.goal), ("initial state", self.init),
-                           ("objects", self.objects)):
+                           ("objects", self.objects), ("numeric values", self.numbers)):
             for side, items in (("the model's only", diff.only_model),
                                 ("the text's only", diff.only_reader)):
                 if items:
@@ -152,6 +157,10 @@ def _objects(extraction: Extraction) -> list[str]:
     return [f"{o.name} - {o.type}" if o.type else o.name for o in extraction.objects]
 
 
+def _number(number: Number) -> str:
+    return f"(= ({' '.join((number.function, *number.args))}) {number.value_text})"
+
+
 def compare(model: Extraction, reading: SecondReading) -> Corroboration:
     """The fact-level difference of ``model`` (Level-1 checked) and ``reading``."""
     theirs = reading.extraction
@@ -162,6 +171,8 @@ def compare(model: Extraction, reading: SecondReading) -> Corroboration:
         complete=reading.complete,
         objects=Difference.between(_objects(model), _objects(theirs)),
         init=init, goal=goal, unread=reading.unread,
+        numbers=Difference.between([_number(n) for n in model.numbers],
+                                   [_number(n) for n in theirs.numbers]),
         stated_in=tuple((fact, sentence) for fact, sentence in reading.stated_in if fact in missed),
     )
 

@@ -12,6 +12,7 @@ import pytest
 
 from app.planning import extract_with_rules
 from app.planning.check import check_extraction
+from app.planning.corroborate import compare, cross_validate, second_reading
 from app.planning.domains import DomainSpecError, load_domain, validate_spec
 from app.planning.domains.schema import extraction_schema, schema_text
 from app.planning.downward.solve import Outcome, SolverLimits, solve
@@ -197,3 +198,25 @@ def test_an_ipc_domain_with_cost_functions_registers_and_reads_its_costs() -> No
     read = extract_with_rules(spec, say_task(spec, truth)).extraction
     assert set(read.numbers) == set(truth.numbers) and len(truth.numbers) == 3
     assert check_extraction(spec.model, read).ok
+
+
+def test_a_second_reading_that_reads_other_values_does_not_corroborate_the_cost() -> None:
+    """The rules read the text's road lengths; a model that answers another length gets a plan
+    that holds on both readings but costs what the text does not say: reported, and not
+    corroborated."""
+    spec = load_domain(ROADS, YAML)
+    read = extract_with_rules(spec, TASK)
+    truth = _truth()
+    reading = second_reading(spec, read, read.extraction.to_json())
+    assert reading.complete
+    wrong = Extraction.from_json({**truth.to_json(), "numbers": [
+        n.to_json() if n.args != ("l1", "l3") else {**n.to_json(), "value": 2}
+        for n in truth.numbers]})
+    agreed, _ = cross_validate(spec, compare(truth, reading), reading, ["(drive t1 l1 l3)"])
+    assert agreed.agrees and agreed.corroborated
+    seen, _ = cross_validate(spec, compare(wrong, reading), reading, ["(drive t1 l1 l3)"])
+    assert seen.plan_holds is True and not seen.corroborated and not seen.agrees
+    assert seen.numbers.only_model == ("(= (road-length l1 l3) 2)",)
+    assert seen.numbers.only_reader == ("(= (road-length l1 l3) 20)",)
+    assert "numeric values" in seen.disagreement()
+    assert seen.to_json()["numbers"]["only_reader"] == ["(= (road-length l1 l3) 20)"]
