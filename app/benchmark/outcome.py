@@ -3,16 +3,19 @@
 A task run ``--repeat N`` times becomes one ``TaskResult`` (its runs and their mean); a suite run
 by one system becomes one ``BenchReport``, whose ``to_json`` is the ``duplex bench --json`` shape
 of DESIGN.md: ``{"suite", "system", "total", "solved", "success_rate", "problems": [...]}``, plus
-``wrong_successes`` and the micro-averaged ``extraction_scores`` (``app.benchmark.scores``).
+``wrong_successes``, the micro-averaged ``extraction_scores`` (``app.benchmark.scores``), and
+each plan's cost against its task's best known cost (``app.benchmark.cost``).
 """
 
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Iterable
 from dataclasses import dataclass, fields
-from statistics import fmean
+from statistics import fmean, median
 from typing import Any
 
+from app.benchmark.cost import BestKnown, RatioSummary, cost_ratio
 from app.benchmark.scores import ExtractionScores, total
 
 SOLVED = "solved"
@@ -65,6 +68,13 @@ class TaskOutcome:
     corroborated: bool | None = None
     """The answered plan also held on a complete second reading (the job's ``corroborated``);
     None where no second reading ran."""
+    time_to_first_s: float | None = None
+    """Seconds from the start of the run to the plan the system answered (valid or not); None:
+    it answered none."""
+    time_to_best_s: float | None = None
+    """Seconds to the cheapest plan the system held. No bench system searches on after its
+    answer (the service's background improvement does not run here), so it is
+    ``time_to_first_s``."""
 
     @property
     def wrong_success(self) -> bool:
@@ -98,9 +108,18 @@ class TaskOutcome:
         ``TypeError``/``ValueError``."""
         known = {f.name for f in fields(cls)}
         values = {k: v for k, v in data.items() if k in known}
+        if "time_to_first_s" not in data and data.get("plan_length") is not None:
+            # Stored before the times were kept: the answer came at the end of the run.
+            values["time_to_first_s"] = values["time_to_best_s"] = data["time_s"]
         scores = values.get("extraction_scores")
         values["extraction_scores"] = None if scores is None else ExtractionScores.from_json(scores)
         return cls(**values)
+
+
+def mean_cost(runs: Iterable[TaskOutcome]) -> float | None:
+    """The mean ground-truth cost of the valid plans among ``runs`` (None: none is valid)."""
+    costs = [r.plan_cost for r in runs if r.valid and r.plan_cost is not None]
+    return fmean(costs) if costs else None
 
 
 def _rounded(value: Any) -> Any:
@@ -113,6 +132,32 @@ class TaskResult:
 
     id: str
     runs: tuple[TaskOutcome, ...]
+    best_known: BestKnown | None = None
+    """The task's best known cost in this run (``app.benchmark.best_known.with_best_known``)."""
+
+    @property
+    def cost(self) -> float | None:
+        """The mean ground-truth cost of the runs' valid plans (None: no valid plan)."""
+        return mean_cost(self.runs)
+
+    @property
+    def cost_ratio(self) -> float | None:
+        return cost_ratio(self.cost, self.best_known)
+
+    def mean_of_present(self, name: str) -> float | None:
+        """The mean of a field over the runs that have it (None: none has)."""
+        values = [float(v) for r in self.runs if (v := getattr(r, name)) is not None]
+        return fmean(values) if values else None
+
+    def cost_json(self) -> dict[str, Any]:
+        """The cost fields of the task's JSON entry."""
+        best, cost, ratio = self.best_known, self.cost, self.cost_ratio
+        return {
+            "cost": None if cost is None else _count(cost),
+            "best_known_cost": None if best is None else best.cost,
+            "best_known_source": None if best is None else str(best.source),
+            "cost_ratio": None if ratio is None else round(ratio, 4),
+        }
 
     @property
     def successes(self) -> int:
@@ -151,7 +196,9 @@ class TaskResult:
         first = self.runs[0].to_json()
         if len(self.runs) == 1:
             return {**first, "runs": 1, "successes": self.successes, "wrong_successes":
-                    self.wrong_successes}
+                    self.wrong_successes, **self.cost_json()}
+        times = {name: None if (mean := self.mean_of_present(name)) is None else round(mean, 4)
+                 for name in ("time_to_first_s", "time_to_best_s")}
         scores = self.extraction_scores
         means = ("time_s", "extraction_s", "planning_s", "repair_s", "llm_calls",
                  "prompt_tokens", "completion_tokens", "rounds", "slow_llm_calls",
@@ -169,6 +216,8 @@ class TaskResult:
             "wrong_success": self.wrong_successes > 0,
             "wrong_successes": self.wrong_successes,
             "extraction_scores": None if scores is None else scores.to_json(),
+            **times,
+            **self.cost_json(),
         }
 
 
@@ -221,6 +270,16 @@ class BenchReport:
         return sum(1 for r in self._runs() if r.false_failure)
 
     @property
+    def cost_ratios(self) -> RatioSummary:
+        """The tasks' cost ratios against their best known costs: how many, median, worst."""
+        return RatioSummary.of(p.cost_ratio for p in self.problems)
+
+    def median_time(self, name: str) -> float | None:
+        """The median over the tasks of a time field's per-task mean (None: no task has it)."""
+        values = [v for p in self.problems if (v := p.mean_of_present(name)) is not None]
+        return round(median(values), 4) if values else None
+
+    @property
     def fast_solved(self) -> float | None:
         """``full`` only: the tasks its fast half solved alone (None for any other system)."""
         if self.system != FULL:
@@ -242,6 +301,11 @@ class BenchReport:
         }
         scores = self.extraction_scores
         data["extraction_scores"] = None if scores is None else scores.to_json()
+        ratios = self.cost_ratios.to_json()
+        data.update(cost_ratio_tasks=ratios["tasks"], median_cost_ratio=ratios["median"],
+                    max_cost_ratio=ratios["max"],
+                    median_time_to_first_s=self.median_time("time_to_first_s"),
+                    median_time_to_best_s=self.median_time("time_to_best_s"))
         fast = self.fast_solved
         if fast is not None:
             data["fast_solved"] = _count(fast)

@@ -3,7 +3,8 @@
 A task counts as solved only when the plan is valid on the **ground-truth** problem with the
 suite's own domain, not merely on the problem the system extracted; an answered plan that is
 invalid there is a wrong success. The facts the system planned from are scored against the
-ground truth's (``app.benchmark.scores``). Tasks run one at a time, so
+ground truth's (``app.benchmark.scores``), its cost against the task's best known cost
+(``app.benchmark.cost``). Tasks run one at a time, so
 the timings are not skewed by each other; finished runs are kept in a ``TaskStore`` and skipped
 when the run is resumed.
 """
@@ -15,6 +16,7 @@ from collections.abc import Awaitable, Callable, Sequence
 from dataclasses import dataclass, replace
 
 from app.benchmark.baselines import run_llm_as_planner, run_llm_plus_p
+from app.benchmark.best_known import with_best_known
 from app.benchmark.full import run_full
 from app.benchmark.outcome import (
     ERROR,
@@ -113,6 +115,8 @@ def judge(job: BenchJob, task: SuiteTask, run: SystemRun, elapsed: float) -> Tas
     if run.plan is None:
         return base
     plan = list(run.plan)
+    # The system's one answer is also the best plan it held: none of them searches on.
+    base = replace(base, time_to_first_s=elapsed, time_to_best_s=elapsed)
     verdict = validate_texts(suite.domain_text, ground_truth_text(suite, task), plan)
     if not verdict.valid:
         return replace(base, status=INVALID_ON_GROUND_TRUTH, message=verdict.reason[:300],
@@ -137,7 +141,8 @@ async def run_jobs(
     ctx: BenchContext, jobs: Sequence[BenchJob], *, repeat: int = 1,
     store: TaskStore | None = None, progress: Progress | None = None,
 ) -> list[BenchReport]:
-    """Run every job's tasks ``repeat`` times; runs already in ``store`` are not run again."""
+    """Run every job's tasks ``repeat`` times; runs already in ``store`` are not run again.
+    Each task's best known cost is set over all the jobs' runs (``best_known.with_best_known``)."""
     if repeat < 1:
         raise ValueError(f"repeat must be at least 1, not {repeat}")
     store = store or TaskStore(None)
@@ -160,4 +165,4 @@ async def run_jobs(
             results.append(TaskResult(task.id, tuple(runs)))
         reports.append(BenchReport(suite=job.suite.name, system=job.system, domain=job.spec.id,
                                    problems=tuple(results)))
-    return reports
+    return with_best_known(reports)
