@@ -208,6 +208,13 @@ def _summary_line(report: BenchReport) -> str:
         line += "; extraction P/R " + ", ".join(
             f"{name} {getattr(scores, name).precision:.2f}/{getattr(scores, name).recall:.2f}"
             for name in SECTIONS)
+    ratios = report.cost_ratios
+    if ratios.median is not None and ratios.max is not None:
+        line += (f"; cost ratio median {ratios.median:.2f}, max {ratios.max:.2f} over "
+                 f"{ratios.tasks} tasks")
+    first = data["median_time_to_first_s"]
+    if first is not None:
+        line += f"; first plan {first:.2f} s, best plan {data['median_time_to_best_s']:.2f} s"
     return line
 
 
@@ -215,8 +222,10 @@ def _summary(reports: Sequence[BenchReport]) -> str:
     lines = [_summary_line(r) for r in reports]
     if len(reports) > 1:
         table = success_table(reports)
-        lines += [f"average [{s}]: {100 * (table.average(s) or 0.0):.1f} %"
-                  for s in table.systems]
+        for system in table.systems:
+            line = f"average [{system}]: {100 * (table.average(system) or 0.0):.1f} %"
+            cost = table.overall_cost_ratio(system)
+            lines.append(line if cost is None else f"{line}; median cost ratio {cost:.2f}")
     return "\n".join(lines)
 
 

@@ -1,5 +1,6 @@
-"""Benchmark reports: the DUPLEX paper's table (domains x systems, with an average row), per-task
-detail, and the files ``duplex bench --out DIR`` writes (JSON, Markdown, PNG chart).
+"""Benchmark reports: the DUPLEX paper's table (domains x systems, with an average row, and a
+cost column a system: the median cost ratio against the best known costs), per-task detail,
+and the files ``duplex bench --out DIR`` writes (JSON, Markdown, PNG chart).
 """
 
 from __future__ import annotations
@@ -9,6 +10,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from app.benchmark.cost import RatioSummary
 from app.benchmark.outcome import BenchReport
 from app.benchmark.scores import SECTIONS, ExtractionScores
 from app.benchmark.table import success_table
@@ -22,6 +24,10 @@ def _pct(value: float | None) -> str:
     return "-" if value is None else f"{100 * value:.1f}"
 
 
+def _ratio(value: float | None) -> str:
+    return "-" if value is None else f"{value:.2f}"
+
+
 def _num(value: Any, digits: int = 2) -> str:
     if value is None:
         return ""
@@ -31,16 +37,23 @@ def _num(value: Any, digits: int = 2) -> str:
 
 
 def markdown(reports: Sequence[BenchReport], *, title: str = "Benchmark") -> str:
-    """The success table (percent of tasks whose plan is valid on the ground truth), then one
-    table of per-task detail for every suite and system."""
+    """The success table (percent of tasks whose plan is valid on the ground truth, then each
+    system's median cost ratio), then one table of per-task detail for every suite and system."""
     table = success_table(reports)
-    lines = [f"# {title}", "", "Success rate (%), plan valid on the ground-truth problem.", ""]
-    lines.append("| domain | " + " | ".join(table.systems) + " |")
-    lines.append("|---|" + "---:|" * len(table.systems))
+    lines = [f"# {title}", "", "Success rate (%), plan valid on the ground-truth problem; then "
+             "cost: the median over the solved tasks of the plan's cost over the task's best "
+             "known cost (the suite's optimum where it gives one, else the cheapest plan any "
+             "system found in the run; 1.00 = as cheap as known). The average row's cost is the "
+             "median over every domain's tasks.", ""]
+    costs = [f"{s} cost" for s in table.systems]
+    lines.append("| domain | " + " | ".join([*table.systems, *costs]) + " |")
+    lines.append("|---|" + "---:|" * (2 * len(table.systems)))
     for domain in table.domains:
         cells = [_pct(table.rates.get((domain, s))) for s in table.systems]
+        cells += [_ratio(table.median_cost_ratio(domain, s)) for s in table.systems]
         lines.append(f"| {domain} | " + " | ".join(cells) + " |")
     averages = [_pct(table.average(s)) for s in table.systems]
+    averages += [_ratio(table.overall_cost_ratio(s)) for s in table.systems]
     lines.append("| **average** | " + " | ".join(f"**{a}**" for a in averages) + " |")
     lines += ["", *trust_table(reports)]
     for report in reports:
@@ -52,7 +65,8 @@ def markdown(reports: Sequence[BenchReport], *, title: str = "Benchmark") -> str
                     "prompt tok", "completion tok"]
         headers += ["slow LLM calls", "slow tok"] if full else []
         headers += ["rounds", "plan len", "optimal", "wrong success",
-                    "objects P/R", "init P/R", "goal P/R"]
+                    "objects P/R", "init P/R", "goal P/R", "cost", "best known", "cost ratio",
+                    "first plan s", "best plan s"]
         lines.append("| " + " | ".join(headers) + " |")
         lines.append("|---|---|" + "---|" * (2 if full else 0)
                      + "---:|" * (len(headers) - (4 if full else 2)))
@@ -71,6 +85,11 @@ def markdown(reports: Sequence[BenchReport], *, title: str = "Benchmark") -> str
             cells += [_num(row["rounds"], 1), _num(row["plan_length"], 1), _num(row["gt_cost"])]
             cells.append(f"**{row['wrong_successes']}**" if row["wrong_successes"] else "0")
             cells += _pr_cells(problem.extraction_scores, pair=True)
+            best = row["best_known_cost"]
+            cells += [_num(row["cost"]),
+                      "" if best is None else f"{best} ({row['best_known_source']})",
+                      _num(row["cost_ratio"]), _num(row["time_to_first_s"]),
+                      _num(row["time_to_best_s"])]
             lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -116,6 +135,10 @@ def _solved_line(report: BenchReport) -> str:
     return line + "."
 
 
+def _rounded(value: float | None) -> float | None:
+    return None if value is None else round(value, 4)
+
+
 def reports_json(reports: Sequence[BenchReport]) -> dict[str, Any] | list[dict[str, Any]]:
     """One report's object for one suite and system (DESIGN.md's shape), else a list of them."""
     data = [r.to_json() for r in reports]
@@ -140,6 +163,12 @@ def write_outputs(out: Path, reports: Sequence[BenchReport], *,
                         if (d, s) in table.rates} for d in table.domains},
         "average": {s: None if table.average(s) is None else round(table.average(s) or 0.0, 4)
                     for s in table.systems},
+        "median_cost_ratio": {d: {s: _rounded(table.median_cost_ratio(d, s))
+                                  for s in table.systems if (d, s) in table.rates}
+                              for d in table.domains},
+        "cost_ratio": {s: RatioSummary.of(r for d in table.domains
+                                          for r in table.cost_ratios.get((d, s), ())).to_json()
+                       for s in table.systems},
     }
     (out / REPORT_JSON).write_text(json.dumps(summary, indent=2), encoding="utf-8")
     (out / REPORT_MD).write_text(markdown(reports), encoding="utf-8")

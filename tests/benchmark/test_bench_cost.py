@@ -14,6 +14,7 @@ import pytest
 from app.benchmark.best_known import best_known_costs, with_best_known
 from app.benchmark.cost import BestKnown, CostSource
 from app.benchmark.outcome import SOLVED, BenchReport, TaskOutcome, TaskResult
+from app.benchmark.report import markdown
 from app.cli import main
 from app.planning.downward.solve import SolverLimits, solve
 from app.planning.model.pddl import parse_domain, rename_problem_domain
@@ -87,6 +88,13 @@ def test_without_an_optimum_each_task_is_measured_against_the_cheapest_plan_of_t
         assert report["median_cost_ratio"] == report["max_cost_ratio"] == 1.0
     # p01's goal already holds: the empty plan is as cheap as known.
     assert data[0]["problems"][0]["cost"] == data[0]["problems"][0]["best_known_cost"] == 0
+    text = (out / "report.md").read_text()
+    assert "| domain | oracle | rules | oracle cost | rules cost |" in text
+    assert "| blocksworld | 100.0 | 100.0 | 1.00 | 1.00 |" in text
+    assert "| **average** | **100.0** | **100.0** | **1.00** | **1.00** |" in text
+    summary = json.loads((out / "report.json").read_text())
+    assert summary["median_cost_ratio"] == {"blocksworld": {"oracle": 1.0, "rules": 1.0}}
+    assert summary["cost_ratio"]["rules"] == {"tasks": 3, "median": 1.0, "max": 1.0}
 
 
 def test_an_optimum_the_suite_gives_is_the_best_known_cost(
@@ -104,6 +112,11 @@ def test_an_optimum_the_suite_gives_is_the_best_known_cost(
     assert p04["cost_ratio"] == round(p04["cost"] / optimum, 4)
     assert data["max_cost_ratio"] == p04["cost_ratio"]
     assert data["median_cost_ratio"] == round((1.0 + p04["cost"] / optimum) / 2, 4)
+    code = main(["bench", str(suite), "--time-limit", "20"])
+    text = capsys.readouterr().out
+    assert code == 0
+    assert (f"cost ratio median {data['median_cost_ratio']:.2f}, max "
+            f"{data['max_cost_ratio']:.2f} over 2 tasks") in text
 
 
 @pytest.mark.skipif(not CLEAN.is_dir(), reason="the DELTA suites are not here")
@@ -201,3 +214,15 @@ def test_a_costlier_plan_where_the_goal_already_holds_has_no_finite_ratio() -> N
     assert a.problems[0].cost_ratio == 1.0 and b.problems[0].cost_ratio is None
     assert b.to_json()["median_cost_ratio"] is None and b.to_json()["cost_ratio_tasks"] == 0
 
+
+def test_the_table_s_cost_column_pools_a_system_s_tasks_over_its_domains() -> None:
+    reports = with_best_known([
+        report("a", solved("p1", 12), solved("p2", 6)), report("b", solved("p1", 10),
+                                                               solved("p2", 6)),
+        report("a", solved("q1", 30, gt_cost=10), suite="t"),
+    ])
+    text = markdown([*reports[:2], BenchReport("t", "a", "e", reports[2].problems)])
+    assert "| d | 100.0 | 100.0 | 1.10 | 1.00 |" in text
+    assert "| e | 100.0 | - | 3.00 | - |" in text
+    # The median of a's three tasks (1.0, 1.2, 3.0), not the mean of the two domains' medians.
+    assert "| **average** | **100.0** | **100.0** | **1.20** | **1.00** |" in text
