@@ -32,8 +32,8 @@ class SuccessTable:
         return median(ratios) if ratios else None
 
     def overall_cost_ratio(self, system: str) -> float | None:
-        """The median over every domain's tasks pooled (a median of medians would weigh a
-        two-task domain like a ten-task one twice over)."""
+        """The median over every domain's tasks pooled, not of the domains' medians (which
+        would count a two-task domain as much as a ten-task one)."""
         ratios = [r for d in self.domains for r in self.cost_ratios.get((d, system), ())]
         return median(ratios) if ratios else None
 
