@@ -113,6 +113,16 @@ class ProgressRecordOut(BaseModel):
     failure_message: str | None = Field(description="the replan's failure in words")
 
 
+class HeldPlanOut(BaseModel):
+    """One plan a job held while its plan was improved."""
+
+    revision: int = Field(description="its plan_revision")
+    cost: float
+    config: str | None = Field(description="the search that found it")
+    at: str = Field(description="since when the job held it: the first plan since the job "
+                    "succeeded, each cheaper one since it replaced the one before")
+
+
 class ImprovementOut(BaseModel):
     """A succeeded job's background search for a cheaper plan."""
 
@@ -128,6 +138,10 @@ class ImprovementOut(BaseModel):
     started_at: str | None
     finished_at: str | None
     reason: str | None = Field(description="why it ended, in words")
+    plans: list[HeldPlanOut] = Field(default_factory=list, description=(
+        "the plans the job held, oldest first: the one the search started from, then each "
+        "cheaper one it put in place (a proposed plan is not held); empty before the search "
+        "began"))
 
 
 class ProposedPlanOut(BaseModel):

@@ -16,9 +16,11 @@ Every step that ran is an attempt of kind ``plan_improvement`` with its config, 
 A valid, strictly cheaper plan replaces the job's plan (its ``plan_revision`` grows, webhook
 ``job.plan_improved``), unless a backend has reported progress on the plan: then it is offered
 as ``proposed_plan`` (webhook ``job.plan_proposed``), which ``POST /v1/jobs/{id}/proposal``
-accepts. Cancelling the job (``DELETE``) stops the search and keeps the plan; so does a plan
-put in place by an execution replan (another problem). The search runs in memory: a process
-that stops ends it, and its state says ``interrupted``.
+accepts. The improvement's state lists the plans the job held (``plans``: the first, then each
+put in place, with its cost and since when), written with each. Cancelling the job (``DELETE``)
+stops the search and keeps the plan; so does a plan put in place by an execution replan
+(another problem). The search runs in memory: a process that stops ends it, and its state says
+``interrupted``.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ import threading
 import time
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, replace
-from datetime import timedelta
+from datetime import datetime, timedelta
 from enum import StrEnum
 from typing import Any, Literal
 
@@ -300,9 +302,15 @@ async def _improve(ctx: ImproveContext, job_id: str, state: dict[str, Any]
     async with ctx.sessions() as session:
         job = await repo.load_job(session, job_id=job_id)
     found = None if job is None else await load_target(ctx, job)
-    if found is None:
+    if job is None or found is None:
         return ImprovementState.FINISHED, "nothing to improve"
     target, _ = found
+    # The plans the job held start with the one searched from, held since the job succeeded.
+    state["plans"] = [_held(target.revision, target.plan_cost, job.planner_config,
+                            job.finished_at or utcnow())]
+    async with ctx.sessions() as session:
+        await repo.update_improvement(session, job_id=job_id, state=state)
+        await session.commit()
     if target.cost == 0:  # the goal held already: no plan costs less than the empty one
         async with ctx.sessions() as session:
             await repo.record_bound(session, job_id=job_id, revision=target.revision,
@@ -311,6 +319,11 @@ async def _improve(ctx: ImproveContext, job_id: str, state: dict[str, Any]
         return ImprovementState.OPTIMAL, "the empty plan costs nothing"
     quality = PlanQuality(state["quality"])
     return await _search(ctx, target, quality, float(state["budget_s"]), state)
+
+
+def _held(revision: int, cost: float, config: str | None, at: datetime) -> dict[str, Any]:
+    """One entry of the improvement's ``plans``: a plan the job held from ``at``."""
+    return {"revision": revision, "cost": float(cost), "config": config, "at": at.isoformat()}
 
 
 async def _end(ctx: ImproveContext, job_id: str, ended: ImprovementState, reason: str,
@@ -335,7 +348,7 @@ async def _search(ctx: ImproveContext, target: Target, quality: PlanQuality, bud
             break  # the anytime share is spent (first plans held the slots): on to the proof
         if isinstance(ran, tuple):
             return ran
-        target, applied = await apply_step(ctx, target, ran)
+        target, applied = await apply_step(ctx, target, ran, state)
         state["steps"] += 1
         if applied is not None:
             return applied
@@ -446,10 +459,12 @@ async def _watch(ctx: ImproveContext, target: Target, work: asyncio.Future[StepO
     return None
 
 
-async def apply_step(ctx: ImproveContext, target: Target, ran: StepOutcome
+async def apply_step(ctx: ImproveContext, target: Target, ran: StepOutcome,
+                     state: dict[str, Any] | None = None
                      ) -> tuple[Target, tuple[ImprovementState, str] | None]:
     """Store the step as an attempt and do what it found to the job: replace its plan, propose
-    one, record a bound. Returns the target to search on, and why to stop (None: go on)."""
+    one, record a bound. A plan put in place joins ``state``'s ``plans`` (the improvement's
+    state, written with it). Returns the target to search on, and why to stop (None: go on)."""
     changed: tuple[Target, tuple[ImprovementState, str] | None] = (target, None)
     event: str | None = None
     note: Diagnostic | None = None
@@ -462,11 +477,16 @@ async def apply_step(ctx: ImproveContext, target: Target, ran: StepOutcome
             proposal = {"plan": list(ran.result.plan), "plan_words": words, "cost": cost,
                         "config": ran.step.name, "lower_bound": lower, "optimal": optimal,
                         "revision": target.revision}
+            at = utcnow()
+            grown = None if state is None else {**state, "plans": [
+                *state.get("plans", []), _held(target.revision + 1, cost, ran.step.name, at)]}
             if await repo.replace_plan(
                     session, job_id=target.job_id, revision=target.revision,
                     plan=list(ran.result.plan), words=words, cost=float(cost),
                     config=ran.step.name, lower_bound=None if lower is None else float(lower),
-                    optimal=optimal):
+                    optimal=optimal, improvement=grown, now=at):
+                if state is not None and grown is not None:
+                    state["plans"] = grown["plans"]
                 event, note = "job.plan_improved", Diagnostic(
                     3, IMPROVED, f"{ran.step.name} found a plan of cost {cost} (was "
                     f"{target.cost}); it replaced the job's plan as revision "

@@ -133,6 +133,14 @@ def test_improvements_replace_the_plan_grow_its_revision_and_are_announced(
     assert job["version"] > answer["version"]
     assert len(job["plan"]) == SMALL_OPTIMAL_COST
     assert job["improvement"]["quality"] == "improve" and job["improvement"]["steps"] >= 3
+    # The plans the job held, for the dashboard's chart: the first one, then each improvement.
+    held = job["improvement"]["plans"]
+    assert [p["cost"] for p in held] == [SMALL_FIRST_COST, *costs]
+    assert [p["revision"] for p in held] == list(range(1, job["plan_revision"] + 1))
+    assert [p["config"] for p in held] == [answer["planner_config"],
+                                           *(d["config"] for d in improved)]
+    assert held[0]["at"] == answer["finished_at"]
+    assert [p["at"] for p in held] == sorted(p["at"] for p in held)
     etag = f'W/"{job_id}-{answer["version"]}"'
     assert client.get(f"/v1/jobs/{job_id}", headers={"If-None-Match": etag}).status_code == 200
 
@@ -175,6 +183,8 @@ def test_a_plan_is_optimal_only_after_a_proof(client: httpx.Client) -> None:
     assert job["optimal"] is False
     assert job["cost"] < LARGE_FIRST_COST
     assert job["lower_bound"] is not None and 0 < job["lower_bound"] < job["cost"]
+    held = job["improvement"]["plans"]
+    assert held[0]["cost"] == LARGE_FIRST_COST and held[-1]["cost"] == job["cost"]
 
 
 def test_quality_first_answers_the_first_plan_and_does_nothing_more(client: httpx.Client) -> None:

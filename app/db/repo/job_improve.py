@@ -45,14 +45,18 @@ def update_improvement(session: Session, *, job_id: str, state: dict[str, Any],
 @repo_function
 def replace_plan(session: Session, *, job_id: str, revision: int, plan: list[str],
                  words: list[str], cost: float, config: str, lower_bound: float | None,
-                 optimal: bool, now: datetime | None = None) -> bool:
+                 optimal: bool, improvement: dict[str, Any] | None = None,
+                 now: datetime | None = None) -> bool:
     """Put a cheaper plan in place of the job's plan of ``revision``: only while no progress
-    was reported on it and its cost is higher. False when nothing was written."""
+    was reported on it and its cost is higher; ``improvement``, when given, is the search's
+    state with the new plan in it (the same UPDATE). False when nothing was written."""
+    also = {} if improvement is None else {"improvement": improvement}
     return _update_job(
         session, job_id, *_on_plan(revision), Job.progress.is_(None), Job.plan_cost > cost,
         values={"plan": plan, "plan_words": words, "plan_cost": cost, "planner_config": config,
                 "plan_revision": revision + 1, "plan_lower_bound": lower_bound,
-                "plan_optimal": optimal, "proposed_plan": None, **_bump(now or utcnow())})
+                "plan_optimal": optimal, "proposed_plan": None, **also,
+                **_bump(now or utcnow())})
 
 
 @repo_function
