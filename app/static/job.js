@@ -1,5 +1,6 @@
 // A job's page: followed live through its SSE stream; the task text with what the extractor did
-// not read marked; the plan step by step with a state view (a picture where one fits) per step.
+// not read marked; the plan step by step with a state view (a picture where one fits) per step;
+// while its plan is improved, the plan's cost over time and its gap to the lower bound.
 "use strict";
 
 // Diagnostics whose subject is a sentence of the task (app/planning/rules): code -> mark.
@@ -160,9 +161,39 @@ function planView(plan, at, moved) {
     el("div", { class: "plan-grid" }, steps, el("div", {}, stepper, label, stateView)));
 }
 
+// ---- the plan's cost over time (issue 29) -------------------------------------------------------
+function gapText(job) {
+  if (job.optimal) return `cost ${job.cost}: optimal`;
+  const bound = job.lower_bound;
+  if (bound === null || bound === undefined) return `cost ${job.cost}, no lower bound yet`;
+  if (bound <= 0) return `cost ${job.cost}, lower bound ${bound}`;
+  return `cost ${job.cost}, lower bound ${bound}: within ${Math.round((100 * (job.cost - bound)) / bound)} %`;
+}
+function costCard(job) {
+  const improvement = job.improvement;
+  if (!improvement) return job.status === "succeeded" ? el("p", { class: "muted", id: "cost-none" }, "no improvement ran: the plan is the first one found") : null;
+  const born = Date.parse(job.created_at), since = (at) => Math.max(0, (Date.parse(at) - born) / 1000);
+  // Before the search began the job held its first plan only, since it succeeded.
+  const held = improvement.plans.length ? improvement.plans
+    : [{ revision: job.plan_revision, cost: job.cost, config: job.planner_config, at: job.finished_at }];
+  const points = held.map((p) => ({ t: since(p.at), cost: p.cost,
+    optimal: job.optimal && p.revision === job.plan_revision,
+    title: `revision ${p.revision} · cost ${p.cost} · ${p.config || "?"} · at ${since(p.at).toFixed(1)} s` }));
+  const running = improvement.state === "running";
+  const until = since(running || !improvement.finished_at ? new Date().toISOString() : improvement.finished_at);
+  const last = held[held.length - 1];
+  return el("div", { class: "card", id: "cost-card", "data-state": improvement.state },
+    costChart("cost-chart", `Plan cost over time · ${held.length} plan(s)`, points, job.lower_bound, until),
+    el("p", { id: "cost-gap" }, gapText(job)),
+    el("div", { class: "muted" }, `improvement (${improvement.quality}, ${improvement.budget_s} s): ${running ? "searching…" : improvement.state}`,
+      improvement.reason ? ` · ${improvement.reason}` : "",
+      job.plan_revision > last.revision ? ` · revision ${job.plan_revision}, another plan (a replan or an accepted proposal), replaced these` : ""));
+}
+
 // ---- the page, live ---------------------------------------------------------------------------
 async function showJob(id, gen, signal) {
-  const page = { job: null, attempts: new Map(), plan: null, planError: null, planAsked: false, step: 0 };
+  // planRevision: the job's plan_revision the shown plan was asked for (an improvement grows it).
+  const page = { job: null, attempts: new Map(), plan: null, planError: null, planRevision: null, planLoading: false, step: 0 };
   const live = el("span", { id: "live", class: "muted" });
   function render() {
     const job = page.job, attempts = [...page.attempts.values()].sort((a, b) => a.seq - b.seq);
@@ -186,13 +217,22 @@ async function showJob(id, gen, signal) {
           job.corroborated === null || job.corroborated === undefined ? "" : el("span", { id: "job-corroborated" },
             job.corroborated ? " · corroborated by a second reading" : " · not corroborated: the second reading was incomplete")),
         job.failure_message ? el("p", { class: "error" }, job.failure_message) : null),
+      ...[costCard(job)].filter(Boolean),
       el("div", { class: "card", id: "task-card" }, el("h3", {}, "Task"), marked.text, legend),
       ...(plan ? [plan] : []), el("h3", {}, "Timeline"), ...cards);
   }
   async function loadPlan() {
-    page.planAsked = true;
-    try { page.plan = (await api(`/v1/jobs/${id}/plan?format=json`)).body; } catch (e) { page.planError = e.message; }
-    if (gen === generation) render();
+    const revision = page.job.plan_revision;
+    page.planLoading = true;
+    try { page.plan = (await api(`/v1/jobs/${id}/plan?format=json`)).body; page.planError = null; } catch (e) { page.planError = e.message; }
+    page.planLoading = false; page.planRevision = revision;
+    if (gen !== generation) return;
+    render();
+    planChanged();
+  }
+  // A first plan, or a cheaper one put in place since the shown plan was read.
+  function planChanged() {
+    if (page.job.status === "succeeded" && !page.planLoading && page.planRevision !== page.job.plan_revision) loadPlan();
   }
   try {
     // One plain read first: an unknown job is a 404 here, before any stream is opened.
@@ -207,8 +247,9 @@ async function showJob(id, gen, signal) {
       else if (event === "error") page.planError = data.detail;
       else return;  // "end" says what the last status did
       render();
-      if (page.job.status === "succeeded" && !page.planAsked) loadPlan();
-      if (FINAL.includes(page.job.status)) live.textContent = "";
+      planChanged();
+      // A succeeded job whose plan is being improved is still followed (the stream goes on).
+      if (FINAL.includes(page.job.status) && (page.job.improvement || {}).state !== "running") live.textContent = "";
     }, signal);
   } catch (e) {
     if (e.name !== "AbortError") showError(gen, e);

@@ -1,8 +1,9 @@
 """The dashboard's new-task, job and overview pages in real headless Chromium (the browser set-up
 of test_dashboard): a blocksworld example submitted through the form and followed live over SSE,
 its plan stepped through with the SVG towers changing; the rules extractor's unread sentences
-marked; the grid and rooms pictures; the overview's charts; all under DUPLEX_AUTH=keys with the
-key typed into the page as well as without auth. Screenshots go to ``test-artifacts/``.
+marked; the grid and rooms pictures; the overview's charts; a job's plan cost over time while
+its plan is improved; all under DUPLEX_AUTH=keys with the key typed into the page as well as
+without auth. Screenshots go to ``test-artifacts/``.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import pytest
 from conftest import ROOT, Server, start_server
 from fakes.fake_llm import FakeLLM, Reply
 from support.api import create_keys
+from support.blocks import LARGE_FIRST_COST, LARGE_TASK, SMALL_FIRST_COST, SMALL_OPTIMAL_COST, SMALL_TASK
 from support.tasks import SHELVES_DOMAIN, SHELVES_PROBLEMS
 from test_dashboard import CHROMIUM, WAIT_MS, Tab, sync_api
 from test_dashboard import _shot as shot
@@ -214,6 +216,8 @@ def test_pages_under_keys_mark_unread_sentences_and_draw_grids_rooms_and_charts(
     read = page.locator('#task-text mark.read[data-code="sentence_read"]')
     expect(read.first).to_have_attribute("title", re.compile(r"read as .*facts \("))
     expect(page.locator("svg.blocks")).to_be_visible()
+    expect(page.locator("#cost-none")).to_have_text("no improvement ran: the plan is the first one found")
+    expect(page.locator("#cost-chart")).to_have_count(0)
     shot(page, "pages-unread-marked.png")
 
     rooms = _submit(keyed, "grippers")
@@ -257,6 +261,74 @@ def test_pages_under_keys_mark_unread_sentences_and_draw_grids_rooms_and_charts(
     assert not tab.errors, tab.errors
 
 
+
+
+def _improving(keyed: Keyed, task: str, budget_s: float) -> dict[str, Any]:
+    with keyed.server.client(headers={"Authorization": f"Bearer {keyed.key}"}) as http:
+        created = http.post("/v1/plans", json={"domain": "blocksworld", "task": task, "options": {
+            "quality": "improve", "quality_budget_s": budget_s}})
+        assert created.status_code == 200 and created.json()["status"] == "succeeded", created.text
+        job: dict[str, Any] = created.json()
+        return job
+
+
+def _read_job(keyed: Keyed, job_id: str) -> dict[str, Any]:
+    with keyed.server.client(headers={"Authorization": f"Bearer {keyed.key}"}) as http:
+        job: dict[str, Any] = http.get(f"/v1/jobs/{job_id}").raise_for_status().json()
+        return job
+
+
+def _costs(page: Any) -> list[float]:
+    points = page.locator("#cost-chart circle.point")
+    return [float(points.nth(k).get_attribute("data-cost")) for k in range(points.count())]
+
+
+def test_a_job_being_improved_charts_its_plan_cost_over_time_live(keyed: Keyed, tab: Tab) -> None:
+    expect, page = sync_api.expect, tab.page
+    # 14 blocks: no proof within the budget, so the page sees the search run, then end.
+    large = _improving(keyed, LARGE_TASK, 8)
+    _type_key(tab, keyed)
+    page.goto(f"{keyed.server.url}/#job={large['id']}")
+    card = page.locator("#cost-card")
+    # Both in one look: the search may end any moment after.
+    page.wait_for_function("document.querySelector('#cost-card')?.dataset.state === 'running'"
+                           " && document.getElementById('live').textContent === '· following live'")
+    expect(page.locator("#cost-chart circle.point").first).to_have_attribute(
+        "data-cost", str(LARGE_FIRST_COST))
+    shot(page, "pages-cost-running.png")
+    expect(card).to_have_attribute("data-state", "finished", timeout=60_000)
+    expect(page.locator("#live")).to_have_text("")
+    job = _read_job(keyed, large["id"])
+    held = job["improvement"]["plans"]
+    assert len(held) >= 2 and job["cost"] < LARGE_FIRST_COST, job["improvement"]
+    expect(page.locator("#cost-chart circle.point")).to_have_count(len(held))
+    assert _costs(page) == [p["cost"] for p in held]
+    bound = job["lower_bound"]
+    assert bound is not None and 0 < bound < job["cost"], job
+    expect(page.locator("#cost-chart g.lower-bound")).to_have_attribute("data-value", f"{bound:g}")
+    within = round(100 * (job["cost"] - bound) / bound)
+    expect(page.locator("#cost-gap")).to_have_text(
+        f"cost {job['cost']:g}, lower bound {bound:g}: within {within} %")
+    expect(page.locator("#cost-chart circle.point.optimal")).to_have_count(0)
+    # The stream said so (one read of the job), and the improved plan was read again to show it.
+    expect(page.locator("#plan-card h3")).to_contain_text(f"cost {job['cost']:g}")
+    job_reads = [r for r in tab.requests if r.endswith(f"/v1/jobs/{large['id']}")]
+    plan_reads = [r for r in tab.requests if f"/v1/jobs/{large['id']}/plan" in r]
+    assert len(job_reads) == 1 and len(plan_reads) >= 2, tab.requests
+    shot(page, "pages-cost-finished.png")
+
+    # 7 blocks: improved, then proven optimal (the lower bound is the cost).
+    small = _improving(keyed, SMALL_TASK, 30)
+    page.goto(f"{keyed.server.url}/#job={small['id']}")
+    expect(card).to_have_attribute("data-state", "optimal", timeout=60_000)
+    expect(page.locator("#cost-gap")).to_have_text(f"cost {SMALL_OPTIMAL_COST}: optimal")
+    costs = _costs(page)
+    assert costs[0] == SMALL_FIRST_COST and costs[-1] == SMALL_OPTIMAL_COST, costs
+    assert costs == sorted(costs, reverse=True), costs
+    expect(page.locator("#cost-chart circle.point.optimal")).to_have_count(1)
+    expect(page.locator("#cost-chart circle.point").last).to_have_class(re.compile("optimal"))
+    shot(page, "pages-cost-optimal.png")
+    assert not tab.errors, tab.errors
 
 
 def test_a_domain_without_a_picture_of_its_own_shows_its_state_as_objects_tags_and_relations(
