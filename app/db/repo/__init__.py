@@ -70,6 +70,7 @@ from app.db.repo.job_improve import (
     replace_plan,
     start_improvement,
     take_over_improvement,
+    update_improvement,
 )
 from app.db.repo.job_progress import record_execution
 from app.db.repo.job_reads import (
@@ -162,4 +163,5 @@ __all__ = [
     "stale_jobs",
     "start_improvement",
     "take_over_improvement",
+    "update_improvement",
 ]
