@@ -17,8 +17,13 @@ problem is the suite's own task. Two parts:
    improvement that keeps running behind the next requests (one search at a time per process,
    taking a planner slot only when no first plan waits for one); the service is drained
    between pairs.
+3. Burst (``--burst``): the same tasks as one burst of ``quality: "first"`` requests from
+   ``--concurrency`` clients, in pairs: on an idle service, and while improvement steps run
+   (barman p01's improvement, which no proof ends, started 2 s before the burst and cancelled
+   after it): p50 and p95 of the answers, and the improvement steps that ran meanwhile.
 
-    python perf/plan_improvement.py [--budget 10] [--optimal-budget 60] [--rounds 2] [--json]
+    python perf/plan_improvement.py [--budget 10] [--optimal-budget 60] [--rounds 2] [--burst]
+        [--json]
 """
 
 from __future__ import annotations
@@ -237,14 +242,52 @@ def latency(url: str, client: httpx.Client, rounds: int, concurrency: int) -> di
                 during += _steps_before(client, ids, time.time())
         _drain(client)
 
-    def summary(values: list[float]) -> dict[str, Any]:
-        ordered = sorted(values)
-        return {"n": len(values), "p50_ms": round(statistics.median(ordered) * 1000, 1),
-                "p95_ms": round(ordered[int(0.95 * (len(ordered) - 1))] * 1000, 1)}
-
     return {"tasks": len(items), "concurrency": concurrency, "rounds": rounds,
             "improvement_steps_during_improve_rounds": during,
-            "first": summary(found["first"]), "improve": summary(found["improve"])}
+            "first": _summary(found["first"]), "improve": _summary(found["improve"])}
+
+
+BURST_BACKGROUND = "llmp/barman:p01"
+"""A task whose improvement runs its whole budget (LM-cut proves nothing in a minute)."""
+
+
+def _summary(values: list[float]) -> dict[str, Any]:
+    ordered = sorted(values)
+    return {"n": len(values), "p50_ms": round(statistics.median(ordered) * 1000, 1),
+            "p95_ms": round(ordered[int(0.95 * (len(ordered) - 1))] * 1000, 1)}
+
+
+def burst(url: str, client: httpx.Client, background: Item, rounds: int, concurrency: int
+          ) -> dict[str, Any]:
+    """Bursts of first plans on an idle service and while an improvement's steps run."""
+    items = _latency_items()
+    found: dict[str, list[float]] = {"idle": [], "improving": []}
+    steps = 0
+    for pair in range(rounds):
+        for mode in ("idle", "improving") if pair % 2 == 0 else ("improving", "idle"):
+            job_id = None
+            if mode == "improving":
+                answer, _ = _post(client, background, quality="improve", quality_budget_s=120)
+                assert answer.get("status") == "succeeded", answer
+                job_id = str(answer["id"])
+                time.sleep(2.0)  # past the quiet time: its first step is running
+            started = time.time()
+            times, _ = _round(url, items, "first", concurrency)
+            found[mode] += times
+            if job_id is not None:
+                steps += _steps_between(client, job_id, started, time.time())
+                client.delete(f"/v1/jobs/{job_id}")
+            _drain(client)
+    return {"tasks": len(items), "concurrency": concurrency, "rounds": rounds,
+            "improvement_steps_ended_during_bursts": steps,
+            "idle": _summary(found["idle"]), "improving": _summary(found["improving"])}
+
+
+def _steps_between(client: httpx.Client, job_id: str, since: float, until: float) -> int:
+    """The job's improvement attempts that ended between two wall-clock times."""
+    items = client.get(f"/v1/jobs/{job_id}/attempts").json()["items"]
+    return sum(1 for a in items if a["kind"] == "plan_improvement"
+               and since <= _seconds(a["finished_at"]) <= until)
 
 
 def _table(rows: Sequence[QualityRow]) -> str:
@@ -269,16 +312,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--concurrency", type=int, default=2)
     parser.add_argument("--skip-latency", action="store_true")
     parser.add_argument("--skip-quality", action="store_true")
+    parser.add_argument("--burst", action="store_true")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     tasks = [] if args.skip_quality else [_task(name) for name in args.tasks]
-    latency_items = [] if args.skip_latency else _latency_items()
+    latency_items = [] if args.skip_latency and not args.burst else _latency_items()
+    background = _task(BURST_BACKGROUND).item
+    extra = [background] if args.burst and all(t.name != BURST_BACKGROUND for t in tasks) else []
     procs = Processes()
     with tempfile.TemporaryDirectory(prefix="plan-improvement-") as tmp_name:
         tmp = Path(tmp_name)
         try:
-            llm = start_fake_llm(tmp, _distinct([t.item for t in tasks] + latency_items), 0.0,
-                                 procs)
+            llm = start_fake_llm(tmp, _distinct([t.item for t in tasks] + latency_items + extra),
+                                 0.0, procs)
             domains = sorted({t.item.domain_id for t in tasks} | {"blocksworld", "grippers"})
             env = {"DATABASE_URL": f"sqlite+aiosqlite:///{tmp / 'duplex.db'}",
                    "DUPLEX_DOMAINS_DIR": str(domains_subset(tmp, domains)),
@@ -294,6 +340,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 rows = quality_rows(client, tasks, args.budget, args.optimal_budget)
                 timing = (None if args.skip_latency
                           else latency(url, client, args.rounds, args.concurrency))
+                bursts = (burst(url, client, background, args.rounds, args.concurrency)
+                          if args.burst else None)
         finally:
             procs.stop()
     proven = [r for r in rows if r.optimal_cost and r.final_cost is not None]
@@ -308,13 +356,15 @@ def main(argv: Sequence[str] | None = None) -> int:
                "unproven": [(r.task, r.first_cost, r.final_cost) for r in rest]}
     if args.json:
         print(json.dumps({"rows": [asdict(r) for r in rows], "summary": summary,
-                          "latency": timing}, indent=2))
+                          "latency": timing, "burst": bursts}, indent=2))
     else:
         print(_table(rows))
         print()
         print(json.dumps(summary))
         if timing is not None:
             print(json.dumps(timing))
+        if bursts is not None:
+            print(json.dumps(bursts))
     return 0
 
 

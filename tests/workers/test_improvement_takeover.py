@@ -105,6 +105,8 @@ def test_the_embedded_service_searches_on_at_its_next_start(tmp_path: Path, mark
         with server.client() as client:
             shown = client.get(f"/v1/jobs/{job['id']}").raise_for_status().json()
         assert shown["improvement"]["resumes"] == 1, shown
+        # The plans it held before the takeover are still listed, the first one first.
+        assert shown["improvement"]["plans"][0]["revision"] == 1, shown
         assert shown["cost"] <= job["cost"], shown
     finally:
         server.stop()
