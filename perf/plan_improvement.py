@@ -325,7 +325,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             llm = start_fake_llm(tmp, _distinct([t.item for t in tasks] + latency_items + extra),
                                  0.0, procs)
-            domains = sorted({t.item.domain_id for t in tasks} | {"blocksworld", "grippers"})
+            domains = sorted({t.item.domain_id for t in tasks} | {"blocksworld", "grippers"}
+                             | {i.domain_id for i in extra})
             env = {"DATABASE_URL": f"sqlite+aiosqlite:///{tmp / 'duplex.db'}",
                    "DUPLEX_DOMAINS_DIR": str(domains_subset(tmp, domains)),
                    "DUPLEX_FAST_LLM_BASE_URL": llm, "DUPLEX_FAST_LLM_MODEL": "fake",
@@ -358,9 +359,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(json.dumps({"rows": [asdict(r) for r in rows], "summary": summary,
                           "latency": timing, "burst": bursts}, indent=2))
     else:
-        print(_table(rows))
-        print()
-        print(json.dumps(summary))
+        if rows:
+            print(_table(rows))
+            print()
+            print(json.dumps(summary))
         if timing is not None:
             print(json.dumps(timing))
         if bursts is not None:
