@@ -46,7 +46,7 @@ from app.db.models import Job
 from app.db.repo import ImprovementStart
 from app.db.types import utcnow
 from app.outcomes import Extractor, FailureReason, RoundKind, System
-from app.pipeline.domains import resolve_domain
+from app.pipeline.domains import resolve_job_domain
 from app.pipeline.records import Attempt, now
 from app.pipeline.slots import PlannerSlots
 from app.pipeline.store import store_attempt
@@ -251,8 +251,7 @@ class Improver:
                 job = await repo.load_job(session, job_id=job_id)
                 if job is None or job.improvement is not None:
                     return
-                spec = await resolve_domain(session, self.ctx.library, domain_id=job.domain_id,
-                                            tenant=job.tenant)
+                spec = await resolve_job_domain(session, self.ctx.library, job)
         except Exception:
             log.exception("could not start a plan improvement", extra={"job_id": job_id})
             return
@@ -296,8 +295,8 @@ async def load_target(ctx: ImproveContext, job: Job) -> tuple[Target, DomainSpec
             or job.plan_cost is None or job.plan_optimal or job.cancel_requested):
         return None
     async with ctx.sessions() as session:
-        spec = await resolve_domain(session, ctx.library, domain_id=job.domain_id,
-                                    tenant=job.tenant)
+        # The job's own version: a newer one never reaches a plan made with an older one.
+        spec = await resolve_job_domain(session, ctx.library, job)
         attempts = await repo.list_plan_attempts(session, job_id=job.id, plan=job.plan,
                                                  with_revisions=True)
     found = next((a for a in attempts if a.revision is not None), None)

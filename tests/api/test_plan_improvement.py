@@ -12,6 +12,7 @@ lama-first 66 steps, no proof in seconds."""
 from __future__ import annotations
 
 import time
+import uuid
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
@@ -322,3 +323,42 @@ def test_an_execution_replan_replaces_the_plan_and_stops_the_improvement(
                  if a["kind"] == "execution_replan"]
     assert len(replanned) == 1 and job["plan"] == replanned[0]["plan"]
     assert job["optimal"] is False and job["lower_bound"] is None
+
+
+TELEPORT = """
+  (:action teleport
+    :parameters (?b ?from ?to)
+    :precondition (and (arm-empty) (on ?b ?from) (clear ?b) (clear ?to))
+    :effect (and (on ?b ?to) (clear ?from) (not (on ?b ?from)) (not (clear ?to)))))
+"""
+
+
+def test_an_improvement_searches_the_domain_version_its_job_was_planned_with(
+        client: httpx.Client) -> None:
+    """A newer version of the job's domain (here: one with a shortcut action) never reaches the
+    plan of a job planned with the older one: its search stays on the job's version."""
+    domain_id = f"own-blocks-{uuid.uuid4().hex[:6]}"
+    folder = BUILTIN_DOMAINS_DIR / "blocksworld"
+    yaml = ((folder / "domain.yaml").read_text(encoding="utf-8")
+            .replace("id: blocksworld", f"id: {domain_id}")
+            .replace("aliases: [blocksworld-4ops]\n", ""))
+    added = client.post("/v1/domains", json={"pddl": DOMAIN, "yaml": yaml})
+    assert added.status_code == 201, added.text
+    # A long improvement holds the one share: the job's search starts after the update.
+    long = _plan(client, LARGE_TASK, quality="improve", quality_budget_s=120)
+    answer = client.post("/v1/plans", json={"domain": domain_id, "task": LARGE_TASK, "options": {
+        "quality": "improve", "quality_budget_s": 6}}).raise_for_status().json()
+    assert answer["status"] == "succeeded" and answer["domain_version"] == 1, answer
+    shortcut = DOMAIN.rstrip().removesuffix(")") + TELEPORT
+    actions = yaml.index("actions:\n") + len("actions:\n")
+    yaml2 = (yaml[:actions] + "  teleport:\n    meaning: move a clear block onto another\n"
+             '    template: "teleport {0} from {1} to {2}"\n' + yaml[actions:])
+    updated = client.put(f"/v1/domains/{domain_id}", json={"pddl": shortcut, "yaml": yaml2})
+    assert updated.status_code == 200 and updated.json()["version"] == 2, updated.text
+    client.delete(f"/v1/jobs/{long['id']}").raise_for_status()
+
+    job = _until(client, answer["id"], _ended)
+    assert job["improvement"]["state"] == "finished", job["improvement"]
+    assert job["cost"] < answer["cost"], job  # it searched, on version 1
+    assert not any(step.startswith("(teleport") for step in job["plan"]), job["plan"]
+    assert validate_texts(DOMAIN, _problem(client, answer["id"]), job["plan"]).valid
