@@ -110,7 +110,10 @@ def battery_env(database_url: str, head_s: float, body_s: float) -> dict[str, st
 
 
 def solved_job(client: httpx.Client) -> dict[str, Any]:
-    response = client.post("/v1/plans", json={"domain": "blocksworld", "task": TASK})
+    # Quality first: a job improving its plan changes by itself, and a change must be a refused
+    # request's doing to count.
+    response = client.post("/v1/plans", json={"domain": "blocksworld", "task": TASK,
+                                              "options": {"quality": "first"}})
     job: dict[str, Any] = response.json()
     if response.status_code != 200 or job.get("status") != "succeeded":
         raise SystemExit(f"the battery's own task did not solve: {response.status_code} "
