@@ -99,3 +99,16 @@ def test_an_object_fluent_is_a_typed_refusal_not_the_end_of_the_process() -> Non
         parse_domain(fluent)
     assert caught.value.requirements == (":object-fluents",)
     assert "object fluents" in str(caught.value) and "owner" in str(caught.value)
+
+
+def test_an_initial_atom_stated_twice_parses_without_a_word_on_stderr(
+        capfd: pytest.CaptureFixture[str]) -> None:
+    """The translator's parser prints "Warning: ... specified twice" on stderr (it reached
+    ``duplex bench``'s output once per such problem); ours logs it at debug level."""
+    domain = "(define (domain d) (:predicates (p ?x)) (:action a :parameters (?x) " \
+             ":precondition (p ?x) :effect (not (p ?x))))"
+    problem = "(define (problem q) (:domain d) (:objects o) (:init (p o) (p o)) (:goal (not (p o))))"
+    parsed = parse_task(domain, problem)
+    assert len(parsed.problem.init) == 1
+    captured = capfd.readouterr()
+    assert "specified twice" not in captured.err + captured.out

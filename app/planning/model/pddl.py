@@ -8,6 +8,7 @@ to everything else (``pddl_models``, re-exported here).
 from __future__ import annotations
 
 import io
+import logging
 import re
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -36,6 +37,19 @@ from app.planning.model.pddl_models import (
     ProblemModel,
 )
 from app.planning.model.text_cache import TextCache
+
+log = logging.getLogger("duplex.pddl")
+
+
+def _parser_warning(message: str) -> None:
+    """The translator's parser prints its warnings (an initial atom stated twice) on stderr and
+    keeps every one in a set forever: here they go to the debug log, so a CLI's output and a
+    long-running service's memory stay their own."""
+    log.debug("PDDL parser: %s", message)
+
+
+fd_parsing.print_warning = _parser_warning  # the name its parsing functions call
+
 
 __all__ = [
     "MAX_NESTING", "MAX_PDDL_CHARS", "PARSED_DOMAINS", "SUPPORTED_REQUIREMENTS", "ActionSig",
