@@ -421,6 +421,9 @@ class DomainList(BaseModel):
 class DomainDetail(DomainSummary):
     types: dict[str, Any]
     predicates: dict[str, Any]
+    functions: dict[str, Any] = Field(default_factory=dict, description=(
+        "the numeric functions a task states values of (action costs: \"the road from {0} to "
+        "{1} is {2} long\"), with their argument types and templates; empty for most domains"))
     actions: dict[str, Any]
     constants: dict[str, str]
     extraction_schema: dict[str, Any]

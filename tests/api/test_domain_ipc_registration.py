@@ -16,7 +16,7 @@ from typing import Any
 import httpx
 import pytest
 from support.api import Keyed, assert_problem, backend_params, serve_keyed
-from support.tasks import LAMPS_DOMAIN, LAMPS_TASK, LAMPS_YAML
+from support.tasks import LAMPS_DOMAIN, LAMPS_TASK, LAMPS_YAML, ROADS
 
 ROOT = Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.timeout(300)
@@ -92,3 +92,17 @@ def test_an_unsupported_requirement_is_a_typed_refusal(tenants: Keyed) -> None:
                                  422, "unsupported_requirement")
         assert refused["requirements"] == [":durative-actions"]
         assert "requires :durative-actions (temporal actions)" in refused["detail"]
+
+
+def test_a_domain_with_action_costs_shows_its_functions(tenants: Keyed) -> None:
+    """Before, the numeric functions a task states values of were only in the yaml."""
+    with tenants.client(tenants.admin) as alpha:
+        created = alpha.post("/v1/domains", json={"pddl": ROADS, "id": "roads-own"})
+        assert created.status_code == 201, created.text
+        shown = alpha.get("/v1/domains/roads-own").json()
+        function = shown["functions"]["road-length"]
+        assert function["arg_types"] == [["location"], ["location"]], function
+        assert function["drafted"] is True and function["templates"], function
+        assert "{2}" in function["templates"][0], function
+        assert alpha.get("/v1/domains/grippers").json()["functions"] == {}
+        assert alpha.delete("/v1/domains/roads-own").status_code == 204

@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from support.tasks import ROADS
 
 from app.planning import extract_with_rules
 from app.planning.check import check_extraction
@@ -26,17 +27,6 @@ from app.planning.validate.validator import validate_texts
 ROOT = Path(__file__).resolve().parents[2]
 CAVEDIVING = ROOT.parent / "shared" / "bench" / "ipc-classical" / "cavediving"
 
-ROADS = """(define (domain roads)
-  (:requirements :typing :action-costs)
-  (:types location vehicle)
-  (:predicates (road ?from ?to - location) (at ?v - vehicle ?l - location))
-  (:functions (road-length ?from ?to - location) - number (total-cost) - number)
-  (:action drive
-    :parameters (?v - vehicle ?from ?to - location)
-    :precondition (and (at ?v ?from) (road ?from ?to))
-    :effect (and (not (at ?v ?from)) (at ?v ?to)
-                 (increase (total-cost) (road-length ?from ?to)))))
-"""
 PROBLEM = """(define (problem trip) (:domain roads)
   (:objects l1 l2 l3 - location t1 - vehicle)
   (:init (= (total-cost) 0) (at t1 l1)

@@ -96,3 +96,16 @@ SHELVES_PROBLEMS = {
   (:init (crate-at c1 s1) (crate-at c2 s2) (empty s3))
   (:goal (and (crate-at c1 s2) (crate-at c2 s1))))""",
 }
+
+# A domain with numeric action costs: a truck drives roads whose lengths a task states.
+ROADS = """(define (domain roads)
+  (:requirements :typing :action-costs)
+  (:types location vehicle)
+  (:predicates (road ?from ?to - location) (at ?v - vehicle ?l - location))
+  (:functions (road-length ?from ?to - location) - number (total-cost) - number)
+  (:action drive
+    :parameters (?v - vehicle ?from ?to - location)
+    :precondition (and (at ?v ?from) (road ?from ?to))
+    :effect (and (not (at ?v ?from)) (at ?v ?to)
+                 (increase (total-cost) (road-length ?from ?to)))))
+"""

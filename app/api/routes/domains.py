@@ -86,6 +86,13 @@ def _detail(spec: DomainSpec, *, builtin: bool, version: int | None = None) -> D
                    "drafted": gloss.predicates[name].drafted}
             for name, sig in model.predicates.items()
         },
+        functions={
+            name: {"arg_types": [list(a) for a in sig.arg_types],
+                   "meaning": gloss.functions[name].meaning,
+                   "templates": list(gloss.functions[name].templates),
+                   "drafted": gloss.functions[name].drafted}
+            for name, sig in model.function_sigs.items() if name in gloss.functions
+        },
         actions={name: {"parameters": [[p, list(t)] for p, t in sig.parameters],
                         "template": gloss.actions[name].template,
                         "drafted": gloss.actions[name].drafted}
