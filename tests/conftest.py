@@ -45,6 +45,14 @@ QUICK_LEAVES_OUT = (
 )
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    # Without it, some thirty modules fail at import on a missing task file: one clear word.
+    if not BENCH.is_dir():
+        raise pytest.UsageError(
+            f"{BENCH} is missing: the tests read the shared benchmark suites from ../shared/bench "
+            "beside the clone (CI has it); put it there (or link it) and run the tests again")
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """The quick tier leaves out what needs a browser, PostgreSQL, Redis or a long run."""
     if not QUICK:
