@@ -15,8 +15,9 @@ from types import MappingProxyType
 
 from app.planning.domains.spec import DomainSpec
 
-ITEM = r"[a-z0-9](?:[a-z0-9_\-]*[a-z0-9])?"
-"""An identifier-like token: what an object name looks like in a task text."""
+ITEM = r"[a-z0-9][a-z0-9_\-]*"
+"""An identifier-like token: what an object name looks like in a task text. It may end in ``-``
+or ``_`` as PDDL names may ("forks-0-"): a task's declared name is read as it is spelled."""
 
 # Words that are never object names: a slot that would capture one does not match.
 STOP_WORDS = frozenset(
