@@ -219,10 +219,12 @@ def _run(spec: DomainSpec, prepared: _Prepared, text: str, namer: Namer,
 def _declared_words(reader: Reader, sentences: tuple[Sentence, ...], known: Extraction | None
                     ) -> frozenset[str]:
     """The names the task (or its observation) declares that are also English words: "a" in
-    "The blocks are a, b and c" is then a name in "c is on a", not an article."""
+    "The blocks are a, b and c" is then a name in "c is on a", not an article. The domain's
+    constants are declared names too ("no" of caldera's booleans, "a" of flashfill's chars)."""
     # A repeated sentence is read once, as in step 2.
     bodies = dict.fromkeys(s.body for s in sentences if may_declare_words(s.body))
     words = {w for b in bodies for w in declared_words(normalise_clause(b), reader.vocab)}
+    words.update(reader.vocab.constants)
     if known is not None:
         words.update(o.name.lower() for o in known.objects if o.name.lower() in STOP_WORDS)
     return frozenset(words)

@@ -51,3 +51,35 @@ def test_a_name_ending_in_a_dash_is_read_as_it_is_spelled() -> None:
       (:objects forks-0- forks-1_ - queue fork - message)
       (:init (settled forks-0-) (head forks-1_ fork)) (:goal (and (settled forks-1_))))"""
     _assert_exact(*_round_trip(QUEUES, problem))
+
+
+BOOLEANS = """
+(define (domain booleans) (:requirements :strips :typing)
+  (:types host char boolean)
+  (:constants yes no - boolean a o - char)
+  (:predicates (prop-dc ?h - host ?b - boolean) (assignment ?h - host ?c - char)
+               (done ?h - host))
+  (:action finish :parameters (?h - host) :precondition (prop-dc ?h yes) :effect (done ?h)))
+"""
+
+
+def test_a_constant_that_is_an_english_word_is_a_name() -> None:
+    # Before: "the prop dc of h1 is no" (caldera) and "the assignment of h1 is a" (flashfill's
+    # char a) were unread: "no" and "a" were taken for words, though the domain declares them.
+    problem = """(define (problem p) (:domain booleans) (:objects h1 h2 - host)
+      (:init (prop-dc h1 no) (prop-dc h2 yes) (assignment h1 a) (assignment h2 o))
+      (:goal (and (done h1))))"""
+    _assert_exact(*_round_trip(BOOLEANS, problem))
+
+
+@needs_ipc
+@pytest.mark.parametrize("suite", ["caldera-sat18", "flashfill-sat18",
+                                   "tetris-sat14-strips"])
+def test_the_ipc_suites_once_misread_read_back_exactly(suite: str) -> None:
+    folder = IPC / suite
+    for problem in sorted(folder.glob("p[0-9][0-9].pddl")):
+        own = folder / f"{problem.stem}-domain.pddl"
+        domain = (own if own.is_file() else folder / "domain.pddl").read_text(encoding="utf-8")
+        truth, read, unread = _round_trip(domain, problem.read_text(encoding="utf-8"))
+        assert set(read.init) <= set(truth.init) and set(read.goal) <= set(truth.goal)
+        _assert_exact(truth, read, unread)
