@@ -125,21 +125,25 @@ def _declarable(word: str) -> bool:
 _DECLARABLE_STOP_WORDS = frozenset(w for w in STOP_WORDS if _declarable(w))
 
 
-def may_declare_words(text: str) -> bool:
+def may_declare_words(text: str, properties: frozenset[str] = frozenset()) -> bool:
     """Whether a sentence has a word ``declared_words`` could find (most have none: a
-    declaration need not be read for them)."""
-    return not _DECLARABLE_STOP_WORDS.isdisjoint(text.lower().replace(",", " ").split())
+    declaration need not be read for them); ``properties``: the glossary's property words."""
+    words = set(text.lower().replace(",", " ").split())
+    return not (_DECLARABLE_STOP_WORDS.isdisjoint(words) and properties.isdisjoint(words))
 
 
-def declared_words(clause: str, vocab: Vocabulary) -> tuple[str, ...]:
+def declared_words(clause: str, vocab: Vocabulary, properties: frozenset[str] = frozenset()
+                   ) -> tuple[str, ...]:
     """The names a declaration clause lists that are also English words ("The blocks are a, b
-    and c": a): the reader then takes them for names wherever a template's slot has them."""
+    and c": a) or the glossary's ``properties`` ("There are 2 numbers: zero and one": zero):
+    the reader then takes them for names wherever a template's slot has them. Only candidates:
+    the reader confirms the clause reads as this declaration (``Reader.declared_words``)."""
     found: list[str] = []
-    if not may_declare_words(clause):
+    if not may_declare_words(clause, properties):
         return ()
     for decl in read_declaration(clause, vocab) or ():
         if isinstance(decl, CountDecl | TypeDecl | NameList):
-            found.extend(n for n in decl.names if n in STOP_WORDS)
+            found.extend(n for n in decl.names if n in STOP_WORDS or n in properties)
     return tuple(found)
 
 

@@ -50,7 +50,7 @@ from app.planning.model.pddl import DomainModel
 from app.planning.model.text_cache import TextCache
 from app.planning.rules.accounting import UNPLACED_SENTENCE, UNREAD_GOAL_SENTENCE, account_sentences
 from app.planning.rules.chains import chain_facts
-from app.planning.rules.declarations import CountDecl, PartsDecl, declared_words, may_declare_words
+from app.planning.rules.declarations import CountDecl, PartsDecl, may_declare_words
 from app.planning.rules.defaults import default_facts
 from app.planning.rules.expansion import expand_facts
 from app.planning.rules.grid_size import read_grid_sizes
@@ -81,7 +81,7 @@ from app.planning.rules.sentences import Sentence, read_sentences
 from app.planning.rules.series import complete_series, count_facts, text_counts
 from app.planning.rules.settling import Chosen, TypeKnowledge, refuse_mixed_lists, settle
 from app.planning.rules.stated import TaskView
-from app.planning.rules.templates import compile_templates, normalise_clause
+from app.planning.rules.templates import compile_templates
 from app.planning.rules.untyped import spell_untyped_counts
 from app.planning.rules.values import ValueTemplate, compile_value_templates, read_values
 from app.planning.rules.vocabulary import STOP_WORDS, vocabulary
@@ -222,8 +222,8 @@ def _declared_words(reader: Reader, sentences: tuple[Sentence, ...], known: Extr
     "The blocks are a, b and c" is then a name in "c is on a", not an article. The domain's
     constants are declared names too ("no" of caldera's booleans, "a" of flashfill's chars)."""
     # A repeated sentence is read once, as in step 2.
-    bodies = dict.fromkeys(s.body for s in sentences if may_declare_words(s.body))
-    words = {w for b in bodies for w in declared_words(normalise_clause(b), reader.vocab)}
+    bodies = {s.body: s for s in sentences if may_declare_words(s.body, reader.properties)}
+    words = {w for s in bodies.values() for w in reader.declared_words(s)}
     words.update(reader.vocab.constants)
     if known is not None:
         words.update(o.name.lower() for o in known.objects if o.name.lower() in STOP_WORDS)

@@ -11,6 +11,7 @@ from app.planning.rules.declarations import (
     Declaration,
     NameList,
     TypeDecl,
+    declared_words,
     read_apposition,
     read_count_facts,
     read_counts,
@@ -97,6 +98,20 @@ class Reader:
         ):
             return None
         return list(declared)
+
+    def declared_words(self, sentence: Sentence) -> tuple[str, ...]:
+        """The names a sentence declares that are also English words or property words, where
+        it reads whole as that declaration (as step 2 reads it): "a" of "The blocks are a, b
+        and c", "zero" of "There are 2 numbers: zero and one"; never "clean" of "The shaker
+        is clean, empty", which states properties."""
+        clause = normalise_clause(sentence.body)
+        found = declared_words(clause, self.vocab, self.properties)
+        if not found:
+            return ()
+        pieces = self.recognise(sentence, clause) or []
+        declared = {n for p in pieces if isinstance(p, CountDecl | TypeDecl | NameList)
+                    for n in p.names}
+        return tuple(n for n in found if n in declared)
 
     def _quantifies_nouns(self, match: TemplateMatch) -> bool:
         """A quantifier ranges over a type noun: "all balls" where balls are no type is unread,

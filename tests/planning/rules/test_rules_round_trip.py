@@ -72,6 +72,31 @@ def test_a_constant_that_is_an_english_word_is_a_name() -> None:
     _assert_exact(*_round_trip(BOOLEANS, problem))
 
 
+NUMBERS = """
+(define (domain numbers) (:requirements :strips :typing)
+  (:types level queue)
+  (:predicates (is-zero ?n - level) (inc ?a - level ?b - level) (size ?q - queue ?n - level))
+  (:action grow :parameters (?q - queue ?a - level ?b - level)
+    :precondition (and (size ?q ?a) (inc ?a ?b)) :effect (and (size ?q ?b) (not (size ?q ?a)))))
+"""
+
+
+def test_a_declared_name_that_a_template_states_as_a_property_is_a_name() -> None:
+    # Before: "zero" of "{0} is zero" was never a name, so "There are 2 levels: zero and
+    # one" declared it in vain and "zero is zero", "the inc of zero is one" were unread
+    # (philosophers).
+    _text, spec = draft_domain(NUMBERS)
+    read = extract_with_rules(spec, "There are 2 levels: zero and one. The queues are q1 and "
+                              "q2. zero is zero. the inc of zero is one. the size of q1 is zero. "
+                              "Your goal is that the size of q2 is one.")
+    assert [d.message for d in read.diagnostics if d.severity != Severity.INFO] == []
+    assert {(f.predicate, f.args) for f in read.extraction.init} == {
+        ("is-zero", ("zero",)), ("inc", ("zero", "one")), ("size", ("q1", "zero"))}
+    # As "The shaker is clean, empty", the plain list states properties: it names nothing.
+    read = extract_with_rules(spec, "The levels are zero and one. zero is zero.")
+    assert ("zero", "level") not in {(o.name, o.type) for o in read.extraction.objects}
+
+
 @needs_ipc
 @pytest.mark.parametrize("suite", ["caldera-sat18", "flashfill-sat18",
                                    "tetris-sat14-strips"])
