@@ -25,12 +25,13 @@ import yaml
 
 from app.planning.domains.glossary import fill
 from app.planning.domains.spec import DEFAULT_CONFIG, DOMAIN_ID, DomainSpec, DomainSpecError, load_domain
+from app.planning.model.diagnostics import Severity
 from app.planning.model.errors import (
     ExtractionFormatError,
     GoalNotConjunctiveError,
     PlanningError,
 )
-from app.planning.model.extraction import Extraction, Fact
+from app.planning.model.extraction import Extraction, Fact, ObjectDecl
 from app.planning.model.pddl import DomainModel, parse_domain, parse_task
 from app.planning.rules import extract_with_rules
 
@@ -276,6 +277,38 @@ def _say_fact(spec: DomainSpec, fact: Fact) -> str:
     return fill(negated, fact.args)
 
 
+def _declarations(nouns: tuple[str, ...], names: list[str]) -> tuple[str, str]:
+    """A type's objects declared: plainly ("b1 is a block", "The blocks are b1 and b2"), and
+    as a count that names them ("There are 2 numbers: zero and one")."""
+    singular, many = nouns[0], nouns[-1]
+    if len(names) == 1:
+        return (f"{names[0]} is {_article(singular)} {singular}.",
+                f"There is 1 {singular}: {names[0]}.")
+    return f"The {many} are {_say_list(names)}.", f"There are {len(names)} {many}: {_say_list(names)}."
+
+
+def _declaration(spec: DomainSpec, extraction: Extraction, type_name: str, names: list[str]
+                 ) -> str:
+    """The sentence declaring a type's objects: plainly where the reader reads it so, else as a
+    count that names them, which names even a word the reader takes for something else ("The
+    numbers are zero and one" where "{0} is zero" makes zero a property). A count counts the
+    objects of the type's subtypes too, so a type with some keeps the plain sentence."""
+    plain, counted = _declarations(spec.glossary.types[type_name].nouns, names)
+    if any(o.type != type_name and spec.model.is_subtype(o.type or "object", (type_name,))
+           for o in extraction.objects) or _declares(spec, plain, type_name, names):
+        return plain
+    # Where neither reads, the plain one is said (and reported unread).
+    return counted if _declares(spec, counted, type_name, names) else plain
+
+
+def _declares(spec: DomainSpec, sentence: str, type_name: str, names: list[str]) -> bool:
+    """Whether the reader reads the sentence alone as exactly these objects of the type."""
+    read = extract_with_rules(spec, sentence)
+    return (set(read.extraction.objects) == {ObjectDecl(name, type_name) for name in names}
+            and not read.extraction.init and not read.extraction.goal
+            and all(d.severity == Severity.INFO for d in read.diagnostics))
+
+
 def say_task(spec: DomainSpec, extraction: Extraction) -> str:
     """Say an extraction as a task text in the domain's templates, one sentence a line: the
     objects by type noun, every initial fact, then the goal after "Your goal is that"."""
@@ -284,12 +317,9 @@ def say_task(spec: DomainSpec, extraction: Extraction) -> str:
     for obj in extraction.objects:
         by_type.setdefault(obj.type or "object", []).append(obj.name)
     for type_name, names in by_type.items():
-        gloss = spec.glossary.types.get(type_name)
-        if gloss is None:
+        if type_name not in spec.glossary.types:
             continue  # plain objects are known from the facts that mention them
-        singular, many = gloss.nouns[0], gloss.nouns[-1]
-        lines.append(f"{names[0]} is {_article(singular)} {singular}." if len(names) == 1
-                     else f"The {many} are {_say_list(names)}.")
+        lines.append(_declaration(spec, extraction, type_name, names))
     lines.extend(f"{_say_fact(spec, fact)}." for fact in extraction.init)
     for number in extraction.numbers:
         template = spec.glossary.functions[number.function].templates[0]

@@ -97,6 +97,20 @@ def test_a_declared_name_that_a_template_states_as_a_property_is_a_name() -> Non
     assert ("zero", "level") not in {(o.name, o.type) for o in read.extraction.objects}
 
 
+def test_names_the_plain_declaration_would_not_name_are_said_as_a_named_count() -> None:
+    # Before: said "The numbers are zero and one", which the reader takes for properties of
+    # the numbers (philosophers): unread, and every fact of zero with it.
+    problem = """(define (problem p) (:domain numbers)
+      (:objects zero one two - level q1 - queue)
+      (:init (is-zero zero) (inc zero one) (inc one two) (size q1 zero))
+      (:goal (and (size q1 two))))"""
+    _text, spec = draft_domain(NUMBERS)
+    truth = Extraction.from_problem(parse_task(NUMBERS, problem).problem)
+    said = say_task(spec, truth)
+    assert "There are 3 levels: zero, one and two." in said and "q1 is a queue." in said
+    _assert_exact(*_round_trip(NUMBERS, problem))
+
+
 @needs_ipc
 @pytest.mark.parametrize("suite", ["caldera-sat18", "flashfill-sat18",
                                    "tetris-sat14-strips"])
