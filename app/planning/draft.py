@@ -34,6 +34,8 @@ from app.planning.model.errors import (
 from app.planning.model.extraction import Extraction, Fact, ObjectDecl
 from app.planning.model.pddl import DomainModel, parse_domain, parse_task
 from app.planning.rules import extract_with_rules
+from app.planning.rules.templates import compile_templates, match_clause, normalise_clause, property_words
+from app.planning.rules.vocabulary import vocabulary
 
 _PREPOSITIONS = frozenset({
     "at", "in", "on", "into", "onto", "inside", "above", "below", "under", "over", "near",
@@ -240,8 +242,10 @@ class _Choice:
 def _clashes(spec: DomainSpec) -> dict[str, str]:
     """Read every predicate's first template, filled with sample names, with the offline
     reader, as an initial fact and as a goal: a predicate whose sentence does not read back as
-    exactly its fact is returned, with the predicate that read it instead ("" for none)."""
-    clashing: dict[str, str] = {}
+    exactly its fact is returned, with what read it instead ("" for nothing). So is a predicate
+    whose template reads a type's declaration ("{0} is a queue {1}" reads "q1 is a queue
+    state"): a task could not declare that type's objects."""
+    clashing = _declaration_clashes(spec)
     for name, gloss in spec.glossary.predicates.items():
         args = tuple(_SAMPLE.format(i + 1) for i in range(spec.model.predicates[name].arity))
         sentence = fill(gloss.templates[0], args)
@@ -250,8 +254,24 @@ def _clashes(spec: DomainSpec) -> dict[str, str]:
             facts = read.goal if goal else read.init
             if set(facts) != {Fact(name, args)}:
                 others = sorted({f.predicate for f in facts if f.predicate != name})
-                clashing[name] = others[0] if others else ""
+                clashing[name] = f"predicate '{others[0]}'" if others else ""
                 break
+    return clashing
+
+
+def _declaration_clashes(spec: DomainSpec) -> dict[str, str]:
+    """The predicates a template of which reads a type's declaration sentence (as ``say_task``
+    says it, with sample names), each with that type: the reader takes such a sentence for the
+    predicate's fact, whatever else it looks like."""
+    templates = compile_templates(spec, vocabulary(spec))
+    properties = property_words(templates)
+    clashing: dict[str, str] = {}
+    names = [_SAMPLE.format(1), _SAMPLE.format(2)]
+    for type_name, gloss in spec.glossary.types.items():
+        for sentence in _declarations(gloss.nouns, names[:1]) + _declarations(gloss.nouns, names):
+            for match in match_clause(templates, normalise_clause(sentence),
+                                      properties=properties):
+                clashing.setdefault(match.predicate, f"the declaration of type '{type_name}'")
     return clashing
 
 
@@ -469,7 +489,7 @@ def _choose(pddl_text: str, model: DomainModel, head: dict[str, Any]) -> dict[st
                 other = clashing[name]
                 raise DraftError(
                     f"predicate '{name}': its drafted template {literal!r} "
-                    + (f"also reads as predicate '{other}'" if other else "reads as nothing")
+                    + (f"also reads as {other}" if other else "reads as nothing")
                     + "; write its glossary entry yourself (send 'yaml')")
             choices[name] = _Choice((literal,), ())
     raise DraftError("the drafted templates still overlap after falling back to literal ones")

@@ -111,8 +111,24 @@ def test_names_the_plain_declaration_would_not_name_are_said_as_a_named_count() 
     _assert_exact(*_round_trip(NUMBERS, problem))
 
 
+def test_a_template_that_reads_a_declaration_of_a_type_gets_the_whole_name() -> None:
+    # Before: "{0} is a queue {1}" (philosophers' is-a-queue) read "qs-0 is a queue state",
+    # so qs-0 was typed a queue and the declaration stated nothing.
+    domain = """(define (domain queues) (:requirements :strips :typing)
+      (:types queue queuetype queue-state)
+      (:predicates (is-a-queue ?q - queue ?t - queuetype) (head ?q - queue ?s - queue-state))
+      (:action noop :parameters (?q - queue ?t - queuetype) :precondition (is-a-queue ?q ?t)
+        :effect (and)))"""
+    _text, spec = draft_domain(domain)
+    assert spec.glossary.predicates["is-a-queue"].templates == ("{0} is is-a-queue {1}",)
+    problem = """(define (problem p) (:domain queues)
+      (:objects f1 - queue t1 - queuetype qs-0 - queue-state)
+      (:init (is-a-queue f1 t1) (head f1 qs-0)) (:goal (and (head f1 qs-0))))"""
+    _assert_exact(*_round_trip(domain, problem))
+
+
 @needs_ipc
-@pytest.mark.parametrize("suite", ["caldera-sat18", "flashfill-sat18",
+@pytest.mark.parametrize("suite", ["caldera-sat18", "flashfill-sat18", "philosophers",
                                    "tetris-sat14-strips"])
 def test_the_ipc_suites_once_misread_read_back_exactly(suite: str) -> None:
     folder = IPC / suite
