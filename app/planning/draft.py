@@ -329,17 +329,31 @@ def _declares(spec: DomainSpec, sentence: str, type_name: str, names: list[str])
             and all(d.severity == Severity.INFO for d in read.diagnostics))
 
 
+def _names_listed(spec: DomainSpec, sentence: str, names: list[str]) -> bool:
+    """Whether the reader reads the sentence alone as exactly these names (of any type)."""
+    read = extract_with_rules(spec, sentence)
+    return ({o.name for o in read.extraction.objects} == set(names)
+            and not read.extraction.init and not read.extraction.goal
+            and all(d.severity == Severity.INFO for d in read.diagnostics))
+
+
 def say_task(spec: DomainSpec, extraction: Extraction) -> str:
     """Say an extraction as a task text in the domain's templates, one sentence a line: the
-    objects by type noun, every initial fact, then the goal after "Your goal is that"."""
+    objects by type noun (plain ones as "The objects are ..."), every initial fact, then the
+    goal after "Your goal is that"."""
     lines: list[str] = []
     by_type: dict[str, list[str]] = {}
     for obj in extraction.objects:
         by_type.setdefault(obj.type or "object", []).append(obj.name)
     for type_name, names in by_type.items():
-        if type_name not in spec.glossary.types:
-            continue  # plain objects are known from the facts that mention them
-        lines.append(_declaration(spec, extraction, type_name, names))
+        if type_name in spec.glossary.types:
+            lines.append(_declaration(spec, extraction, type_name, names))
+    plain = [name for name in by_type.get("object", []) if "object" not in spec.glossary.types]
+    listed = f"The objects are {_say_list(plain)}." if plain else ""
+    # Plain objects are typed from the facts; listed, a name that is an English word ("a" of
+    # blocks) is read as a name. A list the reader would not read alone is left out.
+    if listed and _names_listed(spec, listed, plain):
+        lines.insert(0, listed)
     lines.extend(f"{_say_fact(spec, fact)}." for fact in extraction.init)
     for number in extraction.numbers:
         template = spec.glossary.functions[number.function].templates[0]

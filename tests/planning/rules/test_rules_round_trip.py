@@ -127,6 +127,26 @@ def test_a_template_that_reads_a_declaration_of_a_type_gets_the_whole_name() -> 
     _assert_exact(*_round_trip(domain, problem))
 
 
+BLOCKS = """
+(define (domain blocks) (:requirements :strips)
+  (:predicates (on ?x ?y) (clear ?x) (ontable ?x))
+  (:action unstack :parameters (?x ?y) :precondition (and (on ?x ?y) (clear ?x))
+    :effect (and (clear ?y) (ontable ?x) (not (on ?x ?y)))))
+"""
+
+
+def test_plain_objects_are_listed_so_a_name_that_is_an_english_word_is_read() -> None:
+    # Before: an untyped domain's objects were not declared, so the block "a" of the IPC
+    # blocks was an article: "c is on a" and the goal "a is on b" were unread.
+    problem = """(define (problem p) (:domain blocks) (:objects a b c)
+      (:init (on c a) (ontable a) (clear c) (ontable b) (clear b))
+      (:goal (and (on a b))))"""
+    _text, spec = draft_domain(BLOCKS)
+    said = say_task(spec, Extraction.from_problem(parse_task(BLOCKS, problem).problem))
+    assert said.startswith("The objects are a, b and c.\n")
+    _assert_exact(*_round_trip(BLOCKS, problem))
+
+
 @needs_ipc
 @pytest.mark.parametrize("suite", ["caldera-sat18", "flashfill-sat18", "philosophers",
                                    "tetris-sat14-strips"])
