@@ -47,8 +47,9 @@ def _compile(function: str, template: str, arity: int) -> ValueTemplate:
                 regex.append(_COPULA.get(word, re.escape(word)))
     joined = ""
     for piece in regex:
+        # A comma sticks to the slot before it: "the send cost of {0}, {1} and {2} is {3}".
         if joined and not joined.endswith(r"\s+)?"):
-            joined += r"\s+"
+            joined += r"\s*" if piece == re.escape(",") else r"\s+"
         joined += piece
     slots = tuple(template_slots(template))
     return ValueTemplate(function, re.compile(joined), slots, arity)

@@ -147,6 +147,27 @@ def test_plain_objects_are_listed_so_a_name_that_is_an_english_word_is_read() ->
     _assert_exact(*_round_trip(BLOCKS, problem))
 
 
+COSTS = """
+(define (domain network) (:requirements :strips :typing :action-costs)
+  (:types server size)
+  (:predicates (at-server ?s - server) (link ?a - server ?b - server))
+  (:functions (send-cost ?a - server ?b - server ?n - size) (total-cost))
+  (:action move :parameters (?a - server ?b - server ?n - size)
+    :precondition (and (at-server ?a) (link ?a ?b))
+    :effect (and (at-server ?b) (not (at-server ?a)) (increase (total-cost) (send-cost ?a ?b ?n)))))
+"""
+
+
+def test_a_value_of_three_arguments_listed_with_commas_is_read() -> None:
+    # Before: "the send cost of s1, s2 and n1 is 4" (data-network) was unread: the template's
+    # comma had to follow a space.
+    problem = """(define (problem p) (:domain network) (:objects s1 s2 - server n1 - size)
+      (:init (at-server s1) (link s1 s2) (= (send-cost s1 s2 n1) 4) (= (total-cost) 0))
+      (:goal (and (at-server s2))) (:metric minimize (total-cost)))"""
+    truth, read, unread = _round_trip(COSTS, problem)
+    _assert_exact(truth, read, unread)
+    assert truth.numbers and set(read.numbers) == set(truth.numbers)
+
 @needs_ipc
 @pytest.mark.parametrize("suite", ["caldera-sat18", "flashfill-sat18", "philosophers",
                                    "tetris-sat14-strips"])
