@@ -25,14 +25,17 @@ import yaml
 
 from app.planning.domains.glossary import fill
 from app.planning.domains.spec import DEFAULT_CONFIG, DOMAIN_ID, DomainSpec, DomainSpecError, load_domain
+from app.planning.model.diagnostics import Severity
 from app.planning.model.errors import (
     ExtractionFormatError,
     GoalNotConjunctiveError,
     PlanningError,
 )
-from app.planning.model.extraction import Extraction, Fact
+from app.planning.model.extraction import Extraction, Fact, ObjectDecl
 from app.planning.model.pddl import DomainModel, parse_domain, parse_task
 from app.planning.rules import extract_with_rules
+from app.planning.rules.templates import compile_templates, match_clause, normalise_clause, property_words
+from app.planning.rules.vocabulary import vocabulary
 
 _PREPOSITIONS = frozenset({
     "at", "in", "on", "into", "onto", "inside", "above", "below", "under", "over", "near",
@@ -239,8 +242,10 @@ class _Choice:
 def _clashes(spec: DomainSpec) -> dict[str, str]:
     """Read every predicate's first template, filled with sample names, with the offline
     reader, as an initial fact and as a goal: a predicate whose sentence does not read back as
-    exactly its fact is returned, with the predicate that read it instead ("" for none)."""
-    clashing: dict[str, str] = {}
+    exactly its fact is returned, with what read it instead ("" for nothing). So is a predicate
+    whose template reads a type's declaration ("{0} is a queue {1}" reads "q1 is a queue
+    state"): a task could not declare that type's objects."""
+    clashing = _declaration_clashes(spec)
     for name, gloss in spec.glossary.predicates.items():
         args = tuple(_SAMPLE.format(i + 1) for i in range(spec.model.predicates[name].arity))
         sentence = fill(gloss.templates[0], args)
@@ -249,8 +254,24 @@ def _clashes(spec: DomainSpec) -> dict[str, str]:
             facts = read.goal if goal else read.init
             if set(facts) != {Fact(name, args)}:
                 others = sorted({f.predicate for f in facts if f.predicate != name})
-                clashing[name] = others[0] if others else ""
+                clashing[name] = f"predicate '{others[0]}'" if others else ""
                 break
+    return clashing
+
+
+def _declaration_clashes(spec: DomainSpec) -> dict[str, str]:
+    """The predicates a template of which reads a type's declaration sentence (as ``say_task``
+    says it, with sample names), each with that type: the reader takes such a sentence for the
+    predicate's fact, whatever else it looks like."""
+    templates = compile_templates(spec, vocabulary(spec))
+    properties = property_words(templates)
+    clashing: dict[str, str] = {}
+    names = [_SAMPLE.format(1), _SAMPLE.format(2)]
+    for type_name, gloss in spec.glossary.types.items():
+        for sentence in _declarations(gloss.nouns, names[:1]) + _declarations(gloss.nouns, names):
+            for match in match_clause(templates, normalise_clause(sentence),
+                                      properties=properties):
+                clashing.setdefault(match.predicate, f"the declaration of type '{type_name}'")
     return clashing
 
 
@@ -276,20 +297,63 @@ def _say_fact(spec: DomainSpec, fact: Fact) -> str:
     return fill(negated, fact.args)
 
 
+def _declarations(nouns: tuple[str, ...], names: list[str]) -> tuple[str, str]:
+    """A type's objects declared: plainly ("b1 is a block", "The blocks are b1 and b2"), and
+    as a count that names them ("There are 2 numbers: zero and one")."""
+    singular, many = nouns[0], nouns[-1]
+    if len(names) == 1:
+        return (f"{names[0]} is {_article(singular)} {singular}.",
+                f"There is 1 {singular}: {names[0]}.")
+    return f"The {many} are {_say_list(names)}.", f"There are {len(names)} {many}: {_say_list(names)}."
+
+
+def _declaration(spec: DomainSpec, extraction: Extraction, type_name: str, names: list[str]
+                 ) -> str:
+    """The sentence declaring a type's objects: plainly where the reader reads it so, else as a
+    count that names them, which names even a word the reader takes for something else ("The
+    numbers are zero and one" where "{0} is zero" makes zero a property). A count counts the
+    objects of the type's subtypes too, so a type with some keeps the plain sentence."""
+    plain, counted = _declarations(spec.glossary.types[type_name].nouns, names)
+    if any(o.type != type_name and spec.model.is_subtype(o.type or "object", (type_name,))
+           for o in extraction.objects) or _declares(spec, plain, type_name, names):
+        return plain
+    # Where neither reads, the plain one is said (and reported unread).
+    return counted if _declares(spec, counted, type_name, names) else plain
+
+
+def _declares(spec: DomainSpec, sentence: str, type_name: str, names: list[str]) -> bool:
+    """Whether the reader reads the sentence alone as exactly these objects of the type."""
+    read = extract_with_rules(spec, sentence)
+    return (set(read.extraction.objects) == {ObjectDecl(name, type_name) for name in names}
+            and not read.extraction.init and not read.extraction.goal
+            and all(d.severity == Severity.INFO for d in read.diagnostics))
+
+
+def _names_listed(spec: DomainSpec, sentence: str, names: list[str]) -> bool:
+    """Whether the reader reads the sentence alone as exactly these names (of any type)."""
+    read = extract_with_rules(spec, sentence)
+    return ({o.name for o in read.extraction.objects} == set(names)
+            and not read.extraction.init and not read.extraction.goal
+            and all(d.severity == Severity.INFO for d in read.diagnostics))
+
+
 def say_task(spec: DomainSpec, extraction: Extraction) -> str:
     """Say an extraction as a task text in the domain's templates, one sentence a line: the
-    objects by type noun, every initial fact, then the goal after "Your goal is that"."""
+    objects by type noun (plain ones as "The objects are ..."), every initial fact, then the
+    goal after "Your goal is that"."""
     lines: list[str] = []
     by_type: dict[str, list[str]] = {}
     for obj in extraction.objects:
         by_type.setdefault(obj.type or "object", []).append(obj.name)
     for type_name, names in by_type.items():
-        gloss = spec.glossary.types.get(type_name)
-        if gloss is None:
-            continue  # plain objects are known from the facts that mention them
-        singular, many = gloss.nouns[0], gloss.nouns[-1]
-        lines.append(f"{names[0]} is {_article(singular)} {singular}." if len(names) == 1
-                     else f"The {many} are {_say_list(names)}.")
+        if type_name in spec.glossary.types:
+            lines.append(_declaration(spec, extraction, type_name, names))
+    plain = [name for name in by_type.get("object", []) if "object" not in spec.glossary.types]
+    listed = f"The objects are {_say_list(plain)}." if plain else ""
+    # Plain objects are typed from the facts; listed, a name that is an English word ("a" of
+    # blocks) is read as a name. A list the reader would not read alone is left out.
+    if listed and _names_listed(spec, listed, plain):
+        lines.insert(0, listed)
     lines.extend(f"{_say_fact(spec, fact)}." for fact in extraction.init)
     for number in extraction.numbers:
         template = spec.glossary.functions[number.function].templates[0]
@@ -439,7 +503,7 @@ def _choose(pddl_text: str, model: DomainModel, head: dict[str, Any]) -> dict[st
                 other = clashing[name]
                 raise DraftError(
                     f"predicate '{name}': its drafted template {literal!r} "
-                    + (f"also reads as predicate '{other}'" if other else "reads as nothing")
+                    + (f"also reads as {other}" if other else "reads as nothing")
                     + "; write its glossary entry yourself (send 'yaml')")
             choices[name] = _Choice((literal,), ())
     raise DraftError("the drafted templates still overlap after falling back to literal ones")
