@@ -61,12 +61,15 @@ from app.planning import (
 )
 from app.planning.downward.solve import Outcome
 from app.planning.improve import (
+    MIN_STEP_S,
     PlanQuality,
+    Schedule,
     Step,
     StepKind,
     StepOutcome,
-    anytime_steps,
+    advance,
     run_step,
+    schedule,
 )
 
 log = logging.getLogger("duplex.improve")
@@ -82,10 +85,6 @@ JOB_POLL_S = 0.5
 """How often a running step reads its job (cancelled, replanned)."""
 BACKGROUND_NICENESS = 10
 """Added to a planner run's niceness (5): on cores first plans share, theirs come first."""
-MIN_STEP_S = 0.25
-"""Less time than this is not worth a planner run (translating alone takes up to 0.08 s)."""
-ANYTIME_SHARE = {PlanQuality.IMPROVE: 0.6, PlanQuality.OPTIMAL: 0.25}
-"""The budget's share for the anytime steps; the optimal search has the rest."""
 IMPROVED = "plan_improved"
 PROPOSED = "plan_proposed"
 PROVEN = "plan_proven_optimal"
@@ -394,36 +393,24 @@ async def _renew(ctx: ImproveContext, job_id: str) -> None:
 
 async def _search(ctx: ImproveContext, target: Target, quality: PlanQuality, budget: float,
                   state: dict[str, Any]) -> tuple[ImprovementState, str]:
-    clock = time.monotonic
-    deadline = clock() + budget
-    anytime_until = clock() + budget * ANYTIME_SHARE.get(quality, 0.6)
-    steps = anytime_steps()
-    step = next(steps)
-    while anytime_until - clock() >= MIN_STEP_S:
-        ran = await _run(ctx, target, step, until=anytime_until)
-        if ran is None:
-            break  # the anytime share is spent (first plans held the slots): on to the proof
-        if isinstance(ran, tuple):
-            return ran
-        target, applied = await apply_step(ctx, target, ran, state)
-        state["steps"] += 1
-        if applied is not None:
-            return applied
-        if not ran.improved and step.weight == 1:
-            break  # the smallest weight found nothing cheaper: the optimal search may
-        step = next(steps)
-    if deadline - clock() < MIN_STEP_S:
-        return ImprovementState.FINISHED, "the improvement budget is spent"
-    ran = await _run(ctx, target, Step(StepKind.OPTIMAL), until=deadline)
-    if ran is None:
-        return ImprovementState.FINISHED, "the improvement budget is spent"
-    if isinstance(ran, tuple):
-        return ran
-    target, applied = await apply_step(ctx, target, ran)
-    state["steps"] += 1
-    if applied is not None:
-        return applied
-    if ran.proven:
+    steps = schedule(Schedule.of(quality, budget, now=time.monotonic()))
+    ran: StepOutcome | None = None
+    scheduled = advance(steps, None)
+    while scheduled is not None:
+        step, until = scheduled
+        found = await _run(ctx, target, step, until=until)
+        if isinstance(found, tuple):
+            return found
+        ran = found
+        if ran is not None:
+            # As before the schedule moved to the core: only an anytime step's plan joins plans.
+            target, applied = await apply_step(
+                ctx, target, ran, state if step.kind is StepKind.ANYTIME else None)
+            state["steps"] += 1
+            if applied is not None:
+                return applied
+        scheduled = advance(steps, ran)
+    if ran is not None and ran.step.kind is StepKind.OPTIMAL and ran.proven:
         whose = "the job's plan" if target.cost == target.plan_cost else "the proposed plan"
         return ImprovementState.OPTIMAL, f"{ran.step.name} proved {whose} optimal"
     return ImprovementState.FINISHED, "the improvement budget is spent"

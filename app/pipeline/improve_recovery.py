@@ -17,7 +17,8 @@ from typing import Any
 
 from app.db import repo
 from app.db.types import utcnow
-from app.pipeline.improve import MIN_STEP_S, ImprovementState, Improver
+from app.pipeline.improve import ImprovementState, Improver
+from app.planning.improve import MIN_STEP_S
 
 log = logging.getLogger("duplex.improve")
 

@@ -8,15 +8,18 @@ plan it finds is optimal; a search that exhausts the bound (exit 13) proves the 
 optimal; one stopped early leaves its f-bound as a lower bound (``downward.progress.f_bound``).
 
 Each step is one planner run, so a caller can give its planner slot back between steps (a
-first plan for someone else comes first). Every plan a step finds is validated here against the
-task parsed from the same texts before it counts: ``StepOutcome.improved`` is true only for a
-valid plan whose validated cost is below the bound.
+first plan for someone else comes first). ``schedule`` says which step runs next and until when,
+from a quality and a budget: the service's background improvement (``app.pipeline.improve``)
+and ``duplex bench --quality`` (``app.benchmark.improve``) both follow it. Every plan a step
+finds is validated here against the task parsed from the same texts before it counts:
+``StepOutcome.improved`` is true only for a valid plan whose validated cost is below the bound.
 """
 
 from __future__ import annotations
 
 import threading
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Generator, Iterator
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -28,11 +31,16 @@ from app.planning.model.pddl import parse_task
 from app.planning.model.quality import PlanQuality
 from app.planning.validate import ValidationResult, validate_plan
 
-__all__ = ["ANYTIME_WEIGHTS", "PlanQuality", "Step", "StepKind", "StepOutcome", "anytime_steps",
-           "judge_step", "run_step", "step_config"]
+__all__ = ["ANYTIME_SHARE", "ANYTIME_WEIGHTS", "MIN_STEP_S", "PlanQuality", "Schedule", "Step",
+           "StepKind", "StepOutcome", "advance", "anytime_steps", "judge_step", "run_step",
+           "schedule", "step_config"]
 
 ANYTIME_WEIGHTS = (5, 3, 2, 1)
 """LAMA-2011's weights after its greedy first search; the last one repeats."""
+ANYTIME_SHARE = {PlanQuality.IMPROVE: 0.6, PlanQuality.OPTIMAL: 0.25}
+"""The budget's share for the anytime steps; the optimal search has the rest."""
+MIN_STEP_S = 0.25
+"""Less time than this is not worth a planner run (translating alone takes up to 0.08 s)."""
 _PROOF_CODES = frozenset({SEARCH_UNSOLVABLE, SEARCH_UNSOLVABLE_WITHIN_BOUND})
 """Exits of a complete bounded A* that mean no plan costs less than the bound."""
 
@@ -137,3 +145,49 @@ def judge_step(domain_text: str, problem_text: str, step: Step, *, bound: int,
     lower = None if reached is None else min(reached, bound)
     return StepOutcome(step, bound, result, None, lower_bound=lower,
                        proven=lower is not None and lower >= bound)
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """When an improvement's two parts end, on the clock it was made with."""
+
+    anytime_until: float
+    """The anytime steps run until then (the quality's ``ANYTIME_SHARE`` of the budget)."""
+    deadline: float
+    """The optimal step runs until then, with what the anytime steps left."""
+
+    @classmethod
+    def of(cls, quality: PlanQuality, budget_s: float, *, now: float) -> Schedule:
+        return cls(now + budget_s * ANYTIME_SHARE.get(quality, 0.6), now + budget_s)
+
+
+ScheduledSteps = Generator[tuple[Step, float], "StepOutcome | None", None]
+"""Yields each step with when it must end; is sent what the step found (None: it could not run
+before its end)."""
+
+
+def schedule(plan: Schedule, clock: Callable[[], float] = time.monotonic) -> ScheduledSteps:
+    """The steps of an improvement in order: the anytime steps until ``plan.anytime_until``
+    (each bounded by the best cost so far, the caller's to keep), up to the first run of the
+    smallest weight that finds nothing cheaper, then the optimal step until ``plan.deadline``.
+    A step with less than ``MIN_STEP_S`` left is not yielded."""
+    steps = anytime_steps()
+    step = next(steps)
+    while plan.anytime_until - clock() >= MIN_STEP_S:
+        ran = yield step, plan.anytime_until
+        if ran is None:
+            break  # the anytime share is spent (the caller could not run it): on to the proof
+        if not ran.improved and step.weight == ANYTIME_WEIGHTS[-1]:
+            break  # the smallest weight found nothing cheaper: the optimal search may
+        step = next(steps)
+    if plan.deadline - clock() >= MIN_STEP_S:
+        yield Step(StepKind.OPTIMAL), plan.deadline
+
+
+def advance(steps: ScheduledSteps, ran: StepOutcome | None) -> tuple[Step, float] | None:
+    """The step of ``steps`` after the one that found ``ran`` (the first: None), or None when
+    the schedule is over."""
+    try:
+        return steps.send(ran)
+    except StopIteration:
+        return None

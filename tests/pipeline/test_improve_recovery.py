@@ -7,8 +7,8 @@ from __future__ import annotations
 from datetime import UTC, datetime, timedelta
 from typing import Any
 
-from app.pipeline.improve import MIN_STEP_S
 from app.pipeline.improve_recovery import MAX_RESUMES, resumed_state
+from app.planning.improve import MIN_STEP_S
 
 T0 = datetime(2026, 12, 25, 6, 0, tzinfo=UTC)
 

@@ -5,11 +5,24 @@ and an optimal step proves optimality or leaves a lower bound, never more than i
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import cache
 
 from support.blocks import DOMAIN, LARGE, LARGE_FIRST_COST, SMALL, SMALL_FIRST_COST, SMALL_OPTIMAL_COST
 
-from app.planning.downward.solve import Outcome, SolverLimits, solve
-from app.planning.improve import Step, StepKind, anytime_steps, judge_step, run_step
+from app.planning.downward.solve import Outcome, SolveResult, SolverLimits, solve
+from app.planning.improve import (
+    MIN_STEP_S,
+    PlanQuality,
+    Schedule,
+    Step,
+    StepKind,
+    StepOutcome,
+    advance,
+    anytime_steps,
+    judge_step,
+    run_step,
+    schedule,
+)
 
 LIMITS = SolverLimits(time_limit_s=20)
 
@@ -17,6 +30,46 @@ LIMITS = SolverLimits(time_limit_s=20)
 def test_anytime_steps_follow_lama_weights_and_repeat_the_last() -> None:
     steps = anytime_steps()
     assert [next(steps).weight for _ in range(6)] == [5, 3, 2, 1, 1, 1]
+
+
+@cache
+def _optimal() -> SolveResult:
+    return solve(DOMAIN, SMALL, config="seq-opt-lmcut", limits=LIMITS)
+
+
+def _found(step: Step, bound: int, *, improved: bool) -> StepOutcome:
+    """What ``step`` found, judged: SMALL's optimal plan, or nothing (a timeout)."""
+    first = _optimal()
+    result = first if improved else replace(first, outcome=Outcome.TIMEOUT, plan=())
+    return judge_step(DOMAIN, SMALL, step, bound=bound, result=result)
+
+
+def test_the_schedule_splits_the_budget_and_ends_the_anytime_part_at_a_fruitless_weight_1(
+) -> None:
+    assert Schedule.of(PlanQuality.IMPROVE, 10, now=100) == Schedule(106, 110)
+    assert Schedule.of(PlanQuality.OPTIMAL, 10, now=100) == Schedule(102.5, 110)
+    now = [100.0]
+    steps = schedule(Schedule.of(PlanQuality.IMPROVE, 10, now=100), clock=lambda: now[0])
+    seen: list[tuple[str, float]] = []
+    scheduled = advance(steps, None)
+    while scheduled is not None:
+        step, until = scheduled
+        seen.append((step.name, until))
+        # Each step improves but the second weight-1 run: that one ends the anytime part.
+        ran = _found(step, SMALL_FIRST_COST, improved=len(seen) < 5)
+        now[0] += 0.5
+        scheduled = advance(steps, ran)
+    assert seen == [("lama-wastar-w5", 106), ("lama-wastar-w3", 106), ("lama-wastar-w2", 106),
+                    ("lama-wastar-w1", 106), ("lama-wastar-w1", 106), ("astar-lmcut", 110)]
+
+
+def test_a_step_that_could_not_run_ends_the_anytime_part_and_no_step_runs_without_time(
+) -> None:
+    now = [0.0]
+    steps = schedule(Schedule(anytime_until=1, deadline=2), clock=lambda: now[0])
+    assert advance(steps, None) == (Step(StepKind.ANYTIME, 5), 1)
+    now[0] = 2 - MIN_STEP_S / 2
+    assert advance(steps, None) is None  # the anytime share spent, too little left for A*
 
 
 def test_each_anytime_step_finds_a_strictly_cheaper_valid_plan_down_to_the_optimum() -> None:
