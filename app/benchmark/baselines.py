@@ -166,4 +166,4 @@ async def run_llm_plus_p(ctx: BenchContext, spec: DomainSpec, task: SuiteTask) -
     if result.outcome is not Outcome.SOLVED:
         return replace(common, failure=_SOLVE_FAILURE.get(result.outcome, "planner_error"),
                        message=result.message)
-    return replace(common, plan=result.plan)
+    return replace(common, plan=result.plan, problem_pddl=problem)

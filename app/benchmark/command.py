@@ -33,6 +33,7 @@ from app.pipeline.evaluate import PlannerBudget
 from app.planning import DomainLibrary, DomainSpec, PlanningError
 from app.planning.domains import validate_spec
 from app.planning.draft import draft_domain
+from app.planning.improve import PlanQuality
 from app.planning.model import PDDLParseError, parse_domain
 
 PROMPT_TOKENS_MD = "prompt_tokens.md"
@@ -54,6 +55,10 @@ class BenchOptions:
     repeat: int = 1
     prompt_tokens: bool = False
     progress: bool = True
+    quality: PlanQuality = PlanQuality.FIRST
+    """After a valid plan: nothing (``first``), or the service's improvement (``improve``,
+    ``optimal``) within ``quality_budget_s`` (``app.benchmark.improve``)."""
+    quality_budget_s: float = 10.0
 
 
 def check_systems(systems: Sequence[str], settings: Settings) -> None:
@@ -193,6 +198,7 @@ async def _context(settings: Settings, options: BenchOptions,
             llm=resources.fast.llm, slow_llm=resources.slow.slow_llm,
             planner_slots=resources.fast.planner_slots, budget=budget, slow_budget=slow_budget,
             max_rounds=settings.max_repair_rounds, slow_store=store,
+            quality=options.quality, quality_budget_s=options.quality_budget_s,
         )
 
 
@@ -212,6 +218,9 @@ def _summary_line(report: BenchReport) -> str:
     if ratios.median is not None and ratios.max is not None:
         line += (f"; cost ratio median {ratios.median:.2f}, max {ratios.max:.2f} over "
                  f"{ratios.tasks} tasks")
+    if report.quality != str(PlanQuality.FIRST):
+        line += (f"; quality {report.quality}: {report.improved_tasks} improved, "
+                 f"{report.proven_optimal_tasks} proven optimal")
     first = data["median_time_to_first_s"]
     if first is not None:
         line += f"; first plan {first:.2f} s, best plan {data['median_time_to_best_s']:.2f} s"
@@ -235,6 +244,9 @@ def run_bench(options: BenchOptions, settings: Settings, library: DomainLibrary,
     err = stderr if stderr is not None else sys.stderr
     if options.repeat < 1:
         raise BenchUsageError(f"--repeat must be at least 1, not {options.repeat}")
+    if not 0 < options.quality_budget_s < float("inf"):
+        raise BenchUsageError(f"--quality-budget must be a positive number of seconds, not "
+                              f"{options.quality_budget_s}")
     if options.prompt_tokens:
         return _prompt_tokens(options, _resolve_all(options, library, err))
     if DIAGNOSE in options.systems:

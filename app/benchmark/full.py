@@ -77,6 +77,16 @@ def _final_extraction(attempts: list[AttemptRow]) -> Extraction | None:
     return None
 
 
+def _plan_problem(job: Job, attempts: list[AttemptRow]) -> str | None:
+    """The problem PDDL of the newest succeeded attempt that found the job's plan (what the
+    service's improvement of the job searches)."""
+    for attempt in reversed(attempts):
+        if (attempt.outcome == AttemptOutcome.SUCCEEDED and attempt.plan == job.plan
+                and attempt.revision is not None):
+            return attempt.revision.pddl
+    return None
+
+
 def _slow_run(fast: SystemRun, job: Job, attempts: list[AttemptRow], repair_s: float
               ) -> SystemRun:
     slow = [a for a in attempts if a.system == System.SLOW]
@@ -95,7 +105,7 @@ def _slow_run(fast: SystemRun, job: Job, attempts: list[AttemptRow], repair_s: f
     status = JobStatus(job.status)
     if status is JobStatus.SUCCEEDED:
         return replace(common, plan=tuple(job.plan or ()), failure="", message="",
-                       corroborated=job.corroborated)
+                       corroborated=job.corroborated, problem_pddl=_plan_problem(job, attempts))
     if not status.is_final:
         return replace(common, plan=None, failure=JOB_NOT_FINAL,
                        message=f"the slow job {job.id} is still {status}")

@@ -72,9 +72,23 @@ class TaskOutcome:
     """Seconds from the start of the run to the plan the system answered (valid or not); None:
     it answered none."""
     time_to_best_s: float | None = None
-    """Seconds to the cheapest plan the system held. No bench system searches on after its
-    answer (the service's background improvement does not run here), so it is
-    ``time_to_first_s``."""
+    """Seconds from the start of the run to the cheapest plan held: ``time_to_first_s``, unless
+    ``--quality`` improved the answer (then to the last cheaper plan found)."""
+    quality: str = "first"
+    """``--quality``: ``first`` (the answer as it is), ``improve`` or ``optimal`` (the service's
+    improvement searched on after a valid answer: ``app.benchmark.improve``). A run stored
+    before it was kept is ``first``."""
+    quality_budget_s: float | None = None
+    """The improvement's budget (``--quality-budget``); None for ``first``."""
+    quality_s: float = 0.0
+    """Seconds the improvement searched (not in ``time_s``, the system's own time)."""
+    improvements: int = 0
+    """Cheaper plans the improvement found; ``plan_cost`` and ``plan_length`` are the last's."""
+    proven_optimal: bool | None = None
+    """The improvement proved the plan held optimal on the problem it searched (the system's);
+    None where none searched."""
+    lower_bound: int | None = None
+    """No plan of the problem searched costs less (None: the improvement learnt no bound)."""
 
     @property
     def wrong_success(self) -> bool:
@@ -199,10 +213,12 @@ class TaskResult:
                     self.wrong_successes, **self.cost_json()}
         times = {name: None if (mean := self.mean_of_present(name)) is None else round(mean, 4)
                  for name in ("time_to_first_s", "time_to_best_s")}
+        bounds = [r.lower_bound for r in self.runs if r.lower_bound is not None]
+        searched = [r.proven_optimal for r in self.runs if r.proven_optimal is not None]
         scores = self.extraction_scores
         means = ("time_s", "extraction_s", "planning_s", "repair_s", "llm_calls",
                  "prompt_tokens", "completion_tokens", "rounds", "slow_llm_calls",
-                 "slow_prompt_tokens", "slow_completion_tokens")
+                 "slow_prompt_tokens", "slow_completion_tokens", "quality_s", "improvements")
         lengths = [r.plan_length for r in self.runs if r.plan_length is not None and r.valid]
         return {
             **first,
@@ -217,6 +233,9 @@ class TaskResult:
             "wrong_successes": self.wrong_successes,
             "extraction_scores": None if scores is None else scores.to_json(),
             **times,
+            # Only what every run showed: the weakest bound, a proof only if each proved it.
+            "lower_bound": min(bounds) if bounds else None,
+            "proven_optimal": all(searched) if searched else None,
             **self.cost_json(),
         }
 
@@ -274,6 +293,22 @@ class BenchReport:
         """The tasks' cost ratios against their best known costs: how many, median, worst."""
         return RatioSummary.of(p.cost_ratio for p in self.problems)
 
+    @property
+    def quality(self) -> str:
+        """The runs' ``--quality`` (``first`` for a report without runs)."""
+        return next((r.quality for r in self._runs()), "first")
+
+    @property
+    def improved_tasks(self) -> int:
+        """Tasks whose improvement found a cheaper plan in some run."""
+        return sum(1 for p in self.problems if any(r.improvements for r in p.runs))
+
+    @property
+    def proven_optimal_tasks(self) -> int:
+        """Solved tasks whose improvement proved the plan held optimal in every run."""
+        return sum(1 for p in self.problems
+                   if p.runs and all(r.valid and r.proven_optimal for r in p.runs))
+
     def median_time(self, name: str) -> float | None:
         """The median over the tasks of a time field's per-task mean (None: no task has it)."""
         values = [v for p in self.problems if (v := p.mean_of_present(name)) is not None]
@@ -305,7 +340,9 @@ class BenchReport:
         data.update(cost_ratio_tasks=ratios["tasks"], median_cost_ratio=ratios["median"],
                     max_cost_ratio=ratios["max"],
                     median_time_to_first_s=self.median_time("time_to_first_s"),
-                    median_time_to_best_s=self.median_time("time_to_best_s"))
+                    median_time_to_best_s=self.median_time("time_to_best_s"),
+                    quality=self.quality, improved_tasks=self.improved_tasks,
+                    proven_optimal_tasks=self.proven_optimal_tasks)
         fast = self.fast_solved
         if fast is not None:
             data["fast_solved"] = _count(fast)

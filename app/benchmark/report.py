@@ -45,6 +45,11 @@ def markdown(reports: Sequence[BenchReport], *, title: str = "Benchmark") -> str
              "known cost (the suite's optimum where it gives one, else the cheapest plan any "
              "system found in the run; 1.00 = as cheap as known). The average row's cost is the "
              "median over every domain's tasks.", ""]
+    improved = sorted({f"{r.quality}, {_budget(r)} s a plan" for r in reports
+                       if r.quality != "first"})
+    if improved:
+        lines[-1:] = ["Costs are of the plans held after the service's plan improvement "
+                      f"(--quality {'; '.join(improved)}).", ""]
     costs = [f"{s} cost" for s in table.systems]
     lines.append("| domain | " + " | ".join([*table.systems, *costs]) + " |")
     lines.append("|---|" + "---:|" * (2 * len(table.systems)))
@@ -67,6 +72,8 @@ def markdown(reports: Sequence[BenchReport], *, title: str = "Benchmark") -> str
         headers += ["rounds", "plan len", "optimal", "wrong success",
                     "objects P/R", "init P/R", "goal P/R", "cost", "best known", "cost ratio",
                     "first plan s", "best plan s"]
+        searched = report.quality != "first"
+        headers += ["improvements", "proven optimal", "lower bound"] if searched else []
         lines.append("| " + " | ".join(headers) + " |")
         lines.append("|---|---|" + "---|" * (2 if full else 0)
                      + "---:|" * (len(headers) - (4 if full else 2)))
@@ -90,8 +97,20 @@ def markdown(reports: Sequence[BenchReport], *, title: str = "Benchmark") -> str
                       "" if best is None else f"{best} ({row['best_known_source']})",
                       _num(row["cost_ratio"]), _num(row["time_to_first_s"]),
                       _num(row["time_to_best_s"])]
+            if searched:
+                proven = row["proven_optimal"]
+                cells += [_num(row["improvements"], 1),
+                          "" if proven is None else "yes" if proven else "no",
+                          _num(row["lower_bound"])]
             lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _budget(report: BenchReport) -> str:
+    """The improvement budget of the report's runs, as written on the command line."""
+    budget = next((r.quality_budget_s for p in report.problems for r in p.runs
+                   if r.quality_budget_s is not None), None)
+    return "-" if budget is None else f"{budget:g}"
 
 
 def _pr_cells(scores: ExtractionScores | None, *, pair: bool = False) -> list[str]:

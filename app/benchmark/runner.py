@@ -4,7 +4,8 @@ A task counts as solved only when the plan is valid on the **ground-truth** prob
 suite's own domain, not merely on the problem the system extracted; an answered plan that is
 invalid there is a wrong success. The facts the system planned from are scored against the
 ground truth's (``app.benchmark.scores``), its cost against the task's best known cost
-(``app.benchmark.cost``). Tasks run one at a time, so
+(``app.benchmark.cost``). With ``--quality improve|optimal`` a valid plan is then improved as the
+service improves a job's (``app.benchmark.improve``). Tasks run one at a time, so
 the timings are not skewed by each other; finished runs are kept in a ``TaskStore`` and skipped
 when the run is resumed.
 """
@@ -18,6 +19,7 @@ from dataclasses import dataclass, replace
 from app.benchmark.baselines import run_llm_as_planner, run_llm_plus_p
 from app.benchmark.best_known import with_best_known
 from app.benchmark.full import run_full
+from app.benchmark.improve import improve_answer
 from app.benchmark.outcome import (
     ERROR,
     INVALID_ON_GROUND_TRUTH,
@@ -38,6 +40,7 @@ from app.benchmark.systems import (
     run_oracle,
 )
 from app.planning import DomainSpec, PlanningError, validate_texts
+from app.planning.improve import PlanQuality
 from app.planning.model import parse_task
 
 SYSTEMS = ("oracle", "rules", "fast", "full", "llm-as-planner", "llm+p")
@@ -115,7 +118,7 @@ def judge(job: BenchJob, task: SuiteTask, run: SystemRun, elapsed: float) -> Tas
     if run.plan is None:
         return base
     plan = list(run.plan)
-    # The system's one answer is also the best plan it held: none of them searches on.
+    # The system's one answer is the best plan it held, until an improvement finds a cheaper.
     base = replace(base, time_to_first_s=elapsed, time_to_best_s=elapsed)
     verdict = validate_texts(suite.domain_text, ground_truth_text(suite, task), plan)
     if not verdict.valid:
@@ -125,16 +128,57 @@ def judge(job: BenchJob, task: SuiteTask, run: SystemRun, elapsed: float) -> Tas
                    plan_cost=verdict.cost)
 
 
+async def improve(ctx: BenchContext, job: BenchJob, task: SuiteTask, run: SystemRun,
+                  judged: TaskOutcome, started: float) -> TaskOutcome:
+    """``judged`` (the run's answer, valid on the ground truth) after the improvement of its
+    plan: the plan held at the end, when the last cheaper one came, what was proven."""
+    if judged.plan_cost is None:
+        return judged
+    searching = time.perf_counter()
+    held = await improve_answer(ctx, job.spec, job.suite, task, run, cost=judged.plan_cost)
+    outcome = replace(
+        judged, quality_s=time.perf_counter() - searching, improvements=held.improvements,
+        proven_optimal=held.proven_optimal, lower_bound=held.lower_bound,
+        plan_length=len(held.plan), plan_cost=held.cost,
+        time_to_best_s=(judged.time_to_best_s if held.found_at is None
+                        else held.found_at - started))
+    if held.invalid:
+        # The service would hold this plan now: its answer is a wrong one.
+        return replace(outcome, status=INVALID_ON_GROUND_TRUTH, valid=False, plan_cost=None,
+                       proven_optimal=None, lower_bound=None,
+                       message=f"improvement {held.improvements}'s plan is invalid on the "
+                               f"ground truth: {held.invalid}"[:300])
+    return outcome
+
+
 async def run_task(ctx: BenchContext, job: BenchJob, task: SuiteTask) -> TaskOutcome:
-    """Run one task once with the job's system and judge it; never raises for a bad task."""
+    """Run one task once with the job's system and judge it, improving a valid plan as
+    ``ctx.quality`` asks; never raises for a bad task."""
     started = time.perf_counter()
+    searched = ctx.quality is not PlanQuality.FIRST
+    budget = ctx.quality_budget_s if searched else None
     try:
         run = await _RUNNERS[job.system](ctx, job.spec, job.suite, task)
-        return judge(job, task, run, time.perf_counter() - started)
+        judged = replace(judge(job, task, run, time.perf_counter() - started),
+                         quality=str(ctx.quality), quality_budget_s=budget)
+        if not (searched and judged.valid):
+            return judged
+        return await improve(ctx, job, task, run, judged, started)
     except (PlanningError, ValueError) as exc:
         return TaskOutcome(id=task.id, status=ERROR, valid=False,
                            time_s=time.perf_counter() - started,
-                           message=f"{type(exc).__name__}: {exc}"[:300], gt_cost=task.gt_cost)
+                           message=f"{type(exc).__name__}: {exc}"[:300], gt_cost=task.gt_cost,
+                           quality=str(ctx.quality), quality_budget_s=budget)
+
+
+def _stored_as_asked(ctx: BenchContext, outcome: TaskOutcome | None) -> TaskOutcome | None:
+    """A stored run, if it was run with the quality (and budget) asked now; else None: run it
+    again (a first plan is no measure of an improvement, nor one budget of another)."""
+    if outcome is None or outcome.quality != str(ctx.quality):
+        return None
+    if ctx.quality is not PlanQuality.FIRST and outcome.quality_budget_s != ctx.quality_budget_s:
+        return None
+    return outcome
 
 
 async def run_jobs(
@@ -152,7 +196,8 @@ async def run_jobs(
         for task in job.suite.tasks:
             runs: list[TaskOutcome] = []
             for run in range(repeat):
-                outcome = store.load(job.suite.name, job.system, task.id, run)
+                outcome = _stored_as_asked(
+                    ctx, store.load(job.suite.name, job.system, task.id, run))
                 cached = outcome is not None
                 if outcome is None:
                     outcome = await run_task(ctx, job, task)

@@ -22,6 +22,7 @@ from app.pipeline.fast import FastContext, run_fast, run_planner_step
 from app.pipeline.observation import read_observation, task_source
 from app.pipeline.records import Attempt
 from app.planning import DomainSpec, Extraction
+from app.planning.improve import PlanQuality
 from app.planning.model import parse_domain, parse_task, rename_problem_domain
 
 
@@ -42,6 +43,10 @@ class BenchContext:
     """The slow system's repair rounds (DUPLEX_MAX_REPAIR_ROUNDS)."""
     slow_store: SlowStore | None = None
     """The bench-private database ``full`` runs its slow jobs in; None when ``full`` is not run."""
+    quality: PlanQuality = PlanQuality.FIRST
+    """``--quality``: what the bench asks of a valid plan after it (``app.benchmark.improve``)."""
+    quality_budget_s: float = 10.0
+    """``--quality-budget``: the seconds an improvement of one plan may search."""
 
     def fast_context(self, *, use_llm: bool) -> FastContext:
         return FastContext(llm=self.llm if use_llm else None, planner_slots=self.planner_slots)
@@ -102,6 +107,9 @@ class SystemRun:
     empty when the extractor produced none; None for a system that writes no facts."""
     corroborated: bool | None = None
     """As the job's ``corroborated``: the plan held on a complete second reading too."""
+    problem_pddl: str | None = None
+    """The problem the plan was made for, on the domain's own PDDL: what an improvement of the
+    plan searches, as a job's does; None where the system planned on none (llm-as-planner)."""
 
     @property
     def usage(self) -> LLMUsage:
@@ -123,6 +131,7 @@ def from_attempt(attempt: Attempt, *, system_used: str | None = None) -> SystemR
         # An extractor that produced nothing scores as an empty extraction, not as no score.
         extraction=attempt.extraction if attempt.extraction is not None else Extraction(),
         corroborated=None if attempt.corroboration is None else attempt.corroboration.corroborated,
+        problem_pddl=attempt.problem_pddl,
     )
 
 

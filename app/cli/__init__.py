@@ -20,6 +20,7 @@ from app.cli.service import (
 from app.config import Settings
 from app.planning import PlanningError, UnknownDomainError
 from app.planning.downward import warm
+from app.planning.improve import PlanQuality
 from app.planning.quality import Quality
 
 
@@ -106,6 +107,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--time-limit", type=float, default=60.0, help="planner seconds per task")
     p.add_argument("--out", help="folder for JSON, Markdown and PNG reports; resumes a run there")
     p.add_argument("--repeat", type=int, default=1, help="run each task N times (mean success)")
+    p.add_argument("--quality", choices=[str(q) for q in PlanQuality],
+                   default=str(PlanQuality.FIRST),
+                   help="after a valid plan: first (as answered), or improve|optimal (the "
+                        "service's plan improvement, timed; the cost column then reflects it)")
+    p.add_argument("--quality-budget", type=float, default=10.0, metavar="S",
+                   help="seconds the improvement of one plan may search (default 10)")
     p.add_argument("--prompt-tokens", action="store_true",
                    help="only measure prompt tokens per task (fast vs llm+p); no LLM needed")
     p.add_argument("--json", action="store_true")

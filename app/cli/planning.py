@@ -146,13 +146,15 @@ def _print_plan_export(args: argparse.Namespace, spec: DomainSpec, attempt: Any)
 
 def cmd_bench(args: argparse.Namespace, settings: Settings) -> int:
     from app.benchmark.command import BenchOptions, BenchUsageError, run_bench
+    from app.planning.improve import PlanQuality
 
     options = BenchOptions(
         suites=tuple(Path(s) for s in args.suite),
         systems=tuple(dict.fromkeys(args.system or ["oracle"])),
         domain=args.domain, time_limit_s=args.time_limit,
         out=Path(args.out) if args.out else None, repeat=args.repeat,
-        prompt_tokens=args.prompt_tokens,
+        prompt_tokens=args.prompt_tokens, quality=PlanQuality(args.quality),
+        quality_budget_s=args.quality_budget,
     )
     try:
         data, text = run_bench(options, settings, open_library(settings))
