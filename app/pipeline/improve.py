@@ -403,9 +403,8 @@ async def _search(ctx: ImproveContext, target: Target, quality: PlanQuality, bud
             return found
         ran = found
         if ran is not None:
-            # As before the schedule moved to the core: only an anytime step's plan joins plans.
-            target, applied = await apply_step(
-                ctx, target, ran, state if step.kind is StepKind.ANYTIME else None)
+            # Every plan put in place joins plans, the optimal search's too (the chart's points).
+            target, applied = await apply_step(ctx, target, ran, state)
             state["steps"] += 1
             if applied is not None:
                 return applied

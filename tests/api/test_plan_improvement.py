@@ -175,6 +175,12 @@ def test_a_plan_is_optimal_only_after_a_proof(client: httpx.Client) -> None:
     proofs = [a for a in _improvements(client, small["id"])
               if a["planner_output"]["config"] == "astar-lmcut"]
     assert proofs, "no optimal search ran"
+    # Every plan put in place is listed, in order, whichever search found it.
+    replaced = [a for a in _improvements(client, small["id"])
+                if any(d["code"] == "plan_improved" for d in a["diagnostics"])]
+    held = proven["improvement"]["plans"]
+    assert [p["cost"] for p in held[1:]] == [float(a["planner_output"]["cost"]) for a in replaced], held
+    assert held[-1]["cost"] == SMALL_OPTIMAL_COST, held
 
     # 14 blocks: no proof in 4 s; the plan is better, not optimal, with the bound reached.
     large = _plan(client, LARGE_TASK, quality="improve", quality_budget_s=4)
