@@ -236,10 +236,15 @@ def _objects(clause: str, vocab: Vocabulary) -> NameList | None:
 def _typing(clause: str, vocab: Vocabulary) -> TypeDecl | None:
     match = _IS_A.match(clause)
     if match is not None:
-        noun = vocab.nouns.get(match.group("noun").strip())
+        said = match.group("noun").strip()
+        noun = vocab.nouns.get(said)
         names = _names(match.group("names"), vocab)
+        if names is None and match.group("names").strip() == said:
+            # "cart is a cart": an object named as its type's noun (tidybot's); said of itself,
+            # never a generic statement.
+            names = (said,)
         if noun is not None and names is not None:
-            return TypeDecl(names, noun.type_name, match.group("noun").strip())
+            return TypeDecl(names, noun.type_name, said)
     match = _NOUN_ARE.match(clause)
     if match is not None:
         phrase = match.group("noun").strip()

@@ -168,9 +168,27 @@ def test_a_value_of_three_arguments_listed_with_commas_is_read() -> None:
     _assert_exact(truth, read, unread)
     assert truth.numbers and set(read.numbers) == set(truth.numbers)
 
+
+CARTS = """
+(define (domain carts) (:requirements :strips :typing)
+  (:types cart place)
+  (:predicates (cart-at ?c - cart ?p - place) (pushed ?c - cart))
+  (:action push :parameters (?c - cart ?p - place) :precondition (cart-at ?c ?p)
+    :effect (pushed ?c)))
+"""
+
+
+def test_an_object_named_as_its_types_noun_is_declared() -> None:
+    # Before: "cart is a cart" (tidybot's one cart) was reported unread: a name may not be a
+    # noun of the glossary, lest "The carts are clean" declare one.
+    problem = """(define (problem p) (:domain carts) (:objects cart - cart p1 p2 - place)
+      (:init (cart-at cart p1)) (:goal (and (pushed cart))))"""
+    _assert_exact(*_round_trip(CARTS, problem))
+
+
 @needs_ipc
 @pytest.mark.parametrize("suite", ["caldera-sat18", "flashfill-sat18", "philosophers",
-                                   "tetris-sat14-strips"])
+                                   "tetris-sat14-strips", "tidybot-sat11-strips"])
 def test_the_ipc_suites_once_misread_read_back_exactly(suite: str) -> None:
     folder = IPC / suite
     for problem in sorted(folder.glob("p[0-9][0-9].pddl")):
