@@ -45,6 +45,14 @@ QUICK_LEAVES_OUT = (
 )
 
 
+@pytest.fixture
+def no_llm(monkeypatch: pytest.MonkeyPatch) -> None:
+    """No LLM configured, whatever the environment says: the rules and the oracle only."""
+    for name in ("BASE_URL", "MODEL", "API_KEY"):
+        monkeypatch.delenv(f"DUPLEX_FAST_LLM_{name}", raising=False)
+        monkeypatch.delenv(f"DUPLEX_SLOW_LLM_{name}", raising=False)
+
+
 def pytest_configure(config: pytest.Config) -> None:
     # Without it, some thirty modules fail at import on a missing task file: one clear word.
     if not BENCH.is_dir():

@@ -48,13 +48,6 @@ pytestmark = pytest.mark.skipif(not BLOCKS.is_dir(), reason="the shared bench da
 
 
 @pytest.fixture
-def no_llm(monkeypatch: pytest.MonkeyPatch) -> None:
-    for name in ("BASE_URL", "MODEL", "API_KEY"):
-        monkeypatch.delenv(f"DUPLEX_FAST_LLM_{name}", raising=False)
-        monkeypatch.delenv(f"DUPLEX_SLOW_LLM_{name}", raising=False)
-
-
-@pytest.fixture
 def llm_env(monkeypatch: pytest.MonkeyPatch, fake_llm: FakeLLM, no_llm: None) -> FakeLLM:
     monkeypatch.setenv("DUPLEX_FAST_LLM_BASE_URL", fake_llm.url)
     monkeypatch.setenv("DUPLEX_FAST_LLM_MODEL", "small")

@@ -7,17 +7,15 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
 
 import pytest
+from support.bench import bench_json, copy_suite, optimal_cost
 
 from app.benchmark.best_known import best_known_costs, with_best_known
 from app.benchmark.cost import BestKnown, CostSource
 from app.benchmark.outcome import SOLVED, BenchReport, TaskOutcome, TaskResult
 from app.benchmark.report import markdown
 from app.cli import main
-from app.planning.downward.solve import SolverLimits, solve
-from app.planning.model.pddl import parse_domain, rename_problem_domain
 
 BENCH = Path(__file__).resolve().parents[3] / "shared" / "bench"
 BLOCKS = BENCH / "llmp" / "blocksworld"
@@ -27,42 +25,8 @@ COST_FIELDS = {"cost", "best_known_cost", "best_known_source", "cost_ratio", "ti
 AGGREGATES = {"cost_ratio_tasks", "median_cost_ratio", "max_cost_ratio",
               "median_time_to_first_s", "median_time_to_best_s"}
 
-pytestmark = pytest.mark.skipif(not BLOCKS.is_dir(), reason="the shared bench data is not here")
-
-
-@pytest.fixture(autouse=True)
-def no_llm(monkeypatch: pytest.MonkeyPatch) -> None:
-    for name in ("BASE_URL", "MODEL", "API_KEY"):
-        monkeypatch.delenv(f"DUPLEX_FAST_LLM_{name}", raising=False)
-        monkeypatch.delenv(f"DUPLEX_SLOW_LLM_{name}", raising=False)
-
-
-def copy_suite(source: Path, folder: Path, tasks: tuple[str, ...], *,
-               extras: tuple[str, ...] = ()) -> Path:
-    """A suite of ``tasks`` from ``source`` (their text, ground truth and ``extras``)."""
-    folder.mkdir()
-    (folder / "domain.pddl").write_text((source / "domain.pddl").read_text())
-    for task in tasks:
-        for ext in ("nl", "pddl", *extras):
-            (folder / f"{task}.{ext}").write_text((source / f"{task}.{ext}").read_text())
-    return folder
-
-
-def bench_json(capsys: pytest.CaptureFixture[str], *argv: str) -> Any:
-    code = main(["bench", *argv, "--json"])
-    captured = capsys.readouterr()
-    assert code == 0, captured.err
-    return json.loads(captured.out)
-
-
-def optimal_cost(suite: Path, task: str) -> int:
-    """The task's optimal cost, proven by A* with LM-cut on its ground truth."""
-    domain = (suite / "domain.pddl").read_text()
-    problem = rename_problem_domain((suite / f"{task}.pddl").read_text(),
-                                    parse_domain(domain).name)
-    result = solve(domain, problem, config="seq-opt-lmcut", limits=SolverLimits(time_limit_s=30))
-    assert result.plan is not None and result.cost is not None, result.message
-    return result.cost
+pytestmark = [pytest.mark.skipif(not BLOCKS.is_dir(), reason="the shared bench data is not here"),
+              pytest.mark.usefixtures("no_llm")]
 
 
 def test_without_an_optimum_each_task_is_measured_against_the_cheapest_plan_of_the_run(

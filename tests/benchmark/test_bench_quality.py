@@ -9,9 +9,9 @@ import asyncio
 import json
 import time
 from pathlib import Path
-from typing import Any
 
 import pytest
+from support.bench import bench_json, copy_suite, optimal_cost
 from support.domains import builtin_domain
 
 from app.benchmark.improve import improve_answer
@@ -22,9 +22,9 @@ from app.benchmark.systems import BenchContext, SystemRun, ground_truth_text
 from app.cli import main
 from app.pipeline.evaluate import PlannerBudget
 from app.planning import validate_texts
-from app.planning.downward.solve import SolverLimits, solve
+from app.planning.downward.solve import solve
 from app.planning.improve import PlanQuality
-from app.planning.model.pddl import parse_domain, rename_problem_domain
+from app.planning.model.pddl import rename_problem_domain
 
 BENCH = Path(__file__).resolve().parents[3] / "shared" / "bench"
 BLOCKS = BENCH / "llmp" / "blocksworld"
@@ -32,47 +32,21 @@ BUDGET = "3"
 NEW_FIELDS = ("quality", "quality_budget_s", "quality_s", "improvements", "proven_optimal",
               "lower_bound")
 
-pytestmark = pytest.mark.skipif(not BLOCKS.is_dir(), reason="the shared bench data is not here")
-
-
-@pytest.fixture(autouse=True)
-def no_llm(monkeypatch: pytest.MonkeyPatch) -> None:
-    for name in ("BASE_URL", "MODEL", "API_KEY"):
-        monkeypatch.delenv(f"DUPLEX_FAST_LLM_{name}", raising=False)
-        monkeypatch.delenv(f"DUPLEX_SLOW_LLM_{name}", raising=False)
+pytestmark = [pytest.mark.skipif(not BLOCKS.is_dir(), reason="the shared bench data is not here"),
+              pytest.mark.usefixtures("no_llm")]
 
 
 @pytest.fixture
 def p04(tmp_path: Path) -> Path:
     """llmp blocksworld p04 alone, in a suite folder named for the built-in domain."""
-    suite = tmp_path / "blocksworld"
-    suite.mkdir()
-    for name in ("domain.pddl", "p04.nl", "p04.pddl"):
-        (suite / name).write_text((BLOCKS / name).read_text())
-    return suite
-
-
-def bench(capsys: pytest.CaptureFixture[str], *argv: str) -> Any:
-    code = main(["bench", *argv, "--json"])
-    captured = capsys.readouterr()
-    assert code == 0, captured.err
-    return json.loads(captured.out)
-
-
-def optimum(suite: Path, task: str) -> int:
-    domain = (suite / "domain.pddl").read_text()
-    problem = rename_problem_domain((suite / f"{task}.pddl").read_text(),
-                                    parse_domain(domain).name)
-    result = solve(domain, problem, config="seq-opt-lmcut", limits=SolverLimits(time_limit_s=30))
-    assert result.cost is not None, result.message
-    return result.cost
+    return copy_suite(BLOCKS, tmp_path / "blocksworld", ("p04",))
 
 
 def test_quality_first_is_the_answer_as_it_was(p04: Path,
                                                capsys: pytest.CaptureFixture[str]) -> None:
-    data = bench(capsys, str(p04))
+    data = bench_json(capsys, str(p04))
     (problem,) = data["problems"]
-    assert problem["cost"] == 16 > optimum(p04, "p04")  # lama-first's plan, not the optimum
+    assert problem["cost"] == 16 > optimal_cost(p04, "p04")  # lama-first's plan, not the optimum
     assert problem["time_to_first_s"] == problem["time_to_best_s"] == problem["time_s"]
     assert (problem["quality"], problem["quality_budget_s"], problem["improvements"],
             problem["proven_optimal"], problem["lower_bound"]) == ("first", None, 0, None, None)
@@ -86,10 +60,10 @@ def test_quality_improve_reaches_the_optimum_later_than_the_first_plan(
     p04: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str],
 ) -> None:
     out = tmp_path / "out"
-    data = bench(capsys, str(p04), "--quality", "improve", "--quality-budget", BUDGET,
+    data = bench_json(capsys, str(p04), "--quality", "improve", "--quality-budget", BUDGET,
                  "--out", str(out))
     (problem,) = data["problems"]
-    best = optimum(p04, "p04")
+    best = optimal_cost(p04, "p04")
     assert problem["status"] == SOLVED and problem["cost"] == problem["plan_cost"] == best
     assert problem["plan_length"] == best  # unit costs: the plan held is the cheaper one
     assert problem["improvements"] >= 1
@@ -113,9 +87,9 @@ def test_quality_improve_reaches_the_optimum_later_than_the_first_plan(
 
 def test_quality_optimal_proves_the_optimum(p04: Path,
                                             capsys: pytest.CaptureFixture[str]) -> None:
-    data = bench(capsys, str(p04), "--quality", "optimal", "--quality-budget", BUDGET)
+    data = bench_json(capsys, str(p04), "--quality", "optimal", "--quality-budget", BUDGET)
     (problem,) = data["problems"]
-    best = optimum(p04, "p04")
+    best = optimal_cost(p04, "p04")
     assert problem["cost"] == problem["lower_bound"] == best and problem["proven_optimal"]
     assert data["proven_optimal_tasks"] == 1
     assert main(["bench", str(p04), "--quality", "optimal", "--quality-budget", BUDGET]) == 0
@@ -127,17 +101,17 @@ def test_a_resumed_run_reuses_only_runs_of_the_quality_asked_and_old_runs_read_b
 ) -> None:
     out = tmp_path / "out"
     stored = out / "tasks" / "blocksworld" / "oracle" / "p04.0.json"
-    first = bench(capsys, str(p04), "--out", str(out))["problems"][0]
+    first = bench_json(capsys, str(p04), "--out", str(out))["problems"][0]
     # A run stored before --quality existed: none of its fields.
     old = {k: v for k, v in json.loads(stored.read_text()).items() if k not in NEW_FIELDS}
     stored.write_text(json.dumps(old))
-    again = bench(capsys, str(p04), "--out", str(out))["problems"][0]
+    again = bench_json(capsys, str(p04), "--out", str(out))["problems"][0]
     assert again["time_s"] == first["time_s"] and again["quality"] == "first"  # reused
     assert again["improvements"] == 0 and again["proven_optimal"] is None
-    improved = bench(capsys, str(p04), "--out", str(out), "--quality", "improve",
+    improved = bench_json(capsys, str(p04), "--out", str(out), "--quality", "improve",
                      "--quality-budget", BUDGET)["problems"][0]
     assert improved["improvements"] >= 1 and improved["time_s"] != first["time_s"]  # rerun
-    resumed = bench(capsys, str(p04), "--out", str(out), "--quality", "improve",
+    resumed = bench_json(capsys, str(p04), "--out", str(out), "--quality", "improve",
                     "--quality-budget", BUDGET)["problems"][0]
     assert resumed == improved  # reused: the same quality and budget
     assert TaskOutcome.from_json(json.loads(stored.read_text())).improvements >= 1
