@@ -4,6 +4,7 @@ item 5): requirements beyond the planner's, and goals that no extraction can sta
 from __future__ import annotations
 
 import pytest
+from support.tasks import LAMPS_DOMAIN
 
 from app.planning.draft import ExampleGoalError, draft_yaml
 from app.planning.model import (
@@ -14,15 +15,9 @@ from app.planning.model import (
     parse_task,
 )
 
-LAMPS = """(define (domain lamps)
-  (:requirements :strips :typing{extra})
-  (:types lamp)
-  (:predicates (lit ?l - lamp) (dark ?l - lamp))
-  (:action switch-on
-    :parameters (?l - lamp)
-    :precondition (dark ?l)
-    :effect (and (lit ?l) (not (dark ?l)))))
-"""
+LAMPS = LAMPS_DOMAIN.replace("(:requirements :strips :typing)",
+                            "(:requirements :strips :typing{extra})")
+"""The lamps domain with room for more requirements (``LAMPS.format(extra=...)``)."""
 PROBLEM = """(define (problem p) (:domain lamps){requirements}
   (:objects l1 l2 - lamp)
   (:init (dark l1) (dark l2))
